@@ -1,0 +1,190 @@
+"""Printing and templating: the one place where SymPy expressions become source text.
+
+A derivation module returns :class:`KernelSpec` objects (plain data).  This module
+turns a list of specs into a Python module of ``@numba.njit(cache=True)`` kernels
+through a Jinja2 template, deterministically:
+
+* explicit argument order, ``cse(order='canonical')`` with numbered temporaries;
+* no dates, no tool versions; a header naming the derivation, the template and a
+  SHA-256 of the inputs (the printed expressions and the template source);
+* files are rewritten only when their bytes change (numba's cache keys on mtime).
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Sequence
+
+import jinja2
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+TEMPLATE_DIR = Path(__file__).parent / "templates"
+
+
+@dataclass(frozen=True)
+class KernelSpec:
+    """A kernel: name, ordered scalar arguments, named outputs, documentation.
+
+    ``outputs`` is a sequence of (name, expression); the kernel returns them in
+    order (a single value if there is one output, else a tuple).
+    ``equation`` names the paper equation the kernel corresponds to.
+    """
+
+    name: str
+    args: tuple[sp.Symbol, ...]
+    outputs: tuple[tuple[str, sp.Expr], ...]
+    doc: str
+    equation: str = ""
+    cse: bool = True
+
+
+@dataclass
+class GeneratedModule:
+    """A module to be written into generated/: its specs and template context."""
+
+    filename: str
+    derivation: str  # dotted name of the derive/ function that produced the specs
+    template: str  # template file name in derive/templates
+    specs: list[KernelSpec]
+    context: dict = field(default_factory=dict)
+
+
+class NumbaPrinter(PythonCodePrinter):
+    """Python printer whose output numba compiles: math.* functions, float literals.
+
+    Rationals are printed as float literals divided out exactly in double, powers
+    with small integer exponents as repeated multiplication (faster in numba and
+    deterministic), and Piecewise always with a final True branch.
+    """
+
+    def __init__(self, settings=None):
+        super().__init__({"fully_qualified_modules": True, **(settings or {})})
+
+    def _print_Rational(self, expr):
+        return f"({float(expr.p)!r}/{float(expr.q)!r})"
+
+    def _print_Integer(self, expr):
+        return f"{float(expr)!r}"
+
+    def _print_Float(self, expr):
+        return repr(float(expr))
+
+    def _print_Pow(self, expr, rational=False):
+        base, exp = expr.as_base_exp()
+        if exp.is_Integer and 1 <= abs(int(exp)) <= 8:
+            n = abs(int(exp))
+            b = self.parenthesize(base, 100)  # always parenthesize non-atoms
+            body = "*".join([b] * n)
+            return f"({body})" if exp > 0 else f"(1.0/({body}))"
+        if exp == sp.Rational(1, 2):
+            return f"math.sqrt({self._print(base)})"
+        if exp == -sp.Rational(1, 2):
+            return f"(1.0/math.sqrt({self._print(base)}))"
+        return f"({self.parenthesize(base, 100)}**{self._print(exp)})"
+
+    def _print_Piecewise(self, expr):
+        if expr.args[-1].cond != sp.true:
+            raise ValueError("Piecewise must end with a True branch for numba")
+        out = self._print(expr.args[-1].expr)
+        for e, c in reversed(expr.args[:-1]):
+            out = f"(({self._print(e)}) if ({self._print(c)}) else ({out}))"
+        return out
+
+    def _print_Abs(self, expr):
+        return f"abs({self._print(expr.args[0])})"
+
+    def _print_exp(self, expr):
+        return f"math.exp({self._print(expr.args[0])})"
+
+    def _print_log(self, expr):
+        return f"math.log({self._print(expr.args[0])})"
+
+
+def _printer() -> NumbaPrinter:
+    return NumbaPrinter()
+
+
+def kernel_body(spec: KernelSpec) -> tuple[list[tuple[str, str]], list[str]]:
+    """Return (temporaries, outputs) as source strings, after canonical CSE."""
+    pr = _printer()
+    exprs = [e for _, e in spec.outputs]
+    if spec.cse:
+        symbols = sp.numbered_symbols("t")
+        reps, reduced = sp.cse(exprs, symbols=symbols, order="canonical")
+    else:
+        reps, reduced = [], exprs
+    temps = [(str(s), pr.doprint(e)) for s, e in reps]
+    outs = [pr.doprint(e) for e in reduced]
+    return temps, outs
+
+
+def _environment() -> jinja2.Environment:
+    return jinja2.Environment(
+        loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+        keep_trailing_newline=True,
+    )
+
+
+def render(module: GeneratedModule) -> str:
+    """Render a module to source text (deterministic)."""
+    env = _environment()
+    template = env.get_template(module.template)
+    template_src = (TEMPLATE_DIR / module.template).read_text()
+    kernels = []
+    for spec in module.specs:
+        temps, outs = kernel_body(spec)
+        kernels.append(
+            {
+                "name": spec.name,
+                "args": [str(a) for a in spec.args],
+                "doc": "\n    ".join(spec.doc.strip().splitlines()),
+                "equation": spec.equation,
+                "temps": temps,
+                "outputs": outs,
+                "output_names": [n for n, _ in spec.outputs],
+            }
+        )
+    # the hash covers everything that determines the output
+    h = hashlib.sha256()
+    h.update(template_src.encode())
+    h.update(repr(sorted(module.context.items())).encode())
+    for k in kernels:
+        h.update(repr(sorted(k.items())).encode())
+    text = template.render(
+        kernels=kernels,
+        derivation=module.derivation,
+        template=module.template,
+        input_hash=h.hexdigest(),
+        **module.context,
+    )
+    return text
+
+
+def write_if_changed(path: Path, text: str) -> bool:
+    """Write ``text`` to ``path`` only if the bytes differ; return True if written."""
+    data = text.encode()
+    if path.exists() and path.read_bytes() == data:
+        return False
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(path.suffix + ".tmp")
+    tmp.write_bytes(data)
+    tmp.replace(path)
+    return True
+
+
+def diff(path: Path, text: str) -> str:
+    """Unified diff between the file on disk and the freshly rendered text."""
+    old = path.read_text().splitlines(keepends=True) if path.exists() else []
+    new = text.splitlines(keepends=True)
+    return "".join(difflib.unified_diff(old, new, str(path) + " (on disk)", str(path) + " (derived)"))
+
+
+def render_all(modules: Sequence[GeneratedModule]) -> dict[str, str]:
+    return {m.filename: render(m) for m in modules}

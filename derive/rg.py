@@ -1,0 +1,356 @@
+"""Beta functions, rescaling, the unrescaled flow and its dimensionless form.
+
+From the one-loop self energy (loops.py) of a model (model.py):
+
+1. rescaling exponents x = b x', q = q'/b, f = b^zeta_f f', R0' = R0/b: a term of
+   the enthalpy with coupling C, q-degree n and f-degree m scales as
+   C' = C b^(2 - n + m zeta_f) (the 2 from the area A = b^2 A');
+2. zeta_f from the consistency of the 2-, 3- and 4-point renormalizations of Y;
+3. the rescaled flow, Eq. (BetaFunctions);
+4. the renormalized, unrescaled flow, Eq. (BetaFunctionsR), by the substitution
+   kappa' = kappa_R b^(e_kappa), ..., Lambda = q b, and a check that b drops out;
+5. the dimensionless flow in k = kappa_R/kappa, y = Y_R/Y, P = p_R/p_c,
+   x = q/q_el, with Tbar = kT sqrt(gamma)/kappa, and a check that nothing else
+   survives.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import sympy as sp
+
+from . import loops
+from .model import Lam, R0, ShellModel, Y, kT, kappa, p, zeta_f
+
+D = loops.D0  # the kernel on the shell, kept as a symbol in the evaluation forms
+
+# unrescaled, renormalized quantities
+kR, YR, pR, q, DR = sp.symbols("kappa_R Y_R p_R q D_R", real=True)
+b = sp.Symbol("b", positive=True)  # scale factor e^s
+# dimensionless
+k, y, P, x, d, Tbar = sp.symbols("k y P x d Tbar", real=True)
+s = sp.Symbol("s", real=True)
+
+
+@dataclass(frozen=True)
+class Flow:
+    """Rescaled beta functions (functions of kappa, p, Y, R0, Lambda, D, kT, zeta_f)."""
+
+    beta_kappa: sp.Expr
+    beta_p: sp.Expr
+    beta_Y: sp.Expr
+    beta_R: sp.Expr
+    loop_kappa: sp.Expr  # the fluctuation parts (no rescaling term)
+    loop_p: sp.Expr
+    loop_Y: sp.Expr
+    exponents: dict  # parameter -> exponent of b in the rescaling
+    zeta: sp.Expr  # the consistent value of zeta_f
+
+
+def _monomial_R_power(expr) -> sp.Expr:
+    return sp.Poly(sp.powsimp(expr * R0**8), R0).degree() - 8 if expr.has(R0) else 0
+
+
+def _param_exponent(coupling, e_coupling, param):
+    """Exponent e_P with coupling(P b^e_P, R0/b) = coupling * b^e_coupling."""
+    e = sp.Symbol("e_P")
+    scaled = coupling.subs({param: param * b**e, R0: R0 / b}, simultaneous=True)
+    ratio = sp.powsimp(sp.expand_power_base(sp.simplify(scaled / coupling), force=True), force=True)
+    sol = sp.solve(sp.Eq(sp.expand_log(sp.log(ratio), force=True) / sp.log(b), e_coupling), e)
+    return sp.expand(sol[0])
+
+
+@lru_cache(maxsize=None)
+def rescaling(model: ShellModel) -> dict:
+    """Exponents of b for kappa, p, Y from each term; and the consistent zeta_f."""
+    out = {}
+    params = {4: kappa, 2: p, 0: Y}
+    for n, C in model.kernel_terms:
+        out[("2pt", params[n])] = _param_exponent(C, 2 - n + 2 * zeta_f, params[n])
+    for t in model.vertex_terms:
+        out[(f"{t.f_degree}pt", Y)] = _param_exponent(t.coupling, 2 - t.q_degree + t.f_degree * zeta_f, Y)
+    eqs = [sp.Eq(out[("2pt", Y)], out[(f"{t.f_degree}pt", Y)]) for t in model.vertex_terms]
+    sol = sp.solve(eqs, zeta_f, dict=True)
+    if len(sol) != 1:
+        raise ValueError(f"no unique zeta_f from {eqs}")
+    out["zeta_f"] = sol[0][zeta_f]
+    return out
+
+
+@lru_cache(maxsize=None)
+def vertex_consistency(model: ShellModel) -> dict:
+    """delta Y / Y per ds from the 2-, 3- and 4-point functions (must agree)."""
+    se = loops.self_energy(model)
+    two = sp.expand(R0**2 * se.total[0] / Y)
+    return {
+        "2pt": two,
+        "3pt": loops.cubic_vertex_correction(model),
+        "4pt": loops.quartic_vertex_correction(model),
+    }
+
+
+@lru_cache(maxsize=None)
+def flow(model: ShellModel) -> Flow:
+    """The rescaled one-loop flow of Eq. (BetaFunctions), derived."""
+    se = loops.self_energy(model)
+    c0, c2, c4 = se.total[0], se.total[2], se.total[4]
+    if sp.expand(se.total[1]) != 0 or sp.expand(se.total[3]) != 0:
+        raise ValueError("odd powers of q survive the angular integral")
+    terms = dict(model.kernel_terms)
+    # delta(coupling) = c_n  ->  delta(param) = c_n / (d coupling / d param)
+    loop_kappa = sp.expand(c4 / sp.diff(terms[4], kappa))
+    loop_p = sp.expand(c2 / sp.diff(terms[2], p))
+    loop_Y = sp.expand(c0 / sp.diff(terms[0], Y))
+    ex = rescaling(model)
+    e_k, e_p, e_Y = ex[("2pt", kappa)], ex[("2pt", p)], ex[("2pt", Y)]
+    return Flow(
+        beta_kappa=e_k * kappa + loop_kappa,
+        beta_p=e_p * p + loop_p,
+        beta_Y=e_Y * Y + loop_Y,
+        beta_R=-R0,
+        loop_kappa=loop_kappa,
+        loop_p=loop_p,
+        loop_Y=loop_Y,
+        exponents={"kappa": e_k, "p": e_p, "Y": e_Y, "R0": sp.Integer(-1)},
+        zeta=ex["zeta_f"],
+    )
+
+
+def kernel_on_shell(model: ShellModel) -> sp.Expr:
+    return model.kernel(Lam**2)
+
+
+@dataclass(frozen=True)
+class UnrescaledFlow:
+    """-q d/dq of kappa_R, p_R, Y_R (Eq. BetaFunctionsR), functions of D_R."""
+
+    kappa: sp.Expr
+    p: sp.Expr
+    Y: sp.Expr
+    D_R: sp.Expr  # D_R(q) in terms of kappa_R, p_R, Y_R, q
+
+
+@lru_cache(maxsize=None)
+def unrescaled(model: ShellModel) -> UnrescaledFlow:
+    """Undo the rescaling: kappa_R = kappa' b^-e_kappa, ..., with Lambda = q b.
+
+    d/ds of X_R = b^-e (beta_X - e X'), and -q d/dq = d/ds at fixed bare cutoff.
+    The kernel on the shell, D', becomes b^m D_R; b must cancel (checked).
+    """
+    fl = flow(model)
+    z = fl.zeta
+    e = {name: sp.expand(v.subs(zeta_f, z)) for name, v in fl.exponents.items()}
+    sub = {
+        kappa: kR * b ** e["kappa"],
+        p: pR * b ** e["p"],
+        Y: YR * b ** e["Y"],
+        R0: R0 * b ** e["R0"],
+        Lam: q * b,
+    }
+    DRexpr = model.kernel(q**2).subs({kappa: kR, p: pR, Y: YR})
+    Dprime = sp.expand(kernel_on_shell(model).subs(sub, simultaneous=True))
+    ratio = sp.simplify(Dprime / DRexpr)  # b^m, a monomial in b
+    if ratio.free_symbols - {b}:
+        raise ValueError(f"D' / D_R = {ratio} is not a power of b")
+    out = {}
+    for name, loop in (("kappa", fl.loop_kappa), ("p", fl.loop_p), ("Y", fl.loop_Y)):
+        expr = loop.subs(sub, simultaneous=True).subs(D, ratio * DR) * b ** (-e[name])
+        expr = sp.expand(sp.powsimp(sp.expand(expr), force=True))
+        if expr.has(b):
+            raise ValueError(f"the scale factor does not cancel in the {name} flow: {expr}")
+        out[name] = expr
+    return UnrescaledFlow(out["kappa"], out["p"], out["Y"], DRexpr)
+
+
+@dataclass(frozen=True)
+class DimensionlessFlow:
+    """d/ds of k, P, y with s = -ln(q/q_el); functions of k, P, y, x = q/q_el, d, Tbar."""
+
+    k: sp.Expr
+    P: sp.Expr
+    y: sp.Expr
+    d: sp.Expr  # D_R / (Y/R0^2) in terms of k, P, y, x
+    subs: dict
+
+
+def classical(model: ShellModel | None = None) -> dict:
+    """Classical quantities (Eqs. eq:pcb, eq:FvK, eq:lel, eq:barT, eq:Vcb, l_th).
+
+    p_c and q_el are derived from the kernel: the smallest p at which D(q) has a
+    double zero, and the q where it happens.
+    """
+    q2 = sp.Symbol("q2", positive=True)
+    Dk = sp.expand(_paper_like_kernel(q2))
+    # double zero: D = 0 and dD/dq2 = 0
+    sol = sp.solve([Dk, sp.diff(Dk, q2)], [p, q2], dict=True)
+    sol = [s_ for s_ in sol if s_[q2].is_positive is not False]
+    pc = sp.simplify(sol[0][p])
+    qel = sp.sqrt(sp.simplify(sol[0][q2]))
+    gamma = Y * R0**2 / kappa
+    nu = sp.Symbol("nu", real=True)
+    return {
+        "p_c": pc,
+        "q_el": qel,
+        "l_el": sp.pi / qel,
+        "gamma": gamma,
+        "Tbar": kT * sp.sqrt(gamma) / kappa,
+        "l_th": sp.sqrt(16 * sp.pi**3 * kappa**2 / (3 * kT * Y)),
+        "DeltaV_c_over_V0": 1 - (sp.Rational(1, 2) + sp.sqrt(sp.Rational(1, 4) + 2 * (1 - nu) / sp.sqrt(gamma))) ** -3,
+        "nu": nu,
+    }
+
+
+def _paper_like_kernel(q2):
+    return kappa * q2**2 - p * R0 * q2 / 2 + Y / R0**2
+
+
+@lru_cache(maxsize=None)
+def dimensionless(model: ShellModel) -> DimensionlessFlow:
+    """Substitute kappa_R = kappa k, Y_R = Y y, p_R = p_c P, q = q_el x, kT = Tbar kappa/sqrt(gamma)."""
+    un = unrescaled(model)
+    cl = classical()
+    pc, qel = cl["p_c"], cl["q_el"]
+    Dscale = Y / R0**2
+    sub = {
+        kR: kappa * k,
+        YR: Y * y,
+        pR: pc * P,
+        q: qel * x,
+        kT: Tbar * kappa / sp.sqrt(Y * R0**2 / kappa),
+    }
+    dexpr = sp.expand(sp.powsimp(sp.expand(un.D_R.subs(sub, simultaneous=True) / Dscale), force=True))
+    out = {}
+    for name, expr, scale in (("k", un.kappa, kappa), ("P", un.p, pc), ("y", un.Y, Y)):
+        e = expr.subs(sub, simultaneous=True).subs(DR, Dscale * d) / scale
+        e = sp.expand(sp.powsimp(sp.expand(e), force=True))
+        leftover = e.free_symbols - {k, P, y, x, d, Tbar}
+        if leftover:
+            raise ValueError(f"dimensionless {name} flow still depends on {leftover}")
+        out[name] = e
+    if dexpr.free_symbols - {k, P, y, x}:
+        raise ValueError(f"d depends on {dexpr.free_symbols}")
+    return DimensionlessFlow(out["k"], out["P"], out["y"], dexpr, sub)
+
+
+def collect_in_d(expr) -> sp.Expr:
+    """Horner-like evaluation form: sum_j a_j / d^j with polynomial a_j (see hard-cases)."""
+    e = sp.expand(expr)
+    inv = sp.Symbol("invd")
+    e = sp.expand(e.subs(d, 1 / inv))
+    poly = sp.Poly(e, inv)
+    return sp.horner(poly.as_expr(), wrt=inv).subs(inv, 1 / d)
+
+
+# ----------------------------------------------------------------------------------
+# Kernel specs for generated/rg_flow.py
+# ----------------------------------------------------------------------------------
+
+eps = sp.Symbol("eps", positive=True)
+
+
+def regularization_scale(dl: DimensionlessFlow) -> sp.Expr:
+    """m = sqrt(sum of squares of the additive terms of d): the size of the terms
+    whose difference is D_R.  r = d/m in [-1, 1] measures how close D_R is to a
+    cancellation; the flow is singular only where r -> 0."""
+    terms = sp.Add.make_args(sp.expand(dl.d))
+    return sp.sqrt(sum(t**2 for t in terms))
+
+
+def kn_threshold(model: ShellModel) -> sp.Expr:
+    """p_c,R / p_c = 4 sqrt(kappa_R Y_R)/R0^2 / p_c in dimensionless variables."""
+    pc = classical()["p_c"]
+    e = pc.subs({kappa: kappa * k, Y: Y * y}, simultaneous=True) / pc
+    return sp.powsimp(sp.simplify(e), force=True)
+
+
+def kernel_specs(model: ShellModel):
+    from .codegen import KernelSpec
+
+    dl = dimensionless(model)
+    xs = sp.exp(-s)
+    m = regularization_scale(dl)
+    Fk, FP, Fy = (collect_in_d(e) for e in (dl.k, dl.P, dl.y))
+    # Regularized flow in the Sundman time tau: ds/dtau = w, w = d^6/(d^6 + (eps m)^6).
+    # d^6 F is a polynomial in d, so the regularized right-hand side is finite at D_R = 0.
+    # Regularized flow in arc length tau of the curve (s, k, P, y):
+    # ds/dtau = 1/N, dX/dtau = F_X/N, N = sqrt(1 + |F|^2).  With r = d/m and
+    # G_X = r^6 F_X (a polynomial in d over m^6) this is G_X / sqrt(r^12 + |G|^2):
+    # finite at D_R = 0, which the curve crosses at finite k (see docs/numerics.md).
+    reg = []
+    for e in (dl.k, dl.P, dl.y):
+        poly = sp.expand(e * d**6)
+        if any(sp.fraction(sp.together(t))[1].has(d) for t in sp.Add.make_args(poly)):
+            raise ValueError("the flow is more singular than D_R^-6")
+        reg.append(sp.horner(sp.Poly(poly, d).as_expr(), wrt=d) / m**6)
+    r6 = (d / m) ** 6
+    den = sp.sqrt(r6**2 + reg[0] ** 2 + reg[1] ** 2 + reg[2] ** 2)
+    dsub = {d: dl.d}
+    kn = kn_threshold(model)
+    h_margin = sp.Piecewise((kn, k > 0), (0, True)) - P
+    r_margin = dl.d / m
+    dd_ds = (
+        sp.diff(dl.d, k) * dl.k + sp.diff(dl.d, P) * dl.P + sp.diff(dl.d, y) * dl.y - x * sp.diff(dl.d, x)
+    ).subs(dsub)
+
+    def X(e):
+        return e.subs(x, xs)
+
+    state = (s, k, P, y)
+    dstate = sp.symbols("ds dk dP dy", real=True)
+    margins = (X(r_margin), h_margin, k)
+    slopes = [sum(sp.diff(mg, v) * dv for v, dv in zip(state, dstate)) for mg in margins]
+    specs = [
+        KernelSpec(
+            "reduced_kernel",
+            (k, P, y, x),
+            (("d", dl.d),),
+            "d = D_R / (Y/R0^2) = k x^4 - 2 P x^2 + y (Eq. eq:DRq, dimensionless).",
+            "eq:DRq",
+        ),
+        KernelSpec(
+            "flow_rhs",
+            (k, P, y, x, Tbar),
+            (("dk_ds", Fk.subs(dsub)), ("dP_ds", FP.subs(dsub)), ("dy_ds", Fy.subs(dsub))),
+            "Dimensionless unrescaled flow (Eq. BetaFunctionsR): d/ds of k = kappa_R/kappa,\n"
+            "P = p_R/p_c, y = Y_R/Y at x = q/q_el, s = -ln x; depends on Tbar only.",
+            "BetaFunctionsR",
+        ),
+        KernelSpec(
+            "regularized_rhs",
+            (s, k, P, y, Tbar),
+            (
+                ("ds_dtau", X((r6 / den).subs(dsub))),
+                ("dk_dtau", X((reg[0] / den).subs(dsub))),
+                ("dP_dtau", X((reg[1] / den).subs(dsub))),
+                ("dy_dtau", X((reg[2] / den).subs(dsub))),
+            ),
+            "The flow parametrized by the arc length tau of the curve (s, k, P, y):\n"
+            "same trajectories as flow_rhs, finite at D_R = 0, which the curve crosses.",
+            "BetaFunctionsR",
+        ),
+        KernelSpec(
+            "margins",
+            state,
+            (("r", margins[0]), ("h", margins[1]), ("kk", margins[2])),
+            "Buckling margins: r = d/m (D_R criterion), h = sqrt(k y) - P (Kosmrlj-Nelson),\n"
+            "k (kappa_R = 0).  Each is positive while its criterion is not met.",
+            "eq:bc0",
+        ),
+        KernelSpec(
+            "margin_slopes",
+            state + tuple(dstate),
+            (("dr", slopes[0]), ("dh", slopes[1]), ("dkk", slopes[2])),
+            "Rates of change of the margins along a tangent (ds, dk, dP, dy).",
+            "eq:bc0",
+        ),
+        KernelSpec(
+            "dd_ds",
+            (k, P, y, x, Tbar),
+            (("dd_ds", dd_ds),),
+            "d/ds of d = D_R/(Y/R0^2) along the flow; q dD_R/dq = -(Y/R0^2) dd/ds (Eq. eq:bc0).",
+            "eq:bc0",
+        ),
+    ]
+    return specs

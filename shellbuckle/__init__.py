@@ -1,0 +1,1 @@
+"""shellbuckle: buckling of thermally fluctuating spherical shells."""
