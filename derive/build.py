@@ -42,25 +42,23 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py") -> GeneratedModul
     )
 
 
-def barrier_module():
-    from . import barrier
-
-    return barrier.generated_module()
+# Further derivations register here: (name, dotted module, function returning a
+# GeneratedModule or a list of them).  Each runs on `python -m derive`.
+EXTRA_DERIVATIONS: list[tuple[str, str, str]] = []
 
 
 def modules(model: ShellModel | None = None, timings: dict | None = None) -> list[GeneratedModule]:
+    import importlib
+
     model = model or paper_model()
     mods = []
     builders = [("rg_flow", lambda: rg_module(model))]
-    try:
-        from . import barrier  # noqa: F401
-
-        builders.append(("barrier", barrier_module))
-    except ImportError:
-        pass
+    for name, modname, fname in EXTRA_DERIVATIONS:
+        builders.append((name, lambda m=modname, f=fname: getattr(importlib.import_module(m), f)()))
     for name, fn in builders:
         t = time.perf_counter()
-        mods.append(fn())
+        got = fn()
+        mods.extend(got if isinstance(got, list) else [got])
         if timings is not None:
             timings[f"derive {name}"] = time.perf_counter() - t
     return mods
