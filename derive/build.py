@@ -44,7 +44,9 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py") -> GeneratedModul
 
 # Further derivations register here: (name, dotted module, function returning a
 # GeneratedModule or a list of them).  Each runs on `python -m derive`.
-EXTRA_DERIVATIONS: list[tuple[str, str, str]] = []
+EXTRA_DERIVATIONS: list[tuple[str, str, str]] = [
+    ("axisym", "derive.axisym", "generated_module"),
+]
 
 
 def modules(model: ShellModel | None = None, timings: dict | None = None) -> list[GeneratedModule]:

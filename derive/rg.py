@@ -251,11 +251,14 @@ eps = sp.Symbol("eps", positive=True)
 
 
 def regularization_scale(dl: DimensionlessFlow) -> sp.Expr:
-    """m = sqrt(sum of squares of the additive terms of d): the size of the terms
-    whose difference is D_R.  r = d/m in [-1, 1] measures how close D_R is to a
-    cancellation; the flow is singular only where r -> 0."""
+    """m = sqrt(1 + sum of squares of the additive terms of d).
+
+    The terms are those whose difference is D_R (in units of Y/R0^2), so r = d/m in
+    (-1, 1) measures how close D_R is to zero relative to the size of its terms; the
+    floor 1 (the bare stiffness term Y/R0^2) makes r -> 0 also when all moduli
+    collapse together (kappa_R, p_R, Y_R -> 0 at a finite scale, seen above p_c)."""
     terms = sp.Add.make_args(sp.expand(dl.d))
-    return sp.sqrt(sum(t**2 for t in terms))
+    return sp.sqrt(1 + sum(t**2 for t in terms))
 
 
 def kn_threshold(model: ShellModel) -> sp.Expr:

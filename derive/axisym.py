@@ -1,0 +1,150 @@
+"""Discrete energy of an axisymmetric, geometrically nonlinear spherical shell.
+
+Model (Baumgarten & Kierfeld PRE 97, 052801, Eq. (eq:Fdim)), energies in units
+of Y R0^2 and lengths in units of R0, so only gamma = Y R0^2/kappa, nu and the
+pressure p (in units of Y/R0) appear:
+
+* Hookean stretching per *reference* area, in the stretches of the nonlinear
+  axisymmetric shell (Knoche & Kierfeld): e_s = lambda_s - 1, e_phi = lambda_phi - 1,
+      w_S = (e_s^2 + 2 nu e_s e_phi + e_phi^2) / (2 (1 - nu^2));
+* Helfrich bending per *actual* area, the form (eq:Fdim) uses (nu_b = 1),
+      w_B = (1/(2 gamma)) (K_s + K_phi - 2 H0)^2,
+  with 2 H0 the (discrete) mean curvature sum of the undeformed sphere, 2 H0 = 2/R0;
+* pressure work -p Delta V with p > 0 compressive.
+
+Discretisation of the meridian (the curve (r, z) from the north pole s0 = 0 to the
+south pole s0 = pi) by nodes (r_i, z_i):
+
+* *stretching element* = segment (i, i+1): lambda_s = chord / reference chord L0,
+  lambda_phi = midpoint radius / reference midpoint radius rm0; weight = reference
+  frustum area 2 pi rm0 L0; the segment also carries its frustum volume
+  pi/3 (z_i - z_{i+1}) (r_i^2 + r_i r_{i+1} + r_{i+1}^2) for the pressure work;
+* *bending element* = node b with neighbours a, c: K_s = -theta / l_dual with theta
+  the turning angle between the segments (atan2 of cross and dot product, no branch
+  cut), l_dual the mean of the two segment lengths; K_phi = n_r / r_b with n the
+  normal of the chord a-c; weight = area of the dual cell (two half frusta);
+* *pole elements*: at r = 0, regularity gives K_phi = K_s; the curvature follows from
+  the mirror node (-r_1, z_1), the dual cell is the half segment at the pole.
+
+Every element's energy, gradient and Hessian (upper triangle, row-major) in the
+element's own node variables is a :class:`KernelSpec`; the assembly over elements
+and the banded Hessian layout live in the template (derive/templates/axisym_shell.py.jinja).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .codegen import GeneratedModule, KernelSpec
+
+# node variables
+ra, za, rb, zb, rc, zc = sp.symbols("ra za rb zb rc zc", real=True)
+# parameters
+L0, rm0, dV0 = sp.symbols("L0 rm0 dV0", positive=True)  # reference chord, midpoint radius, frustum volume
+nu, p, inv_gamma, c0 = sp.symbols("nu p inv_gamma c0", real=True)
+
+
+def _turning_angle(t1r, t1z, t2r, t2z):
+    return sp.atan2(t1r * t2z - t1z * t2r, t1r * t2r + t1z * t2z)
+
+
+def stretch_energy() -> sp.Expr:
+    """Segment a-b: Hookean stretching (reference area) + pressure work relative to the reference."""
+    lam_s = sp.sqrt((rb - ra) ** 2 + (zb - za) ** 2) / L0
+    lam_phi = (ra + rb) / (2 * rm0)
+    es, ephi = lam_s - 1, lam_phi - 1
+    area0 = 2 * sp.pi * rm0 * L0
+    w = (es**2 + 2 * nu * es * ephi + ephi**2) / (2 * (1 - nu**2))
+    vol = sp.pi / 3 * (za - zb) * (ra**2 + ra * rb + rb**2)
+    return area0 * w + p * (vol - dV0)
+
+
+def curvatures():
+    """(K_s, K_phi, dual area) at interior node b with neighbours a, c."""
+    t1r, t1z, t2r, t2z = rb - ra, zb - za, rc - rb, zc - zb
+    l1 = sp.sqrt(t1r**2 + t1z**2)
+    l2 = sp.sqrt(t2r**2 + t2z**2)
+    theta = _turning_angle(t1r, t1z, t2r, t2z)
+    Ks = -theta / ((l1 + l2) / 2)
+    chord = sp.sqrt((rc - ra) ** 2 + (zc - za) ** 2)
+    Kphi = -(zc - za) / chord / rb
+    area = sp.pi * ((ra + rb) / 2 + rb) * l1 / 2 + sp.pi * (rb + (rb + rc) / 2) * l2 / 2
+    return Ks, Kphi, area
+
+
+def pole_curvatures():
+    """(K_s = K_phi, dual area) at the north pole node b = (0, zb) with neighbour c = (rc, zc)."""
+    t1r, t1z, t2r, t2z = rc, zb - zc, rc, zc - zb  # mirror node (-rc, zc)
+    l = sp.sqrt(rc**2 + (zc - zb) ** 2)
+    theta = _turning_angle(t1r, t1z, t2r, t2z)
+    Ks = -theta / l
+    area = sp.pi * (rc / 2) * l / 2
+    return Ks, area
+
+
+def bend_energy() -> sp.Expr:
+    Ks, Kphi, area = curvatures()
+    return inv_gamma / 2 * (Ks + Kphi - c0) ** 2 * area
+
+
+def north_pole_energy() -> sp.Expr:
+    Ks, area = pole_curvatures()
+    return inv_gamma / 2 * (2 * Ks - c0) ** 2 * area
+
+
+def south_pole_energy() -> sp.Expr:
+    """South pole: the north-pole element mirrored z -> -z (node order c, b)."""
+    return north_pole_energy().subs({zb: -zb, zc: -zc}, simultaneous=True)
+
+
+def _egh_outputs(E, vars_):
+    n = len(vars_)
+    grads = [sp.diff(E, v) for v in vars_]
+    outs = [("E", E)] + [(f"g{i}", grads[i]) for i in range(n)]
+    for i in range(n):
+        for j in range(i, n):
+            outs.append((f"h{i}{j}", sp.diff(grads[i], vars_[j])))
+    return tuple(outs)
+
+
+def kernel_specs() -> list[KernelSpec]:
+    st, be = stretch_energy(), bend_energy()
+    npole, spole = north_pole_energy(), south_pole_energy()
+    Ks, Kphi, _ = curvatures()
+    Ksp, _ = pole_curvatures()
+    seg = (ra, za, rb, zb)
+    tri = (ra, za, rb, zb, rc, zc)
+    npv = (rb, zb, rc, zc)  # north pole: (r0, z0, r1, z1); r0 = 0 is not used
+    spv = (rc, zc, rb, zb)  # south pole: (r_{N-1}, z_{N-1}, r_N, z_N)
+    sargs = seg + (L0, rm0, dV0, nu, p)
+    bargs = tri + (c0, inv_gamma)
+    return [
+        KernelSpec("stretch_e", sargs, (("E", st),), "Stretching + pressure energy of segment (a, b).", "eq:Fdim"),
+        KernelSpec("stretch_egh", sargs, _egh_outputs(st, seg),
+                   "Segment energy, gradient (4) and upper-triangle Hessian (10) in (ra, za, rb, zb).", "eq:Fdim"),
+        KernelSpec("bend_e", bargs, (("E", be),), "Helfrich bending energy of the dual cell of node b.", "eq:Fdim"),
+        KernelSpec("bend_egh", bargs, _egh_outputs(be, tri),
+                   "Bending energy, gradient (6), upper Hessian (21) in (ra, za, rb, zb, rc, zc).", "eq:Fdim"),
+        KernelSpec("npole_e", npv + (c0, inv_gamma), (("E", npole),),
+                   "Bending energy of the north-pole cell; args (r0, z0, r1, z1), r0 = 0 unused.", "eq:Fdim"),
+        KernelSpec("npole_egh", npv + (c0, inv_gamma), _egh_outputs(npole, npv),
+                   "North-pole bending energy, gradient (4), upper Hessian (10) in (r0, z0, r1, z1).", "eq:Fdim"),
+        KernelSpec("spole_e", spv + (c0, inv_gamma), (("E", spole),),
+                   "Bending energy of the south-pole cell; args (r_{N-1}, z_{N-1}, r_N, z_N).", "eq:Fdim"),
+        KernelSpec("spole_egh", spv + (c0, inv_gamma), _egh_outputs(spole, spv),
+                   "South-pole bending energy, gradient (4), upper Hessian (10).", "eq:Fdim"),
+        KernelSpec("node_curvatures", tri, (("Ks", Ks), ("Kphi", Kphi)),
+                   "Meridional and circumferential curvature at node b.", "eq:Fdim"),
+        KernelSpec("pole_curvature", (rb, zb, rc, zc), (("Ks", Ksp),),
+                   "Curvature K_s = K_phi at the north pole (rb = 0 unused).", "eq:Fdim"),
+    ]
+
+
+def generated_module() -> GeneratedModule:
+    return GeneratedModule(
+        filename="axisym_shell.py",
+        derivation="derive.axisym.kernel_specs",
+        template="axisym_shell.py.jinja",
+        specs=kernel_specs(),
+        context={},
+    )

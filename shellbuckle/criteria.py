@@ -1,0 +1,263 @@
+"""Critical pressures from the renormalized flow (Sec. II.C-D of the paper).
+
+Criteria, each the smallest bare pressure that triggers it:
+
+* ``dr``    D_R(q*) = 0 for some pi/R0 <= q* <= Lambda (the paper's criterion,
+            Eq. eq:bc0).  Computed as the smallest p at which r = D_R/m reaches
+            ``accuracy.dr_threshold`` (the limit threshold -> 0 is shown to be
+            converged in docs/numerics.md);
+* ``kn``    p_R(q*) = 4 sqrt(kappa_R Y_R)/R0^2 (Kosmrlj and Nelson);
+* ``kappa`` kappa_R(q) = 0 (the green line of Fig. pcs), before D_R reaches 0.
+
+Each margin is a continuous function of the bare pressure that is positive while
+the criterion is not met; the smallest root is found by a scan (which also looks
+into dips of the margin, so that a thin buckling window is not missed), then
+Brent's method.  Sets of buckling pressures that are not an interval (the
+S-shape near Tbar = 0.0123) are reported.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from types import ModuleType
+
+import numpy as np
+from scipy.optimize import brentq, minimize_scalar
+
+from . import flow as _flow
+from .flow import Accuracy
+
+CRITERIA = ("dr", "kn", "kappa")
+_KN_STOP = 0.05  # stop a flow once its margin is this far past the criterion
+
+
+class BracketError(RuntimeError):
+    """No sign change of the margin could be found (the bracket was lost)."""
+
+
+@dataclass
+class Margin:
+    value: float
+    x_star: float
+    summary: _flow.FlowSummary
+    note: str = ""
+
+
+def margin(
+    criterion: str,
+    p_ratio: float,
+    tbar: float,
+    gamma: float,
+    accuracy: Accuracy = Accuracy(),
+    kernels: ModuleType | None = None,
+) -> Margin:
+    """Signed distance from the criterion along the flow for bare p = p_ratio p_c(0)."""
+    thr = accuracy.dr_threshold
+    if criterion == "dr":
+        summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_r=0.5 * thr, kernels=kernels)
+        return Margin(max(summ.min_r, 0.5 * thr) - thr, summ.x_min_r, summ)
+    if criterion == "kn":
+        summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_h=-_KN_STOP, stop_r=0.5 * thr, kernels=kernels)
+        if summ.min_r <= thr:
+            # D_R ~ 0 implies p_R >= p_c,R (h > 0 forces D_R >= 2 q^2 h > 0): triggered
+            return Margin(min(summ.min_h, 0.0) - (thr - summ.min_r), summ.x_min_h, summ, note="dr_stop")
+        return Margin(max(summ.min_h, -_KN_STOP), summ.x_min_h, summ)
+    if criterion == "kappa":
+        summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_k=-_KN_STOP, stop_r=0.5 * thr, kernels=kernels)
+        if summ.min_k > 0.0 and summ.min_r <= thr:
+            # D_R reached ~0 before kappa_R did: kappa_R = 0 is never reached on this flow
+            return Margin(summ.min_k, summ.x_min_k, summ, note="dr_first")
+        return Margin(max(summ.min_k, -_KN_STOP), summ.x_min_k, summ)
+    raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
+
+
+@dataclass
+class CriticalPressure:
+    """Result of a critical-pressure computation (the JSON contract of `shellbuckle pc`).
+
+    pc_ratio: p_c(T)/p_c(0), p_c(0) = 4 sqrt(kappa Y)/R0^2.
+    q_star_over_q_el: q*/q_el where the criterion fires at p_c; l* = pi/q*.
+    boundary: q* sits at pi/R0 (l* = R0).
+    non_interval: buckling pressures above p_c do not form an interval; windows
+      lists the (p_lo, p_hi) intervals of bare pressures without buckling above p_c
+      that the scan found.
+    """
+
+    tbar: float
+    gamma: float
+    criterion: str
+    pc_ratio: float | None
+    q_star_over_q_el: float | None
+    l_star_over_l_el: float | None
+    l_star_over_R0: float | None
+    boundary: bool | None
+    non_interval: bool = False
+    windows: list = field(default_factory=list)
+    flows: int = 0
+    nfev: int = 0
+    seconds: float = 0.0
+    converged: bool = True
+    note: str = ""
+    accuracy: dict = field(default_factory=dict)
+
+    def as_dict(self):
+        return asdict(self)
+
+
+class _Counter:
+    def __init__(self, criterion, tbar, gamma, accuracy, kernels):
+        self.args = (criterion, tbar, gamma, accuracy, kernels)
+        self.flows = 0
+        self.nfev = 0
+        self.failed: list[float] = []  # pressures whose flow hit max_steps or failed
+        self.cache: dict[float, Margin] = {}
+
+    def __call__(self, p: float) -> Margin:
+        p = float(p)
+        if p not in self.cache:
+            c, t, g, a, k = self.args
+            m = margin(c, p, t, g, a, k)
+            self.flows += 1
+            self.nfev += m.summary.nfev
+            if m.summary.status in ("max_steps", "failed"):
+                self.failed.append(p)
+            self.cache[p] = m
+        return self.cache[p]
+
+    def value(self, p: float) -> float:
+        return self(p).value
+
+
+def _bracket(f: _Counter, max_expand: int = 40) -> tuple[float, float]:
+    """[p_lo, p_hi] with margin(p_lo) > 0 >= margin(p_hi)."""
+    p_hi = 1.0
+    n = 0
+    while f.value(p_hi) > 0.0:
+        p_hi = 1.0 + 0.25 * 2**n
+        n += 1
+        if n > max_expand:
+            raise BracketError(f"no buckling up to p/p_c(0) = {p_hi:g}")
+    p_lo = min(p_hi - 0.05, 0.95)
+    n = 0
+    while f.value(p_lo) <= 0.0:
+        p_lo = p_hi - 0.05 * 2**n
+        n += 1
+        if n > max_expand:
+            raise BracketError(f"buckling down to p/p_c(0) = {p_lo:g}")
+    return p_lo, p_hi
+
+
+def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels) -> tuple[float, float]:
+    """kappa_R = 0 must happen before D_R = 0: search below the D_R critical pressure."""
+    dr = critical_pressure(tbar, gamma, "dr", accuracy, kernels)
+    if dr.pc_ratio is None:
+        raise BracketError("no D_R critical pressure to bound the kappa_R = 0 search")
+    for n in range(12):
+        p_hi = dr.pc_ratio + accuracy.p_tol * 4**n
+        if f.value(p_hi) <= 0.0:
+            break
+    else:
+        raise BracketError(
+            f"kappa_R stays positive on every flow up to the D_R critical pressure {dr.pc_ratio:.10f}: "
+            "D_R reaches 0 first"
+        )
+    n = 0
+    p_lo = p_hi - 0.05
+    while f.value(p_lo) <= 0.0:
+        n += 1
+        p_lo = p_hi - 0.05 * 2**n
+        if n > 40:
+            raise BracketError(f"kappa_R <= 0 down to p/p_c(0) = {p_lo:g}")
+    return p_lo, p_hi
+
+
+def critical_pressure(
+    tbar: float,
+    gamma: float,
+    criterion: str = "dr",
+    accuracy: Accuracy = Accuracy(),
+    kernels: ModuleType | None = None,
+    bracket: tuple[float, float] | None = None,
+) -> CriticalPressure:
+    """Smallest bare pressure p_c(T)/p_c(0) that triggers ``criterion``.
+
+    Eq. (eq:bc0) and Sec. II.C of the paper; q*, l* = pi/q*, and whether q* sits
+    on the boundary pi/R0 are returned with it.
+    """
+    if criterion not in CRITERIA:
+        raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
+    _flow.check_inputs(tbar, gamma)
+    t0 = time.perf_counter()
+    f = _Counter(criterion, tbar, gamma, accuracy, kernels)
+    note = ""
+    try:
+        if bracket is not None:
+            p_lo, p_hi = bracket
+        elif criterion == "kappa":
+            p_lo, p_hi = _kappa_bracket(f, tbar, gamma, accuracy, kernels)
+        else:
+            p_lo, p_hi = _bracket(f)
+    except BracketError as exc:
+        return CriticalPressure(
+            tbar, gamma, criterion, None, None, None, None, None, flows=f.flows, nfev=f.nfev,
+            seconds=time.perf_counter() - t0, converged=False, note=str(exc), accuracy=asdict(accuracy),
+        )
+    if not (f.value(p_lo) > 0.0 >= f.value(p_hi)):
+        raise BracketError(f"bracket [{p_lo}, {p_hi}] does not enclose a sign change of the {criterion} margin")
+    grid = np.linspace(p_lo, p_hi, accuracy.scan_points)
+    vals = np.array([f.value(p) for p in grid])
+    first = int(np.argmax(vals <= 0.0))
+    lo, hi = grid[first - 1], grid[first]
+    # a dip of the margin between scan points may hide a thin buckling window
+    for j in range(1, first):
+        if vals[j] <= vals[j - 1] and vals[j] <= vals[j + 1]:
+            res = minimize_scalar(
+                f.value, bounds=(grid[j - 1], grid[j + 1]), method="bounded",
+                options={"xatol": 10 * accuracy.p_tol, "maxiter": 60},
+            )
+            if res.fun <= 0.0:
+                lo, hi = grid[j - 1], float(res.x)
+                note = "window found inside a dip of the margin"
+                break
+    root = brentq(f.value, lo, hi, xtol=accuracy.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
+    # q* from the flow just below the root (touching) and at the root
+    m_below = f(max(lo, root - accuracy.p_tol))
+    m_at = f(min(hi, root + accuracy.p_tol))
+    x_star = m_at.x_star if criterion != "kappa" else m_at.x_star
+    if not math.isfinite(x_star):
+        x_star = m_below.x_star
+    xb = _flow.boundary_x(gamma)
+    boundary = abs(math.log(x_star / xb)) < 1e-6
+    # scan above the root: does buckling stop again (non-interval set)?
+    above = [(p, v) for p, v in zip(grid, vals) if p > root]
+    windows, start = [], None
+    for p, v in above:
+        if v > 0.0 and start is None:
+            start = p
+        if v <= 0.0 and start is not None:
+            windows.append((start, p))
+            start = None
+    if start is not None:
+        windows.append((start, float(grid[-1])))
+    if criterion == "kappa" and m_at.note == "dr_first":
+        note = (note + "; " if note else "") + "D_R reaches 0 before kappa_R does"
+    return CriticalPressure(
+        tbar=float(tbar),
+        gamma=float(gamma),
+        criterion=criterion,
+        pc_ratio=float(root),
+        q_star_over_q_el=float(x_star),
+        l_star_over_l_el=float(1.0 / x_star),
+        l_star_over_R0=float(xb / x_star),
+        boundary=bool(boundary),
+        non_interval=bool(windows),
+        windows=[(float(a), float(b)) for a, b in windows],
+        flows=f.flows,
+        nfev=f.nfev,
+        seconds=time.perf_counter() - t0,
+        converged=not f.failed,
+        note=(note + "; " if note else "") + (f"{len(f.failed)} flows hit max_steps" if f.failed else ""),
+        accuracy=asdict(accuracy),
+    )

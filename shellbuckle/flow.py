@@ -1,0 +1,244 @@
+"""The renormalized, unrescaled RG flow (Eq. BetaFunctionsR) in dimensionless form.
+
+Variables (derived in derive/rg.py): k = kappa_R/kappa, P = p_R/p_c(0),
+y = Y_R/Y at x = q/q_el, s = -ln x, with q_el = (Y/(kappa R0^2))^(1/4).  The flow
+depends on Tbar = kB T sqrt(gamma)/kappa only; gamma enters through the end of the
+flow, q = pi/R0, i.e. x_min = pi gamma^(-1/4).
+
+The kernels come from generated/rg_flow.py (or another generated module with the
+same interface, see ``kernels=``): a compiled DOP853 integrator of the flow
+parametrized by arc length, which tracks the three buckling margins
+
+    r = D_R/m   (m = sqrt((kappa_R q^4)^2 + (p_R R0 q^2/2)^2 + (Y_R/R0^2)^2)),
+    h = sqrt(k y) - P   (Kosmrlj-Nelson, p_R = 4 sqrt(kappa_R Y_R)/R0^2),
+    k                   (kappa_R = 0),
+
+along the trajectory, refined between steps on the dense output.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+from types import ModuleType
+
+import numpy as np
+
+_DEFAULT_KERNELS: ModuleType | None = None
+
+
+def default_kernels() -> ModuleType:
+    global _DEFAULT_KERNELS
+    if _DEFAULT_KERNELS is None:
+        from generated import rg_flow
+
+        _DEFAULT_KERNELS = rg_flow
+    return _DEFAULT_KERNELS
+
+
+@dataclass(frozen=True)
+class Accuracy:
+    """Numerical settings of one flow and of the root finding built on it.
+
+    rtol, atol: DOP853 tolerances (mixed error per component, as in scipy).
+    dr_threshold: the D_R criterion fires when r = D_R/m <= dr_threshold (see
+      docs/numerics.md: p_c is the limit dr_threshold -> 0, converged to the
+      printed accuracy at the default).
+    cutoff_factor: Lambda/q_el = cutoff_factor * max(1, q_th/q_el).
+    p_tol: absolute tolerance of the critical pressure, in units of p_c(0).
+    """
+
+    rtol: float = 1e-10
+    atol: float = 1e-12
+    max_steps: int = 200_000
+    dr_threshold: float = 1e-3
+    cutoff_factor: float = 100.0
+    p_tol: float = 1e-10
+    scan_points: int = 16
+
+    def __post_init__(self):
+        for name, lo, hi in (
+            ("rtol", 1e-15, 1e-1),
+            ("atol", 1e-300, 1.0),
+            ("dr_threshold", 1e-12, 0.5),
+            ("cutoff_factor", 2.0, 1e6),
+            ("p_tol", 1e-15, 1e-1),
+        ):
+            v = getattr(self, name)
+            if not (lo <= v <= hi):
+                raise ValueError(f"accuracy.{name} = {v!r} is outside the allowed range [{lo:g}, {hi:g}]")
+        if self.max_steps < 10:
+            raise ValueError(f"accuracy.max_steps = {self.max_steps} must be at least 10")
+        if self.scan_points < 3:
+            raise ValueError(f"accuracy.scan_points = {self.scan_points} must be at least 3")
+
+
+def thermal_x(tbar: float) -> float:
+    """q_th/q_el = l_el/l_th = sqrt(3 Tbar/(16 pi)) (from l_th of Sec. II.B)."""
+    return math.sqrt(3.0 * tbar / (16.0 * math.pi))
+
+
+def cutoff_x(tbar: float, factor: float = 100.0) -> float:
+    """Lambda/q_el: far above both q_el and q_th, so that results do not depend on it."""
+    return factor * max(1.0, thermal_x(tbar))
+
+
+def boundary_x(gamma: float) -> float:
+    """(pi/R0)/q_el = pi gamma^(-1/4): the largest length scale of the sphere."""
+    return math.pi * gamma**-0.25
+
+
+def check_inputs(tbar: float, gamma: float) -> None:
+    if not (isinstance(tbar, (int, float)) and math.isfinite(tbar) and tbar >= 0.0):
+        raise ValueError(f"tbar = {tbar!r}: the dimensionless temperature must be finite and >= 0")
+    if not (isinstance(gamma, (int, float)) and math.isfinite(gamma) and gamma > 0):
+        raise ValueError(f"gamma = {gamma!r}: the Foeppl-von Karman number must be finite and > 0")
+    if boundary_x(gamma) >= 1.0:
+        raise ValueError(
+            f"gamma = {gamma:g}: l_el = pi R0 gamma^-1/4 exceeds R0 (need gamma > pi^4 = 97.4); "
+            "shallow-shell theory does not apply"
+        )
+
+
+@dataclass
+class FlowSummary:
+    """What one integration of the flow found (margins are dimensionless, see module doc)."""
+
+    tbar: float
+    gamma: float
+    p_ratio: float
+    status: str
+    steps: int
+    rejected: int
+    nfev: int
+    min_r: float
+    x_min_r: float
+    min_h: float
+    x_min_h: float
+    min_k: float
+    x_min_k: float
+    x_end: float
+    k_end: float
+    P_end: float
+    y_end: float
+    x_max: float
+    x_boundary: float
+    reached_boundary: bool
+    seconds: float = 0.0
+
+    def as_dict(self):
+        return asdict(self)
+
+
+_STATUS = {0: "end", 1: "stopped", 2: "max_steps", 3: "failed"}
+
+
+def run(
+    tbar: float,
+    gamma: float,
+    p_ratio: float,
+    accuracy: Accuracy = Accuracy(),
+    stop_r: float = -math.inf,
+    stop_h: float = -math.inf,
+    stop_k: float = -math.inf,
+    record: int = 0,
+    kernels: ModuleType | None = None,
+    x_max: float | None = None,
+):
+    """Integrate one flow from q = Lambda to q = pi/R0 for bare p = p_ratio p_c(0).
+
+    Returns (FlowSummary, trajectory) with trajectory an (n, 5) array of
+    (tau, s, k, P, y) at accepted steps (n <= record).
+    """
+    g = kernels or default_kernels()
+    check_inputs(tbar, gamma)
+    xm = cutoff_x(tbar, accuracy.cutoff_factor) if x_max is None else x_max
+    xb = boundary_x(gamma)
+    traj = np.zeros((record, 5))
+    t0 = time.perf_counter()
+    out = g.integrate(
+        -math.log(xm),
+        -math.log(xb),
+        1.0,
+        float(p_ratio),
+        1.0,
+        float(tbar),
+        accuracy.rtol,
+        accuracy.atol,
+        accuracy.max_steps,
+        stop_r,
+        stop_h,
+        stop_k,
+        traj,
+    )
+    dt = time.perf_counter() - t0
+    status = _STATUS[int(out[g.OUT_STATUS])]
+    summ = FlowSummary(
+        tbar=float(tbar),
+        gamma=float(gamma),
+        p_ratio=float(p_ratio),
+        status=status,
+        steps=int(out[g.OUT_STEPS]),
+        rejected=int(out[g.OUT_REJECTED]),
+        nfev=int(out[g.OUT_NFEV]),
+        min_r=float(out[g.OUT_MIN_R]),
+        x_min_r=math.exp(-out[g.OUT_S_MIN_R]),
+        min_h=float(out[g.OUT_MIN_H]),
+        x_min_h=math.exp(-out[g.OUT_S_MIN_H]),
+        min_k=float(out[g.OUT_MIN_K]),
+        x_min_k=math.exp(-out[g.OUT_S_MIN_K]),
+        x_end=math.exp(-out[g.OUT_S]),
+        k_end=float(out[g.OUT_K]),
+        P_end=float(out[g.OUT_P]),
+        y_end=float(out[g.OUT_Y]),
+        x_max=xm,
+        x_boundary=xb,
+        reached_boundary=status == "end",
+        seconds=dt,
+    )
+    return summ, traj[: int(out[g.OUT_NTRAJ])]
+
+
+@dataclass
+class Trajectory:
+    """A renormalized flow: arrays over x = q/q_el, from the cutoff down to pi/R0.
+
+    k = kappa_R/kappa, y = Y_R/Y, P = p_R/p_c(0), d = D_R/(Y/R0^2) (Eq. eq:DRq),
+    ratio_kn = p_R/p_c,R with p_c,R = 4 sqrt(kappa_R Y_R)/R0^2.
+    """
+
+    x: np.ndarray
+    k: np.ndarray
+    P: np.ndarray
+    y: np.ndarray
+    d: np.ndarray
+    summary: FlowSummary
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def ell_over_lel(self):
+        return 1.0 / self.x
+
+
+def renormalized_flow(
+    tbar: float,
+    gamma: float,
+    p_ratio: float,
+    accuracy: Accuracy = Accuracy(),
+    stop_at_buckling: bool = True,
+    kernels: ModuleType | None = None,
+    max_points: int = 100_000,
+) -> Trajectory:
+    """kappa_R, Y_R, p_R and D_R over q for bare pressure p = p_ratio p_c(0).
+
+    With stop_at_buckling the flow ends where D_R/m first falls below
+    accuracy.dr_threshold (beyond that the one-loop flow is singular).
+    """
+    g = kernels or default_kernels()
+    stop_r = accuracy.dr_threshold if stop_at_buckling else -math.inf
+    summ, traj = run(tbar, gamma, p_ratio, accuracy, stop_r=stop_r, record=max_points, kernels=g)
+    s, k, P, y = traj[:, 1], traj[:, 2], traj[:, 3], traj[:, 4]
+    x = np.exp(-s)
+    d = np.array([g.reduced_kernel(a, b, c, e) for a, b, c, e in zip(k, P, y, x)])
+    return Trajectory(x=x, k=k, P=P, y=y, d=d, summary=summ)
