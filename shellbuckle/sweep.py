@@ -1,0 +1,917 @@
+"""Parameter sweeps of critical pressures over a grid, on all cores or a Dask cluster, with nothing lost.
+
+    shellbuckle sweep SPEC.toml --out results.csv [--resume] [--workers N]
+                     [--scheduler tcp://HOST:PORT] [--chunk N] [--no-progress]
+    python -m shellbuckle.sweep SPEC.toml --out results.csv ...
+
+The grid is the Cartesian product of the axes of a TOML spec (docs/sweeps.md);
+every point is one ``shellbuckle.api.pc_record`` call.  Each row of the output
+carries the inputs, the accuracy setting, the flattened record, a status ("ok" or
+the error of that point) and a stable point id (a hash of the inputs), and ends
+with a CRC-32 of the row: rows are appended as whole lines with flush + fsync as
+chunks complete, so a torn last line (a killed sweep) fails its CRC and is dropped
+on ``--resume``, which recomputes only the points whose rows are missing.  When
+all points are done the file is rewritten once, atomically, in grid order.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import hashlib
+import io
+import json
+import math
+import os
+import statistics
+import sys
+import time
+import tomllib
+import zlib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .api import ALL_CRITERIA, CONTRACT_KEYS
+from .flow import Accuracy
+from .progress import Progress, format_duration
+
+# ----------------------------------------------------------------------------- spec
+
+AXES = ("criterion", "tbar", "gamma", "nu", "ln_time_ratio")
+REQUIRED_AXES = ("criterion", "tbar", "gamma")
+AXIS_DEFAULTS = {"nu": (1.0 / 3.0,), "ln_time_ratio": (1.0,)}
+TOP_KEYS = ("title", "barrier_model", "axes", "accuracy")
+RANGE_KEYS = ("start", "stop", "num", "log")
+BARRIER_MODELS = ("num", "app", "pogorelov")
+ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
+_ACCURACY_TYPES = {f.name: type(f.default) for f in dataclasses.fields(Accuracy)}
+
+
+class SpecError(ValueError):
+    """The sweep spec is invalid; the message names the key, the value and what is allowed."""
+
+
+class SweepError(RuntimeError):
+    """The sweep cannot go on (output file mismatch, dead workers, missing optional dependency)."""
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def _axis_values(name: str, value) -> tuple:
+    where = f"axes.{name}"
+    if name == "criterion":
+        vals = [value] if isinstance(value, str) else value
+        if not isinstance(vals, list) or not vals:
+            raise SpecError(f"{where} = {value!r}: must be a criterion name or a non-empty list of them")
+        for v in vals:
+            if v not in ALL_CRITERIA:
+                raise SpecError(f"{where}: {v!r} is not a criterion; allowed: {', '.join(ALL_CRITERIA)}")
+        return tuple(vals)
+    if _is_number(value):
+        value = [value]
+    if isinstance(value, list):
+        if not value:
+            raise SpecError(f"{where} = []: needs at least one value")
+        for v in value:
+            if not (_is_number(v) and math.isfinite(v)):
+                raise SpecError(f"{where}: {v!r} is not a finite number")
+        return tuple(float(v) for v in value)
+    if isinstance(value, dict):
+        unknown = sorted(set(value) - set(RANGE_KEYS))
+        if unknown:
+            raise SpecError(f"{where}: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(RANGE_KEYS)}")
+        for k in ("start", "stop", "num"):
+            if k not in value:
+                raise SpecError(f"{where}: missing key {k!r} (a range needs start, stop, num and optionally log)")
+        start, stop, num, log = value["start"], value["stop"], value["num"], value.get("log", False)
+        for k, v in (("start", start), ("stop", stop)):
+            if not (_is_number(v) and math.isfinite(v)):
+                raise SpecError(f"{where}.{k} = {v!r}: must be a finite number")
+        if not (isinstance(num, int) and not isinstance(num, bool) and num >= 1):
+            raise SpecError(f"{where}.num = {num!r}: must be an integer >= 1")
+        if not isinstance(log, bool):
+            raise SpecError(f"{where}.log = {log!r}: must be true or false")
+        if log and not (start > 0 and stop > 0):
+            raise SpecError(f"{where}: log = true needs start > 0 and stop > 0, got start = {start!r}, stop = {stop!r}")
+        if num == 1:
+            return (float(start),)
+        if log:
+            # geometric spacing computed in plain floats, so that the grid is the same everywhere
+            r = math.log(stop / start)
+            vals = [start * math.exp(r * i / (num - 1)) for i in range(num)]
+        else:
+            vals = [start + (stop - start) * i / (num - 1) for i in range(num)]
+        vals[0], vals[-1] = float(start), float(stop)
+        return tuple(float(v) for v in vals)
+    raise SpecError(f"{where} = {value!r}: must be a number, a list, or a table {{start, stop, num, log}}")
+
+
+@dataclass(frozen=True)
+class Point:
+    """One grid point; ``point_id`` is a hash of everything that determines its result."""
+
+    index: int
+    point_id: str
+    criterion: str
+    tbar: float
+    gamma: float
+    nu: float
+    ln_time_ratio: float
+
+
+@dataclass
+class SweepSpec:
+    """A validated sweep: axes (each a tuple of values), accuracy and barrier model."""
+
+    axes: dict
+    accuracy: Accuracy = field(default_factory=Accuracy)
+    barrier_model: str = "num"
+    title: str = ""
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "SweepSpec":
+        if not isinstance(d, dict):
+            raise SpecError(f"spec = {d!r}: must be a table")
+        unknown = sorted(set(d) - set(TOP_KEYS))
+        if unknown:
+            raise SpecError(f"spec: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(TOP_KEYS)}")
+        axes_in = d.get("axes")
+        if not isinstance(axes_in, dict):
+            raise SpecError(f"spec: the table [axes] is required (axes: {', '.join(AXES)})")
+        unknown = sorted(set(axes_in) - set(AXES))
+        if unknown:
+            raise SpecError(f"axes: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(AXES)}")
+        for k in REQUIRED_AXES:
+            if k not in axes_in:
+                raise SpecError(f"axes: missing axis {k!r} (required: {', '.join(REQUIRED_AXES)})")
+        axes = {k: _axis_values(k, axes_in[k]) if k in axes_in else AXIS_DEFAULTS[k] for k in AXES}
+        acc_in = d.get("accuracy", {})
+        if not isinstance(acc_in, dict):
+            raise SpecError(f"accuracy = {acc_in!r}: must be a table with keys from {', '.join(ACCURACY_FIELDS)}")
+        unknown = sorted(set(acc_in) - set(ACCURACY_FIELDS))
+        if unknown:
+            raise SpecError(f"accuracy: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(ACCURACY_FIELDS)}")
+        kw = {}
+        for k, v in acc_in.items():
+            want = _ACCURACY_TYPES[k]
+            if want is int and not (isinstance(v, int) and not isinstance(v, bool)):
+                raise SpecError(f"accuracy.{k} = {v!r}: must be an integer")
+            if want is float and not _is_number(v):
+                raise SpecError(f"accuracy.{k} = {v!r}: must be a number")
+            kw[k] = want(v)
+        try:
+            accuracy = Accuracy(**kw)
+        except ValueError as exc:
+            raise SpecError(str(exc)) from None
+        bm = d.get("barrier_model", "num")
+        if bm not in BARRIER_MODELS:
+            raise SpecError(f"barrier_model = {bm!r}: allowed: {', '.join(BARRIER_MODELS)}")
+        title = d.get("title", "")
+        if not isinstance(title, str):
+            raise SpecError(f"title = {title!r}: must be a string")
+        return cls(axes=axes, accuracy=accuracy, barrier_model=bm, title=title)
+
+    @classmethod
+    def from_toml(cls, path) -> "SweepSpec":
+        try:
+            with open(path, "rb") as fh:
+                d = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise SpecError(f"{path}: not valid TOML: {exc}") from None
+        try:
+            return cls.from_dict(d)
+        except SpecError as exc:
+            raise SpecError(f"{path}: {exc}") from None
+
+    def accuracy_cells(self) -> list[str]:
+        return [_cell(getattr(self.accuracy, f)) for f in ACCURACY_FIELDS]
+
+    def points(self) -> list[Point]:
+        """The grid in a fixed order: criterion slowest, then tbar, gamma, nu, ln_time_ratio."""
+        acc = ",".join(f"{f}={getattr(self.accuracy, f)!r}" for f in ACCURACY_FIELDS)
+        out = []
+        a = self.axes
+        i = 0
+        for c in a["criterion"]:
+            for t in a["tbar"]:
+                for g in a["gamma"]:
+                    for nu in a["nu"]:
+                        for lt in a["ln_time_ratio"]:
+                            key = f"{c}|{t!r}|{g!r}|{nu!r}|{lt!r}|{self.barrier_model}|{acc}"
+                            pid = hashlib.sha256(key.encode()).hexdigest()[:16]
+                            out.append(Point(i, pid, c, t, g, nu, lt))
+                            i += 1
+        return out
+
+
+def load_spec(spec) -> SweepSpec:
+    """A SweepSpec from a path to a TOML file, a dict (parsed TOML) or a SweepSpec."""
+    if isinstance(spec, SweepSpec):
+        return spec
+    if isinstance(spec, dict):
+        return SweepSpec.from_dict(spec)
+    return SweepSpec.from_toml(spec)
+
+
+# ----------------------------------------------------------------------------- rows
+
+INPUT_COLUMNS = ("point_id", "index", "criterion", "tbar", "gamma", "nu", "ln_time_ratio", "barrier_model") + tuple(
+    f"accuracy.{f}" for f in ACCURACY_FIELDS
+)
+RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
+    "non_interval", "windows", "flows", "nfev", "seconds", "converged", "note",
+)
+COLUMNS = INPUT_COLUMNS + ("status",) + RECORD_COLUMNS + ("extra", "row_crc")
+# differ between two runs of the same point: wall time, and the CRC that covers it
+VOLATILE_COLUMNS = ("seconds", "row_crc")
+_INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "nfev")
+_BOOL_COLUMNS = ("boundary", "non_interval", "converged")
+_STR_COLUMNS = ("point_id", "criterion", "barrier_model", "status", "windows", "note", "extra", "row_crc")
+HEADER = ",".join(COLUMNS) + "\n"
+
+
+def _one_line(s: str) -> str:
+    return " ".join(s.split()) if ("\n" in s or "\r" in s) else s
+
+
+def _cell(v) -> str:
+    """A value as CSV text: floats by repr (round-trips exactly), lists and dicts as JSON, None as ''."""
+    if v is None:
+        return ""
+    if isinstance(v, bool):
+        return "True" if v else "False"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, str):
+        return _one_line(v)
+    if isinstance(v, (list, tuple, dict)):
+        return json.dumps(_plain(v), sort_keys=True)
+    try:  # numpy scalars
+        import numpy as np
+
+        if isinstance(v, np.bool_):
+            return _cell(bool(v))
+        if isinstance(v, np.integer):
+            return str(int(v))
+        if isinstance(v, np.floating):
+            return repr(float(v))
+        if isinstance(v, np.ndarray):
+            return json.dumps(_plain(v.tolist()))
+    except ImportError:  # pragma: no cover
+        pass
+    return _one_line(str(v))
+
+
+def _plain(v):
+    if isinstance(v, dict):
+        return {str(k): _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    if hasattr(v, "item") and not isinstance(v, (str, bytes)):
+        return v.item()
+    return v
+
+
+def _flatten(rec: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in rec.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict):
+            out.update(_flatten(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _encode(cells: list[str]) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="").writerow(cells)
+    return buf.getvalue()
+
+
+def _seal(body: str) -> str:
+    """A complete line: the CSV body, its CRC-32 as the last field, and the newline."""
+    return f"{body},{zlib.crc32(body.encode()):08x}\n"
+
+
+def _check_line(line: str) -> str | None:
+    """The body of a complete, intact line, else None (torn or corrupted)."""
+    if not line.endswith("\n"):
+        return None
+    body, sep, crc = line[:-1].rpartition(",")
+    if not sep or len(crc) != 8 or f"{zlib.crc32(body.encode()):08x}" != crc:
+        return None
+    return body
+
+
+def render_row(point: Point, spec_cells: tuple, rec: dict | None, status: str) -> str:
+    """One sealed output line for a point (spec_cells: barrier model and accuracy cells)."""
+    cells = {
+        "point_id": point.point_id,
+        "index": str(point.index),
+        "criterion": point.criterion,
+        "tbar": _cell(point.tbar),
+        "gamma": _cell(point.gamma),
+        "nu": _cell(point.nu),
+        "ln_time_ratio": _cell(point.ln_time_ratio),
+        "barrier_model": spec_cells[0],
+    }
+    for f, c in zip(ACCURACY_FIELDS, spec_cells[1]):
+        cells[f"accuracy.{f}"] = c
+    cells["status"] = _one_line(status)
+    extra = {}
+    for k, v in _flatten(rec or {}).items():
+        if k in INPUT_COLUMNS:
+            if _cell(v) != cells[k]:  # the record disagrees with its input: keep both
+                extra[f"record.{k}"] = _plain(v)
+        elif k in RECORD_COLUMNS:
+            cells[k] = _cell(v)
+        else:
+            extra[k] = _plain(v)
+    cells["extra"] = json.dumps(extra, sort_keys=True) if extra else ""
+    return _seal(_encode([cells.get(c, "") for c in COLUMNS[:-1]]))
+
+
+def _reindex(body: str, index: int) -> str:
+    cells = next(csv.reader([body]))
+    cells[1] = str(index)
+    return _seal(_encode(cells))
+
+
+# ----------------------------------------------------------------------------- compute (runs in workers)
+
+_FRESH = {"first_point_seconds": None}
+
+
+def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrier_model: str) -> dict:
+    """Compute a chunk of points; returns sealed lines and timings.  Runs in worker processes.
+
+    A point whose pc_record raises (bad input, a criterion not importable yet, a
+    failed root search) gets its error as status; the others are not affected.
+    """
+    from .api import pc_record
+
+    accuracy = Accuracy(**accuracy_kwargs)
+    lines, errors, first = [], 0, None
+    t_chunk = time.perf_counter()
+    for p in points:
+        t0 = time.perf_counter()
+        try:
+            rec = pc_record(p.criterion, p.tbar, p.gamma, nu=p.nu, ln_time_ratio=p.ln_time_ratio,
+                            accuracy=accuracy, barrier_model=barrier_model)
+            status = "ok"
+        except Exception as exc:  # noqa: BLE001 - any failure of one point is that point's status
+            rec, status = None, f"{type(exc).__name__}: {exc}"
+            errors += 1
+        if _FRESH["first_point_seconds"] is None:
+            first = _FRESH["first_point_seconds"] = time.perf_counter() - t0
+        lines.append(render_row(p, spec_cells, rec, status))
+    return {
+        "lines": lines,
+        "n": len(points),
+        "errors": errors,
+        "compute_seconds": time.perf_counter() - t_chunk,
+        "first_point_seconds": first,  # set only by a process's first chunk: includes loading kernels
+        "pid": os.getpid(),
+    }
+
+
+def _noop(i):
+    return i
+
+
+# ----------------------------------------------------------------------------- output file
+
+class ResultsFile:
+    """Append-only CSV journal of sealed rows; rewritten only atomically (temp file + os.replace)."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+
+    def _atomic_write(self, text: str) -> None:
+        tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
+        with open(tmp, "w", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, self.path)
+        _fsync_dir(self.path.parent)
+
+    def create(self) -> None:
+        self._atomic_write(HEADER)
+
+    def load(self) -> tuple[dict, int]:
+        """Intact rows by point id, and how many torn, corrupt or duplicate lines were dropped."""
+        with open(self.path, newline="") as fh:
+            text = fh.read()
+        lines = text.splitlines(keepends=True)
+        if not lines or lines[0] != HEADER:
+            got = lines[0].rstrip("\n") if lines else "(empty file)"
+            raise SweepError(
+                f"{self.path}: the header is not that of a sweep output of this version; "
+                f"expected {HEADER.rstrip()!r}, found {got!r}"
+            )
+        rows, dropped = {}, 0
+        for line in lines[1:]:
+            body = _check_line(line)
+            if body is None:
+                dropped += 1
+                continue
+            pid = body.split(",", 1)[0]
+            if pid in rows:
+                dropped += 1
+                continue
+            rows[pid] = body
+        return rows, dropped
+
+    def rewrite(self, bodies) -> None:
+        self._atomic_write(HEADER + "".join(_seal(b) for b in bodies))
+
+    def append(self, lines: list[str]) -> None:
+        with open(self.path, "a", newline="") as fh:
+            fh.write("".join(lines))
+            fh.flush()
+            os.fsync(fh.fileno())
+
+
+def _fsync_dir(path: Path) -> None:
+    try:
+        fd = os.open(path, os.O_RDONLY)
+    except OSError:  # pragma: no cover - not possible on every platform
+        return
+    try:
+        os.fsync(fd)
+    except OSError:  # pragma: no cover
+        pass
+    finally:
+        os.close(fd)
+
+
+class _Lock:
+    """An exclusive lock next to the output, so that two sweeps never write one file."""
+
+    def __init__(self, path: Path):
+        self.path = path.with_name(f".{path.name}.lock")
+        self.fh = None
+
+    def __enter__(self):
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not on Windows
+            return self
+        self.fh = open(self.path, "w")
+        try:
+            fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            self.fh.close()
+            raise SweepError(f"{self.path}: another sweep is writing this output") from None
+        return self
+
+    def __exit__(self, *exc):
+        if self.fh is not None:
+            self.fh.close()
+            try:
+                os.unlink(self.path)
+            except OSError:
+                pass
+
+
+def _require_pyarrow():
+    try:
+        import pyarrow  # noqa: F401
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        raise SweepError(
+            "Parquet output (--out ending in .parquet) needs pyarrow, which is not installed: "
+            "`pip install pyarrow`, or write CSV (any other suffix)"
+        ) from None
+
+
+def _typed_column(name: str, cells: list[str]):
+    conv = {c: int for c in _INT_COLUMNS}.get(name)
+    if name in _BOOL_COLUMNS:
+        conv = {"True": True, "False": False}.__getitem__
+    elif conv is None and name not in _STR_COLUMNS:
+        conv = float
+    if conv is None:
+        return cells
+    try:
+        return [conv(c) if c != "" else None for c in cells]
+    except (ValueError, KeyError):
+        return cells  # a record put something unexpected here: keep the text
+
+
+def write_parquet(bodies: list[str], path: Path) -> None:
+    """The sorted rows as a Parquet file with typed columns (atomically)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    rows = [next(csv.reader([b])) for b in bodies]
+    cols = {name: _typed_column(name, [r[j] for r in rows]) for j, name in enumerate(COLUMNS[:-1])}
+    table = pa.table(cols)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    pq.write_table(table, tmp)
+    os.replace(tmp, path)
+
+
+def parquet_bodies(path: Path) -> list[str]:
+    """Rows of a finished Parquet sweep as CSV bodies (to resume or extend it)."""
+    import pyarrow.parquet as pq
+
+    return [_encode([_cell(r.get(c)) for c in COLUMNS[:-1]]) for r in pq.read_table(path).to_pylist()]
+
+
+# ----------------------------------------------------------------------------- backends
+
+def _chunks(points: list, size: int) -> list:
+    return [points[i:i + size] for i in range(0, len(points), size)]
+
+
+def _default_workers() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover
+        return os.cpu_count() or 1
+
+
+class _Serial:
+    name = "serial"
+
+    def __init__(self):
+        self.workers = 1
+
+    def run(self, chunks, args):
+        for c in chunks:
+            yield compute_chunk(c, *args)
+
+    def roundtrip(self) -> float:
+        return 0.0
+
+    def close(self):
+        pass
+
+
+def default_start_method() -> str:
+    """fork where it is safe and cheap (Linux): workers inherit the kernels this process loaded.
+
+    A spawned worker instead imports numpy/scipy/numba and loads the compiled
+    kernels from numba's on-disk cache (~1 s, against ~13 s to compile them).
+    SHELLBUCKLE_SWEEP_START=spawn|forkserver|fork overrides.
+    """
+    import multiprocessing
+
+    env = os.environ.get("SHELLBUCKLE_SWEEP_START")
+    if env:
+        return env
+    return "fork" if sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods() else "spawn"
+
+
+class _Processes:
+    """A ProcessPoolExecutor over chunks of points."""
+
+    name = "processes"
+    max_restarts = 2
+
+    def __init__(self, workers: int, start_method: str | None = None):
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        self.workers = workers
+        self._ctx = multiprocessing.get_context(start_method or default_start_method())
+        self._make = lambda: ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx)
+        self.pool = self._make()
+
+    def roundtrip(self) -> float:
+        # start every worker, then time no-op tasks one at a time
+        list(self.pool.map(_noop, range(2 * self.workers)))
+        times = []
+        for i in range(8):
+            t0 = time.perf_counter()
+            self.pool.submit(_noop, i).result()
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times)
+
+    def run(self, chunks, args):
+        from concurrent.futures import as_completed
+        from concurrent.futures.process import BrokenProcessPool
+
+        remaining = dict(enumerate(chunks))
+        restarts = 0
+        while remaining:
+            futures = {self.pool.submit(compute_chunk, c, *args): i for i, c in remaining.items()}
+            try:
+                for f in as_completed(futures):
+                    res = f.result()
+                    del remaining[futures[f]]
+                    yield res
+            except BrokenProcessPool as exc:
+                restarts += 1
+                self.pool.shutdown(wait=False, cancel_futures=True)
+                if restarts > self.max_restarts:
+                    raise SweepError(
+                        f"worker processes died {restarts} times ({exc}); the finished rows are saved, "
+                        "rerun with --resume"
+                    ) from None
+                print(f"sweep: a worker process died; restarting the pool, {len(remaining)} chunks to go",
+                      file=sys.stderr)
+                self.pool = self._make()
+            finally:
+                for f in futures:
+                    f.cancel()
+
+    def close(self):
+        self.pool.shutdown(wait=False, cancel_futures=True)
+
+
+class _Dask:
+    """A dask.distributed cluster: a scheduler address, a Cluster object or a Client."""
+
+    name = "dask"
+
+    def __init__(self, scheduler):
+        try:
+            from distributed import Client
+        except ImportError:
+            raise SweepError(
+                "--scheduler needs dask.distributed, which is not installed: "
+                "`pip install 'shellbuckle[dask]'` (or run without --scheduler on this machine)"
+            ) from None
+        self._own = not isinstance(scheduler, Client)
+        self.client = Client(scheduler) if self._own else scheduler
+        self.workers = max(1, sum(self.client.nthreads().values()))
+
+    def roundtrip(self) -> float:
+        self.client.gather(self.client.map(_noop, range(2 * self.workers), pure=False))
+        times = []
+        for i in range(8):
+            t0 = time.perf_counter()
+            self.client.submit(_noop, i, pure=False).result()
+            times.append(time.perf_counter() - t0)
+        return statistics.median(times)
+
+    def run(self, chunks, args):
+        from distributed import as_completed
+
+        futures = self.client.map(compute_chunk, chunks, *[[a] * len(chunks) for a in args], pure=False, retries=2)
+        try:
+            for f in as_completed(futures):
+                res = f.result()
+                f.release()
+                yield res
+        finally:
+            self.client.cancel([f for f in futures if not f.done()])
+
+    def close(self):
+        if self._own:
+            self.client.close()
+
+
+# ----------------------------------------------------------------------------- driver
+
+@dataclass
+class SweepReport:
+    """What a sweep did: counts, timings, and the per-task overhead of the backend."""
+
+    out: str
+    total: int
+    resumed: int = 0
+    computed: int = 0
+    errors: int = 0
+    dropped_lines: int = 0
+    backend: str = "serial"
+    workers: int = 1
+    chunk: int = 0
+    tasks: int = 0
+    wall_seconds: float = 0.0
+    compute_seconds: float = 0.0
+    calibration_seconds_per_point: float | None = None
+    first_point_seconds: float | None = None
+    worker_first_point_seconds: list = field(default_factory=list)
+    parallel_seconds: float = 0.0
+    roundtrip_seconds: float | None = None
+    interrupted: bool = False
+
+    @property
+    def points_per_second(self) -> float:
+        return self.computed / self.wall_seconds if self.wall_seconds > 0 else 0.0
+
+    @property
+    def compute_per_task(self) -> float:
+        return self.compute_seconds / self.tasks if self.tasks else 0.0
+
+    @property
+    def overhead_per_task(self) -> float:
+        """(wall x workers - compute) / tasks over the parallel phase: scheduling, transfer, writing, idling."""
+        if not self.tasks:
+            return 0.0
+        return max(0.0, self.parallel_seconds * self.workers - self.compute_seconds) / self.tasks
+
+    def summary(self) -> str:
+        s = (
+            f"sweep: {self.total} points ({self.resumed} resumed, {self.computed} computed, {self.errors} with errors) "
+            f"in {self.wall_seconds:.2f} s: {self.points_per_second:.1f} points/s, {self.backend} x {self.workers}"
+        )
+        if self.tasks:
+            s += (
+                f"; {self.tasks} tasks of <= {self.chunk} points, compute {1e3 * self.compute_per_task:.1f} ms/task, "
+                f"overhead {1e3 * self.overhead_per_task:.1f} ms/task"
+            )
+            if self.roundtrip_seconds is not None:
+                s += f" (no-op task round trip {1e3 * self.roundtrip_seconds:.2f} ms)"
+        if self.worker_first_point_seconds:
+            s += f"; first point in a fresh worker {max(self.worker_first_point_seconds):.2f} s"
+        return s
+
+
+def _calibrate(pending, args, report, out_file, progress_stream):
+    """Time a few points spread over the pending ones (their rows are kept); seconds per point."""
+    k = min(4, len(pending))
+    picks = sorted({round(i * (len(pending) - 1) / max(1, k - 1)) for i in range(k)})
+    chosen = [pending[i] for i in picks]
+    times, lines = [], []
+    for p in chosen:
+        t0 = time.perf_counter()
+        res = compute_chunk([p], *args)
+        times.append(time.perf_counter() - t0)
+        lines += res["lines"]
+        report.errors += res["errors"]
+    out_file.append(lines)
+    report.computed += len(chosen)
+    report.first_point_seconds = times[0]
+    per_point = statistics.mean(times[1:]) if len(times) > 1 else times[0]
+    report.calibration_seconds_per_point = per_point
+    chosen_ids = {p.point_id for p in chosen}
+    return [p for p in pending if p.point_id not in chosen_ids], per_point
+
+
+def run_sweep(spec, out, resume: bool = False, workers: int | None = None, scheduler=None,
+              chunk: int | None = None, progress: bool = True, stream=None) -> SweepReport:
+    """Run (or resume) the sweep ``spec`` into ``out`` (CSV, or Parquet if it ends in .parquet).
+
+    spec: path to a TOML file, a dict or a SweepSpec.  workers: processes on this
+    machine (default: all cores; 1 = in this process).  scheduler: a Dask address
+    tcp://HOST:PORT, a Cluster or a Client (then ``workers`` is ignored).  chunk:
+    points per task (default: from a calibration, ~0.25 s of work per task, 1 s on
+    Dask).  Raises KeyboardInterrupt after saving what was done when interrupted.
+    """
+    stream = stream if stream is not None else sys.stderr
+    t_start = time.perf_counter()
+    spec = load_spec(spec)
+    out = Path(out)
+    parquet = out.suffix == ".parquet"
+    if parquet:
+        _require_pyarrow()
+    journal = out.with_name(out.name + ".journal.csv") if parquet else out
+    points = spec.points()
+    by_id = {p.point_id: p for p in points}
+    report = SweepReport(out=str(out), total=len(points))
+    backend = None
+    with _Lock(out):
+        rf = ResultsFile(journal)
+        done: dict = {}
+        if journal.exists() or (parquet and out.exists()):
+            if not resume:
+                raise SweepError(f"{journal} exists: pass --resume to continue that sweep, or choose another --out")
+            if journal.exists():
+                done, report.dropped_lines = rf.load()
+            else:
+                done = {b.split(",", 1)[0]: b for b in parquet_bodies(out)}
+            foreign = [pid for pid in done if pid not in by_id]
+            if foreign:
+                raise SweepError(
+                    f"{journal}: {len(foreign)} rows (e.g. point_id {foreign[0]}) are not points of this spec "
+                    "(other axes, accuracy or barrier model): resume with the spec that wrote them, or another --out"
+                )
+            if report.dropped_lines or not journal.exists():
+                rf.rewrite(done.values())  # drop a torn tail before appending after it
+                if report.dropped_lines:
+                    print(f"sweep: dropped {report.dropped_lines} torn or duplicate lines of {journal}", file=stream)
+        else:
+            rf.create()
+        report.resumed = len(done)
+        pending = [p for p in points if p.point_id not in done]
+        spec_cells = (spec.barrier_model, tuple(spec.accuracy_cells()))
+        args = (spec_cells, dataclasses.asdict(spec.accuracy), spec.barrier_model)
+        bar = None
+        try:
+            if pending:
+                pending, per_point = _calibrate(pending, args, report, rf, stream)
+                if scheduler is not None:
+                    backend = _Dask(scheduler)
+                else:
+                    n = _default_workers() if workers is None else int(workers)
+                    if n < 1:
+                        raise SweepError(f"workers = {workers!r}: must be >= 1")
+                    backend = _Serial() if n == 1 or len(pending) <= 1 else _Processes(n)
+                report.backend, report.workers = backend.name, backend.workers
+                w = backend.workers
+                target = {"serial": 0.5, "processes": 0.25, "dask": 1.0}[backend.name]
+                if chunk is None:
+                    size = max(1, round(target / max(per_point, 1e-6)))
+                    if backend.name != "serial":  # enough tasks to keep every worker busy to the end
+                        size = min(size, max(1, math.ceil(len(pending) / (4 * w))))
+                else:
+                    if int(chunk) < 1:
+                        raise SweepError(f"chunk = {chunk!r}: must be >= 1")
+                    size = int(chunk)
+                size = min(size, len(pending)) if pending else size
+                report.chunk = size
+                eta = len(pending) * per_point / w
+                print(
+                    f"sweep: {len(points)} points, {report.resumed} already done; calibration "
+                    f"{1e3 * per_point:.1f} ms/point (first {report.first_point_seconds:.2f} s incl. loading kernels); "
+                    f"{len(pending)} to go on {backend.name} x {w} in chunks of {size}: "
+                    f"ETA {format_duration(eta)}",
+                    file=stream,
+                )
+                if backend.name != "serial" and pending:
+                    report.roundtrip_seconds = backend.roundtrip()
+                bar = Progress(len(points), done=len(points) - len(pending), stream=stream, enabled=progress)
+                chunks = _chunks(pending, size)
+                t_par = time.perf_counter()
+                for res in backend.run(chunks, args):
+                    rf.append(res["lines"])
+                    report.computed += res["n"]
+                    report.errors += res["errors"]
+                    report.tasks += 1
+                    report.compute_seconds += res["compute_seconds"]
+                    if res["first_point_seconds"] is not None and backend.name != "serial":
+                        report.worker_first_point_seconds.append(res["first_point_seconds"])
+                    bar.update(res["n"])
+                bar.close()
+                par_wall = time.perf_counter() - t_par
+            else:
+                par_wall = 0.0
+            # all points done: one atomic rewrite in grid order
+            rows, _ = rf.load()
+            if len(rows) != len(points):  # pragma: no cover - would be a bug
+                raise SweepError(f"{journal}: {len(rows)} rows for {len(points)} points")
+            bodies = [_reindex(rows[p.point_id], p.index) for p in points]
+            if parquet:
+                write_parquet([b.rsplit(",", 1)[0] for b in bodies], out)
+                journal.unlink()
+            else:
+                rf._atomic_write(HEADER + "".join(bodies))
+        except KeyboardInterrupt:
+            report.interrupted = True
+            if bar is not None:
+                bar.close()
+            print(
+                f"\nsweep: interrupted; {report.resumed + report.computed} of {len(points)} rows are saved in "
+                f"{journal}: rerun with --resume to finish",
+                file=stream,
+            )
+            raise
+        finally:
+            if backend is not None:
+                backend.close()
+    report.wall_seconds = time.perf_counter() - t_start
+    report.parallel_seconds = par_wall
+    return report
+
+
+# ----------------------------------------------------------------------------- command line
+
+def _add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("spec", help="sweep spec (TOML, see docs/sweeps.md)")
+    p.add_argument("--out", required=True, help="results file: CSV, or Parquet if it ends in .parquet (needs pyarrow)")
+    p.add_argument("--resume", action="store_true", help="continue an interrupted sweep into the same --out")
+    p.add_argument("--workers", type=int, default=None, help="processes on this machine (default: all cores)")
+    p.add_argument("--scheduler", default=None, help="Dask scheduler tcp://HOST:PORT (needs shellbuckle[dask])")
+    p.add_argument("--chunk", type=int, default=None, help="points per task (default: from a calibration)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+
+
+def cmd_sweep(a) -> int:
+    try:
+        rep = run_sweep(a.spec, a.out, resume=a.resume, workers=a.workers, scheduler=a.scheduler,
+                        chunk=a.chunk, progress=not a.no_progress)
+    except (SpecError, SweepError, FileNotFoundError) as exc:
+        print(f"shellbuckle sweep: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        return 130
+    print(rep.summary(), file=sys.stderr)
+    return 0
+
+
+def add_cli(subparsers) -> None:
+    """Register `sweep` on the subparsers of the shellbuckle command line."""
+    p = subparsers.add_parser("sweep", help="critical pressures over a grid (TOML spec), resumable, parallel")
+    _add_arguments(p)
+    p.set_defaults(func=cmd_sweep)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.sweep", description=__doc__.split("\n")[0])
+    _add_arguments(ap)
+    return cmd_sweep(ap.parse_args(argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
