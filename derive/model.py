@@ -25,6 +25,7 @@ from .series import Ser
 kappa, Y, R0, kT, Lam = sp.symbols("kappa Y R0 kT Lambda", positive=True)
 p = sp.Symbol("p", real=True)
 zeta_f = sp.Symbol("zeta_f", real=True)
+k_sub = sp.Symbol("k_sub", nonnegative=True)  # substrate (Winkler) stiffness, a model change
 
 # Dimensions: (energy, length) exponents of each symbol.
 DIMENSIONS = {
@@ -34,6 +35,7 @@ DIMENSIONS = {
     kT: (1, 0),
     Lam: (0, -1),
     p: (1, -3),
+    k_sub: (1, -4),
 }
 
 
@@ -101,14 +103,16 @@ class ShellModel:
 
 
 def _paper_kernel(q2, K=sp.S.Zero):
-    return kappa * q2**2 - p * R0 * q2 / 2 + (1 + K) * Y / R0**2
+    D = kappa * q2**2 - p * R0 * q2 / 2 + Y / R0**2
+    return D + k_sub if K else D
 
 
 def paper_model(substrate=0, freeze_internal_projector: bool = False) -> ShellModel:
     """The shallow-shell model of the paper (Eqs. eq:F0, eq:Fint).
 
-    ``substrate``: a substrate (Winkler) stiffness k_sub added to D(q), given as the
-    dimensionless K = k_sub R0^2 / Y (a model change; 0 for the paper).
+    ``substrate``: a substrate (Winkler) stiffness k_sub added to D(q), a constant that
+    fluctuations do not renormalize; in the generated kernels k_sub = K Y/R0^2 with the
+    number K = ``substrate`` (a model change; 0 for the paper).
     ``freeze_internal_projector``: replace P^T(k +- q/2) on internal lines by P^T(k).
     """
     K = sp.nsimplify(substrate)

@@ -22,7 +22,7 @@ from functools import lru_cache
 import sympy as sp
 
 from . import loops
-from .model import Lam, R0, ShellModel, Y, kT, kappa, p, zeta_f
+from .model import Lam, R0, ShellModel, Y, k_sub, kT, kappa, p, zeta_f
 
 D = loops.D0  # the kernel on the shell, kept as a symbol in the evaluation forms
 
@@ -148,6 +148,7 @@ def unrescaled(model: ShellModel) -> UnrescaledFlow:
         Y: YR * b ** e["Y"],
         R0: R0 * b ** e["R0"],
         Lam: q * b,
+        k_sub: k_sub * b ** (2 + 2 * z),  # a q^0, f^2 coupling: b^(2 - 0 + 2 zeta_f)
     }
     DRexpr = model.kernel(q**2).subs({kappa: kR, p: pR, Y: YR})
     Dprime = sp.expand(kernel_on_shell(model).subs(sub, simultaneous=True))
@@ -175,17 +176,18 @@ class DimensionlessFlow:
     subs: dict
 
 
-def classical(model: ShellModel | None = None) -> dict:
+def classical(model: ShellModel | None = None, K=sp.S.Zero) -> dict:
     """Classical quantities (Eqs. eq:pcb, eq:FvK, eq:lel, eq:barT, eq:Vcb, l_th).
 
     p_c and q_el are derived from the kernel: the smallest p at which D(q) has a
     double zero, and the q where it happens.
     """
     q2 = sp.Symbol("q2", positive=True)
-    Dk = sp.expand(_paper_like_kernel(q2))
+    Dk = sp.expand(_paper_like_kernel(q2) if model is None else model.kernel(q2).subs(k_sub, K * Y / R0**2))
     # double zero: D = 0 and dD/dq2 = 0
     sol = sp.solve([Dk, sp.diff(Dk, q2)], [p, q2], dict=True)
-    sol = [s_ for s_ in sol if s_[q2].is_positive is not False]
+    ones = {v: 1 for v in Dk.free_symbols | {y}}
+    sol = [s_ for s_ in sol if s_[q2].is_positive is not False and sp.N(s_[p].subs(ones)) > 0]
     pc = sp.simplify(sol[0][p])
     qel = sp.sqrt(sp.simplify(sol[0][q2]))
     gamma = Y * R0**2 / kappa
@@ -219,6 +221,7 @@ def dimensionless(model: ShellModel) -> DimensionlessFlow:
         pR: pc * P,
         q: qel * x,
         kT: Tbar * kappa / sp.sqrt(Y * R0**2 / kappa),
+        k_sub: model.substrate * Y / R0**2,  # fixed, in units of the bare Y/R0^2
     }
     dexpr = sp.expand(sp.powsimp(sp.expand(un.D_R.subs(sub, simultaneous=True) / Dscale), force=True))
     out = {}
@@ -263,8 +266,10 @@ def regularization_scale(dl: DimensionlessFlow) -> sp.Expr:
 
 def kn_threshold(model: ShellModel) -> sp.Expr:
     """p_c,R / p_c = 4 sqrt(kappa_R Y_R)/R0^2 / p_c in dimensionless variables."""
-    pc = classical()["p_c"]
-    e = pc.subs({kappa: kappa * k, Y: Y * y}, simultaneous=True) / pc
+    pc0 = classical()["p_c"]
+    # double zero of the model's D(q) with running kappa_R, Y_R and fixed constants
+    pcR = classical(model, K=model.substrate / y)["p_c"] if model.substrate else classical(model)["p_c"]
+    e = pcR.subs({kappa: kappa * k, Y: Y * y}, simultaneous=True) / pc0
     return sp.powsimp(sp.simplify(e), force=True)
 
 

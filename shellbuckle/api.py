@@ -1,0 +1,60 @@
+"""One entry point for a critical pressure under any criterion, as a JSON-ready record.
+
+``pc_record(criterion, tbar, gamma, ...)`` is what `shellbuckle pc` prints and what
+sweeps call per grid point.  Keys always present: tbar, gamma, criterion,
+pc_ratio (p_c(T)/p_c(0)), q_star_over_q_el, l_star_over_l_el, l_star_over_R0,
+boundary; further keys depend on the criterion (flows, nfev, seconds, note, ...).
+"""
+
+from __future__ import annotations
+
+from .flow import Accuracy
+
+RG_CRITERIA = ("dr", "kn", "kappa")
+ACTIVATION_CRITERIA = ("activation", "combined-dr", "combined-kn")
+ALL_CRITERIA = RG_CRITERIA + ACTIVATION_CRITERIA
+CONTRACT_KEYS = (
+    "tbar",
+    "gamma",
+    "criterion",
+    "pc_ratio",
+    "q_star_over_q_el",
+    "l_star_over_l_el",
+    "l_star_over_R0",
+    "boundary",
+)
+
+
+def pc_record(
+    criterion: str,
+    tbar: float,
+    gamma: float,
+    nu: float = 1.0 / 3.0,
+    ln_time_ratio: float = 1.0,
+    accuracy: Accuracy | None = None,
+    barrier_model: str = "num",
+    **options,
+) -> dict:
+    """Critical pressure record for one (criterion, Tbar, gamma) point."""
+    accuracy = accuracy or Accuracy()
+    if criterion in RG_CRITERIA:
+        from .criteria import critical_pressure
+
+        rec = critical_pressure(tbar, gamma, criterion, accuracy).as_dict()
+    elif criterion == "activation":
+        from .activation import activation_pc_record
+
+        rec = activation_pc_record(tbar, gamma, nu, ln_time_ratio, barrier_model)
+    elif criterion in ("combined-dr", "combined-kn"):
+        from .combined import combined_pc_record
+
+        rec = combined_pc_record(
+            tbar, gamma, criterion.split("-")[1], nu=nu, ln_time_ratio=ln_time_ratio,
+            accuracy=accuracy, barrier_model=barrier_model, **options,
+        )
+    else:
+        raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+    missing = [k for k in CONTRACT_KEYS if k not in rec]
+    if missing:
+        raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")
+    return rec

@@ -1,0 +1,159 @@
+"""Tier 2: generated kernels against their SymPy source; codegen determinism; model changes."""
+
+import importlib.util
+import math
+import os
+import random
+import subprocess
+import sys
+from pathlib import Path
+
+import mpmath
+import pytest
+import sympy as sp
+
+from derive import build, codegen, rg
+from derive.model import paper_model
+
+ROOT = Path(__file__).resolve().parent.parent
+MODEL = paper_model()
+
+
+@pytest.fixture(scope="module")
+def specs():
+    return {s.name: s for s in rg.kernel_specs(MODEL)}
+
+
+def _random_point(rng, names):
+    pt = {}
+    for n in names:
+        if n == "s":
+            pt[n] = rng.uniform(-3.0, 2.5)
+        elif n == "x":
+            pt[n] = math.exp(rng.uniform(-3.0, 3.0))
+        elif n == "Tbar":
+            pt[n] = 10 ** rng.uniform(-4, 4)
+        elif n in ("ds", "dk", "dP", "dy"):
+            pt[n] = rng.uniform(-1, 1)
+        else:  # k, P, y
+            pt[n] = rng.uniform(0.2, 1.5) if n != "P" else rng.uniform(-1.0, 1.2)
+    return pt
+
+
+@pytest.mark.parametrize(
+    "name", ["reduced_kernel", "flow_rhs", "regularized_rhs", "margins", "margin_slopes", "dd_ds"]
+)
+def test_kernel_matches_sympy_at_30_digits(specs, name):
+    from generated import rg_flow
+
+    spec = specs[name]
+    fn = getattr(rg_flow, name).py_func  # the same source, without compiling the world
+    rng = random.Random(1234 + len(name))
+    names = [str(a) for a in spec.args]
+    mpmath.mp.dps = 30
+    checked = 0
+    for _ in range(40):
+        pt = _random_point(rng, names)
+        args = [pt[n] for n in names]
+        d = pt.get("k", 1) * pt.get("x", 1) ** 4 - 2 * pt.get("P", 0) * pt.get("x", 1) ** 2 + pt.get("y", 1)
+        if "x" in pt and abs(d) < 1e-2 * (1 + pt["x"] ** 4):
+            continue  # keep away from D_R = 0 here; hard-case tests probe it with mpmath
+        got = fn(*args)
+        got = got if isinstance(got, tuple) else (got,)
+        subs = {a: sp.Float(v, 30) for a, v in zip(spec.args, args)}
+        for (oname, expr), g in zip(spec.outputs, got):
+            ref = complex(sp.N(expr.subs(subs), 30)).real
+            scale = max(abs(ref), 1e-300)
+            assert abs(g - ref) <= 1e-12 * scale + 1e-300, (name, oname, args, g, ref)
+        checked += 1
+    assert checked >= 20
+
+
+def test_generation_is_deterministic_across_hash_seeds(tmp_path):
+    outs = []
+    for seed in ("0", "12345"):
+        out = tmp_path / f"gen{seed}"
+        env = dict(os.environ, PYTHONHASHSEED=seed, PYTHONPATH=str(ROOT))
+        r = subprocess.run([sys.executable, "-m", "derive", "--out", str(out), "-q"], env=env, cwd=ROOT,
+                           capture_output=True, text=True, timeout=300)
+        assert r.returncode == 0, r.stderr
+        outs.append({p.name: p.read_bytes() for p in sorted(out.glob("*.py"))})
+    assert outs[0] == outs[1]
+    committed = {p.name: p.read_bytes() for p in sorted((ROOT / "generated").glob("*.py"))}
+    assert outs[0] == committed, "generated/ is stale: run python -m derive"
+
+
+def test_header_has_hash_and_no_date():
+    text = (ROOT / "generated" / "rg_flow.py").read_text()
+    head = "\n".join(text.splitlines()[:4])
+    assert "Input hash:" in head and "derive.rg.kernel_specs" in head and "rg_flow.py.jinja" in head
+    assert "20" + "26" not in head and "date" not in head.lower()
+
+
+def test_write_if_changed_keeps_mtime(tmp_path):
+    f = tmp_path / "k.py"
+    assert codegen.write_if_changed(f, "x = 1\n")
+    t0 = f.stat().st_mtime_ns
+    assert not codegen.write_if_changed(f, "x = 1\n")
+    assert f.stat().st_mtime_ns == t0
+    assert codegen.write_if_changed(f, "x = 2\n")
+
+
+def test_check_detects_hand_edit(tmp_path):
+    out = tmp_path / "gen"
+    assert build.generate(out, verbose=False) == 0
+    assert build.generate(out, check=True, verbose=False) == 0
+    f = out / "rg_flow.py"
+    f.write_text(f.read_text().replace("return -2.0*P*(x*x)", "return -2.5*P*(x*x)"))
+    assert build.generate(out, check=True, verbose=False) == 1
+
+
+def test_printer_rejects_piecewise_without_default():
+    x = sp.Symbol("x")
+    with pytest.raises(ValueError):
+        codegen.NumbaPrinter().doprint(sp.Piecewise((x, x > 0), (-x, x < 0)))
+
+
+def _load(path: Path, name: str):
+    spec = importlib.util.spec_from_file_location(name, path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_model_change_substrate_regenerates_and_solves(tmp_path):
+    """A user's model change: a substrate stiffness k_sub = K Y/R0^2 adds a constant to D(q).
+
+    derive/ regenerates into a temporary folder and the unchanged solver runs on the
+    new kernels.  Physics check: the substrate stiffens the shell, so p_c rises; at
+    Tbar -> 0 the classical result for D = kappa q^4 - p R0 q^2/2 + (1+K) Y/R0^2 is
+    p_c = p_c(0) sqrt(1+K).  (Compiles one integrator, ~10 s.)
+    """
+    from shellbuckle.criteria import critical_pressure
+    from shellbuckle.flow import Accuracy
+
+    K = sp.Rational(1, 2)
+    model = paper_model(substrate=K)
+    mod_def = build.rg_module(model, filename="rg_flow_substrate.py")
+    path = tmp_path / mod_def.filename
+    codegen.write_if_changed(path, codegen.render(mod_def))
+    kernels = _load(path, "rg_flow_substrate")
+    assert kernels.MODEL_NAME.startswith("paper+substrate")
+    acc = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
+    # p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/reproduction.md), ~1e-3 at Tbar = 1e-10
+    ref = critical_pressure(1e-10, 1e8, "kn", acc)
+    sub = critical_pressure(1e-10, 1e8, "kn", acc, kernels=kernels)
+    assert ref.pc_ratio == pytest.approx(1.0, abs=3e-3)
+    assert sub.pc_ratio == pytest.approx(math.sqrt(1.5), abs=3e-3)
+    hot = critical_pressure(1.0, 1e8, "kn", acc, kernels=kernels)
+    hot_ref = critical_pressure(1.0, 1e8, "kn", acc)
+    assert hot.pc_ratio > hot_ref.pc_ratio
+
+
+def test_model_change_frozen_projector_is_a_different_flow():
+    frozen = paper_model(freeze_internal_projector=True)
+    assert rg.flow(frozen).zeta == 1
+    a = rg.flow(MODEL).loop_kappa
+    b = rg.flow(frozen).loop_kappa
+    assert sp.expand(a - b) != 0
+    assert sp.expand(rg.flow(MODEL).loop_Y - rg.flow(frozen).loop_Y) == 0  # q^0 part needs no projector shift
