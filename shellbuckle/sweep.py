@@ -559,16 +559,20 @@ class _Serial:
 def default_start_method() -> str:
     """fork where it is safe and cheap (Linux): workers inherit the kernels this process loaded.
 
-    A spawned worker instead imports numpy/scipy/numba and loads the compiled
-    kernels from numba's on-disk cache (~1 s, against ~13 s to compile them).
+    Otherwise (other threads running, macOS, Windows) a spawned worker imports
+    numpy/scipy/numba and loads the compiled kernels from numba's on-disk cache
+    (~1 s, against ~13 s to compile them).
     SHELLBUCKLE_SWEEP_START=spawn|forkserver|fork overrides.
     """
     import multiprocessing
+    import threading
 
     env = os.environ.get("SHELLBUCKLE_SWEEP_START")
     if env:
         return env
-    return "fork" if sys.platform.startswith("linux") and "fork" in multiprocessing.get_all_start_methods() else "spawn"
+    # forking a process that runs other threads (a Dask client, a notebook) can deadlock the child
+    safe = threading.active_count() == 1 and sys.platform.startswith("linux")
+    return "fork" if safe and "fork" in multiprocessing.get_all_start_methods() else "spawn"
 
 
 class _Processes:

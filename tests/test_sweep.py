@@ -1,0 +1,271 @@
+"""Parameter sweeps: spec validation, rows, resume after a kill, and equality across backends."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from shellbuckle import sweep
+from shellbuckle.api import pc_record
+from shellbuckle.flow import Accuracy
+from shellbuckle.progress import Progress, format_duration
+from shellbuckle.sweep import COLUMNS, VOLATILE_COLUMNS, SpecError, SweepError, run_sweep
+
+ROOT = Path(__file__).resolve().parents[1]
+LOOSE = {"rtol": 1e-8, "atol": 1e-10}
+LOOSE_ACC = Accuracy(**LOOSE)
+
+
+def small_spec(**axes):
+    a = {"criterion": "kn", "tbar": {"start": 0.1, "stop": 100.0, "num": 4, "log": True}, "gamma": [1e6, 1e9]}
+    a.update(axes)
+    return {"axes": a, "accuracy": dict(LOOSE)}
+
+
+def rows(path):
+    """Rows of a sweep output without the columns that differ between runs (wall time, CRC)."""
+    with open(path, newline="") as fh:
+        r = csv.DictReader(fh)
+        assert tuple(r.fieldnames) == COLUMNS
+        return [{k: v for k, v in row.items() if k not in VOLATILE_COLUMNS} for row in r]
+
+
+@pytest.fixture(scope="module")
+def serial_csv(tmp_path_factory):
+    out = tmp_path_factory.mktemp("serial") / "serial.csv"
+    rep = run_sweep(small_spec(), out, workers=1, progress=False, stream=io.StringIO())
+    assert rep.computed == 8 and rep.errors == 0
+    return out
+
+
+# ----------------------------------------------------------------------------- spec
+
+@pytest.mark.parametrize(
+    "spec, words",
+    [
+        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "grid": {}}, ["grid", "valid keys", "axes"]),
+        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8], "temp": [1]}}, ["temp", "ln_time_ratio"]),
+        ({"axes": {"criterion": "kn", "tbar": [1.0]}}, ["gamma", "required"]),
+        ({"axes": {"criterion": ["kn", "foo"], "tbar": [1.0], "gamma": [1e8]}}, ["'foo'", "combined-kn"]),
+        ({"axes": {"criterion": "kn", "tbar": {"start": 1, "stop": 2, "n": 3}, "gamma": [1e8]}}, ["n", "start, stop"]),
+        ({"axes": {"criterion": "kn", "tbar": {"start": 0, "stop": 2, "num": 3, "log": True}, "gamma": [1e8]}},
+         ["log", "start = 0"]),
+        ({"axes": {"criterion": "kn", "tbar": {"start": 1, "stop": 2, "num": 0}, "gamma": [1e8]}}, ["num = 0"]),
+        ({"axes": {"criterion": "kn", "tbar": ["1"], "gamma": [1e8]}}, ["axes.tbar", "'1'"]),
+        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"rtl": 1e-8}},
+         ["rtl", "rtol", "scan_points"]),
+        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"rtol": 1.0}},
+         ["accuracy.rtol", "1.0", "allowed range"]),
+        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"max_steps": 1.5}},
+         ["accuracy.max_steps", "integer"]),
+        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "barrier_model": "exact"},
+         ["'exact'", "pogorelov"]),
+    ],
+)
+def test_spec_errors_name_key_value_and_allowed(spec, words):
+    with pytest.raises(SpecError) as exc:
+        sweep.load_spec(spec)
+    for w in words:
+        assert w in str(exc.value)
+
+
+def test_axes_grid_order_and_ids():
+    spec = sweep.load_spec(small_spec(nu=[0.3, 0.5]))
+    tbar = spec.axes["tbar"]
+    assert tbar[0] == 0.1 and tbar[-1] == 100.0  # end points exactly as written
+    assert all(math.isclose(a, b, rel_tol=1e-14) for a, b in zip(tbar, (0.1, 1.0, 10.0, 100.0)))
+    pts = spec.points()
+    assert len(pts) == 4 * 2 * 2 and [p.index for p in pts] == list(range(16))
+    assert (pts[0].tbar, pts[0].gamma, pts[0].nu) == (0.1, 1e6, 0.3) and pts[1].nu == 0.5
+    assert len({p.point_id for p in pts}) == len(pts)
+    # an id depends on the point, not on where it sits in the grid ...
+    other = sweep.load_spec(small_spec(nu=[0.5], gamma=[1e9, 1e6])).points()
+    ids = {(p.tbar, p.gamma, p.nu): p.point_id for p in pts}
+    assert all(ids[(p.tbar, p.gamma, p.nu)] == p.point_id for p in other)
+    # ... and changes with the accuracy
+    d = small_spec()
+    d["accuracy"]["p_tol"] = 1e-9
+    assert sweep.load_spec(d).points()[0].point_id != sweep.load_spec(small_spec()).points()[0].point_id
+
+
+def test_example_spec_is_valid():
+    spec = sweep.load_spec(ROOT / "examples" / "sweep_small.toml")
+    assert len(spec.points()) == 12 and spec.accuracy == LOOSE_ACC
+
+
+# ----------------------------------------------------------------------------- rows
+
+def test_rows_hold_inputs_record_and_per_point_errors(tmp_path):
+    # gamma = 50 < pi^4 is invalid input; 'activation' may not be importable yet: both are row statuses
+    spec = small_spec(criterion=["kn", "activation"], tbar=[1.0], gamma=[50.0, 1e8])
+    out = tmp_path / "r.csv"
+    rep = run_sweep(spec, out, workers=1, progress=False, stream=io.StringIO())
+    got = rows(out)
+    assert [r["index"] for r in got] == ["0", "1", "2", "3"] and rep.total == 4
+    bad = got[0]
+    assert bad["gamma"] == "50.0" and bad["status"].startswith("ValueError:") and "pi^4" in bad["status"]
+    assert bad["pc_ratio"] == ""
+    ok = got[1]
+    rec = pc_record("kn", 1.0, 1e8, accuracy=LOOSE_ACC)
+    assert ok["status"] == "ok"
+    assert ok["pc_ratio"] == repr(rec["pc_ratio"]) and ok["boundary"] == str(rec["boundary"])
+    assert ok["accuracy.rtol"] == "1e-08" and ok["accuracy.scan_points"] == "16" and ok["extra"] == ""
+    assert ok["windows"] == "[]"
+    act = got[3]
+    try:
+        pc_record("activation", 1.0, 1e8)
+    except Exception as exc:  # noqa: BLE001
+        assert act["status"] == f"{type(exc).__name__}: {exc}"
+    else:
+        assert act["status"] == "ok"
+    assert rep.errors == sum(r["status"] != "ok" for r in got)
+
+
+def test_crc_detects_torn_and_altered_lines():
+    line = sweep._seal('a,"b,c",1.5')
+    assert sweep._check_line(line) == 'a,"b,c",1.5'
+    assert sweep._check_line(line[:-1]) is None  # no newline: torn
+    assert sweep._check_line(line[:-4] + "\n") is None
+    assert sweep._check_line(line.replace("1.5", "1.6")) is None
+
+
+# ----------------------------------------------------------------------------- resume
+
+def test_resume_drops_torn_tail_and_recomputes_only_missing(tmp_path, serial_csv):
+    out = tmp_path / "r.csv"
+    lines = serial_csv.read_text().splitlines(keepends=True)
+    # three finished rows out of grid order, then a row torn in the middle
+    out.write_text(lines[0] + lines[5] + lines[2] + lines[7] + lines[3][:40])
+    with pytest.raises(SweepError, match="--resume"):
+        run_sweep(small_spec(), out, workers=1, progress=False, stream=io.StringIO())
+    log = io.StringIO()
+    rep = run_sweep(small_spec(), out, resume=True, workers=1, progress=False, stream=log)
+    assert rep.resumed == 3 and rep.computed == 5 and rep.dropped_lines == 1
+    assert "dropped 1 torn" in log.getvalue()
+    assert rows(out) == rows(serial_csv)
+    # the resumed rows are kept as they were (not recomputed): their wall times survive
+    kept = {line.split(",", 1)[0]: line for line in (lines[5], lines[2], lines[7])}
+    assert all(line in kept.values() for line in out.read_text().splitlines(keepends=True)[1:] if
+               line.split(",", 1)[0] in kept)
+    # resuming a finished sweep computes nothing
+    rep = run_sweep(small_spec(), out, resume=True, workers=1, progress=False, stream=io.StringIO())
+    assert rep.computed == 0 and rep.resumed == 8 and rows(out) == rows(serial_csv)
+
+
+def test_resume_refuses_rows_of_another_spec(tmp_path, serial_csv):
+    out = tmp_path / "r.csv"
+    out.write_bytes(serial_csv.read_bytes())
+    d = small_spec()
+    d["accuracy"]["p_tol"] = 1e-9
+    with pytest.raises(SweepError, match="not points of this spec"):
+        run_sweep(d, out, resume=True, workers=1, progress=False, stream=io.StringIO())
+
+
+def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
+    """SIGKILL the whole process group of a running 2-worker sweep, then --resume it."""
+    spec = tmp_path / "slow.toml"
+    # ~60 ms per point at the default accuracy: long enough to be killed midway
+    spec.write_text(
+        '[axes]\ncriterion = "dr"\ntbar = {start = 0.1, stop = 100.0, num = 12, log = true}\n'
+        "gamma = [1e6, 1e9]\n"
+    )
+    out = tmp_path / "killed.csv"
+    env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    cmd = [sys.executable, "-m", "shellbuckle.sweep", str(spec), "--out", str(out), "--workers", "2", "--chunk", "1",
+           "--no-progress"]
+    proc = subprocess.Popen(cmd, env=env, cwd=tmp_path, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    t0 = time.monotonic()
+    n = 0
+    while time.monotonic() - t0 < 60:
+        n = out.read_text().count("\n") - 1 if out.exists() else 0
+        if n >= 7 or proc.poll() is not None:
+            break
+        time.sleep(0.005)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    proc.stderr.close()
+    assert proc.returncode == -signal.SIGKILL, "the sweep finished before it could be killed"
+    partial = out.read_text().count("\n") - 1
+    assert 7 <= partial < 24
+    done = subprocess.run(cmd + ["--resume"], env=env, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr
+    import re
+
+    resumed = int(re.search(r"\((\d+) resumed", done.stderr).group(1))
+    assert partial - 1 <= resumed <= partial  # at most a torn last line is dropped, nothing recomputed
+    ref = tmp_path / "ref.csv"
+    run_sweep(spec, ref, workers=1, progress=False, stream=io.StringIO())
+    got, want = rows(out), rows(ref)
+    assert len(got) == 24 and len({r["point_id"] for r in got}) == 24
+    assert got == want
+
+
+# ----------------------------------------------------------------------------- backends
+
+def test_processes_equal_serial_bit_for_bit(tmp_path, serial_csv):
+    out = tmp_path / "p.csv"
+    rep = run_sweep(small_spec(), out, workers=2, chunk=1, progress=False, stream=io.StringIO())
+    assert rep.backend == "processes" and rep.tasks >= 2
+    assert rows(out) == rows(serial_csv)
+
+
+def test_local_cluster_equals_serial_bit_for_bit(tmp_path, serial_csv):
+    distributed = pytest.importorskip("distributed")
+    out = tmp_path / "d.csv"
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
+        rep = run_sweep(small_spec(), out, scheduler=cl.scheduler_address, chunk=2, progress=False,
+                        stream=io.StringIO())
+    assert rep.backend == "dask" and rep.workers == 2 and rep.tasks >= 2
+    assert rows(out) == rows(serial_csv)
+    assert "overhead" in rep.summary()
+
+
+def test_missing_dask_or_pyarrow_is_a_clear_error(tmp_path, monkeypatch):
+    try:
+        import pyarrow  # noqa: F401
+    except ImportError:
+        with pytest.raises(SweepError, match="pip install pyarrow"):
+            run_sweep(small_spec(), tmp_path / "x.parquet", workers=1, progress=False)
+    monkeypatch.setitem(sys.modules, "distributed", None)
+    with pytest.raises(SweepError, match=r"shellbuckle\[dask\]"):
+        run_sweep(small_spec(tbar=[1.0], gamma=[1e8]), tmp_path / "y.csv", scheduler="tcp://127.0.0.1:1",
+                  progress=False, stream=io.StringIO())
+
+
+# ----------------------------------------------------------------------------- command line, progress
+
+def test_add_cli_registers_sweep(tmp_path):
+    import argparse
+
+    ap = argparse.ArgumentParser()
+    sweep.add_cli(ap.add_subparsers(dest="command"))
+    a = ap.parse_args(["sweep", "s.toml", "--out", "r.csv", "--resume", "--workers", "3", "--chunk", "5",
+                       "--scheduler", "tcp://h:8786", "--no-progress"])
+    assert (a.spec, a.out, a.resume, a.workers, a.chunk, a.scheduler, a.no_progress) == (
+        "s.toml", "r.csv", True, 3, 5, "tcp://h:8786", True)
+    assert a.func is sweep.cmd_sweep
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[axes]\ncriterion = "kn"\ntbar = [1.0]\ngamma = [1e8]\nsize = 3\n')
+    assert sweep.main([str(bad), "--out", str(tmp_path / "o.csv")]) == 2
+
+
+def test_progress_line():
+    s = io.StringIO()
+    p = Progress(100, done=20, stream=s, min_interval=0.0)
+    p.t0 -= 2.0
+    p.update(20, force=True)
+    line = s.getvalue()
+    assert "40/100 points" in line and "40.0%" in line and "10.0/s" in line and "ETA 0:06" in line
+    p.close()
+    assert s.getvalue().count("\n") == 1  # not drawn twice
+    assert format_duration(3725) == "1:02:05" and format_duration(float("inf")) == "?"
