@@ -15,7 +15,7 @@ def format_duration(seconds: float) -> str:
     """Seconds as H:MM:SS (or M:SS under an hour); '?' when unknown."""
     if seconds is None or not (seconds >= 0.0) or seconds == float("inf"):
         return "?"
-    s = int(round(seconds))
+    s = round(seconds)
     h, rem = divmod(s, 3600)
     m, s = divmod(rem, 60)
     return f"{h}:{m:02d}:{s:02d}" if h else f"{m}:{s:02d}"
@@ -28,8 +28,17 @@ class Progress:
     excluded), so the ETA is that of the remaining work.
     """
 
-    def __init__(self, total: int, done: int = 0, stream=None, enabled: bool = True, width: int = 28,
-                 min_interval: float = 0.2, log_interval: float = 10.0, label: str = "points"):
+    def __init__(
+        self,
+        total: int,
+        done: int = 0,
+        stream=None,
+        enabled: bool = True,
+        width: int = 28,
+        min_interval: float = 0.2,
+        log_interval: float = 10.0,
+        label: str = "points",
+    ):
         self.total = int(total)
         self.done = int(done)
         self.start_done = self.done
@@ -55,7 +64,7 @@ class Progress:
 
     def line(self) -> str:
         frac = self.done / self.total if self.total else 1.0
-        fill = int(round(frac * self.width))
+        fill = round(frac * self.width)
         bar = "#" * fill + "." * (self.width - fill)
         return (
             f"[{bar}] {self.done}/{self.total} {self.label} {100 * frac:5.1f}%  "

@@ -27,7 +27,6 @@ import os
 import statistics
 import sys
 import time
-import tomllib
 import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +34,11 @@ from pathlib import Path
 from .api import ALL_CRITERIA, CONTRACT_KEYS
 from .flow import Accuracy
 from .progress import Progress, format_duration
+
+try:
+    import tomllib
+except ImportError:  # Python 3.10
+    import tomli as tomllib
 
 # ----------------------------------------------------------------------------- spec
 
@@ -132,7 +136,7 @@ class SweepSpec:
     title: str = ""
 
     @classmethod
-    def from_dict(cls, d: dict) -> "SweepSpec":
+    def from_dict(cls, d: dict) -> SweepSpec:
         if not isinstance(d, dict):
             raise SpecError(f"spec = {d!r}: must be a table")
         unknown = sorted(set(d) - set(TOP_KEYS))
@@ -175,7 +179,7 @@ class SweepSpec:
         return cls(axes=axes, accuracy=accuracy, barrier_model=bm, title=title)
 
     @classmethod
-    def from_toml(cls, path) -> "SweepSpec":
+    def from_toml(cls, path) -> SweepSpec:
         try:
             with open(path, "rb") as fh:
                 d = tomllib.load(fh)
@@ -222,7 +226,13 @@ INPUT_COLUMNS = ("point_id", "index", "criterion", "tbar", "gamma", "nu", "ln_ti
     f"accuracy.{f}" for f in ACCURACY_FIELDS
 )
 RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
-    "non_interval", "windows", "flows", "nfev", "seconds", "converged", "note",
+    "non_interval",
+    "windows",
+    "flows",
+    "nfev",
+    "seconds",
+    "converged",
+    "note",
 )
 COLUMNS = INPUT_COLUMNS + ("status",) + RECORD_COLUMNS + ("extra", "row_crc")
 # differ between two runs of the same point: wall time, and the CRC that covers it
@@ -362,8 +372,15 @@ def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrie
     for p in points:
         t0 = time.perf_counter()
         try:
-            rec = pc_record(p.criterion, p.tbar, p.gamma, nu=p.nu, ln_time_ratio=p.ln_time_ratio,
-                            accuracy=accuracy, barrier_model=barrier_model)
+            rec = pc_record(
+                p.criterion,
+                p.tbar,
+                p.gamma,
+                nu=p.nu,
+                ln_time_ratio=p.ln_time_ratio,
+                accuracy=accuracy,
+                barrier_model=barrier_model,
+            )
             status = "ok"
         except Exception as exc:  # noqa: BLE001 - any failure of one point is that point's status
             rec, status = None, f"{type(exc).__name__}: {exc}"
@@ -386,6 +403,7 @@ def _noop(i):
 
 
 # ----------------------------------------------------------------------------- output file
+
 
 class ResultsFile:
     """Append-only CSV journal of sealed rows; rewritten only atomically (temp file + os.replace)."""
@@ -483,7 +501,6 @@ class _Lock:
 
 def _require_pyarrow():
     try:
-        import pyarrow  # noqa: F401
         import pyarrow.parquet  # noqa: F401
     except ImportError:
         raise SweepError(
@@ -528,8 +545,9 @@ def parquet_bodies(path: Path) -> list[str]:
 
 # ----------------------------------------------------------------------------- backends
 
+
 def _chunks(points: list, size: int) -> list:
-    return [points[i:i + size] for i in range(0, len(points), size)]
+    return [points[i : i + size] for i in range(0, len(points), size)]
 
 
 def _default_workers() -> int:
@@ -621,8 +639,9 @@ class _Processes:
                         f"worker processes died {restarts} times ({exc}); the finished rows are saved, "
                         "rerun with --resume"
                     ) from None
-                print(f"sweep: a worker process died; restarting the pool, {len(remaining)} chunks to go",
-                      file=sys.stderr)
+                print(
+                    f"sweep: a worker process died; restarting the pool, {len(remaining)} chunks to go", file=sys.stderr
+                )
                 self.pool = self._make()
             finally:
                 for f in futures:
@@ -676,6 +695,7 @@ class _Dask:
 
 
 # ----------------------------------------------------------------------------- driver
+
 
 @dataclass
 class SweepReport:
@@ -753,8 +773,16 @@ def _calibrate(pending, args, report, out_file, progress_stream):
     return [p for p in pending if p.point_id not in chosen_ids], per_point
 
 
-def run_sweep(spec, out, resume: bool = False, workers: int | None = None, scheduler=None,
-              chunk: int | None = None, progress: bool = True, stream=None) -> SweepReport:
+def run_sweep(
+    spec,
+    out,
+    resume: bool = False,
+    workers: int | None = None,
+    scheduler=None,
+    chunk: int | None = None,
+    progress: bool = True,
+    stream=None,
+) -> SweepReport:
     """Run (or resume) the sweep ``spec`` into ``out`` (CSV, or Parquet if it ends in .parquet).
 
     spec: path to a TOML file, a dict or a SweepSpec.  workers: processes on this
@@ -881,6 +909,7 @@ def run_sweep(spec, out, resume: bool = False, workers: int | None = None, sched
 
 # ----------------------------------------------------------------------------- command line
 
+
 def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="sweep spec (TOML, see docs/sweeps.md)")
     p.add_argument("--out", required=True, help="results file: CSV, or Parquet if it ends in .parquet (needs pyarrow)")
@@ -893,8 +922,15 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
 
 def cmd_sweep(a) -> int:
     try:
-        rep = run_sweep(a.spec, a.out, resume=a.resume, workers=a.workers, scheduler=a.scheduler,
-                        chunk=a.chunk, progress=not a.no_progress)
+        rep = run_sweep(
+            a.spec,
+            a.out,
+            resume=a.resume,
+            workers=a.workers,
+            scheduler=a.scheduler,
+            chunk=a.chunk,
+            progress=not a.no_progress,
+        )
     except (SpecError, SweepError, FileNotFoundError) as exc:
         print(f"shellbuckle sweep: error: {exc}", file=sys.stderr)
         return 2

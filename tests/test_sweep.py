@@ -6,6 +6,7 @@ import csv
 import io
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -49,6 +50,7 @@ def serial_csv(tmp_path_factory):
 
 # ----------------------------------------------------------------------------- spec
 
+
 @pytest.mark.parametrize(
     "spec, words",
     [
@@ -57,18 +59,28 @@ def serial_csv(tmp_path_factory):
         ({"axes": {"criterion": "kn", "tbar": [1.0]}}, ["gamma", "required"]),
         ({"axes": {"criterion": ["kn", "foo"], "tbar": [1.0], "gamma": [1e8]}}, ["'foo'", "combined-kn"]),
         ({"axes": {"criterion": "kn", "tbar": {"start": 1, "stop": 2, "n": 3}, "gamma": [1e8]}}, ["n", "start, stop"]),
-        ({"axes": {"criterion": "kn", "tbar": {"start": 0, "stop": 2, "num": 3, "log": True}, "gamma": [1e8]}},
-         ["log", "start = 0"]),
+        (
+            {"axes": {"criterion": "kn", "tbar": {"start": 0, "stop": 2, "num": 3, "log": True}, "gamma": [1e8]}},
+            ["log", "start = 0"],
+        ),
         ({"axes": {"criterion": "kn", "tbar": {"start": 1, "stop": 2, "num": 0}, "gamma": [1e8]}}, ["num = 0"]),
         ({"axes": {"criterion": "kn", "tbar": ["1"], "gamma": [1e8]}}, ["axes.tbar", "'1'"]),
-        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"rtl": 1e-8}},
-         ["rtl", "rtol", "scan_points"]),
-        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"rtol": 1.0}},
-         ["accuracy.rtol", "1.0", "allowed range"]),
-        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"max_steps": 1.5}},
-         ["accuracy.max_steps", "integer"]),
-        ({"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "barrier_model": "exact"},
-         ["'exact'", "pogorelov"]),
+        (
+            {"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"rtl": 1e-8}},
+            ["rtl", "rtol", "scan_points"],
+        ),
+        (
+            {"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"rtol": 1.0}},
+            ["accuracy.rtol", "1.0", "allowed range"],
+        ),
+        (
+            {"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"max_steps": 1.5}},
+            ["accuracy.max_steps", "integer"],
+        ),
+        (
+            {"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "barrier_model": "exact"},
+            ["'exact'", "pogorelov"],
+        ),
     ],
 )
 def test_spec_errors_name_key_value_and_allowed(spec, words):
@@ -103,6 +115,7 @@ def test_example_spec_is_valid():
 
 
 # ----------------------------------------------------------------------------- rows
+
 
 def test_rows_hold_inputs_record_and_per_point_errors(tmp_path):
     # gamma = 50 < pi^4 is invalid input; 'activation' may not be importable yet: both are row statuses
@@ -140,6 +153,7 @@ def test_crc_detects_torn_and_altered_lines():
 
 # ----------------------------------------------------------------------------- resume
 
+
 def test_resume_drops_torn_tail_and_recomputes_only_missing(tmp_path, serial_csv):
     out = tmp_path / "r.csv"
     lines = serial_csv.read_text().splitlines(keepends=True)
@@ -154,8 +168,9 @@ def test_resume_drops_torn_tail_and_recomputes_only_missing(tmp_path, serial_csv
     assert rows(out) == rows(serial_csv)
     # the resumed rows are kept as they were (not recomputed): their wall times survive
     kept = {line.split(",", 1)[0]: line for line in (lines[5], lines[2], lines[7])}
-    assert all(line in kept.values() for line in out.read_text().splitlines(keepends=True)[1:] if
-               line.split(",", 1)[0] in kept)
+    assert all(
+        line in kept.values() for line in out.read_text().splitlines(keepends=True)[1:] if line.split(",", 1)[0] in kept
+    )
     # resuming a finished sweep computes nothing
     rep = run_sweep(small_spec(), out, resume=True, workers=1, progress=False, stream=io.StringIO())
     assert rep.computed == 0 and rep.resumed == 8 and rows(out) == rows(serial_csv)
@@ -175,15 +190,26 @@ def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     spec = tmp_path / "slow.toml"
     # ~60 ms per point at the default accuracy: long enough to be killed midway
     spec.write_text(
-        '[axes]\ncriterion = "dr"\ntbar = {start = 0.1, stop = 100.0, num = 12, log = true}\n'
-        "gamma = [1e6, 1e9]\n"
+        '[axes]\ncriterion = "dr"\ntbar = {start = 0.1, stop = 100.0, num = 12, log = true}\ngamma = [1e6, 1e9]\n'
     )
     out = tmp_path / "killed.csv"
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    cmd = [sys.executable, "-m", "shellbuckle.sweep", str(spec), "--out", str(out), "--workers", "2", "--chunk", "1",
-           "--no-progress"]
-    proc = subprocess.Popen(cmd, env=env, cwd=tmp_path, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    cmd = [
+        sys.executable,
+        "-m",
+        "shellbuckle.sweep",
+        str(spec),
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--chunk",
+        "1",
+        "--no-progress",
+    ]
+    proc = subprocess.Popen(
+        cmd, env=env, cwd=tmp_path, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE
+    )
     t0 = time.monotonic()
     n = 0
     while time.monotonic() - t0 < 60:
@@ -197,10 +223,10 @@ def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     assert proc.returncode == -signal.SIGKILL, "the sweep finished before it could be killed"
     partial = out.read_text().count("\n") - 1
     assert 7 <= partial < 24
-    done = subprocess.run(cmd + ["--resume"], env=env, cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    done = subprocess.run(
+        cmd + ["--resume"], env=env, cwd=tmp_path, capture_output=True, text=True, timeout=120, check=False
+    )
     assert done.returncode == 0, done.stderr
-    import re
-
     resumed = int(re.search(r"\((\d+) resumed", done.stderr).group(1))
     assert partial - 1 <= resumed <= partial  # at most a torn last line is dropped, nothing recomputed
     ref = tmp_path / "ref.csv"
@@ -211,6 +237,7 @@ def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
 
 
 # ----------------------------------------------------------------------------- backends
+
 
 def test_processes_equal_serial_bit_for_bit(tmp_path, serial_csv):
     out = tmp_path / "p.csv"
@@ -223,8 +250,9 @@ def test_local_cluster_equals_serial_bit_for_bit(tmp_path, serial_csv):
     distributed = pytest.importorskip("distributed")
     out = tmp_path / "d.csv"
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
-        rep = run_sweep(small_spec(), out, scheduler=cl.scheduler_address, chunk=2, progress=False,
-                        stream=io.StringIO())
+        rep = run_sweep(
+            small_spec(), out, scheduler=cl.scheduler_address, chunk=2, progress=False, stream=io.StringIO()
+        )
     assert rep.backend == "dask" and rep.workers == 2 and rep.tasks >= 2
     assert rows(out) == rows(serial_csv)
     assert "overhead" in rep.summary()
@@ -238,21 +266,48 @@ def test_missing_dask_or_pyarrow_is_a_clear_error(tmp_path, monkeypatch):
             run_sweep(small_spec(), tmp_path / "x.parquet", workers=1, progress=False)
     monkeypatch.setitem(sys.modules, "distributed", None)
     with pytest.raises(SweepError, match=r"shellbuckle\[dask\]"):
-        run_sweep(small_spec(tbar=[1.0], gamma=[1e8]), tmp_path / "y.csv", scheduler="tcp://127.0.0.1:1",
-                  progress=False, stream=io.StringIO())
+        run_sweep(
+            small_spec(tbar=[1.0], gamma=[1e8]),
+            tmp_path / "y.csv",
+            scheduler="tcp://127.0.0.1:1",
+            progress=False,
+            stream=io.StringIO(),
+        )
 
 
 # ----------------------------------------------------------------------------- command line, progress
+
 
 def test_add_cli_registers_sweep(tmp_path):
     import argparse
 
     ap = argparse.ArgumentParser()
     sweep.add_cli(ap.add_subparsers(dest="command"))
-    a = ap.parse_args(["sweep", "s.toml", "--out", "r.csv", "--resume", "--workers", "3", "--chunk", "5",
-                       "--scheduler", "tcp://h:8786", "--no-progress"])
+    a = ap.parse_args(
+        [
+            "sweep",
+            "s.toml",
+            "--out",
+            "r.csv",
+            "--resume",
+            "--workers",
+            "3",
+            "--chunk",
+            "5",
+            "--scheduler",
+            "tcp://h:8786",
+            "--no-progress",
+        ]
+    )
     assert (a.spec, a.out, a.resume, a.workers, a.chunk, a.scheduler, a.no_progress) == (
-        "s.toml", "r.csv", True, 3, 5, "tcp://h:8786", True)
+        "s.toml",
+        "r.csv",
+        True,
+        3,
+        5,
+        "tcp://h:8786",
+        True,
+    )
     assert a.func is sweep.cmd_sweep
     bad = tmp_path / "bad.toml"
     bad.write_text('[axes]\ncriterion = "kn"\ntbar = [1.0]\ngamma = [1e8]\nsize = 3\n')
