@@ -130,28 +130,34 @@ class _Counter:
         return self(p).value
 
 
-def _bracket(f: _Counter, max_expand: int = 40) -> tuple[float, float]:
-    """[p_lo, p_hi] with margin(p_lo) > 0 >= margin(p_hi)."""
-    p_hi = 1.0
+def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_expand: int = 40):
+    """[p_lo, p_hi] with margin(p_lo) > 0 >= margin(p_hi), expanding from a guess.
+
+    Without a hint the guess is p_c(0) = 1 (fluctuations only lower p_c); a hint
+    (e.g. the neighbour on a curve) starts a narrower search there.
+    """
+    p_hi = 1.0 if hint is None else hint + width
     n = 0
     while f.value(p_hi) > 0.0:
-        p_hi = 1.0 + 0.25 * 2**n
+        p_hi = p_hi + width * 2**n
         n += 1
         if n > max_expand:
             raise BracketError(f"no buckling up to p/p_c(0) = {p_hi:g}")
-    p_lo = min(p_hi - 0.05, 0.95)
+    p_lo = p_hi - width if hint is None else hint - width
     n = 0
     while f.value(p_lo) <= 0.0:
-        p_lo = p_hi - 0.05 * 2**n
+        p_hi = p_lo  # a closer upper bound for free
+        p_lo = p_lo - width * 2**n
         n += 1
         if n > max_expand:
             raise BracketError(f"buckling down to p/p_c(0) = {p_lo:g}")
     return p_lo, p_hi
 
 
-def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels) -> tuple[float, float]:
+def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tuple[float, float]:
     """kappa_R = 0 must happen before D_R = 0: search below the D_R critical pressure."""
-    dr = critical_pressure(tbar, gamma, "dr", accuracy, kernels)
+    if dr is None:
+        dr = critical_pressure(tbar, gamma, "dr", accuracy, kernels, check_interval=False)
     if dr.pc_ratio is None:
         raise BracketError("no D_R critical pressure to bound the kappa_R = 0 search")
     for n in range(12):
@@ -180,6 +186,9 @@ def critical_pressure(
     accuracy: Accuracy = Accuracy(),
     kernels: ModuleType | None = None,
     bracket: tuple[float, float] | None = None,
+    hint: float | None = None,
+    check_interval: bool = True,
+    dr_result: "CriticalPressure | None" = None,
 ) -> CriticalPressure:
     """Smallest bare pressure p_c(T)/p_c(0) that triggers ``criterion``.
 
@@ -196,9 +205,9 @@ def critical_pressure(
         if bracket is not None:
             p_lo, p_hi = bracket
         elif criterion == "kappa":
-            p_lo, p_hi = _kappa_bracket(f, tbar, gamma, accuracy, kernels)
+            p_lo, p_hi = _kappa_bracket(f, tbar, gamma, accuracy, kernels, dr_result)
         else:
-            p_lo, p_hi = _bracket(f)
+            p_lo, p_hi = _bracket(f, hint)
     except BracketError as exc:
         return CriticalPressure(
             tbar, gamma, criterion, None, None, None, None, None, flows=f.flows, nfev=f.nfev,
@@ -207,8 +216,13 @@ def critical_pressure(
     if not (f.value(p_lo) > 0.0 >= f.value(p_hi)):
         raise BracketError(f"bracket [{p_lo}, {p_hi}] does not enclose a sign change of the {criterion} margin")
     grid = np.linspace(p_lo, p_hi, accuracy.scan_points)
-    vals = np.array([f.value(p) for p in grid])
-    first = int(np.argmax(vals <= 0.0))
+    vals = np.full(grid.size, np.nan)
+    first = grid.size - 1
+    for i, pg in enumerate(grid):  # upwards: flows far above p_c are the expensive ones
+        vals[i] = f.value(pg)
+        if vals[i] <= 0.0:
+            first = i
+            break
     lo, hi = grid[first - 1], grid[first]
     # a dip of the margin between scan points may hide a thin buckling window
     for j in range(1, first):
@@ -231,7 +245,10 @@ def critical_pressure(
     xb = _flow.boundary_x(gamma)
     boundary = abs(math.log(x_star / xb)) < 1e-6
     # scan above the root: does buckling stop again (non-interval set)?
-    above = [(p, v) for p, v in zip(grid, vals) if p > root]
+    if check_interval:
+        for i in range(first + 1, grid.size):
+            vals[i] = f.value(grid[i])
+    above = [(p, v) for p, v in zip(grid, vals) if p > root and np.isfinite(v)]
     windows, start = [], None
     for p, v in above:
         if v > 0.0 and start is None:
