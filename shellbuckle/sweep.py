@@ -368,7 +368,7 @@ def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrie
 
     accuracy = Accuracy(**accuracy_kwargs)
     lines, errors, first = [], 0, None
-    t_chunk = time.perf_counter()
+    t_chunk, cpu_chunk = time.perf_counter(), time.process_time()
     for p in points:
         t0 = time.perf_counter()
         try:
@@ -393,6 +393,7 @@ def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrie
         "n": len(points),
         "errors": errors,
         "compute_seconds": time.perf_counter() - t_chunk,
+        "cpu_seconds": time.process_time() - cpu_chunk,  # < compute_seconds when other processes share the core
         "first_point_seconds": first,  # set only by a process's first chunk: includes loading kernels
         "pid": os.getpid(),
     }
@@ -713,6 +714,7 @@ class SweepReport:
     tasks: int = 0
     wall_seconds: float = 0.0
     compute_seconds: float = 0.0
+    cpu_seconds: float = 0.0
     calibration_seconds_per_point: float | None = None
     first_point_seconds: float | None = None
     worker_first_point_seconds: list = field(default_factory=list)
@@ -808,7 +810,7 @@ def run_sweep(
         done: dict = {}
         if journal.exists() or (parquet and out.exists()):
             if not resume:
-                raise SweepError(f"{journal} exists: pass --resume to continue that sweep, or choose another --out")
+                raise SweepError(f"{out} exists: pass --resume to continue that sweep, or choose another --out")
             if journal.exists():
                 done, report.dropped_lines = rf.load()
             else:
@@ -872,6 +874,7 @@ def run_sweep(
                     report.errors += res["errors"]
                     report.tasks += 1
                     report.compute_seconds += res["compute_seconds"]
+                    report.cpu_seconds += res["cpu_seconds"]
                     if res["first_point_seconds"] is not None and backend.name != "serial":
                         report.worker_first_point_seconds.append(res["first_point_seconds"])
                     bar.update(res["n"])
