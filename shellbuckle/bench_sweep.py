@@ -171,6 +171,8 @@ def main(argv=None) -> int:
                 startup = time.perf_counter() - t0
                 cold = run(f"LocalCluster x {workers} (cold)", scheduler=cl.scheduler_address)
                 run(f"LocalCluster x {workers} (warm)", scheduler=cl.scheduler_address)
+                # one point per task: what the per-task scheduling cost does without chunking
+                run(f"LocalCluster x {workers} chunk 1", scheduler=cl.scheduler_address, chunk=1)
             print(f"  (LocalCluster start-up {startup:.2f} s, not included; cold = workers load kernels in the run)")
             del cold
         ref = _rows(results[0][2])
@@ -180,7 +182,7 @@ def main(argv=None) -> int:
     print()
     print(
         f"{'backend':<30s} {'points/s':>9s} {'speed-up':>8s} {'tasks':>6s} {'chunk':>6s} {'compute/task':>13s} "
-        f"{'overhead/task':>14s} {'no-op task':>11s} {'fresh worker':>13s} {'cpu/compute':>11s}"
+        f"{'overhead/task':>14s} {'no-op task':>11s} {'fresh worker':>13s} {'cpu/compute':>11s} {'cpu/point':>10s}"
     )
     for name, rep, _ in results:
         rt = "" if rep.roundtrip_seconds is None else f"{1e3 * rep.roundtrip_seconds:.2f} ms"
@@ -188,14 +190,16 @@ def main(argv=None) -> int:
         print(
             f"{name:<30s} {rep.points_per_second:9.1f} {rep.points_per_second / base:7.2f}x {rep.tasks:6d} "
             f"{rep.chunk:6d} {1e3 * rep.compute_per_task:10.1f} ms {1e3 * rep.overhead_per_task:11.1f} ms "
-            f"{rt:>11s} {fw:>13s} {rep.cpu_seconds / max(rep.compute_seconds, 1e-12):11.2f}"
+            f"{rt:>11s} {fw:>13s} {rep.cpu_seconds / max(rep.compute_seconds, 1e-12):11.2f} "
+            f"{1e3 * rep.cpu_seconds / max(1, rep.computed - rep.calibration_points):7.1f} ms"
         )
     print()
     print(
         "points/s: whole run_sweep wall time (calibration, rows written with fsync, final sort) over the points; "
         "overhead/task = (parallel wall x workers - compute) / tasks; fresh worker = import + first point in a "
         "spawned worker, kernels loaded from numba's on-disk cache; cpu/compute < 1: the workers waited for a core "
-        "(other processes on the machine)"
+        "(other processes on the machine); cpu/point: CPU time of the computing workers per point (calibration "
+        "points excluded), which does not depend on the load"
     )
     if hasattr(os, "getloadavg"):
         print(f"load average at the end {os.getloadavg()[0]:.2f} (above {workers}: other processes share the cores)")

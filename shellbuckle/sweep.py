@@ -716,6 +716,7 @@ class SweepReport:
     compute_seconds: float = 0.0
     cpu_seconds: float = 0.0
     calibration_seconds_per_point: float | None = None
+    calibration_points: int = 0
     first_point_seconds: float | None = None
     worker_first_point_seconds: list = field(default_factory=list)
     parallel_seconds: float = 0.0
@@ -771,6 +772,7 @@ def _calibrate(pending, args, report, out_file, progress_stream):
     report.first_point_seconds = times[0]
     per_point = statistics.mean(times[1:]) if len(times) > 1 else times[0]
     report.calibration_seconds_per_point = per_point
+    report.calibration_points = len(chosen)
     chosen_ids = {p.point_id for p in chosen}
     return [p for p in pending if p.point_id not in chosen_ids], per_point
 
