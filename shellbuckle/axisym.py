@@ -289,7 +289,7 @@ def numerical_critical_pressure(gamma: float, nu: float, n_elements: int = 400, 
     ok_lo, lam_lo = stable(lo)
     if not ok_lo:
         raise RuntimeError(f"sphere unstable already at 0.9 p_c (gamma={gamma}, nu={nu})")
-    ok_hi, lam_hi = stable(hi)
+    ok_hi, _ = stable(hi)
     if ok_hi:
         raise RuntimeError(f"sphere still stable at 1.1 p_c (gamma={gamma}, nu={nu})")
     while (hi - lo) > rtol * pc:
@@ -298,7 +298,7 @@ def numerical_critical_pressure(gamma: float, nu: float, n_elements: int = 400, 
         if ok:
             lo, lam_lo = mid, lam
         else:
-            hi, lam_hi = mid, lam
+            hi = mid
     p_num = 0.5 * (lo + hi)
     return {"p_c_num": p_num, "p_c_num_over_p_c": p_num / pc, "gamma": gamma, "nu": nu,
             "n_elements": n_elements, "lowest_eigenvalue_below": lam_lo, "bracket": (lo / pc, hi / pc)}

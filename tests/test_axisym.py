@@ -22,7 +22,7 @@ def test_curvatures_exact_on_a_circle():
     R, th, d = sp.symbols("R theta delta", positive=True)
     pts = {D.ra: R * sp.sin(th - d), D.za: R * sp.cos(th - d), D.rb: R * sp.sin(th), D.zb: R * sp.cos(th),
            D.rc: R * sp.sin(th + d), D.zc: R * sp.cos(th + d)}
-    Ks, Kphi, area = D.curvatures()
+    Ks, Kphi, _ = D.curvatures()
     kphi = Kphi.subs(pts)
     Q = sp.Rational
     for t, dd, rr in [(Q(3, 10), Q(1, 20), Q(2)), (Q(6, 5), Q(1, 10), Q(7, 10))]:
@@ -88,7 +88,7 @@ def test_assembled_gradient_and_hessian_by_finite_differences():
     rng = np.random.default_rng(3)
     x = sh.x_ref + 1e-3 * rng.standard_normal(sh.x_ref.size)
     x[0] = x[-2] = 0.0
-    E, g, ab = sh.egh(x)
+    _, g, ab = sh.egh(x)
     h = 1e-6
     for i in (1, 2, 5, 40, x.size - 3, x.size - 1):
         e = np.zeros(x.size)

@@ -1,0 +1,174 @@
+"""Heavier studies of the axisymmetric barrier (run by hand; output copied into docs/barrier.md).
+
+    PYTHONPATH=. python -m shellbuckle.axisym_study [pc|convergence|table|beta|cost|all]
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+import numpy as np
+
+from . import axisym as A
+
+NU = 0.3
+GAMMAS = (1e3, 1e4, 1e5, 1e6)
+XS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
+
+
+def paper_single_dimple_fit(x: float, nu: float, gamma: float) -> float:
+    """Half the paper's printed two-dimple fit, Eq. (eq:FBarrnum)-(eq:fnu):
+    F_B/(Y R0^2) = f_nu(nu) gamma^-1.52 f_p,num(x), with f_p,num = (printed cases)/2.
+    Evaluated here from the printed formula (generated/barrier.py did not exist when this was written)."""
+    if x > 0.910:
+        f = (-8490.551 - 12199.07 * math.exp(-0.07155726 * x) + 4504.429 / x**6 - 10596.10 / x**5
+             - 619.6270 / x**4 + 9590.704 / x**3 + 7692.978 / x**2 - 2309.406 / x + 1804.463 * x
+             + 18542.43 * x**2 - 8762.693 * x**3)
+    elif x > 0.418:
+        f = (-74.00287 - 691.7514 * math.exp(-1.026248 * x) + 0.01542655 / x**6 + 0.005939230 / x**5
+             - 0.5782996 / x**4 + 12.10501 / x**3 - 83.49014 / x**2 + 389.3926 / x + 6.859172 * x
+             - 0.7489285 * x**2 - 1.683589 * x**3)
+    elif x > 0.198:
+        f = -9.090486 + 12.55716 / x**2.272675
+    else:
+        f = 20.05584 + 4.911410 / x**2.815042
+    f_nu = 0.9754744 + 0.08569536 * nu
+    return f_nu * gamma**-1.52 * f / 2.0
+
+
+def paper_app(x, gamma):
+    """Eq. (eq:fapp): gamma^-3/2 1.44 (1-x)^2 (x^-3 + 34.1/x)."""
+    return gamma**-1.5 * 1.44 * (1 - x) ** 2 * (x**-3 + 34.1 / x)
+
+
+def study_pc():
+    print("## p_c: lowest Hessian eigenvalue of the compressed sphere crosses 0 (nu = 0.3)")
+    print("| gamma | n | p_c,num/p_c (n) | (2n) | Richardson |")
+    print("|---|---|---|---|---|")
+    out = {}
+    for g in GAMMAS:
+        n = max(400, A.default_elements(g))
+        a = A.numerical_critical_pressure(g, NU, n)["p_c_num_over_p_c"]
+        b = A.numerical_critical_pressure(g, NU, 2 * n)["p_c_num_over_p_c"]
+        rich = b + (b - a) / 3
+        out[g] = rich
+        print(f"| {g:.0e} | {n} | {a:.5f} | {b:.5f} | {rich:.5f} |", flush=True)
+    return out
+
+
+def study_convergence():
+    print("## mesh convergence of F_B at p/p_c = 0.5, nu = 0.3 (F_B gamma^1.5)")
+    print("| gamma | n | 2n | 4n | F(n) | F(2n) | F(4n) | rel. change n->2n | 2n->4n | observed order | time 4n [s] |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for g in GAMMAS:
+        n = A.default_elements(g)
+        p = 0.5 * A.critical_pressure(g)
+        vals, tt = [], 0
+        for m in (n, 2 * n, 4 * n):
+            t = time.perf_counter()
+            r = A.sweep_barrier(A.Shell(g, NU, p, A.uniform_nodes(m)), zeta_step=A.pogorelov_zeta_estimate(g, 0.5) / 25)
+            tt = time.perf_counter() - t
+            vals.append(r.F_B * g**1.5)
+        o = math.log2(abs(vals[0] - vals[1]) / abs(vals[1] - vals[2]))
+        print(f"| {g:.0e} | {n} | {2*n} | {4*n} | {vals[0]:.5f} | {vals[1]:.5f} | {vals[2]:.5f} | "
+              f"{(vals[1]-vals[0])/vals[1]:.2e} | {(vals[2]-vals[1])/vals[2]:.2e} | {o:.2f} | {tt:.1f} |", flush=True)
+
+
+def study_table():
+    print("## F_B gamma^1.5 for nu = 0.3 (axisym, Richardson value +- estimate) vs paper fit (half of eq:FBarrnum)")
+    print("| gamma | p/p_c | zeta_B/R0 | F_B gamma^1.5 | +- | paper fit gamma^1.5 | ratio ours/paper | fapp gamma^1.5 | s |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    res = {}
+    for g in GAMMAS:
+        for x in XS:
+            try:
+                r = A.barrier(g, NU, x)
+            except Exception as e:  # noqa: BLE001  (report and go on)
+                print(f"| {g:.0e} | {x} | failed: {type(e).__name__}: {str(e)[:60]} |", flush=True)
+                continue
+            F = r.F_B_richardson
+            pf = paper_single_dimple_fit(x, NU, g)
+            res[(g, x)] = F
+            print(f"| {g:.0e} | {x} | {r.zeta_B_over_R0:.4e} | {F*g**1.5:.4f} | {r.error_estimate*g**1.5:.1e} | "
+                  f"{pf*g**1.5:.4f} | {F/pf:.3f} | {paper_app(x, g)*g**1.5:.3f} | {r.seconds:.1f} |", flush=True)
+    print()
+    print("## gamma exponent alpha: F_B ~ gamma^-alpha at fixed p/p_c (least squares over the gammas)")
+    print("| p/p_c | alpha (1e3..1e6) | alpha (1e4..1e6) | prefactor C (F_B = C gamma^-alpha, 1e4..1e6) |")
+    print("|---|---|---|---|")
+    for x in XS:
+        gs = [g for g in GAMMAS if (g, x) in res]
+        if len(gs) < 3:
+            continue
+        a1 = -np.polyfit(np.log(gs), np.log([res[(g, x)] for g in gs]), 1)[0]
+        g2 = [g for g in gs if g >= 1e4]
+        c = np.polyfit(np.log(g2), np.log([res[(g, x)] for g in g2]), 1)
+        print(f"| {x} | {a1:.4f} | {-c[0]:.4f} | {math.exp(c[1]):.3f} |")
+    print()
+    print("## small-pressure exponent: d ln F_B / d ln(p/p_c) between neighbouring p/p_c")
+    for g in GAMMAS:
+        xs = [x for x in XS if (g, x) in res]
+        sl = [math.log(res[(g, b)] / res[(g, a)]) / math.log(b / a) for a, b in zip(xs[:-1], xs[1:])]
+        print(f"gamma={g:.0e}: " + ", ".join(f"[{a},{b}]: {s:.3f}" for a, b, s in zip(xs[:-1], xs[1:], sl)))
+    return res
+
+
+def study_beta(gammas=(1e4, 1e5, 1e6)):
+    print("## near-p_c exponent beta: F_B ~ (1 - p/p_c,num)^beta")
+    for g in gammas:
+        n = max(400, A.default_elements(g))
+        pcn = A.numerical_critical_pressure(g, NU, 2 * n)["p_c_num_over_p_c"]
+        eps = np.array([0.2, 0.1, 0.05, 0.03, 0.02, 0.01])
+        F = []
+        for e in eps:
+            x = pcn * (1 - e)
+            r = A.barrier(g, NU, x, n_nodes=n)
+            F.append(r.F_B_richardson)
+        F = np.array(F)
+        loc = np.log(F[1:] / F[:-1]) / np.log(eps[1:] / eps[:-1])
+        fit = np.polyfit(np.log(eps[2:]), np.log(F[2:]), 1)[0]
+        print(f"gamma={g:.0e} p_c,num/p_c={pcn:.5f} (mesh 2n={2*n})")
+        print("  eps=1-p/p_c,num : " + " ".join(f"{e:g}" for e in eps))
+        print("  F_B gamma^1.5   : " + " ".join(f"{v*g**1.5:.5g}" for v in F))
+        print("  local slopes    : " + " ".join(f"{v:.3f}" for v in loc))
+        print(f"  fit over eps <= 0.05: beta = {fit:.3f}", flush=True)
+
+
+def study_cost(g=1e5, x=0.5):
+    print(f"## work-precision at gamma={g:.0e}, p/p_c={x}, nu=0.3 (single sweep; reference: Richardson 4000/8000)")
+    p = x * A.critical_pressure(g)
+    ref = {}
+    for m in (4000, 8000):
+        ref[m] = A.sweep_barrier(A.Shell(g, NU, p, A.uniform_nodes(m)), zeta_step=A.pogorelov_zeta_estimate(g, x) / 25).F_B
+    Fref = ref[8000] + (ref[8000] - ref[4000]) / 3
+    print("| elements | time [s] | Newton its | F_B gamma^1.5 | rel. error | rel. error of Richardson(n/2, n) |")
+    print("|---|---|---|---|---|---|")
+    prev = None
+    for m in (250, 500, 1000, 2000, 4000):
+        t = time.perf_counter()
+        r = A.sweep_barrier(A.Shell(g, NU, p, A.uniform_nodes(m)), zeta_step=A.pogorelov_zeta_estimate(g, x) / 25)
+        dt = time.perf_counter() - t
+        rich = "" if prev is None else f"{abs(r.F_B + (r.F_B - prev) / 3 - Fref) / Fref:.1e}"
+        print(f"| {m} | {dt:.2f} | {r.newton_iterations} | {r.F_B*g**1.5:.5f} | {abs(r.F_B-Fref)/Fref:.1e} | {rich} |",
+              flush=True)
+        prev = r.F_B
+
+
+def main(argv=None):
+    argv = argv or sys.argv[1:] or ["all"]
+    what = argv[0]
+    if what in ("pc", "all"):
+        study_pc()
+    if what in ("convergence", "all"):
+        study_convergence()
+    if what in ("cost", "all"):
+        study_cost()
+    if what in ("table", "all"):
+        study_table()
+    if what in ("beta", "all"):
+        study_beta()
+
+
+if __name__ == "__main__":
+    main()
