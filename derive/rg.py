@@ -341,9 +341,10 @@ def kernel_specs(model: ShellModel):
         KernelSpec(
             "margins",
             state,
-            (("r", margins[0]), ("h", margins[1]), ("kk", margins[2])),
+            (("r", margins[0]), ("h", margins[1]), ("kk", margins[2]), ("mag", X(sp.sqrt(m**2 - 1)))),
             "Buckling margins: r = d/m (D_R criterion), h = sqrt(k y) - P (Kosmrlj-Nelson),\n"
-            "k (kappa_R = 0).  Each is positive while its criterion is not met.",
+            "k (kappa_R = 0).  Each is positive while its criterion is not met.  mag is the\n"
+            "size of the terms of d (m without its floor), which shrinks when the moduli collapse.",
             "eq:bc0",
         ),
         KernelSpec(

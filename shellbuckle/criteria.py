@@ -57,16 +57,20 @@ def margin(
     thr = accuracy.dr_threshold
     if criterion == "dr":
         summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_r=0.5 * thr, kernels=kernels)
+        if summ.status == "singular":  # D_R -> 0 at a finite scale: the criterion is met there
+            return Margin(-0.5 * thr, summ.x_end, summ, note="singular")
         return Margin(max(summ.min_r, 0.5 * thr) - thr, summ.x_min_r, summ)
     if criterion == "kn":
         summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_h=-_KN_STOP, stop_r=0.5 * thr, kernels=kernels)
+        if summ.status == "singular":
+            return Margin(min(summ.min_h, 0.0) - 0.5 * thr, summ.x_end, summ, note="singular")
         if summ.min_r <= thr:
             # D_R ~ 0 implies p_R >= p_c,R (h > 0 forces D_R >= 2 q^2 h > 0): triggered
             return Margin(min(summ.min_h, 0.0) - (thr - summ.min_r), summ.x_min_h, summ, note="dr_stop")
         return Margin(max(summ.min_h, -_KN_STOP), summ.x_min_h, summ)
     if criterion == "kappa":
         summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_k=-_KN_STOP, stop_r=0.5 * thr, kernels=kernels)
-        if summ.min_k > 0.0 and summ.min_r <= thr:
+        if summ.min_k > 0.0 and (summ.min_r <= thr or summ.status == "singular"):
             # D_R reached ~0 before kappa_R did: kappa_R = 0 is never reached on this flow
             return Margin(summ.min_k, summ.x_min_k, summ, note="dr_first")
         return Margin(max(summ.min_k, -_KN_STOP), summ.x_min_k, summ)
@@ -130,12 +134,28 @@ class _Counter:
         return self(p).value
 
 
+def _linear_response_guess(f: _Counter) -> float | None:
+    """First guess from one flow at p = 0: the renormalized threshold sqrt(k_R y_R)
+    minus the fluctuation-generated pressure, both read at the end of that flow.
+
+    Only a starting point for the bracket (flows moderately above p_c collapse
+    slowly and are the expensive ones; this avoids sampling them).
+    """
+    m = f(0.0)
+    sm = m.summary
+    if sm.status != "end":
+        return None
+    return math.sqrt(max(sm.k_end, 0.0) * sm.y_end) - sm.P_end
+
+
 def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_expand: int = 40):
     """[p_lo, p_hi] with margin(p_lo) > 0 >= margin(p_hi), expanding from a guess.
 
     Without a hint the guess is p_c(0) = 1 (fluctuations only lower p_c); a hint
     (e.g. the neighbour on a curve) starts a narrower search there.
     """
+    if hint is None:
+        hint = _linear_response_guess(f)
     p_hi = 1.0 if hint is None else hint + width
     n = 0
     while f.value(p_hi) > 0.0:

@@ -43,8 +43,9 @@ class Accuracy:
 
     rtol, atol: DOP853 tolerances (mixed error per component, as in scipy).
     dr_threshold: the D_R criterion fires when r = D_R/m <= dr_threshold (see
-      docs/numerics.md: p_c is the limit dr_threshold -> 0, converged to the
-      printed accuracy at the default).
+      docs/numerics.md for the limit dr_threshold -> 0).
+    stall_ds: a flow that advances less than this in s = -ln q over 64 steps has
+      reached a finite-scale singularity (D_R -> 0); 0 disables the detection.
     cutoff_factor: Lambda/q_el = cutoff_factor * max(1, q_th/q_el).
     p_tol: absolute tolerance of the critical pressure, in units of p_c(0).
     """
@@ -56,6 +57,7 @@ class Accuracy:
     cutoff_factor: float = 100.0
     p_tol: float = 1e-10
     scan_points: int = 16
+    stall_ds: float = 1e-3
 
     def __post_init__(self):
         for name, lo, hi in (
@@ -131,7 +133,7 @@ class FlowSummary:
         return asdict(self)
 
 
-_STATUS = {0: "end", 1: "stopped", 2: "max_steps", 3: "failed"}
+_STATUS = {0: "end", 1: "stopped", 2: "max_steps", 3: "failed", 4: "singular"}
 
 
 def run(
@@ -170,6 +172,7 @@ def run(
         stop_r,
         stop_h,
         stop_k,
+        accuracy.stall_ds,
         traj,
     )
     dt = time.perf_counter() - t0
