@@ -1,0 +1,120 @@
+"""`shellbuckle accuracy`: what accuracy costs in time (work-precision).
+
+For each criterion, p_c(T)/p_c(0) at fixed Tbar is computed over a range of
+integrator tolerances rtol (atol = rtol/100, root tolerance 1e-13 so that it does
+not dominate), against a reference at rtol = 1e-13 whose own convergence is shown
+(its difference to rtol = 1e-12).  Reported: error, wall time (best of 3) and
+right-hand-side evaluations.  A second table shows the D_R threshold study
+(docs/numerics.md): p_c of the D_R criterion as the threshold goes to zero.
+"""
+
+from __future__ import annotations
+
+import time
+
+from .criteria import critical_pressure
+from .flow import Accuracy
+
+RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
+REF_RTOL = 1e-13
+
+
+def _acc(rtol, **kw):
+    return Accuracy(rtol=rtol, atol=rtol * 1e-2, p_tol=1e-13, **kw)
+
+
+def _timed(tbar, gamma, crit, acc, repeat=3):
+    best, res = float("inf"), None
+    for _ in range(repeat):
+        t = time.perf_counter()
+        res = critical_pressure(tbar, gamma, crit, acc, check_interval=False)
+        best = min(best, time.perf_counter() - t)
+    return res, best
+
+
+def work_precision(tbar=1.0, gamma=1e8, criteria=("dr", "kn", "kappa"), rtols=RTOLS, repeat=3):
+    rows = []
+    for crit in criteria:
+        ref, _ = _timed(tbar, gamma, crit, _acc(REF_RTOL), 1)
+        ref2, _ = _timed(tbar, gamma, crit, _acc(1e-12), 1)
+        ref_err = abs(ref.pc_ratio - ref2.pc_ratio) if ref.pc_ratio is not None else None
+        for rt in rtols:
+            res, t = _timed(tbar, gamma, crit, _acc(rt), repeat)
+            err = abs(res.pc_ratio - ref.pc_ratio) if res.pc_ratio is not None and ref.pc_ratio is not None else None
+            rows.append({
+                "criterion": crit, "tbar": tbar, "gamma": gamma, "rtol": rt, "pc_ratio": res.pc_ratio,
+                "error": err, "seconds": t, "nfev": res.nfev, "flows": res.flows,
+                "reference": ref.pc_ratio, "reference_error": ref_err,
+            })
+    return rows
+
+
+def threshold_study(tbars=(1e-3, 1e-2, 1.0), gamma=1e8, thresholds=(1e-2, 1e-3, 1e-4)):
+    rows = []
+    for t in tbars:
+        for thr in thresholds:
+            acc = Accuracy(dr_threshold=thr, p_tol=1e-11)
+            res, sec = _timed(t, gamma, "dr", acc, 1)
+            rows.append({"tbar": t, "dr_threshold": thr, "pc_ratio": res.pc_ratio, "seconds": sec,
+                         "nfev": res.nfev, "converged": res.converged})
+    return rows
+
+
+def print_tables(wp, th, log=print):
+    log("Work-precision of p_c(T)/p_c(0) at Tbar = %g, gamma = %g (reference rtol = 1e-13)" % (wp[0]["tbar"], wp[0]["gamma"]))
+    log(f"{'criterion':<9s} {'rtol':>7s} {'p_c/p_c(0)':>16s} {'|error|':>9s} {'time':>9s} {'RHS evals':>10s}")
+    for r in wp:
+        err = "-" if r["error"] is None else f"{r['error']:.1e}"
+        pc = "-" if r["pc_ratio"] is None else f"{r['pc_ratio']:.12f}"
+        log(f"{r['criterion']:<9s} {r['rtol']:7.0e} {pc:>16s} {err:>9s} {r['seconds'] * 1e3:7.2f}ms {r['nfev']:10d}")
+    seen = set()
+    for r in wp:
+        if r["criterion"] not in seen:
+            seen.add(r["criterion"])
+            log(f"  reference {r['criterion']}: {r['reference']}, |p(1e-13) - p(1e-12)| = {r['reference_error']:.1e}")
+    log("")
+    log("D_R criterion against its threshold r = D_R/m (p_c is the limit threshold -> 0)")
+    log(f"{'Tbar':>8s} {'threshold':>9s} {'p_c/p_c(0)':>14s} {'time':>9s} {'RHS evals':>10s}")
+    for r in th:
+        log(f"{r['tbar']:8.0e} {r['dr_threshold']:9.0e} {r['pc_ratio']:14.10f} {r['seconds'] * 1e3:7.1f}ms {r['nfev']:10d}"
+            + ("" if r["converged"] else "  (some flows hit max_steps)"))
+
+
+def plot(wp, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
+    for crit in sorted({r["criterion"] for r in wp}):
+        rs = [r for r in wp if r["criterion"] == crit and r["error"]]
+        a.loglog([r["seconds"] for r in rs], [max(r["error"], 1e-16) for r in rs], "o-", label=crit)
+        b.loglog([r["nfev"] for r in rs], [max(r["error"], 1e-16) for r in rs], "o-", label=crit)
+    a.set(xlabel="wall time per p_c [s]", ylabel="|p_c error| / p_c(0)", title="work-precision (time)")
+    b.set(xlabel="RHS evaluations per p_c", title="work-precision (evaluations)")
+    a.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def cmd_accuracy(a) -> int:
+    wp = work_precision(a.tbar, a.gamma)
+    th = threshold_study()
+    print_tables(wp, th)
+    if a.plot:
+        try:
+            plot(wp, a.plot)
+            print(f"wrote {a.plot}")
+        except ImportError:
+            print("matplotlib not installed: pip install 'shellbuckle[plot]'")
+    return 0
+
+
+def add_cli(sub):
+    p = sub.add_parser("accuracy", help="work-precision table: error against time and RHS evaluations")
+    p.add_argument("--tbar", type=float, default=1.0)
+    p.add_argument("--gamma", type=float, default=1e8)
+    p.add_argument("--plot", help="write a work-precision PNG here")
+    p.set_defaults(func=cmd_accuracy)
