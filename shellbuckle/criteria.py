@@ -85,8 +85,9 @@ class CriticalPressure:
     q_star_over_q_el: q*/q_el where the criterion fires at p_c; l* = pi/q*.
     boundary: q* sits at pi/R0 (l* = R0).
     non_interval: buckling pressures above p_c do not form an interval; windows
-      lists the (p_lo, p_hi) intervals of bare pressures without buckling above p_c
-      that the scan found.
+      lists intervals (p_lo, p_hi) of bare pressures without buckling above p_c: from
+      the fine scan below the first root (to p_tol), then from the coarse scan above
+      it (to the scan's grid spacing).
     """
 
     tbar: float
@@ -174,6 +175,33 @@ def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_ex
     return p_lo, p_hi
 
 
+def _window_check(f: _Counter, root: float, acc: Accuracy):
+    """Look below a root for a thin window of buckling pressures (the S-shape).
+
+    Returns (smallest root, [(gap_lo, gap_hi)] gaps without buckling above it, note).
+    """
+    grid = np.linspace(root - acc.window_width, root, acc.window_points, endpoint=False)
+    vals = [f.value(p) for p in grid]
+    neg = [i for i, v in enumerate(vals) if v <= 0.0]
+    if not neg:
+        return root, [], ""
+    i = neg[0]
+    if i == 0:
+        lo = root - 2 * acc.window_width
+        if f.value(lo) <= 0.0:
+            return root, [], f"buckling also at p = {lo:.6f} below the scan: result may not be the smallest root"
+    else:
+        lo = grid[i - 1]
+    new_root = brentq(f.value, lo, grid[i], xtol=acc.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
+    # where does the window end (first non-buckling pressure above it)?
+    j = next((j for j in range(i + 1, len(grid)) if vals[j] > 0.0), None)
+    gaps = []
+    if j is not None:
+        gap_lo = brentq(f.value, grid[j - 1], grid[j], xtol=acc.p_tol, maxiter=200)
+        gaps.append((float(gap_lo), float(root)))
+    return new_root, gaps, "buckling window below the first root found by the fine scan"
+
+
 def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tuple[float, float]:
     """kappa_R = 0 must happen before D_R = 0: search below the D_R critical pressure."""
     if dr is None:
@@ -256,6 +284,10 @@ def critical_pressure(
                 note = "window found inside a dip of the margin"
                 break
     root = brentq(f.value, lo, hi, xtol=accuracy.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
+    gaps = []
+    if accuracy.window_points > 0:
+        root, gaps, wnote = _window_check(f, root, accuracy)
+        note = "; ".join(n for n in (note, wnote) if n)
     # q* from the flow just below the root (touching) and at the root
     m_below = f(max(lo, root - accuracy.p_tol))
     m_at = f(min(hi, root + accuracy.p_tol))
@@ -278,6 +310,7 @@ def critical_pressure(
             start = None
     if start is not None:
         windows.append((start, float(grid[-1])))
+    windows = gaps + windows
     if criterion == "kappa" and m_at.note == "dr_first":
         note = (note + "; " if note else "") + "D_R reaches 0 before kappa_R does"
     return CriticalPressure(
@@ -295,6 +328,6 @@ def critical_pressure(
         nfev=f.nfev,
         seconds=time.perf_counter() - t0,
         converged=not f.failed,
-        note=(note + "; " if note else "") + (f"{len(f.failed)} flows hit max_steps" if f.failed else ""),
+        note="; ".join(n for n in (note, f"{len(f.failed)} flows hit max_steps" if f.failed else "") if n),
         accuracy=asdict(accuracy),
     )

@@ -44,8 +44,12 @@ class Accuracy:
     rtol, atol: DOP853 tolerances (mixed error per component, as in scipy).
     dr_threshold: the D_R criterion fires when r = D_R/m <= dr_threshold (see
       docs/numerics.md for the limit dr_threshold -> 0).
-    stall_ds: a flow that advances less than this in s = -ln q over 64 steps has
-      reached a finite-scale singularity (D_R -> 0); 0 disables the detection.
+    stall_ds: a flow that advances less than this in s = -ln q over 64 steps while
+      the terms of D_R shrink has reached a finite-scale singularity (D_R -> 0).
+    window_width, window_points: after the first root, pressures in
+      [p_c - window_width, p_c) are scanned with this many points for a thin buckling
+      window (the S-shape near Tbar = 0.0123); windows narrower than
+      window_width/window_points can be missed.  window_points = 0 disables.
     cutoff_factor: Lambda/q_el = cutoff_factor * max(1, q_th/q_el).
     p_tol: absolute tolerance of the critical pressure, in units of p_c(0).
     """
@@ -58,6 +62,8 @@ class Accuracy:
     p_tol: float = 1e-10
     scan_points: int = 16
     stall_ds: float = 1e-3
+    window_width: float = 0.01
+    window_points: int = 64
 
     def __post_init__(self):
         for name, lo, hi in (
