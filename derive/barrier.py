@@ -23,7 +23,7 @@ Volumes as fractions u = DeltaV/V0, ub = DeltaV_b/V0.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import lru_cache
 
 import mpmath as mp
@@ -50,7 +50,15 @@ f_nu_value, f_p_value = sp.symbols("f_nu_value f_p_value", positive=True)
 kappa, Y, R0, kT = sp.symbols("kappa Y R0 kT", positive=True)
 
 V0 = sp.Rational(4, 3) * sp.pi  # in units R0^3
-ONE_MINUS_NU = 1 - nu
+# 1 - nu and 1 + nu as positive symbols (-1 < nu < 1), so that fractional powers of
+# 1 - nu^2 = om op split safely; substituted back by :func:`in_nu`.
+om, op = sp.symbols("one_minus_nu one_plus_nu", positive=True)
+ONE_MINUS_NU = om
+
+
+def in_nu(e):
+    """Replace the positive stand-ins 1 - nu, 1 + nu by nu."""
+    return e.subs({om: 1 - nu, op: 1 + nu})
 
 # ---------------------------------------------------------------------------
 # printed numbers, each transcribed once (with its equation label)
@@ -70,22 +78,48 @@ def _F(s: str) -> sp.Float:
     return sp.Float(s, 30)
 
 
-# Eq. (eq:fnum): the printed branches are 2 f_p,num (two dimples)
+# Eq. (eq:fnum): the printed branches are 2 f_p,num (two dimples).  Each term is
+# (coefficient, basis) with basis an integer power of x, ("exp", k) for exp(k x) or
+# ("pow", k) for x^k, all numbers as printed (the text is kept for the rounding analysis).
 FNUM_BREAKS = (_F("0.198"), _F("0.418"), _F("0.910"))
-FNUM_TWO_DIMPLE = (
+FNUM_TERMS = (
     # f4: x < 0.198
-    _F("20.05584") + _F("4.911410") * x ** (-_F("2.815042")),
+    (("20.05584", 0), ("4.911410", ("pow", "-2.815042"))),
     # f3: 0.198 < x < 0.418
-    -_F("9.090486") + _F("12.55716") * x ** (-_F("2.272675")),
+    (("-9.090486", 0), ("12.55716", ("pow", "-2.272675"))),
     # f2: 0.418 < x < 0.910
-    -_F("74.00287") - _F("691.7514") * sp.exp(-_F("1.026248") * x) + _F("0.01542655") / x**6
-    + _F("0.005939230") / x**5 - _F("0.5782996") / x**4 + _F("12.10501") / x**3 - _F("83.49014") / x**2
-    + _F("389.3926") / x + _F("6.859172") * x - _F("0.7489285") * x**2 - _F("1.683589") * x**3,
+    (("-74.00287", 0), ("-691.7514", ("exp", "-1.026248")), ("0.01542655", -6), ("0.005939230", -5),
+     ("-0.5782996", -4), ("12.10501", -3), ("-83.49014", -2), ("389.3926", -1), ("6.859172", 1),
+     ("-0.7489285", 2), ("-1.683589", 3)),
     # f1: x > 0.910
-    -_F("8490.551") - _F("12199.07") * sp.exp(-_F("0.07155726") * x) + _F("4504.429") / x**6
-    - _F("10596.10") / x**5 - _F("619.6270") / x**4 + _F("9590.704") / x**3 + _F("7692.978") / x**2
-    - _F("2309.406") / x + _F("1804.463") * x + _F("18542.43") * x**2 - _F("8762.693") * x**3,
+    (("-8490.551", 0), ("-12199.07", ("exp", "-0.07155726")), ("4504.429", -6), ("-10596.10", -5),
+     ("-619.6270", -4), ("9590.704", -3), ("7692.978", -2), ("-2309.406", -1), ("1804.463", 1),
+     ("18542.43", 2), ("-8762.693", 3)),
 )
+
+
+def _basis(b, shift=None):
+    """x^b, exp(k x) or x^k; ``shift`` maps a printed text to a perturbed value."""
+    val = (lambda s: _F(s) + shift.get(s, 0)) if shift else _F
+    if isinstance(b, int):
+        return x**b
+    kind, k = b
+    return sp.exp(val(k) * x) if kind == "exp" else x ** val(k)
+
+
+def _branch(terms, shift=None):
+    val = (lambda s: _F(s) + shift.get(s, 0)) if shift else _F
+    return sp.Add(*[val(c) * _basis(b, shift) for c, b in terms])
+
+
+def _printed_numbers(terms):
+    for c, b in terms:
+        yield c
+        if not isinstance(b, int):
+            yield b[1]
+
+
+FNUM_TWO_DIMPLE = tuple(_branch(t) for t in FNUM_TERMS)
 FNUM_BRANCH_NAMES = ("f4", "f3", "f2", "f1")  # in increasing x, as the paper numbers them
 # Eq. (eq:fnu)
 F_NU_FIT = _F("0.9754744") + _F("0.08569536") * nu
@@ -97,7 +131,7 @@ F_P_APP_RAW = _F("1.44") * (1 - x) ** 2 * (x**-3 + _F("34.1") / x)
 # 1. energies (units Y R0^2), Eqs. (UPog), (eq:Usph), (psph), (min)
 def pogorelov_energy(dV, V0_=V0, c=c_pog):
     """U_Pog(DeltaV, V0)/(Y R0^2), Eq. (UPog)."""
-    return c * (1 - nu**2) ** sp.Rational(-1, 4) * gamma ** sp.Rational(-3, 4) * (dV / V0_) ** sp.Rational(3, 4)
+    return c * (om * op) ** sp.Rational(-1, 4) * gamma ** sp.Rational(-3, 4) * (dV / V0_) ** sp.Rational(3, 4)
 
 
 def sphere_energy_exact(dV):
@@ -113,9 +147,9 @@ def sphere_energy_small(dV):
     return sp.expand(taylor.subs(z, dV / V0))
 
 
-def pressure_of_volume(dV):
-    """p R0/Y = dU_sph/dDeltaV of the small-DeltaV form, Eq. (psph)."""
-    return sp.diff(sphere_energy_small(dV), dV)
+def pressure_of_volume(u_):
+    """p R0/Y = dU_sph/dDeltaV of the small-DeltaV form at DeltaV = u V0, Eq. (psph)."""
+    return sp.diff(sphere_energy_small(u * V0), u).subs(u, u_) / V0
 
 
 def enthalpy(P_, dVb, dV):
@@ -128,8 +162,22 @@ def p_of_ratio(x_):
     return 4 * x_ * gamma ** sp.Rational(-1, 2)
 
 
+def _factor_bases(e):
+    """Factor the sums under non-integer powers, so that positive factors can be pulled out."""
+    return e.replace(lambda q: q.is_Pow and q.base.is_Add and not q.exp.is_Integer,
+                     lambda q: sp.factor(q.base) ** q.exp)
+
+
 def _pos_powsimp(e):
+    e = _factor_bases(e)
     return sp.powsimp(sp.powdenest(sp.expand_power_base(e, force=True), force=True), force=True)
+
+
+def solve_positive(eq, var, root: int = 4):
+    """The positive solutions of eq = 0 in var, via var = s^root (fractional powers become integer ones)."""
+    s = sp.Symbol("s_aux", positive=True)
+    e = sp.expand(_pos_powsimp(eq.subs(var, s**root)))
+    return [_pos_powsimp(r**root) for r in sp.solve(e, s)]
 
 
 def same_monomial(a, b, power: int = 20) -> bool:
@@ -157,122 +205,109 @@ class Derivation:
 
 @lru_cache(maxsize=None)
 def derivation() -> Derivation:
-    """All symbolic results of Sec. III.A (no simplify(); cancel/expand/solve only)."""
+    """All symbolic results of Sec. III.A (no simplify(); cancel/expand/solve only).
+
+    Expressions in ``results`` are in nu (the stand-ins 1 -+ nu substituted back);
+    ``checks`` holds each verified statement (bool) or measured number.
+    """
     R, chk = {}, {}
-    K = 4 * sp.pi / (9 * ONE_MINUS_NU)  # U_sph ~ K u^2
+    nu2 = om * op  # 1 - nu^2
+    K = 4 * sp.pi / (9 * om)  # U_sph ~ K u^2
     chk["Usph_small_matches_print"] = sp.cancel(sphere_energy_small(u * V0) - K * u**2) == 0
     # Eq. (psph): p = dU_sph/dDeltaV  ->  u_i(P)
-    p_sph = pressure_of_volume(u * V0)
-    chk["psph_matches_print"] = sp.cancel(p_sph - sp.Rational(2, 3) / ONE_MINUS_NU * u) == 0
-    (u_i,) = sp.solve(sp.Eq(p_sph, P), u)
+    p_sph = pressure_of_volume(u)
+    chk["psph_matches_print"] = sp.cancel(p_sph - sp.Rational(2, 3) / om * u) == 0
+    (u_i,) = sp.solve(p_sph - P, u)
     R["sphere_volume_deficit"] = Result(
-        "sphere_volume_deficit", u_i.subs(P, p_of_ratio(x)), "psph", "DeltaV << V0 (P << 1)"
+        "sphere_volume_deficit", in_nu(u_i.subs(P, p_of_ratio(x))), "psph", "DeltaV << V0 (p R0/Y << 1)"
     )
 
     # --- 2. barrier along the path (ub, u) = (u_i, u_i) + w(-A, 1)
     F = enthalpy(P, ub * V0, u * V0)
     F_path = sp.expand(F.subs({ub: u_i - A * w, u: u_i + w}, simultaneous=True) - F.subs({ub: u_i, u: u_i}))
-    F_scaled = sp.expand(
-        _pos_powsimp(
-            (F_path * gamma ** sp.Rational(3, 2)).subs({w: sigma / ((1 + A) * gamma), P: p_of_ratio(x)})
-        ).subs(gamma, eps**-2)
-    )
-    F_scaled = _pos_powsimp(F_scaled)
+    scaled = (F_path * gamma ** sp.Rational(3, 2)).subs({w: sigma / ((1 + A) * gamma), P: p_of_ratio(x)})
+    F_scaled = sp.expand(sp.cancel(_pos_powsimp(sp.expand(_pos_powsimp(scaled)).subs(gamma, eps**-2))))
     f0 = F_scaled.subs(eps, 0)
     f1 = sp.cancel(sp.diff(F_scaled, eps))
     chk["path_linear_in_eps"] = sp.diff(F_scaled, eps, 2) == 0
     chk["leading_order_independent_of_A"] = sp.cancel(sp.diff(f0, A)) == 0
     chk["correction_is_KA2sigma2"] = sp.cancel(f1 - K * A**2 * sigma**2 / (1 + A) ** 2) == 0
-    (sig_star,) = sp.solve(sp.diff(f0, sigma), sigma)
-    chk["f0_is_maximum"] = bool(sp.cancel(sp.diff(f0, sigma, 2).subs(sigma, sig_star)).is_negative)
-    fb_scaled = _pos_powsimp(sp.expand(f0.subs(sigma, sig_star)))
-    a_nu = sp.Rational(27**2, 2**20) / sp.pi**3 * c_pog**4 / (1 - nu**2)  # as printed below Eq. (FbarrTh)
-    chk["a_nu_matches_print"] = sp.cancel(sp.expand(fb_scaled * x**3 - a_nu)) == 0
-    a_num = float(a_nu.subs({c_pog: C_POG_PAPER, nu: 0}))
-    chk["a_nu_value"] = a_num
-    chk["a_nu_value_matches_1.16"] = round(a_num, 2) == float(A_NU_PRINTED)
-    barrier = fb_scaled * gamma ** sp.Rational(-3, 2)
-    R["pogorelov_a"] = Result("pogorelov_a", a_nu, "FbarrTh", "gamma >> 1")
+    (sig_star,) = solve_positive(sp.diff(f0, sigma), sigma)
+    chk["f0_is_maximum"] = bool(_pos_powsimp(sp.diff(f0, sigma, 2).subs(sigma, sig_star)).is_negative)
+    fb_scaled = sp.cancel(_pos_powsimp(sp.expand(f0.subs(sigma, sig_star))))
+    # a(nu) as printed below Eq. (FbarrTh)
+    a_print = sp.Rational(27**2, 2**20) / sp.pi**3 * c_pog**4 / (1 - nu**2)
+    a_nu = sp.cancel(fb_scaled * x**3)
+    chk["a_nu_matches_print"] = sp.cancel(in_nu(a_nu) - a_print) == 0
+    chk["a_nu_value"] = float(a_print.subs({c_pog: C_POG_PAPER, nu: 0}))
+    chk["a_nu_value_matches_1.16"] = round(chk["a_nu_value"], 2) == float(A_NU_PRINTED)
+    barrier = a_nu * x**-3 * gamma ** sp.Rational(-3, 2)
+    R["pogorelov_a"] = Result("pogorelov_a", in_nu(a_nu), "FbarrTh", "gamma >> 1")
     R["barrier_pogorelov"] = Result(
-        "barrier_pogorelov", barrier, "FbarrTh", "gamma^(-1/4) << p/p_c < 0.8 (p >> p_cu, small dimples)"
+        "barrier_pogorelov", in_nu(barrier), "FbarrTh", "gamma^(-1/4) << p/p_c < 0.8 (p >> p_cu, small dimples)"
     )
     dimple = _pos_powsimp(sig_star / gamma)  # (u - ub) at the barrier
-    R["barrier_dimple_volume"] = Result("barrier_dimple_volume", dimple, "FbarrTh", "result << 1")
-    chk["dimple_scaling_gamma^-1_x^-4"] = sp.cancel(_pos_powsimp(dimple * gamma * x**4)).free_symbols <= {c_pog, nu}
-    # saddle point of F(ub, u): stationary in both variables -> ub = u_i exactly, so the A = 0 path
-    # (ub fixed) passes the saddle; along it the quadratic term A^2 w^2 is absent.
-    dF_dub = sp.diff(F.subs(u, ub + t_ind), ub)  # at fixed indentation t = u - ub ... plus:
-    dF_du = sp.diff(F, u).subs(u, ub + t_ind)
-    (t_saddle,) = sp.solve(dF_du, t_ind)
-    ub_saddle = sp.solve(sp.expand(dF_dub.subs(t_ind, t_saddle)), ub)
+    R["barrier_dimple_volume"] = Result("barrier_dimple_volume", in_nu(dimple), "FbarrTh", "result << 1")
+    chk["dimple_scaling_gamma^-1_x^-4"] = sp.cancel(dimple * gamma * x**4).free_symbols <= {c_pog, om, op}
+    # saddle point of F(ub, u): with t = u - ub, dF/du = 0 fixes t; dF/dub = 0 then gives ub = u_i,
+    # so the A = 0 path (ub fixed) passes the saddle, and along it the A^2 w^2 term is absent.
+    F_t = F.subs(u, ub + t_ind)
+    (t_saddle,) = solve_positive(sp.diff(F, u).subs(u, ub + t_ind), t_ind)
+    dF_dub = sp.diff(F_t, ub) - sp.diff(F_t, t_ind)  # d/dub at fixed u
+    ub_saddle = sp.solve(sp.expand(_pos_powsimp(dF_dub.subs(t_ind, t_saddle))), ub)
     chk["saddle_at_ub_eq_u_i"] = len(ub_saddle) == 1 and sp.cancel(ub_saddle[0] - u_i) == 0
-    chk["saddle_indentation_eq_barrier"] = sp.cancel(t_saddle.subs(P, p_of_ratio(x)) - dimple) == 0 or same_monomial(
-        t_saddle.subs(P, p_of_ratio(x)), dimple
-    )
+    chk["saddle_indentation_eq_barrier"] = sp.cancel(t_saddle.subs(P, p_of_ratio(x)) - dimple) == 0
     R["path_correction"] = Result(
-        "path_correction",
-        f1.subs(sigma, sig_star) / gamma**2,
-        "FbarrTh",
+        "path_correction", sp.factor(in_nu(sp.cancel(f1.subs(sigma, sig_star) / gamma**2))), "FbarrTh",
         "first-order A-dependent correction (in Y R0^2) for a straight path with A > 0",
     )
 
-    # --- 3a. volume control: U(ub, u) at fixed u; stationarity in ub with t = u - ub
-    U_vc = sphere_energy_small(ub * V0) + pogorelov_energy(t_ind * V0)
-    stat = sp.diff(U_vc, ub)  # 2 K ub - (3/4) C t^(-1/4)
-    (ub_of_t,) = sp.solve(stat, ub)
-    u_of_t = t_ind + ub_of_t  # total deficit on the stationary branch
-    (t_cu,) = sp.solve(sp.diff(u_of_t, t_ind), t_ind)
-    u_cu = _pos_powsimp(sp.expand(u_of_t.subs(t_ind, t_cu)))
-    vcu_print = (
-        5 / sp.Integer(4) ** sp.Rational(4, 5) * (27 * c_pog / (32 * sp.pi)) ** sp.Rational(4, 5)
-        * ONE_MINUS_NU ** sp.Rational(4, 5) / (1 - nu**2) ** sp.Rational(1, 5) * gamma ** sp.Rational(-3, 5)
-    )
+    # --- 3a. volume control: U(ub, u) at fixed u; stationarity in ub, written with t = u - ub
+    U_vc = sphere_energy_small(ub * V0) + pogorelov_energy((u - ub) * V0)
+    stat = _pos_powsimp(sp.diff(U_vc, ub).subs(u, ub + t_ind))  # 2 K ub - (3/4) C t^(-1/4)
+    (ub_of_t,) = sp.solve(sp.expand(stat), ub)
+    u_of_t = t_ind + ub_of_t  # total deficit on the stationary branch; its minimum is DeltaV_cu
+    (t_cu,) = solve_positive(sp.diff(u_of_t, t_ind), t_ind)
+    u_cu = sp.cancel(_pos_powsimp(sp.expand(u_of_t.subs(t_ind, t_cu))))
+    vcu_shape = om ** sp.Rational(4, 5) / nu2 ** sp.Rational(1, 5) * gamma ** sp.Rational(-3, 5)
+    vcu_print = 5 / sp.Integer(4) ** sp.Rational(4, 5) * (27 * c_pog / (32 * sp.pi)) ** sp.Rational(4, 5) * vcu_shape
     chk["Vcu_matches_print"] = same_monomial(u_cu, vcu_print)
     chk["Vcu_indentation_fraction"] = sp.cancel(_pos_powsimp(t_cu / u_cu))  # t_cu = u_cu/5
-    prefactor = _pos_powsimp(u_cu / (ONE_MINUS_NU ** sp.Rational(4, 5) / (1 - nu**2) ** sp.Rational(1, 5)
-                                     * gamma ** sp.Rational(-3, 5)))
+    prefactor = _pos_powsimp(u_cu / vcu_shape)
     chk["Vcu_prefactor_symbolic"] = prefactor
     chk["Vcu_prefactor_value"] = float(prefactor.subs(c_pog, C_POG_PAPER))
-    R["unbuckling_volume"] = Result("unbuckling_volume", u_cu, "Vcu", "gamma >> 1", {"prefactor": prefactor})
+    R["unbuckling_volume"] = Result("unbuckling_volume", in_nu(u_cu), "Vcu", "gamma >> 1", {"prefactor": prefactor})
     # Eq. (DeltaVpre): ub for ub << u, i.e. t -> u in ub_of_t
     ub_pre = ub_of_t.subs(t_ind, u)
-    pre_print = (
-        27 * c_pog / (32 * sp.pi) * ONE_MINUS_NU / (1 - nu**2) ** sp.Rational(1, 4)
-        * gamma ** sp.Rational(-3, 4) * u ** sp.Rational(-1, 4)
-    )
+    pre_print = 27 * c_pog / (32 * sp.pi) * om / nu2 ** sp.Rational(1, 4) * gamma ** sp.Rational(-3, 4) * u ** sp.Rational(-1, 4)
     chk["DeltaVpre_matches_print"] = same_monomial(ub_pre, pre_print)
-    R["precompression"] = Result("precompression", ub_pre, "DeltaVpre", "DeltaV > DeltaV_cu and DeltaV_b << DeltaV")
-    R["precompression_exact_relation"] = Result(
-        "precompression_exact_relation", ub_of_t, "DeltaVpre", "stationarity in ub at indentation t = u - ub"
-    )
+    R["precompression"] = Result("precompression", in_nu(ub_pre), "DeltaVpre", "DeltaV > DeltaV_cu and DeltaV_b << DeltaV")
 
     # --- 3b. pressures
     P_cu = sp.diff(pogorelov_energy(u * V0), u).subs(u, 1) / V0  # dU_Pog/dDeltaV at DeltaV = V0
     x_cu = _pos_powsimp(sp.expand(P_cu / p_of_ratio(1)))
-    R["unbuckling_pressure_ratio"] = Result(
-        "unbuckling_pressure_ratio", x_cu, "PogSection", "p_cu/p_c ~ gamma^(-1/4)"
-    )
+    R["unbuckling_pressure_ratio"] = Result("unbuckling_pressure_ratio", in_nu(x_cu), "PogSection", "p_cu/p_c ~ gamma^(-1/4)")
     chk["pcu_gamma_exponent"] = sp.cancel(sp.diff(sp.expand_log(sp.log(x_cu), force=True), gamma) * gamma)
     # Maxwell: maximally buckled state (u = 1, ub = 0) vs compressed sphere u_i(P)
     F_buckled = enthalpy(P, 0, V0)
     F_sphere = enthalpy(P, u_i * V0, u_i * V0)
-    roots = [r for r in sp.solve(sp.Eq(F_buckled, F_sphere), P)]
     delta = sp.Symbol("delta", positive=True)  # gamma^(-3/4)
-    ratios = []
-    for r in roots:
-        ratio = _pos_powsimp(r / P_cu).subs(gamma, delta ** sp.Rational(-4, 3))
-        ratio = _pos_powsimp(ratio)
+    pos = []
+    for r in sp.solve(sp.expand(F_buckled - F_sphere), P):
+        ratio = _pos_powsimp(sp.expand(_pos_powsimp(r / P_cu)).subs(gamma, delta ** sp.Rational(-4, 3)))
         lead = sp.limit(ratio, delta, 0)
-        ratios.append((lead, ratio))
-    pos = [(lead, ratio) for lead, ratio in ratios if lead.is_positive]
+        if lead.is_positive:
+            pos.append((lead, ratio))
     chk["maxwell_leading_ratio"] = pos[0][0] if len(pos) == 1 else None
     chk["maxwell_4/3_leading_order"] = len(pos) == 1 and pos[0][0] == sp.Rational(4, 3)
-    first = sp.series(pos[0][1], delta, 0, 2).removeO() if pos else sp.nan
-    chk["maxwell_first_correction"] = sp.factor(sp.expand(first - sp.Rational(4, 3)))
+    chk["maxwell_first_correction"] = (
+        in_nu(sp.factor(sp.expand(sp.series(pos[0][1], delta, 0, 2).removeO() - sp.Rational(4, 3))))
+        .subs(delta, gamma ** sp.Rational(-3, 4)) if pos else None
+    )
     R["maxwell_pressure_ratio"] = Result(
-        "maxwell_pressure_ratio", sp.Rational(4, 3) * x_cu, "PogSection",
-        "leading order in gamma^(-3/4); exact root of F_buckled = F_sphere in data['exact']",
-        {"exact_over_pcu": pos[0][1] if pos else None},
+        "maxwell_pressure_ratio", in_nu(sp.Rational(4, 3) * x_cu), "PogSection",
+        "leading order in gamma^(-3/4) (sphere compression energy neglected)",
+        {"exact_over_pcu": in_nu(pos[0][1]).subs(delta, gamma ** sp.Rational(-3, 4)) if pos else None},
     )
 
     # --- 3c. thermal activation: F_B/kT with Y R0^2 = gamma kappa, kT = Tbar kappa/sqrt(gamma)
@@ -282,22 +317,21 @@ def derivation() -> Derivation:
     R["barrier_scaling"] = Result("barrier_scaling", scaling, "eq:Fbarrscaling", "fits: nu <= 0.5")
     R["barrier_over_kT"] = Result("barrier_over_kT", over_kT, "eq:bcT2", "")
     chk["over_kT_gamma_free_at_3/2"] = gamma not in over_kT.subs(alpha, sp.Rational(3, 2)).free_symbols
-    (target,) = sp.solve(sp.Eq(over_kT, ln_time_ratio), f_p_value)
+    (target,) = sp.solve(over_kT - ln_time_ratio, f_p_value)
     R["activation_target"] = Result("activation_target", target, "eq:bcT2", "f_p(p_c(T)/p_c) = target")
     pog_over_kT = _pos_powsimp(sp.expand(barrier * to_kT))
     chk["pogorelov_over_kT_gamma_free"] = gamma not in pog_over_kT.free_symbols
-    (x_T,) = sp.solve(sp.Eq(pog_over_kT, ln_time_ratio), x)
+    (x_T,) = solve_positive(pog_over_kT - ln_time_ratio, x, 1)
     chk["bcT1_matches_print"] = same_monomial(x_T.subs(ln_time_ratio, 1), a_nu ** sp.Rational(1, 3) * tbar ** sp.Rational(-1, 3), 3)
     R["pc_ratio_pogorelov"] = Result(
-        "pc_ratio_pogorelov", x_T, "eq:bcT1", "0.8 > p_c(T)/p_c >> gamma^(-1/4), i.e. a/0.8^3 < Tbar << a gamma^(3/4)",
-        {"tbar_min": a_nu / POGOROLEV_MAX_P_RATIO**3},
+        "pc_ratio_pogorelov", in_nu(x_T), "eq:bcT1",
+        "0.8 > p_c(T)/p_c >> gamma^(-1/4), i.e. a/0.8^3 < Tbar << a gamma^(3/4)",
+        {"tbar_min": in_nu(a_nu) / POGOROLEV_MAX_P_RATIO**3},
     )
-    # ~a tilde of Eq. (FbarrTh): Y R0^2 gamma^-3/2 = atilde/a * E h^4/R0 for kappa = E h^3/(12(1-nu^2)), Y = E h
+    # a tilde of Eq. (FbarrTh): Y R0^2 gamma^(-3/2) in units E h^4/R0 for kappa = E h^3/(12(1-nu^2)), Y = E h
     E, h = sp.symbols("E h", positive=True)
-    unit = (Y * R0**2 * (Y * R0**2 / kappa) ** sp.Rational(-3, 2)).subs(
-        {kappa: E * h**3 / (12 * (1 - nu**2)), Y: E * h}
-    )
-    R["a_tilde"] = Result("a_tilde", _pos_powsimp(a_nu * unit / (E * h**4 / R0)), "FbarrTh", "isotropic thin shell")
+    unit = (Y * R0**2 * (Y * R0**2 / kappa) ** sp.Rational(-3, 2)).subs({kappa: E * h**3 / (12 * nu2), Y: E * h})
+    R["a_tilde"] = Result("a_tilde", in_nu(_pos_powsimp(a_nu * unit / (E * h**4 / R0))), "FbarrTh", "isotropic thin shell")
     return Derivation(R, chk)
 
 
@@ -331,16 +365,15 @@ def fit_analysis(dps: int = 30) -> dict:
                                          solver="anderson"))
         x0 = mp.findroot(br[3], (mp.mpf("0.99"), mp.mpf("1.0")), solver="anderson")
         slope = mp.diff(br[3], x0)
-        # coefficient rounding: each Float in f1 perturbed by half a unit in its last printed digit
-        f1 = FNUM_TWO_DIMPLE[3]
-        spread = mp.mpf(0)
-        for fl in sorted(f1.atoms(sp.Float), key=lambda q: float(abs(q))):
-            s = _float_text(fl)
-            decimals = len(s.split(".")[1]) if "." in s else 0
-            half_ulp = mp.mpf(5) * mp.mpf(10) ** (-(decimals + 1))
-            d = sp.Symbol("d")
-            g = sp.lambdify((x, d), f1.subs(fl, fl + d) / 2, modules="mpmath")
-            spread += abs(mp.diff(lambda e: g(x0, e), 0)) * half_ulp
+        # coefficient rounding: each printed number of f1 perturbed by half a unit in its last digit
+        d = sp.Symbol("d")
+        spread, var = mp.mpf(0), mp.mpf(0)
+        for s in _printed_numbers(FNUM_TERMS[3]):
+            half_ulp = mp.mpf(5) * mp.mpf(10) ** (-(len(s.split(".")[1]) + 1))
+            g = sp.lambdify((x, d), _branch(FNUM_TERMS[3], {s: d}) / 2, modules="mpmath")
+            effect = abs(mp.diff(lambda e: g(x0, e), 0)) * half_ulp
+            spread += effect
+            var += effect**2 / 3  # rounding error uniform in +-half_ulp
         # near the zero f_p,num ~ |slope| (x0 - x): small-Tbar limit x ~ x0 - Tbar/(f_nu |slope|)
         x1 = mp.mpf(1)
         return {
@@ -348,24 +381,11 @@ def fit_analysis(dps: int = 30) -> dict:
             "crossings": crossings,
             "x0": x0,
             "slope_at_x0": slope,
-            "x0_uncertainty": spread / abs(slope),
+            "x0_uncertainty": spread / abs(slope),  # worst case (all roundings add up)
+            "x0_uncertainty_rms": mp.sqrt(var) / abs(slope),  # independent uniform roundings
             "second_derivative_at_x0": mp.diff(br[3], x0, 2),
             "value_at_1": br[3](x1),
         }
-
-
-def _float_text(fl: sp.Float) -> str:
-    """The printed decimal of a transcribed Float (as in the paper)."""
-    for src in _PRINTED_TEXT:
-        if sp.Float(src, 30) == fl or sp.Float(src, 30) == -fl:
-            return src.lstrip("-")
-    raise KeyError(fl)
-
-
-_PRINTED_TEXT = (
-    "8490.551", "12199.07", "0.07155726", "4504.429", "10596.10", "619.6270", "9590.704", "7692.978",
-    "2309.406", "1804.463", "18542.43", "8762.693",
-)
 
 
 def _fnum_piecewise(breaks, x0):
@@ -407,7 +427,7 @@ def kernel_specs() -> list[KernelSpec]:
     pog = (x, gamma, nu, c_pog)
     const = lambda *vals: tuple((f"v{i}", sp.Float(v, 30)) for i, v in enumerate(vals))  # noqa: E731
     b = fnum_single()
-    return [
+    specs = [
         KernelSpec("pogorelov_energy", (u, gamma, nu, c_pog), (("U_pog", pogorelov_energy(u * V0)),),
                    "U_Pog/(Y R0^2) of an indentation DeltaV = u V0.", "UPog"),
         KernelSpec("sphere_energy", (u, nu), (("U_sph", sphere_energy_exact(u * V0)),),
@@ -462,6 +482,7 @@ def kernel_specs() -> list[KernelSpec]:
         KernelSpec("validity_bounds", (), const(POGOROLEV_MAX_P_RATIO, FIT_NU_MIN, FIT_NU_MAX),
                    "Pogorelov p/p_c < 0.8; fits simulated for 0.05 <= nu <= 0.5.", "PogSection"),
     ]
+    return [replace(s, outputs=tuple((n, in_nu(e)) for n, e in s.outputs)) for s in specs]
 
 
 def generated_module() -> GeneratedModule:

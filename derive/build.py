@@ -46,6 +46,7 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py") -> GeneratedModul
 # GeneratedModule or a list of them).  Each runs on `python -m derive`.
 EXTRA_DERIVATIONS: list[tuple[str, str, str]] = [
     ("axisym", "derive.axisym", "generated_module"),
+    ("barrier", "derive.barrier", "generated_module"),
 ]
 
 
