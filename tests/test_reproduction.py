@@ -1,0 +1,121 @@
+"""Tier 3: the paper's claims about the renormalized buckling pressure (Sec. II.C-D).
+
+Each test states the claim, computes it, and asserts what the project finds,
+agreement or documented disagreement (docs/reproduction.md has the numbers).
+"""
+
+import math
+
+import pytest
+
+from shellbuckle.criteria import critical_pressure
+from shellbuckle.flow import Accuracy, boundary_x
+
+ACC = Accuracy(rtol=1e-9, atol=1e-11, p_tol=1e-9)
+
+
+def pc(tbar, crit="dr", gamma=1e8, acc=ACC, **kw):
+    r = critical_pressure(tbar, gamma, crit, acc, **kw)
+    assert r.converged, r.note
+    return r
+
+
+def test_universal_in_tbar_for_large_gamma():
+    """'p_c(T)/p_c(0) only depends on Tbar for gamma >> 10^3' (Fig. pcs)."""
+    for t in (0.1, 1.0, 10.0):
+        vals = [pc(t, gamma=g).pc_ratio for g in (1e6, 1e8, 1e12)]
+        assert max(vals) - min(vals) < 1e-7, (t, vals)
+
+
+def test_non_universal_when_lstar_reaches_R0():
+    """'Only for large Tbar do results become non-universal' (Fig. non-universal):
+    at gamma = 1e4, l* reaches R0 near Tbar ~ 50 and p_c departs from the large-gamma curve."""
+    lo, hi = pc(1e3, gamma=1e4), pc(1e3, gamma=1e10)
+    assert lo.boundary and not hi.boundary
+    assert lo.pc_ratio - hi.pc_ratio > 0.05
+    assert abs(pc(1.0, gamma=1e4).pc_ratio - pc(1.0, gamma=1e10).pc_ratio) < 1e-6
+
+
+def test_lstar_tends_to_lel_at_low_temperature():
+    r = pc(1e-4)
+    assert r.l_star_over_l_el == pytest.approx(1.0, abs=0.02)
+
+
+def test_lstar_jumps_to_about_1p4_lel():
+    """'Near Tbar = 0.011 l* jumps from slightly below l_el to about 1.4 l_el.'"""
+    before, after = pc(0.0105), pc(0.0115)
+    assert 0.95 < before.l_star_over_l_el < 1.0
+    assert 1.35 < after.l_star_over_l_el < 1.55
+    # locate the jump by bisection in Tbar
+    a, b = 0.0105, 0.0115
+    for _ in range(8):
+        m = 0.5 * (a + b)
+        if pc(m).l_star_over_l_el < 1.2:
+            a = m
+        else:
+            b = m
+    assert 0.0106 < a < 0.0111  # paper: "Tbar = 0.011"; see docs/reproduction.md
+
+
+def test_s_shape_near_0p0123():
+    """'Near Tbar = 0.0123 p_c(T)/p_c(0) drops from 0.950 to 0.949'; the set of buckling
+    pressures is not an interval in the S-shaped range (Fig. pTJump(a))."""
+    before = pc(0.01225)
+    inside = pc(0.0123)
+    after = pc(0.01235)
+    assert before.pc_ratio == pytest.approx(0.950, abs=6e-4)
+    assert inside.non_interval and inside.windows
+    assert 0.9475 < inside.pc_ratio < 0.9490 and 0.9475 < after.pc_ratio < 0.9490
+    gap_lo, gap_hi = inside.windows[0]
+    assert inside.pc_ratio < gap_lo < gap_hi  # buckles, stops buckling, buckles again
+
+
+def test_kappa_line_relative_to_dr():
+    """Paper: the kappa_R = 0 line lies below the D_R line except for Tbar below ~1e-4.
+    Project: below it wherever kappa_R reaches 0 before D_R does; for Tbar <= 1e-2
+    D_R reaches 0 first on every flow, so there is no kappa_R = 0 pressure at all."""
+    for t in (0.1, 1.0, 100.0):
+        k, d = pc(t, "kappa"), pc(t, "dr")
+        assert k.pc_ratio < d.pc_ratio
+    low = critical_pressure(1e-3, 1e8, "kappa", ACC)
+    assert low.pc_ratio is None and "D_R reaches 0 first" in low.note
+
+
+def test_criteria_agree_below_one_and_kn_smaller_above():
+    for t in (1e-3, 1e-2, 0.1, 1.0):
+        assert abs(pc(t, "dr").pc_ratio - pc(t, "kn").pc_ratio) < 0.02
+    for t in (10.0, 100.0, 1e3):
+        d, k = pc(t, "dr").pc_ratio, pc(t, "kn").pc_ratio
+        assert k < d - 0.02
+
+
+def test_negative_pc_at_high_temperature():
+    for crit in ("dr", "kn"):
+        assert pc(1e4, crit).pc_ratio < 0.0
+
+
+def test_kn_fires_at_the_boundary():
+    """Kosmrlj-Nelson's ratio p_R/p_c,R is largest at the largest scale for Tbar >~ 0.05."""
+    r = pc(1.0, "kn")
+    assert r.boundary and r.l_star_over_R0 == pytest.approx(1.0)
+
+
+def test_cutoff_independence():
+    """a << l_el, l_th: Lambda/q_el = 100 max(1, q_th/q_el) vs 300x."""
+    for t in (1e-2, 1.0, 1e3):
+        a = pc(t).pc_ratio
+        b = pc(t, acc=Accuracy(rtol=1e-9, atol=1e-11, p_tol=1e-9, cutoff_factor=300.0)).pc_ratio
+        assert abs(a - b) < 5e-5 * max(1.0, abs(a)), (t, a, b)
+
+
+def test_low_temperature_approach_is_non_analytic():
+    """1 - p_c ~ C Tbar^(1/5) as Tbar -> 0 (a consequence of the D_R^-6 singularity)."""
+    t1, t2 = 1e-8, 1e-6
+    d1, d2 = 1 - pc(t1, "kn").pc_ratio, 1 - pc(t2, "kn").pc_ratio
+    slope = math.log(d2 / d1) / math.log(t2 / t1)
+    assert 0.15 < slope < 0.25, slope
+
+
+def test_boundary_flag_matches_lstar():
+    r = pc(1e3, gamma=1e4)
+    assert r.boundary and r.q_star_over_q_el == pytest.approx(boundary_x(1e4))
