@@ -153,8 +153,11 @@ def run(
     record: int = 0,
     kernels: ModuleType | None = None,
     x_max: float | None = None,
+    x_end: float | None = None,
 ):
     """Integrate one flow from q = Lambda to q = pi/R0 for bare p = p_ratio p_c(0).
+
+    x_end (>= pi gamma^-1/4) ends the flow at another q/q_el instead.
 
     Returns (FlowSummary, trajectory) with trajectory an (n, 5) array of
     (tau, s, k, P, y) at accepted steps (n <= record).
@@ -162,7 +165,9 @@ def run(
     g = kernels or default_kernels()
     check_inputs(tbar, gamma)
     xm = cutoff_x(tbar, accuracy.cutoff_factor) if x_max is None else x_max
-    xb = boundary_x(gamma)
+    xb = boundary_x(gamma) if x_end is None else float(x_end)
+    if not (boundary_x(gamma) * (1 - 1e-12) <= xb < xm):
+        raise ValueError(f"x_end = {xb!r} outside [pi gamma^-1/4, Lambda/q_el) = [{boundary_x(gamma):g}, {xm:g})")
     traj = np.zeros((record, 5))
     t0 = time.perf_counter()
     out = g.integrate(

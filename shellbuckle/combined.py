@@ -1,0 +1,189 @@
+"""Thermal activation with renormalized parameters: the combined criterion, Eq. (bcT3).
+
+    f_p,num( p_R(q*)/p_c,R(q*) ) = ln(t_exp/tau) Tbar / f_nu(nu)
+
+p_c,R = 4 sqrt(kappa_R Y_R)/R0^2.  The critical pressure is the smallest bare p for
+which it can be fulfilled.  Readings (the paper leaves them open; see
+docs/reproduction.md):
+
+* ``criterion``: q* from the D_R criterion ("dr", the paper's choice) or from
+  Kosmrlj-Nelson's ("kn"), taken at the renormalization-only critical pressure and
+  held fixed while the bare pressure is lowered (the ridge scale of the transition
+  state, Sec. III.C);
+* ``tbar_mode``: "bare" (literal Eq. bcT3) or "renormalized", Tbar_R =
+  kT sqrt(gamma_R)/kappa_R = Tbar y^(1/2) k^(-3/2) at q* (the barrier scale
+  Y_R R0^2 gamma_R^(-3/2) with renormalized moduli);
+* ``dimples``: 1 (single-dimple barrier, default) or 2 (the printed 2 f_p,num);
+* ``exponent``: 3/2 (default, as in Eq. bcT2) or 1.52 (Eq. eq:alpha).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from . import flow as _flow
+from .activation import activation_pc
+from .barrier import THREE_HALVES
+from .criteria import critical_pressure
+from .flow import Accuracy
+
+
+@dataclass
+class CombinedResult:
+    tbar: float
+    gamma: float
+    criterion: str
+    pc_ratio: float | None
+    q_star_over_q_el: float | None
+    l_star_over_l_el: float | None
+    l_star_over_R0: float | None
+    boundary: bool | None
+    rg_pc_ratio: float | None
+    activation_pc_ratio: float | None
+    x_R_at_pc: float | None
+    tbar_R_at_pc: float | None
+    nu: float
+    ln_time_ratio: float
+    barrier_model: str
+    tbar_mode: str
+    dimples: int
+    exponent: float
+    flows: int = 0
+    seconds: float = 0.0
+    note: str = ""
+    flags: list = field(default_factory=list)
+
+
+def _state_at(tbar, gamma, p, x_star, acc):
+    summ, _ = _flow.run(tbar, gamma, p, acc, x_end=x_star)
+    return summ
+
+
+def combined_pc(
+    tbar: float,
+    gamma: float,
+    criterion: str = "dr",
+    nu: float = 1.0 / 3.0,
+    ln_time_ratio: float = 1.0,
+    accuracy: Accuracy = Accuracy(),
+    barrier_model: str = "num",
+    tbar_mode: str = "bare",
+    dimples: int = 1,
+    exponent: float = THREE_HALVES,
+    rg_result=None,
+) -> CombinedResult:
+    """Smallest bare p/p_c(0) fulfilling Eq. (bcT3) under the chosen reading."""
+    if criterion not in ("dr", "kn"):
+        raise ValueError(f"criterion = {criterion!r}: the combined criterion takes q* from 'dr' or 'kn'")
+    if tbar_mode not in ("bare", "renormalized"):
+        raise ValueError(f"tbar_mode = {tbar_mode!r}: must be 'bare' or 'renormalized'")
+    if dimples not in (1, 2):
+        raise ValueError(f"dimples = {dimples!r}: must be 1 or 2")
+    t0 = time.perf_counter()
+    rg = rg_result or critical_pressure(tbar, gamma, criterion, accuracy, check_interval=False)
+    base = dict(tbar=float(tbar), gamma=float(gamma), criterion=f"combined-{criterion}", nu=nu,
+                ln_time_ratio=ln_time_ratio, barrier_model=barrier_model, tbar_mode=tbar_mode, dimples=dimples,
+                exponent=exponent)
+    if rg.pc_ratio is None:
+        return CombinedResult(pc_ratio=None, q_star_over_q_el=None, l_star_over_l_el=None, l_star_over_R0=None,
+                              boundary=None, rg_pc_ratio=None, activation_pc_ratio=None, x_R_at_pc=None,
+                              tbar_R_at_pc=None, note="no renormalization-only critical pressure: " + rg.note, **base)
+    x_star = rg.q_star_over_q_el
+    L = ln_time_ratio / dimples
+    flows = {"n": 0}
+    flags: set[str] = set()
+
+    def x_target(t_eff):
+        r = activation_pc(t_eff, nu, L, barrier_model, gamma=gamma, exponent=exponent)
+        flags.update(r.flags)
+        return r.pc_ratio
+
+    def g(p):
+        flows["n"] += 1
+        sm = _state_at(tbar, gamma, p, x_star, accuracy)
+        if sm.status != "end":
+            return 1.0  # buckled by renormalization before q*: the criterion is surely met
+        if sm.k_end <= 0.0:
+            return 1.0
+        kn = math.sqrt(sm.k_end * sm.y_end)
+        x_R = sm.P_end / kn
+        t_eff = tbar if tbar_mode == "bare" else tbar * math.sqrt(sm.y_end) * sm.k_end**-1.5
+        return x_R - x_target(t_eff)
+
+    hi = rg.pc_ratio - 10 * accuracy.p_tol
+    if g(hi) < 0.0:
+        return CombinedResult(pc_ratio=rg.pc_ratio, q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
+                              l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary,
+                              rg_pc_ratio=rg.pc_ratio, activation_pc_ratio=None, x_R_at_pc=None, tbar_R_at_pc=None,
+                              flows=flows["n"], seconds=time.perf_counter() - t0,
+                              note="activation does not lower p_c below the renormalization-only value", **base)
+    # scan downwards for a pressure where the criterion is not met, then the smallest root above it
+    lo, width = hi, 0.05
+    for n in range(40):
+        lo = hi - width * 2**n
+        if g(lo) < 0.0:
+            break
+    else:
+        raise RuntimeError(f"combined criterion met at every pressure down to p/p_c(0) = {lo:g}")
+    grid = np.linspace(lo, hi, accuracy.scan_points)
+    vals = [g(p) for p in grid]
+    first = next(i for i, v in enumerate(vals) if v >= 0.0)
+    root = brentq(g, grid[first - 1], grid[first], xtol=accuracy.p_tol, maxiter=200)
+    sm = _state_at(tbar, gamma, root, x_star, accuracy)
+    kn = math.sqrt(max(sm.k_end, 0.0) * sm.y_end)
+    t_eff = tbar if tbar_mode == "bare" else tbar * math.sqrt(sm.y_end) * sm.k_end**-1.5
+    return CombinedResult(
+        pc_ratio=float(root), q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
+        l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary, rg_pc_ratio=rg.pc_ratio,
+        activation_pc_ratio=x_target(t_eff), x_R_at_pc=sm.P_end / kn if kn > 0 else None, tbar_R_at_pc=t_eff,
+        flows=flows["n"] + rg.flows, seconds=time.perf_counter() - t0, flags=sorted(flags), **base,
+    )
+
+
+def combined_pc_record(tbar, gamma, criterion, nu=1.0 / 3.0, ln_time_ratio=1.0, accuracy=None,
+                       barrier_model="num", **options) -> dict:
+    return asdict(combined_pc(tbar, gamma, criterion, nu, ln_time_ratio, accuracy or Accuracy(),
+                              barrier_model, **options))
+
+
+PAPER_DELTA = {1.0: 0.07, 10.0: 0.11, 100.0: 0.17, 1000.0: 0.27}  # conclusions: |Delta p_c|/p_c(0)
+
+
+def delta_table(gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
+    """|p_c(renormalization only) - p_c(combined)| / p_c(0) under each reading."""
+    readings = [
+        ("dr", "bare", 1, 1.5), ("dr", "renormalized", 1, 1.5), ("dr", "bare", 2, 1.5), ("dr", "bare", 1, 1.52),
+        ("kn", "bare", 1, 1.5), ("kn", "renormalized", 1, 1.5), ("kn", "bare", 2, 1.5),
+    ]
+    rows = []
+    for t in PAPER_DELTA:
+        rg = {c: critical_pressure(t, gamma, c, accuracy, check_interval=False) for c in ("dr", "kn")}
+        act = activation_pc(t, nu, 1.0, "num").pc_ratio
+        for crit, mode, dim, ex in readings:
+            r = combined_pc(t, gamma, crit, nu, 1.0, accuracy, "num", mode, dim, ex, rg_result=rg[crit])
+            rows.append({
+                "tbar": t, "q_star_from": crit, "tbar_mode": mode, "dimples": dim, "exponent": ex,
+                "pc_rg_dr": rg["dr"].pc_ratio, "pc_rg_kn": rg["kn"].pc_ratio, "pc_activation": act,
+                "pc_combined": r.pc_ratio,
+                "delta_vs_dr": None if r.pc_ratio is None else abs(rg["dr"].pc_ratio - r.pc_ratio),
+                "delta_vs_same": None if r.pc_ratio is None else abs(rg[crit].pc_ratio - r.pc_ratio),
+                "paper_delta": PAPER_DELTA[t],
+            })
+    return rows
+
+
+if __name__ == "__main__":
+    rows = delta_table()
+    print(f"{'Tbar':>6s} {'q* from':>7s} {'Tbar':>12s} {'dimples':>7s} {'alpha':>5s} {'p_c dr':>8s} {'act.':>8s} "
+          f"{'combined':>9s} {'|dp| vs dr':>10s} {'vs same':>8s} {'paper':>6s}")
+    for r in rows:
+        pcc = "-" if r["pc_combined"] is None else f"{r['pc_combined']:.4f}"
+        dd = "-" if r["delta_vs_dr"] is None else f"{100 * r['delta_vs_dr']:.1f}%"
+        ds = "-" if r["delta_vs_same"] is None else f"{100 * r['delta_vs_same']:.1f}%"
+        print(f"{r['tbar']:6g} {r['q_star_from']:>7s} {r['tbar_mode']:>12s} {r['dimples']:7d} {r['exponent']:5.2f} "
+              f"{r['pc_rg_dr']:8.4f} {r['pc_activation']:8.4f} {pcc:>9s} {dd:>10s} {ds:>8s} {100 * r['paper_delta']:5.0f}%")

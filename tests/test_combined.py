@@ -1,0 +1,62 @@
+"""The combined criterion, Eq. (bcT3): activation over a barrier with renormalized parameters."""
+
+import pytest
+
+from shellbuckle.api import CONTRACT_KEYS, pc_record
+from shellbuckle.activation import activation_pc
+from shellbuckle.combined import combined_pc
+from shellbuckle.criteria import critical_pressure
+from shellbuckle.flow import Accuracy
+
+ACC = Accuracy(rtol=1e-9, atol=1e-11, p_tol=1e-9)
+
+
+@pytest.mark.parametrize("crit", ["dr", "kn"])
+def test_activation_lowers_the_renormalized_pc(crit):
+    for t in (1.0, 10.0, 100.0):
+        rg = critical_pressure(t, 1e8, crit, ACC, check_interval=False)
+        c = combined_pc(t, 1e8, crit, accuracy=ACC, rg_result=rg)
+        assert c.pc_ratio < rg.pc_ratio - 0.01
+        # at p_c the renormalized ratio equals the activation-only ratio for the bare Tbar
+        assert c.x_R_at_pc == pytest.approx(activation_pc(t, 1 / 3).pc_ratio, abs=1e-6)
+
+
+def test_combined_below_both_mechanisms_alone():
+    """Sec. III.C: the combined p_c lies below renormalization only and activation only."""
+    for t in (1.0, 10.0, 1000.0):
+        c = combined_pc(t, 1e8, "dr", accuracy=ACC).pc_ratio
+        assert c < critical_pressure(t, 1e8, "dr", ACC).pc_ratio
+        assert c < activation_pc(t, 1 / 3).pc_ratio
+
+
+def test_readings_differ_and_are_ordered():
+    t = 100.0
+    rg = critical_pressure(t, 1e8, "dr", ACC, check_interval=False)
+    bare = combined_pc(t, 1e8, "dr", accuracy=ACC, rg_result=rg).pc_ratio
+    two = combined_pc(t, 1e8, "dr", accuracy=ACC, rg_result=rg, dimples=2).pc_ratio
+    ren = combined_pc(t, 1e8, "dr", accuracy=ACC, rg_result=rg, tbar_mode="renormalized").pc_ratio
+    steep = combined_pc(t, 1e8, "dr", accuracy=ACC, rg_result=rg, exponent=1.52).pc_ratio
+    assert bare < two  # a two-dimple barrier is twice as high: harder to cross
+    assert bare < ren  # kappa_R grows, Y_R falls: Tbar_R < Tbar at q*
+    assert steep < bare  # gamma^-1.52 < gamma^-1.5 at gamma = 1e8: lower barrier
+
+
+def test_low_temperature_limit_approaches_renormalization_only():
+    t = 1e-3
+    rg = critical_pressure(t, 1e8, "dr", ACC).pc_ratio
+    c = combined_pc(t, 1e8, "dr", accuracy=ACC).pc_ratio
+    assert rg - 0.05 < c <= rg
+
+
+@pytest.mark.parametrize("crit", ["activation", "combined-dr", "combined-kn"])
+def test_record_contract(crit):
+    rec = pc_record(crit, 10.0, 1e8, nu=0.3, accuracy=ACC)
+    assert all(k in rec for k in CONTRACT_KEYS)
+    assert rec["criterion"] == crit and rec["pc_ratio"] is not None
+
+
+def test_bad_readings_are_rejected():
+    with pytest.raises(ValueError, match="tbar_mode"):
+        combined_pc(1.0, 1e8, "dr", tbar_mode="hot")
+    with pytest.raises(ValueError, match="criterion"):
+        combined_pc(1.0, 1e8, "kappa")
