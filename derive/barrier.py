@@ -482,7 +482,14 @@ def kernel_specs() -> list[KernelSpec]:
         KernelSpec("validity_bounds", (), const(POGOROLEV_MAX_P_RATIO, FIT_NU_MIN, FIT_NU_MAX),
                    "Pogorelov p/p_c < 0.8; fits simulated for 0.05 <= nu <= 0.5.", "PogSection"),
     ]
-    return [replace(s, outputs=tuple((n, in_nu(e)) for n, e in s.outputs)) for s in specs]
+    return [replace(s, outputs=tuple((n, _printable_powers(in_nu(e))) for n, e in s.outputs)) for s in specs]
+
+
+def _printable_powers(e):
+    """b**(sum) -> exp(sum log b): codegen's NumbaPrinter does not parenthesize a compound
+    exponent (gamma**(alpha - 3/2) came out as gamma**alpha - 1.5).  Bases here are positive."""
+    return e.replace(lambda q: q.is_Pow and q.exp.is_Add and not q.exp.is_number,
+                     lambda q: sp.exp(q.exp * sp.log(q.base)))
 
 
 def generated_module() -> GeneratedModule:
