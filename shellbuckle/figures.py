@@ -60,6 +60,24 @@ def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy
     return [row for part in parts for row in part]
 
 
+def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
+    """Fig. Fbarr: renormalization only (D_R), activation only (Eq. bcT2) and both
+    (Eq. bcT3, q* from D_R and from KN), nu = 1/3 as in the paper's figure."""
+    from .activation import activation_pc
+    from .combined import combined_pc
+
+    rows = []
+    for t in tbars:
+        t = float(t)
+        rg = {c: critical_pressure(t, gamma, c, accuracy, check_interval=False) for c in ("dr", "kn")}
+        row = {"tbar": t, "renormalization_dr": rg["dr"].pc_ratio, "renormalization_kn": rg["kn"].pc_ratio,
+               "activation": activation_pc(t, nu).pc_ratio}
+        for c in ("dr", "kn"):
+            row[f"combined_{c}"] = combined_pc(t, gamma, c, nu, accuracy=accuracy, rg_result=rg[c]).pc_ratio
+        rows.append(row)
+    return rows
+
+
 def _write_csv(path: Path, rows, fields=None):
     fields = fields or list(rows[0].keys())
     with open(path, "w", newline="") as fh:
@@ -99,6 +117,10 @@ def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accur
             prof.append({"tbar": t, "p_ratio": pc - 1e-6, "ell_over_R0": boundary_x(1e8) / x, "D_R": d})
     data["pTJump_b"] = prof
     log(f"pTJump: {len(data['pTJump_a'])} + 2 flows in {time.perf_counter() - t2:.1f} s")
+    t3 = time.perf_counter()
+    data["Fbarr"] = fbarr_curve(np.logspace(-2, 4, max(points // 6, 12)), accuracy=accuracy)
+    log(f"Fbarr: {len(data['Fbarr'])} rows in {time.perf_counter() - t3:.1f} s")
+    _write_csv(out / "Fbarr.csv", data["Fbarr"])
     _write_csv(out / "pcs.csv", data["pcs"], list(FIELDS))
     _write_csv(out / "non_universal.csv", data["non_universal"], list(FIELDS) + ["l_el_over_R0"])
     _write_csv(out / "pTJump_a.csv", data["pTJump_a"], list(FIELDS))
@@ -152,6 +174,23 @@ def plot(data: dict, out: Path) -> list[Path]:
     fig3.tight_layout()
     files.append(out / "pTJump.png")
     fig3.savefig(files[-1], dpi=130)
+    if "Fbarr" in data:
+        fig4, ax4 = plt.subplots(figsize=(5, 3.6))
+        rows = data["Fbarr"]
+        t = [r["tbar"] for r in rows]
+        for key, col, ls, lab in (
+            ("renormalization_dr", "C3", "--", "renormalization only (D_R)"),
+            ("activation", "C2", ":", "activation only (nu = 1/3)"),
+            ("combined_dr", "C0", "-", "activation + renormalization (q* from D_R)"),
+            ("combined_kn", "C9", "-.", "activation + renormalization (q* from KN)"),
+        ):
+            ax4.semilogx(t, [r[key] for r in rows], color=col, ls=ls, label=lab)
+        ax4.axhline(0, color="k", lw=0.5)
+        ax4.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. Fbarr (gamma = 1e8)")
+        ax4.legend(fontsize=7)
+        fig4.tight_layout()
+        files.append(out / "Fbarr.png")
+        fig4.savefig(files[-1], dpi=130)
     plt.close("all")
     return files
 
