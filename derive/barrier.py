@@ -24,7 +24,7 @@ Volumes as fractions u = DeltaV/V0, ub = DeltaV_b/V0.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from functools import lru_cache
+from functools import cache
 
 import mpmath as mp
 import sympy as sp
@@ -60,6 +60,7 @@ def in_nu(e):
     """Replace the positive stand-ins 1 - nu, 1 + nu by nu."""
     return e.subs({om: 1 - nu, op: 1 + nu})
 
+
 # ---------------------------------------------------------------------------
 # printed numbers, each transcribed once (with its equation label)
 C_POG_PAPER = sp.Float("15.09", 30)  # Eq. (UPog): c_Pog ~ 15.09
@@ -88,13 +89,33 @@ FNUM_TERMS = (
     # f3: 0.198 < x < 0.418
     (("-9.090486", 0), ("12.55716", ("pow", "-2.272675"))),
     # f2: 0.418 < x < 0.910
-    (("-74.00287", 0), ("-691.7514", ("exp", "-1.026248")), ("0.01542655", -6), ("0.005939230", -5),
-     ("-0.5782996", -4), ("12.10501", -3), ("-83.49014", -2), ("389.3926", -1), ("6.859172", 1),
-     ("-0.7489285", 2), ("-1.683589", 3)),
+    (
+        ("-74.00287", 0),
+        ("-691.7514", ("exp", "-1.026248")),
+        ("0.01542655", -6),
+        ("0.005939230", -5),
+        ("-0.5782996", -4),
+        ("12.10501", -3),
+        ("-83.49014", -2),
+        ("389.3926", -1),
+        ("6.859172", 1),
+        ("-0.7489285", 2),
+        ("-1.683589", 3),
+    ),
     # f1: x > 0.910
-    (("-8490.551", 0), ("-12199.07", ("exp", "-0.07155726")), ("4504.429", -6), ("-10596.10", -5),
-     ("-619.6270", -4), ("9590.704", -3), ("7692.978", -2), ("-2309.406", -1), ("1804.463", 1),
-     ("18542.43", 2), ("-8762.693", 3)),
+    (
+        ("-8490.551", 0),
+        ("-12199.07", ("exp", "-0.07155726")),
+        ("4504.429", -6),
+        ("-10596.10", -5),
+        ("-619.6270", -4),
+        ("9590.704", -3),
+        ("7692.978", -2),
+        ("-2309.406", -1),
+        ("1804.463", 1),
+        ("18542.43", 2),
+        ("-8762.693", 3),
+    ),
 )
 
 
@@ -164,8 +185,9 @@ def p_of_ratio(x_):
 
 def _factor_bases(e):
     """Factor the sums under non-integer powers, so that positive factors can be pulled out."""
-    return e.replace(lambda q: q.is_Pow and q.base.is_Add and not q.exp.is_Integer,
-                     lambda q: sp.factor(q.base) ** q.exp)
+    return e.replace(
+        lambda q: q.is_Pow and q.base.is_Add and not q.exp.is_Integer, lambda q: sp.factor(q.base) ** q.exp
+    )
 
 
 def _pos_powsimp(e):
@@ -203,7 +225,7 @@ class Derivation:
     checks: dict  # name -> bool or number, each a statement verified here
 
 
-@lru_cache(maxsize=None)
+@cache
 def derivation() -> Derivation:
     """All symbolic results of Sec. III.A (no simplify(); cancel/expand/solve only).
 
@@ -258,7 +280,9 @@ def derivation() -> Derivation:
     chk["saddle_at_ub_eq_u_i"] = len(ub_saddle) == 1 and sp.cancel(ub_saddle[0] - u_i) == 0
     chk["saddle_indentation_eq_barrier"] = sp.cancel(t_saddle.subs(P, p_of_ratio(x)) - dimple) == 0
     R["path_correction"] = Result(
-        "path_correction", sp.factor(in_nu(sp.cancel(f1.subs(sigma, sig_star) / gamma**2))), "FbarrTh",
+        "path_correction",
+        sp.factor(in_nu(sp.cancel(f1.subs(sigma, sig_star) / gamma**2))),
+        "FbarrTh",
         "first-order A-dependent correction (in Y R0^2) for a straight path with A > 0",
     )
 
@@ -279,14 +303,26 @@ def derivation() -> Derivation:
     R["unbuckling_volume"] = Result("unbuckling_volume", in_nu(u_cu), "Vcu", "gamma >> 1", {"prefactor": prefactor})
     # Eq. (DeltaVpre): ub for ub << u, i.e. t -> u in ub_of_t
     ub_pre = ub_of_t.subs(t_ind, u)
-    pre_print = 27 * c_pog / (32 * sp.pi) * om / nu2 ** sp.Rational(1, 4) * gamma ** sp.Rational(-3, 4) * u ** sp.Rational(-1, 4)
+    pre_print = (
+        27
+        * c_pog
+        / (32 * sp.pi)
+        * om
+        / nu2 ** sp.Rational(1, 4)
+        * gamma ** sp.Rational(-3, 4)
+        * u ** sp.Rational(-1, 4)
+    )
     chk["DeltaVpre_matches_print"] = same_monomial(ub_pre, pre_print)
-    R["precompression"] = Result("precompression", in_nu(ub_pre), "DeltaVpre", "DeltaV > DeltaV_cu and DeltaV_b << DeltaV")
+    R["precompression"] = Result(
+        "precompression", in_nu(ub_pre), "DeltaVpre", "DeltaV > DeltaV_cu and DeltaV_b << DeltaV"
+    )
 
     # --- 3b. pressures
     P_cu = sp.diff(pogorelov_energy(u * V0), u).subs(u, 1) / V0  # dU_Pog/dDeltaV at DeltaV = V0
     x_cu = _pos_powsimp(sp.expand(P_cu / p_of_ratio(1)))
-    R["unbuckling_pressure_ratio"] = Result("unbuckling_pressure_ratio", in_nu(x_cu), "PogSection", "p_cu/p_c ~ gamma^(-1/4)")
+    R["unbuckling_pressure_ratio"] = Result(
+        "unbuckling_pressure_ratio", in_nu(x_cu), "PogSection", "p_cu/p_c ~ gamma^(-1/4)"
+    )
     chk["pcu_gamma_exponent"] = sp.cancel(sp.diff(sp.expand_log(sp.log(x_cu), force=True), gamma) * gamma)
     # Maxwell: maximally buckled state (u = 1, ub = 0) vs compressed sphere u_i(P)
     F_buckled = enthalpy(P, 0, V0)
@@ -301,11 +337,16 @@ def derivation() -> Derivation:
     chk["maxwell_leading_ratio"] = pos[0][0] if len(pos) == 1 else None
     chk["maxwell_4/3_leading_order"] = len(pos) == 1 and pos[0][0] == sp.Rational(4, 3)
     chk["maxwell_first_correction"] = (
-        in_nu(sp.factor(sp.expand(sp.series(pos[0][1], delta, 0, 2).removeO() - sp.Rational(4, 3))))
-        .subs(delta, gamma ** sp.Rational(-3, 4)) if pos else None
+        in_nu(sp.factor(sp.expand(sp.series(pos[0][1], delta, 0, 2).removeO() - sp.Rational(4, 3)))).subs(
+            delta, gamma ** sp.Rational(-3, 4)
+        )
+        if pos
+        else None
     )
     R["maxwell_pressure_ratio"] = Result(
-        "maxwell_pressure_ratio", in_nu(sp.Rational(4, 3) * x_cu), "PogSection",
+        "maxwell_pressure_ratio",
+        in_nu(sp.Rational(4, 3) * x_cu),
+        "PogSection",
         "leading order in gamma^(-3/4) (sphere compression energy neglected)",
         {"exact_over_pcu": in_nu(pos[0][1]).subs(delta, gamma ** sp.Rational(-3, 4)) if pos else None},
     )
@@ -322,16 +363,22 @@ def derivation() -> Derivation:
     pog_over_kT = _pos_powsimp(sp.expand(barrier * to_kT))
     chk["pogorelov_over_kT_gamma_free"] = gamma not in pog_over_kT.free_symbols
     (x_T,) = solve_positive(pog_over_kT - ln_time_ratio, x, 1)
-    chk["bcT1_matches_print"] = same_monomial(x_T.subs(ln_time_ratio, 1), a_nu ** sp.Rational(1, 3) * tbar ** sp.Rational(-1, 3), 3)
+    chk["bcT1_matches_print"] = same_monomial(
+        x_T.subs(ln_time_ratio, 1), a_nu ** sp.Rational(1, 3) * tbar ** sp.Rational(-1, 3), 3
+    )
     R["pc_ratio_pogorelov"] = Result(
-        "pc_ratio_pogorelov", in_nu(x_T), "eq:bcT1",
+        "pc_ratio_pogorelov",
+        in_nu(x_T),
+        "eq:bcT1",
         "0.8 > p_c(T)/p_c >> gamma^(-1/4), i.e. a/0.8^3 < Tbar << a gamma^(3/4)",
         {"tbar_min": in_nu(a_nu) / POGOROLEV_MAX_P_RATIO**3},
     )
     # a tilde of Eq. (FbarrTh): Y R0^2 gamma^(-3/2) in units E h^4/R0 for kappa = E h^3/(12(1-nu^2)), Y = E h
     E, h = sp.symbols("E h", positive=True)
     unit = (Y * R0**2 * (Y * R0**2 / kappa) ** sp.Rational(-3, 2)).subs({kappa: E * h**3 / (12 * nu2), Y: E * h})
-    R["a_tilde"] = Result("a_tilde", in_nu(_pos_powsimp(a_nu * unit / (E * h**4 / R0))), "FbarrTh", "isotropic thin shell")
+    R["a_tilde"] = Result(
+        "a_tilde", in_nu(_pos_powsimp(a_nu * unit / (E * h**4 / R0))), "FbarrTh", "isotropic thin shell"
+    )
     return Derivation(R, chk)
 
 
@@ -346,7 +393,7 @@ def _mp(expr):
     return sp.lambdify(x, expr, modules="mpmath")
 
 
-@lru_cache(maxsize=None)
+@cache
 def fit_analysis(dps: int = 30) -> dict:
     """Jumps of the literal f_p,num, crossings of adjacent branches, the zero x0 of f1.
 
@@ -360,9 +407,14 @@ def fit_analysis(dps: int = 30) -> dict:
         for i, b in enumerate(FNUM_BREAKS):
             bm = mp.mpf(str(b))
             left, right = br[i](bm), br[i + 1](bm)
-            jumps.append({"at": bm, "left": left, "right": right, "jump": right - left, "relative": (right - left) / left})
-            crossings.append(mp.findroot(lambda t: br[i](t) - br[i + 1](t), (bm - mp.mpf("0.01"), bm + mp.mpf("0.01")),
-                                         solver="anderson"))
+            jumps.append(
+                {"at": bm, "left": left, "right": right, "jump": right - left, "relative": (right - left) / left}
+            )
+            crossings.append(
+                mp.findroot(
+                    lambda t: br[i](t) - br[i + 1](t), (bm - mp.mpf("0.01"), bm + mp.mpf("0.01")), solver="anderson"
+                )
+            )
         x0 = mp.findroot(br[3], (mp.mpf("0.99"), mp.mpf("1.0")), solver="anderson")
         slope = mp.diff(br[3], x0)
         # coefficient rounding: each printed number of f1 perturbed by half a unit in its last digit
@@ -425,62 +477,162 @@ def kernel_specs() -> list[KernelSpec]:
     D = derivation().results
     fa = fit_analysis()
     pog = (x, gamma, nu, c_pog)
-    const = lambda *vals: tuple((f"v{i}", sp.Float(v, 30)) for i, v in enumerate(vals))  # noqa: E731
+    const = lambda *vals: tuple((f"v{i}", sp.Float(v, 30)) for i, v in enumerate(vals))
     b = fnum_single()
     specs = [
-        KernelSpec("pogorelov_energy", (u, gamma, nu, c_pog), (("U_pog", pogorelov_energy(u * V0)),),
-                   "U_Pog/(Y R0^2) of an indentation DeltaV = u V0.", "UPog"),
-        KernelSpec("sphere_energy", (u, nu), (("U_sph", sphere_energy_exact(u * V0)),),
-                   "U_sph/(Y R0^2), uniform compression to V0 (1 - u), exact form.", "eq:Usph"),
-        KernelSpec("sphere_energy_small", (u, nu), (("U_sph", sphere_energy_small(u * V0)),),
-                   "U_sph/(Y R0^2) to second order in u = DeltaV/V0.", "eq:Usph"),
-        KernelSpec("sphere_volume_deficit", (x, gamma, nu), (("u_i", D["sphere_volume_deficit"].expr),),
-                   "DeltaV/V0 of the compressed sphere at p/p_c.", "psph"),
-        KernelSpec("enthalpy", (x, ub, u, gamma, nu, c_pog),
-                   (("F", enthalpy(p_of_ratio(x), ub * V0, u * V0)),),
-                   "F(p, DeltaV_b, DeltaV)/(Y R0^2) with u_b = DeltaV_b/V0, u = DeltaV/V0.", "min"),
+        KernelSpec(
+            "pogorelov_energy",
+            (u, gamma, nu, c_pog),
+            (("U_pog", pogorelov_energy(u * V0)),),
+            "U_Pog/(Y R0^2) of an indentation DeltaV = u V0.",
+            "UPog",
+        ),
+        KernelSpec(
+            "sphere_energy",
+            (u, nu),
+            (("U_sph", sphere_energy_exact(u * V0)),),
+            "U_sph/(Y R0^2), uniform compression to V0 (1 - u), exact form.",
+            "eq:Usph",
+        ),
+        KernelSpec(
+            "sphere_energy_small",
+            (u, nu),
+            (("U_sph", sphere_energy_small(u * V0)),),
+            "U_sph/(Y R0^2) to second order in u = DeltaV/V0.",
+            "eq:Usph",
+        ),
+        KernelSpec(
+            "sphere_volume_deficit",
+            (x, gamma, nu),
+            (("u_i", D["sphere_volume_deficit"].expr),),
+            "DeltaV/V0 of the compressed sphere at p/p_c.",
+            "psph",
+        ),
+        KernelSpec(
+            "enthalpy",
+            (x, ub, u, gamma, nu, c_pog),
+            (("F", enthalpy(p_of_ratio(x), ub * V0, u * V0)),),
+            "F(p, DeltaV_b, DeltaV)/(Y R0^2) with u_b = DeltaV_b/V0, u = DeltaV/V0.",
+            "min",
+        ),
         KernelSpec("pogorelov_a", (nu, c_pog), (("a", D["pogorelov_a"].expr),), "a(nu) of Eq. (FbarrTh).", "FbarrTh"),
-        KernelSpec("barrier_pogorelov", pog, (("F_B", D["barrier_pogorelov"].expr),),
-                   "F_B/(Y R0^2) = a(nu) gamma^(-3/2) (p/p_c)^(-3), single dimple.\n"
-                   "Valid for gamma^(-1/4) << p/p_c < 0.8.", "FbarrTh"),
-        KernelSpec("barrier_dimple_volume", pog, (("dV", D["barrier_dimple_volume"].expr),),
-                   "(DeltaV - DeltaV_b)/V0 at the barrier (transition state).", "FbarrTh"),
-        KernelSpec("unbuckling_volume", (gamma, nu, c_pog), (("u_cu", D["unbuckling_volume"].expr),),
-                   "DeltaV_cu/V0, critical unbuckling volume deficit.", "Vcu"),
-        KernelSpec("precompression", (u, gamma, nu, c_pog), (("u_b", D["precompression"].expr),),
-                   "Optimal pre-compression DeltaV_b/V0 in the buckled state (DeltaV_b << DeltaV).", "DeltaVpre"),
-        KernelSpec("unbuckling_pressure_ratio", (gamma, nu, c_pog), (("x_cu", D["unbuckling_pressure_ratio"].expr),),
-                   "p_cu/p_c = (dU_Pog/dDeltaV)(V0, V0)/p_c.", "PogSection"),
-        KernelSpec("maxwell_pressure_ratio", (gamma, nu, c_pog), (("x_c1", D["maxwell_pressure_ratio"].expr),),
-                   "p_c1/p_c = 4 p_cu/(3 p_c), leading order in gamma^(-3/4).", "PogSection"),
-        KernelSpec("pc_ratio_pogorelov", (tbar, ln_time_ratio, nu, c_pog), (("x_T", D["pc_ratio_pogorelov"].expr),),
-                   "p_c(T)/p_c from F_B,Pog = kT ln(t/tau).", "eq:bcT1"),
-        KernelSpec("barrier_scaling", (f_nu_value, f_p_value, gamma, alpha), (("F_B", D["barrier_scaling"].expr),),
-                   "F_B/(Y R0^2) = f_nu gamma^(-alpha) f_p.", "eq:Fbarrscaling"),
-        KernelSpec("barrier_over_kT", (f_nu_value, f_p_value, gamma, tbar, alpha),
-                   (("F_B_over_kT", D["barrier_over_kT"].expr),),
-                   "F_B/kT = f_nu f_p gamma^(3/2 - alpha)/Tbar.", "eq:bcT2"),
-        KernelSpec("activation_target", (tbar, ln_time_ratio, f_nu_value, gamma, alpha),
-                   (("f_p_target", D["activation_target"].expr),),
-                   "Right side of f_p(p_c(T)/p_c) = ln(t/tau) Tbar gamma^(alpha-3/2)/f_nu.", "eq:bcT2"),
-        KernelSpec("f_p_num", (x,), (("f_p", fnum_literal()),),
-                   "Single-dimple f_p,num (half the printed cases), literal breakpoints,\n"
-                   "0 for p/p_c >= x0 (zero of f1).", "eq:fnum"),
-        KernelSpec("f_p_num_continuous", (x,), (("f_p", fnum_continuous()),),
-                   "Single-dimple f_p,num with breakpoints at the branch crossings (continuous).", "eq:fnum"),
-        KernelSpec("f_p_num_branches", (x,), tuple((n, e) for n, e in zip(FNUM_BRANCH_NAMES, b)),
-                   "The four single-dimple branches f4/2, f3/2, f2/2, f1/2 (increasing x).", "eq:fnum"),
+        KernelSpec(
+            "barrier_pogorelov",
+            pog,
+            (("F_B", D["barrier_pogorelov"].expr),),
+            "F_B/(Y R0^2) = a(nu) gamma^(-3/2) (p/p_c)^(-3), single dimple.\nValid for gamma^(-1/4) << p/p_c < 0.8.",
+            "FbarrTh",
+        ),
+        KernelSpec(
+            "barrier_dimple_volume",
+            pog,
+            (("dV", D["barrier_dimple_volume"].expr),),
+            "(DeltaV - DeltaV_b)/V0 at the barrier (transition state).",
+            "FbarrTh",
+        ),
+        KernelSpec(
+            "unbuckling_volume",
+            (gamma, nu, c_pog),
+            (("u_cu", D["unbuckling_volume"].expr),),
+            "DeltaV_cu/V0, critical unbuckling volume deficit.",
+            "Vcu",
+        ),
+        KernelSpec(
+            "precompression",
+            (u, gamma, nu, c_pog),
+            (("u_b", D["precompression"].expr),),
+            "Optimal pre-compression DeltaV_b/V0 in the buckled state (DeltaV_b << DeltaV).",
+            "DeltaVpre",
+        ),
+        KernelSpec(
+            "unbuckling_pressure_ratio",
+            (gamma, nu, c_pog),
+            (("x_cu", D["unbuckling_pressure_ratio"].expr),),
+            "p_cu/p_c = (dU_Pog/dDeltaV)(V0, V0)/p_c.",
+            "PogSection",
+        ),
+        KernelSpec(
+            "maxwell_pressure_ratio",
+            (gamma, nu, c_pog),
+            (("x_c1", D["maxwell_pressure_ratio"].expr),),
+            "p_c1/p_c = 4 p_cu/(3 p_c), leading order in gamma^(-3/4).",
+            "PogSection",
+        ),
+        KernelSpec(
+            "pc_ratio_pogorelov",
+            (tbar, ln_time_ratio, nu, c_pog),
+            (("x_T", D["pc_ratio_pogorelov"].expr),),
+            "p_c(T)/p_c from F_B,Pog = kT ln(t/tau).",
+            "eq:bcT1",
+        ),
+        KernelSpec(
+            "barrier_scaling",
+            (f_nu_value, f_p_value, gamma, alpha),
+            (("F_B", D["barrier_scaling"].expr),),
+            "F_B/(Y R0^2) = f_nu gamma^(-alpha) f_p.",
+            "eq:Fbarrscaling",
+        ),
+        KernelSpec(
+            "barrier_over_kT",
+            (f_nu_value, f_p_value, gamma, tbar, alpha),
+            (("F_B_over_kT", D["barrier_over_kT"].expr),),
+            "F_B/kT = f_nu f_p gamma^(3/2 - alpha)/Tbar.",
+            "eq:bcT2",
+        ),
+        KernelSpec(
+            "activation_target",
+            (tbar, ln_time_ratio, f_nu_value, gamma, alpha),
+            (("f_p_target", D["activation_target"].expr),),
+            "Right side of f_p(p_c(T)/p_c) = ln(t/tau) Tbar gamma^(alpha-3/2)/f_nu.",
+            "eq:bcT2",
+        ),
+        KernelSpec(
+            "f_p_num",
+            (x,),
+            (("f_p", fnum_literal()),),
+            "Single-dimple f_p,num (half the printed cases), literal breakpoints,\n0 for p/p_c >= x0 (zero of f1).",
+            "eq:fnum",
+        ),
+        KernelSpec(
+            "f_p_num_continuous",
+            (x,),
+            (("f_p", fnum_continuous()),),
+            "Single-dimple f_p,num with breakpoints at the branch crossings (continuous).",
+            "eq:fnum",
+        ),
+        KernelSpec(
+            "f_p_num_branches",
+            (x,),
+            tuple((n, e) for n, e in zip(FNUM_BRANCH_NAMES, b)),
+            "The four single-dimple branches f4/2, f3/2, f2/2, f1/2 (increasing x).",
+            "eq:fnum",
+        ),
         KernelSpec("f_nu", (nu,), (("f_nu", F_NU_FIT),), "f_nu(nu), fitted for nu <= 0.5.", "eq:fnu"),
         KernelSpec("f_p_app", (x,), (("f_p", fapp()),), "f_p,app(p/p_c), 0 for p/p_c >= 1.", "eq:fapp"),
         KernelSpec("f_p_pogorelov", (x,), (("f_p", x**-3),), "Pogorelov scaling function (f_nu = a(nu)).", "FbarrTh"),
         KernelSpec("c_pog_paper", (), (("c_pog", C_POG_PAPER),), "c_Pog of Eq. (UPog).", "UPog"),
         KernelSpec("alpha_fit", (), (("alpha", ALPHA_FIT),), "Fitted gamma exponent of the barrier.", "eq:alpha"),
-        KernelSpec("f_p_num_breakpoints", (), const(*FNUM_BREAKS, fa["x0"]),
-                   "Printed breakpoints 0.198, 0.418, 0.910 and the zero x0 of f1.", "eq:fnum"),
-        KernelSpec("f_p_num_continuous_breakpoints", (), const(*fa["crossings"], fa["x0"]),
-                   "Branch crossings near the printed breakpoints and x0.", "eq:fnum"),
-        KernelSpec("validity_bounds", (), const(POGOROLEV_MAX_P_RATIO, FIT_NU_MIN, FIT_NU_MAX),
-                   "Pogorelov p/p_c < 0.8; fits simulated for 0.05 <= nu <= 0.5.", "PogSection"),
+        KernelSpec(
+            "f_p_num_breakpoints",
+            (),
+            const(*FNUM_BREAKS, fa["x0"]),
+            "Printed breakpoints 0.198, 0.418, 0.910 and the zero x0 of f1.",
+            "eq:fnum",
+        ),
+        KernelSpec(
+            "f_p_num_continuous_breakpoints",
+            (),
+            const(*fa["crossings"], fa["x0"]),
+            "Branch crossings near the printed breakpoints and x0.",
+            "eq:fnum",
+        ),
+        KernelSpec(
+            "validity_bounds",
+            (),
+            const(POGOROLEV_MAX_P_RATIO, FIT_NU_MIN, FIT_NU_MAX),
+            "Pogorelov p/p_c < 0.8; fits simulated for 0.05 <= nu <= 0.5.",
+            "PogSection",
+        ),
     ]
     return [replace(s, outputs=tuple((n, _printable_powers(in_nu(e))) for n, e in s.outputs)) for s in specs]
 
@@ -488,8 +640,9 @@ def kernel_specs() -> list[KernelSpec]:
 def _printable_powers(e):
     """b**(sum) -> exp(sum log b): codegen's NumbaPrinter does not parenthesize a compound
     exponent (gamma**(alpha - 3/2) came out as gamma**alpha - 1.5).  Bases here are positive."""
-    return e.replace(lambda q: q.is_Pow and q.exp.is_Add and not q.exp.is_number,
-                     lambda q: sp.exp(q.exp * sp.log(q.base)))
+    return e.replace(
+        lambda q: q.is_Pow and q.exp.is_Add and not q.exp.is_number, lambda q: sp.exp(q.exp * sp.log(q.base))
+    )
 
 
 def generated_module() -> GeneratedModule:

@@ -160,7 +160,7 @@ def activation_pc_record(tbar, gamma, nu, ln_time_ratio=1.0, model="num") -> dic
 
 def add_cli(subparsers) -> None:
     """CLI hook (registers nothing yet; `shellbuckle pc --criterion activation` calls activation_pc_record)."""
-    return None
+    return
 
 
-__all__ = ["ActivationResult", "activation_pc", "activation_pc_record", "solve_piecewise_decreasing", "MODELS"]
+__all__ = ["MODELS", "ActivationResult", "activation_pc", "activation_pc_record", "solve_piecewise_decreasing"]

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
@@ -48,9 +48,7 @@ def check_nu(nu: float, model: str) -> float:
     if not -1.0 < nu < 1.0:
         raise ValueError(f"nu = {nu!r} outside the allowed range -1 < nu < 1")
     if model in ("num", "app") and nu > FIT_NU_MAX:
-        warnings.warn(
-            f"nu = {nu!r}: the {model!r} barrier fit is for nu <= {FIT_NU_MAX} (extrapolating)", stacklevel=3
-        )
+        warnings.warn(f"nu = {nu!r}: the {model!r} barrier fit is for nu <= {FIT_NU_MAX} (extrapolating)", stacklevel=3)
     return nu
 
 

@@ -95,16 +95,31 @@ def test_piecewise_solver_on_a_known_function():
 
 def test_record_for_cli():
     rec = activation_pc_record(10.0, 1e5, NU, 1.0, "num")
-    for k in ("tbar", "gamma", "criterion", "pc_ratio", "q_star_over_q_el", "l_star_over_l_el", "l_star_over_R0",
-              "boundary"):
+    for k in (
+        "tbar",
+        "gamma",
+        "criterion",
+        "pc_ratio",
+        "q_star_over_q_el",
+        "l_star_over_l_el",
+        "l_star_over_R0",
+        "boundary",
+    ):
         assert k in rec
     assert rec["criterion"] == "activation" and rec["q_star_over_q_el"] is None
     assert rec["pc_ratio"] == activation_pc(10.0, NU).pc_ratio
     json.dumps(rec)
 
 
-@pytest.mark.parametrize("kw,match", [(dict(tbar=-1.0), "tbar = -1.0"), (dict(ln_time_ratio=-2.0), "ln_time_ratio"),
-                                      (dict(nu=1.5), "nu = 1.5"), (dict(model="kn"), "model")])
+@pytest.mark.parametrize(
+    "kw,match",
+    [
+        (dict(tbar=-1.0), "tbar = -1.0"),
+        (dict(ln_time_ratio=-2.0), "ln_time_ratio"),
+        (dict(nu=1.5), "nu = 1.5"),
+        (dict(model="kn"), "model"),
+    ],
+)
 def test_errors(kw, match):
     args = dict(tbar=1.0, nu=NU)
     args.update(kw)

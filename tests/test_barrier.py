@@ -30,10 +30,21 @@ def deriv():
 def test_printed_forms_follow_from_the_model(deriv):
     c = deriv.checks
     for name in (
-        "Usph_small_matches_print", "psph_matches_print", "path_linear_in_eps", "leading_order_independent_of_A",
-        "correction_is_KA2sigma2", "f0_is_maximum", "a_nu_matches_print", "dimple_scaling_gamma^-1_x^-4",
-        "saddle_at_ub_eq_u_i", "saddle_indentation_eq_barrier", "Vcu_matches_print", "DeltaVpre_matches_print",
-        "maxwell_4/3_leading_order", "over_kT_gamma_free_at_3/2", "pogorelov_over_kT_gamma_free",
+        "Usph_small_matches_print",
+        "psph_matches_print",
+        "path_linear_in_eps",
+        "leading_order_independent_of_A",
+        "correction_is_KA2sigma2",
+        "f0_is_maximum",
+        "a_nu_matches_print",
+        "dimple_scaling_gamma^-1_x^-4",
+        "saddle_at_ub_eq_u_i",
+        "saddle_indentation_eq_barrier",
+        "Vcu_matches_print",
+        "DeltaVpre_matches_print",
+        "maxwell_4/3_leading_order",
+        "over_kT_gamma_free_at_3/2",
+        "pogorelov_over_kT_gamma_free",
         "bcT1_matches_print",
     ):
         assert c[name] is True, name
@@ -67,9 +78,17 @@ def test_pcu_and_maxwell(deriv):
 
 # ---------------------------------------------------------------- tier 2: kernels vs source
 RANGES = {
-    "p_ratio": (0.03, 1.3), "gamma": (10.0, 1e7), "nu": (-0.9, 0.9), "c_pog": (5.0, 20.0), "u": (1e-4, 0.9),
-    "u_b": (0.0, 1.0), "tbar": (1e-2, 1e4), "ln_time_ratio": (0.1, 50.0), "f_nu_value": (0.5, 2.0),
-    "f_p_value": (1e-3, 1e3), "alpha": (1.4, 1.6),
+    "p_ratio": (0.03, 1.3),
+    "gamma": (10.0, 1e7),
+    "nu": (-0.9, 0.9),
+    "c_pog": (5.0, 20.0),
+    "u": (1e-4, 0.9),
+    "u_b": (0.0, 1.0),
+    "tbar": (1e-2, 1e4),
+    "ln_time_ratio": (0.1, 50.0),
+    "f_nu_value": (0.5, 2.0),
+    "f_p_value": (1e-3, 1e3),
+    "alpha": (1.4, 1.6),
 }
 LOG_ARGS = {"gamma", "tbar", "f_p_value", "u"}
 
@@ -117,8 +136,12 @@ def _path_barrier(x, gamma, nu, A):
         return gb.enthalpy(x, ui - A * w, ui + w, gamma, nu, CPOG) - F0
 
     wmax = gb.barrier_dimple_volume(x, gamma, nu, CPOG) / (1 + A)
-    res = minimize_scalar(lambda w: -F(w), bounds=(1e-3 * wmax, min(10 * wmax, ui / max(A, 1e-9))),
-                          method="bounded", options={"xatol": 1e-14 * wmax})
+    res = minimize_scalar(
+        lambda w: -F(w),
+        bounds=(1e-3 * wmax, min(10 * wmax, ui / max(A, 1e-9))),
+        method="bounded",
+        options={"xatol": 1e-14 * wmax},
+    )
     return -res.fun
 
 
@@ -168,7 +191,7 @@ def test_literal_fit_jumps_and_zero():
     fa = db.fit_analysis()
     b1, b2, b3, x0 = gb.f_p_num_breakpoints()
     sizes = [float(j["jump"]) for j in fa["jumps"]]
-    for (b, size) in zip((b1, b2, b3), sizes):
+    for b, size in zip((b1, b2, b3), sizes):
         left, right = gb.f_p_num(b), gb.f_p_num(math.nextafter(b, 2.0))
         assert abs((right - left) - size) < 1e-9 * abs(left)
     assert sizes[0] > 0 > sizes[1] and sizes[2] < 0  # up at 0.198, down at 0.418 and 0.910
@@ -243,9 +266,14 @@ def test_models_and_exponents():
 @pytest.mark.parametrize(
     "kw,match",
     [
-        (dict(nu=1.0), "nu = 1.0"), (dict(nu=-1.2), "-1 < nu < 1"), (dict(p_ratio=-0.1), "p_ratio = -0.1"),
-        (dict(gamma=0.0), "gamma = 0.0"), (dict(model="x"), "model = 'x'"), (dict(exponent=1.6), "exponent"),
-        (dict(model="app", exponent=1.52), "exponent"), (dict(dimples=0), "dimples"),
+        (dict(nu=1.0), "nu = 1.0"),
+        (dict(nu=-1.2), "-1 < nu < 1"),
+        (dict(p_ratio=-0.1), "p_ratio = -0.1"),
+        (dict(gamma=0.0), "gamma = 0.0"),
+        (dict(model="x"), "model = 'x'"),
+        (dict(exponent=1.6), "exponent"),
+        (dict(model="app", exponent=1.52), "exponent"),
+        (dict(dimples=0), "dimples"),
     ],
 )
 def test_errors_name_field_value_range(kw, match):
