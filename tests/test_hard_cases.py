@@ -268,13 +268,16 @@ def test_barrier_fit_jumps_and_zero():
 
 def test_barrier_inverse_limits():
     activation = pytest.importorskip("shellbuckle.activation")
-    inverse = getattr(activation, "pc_ratio_from_f_p", None) or getattr(activation, "invert_f_p", None)
-    if inverse is None:
-        pytest.skip("shellbuckle.activation has no f_p inverse under a known name yet")
     barrier = pytest.importorskip("generated.barrier")
     x0 = barrier.f_p_num_breakpoints.py_func()[3]
-    assert inverse(1e-12) == pytest.approx(x0, abs=1e-6)  # Tbar -> 0: barrier target -> 0
-    assert 0 < inverse(1e12) < 1e-3  # Tbar -> oo: f_p ~ 2.456 x^-2.815 -> the smallest x
+    # Tbar -> 0: the target F_B/kT -> 0, so p_c(T)/p_c -> the zero x0 of f1
+    r = activation.activation_pc(1e-12, 0.3, gamma=1e6)
+    assert r.pc_ratio == pytest.approx(x0, abs=1e-9) and r.pc_ratio < x0
+    # Tbar -> oo: f4 branch 2.455705 x^-2.815042 + 10.02792 = target, inverted in closed form
+    for tbar in (1e6, 1e12):
+        r = activation.activation_pc(tbar, 0.3, gamma=1e6)
+        expect = (2.455705 / (r.target - 10.02792)) ** (1 / 2.815042)
+        assert math.isfinite(r.pc_ratio) and r.pc_ratio == pytest.approx(expect, rel=1e-9), (tbar, r)
 
 
 # ---------------------------------------------------------------------------------
