@@ -84,7 +84,7 @@ class NumbaPrinter(PythonCodePrinter):
             return f"math.sqrt({self._print(base)})"
         if exp == -sp.Rational(1, 2):
             return f"(1.0/math.sqrt({self._print(base)}))"
-        return f"({self.parenthesize(base, 100)}**{self._print(exp)})"
+        return f"({self.parenthesize(base, 100)}**({self._print(exp)}))"
 
     def _print_Piecewise(self, expr):
         if expr.args[-1].cond != sp.true:

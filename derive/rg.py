@@ -237,13 +237,24 @@ def dimensionless(model: ShellModel) -> DimensionlessFlow:
     return DimensionlessFlow(out["k"], out["P"], out["y"], dexpr, sub)
 
 
+def horner_factored(poly_expr, var) -> sp.Expr:
+    """Horner scheme in ``var`` with each coefficient factored.
+
+    The coefficients contain powers of (k x^2 - P), which vanishes at the minimum of
+    D_R over q; expanded, a_6 = -3 Tbar x^10 y^2 (k x^2 - P)^4 / 32 pi loses ~9 digits
+    there (docs/hard-cases.md, item 4); factored, the error stays ~1e-11.
+    """
+    coeffs = sp.Poly(sp.expand(poly_expr), var).all_coeffs()
+    acc = sp.S.Zero
+    for c in coeffs:
+        acc = acc * var + sp.factor(c)
+    return acc
+
+
 def collect_in_d(expr) -> sp.Expr:
-    """Horner-like evaluation form: sum_j a_j / d^j with polynomial a_j (see hard-cases)."""
-    e = sp.expand(expr)
+    """Evaluation form sum_j a_j / d^j: Horner in 1/d over factored a_j."""
     inv = sp.Symbol("invd")
-    e = sp.expand(e.subs(d, 1 / inv))
-    poly = sp.Poly(e, inv)
-    return sp.horner(poly.as_expr(), wrt=inv).subs(inv, 1 / d)
+    return horner_factored(sp.expand(expr).subs(d, 1 / inv), inv).subs(inv, 1 / d)
 
 
 # ----------------------------------------------------------------------------------
@@ -291,12 +302,15 @@ def kernel_specs(model: ShellModel):
         poly = sp.expand(e * d**6)
         if any(sp.fraction(sp.together(t))[1].has(d) for t in sp.Add.make_args(poly)):
             raise ValueError("the flow is more singular than D_R^-6")
-        reg.append(sp.horner(sp.Poly(poly, d).as_expr(), wrt=d) / m**6)
+        reg.append(horner_factored(poly, d) / m**6)
     r6 = (d / m) ** 6
     den = sp.sqrt(r6**2 + reg[0] ** 2 + reg[1] ** 2 + reg[2] ** 2)
     dsub = {d: dl.d}
     kn = kn_threshold(model)
-    h_margin = sp.Piecewise((kn, k > 0), (0, True)) - P
+    # the guard k > 0 must survive CSE: inside the branch use max(k, tiny) so that a
+    # hoisted sqrt(k y) is never evaluated at k < 0 (NaN in numba, ValueError in Python)
+    kn_safe = kn.subs(k, sp.Max(k, sp.Float(1e-300)))
+    h_margin = sp.Piecewise((kn_safe, k > 0), (0, True)) - P
     r_margin = dl.d / m
     dd_ds = (
         sp.diff(dl.d, k) * dl.k + sp.diff(dl.d, P) * dl.P + sp.diff(dl.d, y) * dl.y - x * sp.diff(dl.d, x)

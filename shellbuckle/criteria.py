@@ -175,31 +175,60 @@ def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_ex
     return p_lo, p_hi
 
 
+def _gaps(f: _Counter, grid, vals, acc: Accuracy):
+    """Non-buckling intervals (edges to p_tol) between consecutive grid points."""
+    out, start = [], None
+    for i in range(1, len(grid)):
+        a, b, va, vb = grid[i - 1], grid[i], vals[i - 1], vals[i]
+        if va <= 0.0 < vb:
+            start = brentq(f.value, a, b, xtol=acc.p_tol, maxiter=200)
+        elif va > 0.0 >= vb and start is not None:
+            out.append((float(start), float(brentq(f.value, a, b, xtol=acc.p_tol, maxiter=200))))
+            start = None
+    if start is not None:
+        out.append((float(start), float(grid[-1])))
+    return out
+
+
 def _window_check(f: _Counter, root: float, acc: Accuracy):
-    """Look below a root for a thin window of buckling pressures (the S-shape).
+    """Fine scans around a root: a thin buckling window below it (the S-shape), and
+    non-buckling gaps just above it.
 
     Returns (smallest root, [(gap_lo, gap_hi)] gaps without buckling above it, note).
     """
     grid = np.linspace(root - acc.window_width, root, acc.window_points, endpoint=False)
     vals = [f.value(p) for p in grid]
     neg = [i for i, v in enumerate(vals) if v <= 0.0]
-    if not neg:
-        return root, [], ""
-    i = neg[0]
-    if i == 0:
-        lo = root - 2 * acc.window_width
-        if f.value(lo) <= 0.0:
-            return root, [], f"buckling also at p = {lo:.6f} below the scan: result may not be the smallest root"
+    note = ""
+    if neg:
+        i = neg[0]
+        if i == 0:
+            lo = root - 2 * acc.window_width
+            if f.value(lo) <= 0.0:
+                return root, [], f"buckling also at p = {lo:.6f} below the scan: result may not be the smallest root"
+        else:
+            lo = grid[i - 1]
+        root_new = brentq(f.value, lo, grid[i], xtol=acc.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
+        fine = [root_new] + [p for p in grid[i:]] + [root]
+        fvals = [0.0] + vals[i:] + [0.0]
+        gaps = _gaps(f, fine, fvals, acc)
+        root, note = root_new, "buckling window below the first root found by the fine scan"
     else:
-        lo = grid[i - 1]
-    new_root = brentq(f.value, lo, grid[i], xtol=acc.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
-    # where does the window end (first non-buckling pressure above it)?
-    j = next((j for j in range(i + 1, len(grid)) if vals[j] > 0.0), None)
-    gaps = []
-    if j is not None:
-        gap_lo = brentq(f.value, grid[j - 1], grid[j], xtol=acc.p_tol, maxiter=200)
-        gaps.append((float(gap_lo), float(root)))
-    return new_root, gaps, "buckling window below the first root found by the fine scan"
+        gaps = []
+    above = np.linspace(root, root + acc.window_width, acc.window_points // 2 + 1)[1:]
+    avals = [0.0] + [f.value(p) for p in above]
+    gaps += _gaps(f, np.concatenate(([root], above)), avals, acc)
+    return root, _merge(gaps, 10 * acc.p_tol), note
+
+
+def _merge(intervals, tol):
+    out = []
+    for a, b in sorted(intervals):
+        if out and a <= out[-1][1] + tol:
+            out[-1] = (out[-1][0], max(out[-1][1], b))
+        else:
+            out.append((a, b))
+    return out
 
 
 def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tuple[float, float]:
@@ -300,7 +329,8 @@ def critical_pressure(
     if check_interval:
         for i in range(first + 1, grid.size):
             vals[i] = f.value(grid[i])
-    above = [(p, v) for p, v in zip(grid, vals) if p > root and np.isfinite(v)]
+    fine_end = root + (accuracy.window_width if accuracy.window_points > 0 else 0.0)
+    above = [(p, v) for p, v in zip(grid, vals) if p > fine_end and np.isfinite(v)]
     windows, start = [], None
     for p, v in above:
         if v > 0.0 and start is None:

@@ -157,3 +157,9 @@ def test_model_change_frozen_projector_is_a_different_flow():
     b = rg.flow(frozen).loop_kappa
     assert sp.expand(a - b) != 0
     assert sp.expand(rg.flow(MODEL).loop_Y - rg.flow(frozen).loop_Y) == 0  # q^0 part needs no projector shift
+
+
+def test_printer_parenthesizes_compound_exponents():
+    g, a = sp.symbols("gamma alpha", positive=True)
+    src = codegen.NumbaPrinter().doprint(g ** (a - sp.Rational(3, 2)))
+    assert eval(src, {"math": math, "gamma": 10.0, "alpha": 1.52}) == pytest.approx(10.0**0.02)

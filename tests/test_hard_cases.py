@@ -113,9 +113,9 @@ def test_s_window_drop_of_pc_matches_the_paper():
     assert a.pc_ratio - b.pc_ratio > 1e-3  # 1.65e-3 over dTbar = 1e-5: a jump, not a slope
 
 
-@pytest.mark.xfail(strict=True, reason="a buckling gap above the smallest root narrower than the coarse "
-                   "scan spacing is not reported (Tbar = 0.01232: gap [0.94926, 0.94958])")
 def test_s_window_gap_above_the_root_is_reported():
+    """Was a limitation: a gap narrower than the coarse scan spacing (Tbar = 0.01232: gap
+    [0.94926, 0.94958]) went unreported; the fine scan now covers [p_c, p_c + 0.01]."""
     sets = _dense_buckling_sets(0.01232, 0.9480, 0.9500, 2e-5)
     assert len(sets) == 2  # the gap exists
     assert critical_pressure(0.01232, GAMMA, "dr", FAST).non_interval
@@ -214,13 +214,14 @@ def _kernel_errors(lam, traj, tbar):
 
 # measured (max, median) of the relative error; bounds ~10x the max
 CANCELLATION = {
-    # stall regime: flows drawn to D_R = 0, k x^2 = P; the expanded coefficients of
-    # dk/ds in powers of 1/d cancel like (k x^2 - P)^4
-    1e-3: dict(d=(1.3e-13, 1.5e-14), r=(1.3e-13, 2e-14), dk_ds=(1e-6, 3.5e-8), dP_ds=(1.5e-12, 1.3e-13),
-               dy_ds=(2.7e-13, 3e-14), reg_norm=(4.9e-7, 1.5e-8), factored_dk=(4e-11, 4e-12)),
+    # stall regime: flows drawn to D_R = 0, k x^2 = P.  The coefficients of dk/ds in
+    # powers of 1/d contain (k x^2 - P)^n; expanded they lost ~9 digits (dk_ds 1e-6,
+    # reg_norm 4.9e-7 before derive switched to factored coefficients in Horner form).
+    1e-3: dict(d=(1.3e-13, 1.6e-14), r=(1.5e-13, 2e-14), dk_ds=(1.7e-10, 3.5e-12), dP_ds=(2.8e-13, 3.6e-14),
+               dy_ds=(2.7e-13, 3.2e-14), reg_norm=(1.7e-11, 1.5e-12), factored_dk=(1.7e-10, 4e-12)),
     # blow-up regime
-    0.1: dict(d=(2.5e-14, 1.8e-15), r=(1.5e-14, 1.3e-15), dk_ds=(1.1e-12, 1.1e-14), dP_ds=(1e-13, 7e-15),
-              dy_ds=(5e-14, 3.5e-15), reg_norm=(9.3e-14, 8.7e-17), factored_dk=(1e-12, 1e-14)),
+    0.1: dict(d=(2.9e-14, 2.1e-15), r=(1.9e-14, 1.5e-15), dk_ds=(1.7e-13, 1.3e-14), dP_ds=(1.2e-13, 8.4e-15),
+              dy_ds=(5.7e-14, 4.2e-15), reg_norm=(4e-15, 2.1e-16), factored_dk=(1.1e-13, 8.7e-15)),
 }
 
 
@@ -236,9 +237,9 @@ def test_kernel_cancellation_along_near_critical_trajectories(mp_kernels, tbar):
             assert np.all(np.isfinite(e)), name
             assert e.max() <= 10 * mx, (tbar, dp, name, e.max())
             assert np.median(e) <= 10 * med, (tbar, dp, name, np.median(e))
-    if tbar == 1e-3:
-        # the proposed form (factored a_j) gains >= 1e3 where the generated one loses 6 digits
-        assert errs["factored_dk"].max() * 1e3 < errs["dk_ds"].max()
+    # the generated kernel is as accurate as the factored reference form, to ~1e-9 at worst
+    assert errs["dk_ds"].max() <= 2 * errs["factored_dk"].max() + 1e-15
+    assert errs["dk_ds"].max() < 1e-9
 
 
 # ---------------------------------------------------------------------------------
@@ -348,9 +349,9 @@ def test_compiled_and_pure_python_agree():
                 assert math.isfinite(va) and va == pytest.approx(vb, rel=1e-12, abs=1e-14), (tag, key)
 
 
-@pytest.mark.xfail(strict=True, reason="generated margin_slopes evaluates math.sqrt(k*y) outside its k > 0 "
-                   "guard (CSE hoists it): NaN under numba, ValueError in pure Python once kappa_R < 0")
 def test_pure_python_margin_slopes_with_negative_kappa():
+    """Was a bug: CSE hoisted math.sqrt(k*y) out of its k > 0 guard (NaN under numba,
+    ValueError in pure Python once kappa_R < 0); derive now guards it with max(k, tiny)."""
     from generated import rg_flow
 
     # reached in pure Python by run(0.1, 1e8, 0.95, ...) once kappa_R < 0
