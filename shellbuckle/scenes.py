@@ -1,0 +1,1127 @@
+"""Scenes: a physical shell, its conditions, the effects asked for, and what to compute.
+
+    shellbuckle run                         (the built-in scenes: polymer capsule, red blood cell, bacterium)
+    shellbuckle run my_scene.toml --json
+
+A scene (docs/scenes.md) names
+
+* a shell, by material (E, h, R0, nu), by moduli (kappa, Y, R0, nu) or
+  dimensionless (gamma, nu) -- kappa = E h^3/(12(1-nu^2)), Y = E h (Sec. I),
+  gamma = Y R0^2/kappa (Eq. eq:FvK);
+* conditions: a temperature (or, dimensionless, Tbar = kB T sqrt(gamma)/kappa,
+  Eq. eq:barT), pressures (in Pa or as p/p_c(0), p_c(0) = 4 sqrt(kappa Y)/R0^2,
+  Eq. eq:pcb) and t_exp/tau (Sec. III.C, F_B = kB T ln(t_exp/tau));
+* effects: renormalization (criterion dr | kn | kappa), thermal activation
+  (barrier model num | app | pogorelov | simulate) and their combination
+  (combined-dr | combined-kn, Eq. bcT3);
+* outputs: pc, q_star, l_star, barrier, kramers_time, flow.
+
+Only what a scene asks for is computed; the result reports what was computed and
+what it cost (flows integrated, RHS evaluations, barrier evaluations, wall time).
+Flows and RHS evaluations are counted at the one place every flow passes,
+:func:`shellbuckle.flow.run`, which is wrapped for the duration of a scene (not
+thread-safe: run scenes of one process one after another).
+
+Quantities in TOML files carry units ("0.1 GPa", "1 nm", "10 um", "300 K",
+"1 kPa"), parsed by pint (the optional extra ``units``).  Python callers may also
+pass plain numbers, read as SI.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import dataclasses
+import importlib.resources
+import json
+import math
+import sys
+import time
+import tokenize
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from . import flow as _flow
+from .flow import Accuracy
+
+try:
+    import tomllib
+except ImportError:  # Python 3.10
+    import tomli as tomllib
+
+K_B = 1.380649e-23  # J/K, exact since the 2019 SI redefinition
+GAMMA_MIN = math.pi**4  # l_el = pi R0 gamma^(-1/4) < R0 (flow.check_inputs)
+GAMMA_UNIVERSAL = 1e3  # below: outside the shallow-shell, universal (Tbar-only) regime
+
+RG_CRITERIA = ("dr", "kn", "kappa")
+BARRIER_MODELS = ("num", "app", "pogorelov", "simulate")
+FIT_MODELS = ("num", "app", "pogorelov")
+COMBINED_CRITERIA = ("combined-dr", "combined-kn")
+OUTPUTS = ("pc", "q_star", "l_star", "barrier", "kramers_time", "flow")
+DEFAULT_OUTPUTS = ("pc", "q_star", "l_star")
+EXPONENTS = (1.5, 1.52)
+TBAR_MODES = ("bare", "renormalized")
+FLOW_POINTS = 101  # points kept of a flow's trajectory in a result
+
+TOP_KEYS = ("name", "description", "assumptions", "shell", "conditions", "effects", "outputs", "accuracy")
+SHELL_KEYS = ("E", "h", "R0", "nu", "kappa", "Y", "gamma")
+SHELL_FORMS = ("E, h, R0 [, nu]", "kappa, Y, R0 [, nu]", "gamma [, nu]")
+CONDITION_KEYS = ("temperature", "tbar", "pressure", "p_ratio", "ln_time_ratio", "time_ratio", "t_exp", "tau")
+EFFECT_KEYS = (
+    "renormalization", "activation", "combination", "combination_barrier", "combination_tbar_mode",
+    "barrier_exponent",
+)
+RANGE_KEYS = ("start", "stop", "num", "log")
+ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
+
+# field -> (pint dimensionality, SI unit written out, example)
+DIMENSIONS = {
+    "E": ("[pressure]", "Pa", "0.1 GPa"),
+    "h": ("[length]", "m", "1 nm"),
+    "R0": ("[length]", "m", "10 um"),
+    "kappa": ("[energy]", "J", "2e-19 J"),
+    "Y": ("[force] / [length]", "N/m", "0.1 N/m"),
+    "temperature": ("[temperature]", "K", "300 K"),
+    "pressure": ("[pressure]", "Pa", "1 kPa"),
+    "t_exp": ("[time]", "s", "1 s"),
+    "tau": ("[time]", "s", "1 us"),
+}
+
+
+class SceneError(ValueError):
+    """A scene that cannot be computed: names the field, the value and what is allowed."""
+
+
+class SceneWarning(UserWarning):
+    """A scene outside the range where the models are meant to hold (computed anyway)."""
+
+
+# ----------------------------------------------------------------------------- units
+
+_UREG = None
+
+
+def unit_registry():
+    """The module's pint UnitRegistry, created on first use (pint: the extra ``units``)."""
+    global _UREG
+    if _UREG is None:
+        try:
+            import pint
+        except ImportError:
+            raise SceneError(
+                "quantities with units need pint: pip install 'shellbuckle[units]' "
+                "(or pass plain numbers in SI units)"
+            ) from None
+        _UREG = pint.UnitRegistry(autoconvert_offset_to_baseunit=True)
+    return _UREG
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+# what pint's parser raises on malformed text, besides its own PintError (e.g. "1 ++" fails an assert)
+_PARSE_ERRORS = (TypeError, ValueError, AttributeError, SyntaxError, tokenize.TokenError, AssertionError, IndexError,
+                 KeyError)
+
+
+def quantity(name: str, value, bare_numbers: str = "si") -> float:
+    """``value`` of field ``name`` as a float in SI units (see DIMENSIONS).
+
+    value: a string with units ("10 um"), a pint Quantity, or a plain number (SI)
+    when bare_numbers == "si"; with bare_numbers == "error" a plain number is
+    rejected (scene files must say their units).
+    """
+    dim, si, example = DIMENSIONS[name]
+    if _is_number(value):
+        if bare_numbers != "si":
+            raise SceneError(f"{name} = {value!r} has no unit: write it with one, e.g. {name} = {example!r} ({dim})")
+        v = float(value)
+    else:
+        ureg = unit_registry()
+        from pint.errors import PintError
+
+        try:
+            q = ureg.Quantity(value) if isinstance(value, str) else value
+            if not hasattr(q, "dimensionality"):
+                raise TypeError
+            if q.dimensionality != ureg.get_dimensionality(dim):
+                raise SceneError(
+                    f"{name} = {value!r} has the dimension {q.dimensionality}, expected {dim} (e.g. {example!r})"
+                )
+            v = float(q.to(si).magnitude)
+        except SceneError:
+            raise
+        except _PARSE_ERRORS + (PintError,) as exc:
+            raise SceneError(f"{name} = {value!r} is not a quantity in {dim} (e.g. {example!r}): {exc}") from None
+    if not math.isfinite(v):
+        raise SceneError(f"{name} = {value!r} must be finite")
+    return v
+
+
+# ----------------------------------------------------------------------------- checks
+
+
+def _positive(name: str, v: float, unit: str = "") -> float:
+    if v is None:
+        raise SceneError(f"{name} is missing")
+    if not (_is_number(v) and math.isfinite(v) and v > 0.0):
+        shown = f"{v:.6g}" if _is_number(v) else repr(v)
+        raise SceneError(f"{name} = {shown}{' ' + unit if unit else ''} outside the allowed range (0, inf)")
+    return float(v)
+
+
+def _check_nu(nu) -> float:
+    if not _is_number(nu):
+        raise SceneError(f"nu = {nu!r} must be a number in (-1, 1)")
+    nu = float(nu)
+    if not -1.0 < nu < 1.0:
+        raise SceneError(f"nu = {nu!r} outside the allowed range (-1, 1)")
+    return nu
+
+
+def _names(value, field_name: str, allowed: tuple) -> tuple:
+    """A string or list of strings, each one of allowed; [] / false / "" mean none."""
+    if value is False or value is None or value == "" or value == []:
+        return ()
+    items = [value] if isinstance(value, str) else value
+    if not isinstance(items, (list, tuple)) or not all(isinstance(s, str) for s in items):
+        raise SceneError(f"{field_name} = {value!r}: a name or a list of names from {', '.join(allowed)}")
+    bad = [s for s in items if s not in allowed]
+    if bad:
+        raise SceneError(f"{field_name} = {value!r}: {', '.join(map(repr, bad))} not allowed; allowed: {', '.join(allowed)}")
+    return tuple(dict.fromkeys(items))
+
+
+def _unknown(table: dict, valid: tuple, where: str) -> None:
+    if not isinstance(table, dict):
+        raise SceneError(f"{where} = {table!r}: must be a table with keys from {', '.join(valid)}")
+    unknown = sorted(set(table) - set(valid))
+    if unknown:
+        hint = ""
+        if where != "scene" and set(unknown) & set(TOP_KEYS):
+            hint = " (in TOML, top-level keys such as outputs must come before the first [table])"
+        raise SceneError(f"{where}: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(valid)}{hint}")
+
+
+# ----------------------------------------------------------------------------- the scene
+
+
+@dataclass(frozen=True)
+class Shell:
+    """A spherical shell: SI moduli (kappa in J, Y in N/m, R0 in m), or only gamma (dimensionless).
+
+    Build with :meth:`from_material`, :meth:`from_moduli` or :meth:`dimensionless`.
+    E (Pa) and h (m) are kept when the shell was given by material.
+    """
+
+    nu: float = 1.0 / 3.0
+    kappa: float | None = None
+    Y: float | None = None
+    R0: float | None = None
+    gamma_value: float | None = None
+    E: float | None = None
+    h: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "nu", _check_nu(self.nu))
+        if self.E is not None or self.h is not None:
+            _positive("E", self.E, "Pa")
+            _positive("h", self.h, "m")
+        if self.gamma_value is not None:
+            if any(v is not None for v in (self.kappa, self.Y, self.R0)):
+                raise SceneError("shell: give either gamma or kappa, Y, R0, not both")
+            _positive("gamma", self.gamma_value)
+        else:
+            for name, v, unit in (("kappa", self.kappa, "J"), ("Y", self.Y, "N/m"), ("R0", self.R0, "m")):
+                if v is None:
+                    raise SceneError(f"shell: {name} is missing; a shell is given by one of: {'; '.join(SHELL_FORMS)}")
+                _positive(name, v, unit)
+        if self.h is not None and self.R0 is not None and self.h >= self.R0:
+            raise SceneError(f"h = {self.h:.6g} m outside the allowed range (0, R0 = {self.R0:.6g} m): a thin shell")
+        if not self.gamma > GAMMA_MIN:
+            raise SceneError(
+                f"gamma = {self.gamma:.6g} outside the allowed range (pi^4 = {GAMMA_MIN:.4g}, inf): "
+                "l_el = pi R0 gamma^(-1/4) would exceed R0"
+            )
+
+    @classmethod
+    def from_material(cls, E: float, h: float, R0: float, nu: float = 1.0 / 3.0) -> Shell:
+        """Isotropic material of Young's modulus E (Pa) and thickness h (m): kappa = E h^3/(12(1-nu^2)), Y = E h."""
+        nu = _check_nu(nu)
+        E, h = _positive("E", E, "Pa"), _positive("h", h, "m")
+        return cls(nu=nu, kappa=E * h**3 / (12.0 * (1.0 - nu * nu)), Y=E * h, R0=R0, E=E, h=h)
+
+    @classmethod
+    def from_moduli(cls, kappa: float, Y: float, R0: float, nu: float = 1.0 / 3.0) -> Shell:
+        """Bending rigidity kappa (J), 2D Young's modulus Y (N/m), radius R0 (m)."""
+        return cls(nu=nu, kappa=kappa, Y=Y, R0=R0)
+
+    @classmethod
+    def dimensionless(cls, gamma: float, nu: float = 1.0 / 3.0) -> Shell:
+        """Only the Foeppl-von Karman number gamma (and nu): no pressures in Pa, lengths in m."""
+        return cls(nu=nu, gamma_value=gamma)
+
+    @property
+    def physical(self) -> bool:
+        return self.gamma_value is None
+
+    @property
+    def gamma(self) -> float:
+        """Foeppl-von Karman number Y R0^2/kappa (Eq. eq:FvK)."""
+        return self.gamma_value if self.gamma_value is not None else self.Y * self.R0**2 / self.kappa
+
+    @property
+    def pc0(self) -> float | None:
+        """Classical buckling pressure 4 sqrt(kappa Y)/R0^2 in Pa (Eq. eq:pcb)."""
+        return 4.0 * math.sqrt(self.kappa * self.Y) / self.R0**2 if self.physical else None
+
+    @property
+    def l_el(self) -> float | None:
+        """Elastic length pi R0 gamma^(-1/4) in m (Eq. eq:lel)."""
+        return math.pi * self.R0 * self.gamma**-0.25 if self.physical else None
+
+    def tbar(self, temperature: float) -> float:
+        """Tbar = kB T sqrt(gamma)/kappa (Eq. eq:barT) at temperature in K."""
+        return K_B * temperature * math.sqrt(self.gamma) / self.kappa
+
+    def tbar_scaling(self, temperature: float) -> float | None:
+        """kB T R0/(E h^4): the scaling form of Tbar (the Conclusions' "Tbar ~ 400"); material shells only."""
+        if self.E is None:
+            return None
+        return K_B * temperature * self.R0 / (self.E * self.h**4)
+
+
+@dataclass(frozen=True)
+class Conditions:
+    """Temperature (K) or Tbar, pressures (Pa) or p/p_c(0), ln(t_exp/tau), tau (s, optional)."""
+
+    temperature: float | None = None
+    tbar: float | None = None
+    pressures: tuple = ()
+    p_ratios: tuple = ()
+    ln_time_ratio: float = 1.0
+    tau: float | None = None
+
+    def __post_init__(self):
+        if (self.temperature is None) == (self.tbar is None):
+            raise SceneError("conditions: give exactly one of temperature (physical shell) or tbar (dimensionless shell)")
+        if self.temperature is not None:
+            _positive("temperature", self.temperature, "K")
+        if self.tbar is not None:
+            _positive("tbar", self.tbar)
+        if self.pressures and self.p_ratios:
+            raise SceneError("conditions: give pressure or p_ratio, not both")
+        for name, vals in (("pressure", self.pressures), ("p_ratio", self.p_ratios)):
+            for v in vals:
+                if not (_is_number(v) and math.isfinite(v)):
+                    raise SceneError(f"{name} = {v!r} must be a finite number")
+        L = self.ln_time_ratio
+        if not (_is_number(L) and math.isfinite(L) and L >= 0.0):
+            raise SceneError(f"ln_time_ratio = {L!r} outside the allowed range [0, inf) (t_exp >= tau)")
+        if self.tau is not None:
+            _positive("tau", self.tau, "s")
+
+
+@dataclass(frozen=True)
+class Effects:
+    """Which physics: RG criteria, barrier models of activation, combined criteria (and their options)."""
+
+    renormalization: tuple = ()
+    activation: tuple = ()
+    combination: tuple = ()
+    combination_barrier: str = "num"
+    combination_tbar_mode: str = "bare"
+    barrier_exponent: float = 1.5
+
+    def __post_init__(self):
+        object.__setattr__(self, "renormalization", _names(self.renormalization, "effects.renormalization", RG_CRITERIA))
+        object.__setattr__(self, "activation", _names(self.activation, "effects.activation", BARRIER_MODELS))
+        object.__setattr__(self, "combination", _names(self.combination, "effects.combination", COMBINED_CRITERIA))
+        if self.combination_barrier not in FIT_MODELS:
+            raise SceneError(
+                f"effects.combination_barrier = {self.combination_barrier!r}: allowed: {', '.join(FIT_MODELS)}"
+            )
+        if self.combination_tbar_mode not in TBAR_MODES:
+            raise SceneError(
+                f"effects.combination_tbar_mode = {self.combination_tbar_mode!r}: allowed: {', '.join(TBAR_MODES)}"
+            )
+        if not (_is_number(self.barrier_exponent) and float(self.barrier_exponent) in EXPONENTS):
+            raise SceneError(
+                f"effects.barrier_exponent = {self.barrier_exponent!r}: allowed: 1.5 (Eq. bcT2) or 1.52 (Eq. eq:alpha, "
+                "model num only)"
+            )
+
+    @property
+    def any(self) -> bool:
+        return bool(self.renormalization or self.activation or self.combination)
+
+    def exponent(self, model: str) -> float:
+        """alpha for a fit model: 1.52 applies to "num" only, the others use 3/2."""
+        return float(self.barrier_exponent) if model == "num" else 1.5
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A shell under conditions, the effects to include and the outputs to compute (docs/scenes.md)."""
+
+    name: str
+    shell: Shell
+    conditions: Conditions
+    effects: Effects
+    outputs: tuple = DEFAULT_OUTPUTS
+    accuracy: Accuracy = field(default_factory=Accuracy)
+    description: str = ""
+    assumptions: tuple = ()
+    source: str | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "outputs", _names(self.outputs, "outputs", OUTPUTS))
+        s, c, e, o = self.shell, self.conditions, self.effects, self.outputs
+        if not s.physical:
+            if c.temperature is not None:
+                raise SceneError("conditions.temperature needs a physical shell (kappa); with gamma only give tbar")
+            if c.pressures:
+                raise SceneError("conditions.pressure (Pa) needs a physical shell (p_c(0) in Pa); give p_ratio instead")
+        elif c.tbar is not None:
+            raise SceneError("conditions.tbar: a physical shell takes a temperature; Tbar follows from it")
+        if not o:
+            raise SceneError(f"outputs = []: ask for at least one of {', '.join(OUTPUTS)}")
+        if self.wants_pc and not e.any:
+            raise SceneError(
+                "effects: none asked for, so there is no critical pressure to compute; set effects.renormalization "
+                f"({'|'.join(RG_CRITERIA)}), effects.activation ({'|'.join(BARRIER_MODELS)}) or effects.combination "
+                f"({'|'.join(COMBINED_CRITERIA)})"
+            )
+        wants_barrier = "barrier" in o or "kramers_time" in o
+        if wants_barrier and not e.activation:
+            raise SceneError(
+                f"outputs = {list(o)!r} asks for a barrier but effects.activation names no barrier model "
+                f"({', '.join(BARRIER_MODELS)})"
+            )
+        if (wants_barrier or "flow" in o) and not self.p_ratios:
+            raise SceneError(
+                f"outputs = {list(o)!r} asks for barrier/kramers_time/flow at a pressure: give conditions.pressure "
+                "(Pa) or conditions.p_ratio"
+            )
+        if wants_barrier:
+            for x in self.p_ratios:
+                if x < 0.0:
+                    raise SceneError(f"p_ratio = {x!r}: a barrier needs p/p_c(0) in [0, inf)")
+                if "simulate" in e.activation and not 0.0 < x < 1.5:
+                    raise SceneError(f"p_ratio = {x!r}: the simulated barrier needs p/p_c(0) in (0, 1.5)")
+        if e.barrier_exponent == 1.52 and "num" not in e.activation + (e.combination_barrier,):
+            raise SceneError("effects.barrier_exponent = 1.52 applies to the num barrier only, which is not used")
+        if not isinstance(self.accuracy, Accuracy):
+            raise SceneError(f"accuracy = {self.accuracy!r} must be a shellbuckle.flow.Accuracy")
+
+    # derived ------------------------------------------------------------------
+    @property
+    def gamma(self) -> float:
+        return self.shell.gamma
+
+    @property
+    def tbar(self) -> float:
+        """Tbar = kB T sqrt(gamma)/kappa (Eq. eq:barT), or as given for a dimensionless scene."""
+        c = self.conditions
+        return c.tbar if c.tbar is not None else self.shell.tbar(c.temperature)
+
+    @property
+    def p_ratios(self) -> tuple:
+        """Scene pressures as p/p_c(0)."""
+        c = self.conditions
+        if c.pressures:
+            return tuple(p / self.shell.pc0 for p in c.pressures)
+        return tuple(float(x) for x in c.p_ratios)
+
+    @property
+    def wants_pc(self) -> bool:
+        return any(k in self.outputs for k in ("pc", "q_star", "l_star"))
+
+    def check(self) -> list[str]:
+        """Warnings: the scene is computed, but outside where the models are meant to hold."""
+        out = []
+        g = self.gamma
+        if g < GAMMA_UNIVERSAL:
+            out.append(
+                f"gamma = {g:.4g} < 1e3: outside the shallow-shell, universal regime (results depend on gamma, "
+                "not on Tbar alone; l_el is not small against R0)"
+            )
+        fits = [m for m in self.effects.activation if m in ("num", "app")]
+        if self.effects.combination:
+            fits.append(self.effects.combination_barrier)
+        fits = sorted({m for m in fits if m in ("num", "app")})
+        if fits and self.shell.nu > 0.5:
+            out.append(
+                f"nu = {self.shell.nu:.6g}: the barrier fit ({', '.join(fits)}) is for nu <= 0.5 (extrapolating)"
+            )
+        if self.shell.nu < 0.05 and fits:
+            out.append(f"nu = {self.shell.nu:.6g}: the barrier fit was made for 0.05 <= nu <= 0.5 (extrapolating)")
+        return out
+
+    # construction ----------------------------------------------------------------
+    @classmethod
+    def from_dict(cls, d: dict, bare_numbers: str = "si", source: str | None = None, name: str = "") -> Scene:
+        """A Scene from a parsed TOML table (keys: docs/scenes.md). bare_numbers="si" reads plain numbers as SI."""
+        _unknown(d, TOP_KEYS, "scene")
+
+        def q(key, v):
+            return quantity(key, v, bare_numbers)
+
+        sh = d.get("shell")
+        if sh is None:
+            raise SceneError(f"scene: the table [shell] is required ({'; '.join(SHELL_FORMS)})")
+        _unknown(sh, SHELL_KEYS, "shell")
+        given = set(sh) - {"nu"}
+        nu = sh.get("nu", 1.0 / 3.0)
+        assumptions = list(d.get("assumptions", ()))
+        if not isinstance(d.get("assumptions", []), list) or not all(isinstance(a, str) for a in assumptions):
+            raise SceneError(f"assumptions = {d.get('assumptions')!r}: must be a list of strings")
+        if "nu" not in sh:
+            assumptions.append("nu = 1/3 (not given)")
+        if given == {"E", "h", "R0"}:
+            shell = Shell.from_material(q("E", sh["E"]), q("h", sh["h"]), q("R0", sh["R0"]), nu)
+        elif given == {"kappa", "Y", "R0"}:
+            shell = Shell.from_moduli(q("kappa", sh["kappa"]), q("Y", sh["Y"]), q("R0", sh["R0"]), nu)
+        elif given == {"gamma"}:
+            g = sh["gamma"]
+            if not _is_number(g):
+                raise SceneError(f"gamma = {g!r} must be a number (dimensionless)")
+            shell = Shell.dimensionless(float(g), nu)
+        else:
+            raise SceneError(
+                f"shell: keys {', '.join(sorted(sh))} do not describe a shell; give one of: {'; '.join(SHELL_FORMS)}"
+            )
+
+        co = d.get("conditions", {})
+        _unknown(co, CONDITION_KEYS, "conditions")
+        kw = {}
+        if "temperature" in co:
+            kw["temperature"] = q("temperature", co["temperature"])
+        if "tbar" in co:
+            if not _is_number(co["tbar"]):
+                raise SceneError(f"tbar = {co['tbar']!r} must be a number (dimensionless)")
+            kw["tbar"] = float(co["tbar"])
+        if "pressure" in co:
+            kw["pressures"] = _values("pressure", co["pressure"], lambda v: q("pressure", v))
+        if "p_ratio" in co:
+            kw["p_ratios"] = _values("p_ratio", co["p_ratio"], _dimensionless("p_ratio"))
+        time_keys = [k for k in ("ln_time_ratio", "time_ratio", "t_exp") if k in co]
+        if len(time_keys) > 1:
+            raise SceneError(f"conditions: give one of ln_time_ratio, time_ratio, t_exp (+ tau), not {time_keys}")
+        if "tau" in co:
+            kw["tau"] = q("tau", co["tau"])
+        if "ln_time_ratio" in co:
+            kw["ln_time_ratio"] = _dimensionless("ln_time_ratio")(co["ln_time_ratio"])
+        elif "time_ratio" in co:
+            r = _dimensionless("time_ratio")(co["time_ratio"])
+            if not r >= 1.0:
+                raise SceneError(f"time_ratio = {r!r} outside the allowed range [1, inf) (t_exp/tau)")
+            kw["ln_time_ratio"] = math.log(r)
+        elif "t_exp" in co:
+            if "tau" not in co:
+                raise SceneError("conditions.t_exp needs conditions.tau (the microscopic time of Kramers' rate)")
+            t_exp = _positive("t_exp", q("t_exp", co["t_exp"]), "s")
+            if t_exp < kw["tau"]:
+                raise SceneError(f"t_exp = {co['t_exp']!r} must be at least tau = {co['tau']!r}")
+            kw["ln_time_ratio"] = math.log(t_exp / kw["tau"])
+        else:
+            assumptions.append("ln(t_exp/tau) = 1 (not given; the paper's F_B = kB T)")
+        conditions = Conditions(**kw)
+
+        ef = d.get("effects", {})
+        _unknown(ef, EFFECT_KEYS, "effects")
+        effects = Effects(**ef)
+
+        acc_in = d.get("accuracy", {})
+        _unknown(acc_in, ACCURACY_FIELDS, "accuracy")
+        try:
+            accuracy = Accuracy(**acc_in)
+        except (TypeError, ValueError) as exc:
+            raise SceneError(f"accuracy: {exc}") from None
+
+        nm = d.get("name", name)
+        desc = d.get("description", "")
+        for key, v in (("name", nm), ("description", desc)):
+            if not isinstance(v, str):
+                raise SceneError(f"{key} = {v!r} must be a string")
+        return cls(
+            name=nm or "scene", shell=shell, conditions=conditions, effects=effects,
+            outputs=d.get("outputs", DEFAULT_OUTPUTS), accuracy=accuracy, description=desc,
+            assumptions=tuple(assumptions), source=source,
+        )
+
+    @classmethod
+    def from_toml(cls, path) -> Scene:
+        """Read a scene file; quantities must carry units. Errors start with the file name."""
+        path = Path(path)
+        try:
+            with open(path, "rb") as fh:
+                d = tomllib.load(fh)
+        except tomllib.TOMLDecodeError as exc:
+            raise SceneError(f"{path}: not valid TOML: {exc}") from None
+        try:
+            return cls.from_dict(d, bare_numbers="error", source=str(path), name=path.stem)
+        except SceneError as exc:
+            raise SceneError(f"{path}: {exc}") from None
+
+    def run(self) -> SceneResult:
+        return run_scene(self)
+
+
+def _dimensionless(name):
+    def conv(v):
+        if not _is_number(v):
+            raise SceneError(f"{name} = {v!r} must be a plain number (dimensionless)")
+        return float(v)
+
+    return conv
+
+
+def _values(name: str, v, conv) -> tuple:
+    """One value, a list of values, or a range table {start, stop, num, log}."""
+    if isinstance(v, dict):
+        _unknown(v, RANGE_KEYS, name)
+        for k in ("start", "stop", "num"):
+            if k not in v:
+                raise SceneError(f"{name}: a range needs start, stop and num (and optionally log)")
+        a, b, n, log = conv(v["start"]), conv(v["stop"]), v["num"], v.get("log", False)
+        if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000):
+            raise SceneError(f"{name}.num = {n!r} outside the allowed range 1..10000")
+        if not isinstance(log, bool):
+            raise SceneError(f"{name}.log = {log!r} must be true or false")
+        if log and not (a > 0.0 and b > 0.0):
+            raise SceneError(f"{name}: a log range needs start and stop > 0, got {v['start']!r}, {v['stop']!r}")
+        if n == 1:
+            return (a,)
+        if log:
+            return tuple(a * (b / a) ** (i / (n - 1)) for i in range(n))
+        return tuple(a + (b - a) * i / (n - 1) for i in range(n))
+    if isinstance(v, list):
+        if not v:
+            raise SceneError(f"{name} = []: give at least one value")
+        return tuple(conv(x) for x in v)
+    return (conv(v),)
+
+
+# ----------------------------------------------------------------------------- results
+
+
+@dataclass
+class Cost:
+    """What a scene cost: flows integrated and their RHS evaluations, barrier evaluations, wall time."""
+
+    flows: int = 0
+    rhs_evaluations: int = 0
+    barrier_evaluations: int = 0  # F_B of a fit model at a scene pressure
+    activation_solves: int = 0  # F_B(p)/kT = ln(t_exp/tau) solved for p with a fit model
+    simulated_barriers: int = 0  # axisym.barrier calls (0.1-15 s each)
+    seconds: float = 0.0
+    computed: list = field(default_factory=list)
+
+
+@dataclass
+class CriticalPressureEntry:
+    """p_c under one effect: pc_ratio = p_c(T)/p_c(0); pc_Pa in Pa; q* = x q_el, l* = pi/q* (m)."""
+
+    effect: str  # renormalization | activation | combination
+    criterion: str  # dr | kn | kappa | activation-<model> | combined-dr | combined-kn
+    barrier_model: str | None
+    pc_ratio: float | None
+    pc_Pa: float | None
+    q_star_over_q_el: float | None = None
+    q_star_per_m: float | None = None
+    l_star_over_l_el: float | None = None
+    l_star_m: float | None = None
+    l_star_over_R0: float | None = None
+    boundary: bool | None = None
+    flags: list = field(default_factory=list)
+    note: str = ""
+    flows: int = 0
+    rhs_evaluations: int = 0
+    seconds: float = 0.0
+
+
+@dataclass
+class BarrierEntry:
+    """F_B at one scene pressure: in Y R0^2, kB T and J; Kramers time t_B/tau = exp(F_B/kB T)."""
+
+    model: str
+    p_ratio: float
+    pressure_Pa: float | None
+    F_B_over_YR0sq: float | None
+    F_B_over_kT: float | None
+    F_B_J: float | None
+    ln_kramers_time_ratio: float | None  # = F_B/kT
+    kramers_time_ratio: float | None  # t_B/tau; None on overflow (see ln_...)
+    kramers_time_s: float | None  # tau e^(F_B/kT), with the scene's tau
+    buckles_within_t_exp: bool | None  # t_B <= t_exp
+    error_estimate_over_YR0sq: float | None = None  # simulate only (Richardson)
+    note: str = ""
+    seconds: float = 0.0
+
+
+@dataclass
+class FlowEntry:
+    """One renormalized flow at a scene pressure, from the cutoff to q = pi/R0 (or to where D_R -> 0)."""
+
+    p_ratio: float
+    pressure_Pa: float | None
+    status: str  # end: reached pi/R0; stopped/singular: D_R reached 0 (buckled)
+    buckled: bool
+    q_end_over_q_el: float
+    kappa_R_over_kappa: float  # at the end of the flow
+    Y_R_over_Y: float
+    p_R_over_pc0: float
+    min_DR_margin: float  # min of D_R/m over the flow
+    q_min_DR_over_q_el: float
+    rhs_evaluations: int
+    x: list = field(default_factory=list)  # q/q_el (<= FLOW_POINTS points)
+    k: list = field(default_factory=list)  # kappa_R/kappa
+    P: list = field(default_factory=list)  # p_R/p_c(0)
+    y: list = field(default_factory=list)  # Y_R/Y
+    d: list = field(default_factory=list)  # D_R R0^2/Y
+
+
+@dataclass
+class SceneResult:
+    """Everything a scene computed, with the derived parameters, cost and warnings."""
+
+    name: str
+    description: str
+    source: str | None
+    outputs: list
+    parameters: dict
+    assumptions: list
+    critical_pressures: list = field(default_factory=list)
+    barriers: list = field(default_factory=list)
+    flows: list = field(default_factory=list)
+    cost: Cost = field(default_factory=Cost)
+    warnings: list = field(default_factory=list)
+
+    def to_dict(self) -> dict:
+        """JSON-ready (inf/nan become None)."""
+        return _finite(dataclasses.asdict(self))
+
+    def table(self) -> str:
+        return format_table(self)
+
+
+def _finite(v):
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: _finite(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_finite(x) for x in v]
+    return v
+
+
+# ----------------------------------------------------------------------------- computing
+
+
+@contextlib.contextmanager
+def _count_flows(cost: Cost):
+    """Count every flow (and its RHS evaluations) through shellbuckle.flow.run while computing a scene."""
+    inner = _flow.run
+
+    def counting_run(*args, **kwargs):
+        summ, traj = inner(*args, **kwargs)
+        cost.flows += 1
+        cost.rhs_evaluations += summ.nfev
+        return summ, traj
+
+    _flow.run = counting_run
+    try:
+        yield
+    finally:
+        _flow.run = inner
+
+
+@contextlib.contextmanager
+def _delta(cost: Cost, entry):
+    f0, n0, t0 = cost.flows, cost.rhs_evaluations, time.perf_counter()
+    yield
+    entry.flows, entry.rhs_evaluations = cost.flows - f0, cost.rhs_evaluations - n0
+    entry.seconds = time.perf_counter() - t0
+
+
+def _fill_lengths(e: CriticalPressureEntry, scene: Scene, x_star):
+    if x_star is None or not (math.isfinite(x_star) and x_star > 0):
+        return
+    sh = scene.shell
+    e.q_star_over_q_el = float(x_star)
+    e.l_star_over_l_el = 1.0 / x_star
+    e.l_star_over_R0 = _flow.boundary_x(scene.gamma) / x_star
+    if sh.physical:
+        e.q_star_per_m = x_star * scene.gamma**0.25 / sh.R0
+        e.l_star_m = sh.l_el / x_star
+
+
+def _pc_Pa(scene, x):
+    return None if x is None or not scene.shell.physical else x * scene.shell.pc0
+
+
+def _simulated_barrier_over_YR0sq(scene: Scene, x: float, cost: Cost):
+    from . import axisym
+
+    cost.simulated_barriers += 1
+    return axisym.barrier(scene.gamma, scene.shell.nu, x)
+
+
+def _simulated_activation_pc(scene: Scene, cost: Cost) -> tuple[float | None, list, str]:
+    """p/p_c(0) with F_B,simulated(p)/kT = ln(t_exp/tau) (F_B decreases with p): bracket from the num fit, Brent."""
+    from scipy.optimize import brentq
+
+    from .activation import activation_pc
+
+    g, T, L = scene.gamma, scene.tbar, scene.conditions.ln_time_ratio
+    to_kT = g**1.5 / T
+
+    def h(x):
+        return _simulated_barrier_over_YR0sq(scene, x, cost).F_B_over_YR2 * to_kT - L
+
+    x = activation_pc(T, min(scene.shell.nu, 0.5), L, "num", gamma=g).pc_ratio
+    x = min(max(x, 0.02), 0.97)
+    hx = h(x)
+    lo = hi = None
+    for _ in range(10):
+        if hx > 0.0:  # barrier still too high: more pressure
+            lo, x = x, x + 0.5 * (1.0 - x) if hi is None else hi
+        else:
+            hi, x = x, 0.7 * x if lo is None else lo
+        if lo is not None and hi is not None:
+            break
+        hx = h(x)
+    else:
+        return None, ["no_bracket"], f"simulated F_B/kT - ln(t_exp/tau) keeps its sign down/up to p/p_c(0) = {x:.4g}"
+    root = brentq(h, lo, hi, xtol=1e-4, rtol=1e-6, maxiter=40)
+    return float(root), [], "simulated barrier (axisym), p/p_c(0) to 1e-4"
+
+
+_SIM_ERRORS = (RuntimeError, ValueError, ArithmeticError)  # numpy's LinAlgError is a ValueError
+
+
+def run_scene(scene: Scene) -> SceneResult:
+    """Compute what the scene asks for (and nothing else)."""
+    from . import criteria
+    from .activation import activation_pc
+    from .barrier import barrier as fit_barrier
+    from .barrier import barrier_over_kT
+    from .combined import combined_pc
+
+    t_start = time.perf_counter()
+    sh, co, ef, acc = scene.shell, scene.conditions, scene.effects, scene.accuracy
+    gamma, tbar, L = scene.gamma, scene.tbar, co.ln_time_ratio
+    kT = K_B * co.temperature if co.temperature is not None else None
+    warn_list = scene.check()
+    for w in warn_list:
+        warnings.warn(w, SceneWarning, stacklevel=2)
+    params = {
+        "nu": sh.nu, "gamma": gamma, "tbar": tbar, "E_Pa": sh.E, "h_m": sh.h,
+        "kappa_J": sh.kappa, "Y_N_per_m": sh.Y, "R0_m": sh.R0,
+        "temperature_K": co.temperature, "kT_J": kT, "kappa_over_kT": sh.kappa / kT if kT else None,
+        "tbar_scaling_kTR0_over_Eh4": sh.tbar_scaling(co.temperature) if co.temperature else None,
+        "pc0_Pa": sh.pc0, "l_el_m": sh.l_el, "l_el_over_R0": math.pi * gamma**-0.25,
+        "ln_time_ratio": L, "tau_s": co.tau,
+        "pressures_Pa": list(co.pressures) if co.pressures else ([x * sh.pc0 for x in co.p_ratios] if sh.physical else None),
+        "p_ratios": list(scene.p_ratios),
+    }
+    res = SceneResult(
+        name=scene.name, description=scene.description, source=scene.source, outputs=list(scene.outputs),
+        parameters=params, assumptions=list(scene.assumptions),
+    )
+    cost = res.cost
+    with warnings.catch_warnings(record=True) as caught, _count_flows(cost):
+        warnings.simplefilter("always")
+        rg = {}
+        if scene.wants_pc:
+            for crit in ef.renormalization:
+                e = CriticalPressureEntry("renormalization", crit, None, None, None)
+                with _delta(cost, e):
+                    try:
+                        r = criteria.critical_pressure(tbar, gamma, crit, acc)
+                        rg[crit] = r
+                        e.pc_ratio, e.boundary, e.note = r.pc_ratio, r.boundary, r.note
+                        _fill_lengths(e, scene, r.q_star_over_q_el)
+                        if r.non_interval:
+                            e.flags.append("non_interval")
+                        if not r.converged:
+                            e.flags.append("not_converged")
+                    except RuntimeError as exc:
+                        e.note = f"failed: {exc}"
+                e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
+                cost.computed.append(f"pc:{crit}")
+                res.critical_pressures.append(e)
+            for model in ef.activation:
+                e = CriticalPressureEntry("activation", f"activation-{model}", model, None, None)
+                with _delta(cost, e):
+                    try:
+                        if model == "simulate":
+                            e.pc_ratio, e.flags, e.note = _simulated_activation_pc(scene, cost)
+                        else:
+                            cost.activation_solves += 1
+                            r = activation_pc(tbar, sh.nu, L, model, gamma=gamma, exponent=ef.exponent(model))
+                            e.pc_ratio = r.pc_ratio if math.isfinite(r.pc_ratio) else None
+                            e.flags = list(r.flags)
+                    except _SIM_ERRORS as exc:
+                        e.note = f"failed: {exc}"
+                e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
+                cost.computed.append(f"pc:activation-{model}")
+                res.critical_pressures.append(e)
+            for cc in ef.combination:
+                base = cc.split("-", 1)[1]
+                e = CriticalPressureEntry("combination", cc, ef.combination_barrier, None, None)
+                with _delta(cost, e):
+                    try:
+                        if base not in rg:  # q* of the combined criterion comes from this RG criterion
+                            rg[base] = criteria.critical_pressure(tbar, gamma, base, acc, check_interval=False)
+                            cost.computed.append(f"pc:{base} (for {cc})")
+                        r = combined_pc(
+                            tbar, gamma, base, sh.nu, L, acc, ef.combination_barrier, ef.combination_tbar_mode,
+                            1, ef.exponent(ef.combination_barrier), rg_result=rg[base],
+                        )
+                        e.pc_ratio, e.boundary, e.note, e.flags = r.pc_ratio, r.boundary, r.note, list(r.flags)
+                        _fill_lengths(e, scene, r.q_star_over_q_el)
+                    except RuntimeError as exc:
+                        e.note = f"failed: {exc}"
+                e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
+                cost.computed.append(f"pc:{cc}")
+                res.critical_pressures.append(e)
+
+        if "barrier" in scene.outputs or "kramers_time" in scene.outputs:
+            for model in ef.activation:
+                for x in scene.p_ratios:
+                    t0 = time.perf_counter()
+                    note, err = "", None
+                    try:
+                        if model == "simulate":
+                            b = _simulated_barrier_over_YR0sq(scene, x, cost)
+                            fy, err = b.F_B_over_YR2, b.error_estimate
+                            fkT = fy * gamma**1.5 / tbar
+                        else:
+                            cost.barrier_evaluations += 1
+                            alpha = ef.exponent(model)
+                            fy = float(fit_barrier(x, gamma, sh.nu, model, exponent=alpha))
+                            fkT = float(barrier_over_kT(x, tbar, sh.nu, model, exponent=alpha, gamma=gamma))
+                    except _SIM_ERRORS as exc:
+                        fy = fkT = None
+                        note = f"failed: {exc}"
+                    if fkT is not None:
+                        t_ratio = math.exp(fkT) if fkT < 700.0 else math.inf
+                        res.barriers.append(BarrierEntry(
+                            model, x, _pc_Pa(scene, x), fy, fkT, fkT * kT if kT else None, fkT, t_ratio,
+                            co.tau * t_ratio if co.tau is not None else None, fkT <= L, err, note,
+                            time.perf_counter() - t0,
+                        ))
+                    else:
+                        res.barriers.append(BarrierEntry(model, x, _pc_Pa(scene, x), None, None, None, None, None,
+                                                         None, None, None, note, time.perf_counter() - t0))
+                    cost.computed.append(f"barrier:{model}@p/p_c(0)={x:.6g}")
+
+        if "flow" in scene.outputs:
+            for x in scene.p_ratios:
+                tr = _flow.renormalized_flow(tbar, gamma, x, acc)
+                sm = tr.summary
+                step = max(1, math.ceil(len(tr.x) / FLOW_POINTS))
+                idx = list(range(0, len(tr.x), step))
+                if idx and idx[-1] != len(tr.x) - 1:
+                    idx.append(len(tr.x) - 1)
+                res.flows.append(FlowEntry(
+                    x, _pc_Pa(scene, x), sm.status, sm.status in ("stopped", "singular"), sm.x_end, sm.k_end,
+                    sm.y_end, sm.P_end, sm.min_r, sm.x_min_r, sm.nfev,
+                    *([float(getattr(tr, a)[i]) for i in idx] for a in ("x", "k", "P", "y", "d")),
+                ))
+                cost.computed.append(f"flow@p/p_c(0)={x:.6g}")
+    for w in caught:
+        msg = str(w.message)
+        if "barrier fit is for nu" in msg and any("barrier fit" in m for m in warn_list):
+            continue  # already said by Scene.check
+        if msg not in res.warnings:
+            res.warnings.append(msg)
+    res.warnings = warn_list + [m for m in res.warnings if m not in warn_list]
+    cost.seconds = time.perf_counter() - t_start
+    return res
+
+
+# ----------------------------------------------------------------------------- loading
+
+
+DEFAULT_SCENES = ("polymer_capsule", "red_blood_cell", "gram_negative_bacterium")  # the paper's order
+
+
+def default_scene_paths() -> list:
+    """The built-in scenes (shellbuckle/scenes/*.toml): the paper's three examples first, then any others by name."""
+    root = importlib.resources.files("shellbuckle").joinpath("scenes")
+    paths = [p for p in root.iterdir() if p.name.endswith(".toml")]
+    rank = {n: i for i, n in enumerate(DEFAULT_SCENES)}
+    return sorted(paths, key=lambda p: (rank.get(p.name[:-5], len(rank)), p.name))
+
+
+def load_scene(scene) -> Scene:
+    """A Scene from a Scene, a dict (plain numbers: SI) or a path to a TOML file."""
+    if isinstance(scene, Scene):
+        return scene
+    if isinstance(scene, dict):
+        return Scene.from_dict(scene)
+    return Scene.from_toml(scene)
+
+
+def default_scenes() -> list:
+    return [load_scene(p) for p in default_scene_paths()]
+
+
+# ----------------------------------------------------------------------------- table
+
+
+def _g(v, fmt=".4g", none="-"):
+    if v is None:
+        return none
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float) and not math.isfinite(v):
+        return "inf" if v > 0 else "-inf"
+    return format(v, fmt)
+
+
+def format_table(res: SceneResult) -> str:
+    """A readable summary of one scene's result."""
+    p = res.parameters
+    out = [f"== {res.name}" + (f": {res.description}" if res.description else "") + " =="]
+    if res.source:
+        out.append(f"   scene file      {res.source}")
+    if p["kappa_J"] is not None:
+        line = f"   shell           kappa = {_g(p['kappa_J'])} J"
+        if p["kappa_over_kT"] is not None:
+            line += f" ({_g(p['kappa_over_kT'])} kT)"
+        line += f", Y = {_g(p['Y_N_per_m'])} N/m, R0 = {_g(p['R0_m'])} m, nu = {_g(p['nu'])}"
+        if p["E_Pa"] is not None:
+            line += f"   [E = {_g(p['E_Pa'])} Pa, h = {_g(p['h_m'])} m]"
+        out.append(line)
+    else:
+        out.append(f"   shell           dimensionless, nu = {_g(p['nu'])}")
+    line = f"   Tbar, gamma     Tbar = {_g(p['tbar'])}, gamma = {_g(p['gamma'])}"
+    if p["temperature_K"] is not None:
+        line += f"   (T = {_g(p['temperature_K'])} K"
+        if p["tbar_scaling_kTR0_over_Eh4"] is not None:
+            line += f"; scaling kT R0/(E h^4) = {_g(p['tbar_scaling_kTR0_over_Eh4'])}"
+        line += ")"
+    out.append(line)
+    if p["pc0_Pa"] is not None:
+        out.append(f"   p_c(0), l_el    p_c(0) = {_g(p['pc0_Pa'])} Pa, l_el = {_g(p['l_el_m'])} m "
+                   f"(l_el/R0 = {_g(p['l_el_over_R0'])})")
+    out.append(f"   ln(t_exp/tau)   {_g(p['ln_time_ratio'])}")
+    wants = set(res.outputs)
+    if res.critical_pressures:
+        out.append("   critical pressures")
+        cols = ["effect", "criterion", "p_c [Pa]", "p_c/p_c(0)"]
+        if "q_star" in wants:
+            cols += ["q*/q_el", "q* [1/m]"]
+        if "l_star" in wants:
+            cols += ["l*/l_el", "l* [m]", "l*/R0"]
+        cols += ["flows", "seconds", "flags/note"]
+        rows = []
+        for e in res.critical_pressures:
+            r = [e.effect, e.criterion + (f" ({e.barrier_model})" if e.effect == "combination" else ""),
+                 _g(e.pc_Pa), _g(e.pc_ratio, ".6f")]
+            if "q_star" in wants:
+                r += [_g(e.q_star_over_q_el), _g(e.q_star_per_m)]
+            if "l_star" in wants:
+                r += [_g(e.l_star_over_l_el), _g(e.l_star_m), _g(e.l_star_over_R0)]
+            r += [str(e.flows), f"{e.seconds:.2f}",
+                  ", ".join(filter(None, [", ".join(e.flags), e.note, "boundary q* = pi/R0" if e.boundary else ""]))]
+            rows.append(r)
+        out += _columns(cols, rows)
+    if res.barriers:
+        out.append("   barrier at the scene pressure(s)")
+        cols = ["model", "p [Pa]", "p/p_c(0)"]
+        if "barrier" in wants:
+            cols += ["F_B/(Y R0^2)", "F_B/kT", "F_B [J]"]
+        if "kramers_time" in wants:
+            cols += ["t_B/tau", "t_B [s]", "t_B <= t_exp"]
+        rows = []
+        for b in res.barriers:
+            r = [b.model, _g(b.pressure_Pa), _g(b.p_ratio)]
+            if "barrier" in wants:
+                r += [_g(b.F_B_over_YR0sq), _g(b.F_B_over_kT), _g(b.F_B_J)]
+            if "kramers_time" in wants:
+                tr = _g(b.kramers_time_ratio) if b.kramers_time_ratio not in (None, math.inf) else (
+                    f"e^{b.ln_kramers_time_ratio:.4g}" if b.ln_kramers_time_ratio is not None else "-")
+                r += [tr, _g(b.kramers_time_s), _g(b.buckles_within_t_exp)]
+            if b.note:
+                r.append(b.note)
+            rows.append(r)
+        out += _columns(cols, rows)
+    if res.flows:
+        out.append("   renormalized flow at the scene pressure(s) (values at the end of the flow)")
+        cols = ["p/p_c(0)", "status", "buckled", "q_end/q_el", "kappa_R/kappa", "Y_R/Y", "p_R/p_c(0)", "min D_R/m"]
+        rows = [[_g(f.p_ratio), f.status, _g(f.buckled), _g(f.q_end_over_q_el), _g(f.kappa_R_over_kappa),
+                 _g(f.Y_R_over_Y), _g(f.p_R_over_pc0), _g(f.min_DR_margin)] for f in res.flows]
+        out += _columns(cols, rows)
+    c = res.cost
+    out.append(f"   cost            {c.flows} flows, {c.rhs_evaluations} RHS evaluations, {c.barrier_evaluations} barrier "
+               f"evaluations, {c.activation_solves} activation solves, {c.simulated_barriers} simulated barriers, "
+               f"{c.seconds:.2f} s")
+    for a in res.assumptions:
+        out.append(f"   assumption      {a}")
+    for w in res.warnings:
+        out.append(f"   warning         {w}")
+    return "\n".join(out)
+
+
+def _columns(cols, rows, indent="     "):
+    n = max(len(cols), *(len(r) for r in rows))
+    cols = cols + [""] * (n - len(cols))
+    widths = [max(len(str(x[i])) if i < len(x) else 0 for x in [cols] + rows) for i in range(n)]
+
+    def fmt(r):
+        return indent + "  ".join(str(v).ljust(w) for v, w in zip(r, widths)).rstrip()
+
+    return [fmt(cols)] + [fmt(r) for r in rows]
+
+
+# ----------------------------------------------------------------------------- command line
+
+
+def cmd_run(a) -> int:
+    try:
+        scenes = [load_scene(p) for p in a.scenes] if a.scenes else default_scenes()
+        results = []
+        for sc in scenes:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", SceneWarning)  # reported in the result, printed below
+                results.append(run_scene(sc))
+    except (SceneError, ValueError, FileNotFoundError, IsADirectoryError) as exc:
+        print(f"shellbuckle run: error: {exc}", file=sys.stderr)
+        return 2
+    for r in results:
+        for w in r.warnings:
+            print(f"shellbuckle run: warning: {r.name}: {w}", file=sys.stderr)
+    if a.json:
+        from . import __version__
+
+        doc = {"shellbuckle": __version__, "scenes": [r.to_dict() for r in results]}
+        print(json.dumps(doc, indent=1, allow_nan=False))
+    else:
+        print("\n\n".join(r.table() for r in results))
+    return 0
+
+
+def add_cli(subparsers) -> None:
+    """Register `shellbuckle run [SCENE.toml ...] [--json]`."""
+    p = subparsers.add_parser("run", help="compute scenes (TOML); without arguments the built-in example scenes")
+    p.add_argument("scenes", nargs="*", metavar="SCENE.toml", help="scene files (default: the built-in scenes)")
+    p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.set_defaults(func=cmd_run)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.scenes")
+    add_cli(ap.add_subparsers(dest="command", required=True))
+    a = ap.parse_args(["run"] + list(sys.argv[1:] if argv is None else argv))
+    return a.func(a)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
