@@ -154,7 +154,7 @@ def combined_pc_record(tbar, gamma, criterion, nu=1.0 / 3.0, ln_time_ratio=1.0, 
 PAPER_DELTA = {1.0: 0.07, 10.0: 0.11, 100.0: 0.17, 1000.0: 0.27}  # conclusions: |Delta p_c|/p_c(0)
 
 
-def delta_table(gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
+def delta_table(gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy()):
     """|p_c(renormalization only) - p_c(combined)| / p_c(0) under each reading."""
     readings = [
         ("dr", "bare", 1, 1.5), ("dr", "renormalized", 1, 1.5), ("dr", "bare", 2, 1.5), ("dr", "bare", 1, 1.52),
