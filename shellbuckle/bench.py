@@ -42,9 +42,18 @@ def baseline_flow(rhs, tbar, gamma, p_ratio, rtol, atol):
 
 
 def baseline_kn_margin(rhs, tbar, gamma, p_ratio, rtol, atol):
-    sol = baseline_flow(rhs, tbar, gamma, p_ratio, rtol, atol)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            sol = baseline_flow(rhs, tbar, gamma, p_ratio, rtol, atol)
+        except (ZeroDivisionError, OverflowError, ValueError):
+            return -1.0, 0
     k, P, y = sol.y
     h = np.sqrt(np.clip(k, 0, None) * y) - P
+    if sol.status != 0:  # the flow broke down before q = pi/R0: singular, counted as triggered
+        return min(float(np.min(h)), -1e-3), sol.nfev
     return float(np.min(h)), sol.nfev
 
 

@@ -175,9 +175,10 @@ def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_ex
     return p_lo, p_hi
 
 
-def _gaps(f: _Counter, grid, vals, acc: Accuracy):
+def _gaps(f: _Counter, grid, acc: Accuracy):
     """Non-buckling intervals (edges to p_tol) between consecutive grid points."""
     out, start = [], None
+    vals = [f.value(p) for p in grid]  # cached; the actual sign also at the roots
     for i in range(1, len(grid)):
         a, b, va, vb = grid[i - 1], grid[i], vals[i - 1], vals[i]
         if va <= 0.0 < vb:
@@ -188,6 +189,17 @@ def _gaps(f: _Counter, grid, vals, acc: Accuracy):
     if start is not None:
         out.append((float(start), float(grid[-1])))
     return out
+
+
+def _jumps_at(f: _Counter, root: float, acc: Accuracy) -> bool:
+    """Is the margin discontinuous at the root (a blow-up starts there)?
+
+    Hidden buckling windows are looked for only then: under a continuous margin a
+    window is a dip of the margin, which the coarse scan already refines.
+    """
+    d = 100 * acc.p_tol
+    lo, hi = f.value(root - d), f.value(root + d)
+    return max(abs(lo), abs(hi)) > 1e-3
 
 
 def _window_check(f: _Counter, root: float, acc: Accuracy):
@@ -209,15 +221,12 @@ def _window_check(f: _Counter, root: float, acc: Accuracy):
         else:
             lo = grid[i - 1]
         root_new = brentq(f.value, lo, grid[i], xtol=acc.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
-        fine = [root_new] + [p for p in grid[i:]] + [root]
-        fvals = [0.0] + vals[i:] + [0.0]
-        gaps = _gaps(f, fine, fvals, acc)
+        gaps = _gaps(f, [root_new] + list(grid[i:]) + [root], acc)
         root, note = root_new, "buckling window below the first root found by the fine scan"
     else:
         gaps = []
-    above = np.linspace(root, root + acc.window_width, acc.window_points // 2 + 1)[1:]
-    avals = [0.0] + [f.value(p) for p in above]
-    gaps += _gaps(f, np.concatenate(([root], above)), avals, acc)
+    above = np.linspace(root, root + acc.window_width, acc.window_points // 2 + 1)
+    gaps += _gaps(f, list(above), acc)
     return root, _merge(gaps, 10 * acc.p_tol), note
 
 
@@ -314,7 +323,7 @@ def critical_pressure(
                 break
     root = brentq(f.value, lo, hi, xtol=accuracy.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
     gaps = []
-    if accuracy.window_points > 0:
+    if accuracy.window_points > 0 and _jumps_at(f, root, accuracy):
         root, gaps, wnote = _window_check(f, root, accuracy)
         note = "; ".join(n for n in (note, wnote) if n)
     # q* from the flow just below the root (touching) and at the root

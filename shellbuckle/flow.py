@@ -46,9 +46,10 @@ class Accuracy:
       docs/numerics.md for the limit dr_threshold -> 0).
     stall_ds: a flow that advances less than this in s = -ln q over 64 steps while
       the terms of D_R shrink has reached a finite-scale singularity (D_R -> 0).
-    window_width, window_points: after the first root, pressures in
-      [p_c - window_width, p_c) are scanned with this many points for a thin buckling
-      window (the S-shape near Tbar = 0.0123); windows narrower than
+    window_width, window_points: after the first root, if the margin jumps there
+      (a blow-up starts), [p_c - window_width, p_c) is scanned with window_points
+      points for a thin buckling window (the S-shape near Tbar = 0.0123) and
+      [p_c, p_c + window_width] with half as many for gaps; windows narrower than
       window_width/window_points can be missed.  window_points = 0 disables.
     cutoff_factor: Lambda/q_el = cutoff_factor * max(1, q_th/q_el).
     p_tol: absolute tolerance of the critical pressure, in units of p_c(0).
