@@ -316,3 +316,23 @@ def test_cli_default_scenes_table(capsys, monkeypatch):
     for name in sc.DEFAULT_SCENES:
         assert f"== {name}" in out
     assert "p_c/p_c(0)" in out and "F_B/kT" in out and "t_B/tau" in out
+
+
+def test_without_pint_units_fail_clearly_and_si_numbers_still_work(monkeypatch):
+    import sys
+
+    monkeypatch.setattr(sc, "_UREG", None)
+    monkeypatch.setitem(sys.modules, "pint", None)  # import pint -> ImportError
+    with pytest.raises(sc.SceneError, match=r"need pint: pip install 'shellbuckle\[units\]'"):
+        sc.quantity("R0", "10 um")
+    assert sc.Scene.from_dict(scene_dict()).gamma == pytest.approx(0.12 * 0.25e-12 / 1.8e-19)
+
+
+def test_kramers_time_in_seconds_with_tau():
+    d = scene_dict(effects={"renormalization": [], "activation": ["num"]}, outputs=["kramers_time"],
+                   conditions={"t_exp": 1.0, "tau": 1e-6, "pressure": 1000.0, "ln_time_ratio": None})
+    s = sc.Scene.from_dict(d)
+    assert s.conditions.ln_time_ratio == pytest.approx(math.log(1e6))
+    b = s.run().barriers[0]
+    assert b.kramers_time_s == pytest.approx(1e-6 * math.exp(b.F_B_over_kT), rel=1e-12)
+    assert b.buckles_within_t_exp is (b.kramers_time_s <= 1.0)
