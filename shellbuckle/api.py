@@ -13,16 +13,15 @@ from .flow import Accuracy
 RG_CRITERIA = ("dr", "kn", "kappa")
 ACTIVATION_CRITERIA = ("activation", "combined-dr", "combined-kn")
 ALL_CRITERIA = RG_CRITERIA + ACTIVATION_CRITERIA
-CONTRACT_KEYS = (
-    "tbar",
-    "gamma",
-    "criterion",
-    "pc_ratio",
-    "q_star_over_q_el",
-    "l_star_over_l_el",
-    "l_star_over_R0",
-    "boundary",
-)
+def _contract_keys():
+    from dataclasses import fields
+
+    from .criteria import PcContract
+
+    return tuple(f.name for f in fields(PcContract))
+
+
+CONTRACT_KEYS = _contract_keys()
 
 
 def pc_record(

@@ -29,20 +29,12 @@ from scipy.optimize import brentq
 from . import flow as _flow
 from .activation import activation_pc
 from .barrier import THREE_HALVES
-from .criteria import critical_pressure
+from .criteria import PcContract, critical_pressure
 from .flow import Accuracy
 
 
 @dataclass
-class CombinedResult:
-    tbar: float
-    gamma: float
-    criterion: str
-    pc_ratio: float | None
-    q_star_over_q_el: float | None
-    l_star_over_l_el: float | None
-    l_star_over_R0: float | None
-    boundary: bool | None
+class CombinedResult(PcContract):
     rg_pc_ratio: float | None
     activation_pc_ratio: float | None
     x_R_at_pc: float | None

@@ -78,7 +78,21 @@ def margin(
 
 
 @dataclass
-class CriticalPressure:
+class PcContract:
+    """The keys every critical-pressure record carries (the JSON contract of `shellbuckle pc`)."""
+
+    tbar: float
+    gamma: float
+    criterion: str
+    pc_ratio: float | None
+    q_star_over_q_el: float | None
+    l_star_over_l_el: float | None
+    l_star_over_R0: float | None
+    boundary: bool | None
+
+
+@dataclass
+class CriticalPressure(PcContract):
     """Result of a critical-pressure computation (the JSON contract of `shellbuckle pc`).
 
     pc_ratio: p_c(T)/p_c(0), p_c(0) = 4 sqrt(kappa Y)/R0^2.
@@ -90,14 +104,6 @@ class CriticalPressure:
       it (to the scan's grid spacing).
     """
 
-    tbar: float
-    gamma: float
-    criterion: str
-    pc_ratio: float | None
-    q_star_over_q_el: float | None
-    l_star_over_l_el: float | None
-    l_star_over_R0: float | None
-    boundary: bool | None
     non_interval: bool = False
     windows: list = field(default_factory=list)
     flows: int = 0

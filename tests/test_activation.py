@@ -94,17 +94,11 @@ def test_piecewise_solver_on_a_known_function():
 
 
 def test_record_for_cli():
+    from shellbuckle.api import CONTRACT_KEYS
+
     rec = activation_pc_record(10.0, 1e5, NU, 1.0, "num")
-    for k in (
-        "tbar",
-        "gamma",
-        "criterion",
-        "pc_ratio",
-        "q_star_over_q_el",
-        "l_star_over_l_el",
-        "l_star_over_R0",
-        "boundary",
-    ):
+    assert len(CONTRACT_KEYS) == 8
+    for k in CONTRACT_KEYS:
         assert k in rec
     assert rec["criterion"] == "activation" and rec["q_star_over_q_el"] is None
     assert rec["pc_ratio"] == activation_pc(10.0, NU).pc_ratio
