@@ -50,12 +50,25 @@ EXTRA_DERIVATIONS: list[tuple[str, str, str]] = [
 ]
 
 
+def classical_module() -> GeneratedModule:
+    from . import rg
+
+    return GeneratedModule(
+        filename="classical.py",
+        derivation="derive.rg.classical_specs",
+        template="kernels.py.jinja",
+        specs=rg.classical_specs(),
+        context={"module_doc": "Classical shell formulas and conversions (plain Python: scalars for the solvers).",
+                 "jit": False},
+    )
+
+
 def modules(model: ShellModel | None = None, timings: dict | None = None) -> list[GeneratedModule]:
     import importlib
 
     model = model or paper_model()
     mods = []
-    builders = [("rg_flow", lambda: rg_module(model))]
+    builders = [("rg_flow", lambda: rg_module(model)), ("classical", classical_module)]
     for name, modname, fname in EXTRA_DERIVATIONS:
         builders.append((name, lambda m=modname, f=fname: getattr(importlib.import_module(m), f)()))
     for name, fn in builders:

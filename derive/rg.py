@@ -377,3 +377,50 @@ def kernel_specs(model: ShellModel):
         ),
     ]
     return specs
+
+
+# ----------------------------------------------------------------------------------
+# Classical and conversion formulas for the Python side: generated/classical.py
+# ----------------------------------------------------------------------------------
+
+E_mod, h_th, nu_p, gam = sp.symbols("E h nu gamma", positive=True)
+
+
+def classical_specs():
+    """Scalars the solvers and scenes use, derived here and nowhere else.
+
+    Thin isotropic shell (Sec. I): kappa = E h^3/(12(1 - nu^2)), Y = E h.
+    """
+    from .codegen import KernelSpec
+
+    cl = classical()
+    kap_mat = E_mod * h_th**3 / (12 * (1 - nu_p**2))
+    Y_mat = E_mod * h_th
+    to_gamma = {Y: gam * kappa / R0**2}  # express in gamma where a ratio depends on it only
+    kT_of_T = {kT: Tbar * kappa**sp.Rational(3, 2) / (sp.sqrt(Y) * R0)}
+    thermal_x = sp.simplify((cl["l_el"] / cl["l_th"]).subs(kT_of_T))
+    boundary_x = sp.simplify((sp.pi / (R0 * cl["q_el"])).subs(to_gamma))
+    qel_R0 = sp.simplify((R0 * cl["q_el"]).subs(to_gamma))
+    tbar_R = sp.simplify(cl["Tbar"].subs({kappa: kappa * k, Y: Y * y}, simultaneous=True) / cl["Tbar"])
+    energy_unit = sp.simplify((Y * R0**2 / kT).subs(kT_of_T).subs(to_gamma))
+    ratio_kn = P / kn_threshold(__import__("derive.model", fromlist=["paper_model"]).paper_model())
+    for name, e in (("thermal_x", thermal_x), ("boundary_x", boundary_x), ("qel_R0", qel_R0),
+                    ("energy_unit", energy_unit)):
+        if e.free_symbols - {Tbar, gam}:
+            raise ValueError(f"{name} = {e} depends on more than Tbar or gamma")
+    specs = [
+        ("kappa_from_material", (E_mod, h_th, nu_p), kap_mat, "Bending rigidity of a thin isotropic shell [J].", "eq:pcb"),
+        ("Y_from_material", (E_mod, h_th), Y_mat, "2D Young modulus E h [N/m].", "eq:pcb"),
+        ("foppl_von_karman", (Y, R0, kappa), cl["gamma"], "gamma = Y R0^2/kappa.", "eq:FvK"),
+        ("tbar_of", (kT, Y, R0, kappa), cl["Tbar"], "Tbar = kB T sqrt(gamma)/kappa.", "eq:barT"),
+        ("classical_pc", (kappa, Y, R0), cl["p_c"], "p_c(0) = 4 sqrt(kappa Y)/R0^2 [Pa].", "eq:pcb"),
+        ("elastic_length", (kappa, Y, R0), cl["l_el"], "l_el = pi (kappa R0^2/Y)^(1/4) [m].", "eq:lel"),
+        ("thermal_length", (kappa, kT, Y), cl["l_th"], "l_th = sqrt(16 pi^3 kappa^2/(3 kT Y)) [m].", "Sec. II.B"),
+        ("thermal_x", (Tbar,), thermal_x, "q_th/q_el = l_el/l_th as a function of Tbar.", "eq:barT"),
+        ("boundary_x", (gam,), boundary_x, "(pi/R0)/q_el = l_el/R0 as a function of gamma.", "eq:lel"),
+        ("qel_R0", (gam,), qel_R0, "q_el R0 = gamma^(1/4).", "eq:lel"),
+        ("YR2_over_kT", (gam, Tbar), energy_unit, "Y R0^2/kT (the energy unit of Eq. eq:Fdim over kT).", "eq:Fdim"),
+        ("tbar_ratio_renormalized", (k, y), tbar_R, "Tbar_R/Tbar with kappa -> kappa_R, Y -> Y_R.", "bcT3"),
+        ("kn_ratio", (k, P, y), ratio_kn, "p_R/p_c,R = P/sqrt(k y) (Kosmrlj-Nelson ratio).", "bcT3"),
+    ]
+    return [KernelSpec(n, a, ((n, e),), d, eq, cse=False) for n, a, e, d, eq in specs]

@@ -26,6 +26,8 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 from scipy.optimize import brentq
 
+from generated import classical as _classical
+
 from . import flow as _flow
 from .activation import activation_pc
 from .barrier import THREE_HALVES
@@ -49,6 +51,12 @@ class CombinedResult(PcContract):
     seconds: float = 0.0
     note: str = ""
     flags: list = field(default_factory=list)
+
+
+def _tbar_eff(tbar, mode, sm):
+    if mode == "bare":
+        return tbar
+    return tbar * _classical.tbar_ratio_renormalized(sm.k_end, sm.y_end)
 
 
 def _state_at(tbar, gamma, p, x_star, acc):
@@ -102,10 +110,8 @@ def combined_pc(
             return 1.0  # buckled by renormalization before q*: the criterion is surely met
         if sm.k_end <= 0.0:
             return 1.0
-        kn = math.sqrt(sm.k_end * sm.y_end)
-        x_R = sm.P_end / kn
-        t_eff = tbar if tbar_mode == "bare" else tbar * math.sqrt(sm.y_end) * sm.k_end**-1.5
-        return x_R - x_target(t_eff)
+        x_R = _classical.kn_ratio(sm.k_end, sm.P_end, sm.y_end)
+        return x_R - x_target(_tbar_eff(tbar, tbar_mode, sm))
 
     hi = rg.pc_ratio - 10 * accuracy.p_tol
     if g(hi) < 0.0:
@@ -127,12 +133,12 @@ def combined_pc(
     first = next(i for i, v in enumerate(vals) if v >= 0.0)
     root = brentq(g, grid[first - 1], grid[first], xtol=accuracy.p_tol, maxiter=200)
     sm = _state_at(tbar, gamma, root, x_star, accuracy)
-    kn = math.sqrt(max(sm.k_end, 0.0) * sm.y_end)
-    t_eff = tbar if tbar_mode == "bare" else tbar * math.sqrt(sm.y_end) * sm.k_end**-1.5
+    t_eff = _tbar_eff(tbar, tbar_mode, sm)
     return CombinedResult(
         pc_ratio=float(root), q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
         l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary, rg_pc_ratio=rg.pc_ratio,
-        activation_pc_ratio=x_target(t_eff), x_R_at_pc=sm.P_end / kn if kn > 0 else None, tbar_R_at_pc=t_eff,
+        activation_pc_ratio=x_target(t_eff), tbar_R_at_pc=t_eff,
+        x_R_at_pc=_classical.kn_ratio(sm.k_end, sm.P_end, sm.y_end) if sm.k_end > 0 else None,
         flows=flows["n"] + rg.flows, seconds=time.perf_counter() - t0, flags=sorted(flags), **base,
     )
 

@@ -25,6 +25,8 @@ from types import ModuleType
 
 import numpy as np
 
+from generated import classical as _classical
+
 _DEFAULT_KERNELS: ModuleType | None = None
 
 
@@ -84,8 +86,8 @@ class Accuracy:
 
 
 def thermal_x(tbar: float) -> float:
-    """q_th/q_el = l_el/l_th = sqrt(3 Tbar/(16 pi)) (from l_th of Sec. II.B)."""
-    return math.sqrt(3.0 * tbar / (16.0 * math.pi))
+    """q_th/q_el = l_el/l_th (= sqrt(3 Tbar/(16 pi)), derived in derive/rg.py)."""
+    return _classical.thermal_x(tbar)
 
 
 def cutoff_x(tbar: float, factor: float = 100.0) -> float:
@@ -95,7 +97,7 @@ def cutoff_x(tbar: float, factor: float = 100.0) -> float:
 
 def boundary_x(gamma: float) -> float:
     """(pi/R0)/q_el = pi gamma^(-1/4): the largest length scale of the sphere."""
-    return math.pi * gamma**-0.25
+    return _classical.boundary_x(gamma)
 
 
 def check_inputs(tbar: float, gamma: float) -> None:

@@ -42,6 +42,8 @@ import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from generated import classical as _cl
+
 from . import flow as _flow
 from .flow import Accuracy
 
@@ -251,7 +253,7 @@ class Shell:
         """Isotropic material of Young's modulus E (Pa) and thickness h (m): kappa = E h^3/(12(1-nu^2)), Y = E h."""
         nu = _check_nu(nu)
         E, h = _positive("E", E, "Pa"), _positive("h", h, "m")
-        return cls(nu=nu, kappa=E * h**3 / (12.0 * (1.0 - nu * nu)), Y=E * h, R0=R0, E=E, h=h)
+        return cls(nu=nu, kappa=_cl.kappa_from_material(E, h, nu), Y=_cl.Y_from_material(E, h), R0=R0, E=E, h=h)
 
     @classmethod
     def from_moduli(cls, kappa: float, Y: float, R0: float, nu: float = 1.0 / 3.0) -> Shell:
@@ -270,21 +272,21 @@ class Shell:
     @property
     def gamma(self) -> float:
         """Foeppl-von Karman number Y R0^2/kappa (Eq. eq:FvK)."""
-        return self.gamma_value if self.gamma_value is not None else self.Y * self.R0**2 / self.kappa
+        return self.gamma_value if self.gamma_value is not None else _cl.foppl_von_karman(self.Y, self.R0, self.kappa)
 
     @property
     def pc0(self) -> float | None:
         """Classical buckling pressure 4 sqrt(kappa Y)/R0^2 in Pa (Eq. eq:pcb)."""
-        return 4.0 * math.sqrt(self.kappa * self.Y) / self.R0**2 if self.physical else None
+        return _cl.classical_pc(self.kappa, self.Y, self.R0) if self.physical else None
 
     @property
     def l_el(self) -> float | None:
         """Elastic length pi R0 gamma^(-1/4) in m (Eq. eq:lel)."""
-        return math.pi * self.R0 * self.gamma**-0.25 if self.physical else None
+        return _cl.elastic_length(self.kappa, self.Y, self.R0) if self.physical else None
 
     def tbar(self, temperature: float) -> float:
         """Tbar = kB T sqrt(gamma)/kappa (Eq. eq:barT) at temperature in K."""
-        return K_B * temperature * math.sqrt(self.gamma) / self.kappa
+        return _cl.tbar_of(K_B * temperature, self.Y, self.R0, self.kappa)
 
     def tbar_scaling(self, temperature: float) -> float | None:
         """kB T R0/(E h^4): the scaling form of Tbar (the Conclusions' "Tbar ~ 400"); material shells only."""
@@ -755,7 +757,7 @@ def _fill_lengths(e: CriticalPressureEntry, scene: Scene, x_star):
     e.l_star_over_l_el = 1.0 / x_star
     e.l_star_over_R0 = _flow.boundary_x(scene.gamma) / x_star
     if sh.physical:
-        e.q_star_per_m = x_star * scene.gamma**0.25 / sh.R0
+        e.q_star_per_m = x_star * _cl.qel_R0(scene.gamma) / sh.R0
         e.l_star_m = sh.l_el / x_star
 
 
@@ -823,7 +825,7 @@ def run_scene(scene: Scene) -> SceneResult:
         "kappa_J": sh.kappa, "Y_N_per_m": sh.Y, "R0_m": sh.R0,
         "temperature_K": co.temperature, "kT_J": kT, "kappa_over_kT": sh.kappa / kT if kT else None,
         "tbar_scaling_kTR0_over_Eh4": sh.tbar_scaling(co.temperature) if co.temperature else None,
-        "pc0_Pa": sh.pc0, "l_el_m": sh.l_el, "l_el_over_R0": math.pi * gamma**-0.25,
+        "pc0_Pa": sh.pc0, "l_el_m": sh.l_el, "l_el_over_R0": _cl.boundary_x(gamma),
         "ln_time_ratio": L, "tau_s": co.tau,
         "pressures_Pa": list(co.pressures) if co.pressures else ([x * sh.pc0 for x in co.p_ratios] if sh.physical else None),
         "p_ratios": list(scene.p_ratios),
@@ -899,7 +901,7 @@ def run_scene(scene: Scene) -> SceneResult:
                         if model == "simulate":
                             b = _simulated_barrier_over_YR0sq(scene, x, cost)
                             fy, err = b.F_B_over_YR2, b.error_estimate
-                            fkT = fy * gamma**1.5 / tbar
+                            fkT = fy * _cl.YR2_over_kT(gamma, tbar)
                         else:
                             cost.barrier_evaluations += 1
                             alpha = ef.exponent(model)
