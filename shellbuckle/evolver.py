@@ -171,7 +171,7 @@ def mesh_edges(T):
 
 
 def render_datafile(gamma, nu, p_ratio, refinements=3, steps=30, zeta_max=None, pole="corner",
-                    h0="discrete", sweeps=None) -> tuple[str, dict]:
+                    h0="discrete", sweeps=None, cg=5) -> tuple[str, dict]:
     import jinja2
 
     p = p_ratio * 4.0 / math.sqrt(gamma)
@@ -185,6 +185,7 @@ def render_datafile(gamma, nu, p_ratio, refinements=3, steps=30, zeta_max=None, 
     elist, faces = mesh_edges(T)
     south = int(np.argmin(V[:, 2]))
     north = int(np.argmax(V[:, 2]))
+    anchor = int(np.argmin(np.abs(V[:, 2]) + 10 * (np.hypot(V[:, 0], V[:, 1]) < 0.5)))
     if zeta_max is None:
         # Pogorelov-type estimate of the barrier depth, zeta_B ~ 0.7 gamma^(-1/2) (p/p_c)^(-2) ... times 2.5
         zeta_max = min(2.5 * 0.055 * math.sqrt(1e4 / gamma) * (0.5 / p_ratio) ** 2, 1.0)
@@ -198,7 +199,8 @@ def render_datafile(gamma, nu, p_ratio, refinements=3, steps=30, zeta_max=None, 
         faces=[(k + 1, *f, *ff) for k, (f, ff) in enumerate(zip(faces, form_factors(V, T)))],
         south=south + 1, north=north + 1,
         steps=steps, zeta_max=zeta_max,
-        sweeps=sweeps or 8,
+        sweeps=sweeps or 30, cg=cg,
+        anchor=anchor + 1, anchor_x=float(V[anchor, 0]), anchor_y=float(V[anchor, 1]),
     )
     text = env.get_template(TEMPLATE).render(**ctx)
     meta = dict(n_vertices=len(V), n_facets=len(T), n_edges=len(elist), south=south + 1, north=north + 1,
@@ -253,11 +255,11 @@ def _run(datafile_text: str, commands: str, timeout: float, keep: str | None = N
         t0 = time.perf_counter()
         try:
             proc = subprocess.run([exe, "-x", "-f", "run.cmd", "shell.fe"], cwd=d, stdin=subprocess.DEVNULL,
-                                  capture_output=True, text=True, timeout=timeout)
+                                  stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=timeout)
         except subprocess.TimeoutExpired as e:
             raise RuntimeError(f"evolver timed out after {timeout} s") from e
         dt = time.perf_counter() - t0
-        out = proc.stdout + proc.stderr
+        out = proc.stdout
         (d / "evolver.log").write_text(out) if keep else None
     return out, dt
 
@@ -305,3 +307,103 @@ def evolver_barrier(gamma: float, nu: float, p_ratio: float, refinements: int = 
         zeta=zeta.tolist(), F=F.tolist(), E_stretch=st[:, 3].tolist(), E_bend=st[:, 4].tolist(),
         volume=st[:, 5].tolist(), relax_sweeps=res["relax_its"],
     )
+
+
+def evolver_critical_pressure(gamma: float, nu: float, refinements: int = 3, x_start: float = 0.9,
+                              x_stop: float = 1.3, dx: float = 0.02, timeout: float = 600) -> dict:
+    """p_c,SE of the triangulated sphere (paper Appendix B.A): raise p/p_c from x_start in
+    steps dx, relaxing (CG + Newton) from the previous state with only the south pole fixed and
+    the north pole on the z axis; buckled = the mean vertex distance from the centroid drops
+    below 0.9 R0 (the paper's criterion).  Returns the scan and the first buckled p/p_c.
+
+    Caveat: the sphere is perfect up to round-off and the mesh symmetric, so a Newton
+    minimiser can stay on the unstable spherical branch somewhat above the true instability;
+    a conjugate-gradient/Newton scan gives an upper bound like the paper's procedure."""
+    text, meta = render_datafile(gamma, nu, x_start, refinements, 1, 0.1)
+    out, dt = _run(text, f"pc_scan({x_start}, {x_stop}, {dx})", timeout)
+    pc = parse_output(out)["pc"]
+    buckled = [row[0] for row in pc if row[3] < 0.9]
+    # volume criterion: V more than 2 % below the linear extrapolation of the first two points
+    vol_buckled = float("nan")
+    if len(pc) >= 3:
+        slope = (pc[1, 2] - pc[0, 2]) / (pc[1, 0] - pc[0, 0])
+        for row in pc[2:]:
+            if row[2] < 0.98 * (pc[0, 2] + slope * (row[0] - pc[0, 0])):
+                vol_buckled = float(row[0])
+                break
+    return dict(gamma=gamma, nu=nu, refinements=refinements, n_vertices=meta["n_vertices"],
+                scan=pc.tolist(), p_c_SE_over_p_c=buckled[0] if buckled else float("nan"),
+                p_c_SE_volume_over_p_c=vol_buckled,
+                last_stable=max([row[0] for row in pc if row[3] >= 0.9], default=float("nan")), seconds=dt)
+
+
+def compare(gamma: float, nu: float, p_ratio: float, refinements: int = 3, steps: int = 30,
+            timeout: float = 600, pole: str = "corner", h0: str = "discrete", out=print) -> dict:
+    """Evolver barrier beside shellbuckle.axisym.barrier at the same point, with the ratio."""
+    from shellbuckle.axisym import barrier
+
+    ev = evolver_barrier(gamma, nu, p_ratio, refinements=refinements, steps=steps, timeout=timeout, pole=pole, h0=h0)
+    ax = barrier(gamma, nu, p_ratio)
+    g15 = gamma**1.5
+    rows = [
+        ("", "Surface Evolver", "axisym", "ratio SE/axisym"),
+        ("F_B gamma^1.5", f"{ev['F_B_over_YR2'] * g15:.4f}", f"{ax.F_B_over_YR2 * g15:.4f}",
+         f"{ev['F_B_over_YR2'] / ax.F_B_over_YR2:.3f}"),
+        ("zeta_B/R0", f"{ev['zeta_B_over_R0']:.4f}", f"{ax.zeta_B_over_R0:.4f}",
+         f"{ev['zeta_B_over_R0'] / ax.zeta_B_over_R0:.3f}"),
+        ("2R(p)/R0", f"{ev['z0_over_R0']:.5f}", f"{2 * ax.R_sphere:.5f}", f"{ev['z0_over_R0'] / (2 * ax.R_sphere):.5f}"),
+        ("mesh", f"{ev['n_vertices']} vertices", f"{ax.n_elements} elements", ""),
+        ("time [s]", f"{ev['seconds']:.1f}", f"{ax.seconds:.1f}", ""),
+    ]
+    out(f"gamma = {gamma:g}, nu = {nu:g}, p/p_c = {p_ratio:g} (p_c = 4 gamma^-1/2); Evolver: cube r = {refinements}, "
+        f"pole = {pole}, h0 = {h0}, {steps} steps{'' if ev['has_maximum'] else '  (NO interior maximum!)'}")
+    w = [max(len(r[i]) for r in rows) for i in range(4)]
+    for r in rows:
+        out("  ".join(c.rjust(w[i]) for i, c in enumerate(r)))
+    return dict(evolver=ev, axisym=ax.to_json(), ratio=ev["F_B_over_YR2"] / ax.F_B_over_YR2)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.evolver",
+                                 description="Surface Evolver single-dimple barrier vs the axisymmetric solver")
+    ap.add_argument("--gamma", type=float, default=1e4)
+    ap.add_argument("--nu", type=float, default=0.3)
+    ap.add_argument("--p-ratio", type=float, default=0.5)
+    ap.add_argument("--refinements", type=int, default=3, help="cube refinements: 3 -> 770, 4 -> 3074, 5 -> 12290 vertices")
+    ap.add_argument("--steps", type=int, default=30)
+    ap.add_argument("--timeout", type=float, default=600)
+    ap.add_argument("--pole", choices=["corner", "face"], default="corner")
+    ap.add_argument("--h0", choices=["discrete", "uniform"], default="discrete")
+    ap.add_argument("--pc-scan", nargs=3, type=float, metavar=("START", "STOP", "STEP"),
+                    help="instead: scan p/p_c from START to STOP for the Evolver critical pressure p_c,SE")
+    ap.add_argument("--write", metavar="DIR", help="only render shell.fe into DIR and exit")
+    ap.add_argument("--json", metavar="FILE", help="write the full result as JSON")
+    a = ap.parse_args(argv)
+    if a.write:
+        text, meta = render_datafile(a.gamma, a.nu, a.p_ratio, a.refinements, a.steps, pole=a.pole, h0=a.h0)
+        Path(a.write).mkdir(parents=True, exist_ok=True)
+        (Path(a.write) / "shell.fe").write_text(text)
+        (Path(a.write) / "run.cmd").write_text("run_barrier()\nquit\n")
+        print(json.dumps(meta))
+        return 0
+    try:
+        if a.pc_scan:
+            x0, x1, dx = a.pc_scan
+            res = evolver_critical_pressure(a.gamma, a.nu, a.refinements, x0, x1, dx, timeout=a.timeout)
+            for row in res["scan"]:
+                print(f"p/p_c = {row[0]:.3f}  F = {row[1]:.10g}  V = {row[2]:.6f}  mean radius = {row[3]:.6f}")
+            print(f"p_c,SE/p_c = {res['p_c_SE_over_p_c']} (first scan point with mean radius < 0.9; "
+                  f"volume 2 % below the spherical trend: {res['p_c_SE_volume_over_p_c']}), "
+                  f"{res['n_vertices']} vertices, {res['seconds']:.1f} s")
+        else:
+            res = compare(a.gamma, a.nu, a.p_ratio, a.refinements, a.steps, a.timeout, a.pole, a.h0)
+    except EvolverNotFound as e:
+        print(f"error: {e}")
+        return 2
+    if a.json:
+        Path(a.json).write_text(json.dumps(res, indent=1, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
