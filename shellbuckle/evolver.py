@@ -7,7 +7,7 @@ units (Y = 1, R0 = 1, kappa = 1/gamma, p = p_ratio * 4 gamma^(-1/2)):
 * surface: a cube whose faces are triangulated about their centres (24 triangles, the
   Evolver convention for quadrilateral faces), refined ``refinements`` times by edge
   midpoints and projected to the unit sphere after every refinement.  Vertex count
-  12 * 4^r / ... = 6*4^(r+1)/2 + 2: r = 3 -> 770, r = 4 -> 3074, r = 5 -> 12290 (the paper's
+  3 * 4^(r+1) + 2: r = 3 -> 770, r = 4 -> 3074, r = 5 -> 12290 (the paper's
   count, so this is the paper's triangulation family).  The six face centres are 4-fold
   disclinations.  The mesh is rotated so that two antipodal cube corners (regular 6-fold
   vertices, 54.7 deg away from the nearest disclination) are the poles (``pole="corner"``,
@@ -32,8 +32,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import os
-import re
 import shutil
 import subprocess
 import tempfile
@@ -220,8 +218,6 @@ def evolver_executable() -> str:
                               "apt-get install -y evolver-nox")
     return exe
 
-
-_FLOAT = r"[-+0-9.eEinfa]+"
 
 
 def parse_output(out: str) -> dict:
