@@ -950,7 +950,7 @@ def run_scene(scene: Scene) -> SceneResult:
 # ----------------------------------------------------------------------------- loading
 
 
-DEFAULT_SCENES = ("polymer_capsule", "red_blood_cell", "gram_negative_bacterium")  # the paper's order
+DEFAULT_SCENES = ("polymer_capsule", "red_blood_cell", "red_blood_cell_flicker", "gram_negative_bacterium")  # paper order
 
 
 def default_scene_paths() -> list:

@@ -81,6 +81,8 @@ def test_default_scenes_parameters():
     assert rbc.tbar == pytest.approx(sc.K_B * 310 * math.sqrt(24e-6) * 3.9e-6 / 2e-19**1.5, rel=1e-12)
     assert 1e3 < rbc.gamma < 1e4 and 0.5 < rbc.tbar < 2  # kappa = 50 kT lies below the paper's "2-40"
     assert 4 < bac.tbar < 16  # the paper's "~8"
+    flicker = scenes["red_blood_cell_flicker"]  # kappa = 4e-20 J: inside the paper's "2-40"
+    assert flicker.tbar == pytest.approx(rbc.tbar * (2e-19 / 4e-20) ** 1.5, rel=1e-12) and 2 < flicker.tbar < 40
     assert bac.shell.Y == pytest.approx(0.12) and bac.shell.kappa == pytest.approx(1.8e-19, rel=1e-12)
 
 
