@@ -6,19 +6,21 @@ docs/numerics.md, section "The threshold -> 0 limit in the touching regime (stif
 reference)".
 
 The flow (s, k, P, y) parametrized by arc length tau (generated.rg_flow.regularized_rhs,
-autonomous, finite at D_R = 0) is integrated with scipy's implicit Radau IIA (order 5)
-with an exact Jacobian: the kernel_specs expressions of regularized_rhs are
+autonomous, finite at D_R = 0) is integrated with scipy's implicit Radau IIA (order 5,
+rtol = 1e-12, atol = 1e-14: 1e-10 is NOT enough below delta ~ 1e-5) with an exact Jacobian: the kernel_specs expressions of regularized_rhs are
 differentiated with SymPy, lambdified (math, cse=True) and compiled with numba.
-Events: r = D_R/m = delta (terminal), s = s_end (terminal) and dr/dtau = 0 from below
-(local minima of r, non-terminal, located exactly).
+Stepped by hand: r = D_R/m = delta (terminal) and s = s_end are located on the dense
+output, local minima of r (dr/dtau from - to +) refined there; a step cap marks flows
+captured by the slow manifold into D_R = 0 = dD_R/dq.  Then min r(p) is scanned just
+below the limit at rtol 1e-12 and 1e-13 and fitted by C (p0 - p)^a.
 
 p_c(delta) = the smallest bare p_ratio whose flow reaches r <= delta, by bisection.
 
-    python tools/touching_limit.py                 # everything (~10 min on 2 cores)
-    python tools/touching_limit.py --quick         # Tbar = 1e-3, delta down to 1e-6
+    python tools/touching_limit.py                 # everything (~2.5 min)
+    python tools/touching_limit.py --quick         # Tbar = 1e-3 only
     python tools/touching_limit.py --json out.json
 
-PNGs go to /tmp/touching_limit_*.png only.
+Results (JSON) go to /tmp/touching_limit.json by default.
 """
 
 from __future__ import annotations
