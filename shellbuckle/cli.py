@@ -39,12 +39,15 @@ def _accuracy_args(p):
     g.add_argument("--dr-threshold", type=float, default=1e-3, help="D_R/m at which the D_R criterion fires")
     g.add_argument("--p-tol", type=float, default=1e-10, help="tolerance of p_c/p_c(0) (default 1e-10)")
     g.add_argument("--cutoff-factor", type=float, default=100.0, help="Lambda = factor * max(q_el, q_th)")
+    g.add_argument("--dr-extrapolate", action="store_true",
+                   help="D_R criterion: extrapolate the threshold to 0 (thresholds t and t/10)")
 
 
 def _accuracy(a):
     from .flow import Accuracy
 
-    return Accuracy(rtol=a.rtol, atol=a.atol, dr_threshold=a.dr_threshold, p_tol=a.p_tol, cutoff_factor=a.cutoff_factor)
+    return Accuracy(rtol=a.rtol, atol=a.atol, dr_threshold=a.dr_threshold, p_tol=a.p_tol,
+                    cutoff_factor=a.cutoff_factor, dr_extrapolate=getattr(a, "dr_extrapolate", False))
 
 
 def cmd_pc(a) -> int:

@@ -271,6 +271,33 @@ def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tupl
     return p_lo, p_hi
 
 
+def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interval):
+    """p_c(t -> 0) from t = dr_threshold and t/10, with p_c(t) = p_c - A t^(1/2)."""
+    from dataclasses import replace
+
+    base = replace(accuracy, dr_extrapolate=False)
+    coarse = critical_pressure(tbar, gamma, "dr", base, kernels, bracket, hint, check_interval)
+    if coarse.pc_ratio is None:
+        return coarse
+    fine_acc = replace(base, dr_threshold=accuracy.dr_threshold / 10)
+    fine = critical_pressure(tbar, gamma, "dr", fine_acc, kernels, None, coarse.pc_ratio, check_interval)
+    if fine.pc_ratio is None:
+        return coarse
+    shift = max(fine.pc_ratio - coarse.pc_ratio, 0.0) / (math.sqrt(10.0) - 1.0)
+    fine.pc_ratio = fine.pc_ratio + shift
+    fine.flows += coarse.flows
+    fine.nfev += coarse.nfev
+    fine.seconds += coarse.seconds
+    fine.converged = fine.converged and coarse.converged
+    fine.note = "; ".join(n for n in (
+        fine.note,
+        f"extrapolated from thresholds {accuracy.dr_threshold:g} ({coarse.pc_ratio:.10f}) and "
+        f"{fine_acc.dr_threshold:g} ({fine.pc_ratio - shift:.10f}); shift {shift:.2e}",
+    ) if n)
+    fine.accuracy = asdict(accuracy)
+    return fine
+
+
 def critical_pressure(
     tbar: float,
     gamma: float,
@@ -290,6 +317,8 @@ def critical_pressure(
     if criterion not in CRITERIA:
         raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
     _flow.check_inputs(tbar, gamma)
+    if criterion == "dr" and accuracy.dr_extrapolate:
+        return _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interval)
     t0 = time.perf_counter()
     f = _Counter(criterion, tbar, gamma, accuracy, kernels)
     note = ""

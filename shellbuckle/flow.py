@@ -53,6 +53,10 @@ class Accuracy:
       points for a thin buckling window (the S-shape near Tbar = 0.0123) and
       [p_c, p_c + window_width] with half as many for gaps; windows narrower than
       window_width/window_points can be missed.  window_points = 0 disables.
+    dr_extrapolate: compute the D_R critical pressure at dr_threshold and at
+      dr_threshold/10 and extrapolate to threshold -> 0 with p_c(t) = p_c - A t^(1/2)
+      (min D_R/m vanishes quadratically in p_c - p, docs/numerics.md); about 10-30x the
+      cost where the threshold matters (Tbar <~ 0.011), no change elsewhere.
     cutoff_factor: Lambda/q_el = cutoff_factor * max(1, q_th/q_el).
     p_tol: absolute tolerance of the critical pressure, in units of p_c(0).
     """
@@ -67,6 +71,7 @@ class Accuracy:
     stall_ds: float = 1e-3
     window_width: float = 0.01
     window_points: int = 64
+    dr_extrapolate: bool = False
 
     def __post_init__(self):
         for name, lo, hi in (

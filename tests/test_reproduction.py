@@ -119,3 +119,19 @@ def test_low_temperature_approach_is_non_analytic():
 def test_boundary_flag_matches_lstar():
     r = pc(1e3, gamma=1e4)
     assert r.boundary and r.q_star_over_q_el == pytest.approx(boundary_x(1e4))
+
+
+# Stiff (Radau, exact Jacobian, rtol 1e-12) reference for the threshold -> 0 limit of the
+# D_R criterion, computed by tools/touching_limit.py (2.5 min; docs/numerics.md, last section).
+STIFF_LIMIT = {1e-3: (0.975726, 7e-6), 1e-2: (0.962107, 1.5e-5)}
+
+
+@pytest.mark.parametrize("tbar", sorted(STIFF_LIMIT))
+def test_threshold_extrapolation_against_the_stiff_reference(tbar):
+    ref, ref_err = STIFF_LIMIT[tbar]
+    plain = critical_pressure(tbar, 1e8, "dr", Accuracy()).pc_ratio
+    extra = critical_pressure(tbar, 1e8, "dr", Accuracy(dr_extrapolate=True))
+    assert extra.converged and "extrapolated" in extra.note
+    assert ref - plain > 2.5e-3  # the default threshold 1e-3 is low by 3.1e-3 / 4.6e-3
+    assert abs(extra.pc_ratio - ref) < 3e-4 + ref_err  # measured 2.1e-4 / 2.6e-4
+    assert abs(extra.pc_ratio - ref) < 0.1 * (ref - plain)
