@@ -12,6 +12,7 @@ import time
 import numpy as np
 
 from . import axisym as A
+from shellbuckle.barrier import barrier as _fit_barrier
 
 NU = 0.3
 GAMMAS = (1e3, 1e4, 1e5, 1e6)
@@ -20,27 +21,13 @@ XS = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95)
 
 def paper_single_dimple_fit(x: float, nu: float, gamma: float) -> float:
     """Half the paper's printed two-dimple fit, Eq. (eq:FBarrnum)-(eq:fnu):
-    F_B/(Y R0^2) = f_nu(nu) gamma^-1.52 f_p,num(x), with f_p,num = (printed cases)/2.
-    Evaluated here from the printed formula (generated/barrier.py did not exist when this was written)."""
-    if x > 0.910:
-        f = (-8490.551 - 12199.07 * math.exp(-0.07155726 * x) + 4504.429 / x**6 - 10596.10 / x**5
-             - 619.6270 / x**4 + 9590.704 / x**3 + 7692.978 / x**2 - 2309.406 / x + 1804.463 * x
-             + 18542.43 * x**2 - 8762.693 * x**3)
-    elif x > 0.418:
-        f = (-74.00287 - 691.7514 * math.exp(-1.026248 * x) + 0.01542655 / x**6 + 0.005939230 / x**5
-             - 0.5782996 / x**4 + 12.10501 / x**3 - 83.49014 / x**2 + 389.3926 / x + 6.859172 * x
-             - 0.7489285 * x**2 - 1.683589 * x**3)
-    elif x > 0.198:
-        f = -9.090486 + 12.55716 / x**2.272675
-    else:
-        f = 20.05584 + 4.911410 / x**2.815042
-    f_nu = 0.9754744 + 0.08569536 * nu
-    return f_nu * gamma**-1.52 * f / 2.0
+    F_B/(Y R0^2) = f_nu(nu) gamma^-1.52 f_p,num(x) (generated/barrier.py, literal fit)."""
+    return float(_fit_barrier(x, gamma, nu, "num", exponent=1.52))
 
 
 def paper_app(x, gamma):
-    """Eq. (eq:fapp): gamma^-3/2 1.44 (1-x)^2 (x^-3 + 34.1/x)."""
-    return gamma**-1.5 * 1.44 * (1 - x) ** 2 * (x**-3 + 34.1 / x)
+    """Eq. (eq:fapp): gamma^-3/2 f_p,app(x) (generated/barrier.py)."""
+    return float(_fit_barrier(x, gamma, 0.0, "app"))
 
 
 def study_pc():
