@@ -11,8 +11,9 @@ import time
 
 import numpy as np
 
-from . import axisym as A
 from shellbuckle.barrier import barrier as _fit_barrier
+
+from . import axisym as A
 
 NU = 0.3
 GAMMAS = (1e3, 1e4, 1e5, 1e6)
