@@ -6,8 +6,8 @@ criteria, energy barriers and thermal activation.
 
 Import what you need from the submodules (nothing is compiled at import time):
 
-    from shellbuckle.criteria import critical_pressure
-    from shellbuckle.flow import renormalized_flow, Accuracy
+    from shellbuckle.rg.criteria import critical_pressure
+    from shellbuckle.rg.flow import renormalized_flow, Accuracy
 """
 
 __version__ = "0.1.0"

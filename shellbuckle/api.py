@@ -8,7 +8,7 @@ boundary; further keys depend on the criterion (flows, nfev, seconds, note, ...)
 
 from __future__ import annotations
 
-from .flow import Accuracy
+from shellbuckle.rg.flow import Accuracy
 
 RG_CRITERIA = ("dr", "kn", "kappa")
 ACTIVATION_CRITERIA = ("activation", "combined-dr", "combined-kn")
@@ -16,7 +16,7 @@ ALL_CRITERIA = RG_CRITERIA + ACTIVATION_CRITERIA
 def _contract_keys():
     from dataclasses import fields
 
-    from .criteria import PcContract
+    from shellbuckle.rg.criteria import PcContract
 
     return tuple(f.name for f in fields(PcContract))
 
@@ -37,15 +37,15 @@ def pc_record(
     """Critical pressure record for one (criterion, Tbar, gamma) point."""
     accuracy = accuracy or Accuracy()
     if criterion in RG_CRITERIA:
-        from .criteria import critical_pressure
+        from shellbuckle.rg.criteria import critical_pressure
 
         rec = critical_pressure(tbar, gamma, criterion, accuracy).as_dict()
     elif criterion == "activation":
-        from .activation import activation_pc_record
+        from shellbuckle.barrier.activation import activation_pc_record
 
         rec = activation_pc_record(tbar, gamma, nu, ln_time_ratio, barrier_model)
     elif criterion in ("combined-dr", "combined-kn"):
-        from .combined import combined_pc_record
+        from shellbuckle.barrier.combined import combined_pc_record
 
         rec = combined_pc_record(
             tbar, gamma, criterion.split("-")[1], nu=nu, ln_time_ratio=ln_time_ratio,

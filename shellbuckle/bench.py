@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from .flow import Accuracy, boundary_x, cutoff_x
+from shellbuckle.rg.flow import Accuracy, boundary_x, cutoff_x
 
 
 def baseline_rhs():
@@ -70,9 +70,9 @@ def _time(fn, repeat):
 def run_bench(log=print, curve_points=200, processes=2):
     from scipy.optimize import brentq
 
-    from . import flow
-    from .criteria import critical_pressure
-    from .figures import pc_curve
+    from shellbuckle.rg import flow
+    from shellbuckle.rg.criteria import critical_pressure
+    from shellbuckle.figures import pc_curve
 
     acc = Accuracy(rtol=1e-10, atol=1e-12)
     tbar, gamma, p = 1.0, 1e8, 0.5

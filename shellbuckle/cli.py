@@ -44,14 +44,14 @@ def _accuracy_args(p):
 
 
 def _accuracy(a):
-    from .flow import Accuracy
+    from shellbuckle.rg.flow import Accuracy
 
     return Accuracy(rtol=a.rtol, atol=a.atol, dr_threshold=a.dr_threshold, p_tol=a.p_tol,
                     cutoff_factor=a.cutoff_factor, dr_extrapolate=getattr(a, "dr_extrapolate", False))
 
 
 def cmd_pc(a) -> int:
-    from .api import pc_record
+    from shellbuckle.api import pc_record
 
     rec = pc_record(
         a.criterion, a.tbar, a.gamma, nu=a.nu, ln_time_ratio=a.ln_time_ratio, accuracy=_accuracy(a),
@@ -73,7 +73,7 @@ def cmd_pc(a) -> int:
 
 
 def cmd_flow(a) -> int:
-    from .flow import renormalized_flow
+    from shellbuckle.rg.flow import renormalized_flow
 
     tr = renormalized_flow(a.tbar, a.gamma, a.p_ratio, _accuracy(a), stop_at_buckling=not a.through)
     rows = zip(tr.x, tr.k, tr.P, tr.y, tr.d)
@@ -127,10 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     for name, module in (
         ("curve", "figures"),
-        ("accuracy", "accuracy"),
+        ("accuracy", "rg.accuracy"),
         ("bench", "bench"),
         ("run", "scenes"),
-        ("barrier", "axisym"),
+        ("barrier", "barrier.axisym"),
         ("sweep", "sweep"),
     ):
         add = _sub(name, module)

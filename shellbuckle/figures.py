@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .criteria import critical_pressure
-from .flow import Accuracy, boundary_x, renormalized_flow
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy, boundary_x, renormalized_flow
 
 FIELDS = ("tbar", "gamma", "criterion", "pc_ratio", "q_star_over_q_el", "l_star_over_l_el", "l_star_over_R0",
           "boundary", "non_interval", "flows", "nfev", "converged", "note")
@@ -63,8 +63,8 @@ def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy
 def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
     """Fig. Fbarr: renormalization only (D_R), activation only (Eq. bcT2) and both
     (Eq. bcT3, q* from D_R and from KN), nu = 1/3 as in the paper's figure."""
-    from .activation import activation_pc
-    from .combined import combined_pc
+    from shellbuckle.barrier.activation import activation_pc
+    from shellbuckle.barrier.combined import combined_pc
 
     rows = []
     for t in tbars:

@@ -8,8 +8,8 @@ import math
 import pytest
 
 import generated.barrier as gb
-from shellbuckle import barrier as sb
-from shellbuckle.activation import activation_pc, activation_pc_record, solve_piecewise_decreasing
+from shellbuckle.barrier import fits as sb
+from shellbuckle.barrier.activation import activation_pc, activation_pc_record, solve_piecewise_decreasing
 
 NU = 0.3
 

@@ -11,7 +11,7 @@ import sympy as sp
 
 from derive import axisym as D
 from generated import axisym_shell as K
-from shellbuckle import axisym as A
+from shellbuckle.barrier import axisym as A
 
 # ---------------------------------------------------------------- tier 1: symbolic
 

@@ -15,7 +15,7 @@ from scipy.optimize import brentq, minimize_scalar
 
 import generated.barrier as gb
 from derive import barrier as db
-from shellbuckle import barrier as sb
+from shellbuckle.barrier import fits as sb
 
 CPOG = gb.c_pog_paper()
 V0 = 4 * math.pi / 3
@@ -245,7 +245,7 @@ def test_app_near_one_coefficient_is_not_1_44():
     assert float(lim) / float(db.TBAR_NEAR_ONE_PRINTED) > 30
 
 
-# ---------------------------------------------------------------- shellbuckle.barrier API
+# ---------------------------------------------------------------- shellbuckle.barrier.fits API
 def test_models_and_exponents():
     x, gamma, nu = 0.4, 1e5, 0.3
     assert sb.barrier(x, gamma, nu) == pytest.approx(gb.f_nu(nu) * gamma**-1.52 * gb.f_p_num(x), rel=1e-13)

@@ -129,8 +129,8 @@ def test_model_change_substrate_regenerates_and_solves(tmp_path):
     Tbar -> 0 the classical result for D = kappa q^4 - p R0 q^2/2 + (1+K) Y/R0^2 is
     p_c = p_c(0) sqrt(1+K).  (Compiles one integrator, ~10 s.)
     """
-    from shellbuckle.criteria import critical_pressure
-    from shellbuckle.flow import Accuracy
+    from shellbuckle.rg.criteria import critical_pressure
+    from shellbuckle.rg.flow import Accuracy
 
     K = sp.Rational(1, 2)
     model = paper_model(substrate=K)

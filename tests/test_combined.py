@@ -3,10 +3,10 @@
 import pytest
 
 from shellbuckle.api import CONTRACT_KEYS, pc_record
-from shellbuckle.activation import activation_pc
-from shellbuckle.combined import combined_pc
-from shellbuckle.criteria import critical_pressure
-from shellbuckle.flow import Accuracy
+from shellbuckle.barrier.activation import activation_pc
+from shellbuckle.barrier.combined import combined_pc
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy
 
 ACC = Accuracy(rtol=1e-9, atol=1e-11, p_tol=1e-9)
 

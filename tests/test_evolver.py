@@ -9,7 +9,7 @@ import shutil
 import numpy as np
 import pytest
 
-from shellbuckle import evolver as ev
+from shellbuckle.barrier import evolver as ev
 
 needs_evolver = pytest.mark.skipif(shutil.which("evolver") is None, reason="Surface Evolver (evolver-nox) not installed")
 
@@ -49,7 +49,7 @@ def test_missing_evolver_is_a_clear_error(monkeypatch):
 
 @needs_evolver
 def test_evolver_barrier_coarse():
-    from shellbuckle.axisym import barrier
+    from shellbuckle.barrier.axisym import barrier
 
     res = ev.evolver_barrier(1e3, 0.3, 0.5, refinements=3, steps=30, timeout=120)
     assert res["n_vertices"] == 770

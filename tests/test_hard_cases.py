@@ -20,8 +20,8 @@ import sympy as sp
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from shellbuckle.criteria import BracketError, critical_pressure, margin
-from shellbuckle.flow import Accuracy, run
+from shellbuckle.rg.criteria import BracketError, critical_pressure, margin
+from shellbuckle.rg.flow import Accuracy, run
 
 ROOT = Path(__file__).resolve().parent.parent
 GAMMA = 1e8
@@ -268,7 +268,7 @@ def test_barrier_fit_jumps_and_zero():
 
 
 def test_barrier_inverse_limits():
-    activation = pytest.importorskip("shellbuckle.activation")
+    activation = pytest.importorskip("shellbuckle.barrier.activation")
     barrier = pytest.importorskip("generated.barrier")
     x0 = barrier.f_p_num_breakpoints.py_func()[3]
     # Tbar -> 0: the target F_B/kT -> 0, so p_c(T)/p_c -> the zero x0 of f1
@@ -313,8 +313,8 @@ def test_root_finder_flags_a_lost_bracket(bracket):
 
 _JIT_SCRIPT = """
 import json, sys
-from shellbuckle.criteria import critical_pressure
-from shellbuckle.flow import Accuracy, run
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy, run
 A = Accuracy(rtol=1e-6, atol=1e-8, p_tol=1e-5, scan_points=4, window_points=0)
 out = {}
 for tag, tbar, p in (("t01", 0.1, 0.85), ("t1e4", 1e-4, 0.98)):

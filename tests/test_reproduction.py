@@ -8,8 +8,8 @@ import math
 
 import pytest
 
-from shellbuckle.criteria import critical_pressure
-from shellbuckle.flow import Accuracy, boundary_x
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy, boundary_x
 
 ACC = Accuracy(rtol=1e-9, atol=1e-11, p_tol=1e-9)
 

@@ -17,7 +17,7 @@ import pytest
 
 from shellbuckle import sweep
 from shellbuckle.api import pc_record
-from shellbuckle.flow import Accuracy
+from shellbuckle.rg.flow import Accuracy
 from shellbuckle.progress import Progress, format_duration
 from shellbuckle.sweep import COLUMNS, VOLATILE_COLUMNS, SpecError, SweepError, run_sweep
 

@@ -16,8 +16,8 @@ import sympy as sp
 from derive import rg
 from derive.model import paper_model
 from generated import rg_flow
-from shellbuckle.criteria import critical_pressure
-from shellbuckle.flow import Accuracy, run
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy, run
 
 mpmath.mp.dps = 50
 specs = {s.name: s for s in rg.kernel_specs(paper_model())}

@@ -1,7 +1,7 @@
 """Exploration: local minima of D_R(x) along flows just below p_c (issue 5, item 2)."""
 import numpy as np
-from shellbuckle.criteria import critical_pressure
-from shellbuckle.flow import Accuracy, renormalized_flow
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy, renormalized_flow
 
 A = Accuracy(rtol=1e-10, atol=1e-12, p_tol=1e-10)
 for tb in (0.0100, 0.01096, 0.01097, 0.0110, 0.0115, 0.0123):

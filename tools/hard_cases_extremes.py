@@ -1,7 +1,7 @@
 """Exploration: extremes of Tbar and gamma, boundary q*, gamma and cutoff independence (issue 5)."""
 import time
-from shellbuckle.criteria import critical_pressure
-from shellbuckle.flow import Accuracy
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy
 
 A = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
 R = Accuracy(rtol=1e-11, atol=1e-13, p_tol=1e-11)

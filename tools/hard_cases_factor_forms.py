@@ -15,8 +15,8 @@ import sympy as sp
 from derive import rg
 from derive.model import paper_model
 from generated import rg_flow
-from shellbuckle.criteria import critical_pressure
-from shellbuckle.flow import Accuracy, run
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy, run
 
 k, P, y, x, d, T = rg.k, rg.P, rg.y, rg.x, rg.d, rg.Tbar
 dl = rg.dimensionless(paper_model())

@@ -1,6 +1,6 @@
 """Exploration: Tbar of the l* jump vs dr_threshold, by bisection on q* (issue 5, item 2)."""
-from shellbuckle.criteria import critical_pressure
-from shellbuckle.flow import Accuracy
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy
 
 for thr in (1e-3, 1e-4, 1e-5, 1e-6):
     A = Accuracy(rtol=1e-10, atol=1e-12, p_tol=1e-9, dr_threshold=thr)

@@ -1,8 +1,8 @@
 """Exploration: dense scan of the dr margin over p at fixed Tbar (issue 5, item 2)."""
 import sys
 import numpy as np
-from shellbuckle.criteria import margin
-from shellbuckle.flow import Accuracy
+from shellbuckle.rg.criteria import margin
+from shellbuckle.rg.flow import Accuracy
 
 A = Accuracy(rtol=1e-10, atol=1e-12)
 tb, lo, hi, n = float(sys.argv[1]), float(sys.argv[2]), float(sys.argv[3]), int(sys.argv[4])

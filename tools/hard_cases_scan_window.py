@@ -1,8 +1,8 @@
 """Exploration: p_c, q* and windows over Tbar in 0.0100..0.0125 (issue 5, item 2)."""
 import sys
 import numpy as np
-from shellbuckle.criteria import critical_pressure
-from shellbuckle.flow import Accuracy
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy
 
 A = Accuracy(rtol=1e-10, atol=1e-12, p_tol=1e-9, scan_points=int(sys.argv[4]) if len(sys.argv) > 4 else 16)
 lo, hi, n = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])

@@ -5,8 +5,8 @@ fires, and the x* ranges; compares with critical_pressure.
 """
 import sys
 import numpy as np
-from shellbuckle.criteria import margin, critical_pressure
-from shellbuckle.flow import Accuracy
+from shellbuckle.rg.criteria import margin, critical_pressure
+from shellbuckle.rg.flow import Accuracy
 
 A = Accuracy(rtol=1e-10, atol=1e-12, p_tol=1e-9)
 t0, t1, nt = float(sys.argv[1]), float(sys.argv[2]), int(sys.argv[3])

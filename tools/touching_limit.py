@@ -37,7 +37,7 @@ from scipy.integrate import BDF, LSODA, Radau
 from scipy.optimize import brentq, minimize_scalar
 
 from generated import rg_flow as G
-from shellbuckle.flow import boundary_x, cutoff_x
+from shellbuckle.rg.flow import boundary_x, cutoff_x
 
 GAMMA = 1e8
 BRACKETS = {1e-3: (0.95, 1.0), 1e-2: (0.94, 1.0)}
@@ -212,8 +212,8 @@ def pc_bisect(tbar, delta, lo, hi, tol=1e-9, maxit=40, **kw):
 
 
 def explicit_pc(tbar, delta):
-    from shellbuckle.criteria import critical_pressure
-    from shellbuckle.flow import Accuracy
+    from shellbuckle.rg.criteria import critical_pressure
+    from shellbuckle.rg.flow import Accuracy
 
     r = critical_pressure(tbar, GAMMA, "dr", Accuracy(dr_threshold=delta, p_tol=1e-11), check_interval=False)
     return r.pc_ratio, r.nfev, r.converged

@@ -26,8 +26,8 @@ from types import ModuleType
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
-from . import flow as _flow
-from .flow import Accuracy
+from shellbuckle.rg import flow as _flow
+from shellbuckle.rg.flow import Accuracy
 
 CRITERIA = ("dr", "kn", "kappa")
 _KN_STOP = 0.05  # stop a flow once its margin is this far past the criterion

@@ -584,7 +584,7 @@ def _cli_barrier(args) -> int:
 def main(argv=None) -> int:
     import argparse
 
-    ap = argparse.ArgumentParser(prog="python -m shellbuckle.axisym")
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.barrier.axisym")
     add_cli(ap.add_subparsers(dest="cmd", required=True))
     a = ap.parse_args(argv)
     return a.func(a)

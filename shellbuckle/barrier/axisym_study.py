@@ -1,6 +1,6 @@
 """Heavier studies of the axisymmetric barrier (run by hand; output copied into docs/barrier.md).
 
-    PYTHONPATH=. python -m shellbuckle.axisym_study [pc|convergence|table|beta|cost|all]
+    PYTHONPATH=. python -m shellbuckle.barrier.axisym_study [pc|convergence|table|beta|cost|all]
 """
 
 from __future__ import annotations
@@ -11,9 +11,9 @@ import time
 
 import numpy as np
 
-from shellbuckle.barrier import barrier as _fit_barrier
+from shellbuckle.barrier.fits import barrier as _fit_barrier
 
-from . import axisym as A
+from shellbuckle.barrier import axisym as A
 
 NU = 0.3
 GAMMAS = (1e3, 1e4, 1e5, 1e6)

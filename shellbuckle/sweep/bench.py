@@ -1,6 +1,6 @@
 """Sweep throughput: points per second on one core, all cores, and a two-worker Dask LocalCluster.
 
-    python -m shellbuckle.bench_sweep [--tbar-num 16 --gamma-num 12] [--criterion kn] [--default-accuracy]
+    python -m shellbuckle.sweep.bench [--tbar-num 16 --gamma-num 12] [--criterion kn] [--default-accuracy]
                                       [--compile-check] [--prange]
 
 All backends run the same grid through ``run_sweep`` (calibration, writing and
@@ -29,10 +29,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from . import sweep
+from shellbuckle import sweep
 
 _FIRST_POINT = (
-    "import time; t = time.perf_counter(); from shellbuckle.api import pc_record; from shellbuckle.flow import Accuracy;"
+    "import time; t = time.perf_counter(); from shellbuckle.api import pc_record; from shellbuckle.rg.flow import Accuracy;"
     "pc_record('kn', 1.0, 1e8, accuracy=Accuracy(rtol=1e-8, atol=1e-10)); print(time.perf_counter() - t)"
 )
 
@@ -44,7 +44,7 @@ def _rows(path):
 
 def first_point_seconds(empty_cache: bool) -> float:
     """Import + first point in a new interpreter, with numba's cache as it is or empty (compiling)."""
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[1]))
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
     with tempfile.TemporaryDirectory() as d:
         if empty_cache:
             env["NUMBA_CACHE_DIR"] = d
@@ -59,7 +59,7 @@ def prange_vs_processes(n_flows: int = 400, workers: int = 2) -> list[tuple[str,
 
     from generated import rg_flow as g
 
-    from .flow import boundary_x, cutoff_x
+    from shellbuckle.rg.flow import boundary_x, cutoff_x
 
     rng = np.random.default_rng(0)
     tbar = 10 ** rng.uniform(-1, 2, n_flows)
@@ -115,7 +115,7 @@ def _flows(args):
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m shellbuckle.bench_sweep", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.sweep.bench", description=__doc__.split("\n")[0])
     ap.add_argument("--tbar-num", type=int, default=16)
     ap.add_argument("--gamma-num", type=int, default=12)
     ap.add_argument("--criterion", default="kn")
@@ -138,8 +138,8 @@ def main(argv=None) -> int:
     print(f"bench_sweep: {n} points, criterion {a.criterion}, {workers} cores, load average {load:.2f}", flush=True)
     # load the kernels in this process first, as a long sweep would have done after its first point
     warm = sweep.load_spec(spec).points()[0]
-    from .api import pc_record
-    from .flow import Accuracy
+    from shellbuckle.api import pc_record
+    from shellbuckle.rg.flow import Accuracy
 
     pc_record(warm.criterion, warm.tbar, warm.gamma, accuracy=Accuracy(**spec["accuracy"]))
 

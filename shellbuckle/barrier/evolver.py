@@ -40,7 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
-TEMPLATE_DIR = Path(__file__).resolve().parent.parent / "derive" / "templates"
+TEMPLATE_DIR = Path(__file__).resolve().parents[2] / "derive" / "templates"
 TEMPLATE = "evolver_shell.fe.jinja"
 
 
@@ -335,8 +335,8 @@ def evolver_critical_pressure(gamma: float, nu: float, refinements: int = 3, x_s
 
 def compare(gamma: float, nu: float, p_ratio: float, refinements: int = 3, steps: int = 30,
             timeout: float = 600, pole: str = "corner", h0: str = "discrete", out=print) -> dict:
-    """Evolver barrier beside shellbuckle.axisym.barrier at the same point, with the ratio."""
-    from shellbuckle.axisym import barrier
+    """Evolver barrier beside shellbuckle.barrier.axisym.barrier at the same point, with the ratio."""
+    from shellbuckle.barrier.axisym import barrier
 
     ev = evolver_barrier(gamma, nu, p_ratio, refinements=refinements, steps=steps, timeout=timeout, pole=pole, h0=h0)
     ax = barrier(gamma, nu, p_ratio)
@@ -360,7 +360,7 @@ def compare(gamma: float, nu: float, p_ratio: float, refinements: int = 3, steps
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m shellbuckle.evolver",
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.barrier.evolver",
                                  description="Surface Evolver single-dimple barrier vs the axisymmetric solver")
     ap.add_argument("--gamma", type=float, default=1e4)
     ap.add_argument("--nu", type=float, default=0.3)

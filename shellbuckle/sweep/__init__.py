@@ -31,9 +31,9 @@ import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .api import ALL_CRITERIA, CONTRACT_KEYS
-from .flow import Accuracy
-from .progress import Progress, format_duration
+from shellbuckle.api import ALL_CRITERIA, CONTRACT_KEYS
+from shellbuckle.rg.flow import Accuracy
+from shellbuckle.progress import Progress, format_duration
 
 try:
     import tomllib
@@ -364,7 +364,7 @@ def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrie
     A point whose pc_record raises (bad input, a criterion not importable yet, a
     failed root search) gets its error as status; the others are not affected.
     """
-    from .api import pc_record
+    from shellbuckle.api import pc_record
 
     accuracy = Accuracy(**accuracy_kwargs)
     lines, errors, first = [], 0, None
@@ -957,6 +957,3 @@ def main(argv=None) -> int:
     _add_arguments(ap)
     return cmd_sweep(ap.parse_args(argv))
 
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -28,11 +28,11 @@ from scipy.optimize import brentq
 
 from generated import classical as _classical
 
-from . import flow as _flow
-from .activation import activation_pc
-from .barrier import THREE_HALVES
-from .criteria import PcContract, critical_pressure
-from .flow import Accuracy
+from shellbuckle.rg import flow as _flow
+from shellbuckle.barrier.activation import activation_pc
+from shellbuckle.barrier.fits import THREE_HALVES
+from shellbuckle.rg.criteria import PcContract, critical_pressure
+from shellbuckle.rg.flow import Accuracy
 
 
 @dataclass

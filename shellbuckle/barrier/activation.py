@@ -27,7 +27,7 @@ from scipy.optimize import brentq
 
 from generated import barrier as gb
 
-from .barrier import (
+from shellbuckle.barrier.fits import (
     MODELS,
     POG_MAX_P_RATIO,
     THREE_HALVES,

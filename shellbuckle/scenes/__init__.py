@@ -19,7 +19,7 @@ A scene (docs/scenes.md) names
 Only what a scene asks for is computed; the result reports what was computed and
 what it cost (flows integrated, RHS evaluations, barrier evaluations, wall time).
 Flows and RHS evaluations are counted at the one place every flow passes,
-:func:`shellbuckle.flow.run`, which is wrapped for the duration of a scene (not
+:func:`shellbuckle.rg.flow.run`, which is wrapped for the duration of a scene (not
 thread-safe: run scenes of one process one after another).
 
 Quantities in TOML files carry units ("0.1 GPa", "1 nm", "10 um", "300 K",
@@ -44,8 +44,8 @@ from pathlib import Path
 
 from generated import classical as _cl
 
-from . import flow as _flow
-from .flow import Accuracy
+from shellbuckle.rg import flow as _flow
+from shellbuckle.rg.flow import Accuracy
 
 try:
     import tomllib
@@ -416,7 +416,7 @@ class Scene:
         if e.barrier_exponent == 1.52 and "num" not in e.activation + (e.combination_barrier,):
             raise SceneError("effects.barrier_exponent = 1.52 applies to the num barrier only, which is not used")
         if not isinstance(self.accuracy, Accuracy):
-            raise SceneError(f"accuracy = {self.accuracy!r} must be a shellbuckle.flow.Accuracy")
+            raise SceneError(f"accuracy = {self.accuracy!r} must be a shellbuckle.rg.flow.Accuracy")
 
     # derived ------------------------------------------------------------------
     @property
@@ -725,7 +725,7 @@ def _finite(v):
 
 @contextlib.contextmanager
 def _count_flows(cost: Cost):
-    """Count every flow (and its RHS evaluations) through shellbuckle.flow.run while computing a scene."""
+    """Count every flow (and its RHS evaluations) through shellbuckle.rg.flow.run while computing a scene."""
     inner = _flow.run
 
     def counting_run(*args, **kwargs):
@@ -766,7 +766,7 @@ def _pc_Pa(scene, x):
 
 
 def _simulated_barrier_over_YR0sq(scene: Scene, x: float, cost: Cost):
-    from . import axisym
+    from shellbuckle.barrier import axisym
 
     cost.simulated_barriers += 1
     return axisym.barrier(scene.gamma, scene.shell.nu, x)
@@ -776,7 +776,7 @@ def _simulated_activation_pc(scene: Scene, cost: Cost) -> tuple[float | None, li
     """p/p_c(0) with F_B,simulated(p)/kT = ln(t_exp/tau) (F_B decreases with p): bracket from the num fit, Brent."""
     from scipy.optimize import brentq
 
-    from .activation import activation_pc
+    from shellbuckle.barrier.activation import activation_pc
 
     g, T, L = scene.gamma, scene.tbar, scene.conditions.ln_time_ratio
     to_kT = g**1.5 / T
@@ -807,11 +807,11 @@ _SIM_ERRORS = (RuntimeError, ValueError, ArithmeticError)  # numpy's LinAlgError
 
 def run_scene(scene: Scene) -> SceneResult:
     """Compute what the scene asks for (and nothing else)."""
-    from . import criteria
-    from .activation import activation_pc
-    from .barrier import barrier as fit_barrier
-    from .barrier import barrier_over_kT
-    from .combined import combined_pc
+    from shellbuckle.rg import criteria
+    from shellbuckle.barrier.activation import activation_pc
+    from shellbuckle.barrier.fits import barrier as fit_barrier
+    from shellbuckle.barrier.fits import barrier_over_kT
+    from shellbuckle.barrier.combined import combined_pc
 
     t_start = time.perf_counter()
     sh, co, ef, acc = scene.shell, scene.conditions, scene.effects, scene.accuracy
@@ -1101,7 +1101,7 @@ def cmd_run(a) -> int:
         for w in r.warnings:
             print(f"shellbuckle run: warning: {r.name}: {w}", file=sys.stderr)
     if a.json:
-        from . import __version__
+        from shellbuckle import __version__
 
         doc = {"shellbuckle": __version__, "scenes": [r.to_dict() for r in results]}
         print(json.dumps(doc, indent=1, allow_nan=False))
@@ -1124,6 +1124,3 @@ def main(argv=None) -> int:
     a = ap.parse_args(["run"] + list(sys.argv[1:] if argv is None else argv))
     return a.func(a)
 
-
-if __name__ == "__main__":
-    sys.exit(main())

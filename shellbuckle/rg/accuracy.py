@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import time
 
-from .criteria import critical_pressure
-from .flow import Accuracy
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy
 
 RTOLS = (1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12)
 REF_RTOL = 1e-13

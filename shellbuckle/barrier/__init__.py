@@ -1,0 +1,1 @@
+"""Energy barriers (fits, Pogorelov, axisymmetric and Surface Evolver simulations) and thermal activation."""

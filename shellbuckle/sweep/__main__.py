@@ -1,0 +1,7 @@
+"""python -m shellbuckle.sweep"""
+
+import sys
+
+from shellbuckle.sweep import main
+
+sys.exit(main())
