@@ -41,13 +41,17 @@ def _accuracy_args(p):
     g.add_argument("--cutoff-factor", type=float, default=100.0, help="Lambda = factor * max(q_el, q_th)")
     g.add_argument("--dr-extrapolate", action="store_true",
                    help="D_R criterion: extrapolate the threshold to 0 (thresholds t and t/10)")
+    g.add_argument("--dr-method", choices=("limit", "threshold", "extrapolate"), default="limit",
+                   help="D_R criterion: threshold -> 0 limit with an error estimate (default), "
+                        "the root at --dr-threshold, or the old two-threshold extrapolation")
 
 
 def _accuracy(a):
     from shellbuckle.rg.flow import Accuracy
 
     return Accuracy(rtol=a.rtol, atol=a.atol, dr_threshold=a.dr_threshold, p_tol=a.p_tol,
-                    cutoff_factor=a.cutoff_factor, dr_extrapolate=getattr(a, "dr_extrapolate", False))
+                    cutoff_factor=a.cutoff_factor, dr_extrapolate=getattr(a, "dr_extrapolate", False),
+                    dr_method=getattr(a, "dr_method", "limit"))
 
 
 def cmd_pc(a) -> int:

@@ -3,9 +3,12 @@
 Criteria, each the smallest bare pressure that triggers it:
 
 * ``dr``    D_R(q*) = 0 for some pi/R0 <= q* <= Lambda (the paper's criterion,
-            Eq. eq:bc0).  Computed as the smallest p at which r = D_R/m reaches
-            ``accuracy.dr_threshold`` (the limit threshold -> 0 is shown to be
-            converged in docs/numerics.md);
+            Eq. eq:bc0).  By default (``accuracy.dr_method = "limit"``) the limit
+            threshold -> 0 of the smallest p at which r = D_R/m reaches
+            ``accuracy.dr_threshold``: in the blow-up regime the threshold root is
+            that limit already; in the touching regime it is refined by
+            shellbuckle/rg/limit.py (stiff flows, fit of the turned-away minima),
+            with an error estimate (docs/numerics.md);
 * ``kn``    p_R(q*) = 4 sqrt(kappa_R Y_R)/R0^2 (Kosmrlj and Nelson);
 * ``kappa`` kappa_R(q) = 0 (the green line of Fig. pcs), before D_R reaches 0.
 
@@ -102,10 +105,20 @@ class CriticalPressure(PcContract):
       lists intervals (p_lo, p_hi) of bare pressures without buckling above p_c: from
       the fine scan below the first root (to p_tol), then from the coarse scan above
       it (to the scan's grid spacing).
+    pc_error_estimate: estimated absolute error of pc_ratio (the root tolerance, or
+      for the touching-regime D_R limit the change of the fitted limit between the
+      last two fits).
+    method: how pc_ratio was obtained ("root" for kn/kappa; for dr "threshold",
+      "limit: threshold-independent (blow-up)", "limit: rodas4 fit of turned-away
+      minima" or "extrapolate").
+    pc_threshold: (dr) the root at accuracy.dr_threshold.
     """
 
     non_interval: bool = False
     windows: list = field(default_factory=list)
+    pc_error_estimate: float | None = None
+    method: str = ""
+    pc_threshold: float | None = None
     flows: int = 0
     nfev: int = 0
     seconds: float = 0.0
@@ -249,16 +262,20 @@ def _merge(intervals, tol):
 def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tuple[float, float]:
     """kappa_R = 0 must happen before D_R = 0: search below the D_R critical pressure."""
     if dr is None:
-        dr = critical_pressure(tbar, gamma, "dr", accuracy, kernels, check_interval=False)
-    if dr.pc_ratio is None:
+        from dataclasses import replace
+
+        thr = replace(accuracy, dr_method="threshold", dr_extrapolate=False)
+        dr = critical_pressure(tbar, gamma, "dr", thr, kernels, check_interval=False)
+    p_dr = dr.pc_threshold if dr.pc_threshold is not None else dr.pc_ratio
+    if p_dr is None:
         raise BracketError("no D_R critical pressure to bound the kappa_R = 0 search")
     for n in range(12):
-        p_hi = dr.pc_ratio + accuracy.p_tol * 4**n
+        p_hi = p_dr + accuracy.p_tol * 4**n
         if f.value(p_hi) <= 0.0:
             break
     else:
         raise BracketError(
-            f"kappa_R stays positive on every flow up to the D_R critical pressure {dr.pc_ratio:.10f}: "
+            f"kappa_R stays positive on every flow up to the D_R critical pressure {p_dr:.10f}: "
             "D_R reaches 0 first"
         )
     n = 0
@@ -275,7 +292,7 @@ def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interv
     """p_c(t -> 0) from t = dr_threshold and t/10, with p_c(t) = p_c - A t^(1/2)."""
     from dataclasses import replace
 
-    base = replace(accuracy, dr_extrapolate=False)
+    base = replace(accuracy, dr_extrapolate=False, dr_method="threshold")
     coarse = critical_pressure(tbar, gamma, "dr", base, kernels, bracket, hint, check_interval)
     if coarse.pc_ratio is None:
         return coarse
@@ -295,6 +312,9 @@ def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interv
         f"{fine_acc.dr_threshold:g} ({fine.pc_ratio - shift:.10f}); shift {shift:.2e}",
     ) if n)
     fine.accuracy = asdict(accuracy)
+    fine.method = "extrapolate"
+    fine.pc_threshold = coarse.pc_ratio
+    fine.pc_error_estimate = None  # no estimate: ~2e-4 against the stiff reference (docs/numerics.md)
     return fine
 
 
@@ -317,7 +337,7 @@ def critical_pressure(
     if criterion not in CRITERIA:
         raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
     _flow.check_inputs(tbar, gamma)
-    if criterion == "dr" and accuracy.dr_extrapolate:
+    if criterion == "dr" and (accuracy.dr_extrapolate or accuracy.dr_method == "extrapolate"):
         return _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interval)
     t0 = time.perf_counter()
     f = _Counter(criterion, tbar, gamma, accuracy, kernels)
@@ -358,7 +378,8 @@ def critical_pressure(
                 break
     root = brentq(f.value, lo, hi, xtol=accuracy.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
     gaps = []
-    if accuracy.window_points > 0 and _jumps_at(f, root, accuracy):
+    jumped = _jumps_at(f, root, accuracy)
+    if accuracy.window_points > 0 and jumped:
         root, gaps, wnote = _window_check(f, root, accuracy)
         note = "; ".join(n for n in (note, wnote) if n)
     # q* from the flow just below the root (touching) and at the root
@@ -387,21 +408,52 @@ def critical_pressure(
     windows = gaps + windows
     if criterion == "kappa" and m_at.note == "dr_first":
         note = (note + "; " if note else "") + "D_R reaches 0 before kappa_R does"
+    converged = not f.failed
+    method, err, pc_thr, pc, flows, nfev = "root", accuracy.p_tol, None, float(root), f.flows, f.nfev
+    if criterion == "dr":
+        pc_thr, method = float(root), "threshold"
+        if accuracy.dr_method == "limit" and jumped:
+            method = "limit: threshold-independent (blow-up)"
+        elif accuracy.dr_method == "limit":
+            from shellbuckle.rg.limit import touching_limit
+
+            seeds = [(p, m.summary.min_r) for p, m in f.cache.items()
+                     if p < root and m.summary.status == "end" and m.summary.min_r > 0.0]
+            lim = touching_limit(tbar, gamma, seeds, accuracy)
+            flows, nfev = flows + lim.flows, nfev + lim.nfev
+            if lim.p0 is None:
+                converged = False
+                err = None
+                note = "; ".join(n for n in (note, f"threshold -> 0 limit failed: {lim.note}") if n)
+            else:
+                pc, err, method = float(lim.p0), float(lim.error), "limit: rodas4 fit of turned-away minima"
+                converged = converged and err < accuracy.dr_limit_tol
+                if math.isfinite(lim.x_star):
+                    x_star = lim.x_star
+                    boundary = abs(math.log(x_star / xb)) < 1e-6
+                note = "; ".join(n for n in (
+                    note, f"touching regime: limit from {len(lim.points)} stiff flows "
+                    f"(min r {lim.points[-1][1]:.1e} closest), threshold root {root:.10f}"
+                    + (f", {len(lim.rejected)} unresolved flows skipped" if lim.rejected else ""),
+                    lim.note) if n)
     return CriticalPressure(
         tbar=float(tbar),
         gamma=float(gamma),
         criterion=criterion,
-        pc_ratio=float(root),
+        pc_ratio=pc,
         q_star_over_q_el=float(x_star),
         l_star_over_l_el=float(1.0 / x_star),
         l_star_over_R0=float(xb / x_star),
         boundary=bool(boundary),
         non_interval=bool(windows),
         windows=[(float(a), float(b)) for a, b in windows],
-        flows=f.flows,
-        nfev=f.nfev,
+        pc_error_estimate=err,
+        method=method,
+        pc_threshold=pc_thr,
+        flows=flows,
+        nfev=nfev,
         seconds=time.perf_counter() - t0,
-        converged=not f.failed,
+        converged=converged,
         note="; ".join(n for n in (note, f"{len(f.failed)} flows hit max_steps" if f.failed else "") if n),
         accuracy=asdict(accuracy),
     )

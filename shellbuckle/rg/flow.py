@@ -39,6 +39,9 @@ def default_kernels() -> ModuleType:
     return _DEFAULT_KERNELS
 
 
+DR_METHODS = ("limit", "threshold", "extrapolate")
+
+
 @dataclass(frozen=True)
 class Accuracy:
     """Numerical settings of one flow and of the root finding built on it.
@@ -59,6 +62,18 @@ class Accuracy:
       cost where the threshold matters (Tbar <~ 0.011), no change elsewhere.
     cutoff_factor: Lambda/q_el = cutoff_factor * max(1, q_th/q_el).
     p_tol: absolute tolerance of the critical pressure, in units of p_c(0).
+    dr_method: "limit" (default): the D_R critical pressure is p0 = the limit
+      dr_threshold -> 0.  Where it depends on the threshold (the touching regime,
+      Tbar <~ 0.011; the margin is continuous at the threshold root) it is found
+      from turned-away flows integrated with the stiff integrator (shellbuckle/rg/
+      limit.py), with an error estimate; in the blow-up regime the threshold root is
+      already threshold-independent and is returned unchanged.  "threshold": the
+      smallest p with r <= dr_threshold.  "extrapolate": as dr_extrapolate.
+    dr_limit_tol: requested absolute accuracy of p0 (converged only if the error
+      estimate is below it).
+    dr_limit_floor: smallest min r used in the fit (smaller minima are not resolved
+      reliably, docs/numerics.md).
+    stiff_rtol: relative tolerance of the stiff (Rodas4) flows (atol = rtol/100).
     """
 
     rtol: float = 1e-10
@@ -72,6 +87,10 @@ class Accuracy:
     window_width: float = 0.01
     window_points: int = 64
     dr_extrapolate: bool = False
+    dr_method: str = "limit"
+    dr_limit_tol: float = 5e-6
+    dr_limit_floor: float = 2e-6
+    stiff_rtol: float = 1e-12
 
     def __post_init__(self):
         for name, lo, hi in (
@@ -80,12 +99,17 @@ class Accuracy:
             ("dr_threshold", 1e-12, 0.5),
             ("cutoff_factor", 2.0, 1e6),
             ("p_tol", 1e-15, 1e-1),
+            ("dr_limit_tol", 1e-12, 1e-1),
+            ("dr_limit_floor", 1e-12, 1e-2),
+            ("stiff_rtol", 1e-15, 1e-4),
         ):
             v = getattr(self, name)
             if not (lo <= v <= hi):
                 raise ValueError(f"accuracy.{name} = {v!r} is outside the allowed range [{lo:g}, {hi:g}]")
         if self.max_steps < 10:
             raise ValueError(f"accuracy.max_steps = {self.max_steps} must be at least 10")
+        if self.dr_method not in DR_METHODS:
+            raise ValueError(f"accuracy.dr_method = {self.dr_method!r} must be one of {', '.join(DR_METHODS)}")
         if self.scan_points < 3:
             raise ValueError(f"accuracy.scan_points = {self.scan_points} must be at least 3")
 

@@ -1,0 +1,157 @@
+"""The threshold-free D_R critical pressure in the touching regime (Tbar <~ 0.011).
+
+There the flow is drawn towards the codimension-2 point D_R = 0 = dD_R/dq, and the
+smallest r = D_R/m along a flow vanishes quadratically below the limit p0
+(docs/numerics.md): min r(p) = (p0 - p)^2 g(p) with g smooth and positive.  So
+sqrt(min r) is a smooth function with a simple zero at p0.  Flows below p0 turn away
+(min r > 0, resolved); flows above p0 are captured on the attracting branch (no
+integrator resolves them to r = 0).  p0 is found from turned-away flows only:
+
+1. start from the turned-away flows of the threshold computation (explicit, r >= the
+   threshold), extrapolate sqrt(min r) linearly to 0;
+2. step towards the estimate, each time leaving a fraction of the estimated distance,
+   integrating with the generated stiff integrator (Rodas4 with the exact Jacobian,
+   generated/rg_stiff.py) at a tight tolerance, down to min r = ``floor`` (below
+   ~1e-6 even rtol = 1e-12 does not resolve the turning away);
+3. after each flow, fit sqrt(min r) by a quadratic through the last three points
+   (a = 2 with an analytic correction) and take its zero next to the points.
+
+The error estimate is the change of that zero between the last two triples; flows
+that do not turn away (crossed D_R = 0 or captured, i.e. not resolved) are not used
+and make the next step shorter.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from shellbuckle.rg import flow as _flow
+
+_STIFF = None
+
+
+def stiff_kernels():
+    global _STIFF
+    if _STIFF is None:
+        from generated import rg_stiff
+
+        _STIFF = rg_stiff
+    return _STIFF
+
+
+@dataclass
+class LimitResult:
+    p0: float | None
+    error: float
+    x_star: float
+    points: list = field(default_factory=list)  # (p, min r) used, in order
+    rejected: list = field(default_factory=list)  # pressures whose flow did not turn away
+    flows: int = 0
+    nfev: int = 0
+    njac: int = 0
+    estimates: list = field(default_factory=list)
+    note: str = ""
+
+
+def _zero_linear(pts):
+    (p1, r1), (p2, r2) = pts[-2], pts[-1]
+    g1, g2 = math.sqrt(r1), math.sqrt(r2)
+    if g1 <= g2:
+        return None
+    return p2 + g2 * (p2 - p1) / (g1 - g2)
+
+
+def _zero_quadratic(pts):
+    """Zero of the quadratic through (p, sqrt(min r)) of the last three points that
+    lies just above them (the one continuing the decrease)."""
+    p = np.array([a for a, _ in pts[-3:]])
+    g = np.sqrt([b for _, b in pts[-3:]])
+    pm = p[-1]
+    c = np.polyfit(p - pm, g, 2)
+    roots = np.roots(c)
+    roots = [z.real + pm for z in roots if abs(z.imag) < 1e-14 and z.real > 0.0]
+    lin = _zero_linear(pts)
+    if not roots:
+        return lin
+    ref = lin if lin is not None else pm
+    return min(roots, key=lambda z: abs(z - ref))
+
+
+def turned_away(summ: _flow.FlowSummary) -> bool:
+    """The flow went past its minimum of r > 0 and reached pi/R0: resolved, below p0."""
+    return summ.status == "end" and summ.min_r > 0.0
+
+
+def touching_limit(
+    tbar: float,
+    gamma: float,
+    seeds,
+    accuracy: _flow.Accuracy,
+    kernels=None,
+    max_flows: int = 12,
+    spread: float = 5e-4,
+) -> LimitResult:
+    """p0 = lim_{threshold -> 0} p_c(threshold) from turned-away flows.
+
+    seeds: [(p, min r)] of resolved turned-away flows (e.g. from the threshold
+    computation), at least two, below p0.
+    """
+    from dataclasses import replace
+
+    g = kernels or stiff_kernels()
+    acc = replace(accuracy, rtol=accuracy.stiff_rtol, atol=accuracy.stiff_rtol * 1e-2, max_steps=50_000)
+    floor = accuracy.dr_limit_floor
+    tol = accuracy.dr_limit_tol
+    pts = sorted((float(p), float(r)) for p, r in seeds if r > 0.0)
+    out = LimitResult(None, math.inf, math.nan)
+    if len(pts) < 2:
+        out.note = "fewer than two turned-away flows to start from"
+        return out
+    # the closest seed and one at least spread below it (a stable first slope)
+    far = [q for q in pts if q[0] <= pts[-1][0] - spread]
+    pts = ([far[-1]] if far else [pts[-2]]) + [pts[-1]]
+    est = _zero_linear(pts)
+    if est is None:
+        out.note = "min r does not decrease towards the threshold root"
+        return out
+    frac = 0.5
+    p_fail = math.inf
+    last_x = math.nan
+    while out.flows < max_flows:
+        p_last, r_last = pts[-1]
+        d = min(est, p_fail) - p_last
+        if d <= 0.0:
+            break
+        # predicted sqrt(min r) is linear in the distance to est
+        slope = math.sqrt(r_last) / max(est - p_last, 1e-300)
+        p_floor = est - math.sqrt(floor) / slope  # where min r is predicted to reach floor
+        p_new = min(p_last + (1.0 - frac) * d, p_floor)
+        if p_new <= p_last + 0.2 * (est - p_last):
+            break  # cannot get closer without going below the resolved floor
+        summ, _ = _flow.run(tbar, gamma, p_new, acc, kernels=g)
+        out.flows += 1
+        out.nfev += summ.nfev
+        if turned_away(summ) and summ.min_r < r_last:
+            pts.append((p_new, summ.min_r))
+            out.points.append((p_new, summ.min_r))
+            last_x = summ.x_min_r
+            new = _zero_quadratic(pts) if len(pts) >= 3 else _zero_linear(pts)
+            if new is None:
+                out.note = "fit of sqrt(min r) has no zero above the points"
+                break
+            out.estimates.append(new)
+            est = new
+            if len(out.estimates) >= 2 and len(pts) >= 4:
+                out.error = abs(out.estimates[-1] - out.estimates[-2])
+                if out.error < tol:
+                    break
+        else:
+            out.rejected.append(p_new)
+            p_fail = p_new
+            frac = min(0.8, 2.0 * frac)
+    out.p0 = est if out.estimates else None
+    out.x_star = last_x
+    return out
