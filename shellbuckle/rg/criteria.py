@@ -426,14 +426,17 @@ def critical_pressure(
                 err = None
                 note = "; ".join(n for n in (note, f"threshold -> 0 limit failed: {lim.note}") if n)
             else:
-                pc, err, method = float(lim.p0), float(lim.error), "limit: rodas4 fit of turned-away minima"
+                pc, err = float(lim.p0), float(lim.error)
+                method = ("limit: rodas4 bisection, blow-up below the tangency" if lim.blow_up
+                          else "limit: rodas4 fit of turned-away minima")
                 converged = converged and err < accuracy.dr_limit_tol
                 if math.isfinite(lim.x_star):
                     x_star = lim.x_star
                     boundary = abs(math.log(x_star / xb)) < 1e-6
                 note = "; ".join(n for n in (
-                    note, f"touching regime: limit from {len(lim.points)} stiff flows "
-                    f"(min r {lim.points[-1][1]:.1e} closest), threshold root {root:.10f}"
+                    note, f"touching regime: limit from {lim.flows} stiff flows "
+                    f"(min r {lim.points[-1][1] if lim.points else math.nan:.1e} closest fitted), "
+                    f"threshold root {root:.10f}"
                     + (f", {len(lim.rejected)} unresolved flows skipped" if lim.rejected else ""),
                     lim.note) if n)
     return CriticalPressure(

@@ -54,6 +54,7 @@ class LimitResult:
     njac: int = 0
     estimates: list = field(default_factory=list)
     note: str = ""
+    blow_up: bool = False
 
 
 def _zero_linear(pts):
@@ -151,7 +152,41 @@ def touching_limit(
         else:
             out.rejected.append(p_new)
             p_fail = p_new
+            if summ.status == "end" and summ.min_r < 0.0 and r_last > 10.0 * floor:
+                # crossed D_R = 0 while the last turned-away flow is far from touching:
+                # a blow-up (the margin jumps) below the tangency
+                return _bisect_blow_up(tbar, gamma, acc, g, pts, p_new, summ, out, floor, tol)
             frac = min(0.8, 2.0 * frac)
     out.p0 = est if out.estimates else None
     out.x_star = last_x
+    return out
+
+
+def _bisect_blow_up(tbar, gamma, acc, g, pts, p_cross, s_cross, out, floor, tol):
+    """Smallest p whose flow crosses D_R = 0, between a turned-away flow and a crossing
+    one, by bisection on that classification (to tol/2).  If the turned-away side comes
+    close to touching (min r < 10 floor) the crossing was the tangency after all: give
+    up (p0 None) rather than return an unresolved number."""
+    lo, r_lo = pts[-1]
+    hi, s_hi = p_cross, s_cross
+    while hi - lo > 0.5 * tol and out.flows < 60:
+        mid = 0.5 * (lo + hi)
+        summ, _ = _flow.run(tbar, gamma, mid, acc, kernels=g)
+        out.flows += 1
+        out.nfev += summ.nfev
+        if turned_away(summ):
+            lo, r_lo = mid, summ.min_r
+            if r_lo < 10.0 * floor:
+                out.note = "crossing D_R = 0 next to the tangency: not resolved"
+                return out
+        elif summ.min_r < 0.0:
+            hi, s_hi = mid, summ
+        else:
+            out.note = f"flow at p = {mid:.8f} neither turned away nor crossed D_R = 0 ({summ.status})"
+            return out
+    out.p0 = 0.5 * (lo + hi)
+    out.error = 0.5 * (hi - lo)
+    out.x_star = s_hi.x_min_r
+    out.blow_up = True
+    out.note = f"blow-up below the tangency: min r = {r_lo:.1e} just below it"
     return out

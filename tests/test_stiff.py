@@ -1,0 +1,119 @@
+"""The generated stiff integrator (Rodas4, exact Jacobian) and the threshold-free D_R default."""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from generated import rg_flow, rg_stiff
+from shellbuckle.rg import flow
+from shellbuckle.rg.criteria import critical_pressure
+from shellbuckle.rg.flow import Accuracy
+
+REF = json.loads((Path(__file__).parent / "data" / "stiff_reference.json").read_text())
+GAMMA = REF["gamma"]
+
+
+@pytest.mark.parametrize("tbar", [1e-3, 1e-2])
+def test_default_dr_is_the_threshold_free_limit(tbar):
+    ref = REF["dr_limit"][repr(tbar) if tbar != 1e-3 else "0.001"]
+    res = critical_pressure(tbar, GAMMA, "dr")
+    assert res.method.startswith("limit: rodas4")
+    assert res.converged and res.pc_error_estimate < Accuracy().dr_limit_tol
+    # measured 1.0e-6 and 2.6e-6 from the Radau reference (whose own uncertainty is 7e-6 / 1.5e-5)
+    assert abs(res.pc_ratio - ref["p0"]) < 1e-5
+    # the threshold root stays available and is 3e-3 / 4.6e-3 lower
+    assert res.pc_ratio - res.pc_threshold > 2.5e-3
+    thr = critical_pressure(tbar, GAMMA, "dr", Accuracy(dr_method="threshold"))
+    assert thr.pc_ratio == res.pc_threshold and thr.method == "threshold"
+
+
+def test_converged_only_when_the_estimate_meets_the_tolerance():
+    res = critical_pressure(1e-3, GAMMA, "dr", Accuracy(dr_limit_tol=1e-9))
+    assert res.pc_error_estimate >= 1e-9 and not res.converged
+
+
+@pytest.mark.parametrize("tbar", [0.05, 1.0])
+def test_blow_up_regime_unchanged(tbar):
+    new = critical_pressure(tbar, GAMMA, "dr")
+    old = critical_pressure(tbar, GAMMA, "dr", Accuracy(dr_method="threshold"))
+    assert new.method == "limit: threshold-independent (blow-up)"
+    assert abs(new.pc_ratio - old.pc_ratio) <= 1e-9
+    assert abs(new.pc_ratio - REF["blow_up_threshold_root"][repr(tbar) if tbar != 1.0 else "1"]) < 1e-7
+
+
+def test_stiff_integrator_against_dop853_on_a_non_stiff_flow():
+    acc = Accuracy(rtol=1e-12, atol=1e-14)
+    a, _ = flow.run(1.0, GAMMA, 0.5, acc)
+    b, _ = flow.run(1.0, GAMMA, 0.5, acc, kernels=rg_stiff)
+    assert a.status == b.status == "end"
+    for key in ("min_r", "k_end", "P_end", "y_end", "min_h"):
+        va, vb = getattr(a, key), getattr(b, key)
+        assert abs(va - vb) <= 1e-9 * max(1.0, abs(va)), key
+    assert abs(math.log(a.x_min_r / b.x_min_r)) < 1e-7
+
+
+def _mp_rhs():
+    import mpmath
+    import sympy as sp
+
+    from derive.jacobian import jacobian_specs
+    from derive.model import paper_model
+
+    specs = {s.name: s for s in jacobian_specs(paper_model())}
+    reg = specs["regularized_rhs"]
+    return mpmath, sp.lambdify(reg.args, [e for _, e in reg.outputs], "mpmath")
+
+
+def test_generated_jacobian_against_mpmath_differentiation():
+    mpmath, F = _mp_rhs()
+    mpmath.mp.dps = 40
+    tbar = 1e-3
+    # points on a touching-regime trajectory (near the stall) and off it
+    _, traj = flow.run(tbar, GAMMA, 0.975, Accuracy(rtol=1e-11, atol=1e-13), kernels=rg_stiff, record=20000)
+    rows = traj[np.linspace(0, len(traj) - 1, 6).astype(int), 1:]
+    rng = np.random.default_rng(3)
+    pts = list(rows) + [np.array([rng.uniform(-3, 2), rng.uniform(0.3, 2), rng.uniform(0.2, 1.2), rng.uniform(0.3, 1.5)])
+                        for _ in range(4)]
+    worst = 0.0
+    for v in pts:
+        J = np.array(rg_stiff.regularized_jac(*v, tbar)).reshape(4, 4)
+        for j in range(4):
+            def fj(t, j=j):
+                w = [mpmath.mpf(float(c)) for c in v]
+                w[j] += t
+                return F(*w, mpmath.mpf(tbar))
+            col = [mpmath.diff(lambda t, i=i: fj(t)[i], 0) for i in range(4)]
+            col = np.array([float(c) for c in col])
+            scale = max(1.0, np.max(np.abs(J)))
+            worst = max(worst, np.max(np.abs(J[:, j] - col)) / scale)
+    assert worst < 1e-9
+
+
+def test_sensitivities_against_finite_differences_of_the_flow():
+    """dS/dtau = J S (generated variational_rhs), S(0) = e_P, against central differences
+    of the flow in the bare pressure, at fixed arc length on a non-stiff stretch."""
+    from scipy.integrate import solve_ivp
+
+    tbar, p, s0, tau_end = 1.0, 0.5, -math.log(flow.cutoff_x(1.0)), 3.0
+
+    def aug(t, z):
+        X, S = z[:4], z[4:]
+        return np.concatenate([rg_stiff.regularized_rhs(*X, tbar), rg_stiff.variational_rhs(*X, tbar, *S)])
+
+    def state(pp):
+        z0 = np.array([s0, 1.0, pp, 1.0, 0.0, 0.0, 1.0, 0.0])
+        return solve_ivp(aug, (0, tau_end), z0, method="DOP853", rtol=1e-12, atol=1e-14).y[:, -1]
+
+    z = state(p)
+    dp = 1e-5
+    fd = (state(p + dp)[:4] - state(p - dp)[:4]) / (2 * dp)
+    assert np.max(np.abs(z[4:] - fd)) < 1e-7 * max(1.0, np.max(np.abs(fd)))
+    assert np.max(np.abs(z[4:])) > 1e-3  # not trivially zero
+
+
+def test_stiff_module_is_generated_from_the_same_rhs():
+    x = (-0.3, 0.9, 0.7, 0.95, 1e-2)
+    assert rg_stiff.regularized_rhs(*x) == rg_flow.regularized_rhs(*x)
