@@ -25,8 +25,10 @@ from shellbuckle.rg.flow import Accuracy, run
 
 ROOT = Path(__file__).resolve().parent.parent
 GAMMA = 1e8
-FAST = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)  # where the tolerance is not under test
-REF = Accuracy(rtol=1e-11, atol=1e-13, p_tol=1e-11)  # the high-precision reference
+# the root finder on the threshold margin (dr_threshold = 1e-3) is under test here; the
+# threshold -> 0 limit (the default dr_method) is tested in tests/test_stiff.py
+FAST = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8, dr_method="threshold")  # where the tolerance is not under test
+REF = Accuracy(rtol=1e-11, atol=1e-13, p_tol=1e-11, dr_method="threshold")  # the high-precision reference
 MAX_NFEV_PER_FLOW = 20_000  # measured <= 8.1e3 (Tbar = 1e-3, p = p_c + 1e-2)
 MAX_FLOWS = 250  # critical_pressure, measured <= 160 (S-window, 64-point fine scan)
 

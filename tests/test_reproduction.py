@@ -12,6 +12,7 @@ from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy, boundary_x
 
 ACC = Accuracy(rtol=1e-9, atol=1e-11, p_tol=1e-9)
+THR = Accuracy(rtol=1e-9, atol=1e-11, p_tol=1e-9, dr_method="threshold")  # the root at threshold 1e-3
 
 
 def pc(tbar, crit="dr", gamma=1e8, acc=ACC, **kw):
@@ -42,15 +43,18 @@ def test_lstar_tends_to_lel_at_low_temperature():
 
 
 def test_lstar_jumps_to_about_1p4_lel():
-    """'Near Tbar = 0.011 l* jumps from slightly below l_el to about 1.4 l_el.'"""
-    before, after = pc(0.0105), pc(0.0115)
+    """'Near Tbar = 0.011 l* jumps from slightly below l_el to about 1.4 l_el.'
+
+    At the threshold 1e-3 (the paper's number); in the threshold -> 0 limit (the default)
+    the jump sits at 0.0103-0.0105 (tests/test_stiff.py, docs/numerics.md)."""
+    before, after = pc(0.0105, acc=THR), pc(0.0115, acc=THR)
     assert 0.95 < before.l_star_over_l_el < 1.0
     assert 1.35 < after.l_star_over_l_el < 1.55
     # locate the jump by bisection in Tbar
     a, b = 0.0105, 0.0115
     for _ in range(8):
         m = 0.5 * (a + b)
-        if pc(m).l_star_over_l_el < 1.2:
+        if pc(m, acc=THR).l_star_over_l_el < 1.2:
             a = m
         else:
             b = m
@@ -129,7 +133,7 @@ STIFF_LIMIT = {1e-3: (0.975726, 7e-6), 1e-2: (0.962107, 1.5e-5)}
 @pytest.mark.parametrize("tbar", sorted(STIFF_LIMIT))
 def test_threshold_extrapolation_against_the_stiff_reference(tbar):
     ref, ref_err = STIFF_LIMIT[tbar]
-    plain = critical_pressure(tbar, 1e8, "dr", Accuracy()).pc_ratio
+    plain = critical_pressure(tbar, 1e8, "dr", Accuracy(dr_method="threshold")).pc_ratio
     extra = critical_pressure(tbar, 1e8, "dr", Accuracy(dr_extrapolate=True))
     assert extra.converged and "extrapolated" in extra.note
     assert ref - plain > 2.5e-3  # the default threshold 1e-3 is low by 3.1e-3 / 4.6e-3

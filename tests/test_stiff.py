@@ -117,3 +117,13 @@ def test_sensitivities_against_finite_differences_of_the_flow():
 def test_stiff_module_is_generated_from_the_same_rhs():
     x = (-0.3, 0.9, 0.7, 0.95, 1e-2)
     assert rg_stiff.regularized_rhs(*x) == rg_flow.regularized_rhs(*x)
+
+
+def test_lstar_jump_moves_below_0p0105_in_the_limit():
+    """In the threshold -> 0 limit a blow-up at l* ~ 1.46 l_el precedes the tangency
+    already at Tbar = 0.0105 (at threshold 1e-3 the jump is at 0.0107-0.0111)."""
+    lo = critical_pressure(0.0103, GAMMA, "dr")
+    hi = critical_pressure(0.0105, GAMMA, "dr")
+    assert lo.converged and hi.converged
+    assert 0.95 < lo.l_star_over_l_el < 1.0 and lo.method.endswith("turned-away minima")
+    assert 1.35 < hi.l_star_over_l_el < 1.55 and "blow-up" in hi.method
