@@ -88,7 +88,7 @@ class Accuracy:
     window_points: int = 64
     dr_extrapolate: bool = False
     dr_method: str = "limit"
-    dr_limit_tol: float = 5e-6
+    dr_limit_tol: float = 1e-5
     dr_limit_floor: float = 2e-6
     stiff_rtol: float = 1e-12
 

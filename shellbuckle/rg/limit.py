@@ -130,7 +130,7 @@ def touching_limit(
         slope = math.sqrt(r_last) / max(est - p_last, 1e-300)
         p_floor = est - math.sqrt(floor) / slope  # where min r is predicted to reach floor
         p_new = min(p_last + (1.0 - frac) * d, p_floor)
-        if p_new <= p_last + 0.2 * (est - p_last):
+        if p_new <= p_last + 0.2 * d:
             break  # cannot get closer without going below the resolved floor
         summ, _ = _flow.run(tbar, gamma, p_new, acc, kernels=g)
         out.flows += 1
@@ -156,7 +156,7 @@ def touching_limit(
                 # crossed D_R = 0 while the last turned-away flow is far from touching:
                 # a blow-up (the margin jumps) below the tangency
                 return _bisect_blow_up(tbar, gamma, acc, g, pts, p_new, summ, out, floor, tol)
-            frac = min(0.8, 2.0 * frac)
+            frac = min(0.75, 1.5 * frac)
     out.p0 = est if out.estimates else None
     out.x_star = last_x
     return out
