@@ -121,6 +121,15 @@ def touching_limit(
     frac = 0.5
     p_fail = math.inf
     last_x = math.nan
+    bisected = False
+    stop_r = 0.01 * floor  # below this a flow is not resolved: D_R reaches ~0 (crossed or captured)
+
+    def run(p):
+        summ, _ = _flow.run(tbar, gamma, p, acc, stop_r=stop_r, kernels=g)
+        out.flows += 1
+        out.nfev += summ.nfev
+        return summ
+
     while out.flows < max_flows:
         p_last, r_last = pts[-1]
         d = min(est, p_fail) - p_last
@@ -132,9 +141,7 @@ def touching_limit(
         p_new = min(p_last + (1.0 - frac) * d, p_floor)
         if p_new <= p_last + 0.2 * d:
             break  # cannot get closer without going below the resolved floor
-        summ, _ = _flow.run(tbar, gamma, p_new, acc, kernels=g)
-        out.flows += 1
-        out.nfev += summ.nfev
+        summ = run(p_new)
         if turned_away(summ) and summ.min_r < r_last:
             pts.append((p_new, summ.min_r))
             out.points.append((p_new, summ.min_r))
@@ -149,44 +156,49 @@ def touching_limit(
                 out.error = abs(out.estimates[-1] - out.estimates[-2])
                 if out.error < tol:
                     break
-        else:
-            out.rejected.append(p_new)
-            p_fail = p_new
-            if summ.status == "end" and summ.min_r < 0.0 and r_last > 10.0 * floor:
-                # crossed D_R = 0 while the last turned-away flow is far from touching:
-                # a blow-up (the margin jumps) below the tangency
-                return _bisect_blow_up(tbar, gamma, acc, g, pts, p_new, summ, out, floor, tol)
-            frac = min(0.75, 1.5 * frac)
+            continue
+        out.rejected.append(p_new)
+        p_fail = p_new
+        frac = min(0.75, 1.5 * frac)
+        if summ.status in ("stopped", "singular") and r_last > 10.0 * floor and not bisected:
+            # D_R reached ~0 while the last turned-away flow is far from touching: either a
+            # blow-up below the tangency (the margin jumps) or a step past p0; bisect
+            bisected = True
+            hi = _bisect_reached(run, pts, p_new, summ, out, floor, tol)
+            if out.blow_up:
+                return out
+            p_fail = hi
+            est = min(est, hi)
     out.p0 = est if out.estimates else None
     out.x_star = last_x
     return out
 
 
-def _bisect_blow_up(tbar, gamma, acc, g, pts, p_cross, s_cross, out, floor, tol):
-    """Smallest p whose flow crosses D_R = 0, between a turned-away flow and a crossing
-    one, by bisection on that classification (to tol/2).  If the turned-away side comes
-    close to touching (min r < 10 floor) the crossing was the tangency after all: give
-    up (p0 None) rather than return an unresolved number."""
+def _bisect_reached(run, pts, p_hi, s_hi, out, floor, tol):
+    """Smallest p whose flow reaches D_R ~ 0, between a turned-away flow and one that
+    reaches it, by bisection on that classification (to tol/2).  Turned-away flows met on
+    the way are added to pts.  If they come close to touching (min r < 10 floor) the upper
+    flows were past the tangency p0: return the current upper end for the fit to go on.
+    Otherwise a blow-up precedes the tangency: out.p0, out.error, out.blow_up are set."""
     lo, r_lo = pts[-1]
-    hi, s_hi = p_cross, s_cross
+    hi = p_hi
     while hi - lo > 0.5 * tol and out.flows < 60:
         mid = 0.5 * (lo + hi)
-        summ, _ = _flow.run(tbar, gamma, mid, acc, kernels=g)
-        out.flows += 1
-        out.nfev += summ.nfev
+        summ = run(mid)
         if turned_away(summ):
             lo, r_lo = mid, summ.min_r
+            if r_lo < pts[-1][1]:
+                pts.append((mid, r_lo))
             if r_lo < 10.0 * floor:
-                out.note = "crossing D_R = 0 next to the tangency: not resolved"
-                return out
-        elif summ.min_r < 0.0:
+                return hi
+        elif summ.status in ("stopped", "singular"):
             hi, s_hi = mid, summ
         else:
-            out.note = f"flow at p = {mid:.8f} neither turned away nor crossed D_R = 0 ({summ.status})"
-            return out
+            out.note = f"flow at p = {mid:.8f} neither turned away nor reached D_R = 0 ({summ.status})"
+            return hi
     out.p0 = 0.5 * (lo + hi)
     out.error = 0.5 * (hi - lo)
     out.x_star = s_hi.x_min_r
     out.blow_up = True
     out.note = f"blow-up below the tangency: min r = {r_lo:.1e} just below it"
-    return out
+    return hi
