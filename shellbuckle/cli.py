@@ -70,7 +70,8 @@ def cmd_pc(a) -> int:
         print(f"p_c(T)/p_c(0)    {pc if pc is None else f'{pc:.10f}'}")
         for key in ("q_star_over_q_el", "l_star_over_l_el", "l_star_over_R0", "boundary"):
             print(f"{key:<16s} {rec[key]}")
-        for key in ("non_interval", "windows", "flows", "nfev", "seconds", "note"):
+        for key in ("non_interval", "windows", "method", "pc_error_estimate", "pc_threshold", "flows", "nfev",
+                    "seconds", "converged", "note"):
             if key in rec and rec[key] not in ("", None):
                 print(f"{key:<16s} {rec[key]}")
     return 0 if rec["pc_ratio"] is not None else 2
@@ -101,7 +102,9 @@ def _sub(name, module):
     return getattr(mod, "add_cli", None)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``command`` (a subcommand name) only the modules that command
+    needs are imported (start-up: `pc --criterion activation` must not load numba)."""
     ap = argparse.ArgumentParser(prog="shellbuckle", description="Buckling of thermally fluctuating spherical shells")
     ap.add_argument("--version", action="version", version=f"shellbuckle {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
@@ -137,6 +140,8 @@ def build_parser() -> argparse.ArgumentParser:
         ("barrier", "barrier.axisym"),
         ("sweep", "sweep"),
     ):
+        if command in ("pc", "flow") or (command is not None and command != name and not command.startswith("-")):
+            continue  # another subcommand: do not import this one's module
         add = _sub(name, module)
         if add is not None:
             add(sub)
@@ -144,7 +149,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    ap = build_parser()
+    args = sys.argv[1:] if argv is None else list(argv)
+    first = next((x for x in args if not x.startswith("-")), None)
+    ap = build_parser(first)
     a = ap.parse_args(argv)
     try:
         return a.func(a)

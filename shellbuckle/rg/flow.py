@@ -90,7 +90,7 @@ class Accuracy:
     dr_method: str = "limit"
     dr_limit_tol: float = 1e-5
     dr_limit_floor: float = 2e-6
-    stiff_rtol: float = 1e-12
+    stiff_rtol: float = 1e-11
 
     def __post_init__(self):
         for name, lo, hi in (
