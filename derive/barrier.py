@@ -653,6 +653,7 @@ def generated_module() -> GeneratedModule:
         specs=kernel_specs(),
         context={
             "module_doc": "Energy barrier of a dimple and thermal activation, Baumgarten & Kierfeld "
-            "PRE 97, 052801 (2018), Sec. III.A-C and App. B.C.  Energies in Y R0^2, pressures as p/p_c."
+            "PRE 97, 052801 (2018), Sec. III.A-C and App. B.C.  Energies in Y R0^2, pressures as p/p_c.",
+            "jit": False,  # scalar formulas called from Python only: no numba at import (start-up)
         },
     )

@@ -16,7 +16,7 @@ ALL_CRITERIA = RG_CRITERIA + ACTIVATION_CRITERIA
 def _contract_keys():
     from dataclasses import fields
 
-    from shellbuckle.rg.criteria import PcContract
+    from shellbuckle.rg.contract import PcContract
 
     return tuple(f.name for f in fields(PcContract))
 

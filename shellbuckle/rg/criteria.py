@@ -30,6 +30,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 from shellbuckle.rg import flow as _flow
+from shellbuckle.rg.contract import PcContract
 from shellbuckle.rg.flow import Accuracy
 
 CRITERIA = ("dr", "kn", "kappa")
@@ -78,20 +79,6 @@ def margin(
             return Margin(summ.min_k, summ.x_min_k, summ, note="dr_first")
         return Margin(max(summ.min_k, -_KN_STOP), summ.x_min_k, summ)
     raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
-
-
-@dataclass
-class PcContract:
-    """The keys every critical-pressure record carries (the JSON contract of `shellbuckle pc`)."""
-
-    tbar: float
-    gamma: float
-    criterion: str
-    pc_ratio: float | None
-    q_star_over_q_el: float | None
-    l_star_over_l_el: float | None
-    l_star_over_R0: float | None
-    boundary: bool | None
 
 
 @dataclass
