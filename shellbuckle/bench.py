@@ -67,12 +67,53 @@ def _time(fn, repeat):
     return best, out
 
 
-def run_bench(log=print, curve_points=200, processes=2):
+def _scipy_radau_flow(tbar, gamma, p_ratio, rtol):
+    """Baseline for one stiff flow: scipy's Radau IIA (Python step loop) with the same
+    generated right-hand side and exact Jacobian (generated/rg_stiff.py)."""
+    from scipy.integrate import solve_ivp
+
+    from generated import rg_stiff as G
+
+    s0, s1 = -math.log(cutoff_x(tbar)), -math.log(boundary_x(gamma))
+    Jm = np.empty((4, 4))
+
+    def f(t, u):
+        return np.array(G.regularized_rhs(u[0], u[1], u[2], u[3], tbar))
+
+    def jac(t, u):
+        G.jacobian(u, tbar, Jm)
+        return Jm.copy()
+
+    def end(t, u):
+        return u[0] - s1
+
+    end.terminal = True
+    return solve_ivp(f, (0.0, 1e3), [s0, 1.0, p_ratio, 1.0], method="Radau", jac=jac, rtol=rtol,
+                     atol=rtol * 1e-2, events=end)
+
+
+def _startup(args, repeat=3):
+    import subprocess
+    import sys
+
+    subprocess.run([sys.executable, *args], capture_output=True)  # warm the caches
+    best = math.inf
+    for _ in range(repeat):
+        t = time.perf_counter()
+        subprocess.run([sys.executable, *args], capture_output=True, check=True)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=True):
+    """Each case: ours, baseline, ratio = baseline/ours, target (a time: ours <= target;
+    or a ratio: ratio >= target), met, notes."""
     from scipy.optimize import brentq
 
+    from generated import rg_stiff
+    from shellbuckle.figures import pc_curve
     from shellbuckle.rg import flow
     from shellbuckle.rg.criteria import critical_pressure
-    from shellbuckle.figures import pc_curve
 
     acc = Accuracy(rtol=1e-10, atol=1e-12)
     tbar, gamma, p = 1.0, 1e8, 0.5
@@ -80,11 +121,17 @@ def run_bench(log=print, curve_points=200, processes=2):
     rhs = baseline_rhs()
     rows = []
 
+    def row(name, ours, base, target, kind, note):
+        ratio = base / ours if ours > 0 else math.inf
+        met = ours <= target if kind == "time" else ratio >= target
+        rows.append({"case": name, "ours_s": ours, "baseline_s": base, "ratio": ratio, "target": target,
+                     "target_kind": kind, "met": bool(met), "notes": note})
+
     t_ours, (summ, _) = _time(lambda: flow.run(tbar, gamma, p, acc), 50)
     t_base, sol = _time(lambda: baseline_flow(rhs, tbar, gamma, p, acc.rtol, acc.atol), 3)
     end_diff = abs(summ.k_end - sol.y[0, -1])
-    rows.append(("one flow, rtol 1e-10 (Tbar=1, p=0.5 p_c)", t_ours, t_base, f"nfev {summ.nfev} vs {sol.nfev}; "
-                 f"|k_end diff| {end_diff:.1e}", 100e-6))
+    row("one flow, rtol 1e-10 (Tbar=1, p=0.5 p_c)", t_ours, t_base, 100e-6, "time",
+        f"nfev {summ.nfev} vs {sol.nfev}; |k_end diff| {end_diff:.1e}")
 
     acc8 = Accuracy(rtol=1e-10, atol=1e-12, p_tol=1e-8)
     t_ours, res = _time(lambda: critical_pressure(tbar, gamma, "kn", acc8, check_interval=False), 5)
@@ -97,25 +144,56 @@ def run_bench(log=print, curve_points=200, processes=2):
 
     t0 = time.perf_counter()
     root = brentq(fb, lo, hi, xtol=1e-8)
-    t_base = time.perf_counter() - t0
-    rows.append((f"p_c to 1e-8, KN criterion (Tbar=1)", t_ours, t_base,
-                 f"{res.flows} flows (with bracket search) vs {calls['n']} (bracket given); "
-                 f"|diff| {abs(root - res.pc_ratio):.1e}", 10e-3))
+    t_base_kn = time.perf_counter() - t0
+    row("p_c to 1e-8, KN criterion (Tbar=1)", t_ours, t_base_kn, 100.0, "ratio",
+        f"{res.flows} flows per p_c (with bracket search) vs {calls['n']} (bracket given); "
+        f"|diff| {abs(root - res.pc_ratio):.1e}")
+
+    # touching regime: one stiff flow, and the converged (threshold -> 0) D_R p_c
+    tt, pt, rt = 1e-3, 0.9753, Accuracy().stiff_rtol
+    acc_s = Accuracy(rtol=rt, atol=rt * 1e-2, max_steps=50_000)
+    flow.run(tt, gamma, pt, acc_s, kernels=rg_stiff)
+    t_ours, (ss, _) = _time(lambda: flow.run(tt, gamma, pt, acc_s, kernels=rg_stiff), 5)
+    t_base, rad = _time(lambda: _scipy_radau_flow(tt, gamma, pt, rt), 1)
+    row(f"one stiff flow (Tbar=1e-3, p={pt}, rtol {rt:g})", t_ours, t_base, 10e-3, "time",
+        f"Rodas4 compiled, {ss.steps} steps, {ss.nfev} RHS vs scipy Radau (same generated RHS and "
+        f"Jacobian) {rad.nfev} RHS, {rad.njev} Jacobians")
+    critical_pressure(tt, gamma, "dr")
+    t_ours, res = _time(lambda: critical_pressure(tt, gamma, "dr"), 3)
+    per_flow_radau = t_base
+    row("D_R p_c, touching regime (Tbar=1e-3), default limit", t_ours, per_flow_radau * res.flows, 50e-3, "time",
+        f"p_c {res.pc_ratio:.7f} +- {res.pc_error_estimate:.1e} ({res.method}); {res.flows} flows; baseline "
+        f"= that many scipy Radau flows")
 
     tb = np.logspace(-4, 4, curve_points)
     pc_curve(tb[:4], 1e8, ("dr", "kn", "kappa"), acc8, processes)  # warm the workers' caches
     t0 = time.perf_counter()
     curve = pc_curve(tb, 1e8, ("dr", "kn", "kappa"), acc8, processes)
     t_curve = time.perf_counter() - t0
-    # baseline: per-p_c cost of the baseline (measured above, KN, bracket given) times the number of p_c
-    t_base_curve = t_base * len(curve) / max(processes, 1)
+    t_base_curve = t_base_kn * len(curve) / max(processes, 1)
     ok = sum(r["pc_ratio"] is not None for r in curve)
-    rows.append((f"Fig. pcs: {curve_points} Tbar x 3 criteria, {processes} processes", t_curve, t_base_curve,
-                 f"{ok}/{len(curve)} p_c found; baseline extrapolated from its measured KN p_c", 5.0))
-    log(f"{'case':<48s} {'ours':>11s} {'baseline':>11s} {'speed-up':>9s} {'target':>9s}  notes")
-    for name, a, b, note, target in rows:
-        flag = "ok" if a <= target else "MISSED"
-        log(f"{name:<48s} {_fmt(a):>11s} {_fmt(b):>11s} {b / a:9.0f}x {_fmt(target):>7s} {flag:>2s}  {note}")
+    conv = sum(bool(r.get("converged")) for r in curve if r["criterion"] == "dr")
+    row(f"Fig. pcs: {curve_points} Tbar x 3 criteria, {processes} processes", t_curve, t_base_curve, 5.0, "time",
+        f"{ok}/{len(curve)} p_c found, {conv}/{curve_points} D_R converged (threshold -> 0 limit); "
+        "baseline extrapolated from its measured KN p_c")
+
+    if startup:
+        floor = _startup(["-c", "pass"])
+        for crit, target in (("activation", 1.0), ("kn", 1.5)):
+            t = _startup(["-m", "shellbuckle", "pc", "--tbar", "1", "--criterion", crit])
+            row(f"start-up: whole process `pc --criterion {crit}` (warm cache)", t, floor, target, "time",
+                "baseline = `python -c pass` on this machine")
+    if as_json:
+        import json
+
+        print(json.dumps(rows, indent=1))
+        return rows
+    log(f"{'case':<62s} {'ours':>10s} {'baseline':>10s} {'ratio':>8s} {'target':>10s}  notes")
+    for r in rows:
+        tgt = _fmt(r["target"]) if r["target_kind"] == "time" else f">= {r['target']:.0f}x"
+        flag = "ok" if r["met"] else "MISSED"
+        log(f"{r['case']:<62s} {_fmt(r['ours_s']):>10s} {_fmt(r['baseline_s']):>10s} {r['ratio']:7.1f}x "
+            f"{tgt:>10s} {flag:>6s}  {r['notes']}")
     return rows
 
 
@@ -131,7 +209,10 @@ def add_cli(sub):
     p = sub.add_parser("bench", help="speed against the lambdify + solve_ivp baseline (ratios)")
     p.add_argument("--points", type=int, default=200)
     p.add_argument("--processes", type=int, default=2)
-    p.set_defaults(func=lambda a: (run_bench(curve_points=a.points, processes=a.processes), 0)[1])
+    p.add_argument("--json", action="store_true", help="print the cases as JSON (ours, baseline, ratio, target)")
+    p.add_argument("--no-startup", action="store_true", help="skip the whole-process start-up cases")
+    p.set_defaults(func=lambda a: (run_bench(curve_points=a.points, processes=a.processes, as_json=a.json,
+                                             startup=not a.no_startup), 0)[1])
 
 
 if __name__ == "__main__":

@@ -23,7 +23,6 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
-from scipy.optimize import brentq
 
 from generated import barrier as gb
 
@@ -69,6 +68,33 @@ def _branch(i: int):
     return lambda x: gb.f_p_num_branches(x)[i]
 
 
+def _root(f, a: float, b: float, xtol: float, maxiter: int) -> float:
+    """Root of f on [a, b] (a sign change) by bisection, to xtol.
+
+    Not scipy's brentq: importing scipy.optimize costs more than the whole activation
+    computation (start-up of `shellbuckle pc --criterion activation`); ~50 halvings of
+    a cheap scalar function take well under a millisecond."""
+    fa, fb = f(a), f(b)
+    if fa == 0.0:
+        return a
+    if fb == 0.0:
+        return b
+    if (fa > 0.0) == (fb > 0.0):
+        raise ValueError(f"no sign change of f on [{a!r}, {b!r}]")
+    for _ in range(maxiter):
+        m = 0.5 * (a + b)
+        if b - a <= xtol or m in (a, b):
+            break
+        fm = f(m)
+        if fm == 0.0:
+            return m
+        if (fm > 0.0) == (fa > 0.0):
+            a, fa = m, fm
+        else:
+            b, fb = m, fm
+    return 0.5 * (a + b)
+
+
 def _lower_bracket(g, target: float, hi: float) -> float:
     """A point in (0, hi) where g > target, halving from hi/2 (bounded: 1000 halvings)."""
     x = hi / 2.0
@@ -96,7 +122,7 @@ def solve_piecewise_decreasing(pieces, target: float):
             if g(hi) - target >= 0.0:  # only the clamp reaches the target (rounding at x0)
                 return hi, []
             a = lo if lo > 0.0 else _lower_bracket(g, target, hi)
-            x = brentq(lambda t: g(t) - target, a, hi, xtol=XTOL, maxiter=MAXITER)
+            x = _root(lambda t: g(t) - target, a, hi, XTOL, MAXITER)
             flags = []
             if not last and pieces[k + 1][2](hi) > target:
                 flags.append("jump_ambiguous")  # f rises above target again after the breakpoint hi
