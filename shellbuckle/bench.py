@@ -160,10 +160,11 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
         f"Jacobian) {rad.nfev} RHS, {rad.njev} Jacobians")
     critical_pressure(tt, gamma, "dr")
     t_ours, res = _time(lambda: critical_pressure(tt, gamma, "dr"), 3)
-    per_flow_radau = t_base
-    row("D_R p_c, touching regime (Tbar=1e-3), default limit", t_ours, per_flow_radau * res.flows, 50e-3, "time",
-        f"p_c {res.pc_ratio:.7f} +- {res.pc_error_estimate:.1e} ({res.method}); {res.flows} flows; baseline "
-        f"= that many scipy Radau flows")
+    t_thr, thr = _time(lambda: critical_pressure(tt, gamma, "dr", Accuracy(dr_method="threshold")), 3)
+    row("D_R p_c, touching regime (Tbar=1e-3), default limit", t_ours, t_thr + t_base * res.stiff_flows, 50e-3,
+        "time", f"p_c {res.pc_ratio:.7f} +- {res.pc_error_estimate:.1e} ({res.method}); {res.flows} flows, "
+        f"{res.stiff_flows} stiff; baseline = the explicit threshold root ({_fmt(t_thr)}) + {res.stiff_flows} "
+        "scipy Radau flows")
 
     tb = np.logspace(-4, 4, curve_points)
     pc_curve(tb[:4], 1e8, ("dr", "kn", "kappa"), acc8, processes)  # warm the workers' caches

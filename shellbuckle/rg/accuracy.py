@@ -5,7 +5,10 @@ integrator tolerances rtol (atol = rtol/100, root tolerance 1e-13 so that it doe
 not dominate), against a reference at rtol = 1e-13 whose own convergence is shown
 (its difference to rtol = 1e-12).  Reported: error, wall time (best of 3) and
 right-hand-side evaluations.  A second table shows the D_R threshold study
-(docs/numerics.md): p_c of the D_R criterion as the threshold goes to zero.
+(docs/numerics.md): p_c of the D_R criterion as the threshold goes to zero; a third
+the work-precision of the D_R criterion in the touching regime (Tbar = 1e-3): the
+threshold root, the old extrapolation and the threshold-free limit (the default) at
+several settings, against a tight limit computation and the Radau reference.
 """
 
 from __future__ import annotations
@@ -60,6 +63,50 @@ def threshold_study(tbars=(1e-3, 1e-2, 1.0), gamma=1e8, thresholds=(1e-2, 1e-3, 
     return rows
 
 
+# Radau reference (tools/touching_limit.py, docs/numerics.md; tests/data/stiff_reference.json)
+RADAU_LIMIT = {1e-3: (0.975726, 7e-6), 1e-2: (0.962107, 1.5e-5)}
+TOUCHING_SETTINGS = (
+    ("threshold 1e-3 (old default)", dict(dr_method="threshold")),
+    ("threshold 1e-4", dict(dr_method="threshold", dr_threshold=1e-4)),
+    ("extrapolate 1e-3/1e-4", dict(dr_method="extrapolate")),
+    ("limit, floor 1e-4", dict(dr_limit_floor=1e-4, dr_limit_tol=1e-3)),
+    ("limit, floor 3e-5", dict(dr_limit_floor=3e-5, dr_limit_tol=1e-4)),
+    ("limit, floor 1e-5", dict(dr_limit_floor=1e-5, dr_limit_tol=3e-5)),
+    ("limit, stiff rtol 1e-10", dict(stiff_rtol=1e-10)),
+    ("limit (default)", dict()),
+    ("limit, stiff rtol 1e-12", dict(stiff_rtol=1e-12)),
+)
+
+
+def touching_work_precision(tbar=1e-3, gamma=1e8, repeat=3):
+    """Work-precision of the D_R critical pressure in the touching regime.
+
+    Reference: the default limit method at stiff rtol 1e-13, floor 1e-6 (and, as a
+    check, the Radau reference of tools/touching_limit.py where known)."""
+    ref, _ = _timed(tbar, gamma, "dr", Accuracy(stiff_rtol=1e-13, dr_limit_floor=1e-6, dr_limit_tol=1e-7), 1)
+    rows = []
+    for name, kw in TOUCHING_SETTINGS:
+        res, t = _timed(tbar, gamma, "dr", Accuracy(**kw), repeat)
+        rows.append({"tbar": tbar, "setting": name, "pc_ratio": res.pc_ratio, "error": abs(res.pc_ratio - ref.pc_ratio),
+                     "error_estimate": res.pc_error_estimate, "converged": res.converged, "seconds": t,
+                     "nfev": res.nfev, "flows": res.flows, "reference": ref.pc_ratio,
+                     "reference_estimate": ref.pc_error_estimate, "radau": RADAU_LIMIT.get(tbar)})
+    return rows
+
+
+def print_touching(rows, log=print):
+    r0 = rows[0]
+    radau = r0["radau"]
+    log(f"D_R critical pressure in the touching regime, Tbar = {r0['tbar']:g}: reference {r0['reference']:.8f} "
+        f"(limit, stiff rtol 1e-13, floor 1e-6, estimate {r0['reference_estimate']:.1e})"
+        + (f"; Radau reference {radau[0]} +- {radau[1]:.0e}" if radau else ""))
+    log(f"{'setting':<30s} {'p_c/p_c(0)':>12s} {'|error|':>9s} {'estimate':>9s} {'time':>9s} {'RHS evals':>10s}")
+    for r in rows:
+        est = "-" if r["error_estimate"] is None else f"{r['error_estimate']:.1e}"
+        log(f"{r['setting']:<30s} {r['pc_ratio']:12.8f} {r['error']:9.1e} {est:>9s} {r['seconds'] * 1e3:7.1f}ms "
+            f"{r['nfev']:10d}" + ("" if r["converged"] else "  (not converged)"))
+
+
 def print_tables(wp, th, log=print):
     log("Work-precision of p_c(T)/p_c(0) at Tbar = %g, gamma = %g (reference rtol = 1e-13)" % (wp[0]["tbar"], wp[0]["gamma"]))
     log(f"{'criterion':<9s} {'rtol':>7s} {'p_c/p_c(0)':>16s} {'|error|':>9s} {'time':>9s} {'RHS evals':>10s}")
@@ -103,6 +150,8 @@ def cmd_accuracy(a) -> int:
     wp = work_precision(a.tbar, a.gamma)
     th = threshold_study()
     print_tables(wp, th)
+    print("")
+    print_touching(touching_work_precision())
     if a.plot:
         try:
             plot(wp, a.plot)

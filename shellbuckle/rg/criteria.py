@@ -99,6 +99,7 @@ class CriticalPressure(PcContract):
       "limit: threshold-independent (blow-up)", "limit: rodas4 fit of turned-away
       minima" or "extrapolate").
     pc_threshold: (dr) the root at accuracy.dr_threshold.
+    stiff_flows: flows (of ``flows``) integrated with the stiff integrator (Rodas4).
     """
 
     non_interval: bool = False
@@ -107,6 +108,7 @@ class CriticalPressure(PcContract):
     method: str = ""
     pc_threshold: float | None = None
     flows: int = 0
+    stiff_flows: int = 0
     nfev: int = 0
     seconds: float = 0.0
     converged: bool = True
@@ -397,6 +399,7 @@ def critical_pressure(
         note = (note + "; " if note else "") + "D_R reaches 0 before kappa_R does"
     converged = not f.failed
     method, err, pc_thr, pc, flows, nfev = "root", accuracy.p_tol, None, float(root), f.flows, f.nfev
+    stiff = 0
     if criterion == "dr":
         pc_thr, method = float(root), "threshold"
         if accuracy.dr_method == "limit" and jumped:
@@ -407,7 +410,7 @@ def critical_pressure(
             seeds = [(p, m.summary.min_r) for p, m in f.cache.items()
                      if p < root and m.summary.status == "end" and m.summary.min_r > 0.0]
             lim = touching_limit(tbar, gamma, seeds, accuracy)
-            flows, nfev = flows + lim.flows, nfev + lim.nfev
+            flows, nfev, stiff = flows + lim.flows, nfev + lim.nfev, lim.flows
             if lim.p0 is None:
                 converged = False
                 err = None
@@ -441,6 +444,7 @@ def critical_pressure(
         method=method,
         pc_threshold=pc_thr,
         flows=flows,
+        stiff_flows=stiff,
         nfev=nfev,
         seconds=time.perf_counter() - t0,
         converged=converged,
