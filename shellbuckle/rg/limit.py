@@ -81,6 +81,11 @@ def _zero_quadratic(pts):
     return min(roots, key=lambda z: abs(z - ref))
 
 
+def reached(summ: _flow.FlowSummary) -> bool:
+    """The flow reached D_R ~ 0 (r below the stop level, or a finite-scale collapse)."""
+    return summ.status in ("stopped", "singular")
+
+
 def turned_away(summ: _flow.FlowSummary) -> bool:
     """The flow went past its minimum of r > 0 and reached pi/R0: resolved, below p0."""
     return summ.status == "end" and summ.min_r > 0.0
@@ -124,8 +129,12 @@ def touching_limit(
     bisected = False
     stop_r = 0.01 * floor  # below this a flow is not resolved: D_R reaches ~0 (crossed or captured)
 
-    def run(p):
-        summ, _ = _flow.run(tbar, gamma, p, acc, stop_r=stop_r, kernels=g)
+    tight = replace(acc, rtol=acc.rtol * 1e-2, atol=acc.atol * 1e-2, max_steps=200_000)
+
+    def run(p, verify=False):
+        """verify: at 1/100 of the tolerance (a crossing of D_R = 0 next to the tangency
+        can be an artefact of the tolerance, docs/numerics.md)."""
+        summ, _ = _flow.run(tbar, gamma, p, tight if verify else acc, stop_r=stop_r, kernels=g)
         out.flows += 1
         out.nfev += summ.nfev
         return summ
@@ -160,9 +169,16 @@ def touching_limit(
         out.rejected.append(p_new)
         p_fail = p_new
         frac = min(0.75, 1.5 * frac)
-        if summ.status in ("stopped", "singular") and r_last > 10.0 * floor and not bisected:
-            # D_R reached ~0 while the last turned-away flow is far from touching: either a
-            # blow-up below the tangency (the margin jumps) or a step past p0; bisect
+        if reached(summ) and not bisected:
+            if r_last <= 3.0 * floor:  # next to touching: is the crossing real?
+                check = run(p_new, verify=True)
+                if turned_away(check):
+                    if check.min_r < r_last:
+                        pts.append((p_new, check.min_r))
+                        out.points.append((p_new, check.min_r))
+                    continue
+            # D_R reaches ~0 below the estimated tangency: a blow-up below it (the margin
+            # jumps) or a step past p0; bisect
             bisected = True
             hi = _bisect_reached(run, pts, p_new, summ, out, floor, tol)
             if out.blow_up:
@@ -177,21 +193,23 @@ def touching_limit(
 def _bisect_reached(run, pts, p_hi, s_hi, out, floor, tol):
     """Smallest p whose flow reaches D_R ~ 0, between a turned-away flow and one that
     reaches it, by bisection on that classification (to tol/2).  Turned-away flows met on
-    the way are added to pts.  If they come close to touching (min r < 10 floor) the upper
-    flows were past the tangency p0: return the current upper end for the fit to go on.
+    the way are added to pts.  Next to touching (min r <= 3 floor) the flows are
+    integrated at 1/100 of the tolerance; below floor the upper flows were past the
+    tangency p0: return the current upper end for the fit to go on.
     Otherwise a blow-up precedes the tangency: out.p0, out.error, out.blow_up are set."""
     lo, r_lo = pts[-1]
     hi = p_hi
     while hi - lo > 0.5 * tol and out.flows < 60:
         mid = 0.5 * (lo + hi)
-        summ = run(mid)
+        verify = r_lo <= 3.0 * floor
+        summ = run(mid, verify)
         if turned_away(summ):
             lo, r_lo = mid, summ.min_r
             if r_lo < pts[-1][1]:
                 pts.append((mid, r_lo))
-            if r_lo < 10.0 * floor:
-                return hi
-        elif summ.status in ("stopped", "singular"):
+            if r_lo < floor:
+                return hi  # touching: the upper flows were past the tangency p0
+        elif reached(summ):
             hi, s_hi = mid, summ
         else:
             out.note = f"flow at p = {mid:.8f} neither turned away nor reached D_R = 0 ({summ.status})"
