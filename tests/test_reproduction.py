@@ -46,7 +46,7 @@ def test_lstar_jumps_to_about_1p4_lel():
     """'Near Tbar = 0.011 l* jumps from slightly below l_el to about 1.4 l_el.'
 
     At the threshold 1e-3 (the paper's number); in the threshold -> 0 limit (the default)
-    the jump sits at 0.0103-0.0105 (tests/test_stiff.py, docs/numerics.md)."""
+    the jump sits at 0.01033 (tests/test_stiff.py, docs/numerics.md)."""
     before, after = pc(0.0105, acc=THR), pc(0.0115, acc=THR)
     assert 0.95 < before.l_star_over_l_el < 1.0
     assert 1.35 < after.l_star_over_l_el < 1.55
