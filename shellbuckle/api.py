@@ -3,7 +3,7 @@
 ``pc_record(criterion, tbar, gamma, ...)`` is what `shellbuckle pc` prints and what
 sweeps call per grid point.  Keys always present: tbar, gamma, criterion,
 pc_ratio (p_c(T)/p_c(0)), q_star_over_q_el, l_star_over_l_el, l_star_over_R0,
-boundary; further keys depend on the criterion (flows, nfev, seconds, note, ...).
+boundary, and the validity: converged, flags, trusted (shellbuckle.errors.validity); further keys depend on the criterion (flows, nfev, seconds, note, ...).
 """
 
 from __future__ import annotations
@@ -34,8 +34,15 @@ def pc_record(
     barrier_model: str = "num",
     **options,
 ) -> dict:
-    """Critical pressure record for one (criterion, Tbar, gamma) point."""
+    """Critical pressure record for one (criterion, Tbar, gamma) point.
+
+    Inputs are checked against shellbuckle.errors.RANGES (InputError names the field);
+    the record carries its validity: converged, flags, trusted (errors.validity)."""
+    from shellbuckle import errors
+
     accuracy = accuracy or Accuracy()
+    tbar, gamma = errors.check("tbar", tbar), errors.check("gamma", gamma)
+    nu, ln_time_ratio = errors.check("nu", nu), errors.check("ln_time_ratio", ln_time_ratio)
     if criterion in RG_CRITERIA:
         from shellbuckle.rg.criteria import critical_pressure
 
@@ -52,8 +59,8 @@ def pc_record(
             accuracy=accuracy, barrier_model=barrier_model, **options,
         )
     else:
-        raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+        raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
     missing = [k for k in CONTRACT_KEYS if k not in rec]
     if missing:
         raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")
-    return rec
+    return errors.validity(rec, accuracy.cutoff_factor)

@@ -16,29 +16,16 @@ import json
 import math
 import sys
 
-from . import __version__
-
-
-def _positive_float(name):
-    def conv(s):
-        try:
-            v = float(s)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"--{name} = {s!r} is not a number") from None
-        if not math.isfinite(v):
-            raise argparse.ArgumentTypeError(f"--{name} = {s!r} must be finite")
-        return v
-
-    return conv
+from . import __version__, errors
 
 
 def _accuracy_args(p):
     g = p.add_argument_group("accuracy")
-    g.add_argument("--rtol", type=float, default=1e-10, help="DOP853 relative tolerance (default 1e-10)")
-    g.add_argument("--atol", type=float, default=1e-12, help="DOP853 absolute tolerance (default 1e-12)")
-    g.add_argument("--dr-threshold", type=float, default=1e-3, help="D_R/m at which the D_R criterion fires")
-    g.add_argument("--p-tol", type=float, default=1e-10, help="tolerance of p_c/p_c(0) (default 1e-10)")
-    g.add_argument("--cutoff-factor", type=float, default=100.0, help="Lambda = factor * max(q_el, q_th)")
+    errors.add_argument(g, "--rtol", default=1e-10, help="DOP853 relative tolerance")
+    errors.add_argument(g, "--atol", default=1e-12, help="DOP853 absolute tolerance")
+    errors.add_argument(g, "--dr-threshold", default=1e-3, help="D_R/m at which the D_R criterion fires")
+    errors.add_argument(g, "--p-tol", default=1e-10, help="tolerance of p_c/p_c(0)")
+    errors.add_argument(g, "--cutoff-factor", default=100.0, help="Lambda = factor * max(q_el, q_th)")
     g.add_argument("--dr-extrapolate", action="store_true",
                    help="D_R criterion: extrapolate the threshold to 0 (thresholds t and t/10)")
 
@@ -50,6 +37,17 @@ def _accuracy(a):
                     cutoff_factor=a.cutoff_factor, dr_extrapolate=getattr(a, "dr_extrapolate", False))
 
 
+def _num(v, fmt):
+    """A number for text output; never nan or inf (those print as 'n/a')."""
+    if v is None or isinstance(v, bool) or not isinstance(v, (int, float)):
+        return str(v)
+    return format(v, fmt) if math.isfinite(v) else "n/a"
+
+
+def print_json(obj, **kw) -> None:
+    print(json.dumps(errors.json_safe(obj), allow_nan=False, **kw))
+
+
 def cmd_pc(a) -> int:
     from shellbuckle.api import pc_record
 
@@ -57,35 +55,72 @@ def cmd_pc(a) -> int:
         a.criterion, a.tbar, a.gamma, nu=a.nu, ln_time_ratio=a.ln_time_ratio, accuracy=_accuracy(a),
         barrier_model=a.barrier_model,
     )
+    code = errors.exit_code_of(rec["flags"], a.best_effort, rec["pc_ratio"] is not None)
     if a.json:
-        print(json.dumps(rec, sort_keys=True))
+        print_json(rec, sort_keys=True)
     else:
         pc = rec["pc_ratio"]
+        bad = [f for f in rec["flags"] if f in errors.UNTRUSTED_FLAGS]
+        shown = "none" if pc is None else _num(pc, ".10f")
+        if bad and pc is not None:
+            shown += f"   (NOT TRUSTED: {', '.join(bad)})"
         print(f"criterion        {rec['criterion']}")
-        print(f"Tbar, gamma      {rec['tbar']:g}, {rec['gamma']:g}")
-        print(f"p_c(T)/p_c(0)    {pc if pc is None else f'{pc:.10f}'}")
-        for key in ("q_star_over_q_el", "l_star_over_l_el", "l_star_over_R0", "boundary"):
-            print(f"{key:<16s} {rec[key]}")
-        for key in ("non_interval", "windows", "flows", "nfev", "seconds", "note"):
-            if key in rec and rec[key] not in ("", None):
-                print(f"{key:<16s} {rec[key]}")
-    return 0 if rec["pc_ratio"] is not None else 2
+        print(f"Tbar, gamma      {_num(rec['tbar'], 'g')}, {_num(rec['gamma'], 'g')}")
+        print(f"p_c(T)/p_c(0)    {shown}")
+        for key in ("q_star_over_q_el", "l_star_over_l_el", "l_star_over_R0"):
+            print(f"{key:<16s} {_num(rec[key], '.10g')}")
+        print(f"{'converged':<16s} {rec['converged']}")
+        print(f"{'flags':<16s} {', '.join(rec['flags']) or '-'}")
+        for key in ("windows", "flows", "nfev", "seconds", "note"):
+            if key in rec and rec[key] not in ("", None, []):
+                v = rec[key]
+                print(f"{key:<16s} {_num(v, '.3g') if isinstance(v, float) else errors.json_safe(v)}")
+        if bad:
+            print(f"validity         NOT TRUSTED ({', '.join(bad)}): exit code {code}"
+                  + ("" if a.best_effort else "; --best-effort to accept it"))
+    return code
+
+
+def _csv_cell(v) -> str:
+    v = float(v)
+    return repr(v) if math.isfinite(v) else ""
 
 
 def cmd_flow(a) -> int:
     from shellbuckle.rg.flow import renormalized_flow
 
     tr = renormalized_flow(a.tbar, a.gamma, a.p_ratio, _accuracy(a), stop_at_buckling=not a.through)
-    rows = zip(tr.x, tr.k, tr.P, tr.y, tr.d)
+    rows = list(zip(tr.x, tr.k, tr.P, tr.y, tr.d))
     header = "q_over_q_el,kappa_R_over_kappa,p_R_over_p_c,Y_R_over_Y,D_R_over_Y_R0m2"
-    lines = [header] + [",".join(repr(float(v)) for v in r) for r in rows]
+    lines = [header] + [",".join(_csv_cell(v) for v in r) for r in rows]
+    empty = sum(1 for r in rows if not all(math.isfinite(float(v)) for v in r))
+    st = tr.summary.status
     if a.csv:
         with open(a.csv, "w") as fh:
             fh.write("\n".join(lines) + "\n")
-        print(f"wrote {len(lines) - 1} points to {a.csv}; status {tr.summary.status}, {tr.summary.nfev} evaluations")
+        print(f"wrote {len(lines) - 1} points to {a.csv}; status {st}, {tr.summary.nfev} evaluations")
     else:
         print("\n".join(lines))
+    if empty:
+        print(f"shellbuckle flow: note: {empty} rows have empty cells where the flow is not finite (status {st})",
+              file=sys.stderr)
+    if st in ("max_steps", "failed"):
+        print(f"shellbuckle flow: the flow ended with status {st!r} (not converged)"
+              + ("" if a.best_effort else "; --best-effort to accept it"), file=sys.stderr)
+        return errors.EXIT_OK if a.best_effort else errors.EXIT_NUMERICAL
+    return errors.EXIT_OK
+
+
+def cmd_ranges(a) -> int:
+    """The table of allowed parameter ranges and the exit codes."""
+    print(errors.ranges_table())
+    print()
+    for code, what in sorted(errors.EXIT_CODES.items()):
+        print(f"exit {code:<4d} {what}")
     return 0
+
+
+GLOBAL_FLAGS = errors.GLOBAL_FLAGS
 
 
 def _sub(name, module):
@@ -98,32 +133,41 @@ def _sub(name, module):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="shellbuckle", description="Buckling of thermally fluctuating spherical shells")
+    ap = argparse.ArgumentParser(
+        prog="shellbuckle", description="Buckling of thermally fluctuating spherical shells",
+        epilog="exit codes: " + "; ".join(f"{c} {w.split(':')[0]}" for c, w in sorted(errors.EXIT_CODES.items()))
+        + " (docs/errors.md; `shellbuckle ranges` lists every parameter's allowed range)",
+    )
     ap.add_argument("--version", action="version", version=f"shellbuckle {__version__}")
+    for flag, what in GLOBAL_FLAGS.items():  # handled by main() anywhere on the line
+        ap.add_argument(flag, action="store_true", help=what + " (also after the subcommand)")
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("pc", help="critical pressure p_c(T)/p_c(0) under a criterion")
-    p.add_argument("--tbar", type=_positive_float("tbar"), required=True, help="Tbar = kB T sqrt(gamma)/kappa")
-    p.add_argument("--gamma", type=_positive_float("gamma"), default=1e8, help="Foeppl-von Karman number")
+    errors.add_argument(p, "--tbar", required=True, help="Tbar = kB T sqrt(gamma)/kappa")
+    errors.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
     p.add_argument(
         "--criterion", default="dr",
         choices=["dr", "kn", "kappa", "activation", "combined-dr", "combined-kn"],
     )
-    p.add_argument("--nu", type=_positive_float("nu"), default=1.0 / 3.0, help="Poisson ratio (activation)")
-    p.add_argument("--ln-time-ratio", type=_positive_float("ln-time-ratio"), default=1.0, help="ln(t_exp/tau)")
+    errors.add_argument(p, "--nu", default=1.0 / 3.0, help="Poisson ratio (activation)")
+    errors.add_argument(p, "--ln-time-ratio", default=1.0, help="ln(t_exp/tau)")
     p.add_argument("--barrier-model", default="num", choices=["num", "app", "pogorelov"])
     p.add_argument("--json", action="store_true", help="print one JSON object")
     _accuracy_args(p)
     p.set_defaults(func=cmd_pc)
 
     p = sub.add_parser("flow", help="one renormalized flow kappa_R, p_R, Y_R, D_R over q (CSV)")
-    p.add_argument("--tbar", type=_positive_float("tbar"), required=True)
-    p.add_argument("--gamma", type=_positive_float("gamma"), default=1e8)
-    p.add_argument("--p-ratio", type=_positive_float("p-ratio"), required=True, help="bare p/p_c(0)")
+    errors.add_argument(p, "--tbar", required=True, help="Tbar = kB T sqrt(gamma)/kappa")
+    errors.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
+    errors.add_argument(p, "--p-ratio", required=True, help="bare p/p_c(0)")
     p.add_argument("--csv", help="write CSV here (default: stdout)")
     p.add_argument("--through", action="store_true", help="do not stop where D_R reaches the threshold")
     _accuracy_args(p)
     p.set_defaults(func=cmd_flow)
+
+    p = sub.add_parser("ranges", help="the allowed range of every parameter, and the exit codes")
+    p.set_defaults(func=cmd_ranges)
 
     for name, module in (
         ("curve", "figures"),
@@ -140,13 +184,19 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    ap = build_parser()
-    a = ap.parse_args(argv)
-    try:
+    """Run one command; every failure becomes one line on stderr and a documented exit code (docs/errors.md).
+
+    Catches everything for every subcommand, also those registered through add_cli."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    argv, debug, best_effort = errors.split_global_flags(argv)
+    command = next((x for x in argv if not x.startswith("-")), "")
+
+    def run():
+        a = build_parser().parse_args(argv)
+        a.debug, a.best_effort = debug, best_effort
         return a.func(a)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"shellbuckle {a.command}: error: {exc}", file=sys.stderr)
-        return 2
+
+    return errors.run_boundary(command, run, debug)
 
 
 if __name__ == "__main__":

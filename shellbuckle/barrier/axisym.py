@@ -494,11 +494,12 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
     :func:`default_elements`) and, with refine=True, on 2 n_nodes.  F_B is the fine value;
     error_estimate = |F_2n - F_n|/3 is the Richardson estimate of its error (the scheme is
     second order, checked in docs/barrier.md) and F_B_richardson the extrapolation."""
-    if not 0 < p_ratio < 1.5:
-        raise ValueError(f"p_ratio = {p_ratio} must lie in (0, 1.5)")
-    n_nodes = n_nodes or default_elements(gamma)
-    if n_nodes < 50:
-        raise ValueError(f"n_nodes = {n_nodes} must be >= 50")
+    from shellbuckle import errors
+
+    gamma = errors.check("barrier_gamma", gamma, "gamma")
+    nu = errors.check("nu", nu)
+    p_ratio = errors.check("barrier_p_ratio", p_ratio, "p_ratio")
+    n_nodes = errors.check("barrier_nodes", n_nodes or default_elements(gamma), "n_nodes")
     t0 = time.perf_counter()
     p = p_ratio * critical_pressure(gamma)
     zest = min(zeta_estimate or pogorelov_zeta_estimate(gamma, p_ratio), 1.0)
@@ -557,10 +558,14 @@ def _plot(res: BarrierResult, path: str):
 def add_cli(subparsers):
     """Add the ``barrier`` subcommand to an argparse subparsers object."""
     sp = subparsers.add_parser("barrier", help="single-dimple energy barrier F_B of the axisymmetric shell")
-    sp.add_argument("--gamma", type=float, required=True, help="Foeppl-von Karman number Y R0^2/kappa")
-    sp.add_argument("--nu", type=float, default=0.3, help="Poisson ratio")
-    sp.add_argument("--p-ratio", type=float, required=True, help="p/p_c with p_c = 4 sqrt(Y kappa)/R0^2")
-    sp.add_argument("--nodes", type=int, default=None, help="elements of the coarse mesh (fine: twice; default ~14 per elastic length)")
+    from shellbuckle import errors
+
+    errors.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
+    errors.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
+    errors.add_argument(sp, "--p-ratio", "barrier_p_ratio", required=True,
+                        help="p/p_c with p_c = 4 sqrt(Y kappa)/R0^2")
+    errors.add_argument(sp, "--nodes", "barrier_nodes", default=None,
+                        help="elements of the coarse mesh (fine: twice; default ~14 per elastic length)")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--plot", metavar="FILE", default=None, help="write F(zeta) and the barrier shape")
     sp.set_defaults(func=_cli_barrier)

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from types import ModuleType
 
 import numpy as np
@@ -74,20 +74,11 @@ class Accuracy:
     dr_extrapolate: bool = False
 
     def __post_init__(self):
-        for name, lo, hi in (
-            ("rtol", 1e-15, 1e-1),
-            ("atol", 1e-300, 1.0),
-            ("dr_threshold", 1e-12, 0.5),
-            ("cutoff_factor", 2.0, 1e6),
-            ("p_tol", 1e-15, 1e-1),
-        ):
-            v = getattr(self, name)
-            if not (lo <= v <= hi):
-                raise ValueError(f"accuracy.{name} = {v!r} is outside the allowed range [{lo:g}, {hi:g}]")
-        if self.max_steps < 10:
-            raise ValueError(f"accuracy.max_steps = {self.max_steps} must be at least 10")
-        if self.scan_points < 3:
-            raise ValueError(f"accuracy.scan_points = {self.scan_points} must be at least 3")
+        from shellbuckle.errors import RANGES  # the one table of allowed ranges
+
+        for f in fields(self):
+            if f.name in RANGES:
+                RANGES[f.name].check(getattr(self, f.name), f"accuracy.{f.name}")
 
 
 def thermal_x(tbar: float) -> float:

@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from generated import classical as _cl
-
+from shellbuckle.errors import RANGES, InputError, json_safe
 from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.flow import Accuracy
 
@@ -91,7 +91,7 @@ DIMENSIONS = {
 }
 
 
-class SceneError(ValueError):
+class SceneError(InputError):
     """A scene that cannot be computed: names the field, the value and what is allowed."""
 
 
@@ -411,8 +411,9 @@ class Scene:
             for x in self.p_ratios:
                 if x < 0.0:
                     raise SceneError(f"p_ratio = {x!r}: a barrier needs p/p_c(0) in [0, inf)")
-                if "simulate" in e.activation and not 0.0 < x < 1.5:
-                    raise SceneError(f"p_ratio = {x!r}: the simulated barrier needs p/p_c(0) in (0, 1.5)")
+                if "simulate" in e.activation and not RANGES["barrier_p_ratio"].contains(x):
+                    raise SceneError(f"p_ratio = {x!r}: the simulated barrier needs p/p_c(0) in "
+                                     f"{RANGES['barrier_p_ratio'].text()}")
         if e.barrier_exponent == 1.52 and "num" not in e.activation + (e.combination_barrier,):
             raise SceneError("effects.barrier_exponent = 1.52 applies to the num barrier only, which is not used")
         if not isinstance(self.accuracy, Accuracy):
@@ -710,14 +711,7 @@ class SceneResult:
         return format_table(self)
 
 
-def _finite(v):
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, dict):
-        return {k: _finite(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_finite(x) for x in v]
-    return v
+_finite = json_safe
 
 
 # ----------------------------------------------------------------------------- computing
@@ -807,11 +801,11 @@ _SIM_ERRORS = (RuntimeError, ValueError, ArithmeticError)  # numpy's LinAlgError
 
 def run_scene(scene: Scene) -> SceneResult:
     """Compute what the scene asks for (and nothing else)."""
-    from shellbuckle.rg import criteria
     from shellbuckle.barrier.activation import activation_pc
+    from shellbuckle.barrier.combined import combined_pc
     from shellbuckle.barrier.fits import barrier as fit_barrier
     from shellbuckle.barrier.fits import barrier_over_kT
-    from shellbuckle.barrier.combined import combined_pc
+    from shellbuckle.rg import criteria
 
     t_start = time.perf_counter()
     sh, co, ef, acc = scene.shell, scene.conditions, scene.effects, scene.accuracy

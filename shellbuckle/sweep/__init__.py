@@ -31,9 +31,11 @@ import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from shellbuckle import errors
 from shellbuckle.api import ALL_CRITERIA, CONTRACT_KEYS
-from shellbuckle.rg.flow import Accuracy
+from shellbuckle.errors import InputError, ResourceError
 from shellbuckle.progress import Progress, format_duration
+from shellbuckle.rg.flow import Accuracy
 
 try:
     import tomllib
@@ -52,12 +54,22 @@ ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
 _ACCURACY_TYPES = {f.name: type(f.default) for f in dataclasses.fields(Accuracy)}
 
 
-class SpecError(ValueError):
+class SpecError(InputError):
     """The sweep spec is invalid; the message names the key, the value and what is allowed."""
 
 
-class SweepError(RuntimeError):
-    """The sweep cannot go on (output file mismatch, dead workers, missing optional dependency)."""
+class SweepError(ResourceError):
+    """The sweep cannot go on (a lock held by another sweep, dead workers, a dead cluster): exit 4."""
+
+
+class OutputMismatch(SweepError):
+    """--out does not fit this sweep (exists without --resume, other spec, other version): bad input, exit 2."""
+
+    exit_code = errors.EXIT_INPUT
+    kind = InputError.kind
+
+
+MAX_GRID_POINTS = errors.RANGES["grid_points"].hi
 
 
 def _is_number(v) -> bool:
@@ -96,6 +108,8 @@ def _axis_values(name: str, value) -> tuple:
                 raise SpecError(f"{where}.{k} = {v!r}: must be a finite number")
         if not (isinstance(num, int) and not isinstance(num, bool) and num >= 1):
             raise SpecError(f"{where}.num = {num!r}: must be an integer >= 1")
+        if num > MAX_GRID_POINTS:  # checked before anything is allocated
+            raise SpecError(f"{where}.num = {num!r}: a sweep grid has at most {MAX_GRID_POINTS:g} points")
         if not isinstance(log, bool):
             raise SpecError(f"{where}.log = {log!r}: must be true or false")
         if log and not (start > 0 and stop > 0):
@@ -152,6 +166,18 @@ class SweepSpec:
             if k not in axes_in:
                 raise SpecError(f"axes: missing axis {k!r} (required: {', '.join(REQUIRED_AXES)})")
         axes = {k: _axis_values(k, axes_in[k]) if k in axes_in else AXIS_DEFAULTS[k] for k in AXES}
+        for k in AXES[1:]:  # every value against the one table of ranges, before any work
+            for v in axes[k]:
+                try:
+                    errors.check(k, v, f"axes.{k}")
+                except InputError as exc:
+                    raise SpecError(str(exc)) from None
+        size = math.prod(len(v) for v in axes.values())
+        if size > MAX_GRID_POINTS:
+            raise SpecError(
+                f"axes: the grid has {size:,} points ({' x '.join(str(len(axes[k])) for k in AXES)}), more than the "
+                f"limit of {MAX_GRID_POINTS:,.0f}: split it into several sweeps"
+            )
         acc_in = d.get("accuracy", {})
         if not isinstance(acc_in, dict):
             raise SpecError(f"accuracy = {acc_in!r}: must be a table with keys from {', '.join(ACCURACY_FIELDS)}")
@@ -185,6 +211,8 @@ class SweepSpec:
                 d = tomllib.load(fh)
         except tomllib.TOMLDecodeError as exc:
             raise SpecError(f"{path}: not valid TOML: {exc}") from None
+        except UnicodeDecodeError as exc:
+            raise SpecError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
         try:
             return cls.from_dict(d)
         except SpecError as exc:
@@ -232,14 +260,16 @@ RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
     "nfev",
     "seconds",
     "converged",
+    "flags",
+    "trusted",
     "note",
 )
 COLUMNS = INPUT_COLUMNS + ("status",) + RECORD_COLUMNS + ("extra", "row_crc")
 # differ between two runs of the same point: wall time, and the CRC that covers it
 VOLATILE_COLUMNS = ("seconds", "row_crc")
 _INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "nfev")
-_BOOL_COLUMNS = ("boundary", "non_interval", "converged")
-_STR_COLUMNS = ("point_id", "criterion", "barrier_model", "status", "windows", "note", "extra", "row_crc")
+_BOOL_COLUMNS = ("boundary", "non_interval", "converged", "trusted")
+_STR_COLUMNS = ("point_id", "criterion", "barrier_model", "status", "windows", "flags", "note", "extra", "row_crc")
 HEADER = ",".join(COLUMNS) + "\n"
 
 
@@ -367,7 +397,7 @@ def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrie
     from shellbuckle.api import pc_record
 
     accuracy = Accuracy(**accuracy_kwargs)
-    lines, errors, first = [], 0, None
+    lines, n_errors, untrusted, first = [], 0, 0, None
     t_chunk, cpu_chunk = time.perf_counter(), time.process_time()
     for p in points:
         t0 = time.perf_counter()
@@ -381,17 +411,19 @@ def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrie
                 accuracy=accuracy,
                 barrier_model=barrier_model,
             )
-            status = "ok"
+            status = errors.status_of(rec)  # "ok" only for a trusted answer (converged, inside validity)
+            untrusted += status != "ok"
         except Exception as exc:  # noqa: BLE001 - any failure of one point is that point's status
             rec, status = None, f"{type(exc).__name__}: {exc}"
-            errors += 1
+            n_errors += 1
         if _FRESH["first_point_seconds"] is None:
             first = _FRESH["first_point_seconds"] = time.perf_counter() - t0
         lines.append(render_row(p, spec_cells, rec, status))
     return {
         "lines": lines,
         "n": len(points),
-        "errors": errors,
+        "errors": n_errors,
+        "untrusted": untrusted,
         "compute_seconds": time.perf_counter() - t_chunk,
         "cpu_seconds": time.process_time() - cpu_chunk,  # < compute_seconds when other processes share the core
         "first_point_seconds": first,  # set only by a process's first chunk: includes loading kernels
@@ -401,6 +433,46 @@ def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrie
 
 def _noop(i):
     return i
+
+
+def _set_pdeathsig() -> bool:
+    """Linux: have the kernel SIGKILL this process when its parent dies (prctl PR_SET_PDEATHSIG)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        return libc.prctl(1, int(signal.SIGKILL), 0, 0, 0) == 0  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):  # pragma: no cover
+        return False
+
+
+def _watch_parent(parent_pid: int, period: float = 0.5) -> None:
+    """Everywhere: a daemon thread that ends this process once the parent is gone (re-parented)."""
+    import threading
+
+    def watch():
+        while True:
+            if os.getppid() != parent_pid:
+                os._exit(1)
+            time.sleep(period)
+
+    threading.Thread(target=watch, name="shellbuckle-parent-watchdog", daemon=True).start()
+
+
+def _worker_init(parent_pid: int, lock_fds: tuple) -> None:
+    """Initializer of every pool worker: die with the parent, never hold the sweep's lock file open."""
+    for fd in lock_fds:  # inherited by fork; the lock (lockf) is the parent's, but close the copy anyway
+        try:
+            os.close(fd)
+        except OSError:
+            pass
+    _set_pdeathsig()
+    if os.getppid() != parent_pid:  # the parent died before this worker got here
+        os._exit(1)
+    _watch_parent(parent_pid)
 
 
 # ----------------------------------------------------------------------------- output file
@@ -414,11 +486,15 @@ class ResultsFile:
 
     def _atomic_write(self, text: str) -> None:
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
-        with open(tmp, "w", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, self.path)
+        try:
+            with open(tmp, "w", newline="") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, self.path)
+        except BaseException:
+            _unlink_quietly(tmp)  # no temporary file left behind (ENOSPC, Ctrl-C)
+            raise
         _fsync_dir(self.path.parent)
 
     def create(self) -> None:
@@ -426,18 +502,23 @@ class ResultsFile:
 
     def load(self) -> tuple[dict, int]:
         """Intact rows by point id, and how many torn, corrupt or duplicate lines were dropped."""
-        with open(self.path, newline="") as fh:
-            text = fh.read()
-        lines = text.splitlines(keepends=True)
+        with open(self.path, "rb") as fh:
+            raw = fh.read()
+        lines = []
+        for b in raw.splitlines(keepends=True):  # a line with a bad byte is a damaged line: dropped below
+            try:
+                lines.append(b.decode("utf-8"))
+            except UnicodeDecodeError:
+                lines.append(None)
         if not lines or lines[0] != HEADER:
-            got = lines[0].rstrip("\n") if lines else "(empty file)"
-            raise SweepError(
+            got = (lines[0] or "(not UTF-8)").rstrip("\n") if lines else "(empty file)"
+            raise OutputMismatch(
                 f"{self.path}: the header is not that of a sweep output of this version; "
                 f"expected {HEADER.rstrip()!r}, found {got!r}"
             )
         rows, dropped = {}, 0
         for line in lines[1:]:
-            body = _check_line(line)
+            body = None if line is None else _check_line(line)
             if body is None:
                 dropped += 1
                 continue
@@ -471,6 +552,17 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
+_LOCK_FDS: set = set()  # lock files open in this process (a forked worker closes its copies)
+_LOCKED_PATHS: set = set()
+
+
+def _unlink_quietly(path) -> None:
+    try:
+        os.unlink(path)
+    except OSError:
+        pass
+
+
 class _Lock:
     """An exclusive lock next to the output, so that two sweeps never write one file."""
 
@@ -483,16 +575,29 @@ class _Lock:
             import fcntl
         except ImportError:  # pragma: no cover - not on Windows
             return self
-        self.fh = open(self.path, "w")
+        # a POSIX record lock (lockf) belongs to this process only: forked workers do not hold it
+        # (flock locks are shared with every fork), and it goes when this process dies
+        key = os.path.realpath(self.path)
+        if key in _LOCKED_PATHS:  # lockf does not exclude this process itself
+            raise SweepError(f"{self.path}: another sweep in this process is writing this output")
+        self.fh = open(self.path, "w")  # non-inheritable across exec (PEP 446)
         try:
-            fcntl.flock(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.lockf(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
             self.fh.close()
-            raise SweepError(f"{self.path}: another sweep is writing this output") from None
+            raise SweepError(
+                f"{self.path}: another sweep is writing this output (a running process holds the lock); "
+                "wait for it, or choose another --out"
+            ) from None
+        _LOCK_FDS.add(self.fh.fileno())
+        _LOCKED_PATHS.add(key)
+        self._key = key
         return self
 
     def __exit__(self, *exc):
         if self.fh is not None:
+            _LOCK_FDS.discard(self.fh.fileno())
+            _LOCKED_PATHS.discard(getattr(self, "_key", None))
             self.fh.close()
             try:
                 os.unlink(self.path)
@@ -533,8 +638,12 @@ def write_parquet(bodies: list[str], path: Path) -> None:
     cols = {name: _typed_column(name, [r[j] for r in rows]) for j, name in enumerate(COLUMNS[:-1])}
     table = pa.table(cols)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    pq.write_table(table, tmp)
-    os.replace(tmp, path)
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        _unlink_quietly(tmp)
+        raise
 
 
 def parquet_bodies(path: Path) -> list[str]:
@@ -606,7 +715,10 @@ class _Processes:
 
         self.workers = workers
         self._ctx = multiprocessing.get_context(start_method or default_start_method())
-        self._make = lambda: ProcessPoolExecutor(max_workers=workers, mp_context=self._ctx)
+        self._make = lambda: ProcessPoolExecutor(
+            max_workers=workers, mp_context=self._ctx, initializer=_worker_init,
+            initargs=(os.getpid(), tuple(_LOCK_FDS)),
+        )
         self.pool = self._make()
 
     def roundtrip(self) -> float:
@@ -687,6 +799,13 @@ class _Dask:
                 res = f.result()
                 f.release()
                 yield res
+        except Exception as exc:
+            if not errors._is_dask_failure(exc) and not isinstance(exc, OSError):
+                raise
+            raise SweepError(
+                f"the Dask cluster failed ({type(exc).__name__}: {exc}); the finished rows are saved: "
+                "check the scheduler, then rerun with --resume"
+            ) from None
         finally:
             self.client.cancel([f for f in futures if not f.done()])
 
@@ -707,6 +826,7 @@ class SweepReport:
     resumed: int = 0
     computed: int = 0
     errors: int = 0
+    untrusted: int = 0  # rows with an answer whose status is not "ok" (not converged, outside validity)
     dropped_lines: int = 0
     backend: str = "serial"
     workers: int = 1
@@ -740,7 +860,8 @@ class SweepReport:
 
     def summary(self) -> str:
         s = (
-            f"sweep: {self.total} points ({self.resumed} resumed, {self.computed} computed, {self.errors} with errors) "
+            f"sweep: {self.total} points ({self.resumed} resumed, {self.computed} computed, {self.errors} with errors, "
+            f"{self.untrusted} untrusted) "
             f"in {self.wall_seconds:.2f} s: {self.points_per_second:.1f} points/s, {self.backend} x {self.workers}"
         )
         if self.tasks:
@@ -767,6 +888,7 @@ def _calibrate(pending, args, report, out_file, progress_stream):
         times.append(time.perf_counter() - t0)
         lines += res["lines"]
         report.errors += res["errors"]
+        report.untrusted += res.get("untrusted", 0)
     out_file.append(lines)
     report.computed += len(chosen)
     report.first_point_seconds = times[0]
@@ -775,6 +897,19 @@ def _calibrate(pending, args, report, out_file, progress_stream):
     report.calibration_points = len(chosen)
     chosen_ids = {p.point_id for p in chosen}
     return [p for p in pending if p.point_id not in chosen_ids], per_point
+
+
+_SCHEMES = ("tcp://", "tls://", "inproc://", "ucx://", "ws://", "wss://")
+
+
+def _check_scheduler(scheduler) -> None:
+    if scheduler is None or not isinstance(scheduler, str):
+        return  # None, or a Client / Cluster object
+    if not scheduler.startswith(_SCHEMES) or len(scheduler) <= scheduler.index("://") + 3:
+        raise InputError(
+            f"scheduler = {scheduler!r}: a Dask scheduler address is SCHEME://HOST:PORT with SCHEME one of "
+            f"{', '.join(x[:-3] for x in _SCHEMES)} (e.g. tcp://127.0.0.1:8786)"
+        )
 
 
 def run_sweep(
@@ -797,6 +932,12 @@ def run_sweep(
     """
     stream = stream if stream is not None else sys.stderr
     t_start = time.perf_counter()
+    # every option is checked before anything is written (a corrected rerun must not meet "exists")
+    if workers is not None:
+        workers = errors.check("workers", workers)
+    if chunk is not None:
+        chunk = errors.check("chunk", chunk)
+    _check_scheduler(scheduler)
     spec = load_spec(spec)
     out = Path(out)
     parquet = out.suffix == ".parquet"
@@ -807,19 +948,25 @@ def run_sweep(
     by_id = {p.point_id: p for p in points}
     report = SweepReport(out=str(out), total=len(points))
     backend = None
+    if out.is_dir() or journal.is_dir():
+        raise OutputMismatch(f"--out {out}: is a directory; give a file name, e.g. {out / 'results.csv'}")
+    if not out.parent.is_dir():
+        raise OutputMismatch(f"--out {out}: the directory {out.parent} does not exist")
+    if scheduler is not None:  # connect first: a cluster that is not there fails before anything is written
+        backend = _Dask(scheduler)
     with _Lock(out):
         rf = ResultsFile(journal)
         done: dict = {}
         if journal.exists() or (parquet and out.exists()):
             if not resume:
-                raise SweepError(f"{out} exists: pass --resume to continue that sweep, or choose another --out")
+                raise OutputMismatch(f"{out} exists: pass --resume to continue that sweep, or choose another --out")
             if journal.exists():
                 done, report.dropped_lines = rf.load()
             else:
                 done = {b.split(",", 1)[0]: b for b in parquet_bodies(out)}
             foreign = [pid for pid in done if pid not in by_id]
             if foreign:
-                raise SweepError(
+                raise OutputMismatch(
                     f"{journal}: {len(foreign)} rows (e.g. point_id {foreign[0]}) are not points of this spec "
                     "(other axes, accuracy or barrier model): resume with the spec that wrote them, or another --out"
                 )
@@ -837,12 +984,8 @@ def run_sweep(
         try:
             if pending:
                 pending, per_point = _calibrate(pending, args, report, rf, stream)
-                if scheduler is not None:
-                    backend = _Dask(scheduler)
-                else:
-                    n = _default_workers() if workers is None else int(workers)
-                    if n < 1:
-                        raise SweepError(f"workers = {workers!r}: must be >= 1")
+                if backend is None:
+                    n = _default_workers() if workers is None else workers
                     backend = _Serial() if n == 1 or len(pending) <= 1 else _Processes(n)
                 report.backend, report.workers = backend.name, backend.workers
                 w = backend.workers
@@ -852,9 +995,7 @@ def run_sweep(
                     if backend.name != "serial":  # enough tasks to keep every worker busy to the end
                         size = min(size, max(1, math.ceil(len(pending) / (4 * w))))
                 else:
-                    if int(chunk) < 1:
-                        raise SweepError(f"chunk = {chunk!r}: must be >= 1")
-                    size = int(chunk)
+                    size = chunk
                 size = min(size, len(pending)) if pending else size
                 report.chunk = size
                 eta = len(pending) * per_point / w
@@ -874,6 +1015,7 @@ def run_sweep(
                     rf.append(res["lines"])
                     report.computed += res["n"]
                     report.errors += res["errors"]
+                    report.untrusted += res.get("untrusted", 0)
                     report.tasks += 1
                     report.compute_seconds += res["compute_seconds"]
                     report.cpu_seconds += res["cpu_seconds"]
@@ -919,28 +1061,23 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="sweep spec (TOML, see docs/sweeps.md)")
     p.add_argument("--out", required=True, help="results file: CSV, or Parquet if it ends in .parquet (needs pyarrow)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted sweep into the same --out")
-    p.add_argument("--workers", type=int, default=None, help="processes on this machine (default: all cores)")
+    errors.add_argument(p, "--workers", default=None, help="processes on this machine (default: all cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler tcp://HOST:PORT (needs shellbuckle[dask])")
-    p.add_argument("--chunk", type=int, default=None, help="points per task (default: from a calibration)")
+    errors.add_argument(p, "--chunk", default=None, help="points per task (default: from a calibration)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
 def cmd_sweep(a) -> int:
-    try:
-        rep = run_sweep(
-            a.spec,
-            a.out,
-            resume=a.resume,
-            workers=a.workers,
-            scheduler=a.scheduler,
-            chunk=a.chunk,
-            progress=not a.no_progress,
-        )
-    except (SpecError, SweepError, FileNotFoundError) as exc:
-        print(f"shellbuckle sweep: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        return 130
+    """Errors propagate to the boundary (shellbuckle.cli.main or main below: errors.report)."""
+    rep = run_sweep(
+        a.spec,
+        a.out,
+        resume=a.resume,
+        workers=a.workers,
+        scheduler=a.scheduler,
+        chunk=a.chunk,
+        progress=not a.no_progress,
+    )
     print(rep.summary(), file=sys.stderr)
     return 0
 
@@ -955,5 +1092,6 @@ def add_cli(subparsers) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m shellbuckle.sweep", description=__doc__.split("\n")[0])
     _add_arguments(ap)
-    return cmd_sweep(ap.parse_args(argv))
+    argv, debug, _ = errors.split_global_flags(list(sys.argv[1:] if argv is None else argv))
+    return errors.run_boundary("sweep", lambda: cmd_sweep(ap.parse_args(argv)), debug)
 

@@ -1,0 +1,444 @@
+"""Errors at the boundary of shellbuckle: one taxonomy, exit codes, and ONE table of parameter ranges.
+
+Taxonomy (docs/errors.md):
+
+    InputError      bad input: a parameter outside its range, a bad file name,
+                    a malformed spec                                   exit 2
+    NumericalError  a numerical failure: no root, no convergence, a solver that
+                    broke down                                         exit 3
+    ResourceError   I/O and cluster: a read-only or full disk, a lock held by another
+                    sweep, a Dask scheduler that died                  exit 4
+    (answer outside validity: printed with its flags)                  exit 5
+    (interrupted by Ctrl-C)                                            exit 130
+    (anything else: a bug in shellbuckle, please report it)            exit 1
+
+``classify(exc)`` maps any exception (also numpy's, scipy's, OSError, Dask's) onto
+this taxonomy; ``shellbuckle.cli.main`` calls it for every subcommand, including
+those registered later through ``add_cli``.
+
+Parameter ranges: ``RANGES`` maps a parameter name (the Python API's keyword, e.g.
+``tbar``, ``p_ratio``) to a :class:`Range`.  The command line (``add_argument``),
+the Python API (``check``) and the help text (``Range.text``) all read this one
+table.  Another module extends it with ``register(Range(...))`` at import time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import errno
+import math
+from dataclasses import dataclass
+
+EXIT_OK = 0
+EXIT_INTERNAL = 1
+EXIT_INPUT = 2
+EXIT_NUMERICAL = 3
+EXIT_RESOURCE = 4
+EXIT_OUTSIDE_VALIDITY = 5
+EXIT_INTERRUPTED = 130
+
+EXIT_CODES = {
+    EXIT_OK: "success: every answer printed is converged and inside the validity of its model",
+    EXIT_INTERNAL: "internal error (a bug in shellbuckle): please report it with the output of --debug",
+    EXIT_INPUT: "bad input: a parameter outside its allowed range, a missing or wrong file, a malformed spec",
+    EXIT_NUMERICAL: "numerical failure: no root found, not converged, a solver broke down (--best-effort: "
+                    "print the best answer and exit 0)",
+    EXIT_RESOURCE: "I/O or cluster failure: cannot read or write a file (permissions, disk full), "
+                   "a lock held by another process, a Dask scheduler or worker that died",
+    EXIT_OUTSIDE_VALIDITY: "an answer was computed but lies outside the validity of its model "
+                           "(flags say which); --best-effort exits 0",
+    EXIT_INTERRUPTED: "interrupted (Ctrl-C or SIGINT); a sweep saved its finished rows",
+}
+
+
+class ShellbuckleError(Exception):
+    """Base of the taxonomy; ``exit_code`` is what the command line returns."""
+
+    exit_code = EXIT_INTERNAL
+    kind = "error"
+
+
+class InputError(ShellbuckleError, ValueError):
+    """Bad input; the message names the field, the value and what is allowed."""
+
+    exit_code = EXIT_INPUT
+    kind = "bad input"
+
+
+class NumericalError(ShellbuckleError, RuntimeError):
+    """A numerical failure (no convergence, no root, a solver breakdown)."""
+
+    exit_code = EXIT_NUMERICAL
+    kind = "numerical failure"
+
+
+class ResourceError(ShellbuckleError, RuntimeError):
+    """An I/O or cluster failure; the message names the file or the scheduler and what to do."""
+
+    exit_code = EXIT_RESOURCE
+    kind = "I/O or cluster failure"
+
+
+# --------------------------------------------------------------------------- classification
+
+_INPUT_ERRNOS = {errno.ENOENT, errno.EISDIR, errno.ENOTDIR, errno.ENAMETOOLONG, errno.ELOOP}
+
+
+def _os_message(exc: OSError) -> str:
+    name = exc.filename if exc.filename is not None else ""
+    what = exc.strerror or str(exc)
+    hint = {
+        errno.ENOENT: "check the path",
+        errno.EISDIR: "give a file name, not a directory",
+        errno.ENOTDIR: "a component of the path is not a directory",
+        errno.EACCES: "check the permissions, or write somewhere else",
+        errno.EPERM: "check the permissions, or write somewhere else",
+        errno.EROFS: "the file system is read-only: write somewhere else",
+        errno.ENOSPC: "the disk is full: free space and rerun (a sweep: with --resume)",
+        errno.EDQUOT: "the disk quota is exhausted: free space and rerun (a sweep: with --resume)",
+    }.get(exc.errno, "")
+    s = f"{name}: {what}" if name else what
+    return f"{s} ({hint})" if hint else s
+
+
+def _is_dask_failure(exc: BaseException) -> bool:
+    mod = type(exc).__module__ or ""
+    name = type(exc).__name__
+    return mod.startswith(("distributed", "dask", "tornado")) or name in (
+        "FutureCancelledError", "CancelledError", "CommClosedError", "KilledWorker", "StreamClosedError",
+    )
+
+
+def classify(exc: BaseException) -> tuple[int, str, str]:
+    """(exit code, kind, one-line message) of any exception."""
+    if isinstance(exc, ShellbuckleError):
+        return exc.exit_code, exc.kind, str(exc)
+    if isinstance(exc, KeyboardInterrupt):
+        return EXIT_INTERRUPTED, "interrupted", "interrupted"
+    if _is_dask_failure(exc):
+        return EXIT_RESOURCE, ResourceError.kind, (
+            f"the Dask cluster failed ({type(exc).__name__}: {exc}); check the scheduler and its workers, "
+            "then rerun (a sweep: with --resume)"
+        )
+    if isinstance(exc, OSError) and exc.errno is not None:
+        code = EXIT_INPUT if exc.errno in _INPUT_ERRNOS else EXIT_RESOURCE
+        return code, (InputError.kind if code == EXIT_INPUT else ResourceError.kind), _os_message(exc)
+    if isinstance(exc, (OSError, EOFError)):
+        return EXIT_RESOURCE, ResourceError.kind, f"{type(exc).__name__}: {exc}"
+    if isinstance(exc, MemoryError):
+        return EXIT_RESOURCE, ResourceError.kind, "out of memory: choose a smaller problem"
+    numerical: tuple = (ArithmeticError, RuntimeError)
+    try:
+        from numpy.linalg import LinAlgError  # a ValueError, but a numerical failure
+
+        numerical += (LinAlgError,)
+    except ImportError:  # pragma: no cover
+        pass
+    if isinstance(exc, numerical):
+        return EXIT_NUMERICAL, NumericalError.kind, f"{type(exc).__name__}: {exc}"
+    if isinstance(exc, (ValueError, UnicodeError)):
+        return EXIT_INPUT, InputError.kind, str(exc)
+    return EXIT_INTERNAL, "internal error", f"{type(exc).__name__}: {exc} (a bug: rerun with --debug and report it)"
+
+
+# --------------------------------------------------------------------------- the table of ranges
+
+
+@dataclass(frozen=True)
+class Range:
+    """The allowed values of one parameter: lo..hi (None: unbounded), open or closed ends, float or int."""
+
+    name: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    integer: bool = False
+    doc: str = ""
+
+    def text(self) -> str:
+        """'(0, 1e+06]', 'integer in [1, 1024]', ..."""
+        lo = "-inf" if self.lo is None else f"{self.lo:g}"
+        hi = "inf" if self.hi is None else f"{self.hi:g}"
+        left = "(" if (self.lo_open or self.lo is None) else "["
+        right = ")" if (self.hi_open or self.hi is None) else "]"
+        s = f"{left}{lo}, {hi}{right}"
+        return f"integer in {s}" if self.integer else s
+
+    def contains(self, v) -> bool:
+        if not math.isfinite(v):
+            return False
+        if self.lo is not None and (v < self.lo or (self.lo_open and v == self.lo)):
+            return False
+        return not (self.hi is not None and (v > self.hi or (self.hi_open and v == self.hi)))
+
+    def check(self, value, where: str | None = None, shown: str | None = None):
+        """The value as float (int if integer), or InputError naming the field, the value and the range."""
+        where = where or self.name
+        shown = repr(value) if shown is None else shown
+        if isinstance(value, bool) or value is None:
+            raise InputError(f"{where} = {shown}: must be a {'whole ' if self.integer else ''}number in {self.text()}")
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            raise InputError(f"{where} = {shown} is not a number; allowed: {self.text()}") from None
+        if self.integer:
+            if not math.isfinite(v) or v != int(v):
+                raise InputError(f"{where} = {shown} is not a whole number; allowed: {self.text()}")
+            v = int(v)
+        if not self.contains(v):
+            extra = f" ({self.doc})" if self.doc else ""
+            raise InputError(f"{where} = {shown} is outside the allowed range {self.text()}{extra}")
+        return v
+
+    def argtype(self, flag: str):
+        """An argparse ``type=`` converter for the option ``flag`` (a message names flag, value, range)."""
+
+        def conv(s):
+            try:
+                v = int(s) if self.integer else float(s)
+            except ValueError:
+                try:
+                    f = float(s)
+                except ValueError:
+                    f = None
+                if self.integer and f is not None and math.isfinite(f) and f == int(f):
+                    v = int(f)
+                else:
+                    raise argparse.ArgumentTypeError(
+                        f"{flag} = {s!r} is not a {'whole ' if self.integer else ''}number; allowed: {self.text()}"
+                    ) from None
+            try:
+                return self.check(v, flag, shown=s)
+            except InputError as exc:
+                raise argparse.ArgumentTypeError(str(exc)) from None
+
+        conv.__name__ = self.name  # argparse names the type in some messages
+        return conv
+
+
+GAMMA_MIN = math.pi**4  # l_el = pi R0 gamma^-1/4 < R0: shallow-shell theory applies
+
+RANGES: dict[str, Range] = {}
+
+
+def register(*ranges: Range) -> None:
+    """Add parameters to the table (another module may call this at import time).
+
+    A name registered twice must have the same range (one table, no two truths)."""
+    for r in ranges:
+        old = RANGES.get(r.name)
+        if old is not None and old != r:
+            raise ValueError(f"range of {r.name!r} registered twice, differently: {old} and {r}")
+        RANGES[r.name] = r
+
+
+register(
+    # the shell and the conditions
+    Range("tbar", 0.0, 1e6, doc="Tbar = kB T sqrt(gamma)/kappa"),
+    Range("gamma", GAMMA_MIN, 1e16, lo_open=True, doc="Foeppl-von Karman number; > pi^4 for a shallow shell"),
+    Range("nu", -1.0, 1.0, lo_open=True, hi_open=True, doc="Poisson ratio"),
+    Range("ln_time_ratio", 0.0, 1e4, doc="ln(t_exp/tau)"),
+    Range("p_ratio", -10.0, 10.0, doc="bare pressure p/p_c(0)"),
+    Range("barrier_p_ratio", 0.0, 1.05, lo_open=True, hi_open=True,
+          doc="p/p_c of the barrier: a barrier exists below the discrete shell's own buckling pressure, "
+              "1.044 p_c at gamma = 1e3, 1.000 at gamma = 1e6 (docs/barrier.md)"),
+    Range("barrier_gamma", GAMMA_MIN, 1e10, lo_open=True,
+          doc="gamma of the simulated barrier (~14 elements per elastic length: 1e10 needs ~1e5)"),
+    Range("barrier_nodes", 50, 20_000, integer=True, doc="elements of the coarse barrier mesh"),
+    # accuracy (shellbuckle.rg.flow.Accuracy reads these)
+    Range("rtol", 1e-15, 1e-1, doc="DOP853 relative tolerance"),
+    Range("atol", 1e-300, 1.0, doc="DOP853 absolute tolerance"),
+    Range("dr_threshold", 1e-12, 0.5, doc="D_R/m at which the D_R criterion fires"),
+    Range("cutoff_factor", 2.0, 1e6, doc="Lambda/max(q_el, q_th)"),
+    Range("p_tol", 1e-15, 1e-1, doc="absolute tolerance of p_c/p_c(0)"),
+    Range("max_steps", 10, 100_000_000, integer=True, doc="steps of one flow"),
+    Range("scan_points", 3, 100_000, integer=True, doc="coarse scan of the pressure"),
+    Range("stall_ds", 1e-12, 1.0, doc="stall length in s = -ln q"),
+    Range("window_width", 0.0, 1.0, doc="width of the window scan in p/p_c(0)"),
+    Range("window_points", 0, 100_000, integer=True, doc="points of the window scan (0: off)"),
+    # work sizes
+    Range("points", 2, 100_000, integer=True, doc="Tbar values of a curve"),
+    Range("processes", 1, 1024, integer=True, doc="worker processes"),
+    Range("workers", 1, 1024, integer=True, doc="worker processes"),
+    Range("chunk", 1, 1_000_000, integer=True, doc="points per task"),
+    Range("grid_points", 1, 1_000_000, integer=True, doc="points of a sweep grid (the product of its axes)"),
+)
+
+
+def check(name: str, value, where: str | None = None):
+    """Check ``value`` against the range of parameter ``name`` (InputError if outside)."""
+    return RANGES[name].check(value, where)
+
+
+def add_argument(parser, flag: str, name: str | None = None, help: str = "", **kw):
+    """``parser.add_argument(flag, type=<range check>, help=help + allowed range)``.
+
+    name: the key in RANGES (default: the flag without dashes, '-' -> '_')."""
+    name = name or flag.lstrip("-").replace("-", "_")
+    r = RANGES[name]
+    default = kw.get("default")
+    shown = f"{help}; " if help else ""
+    shown += f"allowed {r.text()}"
+    if default is not None and "required" not in kw:
+        shown += f", default {default:g}" if isinstance(default, float) else f", default {default}"
+    return parser.add_argument(flag, type=r.argtype(flag), help=shown, **kw)
+
+
+def ranges_table() -> str:
+    """The table as text (docs/errors.md; `shellbuckle ranges`)."""
+    w = max(len(n) for n in RANGES)
+    return "\n".join(f"{n:<{w}s}  {r.text():<28s}  {r.doc}" for n, r in sorted(RANGES.items()))
+
+
+def json_safe(v):
+    """v with every nan and inf (also nested in dicts, lists) replaced by None: never print them as numbers."""
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [json_safe(x) for x in v]
+    return v
+
+
+__all__ = [
+    "EXIT_CODES",
+    "EXIT_INPUT",
+    "EXIT_INTERNAL",
+    "EXIT_INTERRUPTED",
+    "EXIT_NUMERICAL",
+    "EXIT_OK",
+    "EXIT_OUTSIDE_VALIDITY",
+    "EXIT_RESOURCE",
+    "RANGES",
+    "InputError",
+    "NumericalError",
+    "Range",
+    "ResourceError",
+    "ShellbuckleError",
+    "add_argument",
+    "check",
+    "classify",
+    "json_safe",
+    "ranges_table",
+    "register",
+]
+
+
+# --------------------------------------------------------------------------- validity of an answer
+
+# flags that make an answer untrustworthy (sweep status != "ok", exit code 3 or 5); others inform
+UNTRUSTED_FLAGS = {
+    "no_answer": EXIT_NUMERICAL,  # no critical pressure was found
+    "not_converged": EXIT_NUMERICAL,  # a flow hit max_steps, a bracket was not found, ...
+    "no_bracket": EXIT_NUMERICAL,
+    "cutoff": EXIT_OUTSIDE_VALIDITY,  # q* at the ultraviolet cutoff Lambda: depends on the arbitrary cutoff_factor
+    "outside_validity": EXIT_OUTSIDE_VALIDITY,  # an activation fit used outside its range
+    "below_unbuckling_pressure": EXIT_OUTSIDE_VALIDITY,
+}
+INFO_FLAGS = {
+    "boundary": "q* at pi/R0 (l* = R0): the flow ends at the size of the shell",
+    "non_interval": "buckling pressures above p_c do not form an interval (windows)",
+    "jump_ambiguous": "the barrier fit jumps at a breakpoint; the smallest root is returned",
+}
+
+
+def validity(rec: dict, cutoff_factor: float = 100.0) -> dict:
+    """Add ``converged``, ``flags`` (sorted) and ``trusted`` to a critical-pressure record (in place; returned).
+
+    flags: the record's own flags plus no_answer, not_converged, boundary (q* at pi/R0),
+    cutoff (q* at the cutoff Lambda), non_interval.  trusted: no flag of UNTRUSTED_FLAGS."""
+    flags = set(rec.get("flags") or ())
+    pc = rec.get("pc_ratio")
+    if pc is None or not math.isfinite(pc):
+        flags.add("no_answer")
+        rec["pc_ratio"] = None
+    conv = rec.get("converged", True)
+    rec["converged"] = bool(conv) and "no_answer" not in flags
+    if not conv:
+        flags.add("not_converged")
+    if rec.get("boundary"):
+        flags.add("boundary")
+    if rec.get("non_interval"):
+        flags.add("non_interval")
+    x = rec.get("q_star_over_q_el")
+    tbar = rec.get("tbar")
+    if x is not None and tbar is not None and math.isfinite(x) and x > 0:
+        from shellbuckle.rg.flow import cutoff_x
+
+        if abs(math.log(x / cutoff_x(tbar, cutoff_factor))) < 1e-6:
+            flags.add("cutoff")
+    rec["flags"] = sorted(flags)
+    rec["trusted"] = not (flags & set(UNTRUSTED_FLAGS))
+    return rec
+
+
+def exit_code_of(flags, best_effort: bool = False, answered: bool = True) -> int:
+    """The exit code for an answer with these flags (0 if trusted or best effort with an answer)."""
+    codes = [UNTRUSTED_FLAGS[f] for f in flags if f in UNTRUSTED_FLAGS]
+    if not codes:
+        return EXIT_OK
+    if best_effort and answered:
+        return EXIT_OK
+    return min(codes)  # a numerical failure (3) before outside validity (5)
+
+
+def status_of(rec: dict) -> str:
+    """A sweep row's status: "ok" for a trusted answer, else "untrusted: flag, flag"."""
+    bad = [f for f in rec.get("flags", ()) if f in UNTRUSTED_FLAGS]
+    return "ok" if not bad else "untrusted: " + ", ".join(bad)
+
+
+# --------------------------------------------------------------------------- the boundary
+
+GLOBAL_FLAGS = {
+    "--debug": "show the traceback of an error (else one line naming the field or file, the value and what to do)",
+    "--best-effort": "print a non-converged or out-of-validity answer with its flags and exit 0",
+}
+
+
+def split_global_flags(argv):
+    """(argv without --debug/--best-effort, debug, best_effort): accepted anywhere before a '--'."""
+    rest, seen = [], set()
+    for i, x in enumerate(argv):
+        if x == "--":
+            rest += argv[i:]
+            break
+        if x in GLOBAL_FLAGS:
+            seen.add(x)
+        else:
+            rest.append(x)
+    return rest, "--debug" in seen, "--best-effort" in seen
+
+
+def report(exc: BaseException, command: str = "", debug: bool = False, stream=None) -> int:
+    """Print one line for ``exc`` (the traceback too with debug) and return its exit code."""
+    import sys
+    import traceback
+
+    stream = stream or sys.stderr
+    code, kind, msg = classify(exc)
+    if debug:
+        traceback.print_exception(type(exc), exc, exc.__traceback__, file=stream)
+    where = f"shellbuckle {command}" if command else "shellbuckle"
+    if code == EXIT_INTERRUPTED:
+        print(f"\n{where}: interrupted", file=stream)
+    else:
+        hint = " [rerun with --debug for the traceback]" if code == EXIT_INTERNAL and not debug else ""
+        print(f"{where}: error ({kind}): {msg}{hint}", file=stream)
+    return code
+
+
+def run_boundary(command: str, fn, debug: bool = False) -> int:
+    """fn() -> exit code, with every exception turned into a message and a documented exit code."""
+    import sys
+
+    try:
+        code = fn()
+        sys.stdout.flush()
+        return int(code or 0)
+    except SystemExit as exc:  # argparse: --help (0), usage errors (2)
+        return exc.code if isinstance(exc.code, int) else (EXIT_INPUT if exc.code else 0)
+    except BaseException as exc:  # noqa: BLE001 - the boundary: everything is classified
+        return report(exc, command, debug)
