@@ -96,7 +96,7 @@ def cmd_flow(a) -> int:
     empty = sum(1 for r in rows if not all(math.isfinite(float(v)) for v in r))
     st = tr.summary.status
     if a.csv:
-        with open(a.csv, "w") as fh:
+        with errors.naming(a.csv, "--csv"), open(a.csv, "w") as fh:
             fh.write("\n".join(lines) + "\n")
         print(f"wrote {len(lines) - 1} points to {a.csv}; status {st}, {tr.summary.nfev} evaluations")
     else:

@@ -25,6 +25,7 @@ table.  Another module extends it with ``register(Range(...))`` at import time.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import errno
 import math
 from dataclasses import dataclass
@@ -81,7 +82,7 @@ class ResourceError(ShellbuckleError, RuntimeError):
 
 # --------------------------------------------------------------------------- classification
 
-_INPUT_ERRNOS = {errno.ENOENT, errno.EISDIR, errno.ENOTDIR, errno.ENAMETOOLONG, errno.ELOOP}
+_INPUT_ERRNOS = {errno.ENOENT, errno.EISDIR, errno.ENOTDIR, errno.ENAMETOOLONG, errno.ELOOP, errno.EEXIST}
 
 
 def _os_message(exc: OSError) -> str:
@@ -91,6 +92,7 @@ def _os_message(exc: OSError) -> str:
         errno.ENOENT: "check the path",
         errno.EISDIR: "give a file name, not a directory",
         errno.ENOTDIR: "a component of the path is not a directory",
+        errno.EEXIST: "a file of that name is in the way",
         errno.EACCES: "check the permissions, or write somewhere else",
         errno.EPERM: "check the permissions, or write somewhere else",
         errno.EROFS: "the file system is read-only: write somewhere else",
@@ -141,6 +143,17 @@ def classify(exc: BaseException) -> tuple[int, str, str]:
     return EXIT_INTERNAL, "internal error", f"{type(exc).__name__}: {exc} (a bug: rerun with --debug and report it)"
 
 
+@contextlib.contextmanager
+def naming(path, what: str = ""):
+    """An OSError raised inside (a write to a full disk has no file name) names ``path`` (and ``what``)."""
+    try:
+        yield
+    except OSError as exc:
+        if exc.filename is None:
+            exc.filename = f"{what} {path}" if what else str(path)
+        raise
+
+
 # --------------------------------------------------------------------------- the table of ranges
 
 
@@ -163,7 +176,7 @@ class Range:
         left = "(" if (self.lo_open or self.lo is None) else "["
         right = ")" if (self.hi_open or self.hi is None) else "]"
         s = f"{left}{lo}, {hi}{right}"
-        return f"integer in {s}" if self.integer else s
+        return f"{s} (whole numbers)" if self.integer else s
 
     def contains(self, v) -> bool:
         if not math.isfinite(v):

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from generated import classical as _cl
+from shellbuckle import errors
 from shellbuckle.errors import RANGES, InputError, json_safe
 from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.flow import Accuracy
@@ -796,6 +797,11 @@ def _simulated_activation_pc(scene: Scene, cost: Cost) -> tuple[float | None, li
     return float(root), [], "simulated barrier (axisym), p/p_c(0) to 1e-4"
 
 
+def _validity_flags(rec: dict, acc) -> list:
+    """errors.validity's flags of a record, without "boundary" (the table shows it by itself)."""
+    return [f for f in errors.validity(dict(rec), acc.cutoff_factor)["flags"] if f != "boundary"]
+
+
 _SIM_ERRORS = (RuntimeError, ValueError, ArithmeticError)  # numpy's LinAlgError is a ValueError
 
 
@@ -841,10 +847,7 @@ def run_scene(scene: Scene) -> SceneResult:
                         rg[crit] = r
                         e.pc_ratio, e.boundary, e.note = r.pc_ratio, r.boundary, r.note
                         _fill_lengths(e, scene, r.q_star_over_q_el)
-                        if r.non_interval:
-                            e.flags.append("non_interval")
-                        if not r.converged:
-                            e.flags.append("not_converged")
+                        e.flags = _validity_flags(r.as_dict(), acc)
                     except RuntimeError as exc:
                         e.note = f"failed: {exc}"
                 e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
@@ -863,6 +866,8 @@ def run_scene(scene: Scene) -> SceneResult:
                             e.flags = list(r.flags)
                     except _SIM_ERRORS as exc:
                         e.note = f"failed: {exc}"
+                if e.pc_ratio is None and "no_answer" not in e.flags:
+                    e.flags.append("no_answer")
                 e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
                 cost.computed.append(f"pc:activation-{model}")
                 res.critical_pressures.append(e)
@@ -878,7 +883,8 @@ def run_scene(scene: Scene) -> SceneResult:
                             tbar, gamma, base, sh.nu, L, acc, ef.combination_barrier, ef.combination_tbar_mode,
                             1, ef.exponent(ef.combination_barrier), rg_result=rg[base],
                         )
-                        e.pc_ratio, e.boundary, e.note, e.flags = r.pc_ratio, r.boundary, r.note, list(r.flags)
+                        e.pc_ratio, e.boundary, e.note = r.pc_ratio, r.boundary, r.note
+                        e.flags = _validity_flags(dataclasses.asdict(r), acc)
                         _fill_lengths(e, scene, r.q_star_over_q_el)
                     except RuntimeError as exc:
                         e.note = f"failed: {exc}"
@@ -977,7 +983,7 @@ def _g(v, fmt=".4g", none="-"):
     if isinstance(v, bool):
         return "yes" if v else "no"
     if isinstance(v, float) and not math.isfinite(v):
-        return "inf" if v > 0 else "-inf"
+        return "n/a"  # never print nan or inf as a number
     return format(v, fmt)
 
 
@@ -1025,8 +1031,10 @@ def format_table(res: SceneResult) -> str:
                 r += [_g(e.q_star_over_q_el), _g(e.q_star_per_m)]
             if "l_star" in wants:
                 r += [_g(e.l_star_over_l_el), _g(e.l_star_m), _g(e.l_star_over_R0)]
+            bad = [f for f in e.flags if f in errors.UNTRUSTED_FLAGS]
             r += [str(e.flows), f"{e.seconds:.2f}",
-                  ", ".join(filter(None, [", ".join(e.flags), e.note, "boundary q* = pi/R0" if e.boundary else ""]))]
+                  ", ".join(filter(None, ["NOT TRUSTED" if bad else "", ", ".join(e.flags), e.note,
+                                          "boundary q* = pi/R0" if e.boundary else ""]))]
             rows.append(r)
         out += _columns(cols, rows)
     if res.barriers:
@@ -1081,16 +1089,13 @@ def _columns(cols, rows, indent="     "):
 
 
 def cmd_run(a) -> int:
-    try:
-        scenes = [load_scene(p) for p in a.scenes] if a.scenes else default_scenes()
-        results = []
-        for sc in scenes:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", SceneWarning)  # reported in the result, printed below
-                results.append(run_scene(sc))
-    except (SceneError, ValueError, FileNotFoundError, IsADirectoryError) as exc:
-        print(f"shellbuckle run: error: {exc}", file=sys.stderr)
-        return 2
+    """Errors propagate to the boundary (shellbuckle.cli.main, errors.run_boundary): one line, exit 2/3/4."""
+    scenes = [load_scene(p) for p in a.scenes] if a.scenes else default_scenes()
+    results = []
+    for sc in scenes:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", SceneWarning)  # reported in the result, printed below
+            results.append(run_scene(sc))
     for r in results:
         for w in r.warnings:
             print(f"shellbuckle run: warning: {r.name}: {w}", file=sys.stderr)
@@ -1101,6 +1106,13 @@ def cmd_run(a) -> int:
         print(json.dumps(doc, indent=1, allow_nan=False))
     else:
         print("\n\n".join(r.table() for r in results))
+    # a critical pressure that did not converge: the numerical-failure code, unless --best-effort
+    failed = [f"{r.name}: {e.criterion}" for r in results for e in r.critical_pressures
+              if "not_converged" in e.flags or e.note.startswith("failed")]
+    if failed:
+        print(f"shellbuckle run: not converged: {'; '.join(failed)}"
+              + ("" if getattr(a, "best_effort", False) else " (--best-effort to accept)"), file=sys.stderr)
+        return errors.EXIT_OK if getattr(a, "best_effort", False) else errors.EXIT_NUMERICAL
     return 0
 
 
@@ -1115,6 +1127,12 @@ def add_cli(subparsers) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m shellbuckle.scenes")
     add_cli(ap.add_subparsers(dest="command", required=True))
-    a = ap.parse_args(["run"] + list(sys.argv[1:] if argv is None else argv))
-    return a.func(a)
+    argv, debug, best_effort = errors.split_global_flags(list(sys.argv[1:] if argv is None else argv))
+
+    def run():
+        a = ap.parse_args(["run"] + argv)
+        a.best_effort = best_effort
+        return a.func(a)
+
+    return errors.run_boundary("run", run, debug)
 

@@ -487,7 +487,7 @@ class ResultsFile:
     def _atomic_write(self, text: str) -> None:
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
         try:
-            with open(tmp, "w", newline="") as fh:
+            with errors.naming(self.path), open(tmp, "w", newline="") as fh:
                 fh.write(text)
                 fh.flush()
                 os.fsync(fh.fileno())
@@ -533,7 +533,7 @@ class ResultsFile:
         self._atomic_write(HEADER + "".join(_seal(b) for b in bodies))
 
     def append(self, lines: list[str]) -> None:
-        with open(self.path, "a", newline="") as fh:
+        with errors.naming(self.path), open(self.path, "a", newline="") as fh:
             fh.write("".join(lines))
             fh.flush()
             os.fsync(fh.fileno())
