@@ -254,6 +254,163 @@ def test_killed_sweep_resumes_to_the_uninterrupted_result(tmp_path):
     assert got == want
 
 
+# ----------------------------------------------------------------------------- kill harness
+
+
+def _children(pid: int) -> list[int]:
+    kids = []
+    try:
+        tasks = list(Path(f"/proc/{pid}/task").iterdir())
+    except OSError:
+        return kids
+    for t in tasks:
+        try:
+            kids += [int(x) for x in (t / "children").read_text().split()]
+        except OSError:
+            pass
+    return kids
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except (OSError, IndexError):
+        return False
+    return state not in ("Z", "X")
+
+
+def _data_rows(out: Path) -> int:
+    return out.read_bytes().count(b"\n") - 1 if out.exists() else 0
+
+
+def _start(argv: list, log: Path) -> int:
+    """The sweep command line in a forked copy of this process (modules and kernels already loaded: no
+    start-up cost), in its own process group, as a batch scheduler would run it."""
+    import threading
+
+    if threading.active_count() > 1:  # forking a process that runs threads is unsafe: a fresh interpreter
+        env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+        with open(log, "ab") as fh:
+            return subprocess.Popen([sys.executable, "-m", "shellbuckle.sweep", *argv], env=env, stdout=fh,
+                                    stderr=fh, start_new_session=True).pid
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - the child
+        code = 1
+        try:
+            os.setsid()
+            fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND)
+            os.dup2(fd, 1)
+            os.dup2(fd, 2)
+            sys.stdout = sys.stderr = open(fd, "w", buffering=1)  # noqa: SIM115 - past pytest's capture
+            code = sweep.main(argv)
+            sys.stderr.flush()
+        finally:
+            os._exit(code)
+    return pid
+
+
+def _wait_until(cond, pid: int, timeout: float = 30.0) -> bool:
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        if cond():
+            return True
+        if os.waitpid(pid, os.WNOHANG)[0] == pid:
+            return False  # it finished
+        time.sleep(0.003)
+    return False
+
+
+@pytest.mark.skipif(not Path("/proc/self/task").exists() or not hasattr(os, "fork"), reason="needs Linux /proc, fork")
+def test_kill_parent_then_a_worker_then_the_group_and_resume_row_for_row(tmp_path):
+    """Batch-scheduler faults at random moments: SIGKILL of the parent alone (its workers must die with it and
+    must not keep the lock), of one worker alone (the pool restarts), of the whole process group; after each,
+    --resume goes on, and the final output equals the uninterrupted run row for row."""
+    import random
+
+    rng = random.Random(int(os.environ.get("SHELLBUCKLE_KILL_SEED", "12")))
+    spec = tmp_path / "kill.toml"
+    spec.write_text(
+        '[axes]\ncriterion = "dr"\ntbar = {start = 0.1, stop = 100.0, num = 12, log = true}\ngamma = [1e6, 1e9]\n'
+    )
+    n_points = 24
+    pc_record("dr", 1.0, 1e8)  # load the kernels once, before forking
+    out, log = tmp_path / "killed.csv", tmp_path / "log.txt"
+    argv = [str(spec), "--out", str(out), "--workers", "2", "--chunk", "1", "--no-progress"]
+
+    def reap(pid):
+        try:
+            os.waitpid(pid, 0)
+        except ChildProcessError:
+            pass
+
+    # 1. the parent alone, once its workers compute
+    pid = _start(argv, log)
+    target = 4 + rng.randint(1, 6)  # 4 calibration rows come from the parent itself
+    assert _wait_until(lambda: _data_rows(out) >= target and _children(pid), pid), log.read_text()
+    workers = _children(pid)
+    os.kill(pid, signal.SIGKILL)
+    reap(pid)
+    t0 = time.monotonic()
+    while any(_alive(w) for w in workers) and time.monotonic() - t0 < 5:
+        time.sleep(0.01)
+    assert not any(_alive(w) for w in workers), "orphaned workers outlived their parent"
+    # 2. resume at once (the lock must be free), kill one worker alone, later the whole group
+    before = _data_rows(out)
+    pid = _start(argv + ["--resume"], log)
+    target = before + 4 + rng.randint(1, 3)
+    finished = not _wait_until(lambda: _data_rows(out) >= target and _children(pid), pid)
+    if not finished:
+        os.kill(rng.choice(_children(pid)), signal.SIGKILL)
+        finished = not _wait_until(lambda: "a worker process died" in log.read_text(), pid)
+        target = _data_rows(out) + rng.randint(1, 3)
+        finished = finished or not _wait_until(lambda: _data_rows(out) >= target, pid)
+        if not finished:
+            os.killpg(pid, signal.SIGKILL)
+    reap(pid)
+    assert "another sweep" not in log.read_text()
+    # 3. resume to the end
+    pid = _start(argv + ["--resume"], log)
+    _, status = os.waitpid(pid, 0)
+    assert os.waitstatus_to_exitcode(status) == 0, log.read_text()
+    assert "a worker process died" in log.read_text() or finished
+    ref = tmp_path / "ref.csv"
+    run_sweep(spec, ref, workers=1, progress=False, stream=io.StringIO())
+    got, want = rows(out), rows(ref)
+    assert len(got) == n_points and got == want
+    assert not list(tmp_path.glob(".*.tmp"))
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_a_forked_worker_never_holds_the_lock(tmp_path):
+    """A sweep killed while a forked child lives on: the next sweep gets the lock (lockf, not flock)."""
+    out = tmp_path / "o.csv"
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - a sweep parent that is killed holding the lock
+        code = 1
+        try:
+            os.close(r)
+            lock = sweep._Lock(out).__enter__()  # noqa: F841 - kept open (a dropped one closes its file)
+            if os.fork() == 0:  # its worker, which outlives it with a copy of every descriptor
+                time.sleep(2.0)
+                os._exit(0)
+            os.write(w, b"x")
+            code = 0
+        finally:
+            os._exit(code)  # no __exit__: the lock file stays, as after SIGKILL
+    os.close(w)
+    assert os.read(r, 1) == b"x"
+    os.close(r)
+    os.waitpid(pid, 0)
+    assert (tmp_path / ".o.csv.lock").exists()
+    with sweep._Lock(out):  # raises "another sweep is writing this output" if the orphan held it
+        pass
+    with sweep._Lock(out), pytest.raises(SweepError, match="another sweep"):
+        sweep._Lock(out).__enter__()  # and a second sweep in this process is refused
+
+
 # ----------------------------------------------------------------------------- backends
 
 
