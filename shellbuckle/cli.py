@@ -78,6 +78,10 @@ def cmd_pc(a) -> int:
         if bad:
             print(f"validity         NOT TRUSTED ({', '.join(bad)}): exit code {code}"
                   + ("" if a.best_effort else "; --best-effort to accept it"))
+    if code:
+        bad = ", ".join(f for f in rec["flags"] if f in errors.UNTRUSTED_FLAGS)
+        print(f"shellbuckle pc: the answer is not trusted ({bad}); exit {code}, --best-effort to accept it "
+              "(docs/errors.md)", file=sys.stderr)
     return code
 
 
@@ -183,6 +187,17 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _check_parsed(ap, a) -> None:
+    """Every ranged option once more after parsing (argparse skips the type of "--flag=--")."""
+    sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction)).choices.get(a.command)
+    for act in sub._actions if sub is not None else ():
+        r = getattr(act.type, "range", None)
+        v = getattr(a, act.dest, None)
+        if r is not None and v is not None:
+            r.check(v, act.option_strings[-1] if act.option_strings else act.dest,
+                    shown=repr(v) if not isinstance(v, list) else "(no value)")
+
+
 def main(argv=None) -> int:
     """Run one command; every failure becomes one line on stderr and a documented exit code (docs/errors.md).
 
@@ -192,8 +207,10 @@ def main(argv=None) -> int:
     command = next((x for x in argv if not x.startswith("-")), "")
 
     def run():
-        a = build_parser().parse_args(argv)
+        ap = build_parser()
+        a = ap.parse_args(argv)
         a.debug, a.best_effort = debug, best_effort
+        _check_parsed(ap, a)
         return a.func(a)
 
     return errors.run_boundary(command, run, debug)

@@ -171,8 +171,8 @@ class Range:
 
     def text(self) -> str:
         """'(0, 1e+06]', 'integer in [1, 1024]', ..."""
-        lo = "-inf" if self.lo is None else f"{self.lo:g}"
-        hi = "inf" if self.hi is None else f"{self.hi:g}"
+        lo = "-oo" if self.lo is None else f"{self.lo:g}"  # not "inf": never printed as if a number
+        hi = "+oo" if self.hi is None else f"{self.hi:g}"
         left = "(" if (self.lo_open or self.lo is None) else "["
         right = ")" if (self.hi_open or self.hi is None) else "]"
         s = f"{left}{lo}, {hi}{right}"
@@ -208,6 +208,8 @@ class Range:
         """An argparse ``type=`` converter for the option ``flag`` (a message names flag, value, range)."""
 
         def conv(s):
+            if not isinstance(s, str):  # argparse hands over a list for "--flag=--"
+                raise argparse.ArgumentTypeError(f"{flag} needs a value; allowed: {self.text()}")
             try:
                 v = int(s) if self.integer else float(s)
             except ValueError:
@@ -227,6 +229,7 @@ class Range:
                 raise argparse.ArgumentTypeError(str(exc)) from None
 
         conv.__name__ = self.name  # argparse names the type in some messages
+        conv.range = self  # the command-line fuzz test finds every ranged option through this
         return conv
 
 
@@ -257,7 +260,7 @@ register(
           doc="p/p_c of the barrier: a barrier exists below the discrete shell's own buckling pressure, "
               "1.044 p_c at gamma = 1e3, 1.000 at gamma = 1e6 (docs/barrier.md)"),
     Range("barrier_gamma", GAMMA_MIN, 1e10, lo_open=True,
-          doc="gamma of the simulated barrier (~14 elements per elastic length: 1e10 needs ~1e5)"),
+          doc="gamma of the simulated barrier (~14 elements per elastic length: 1.4e4 at 1e10)"),
     Range("barrier_nodes", 50, 20_000, integer=True, doc="elements of the coarse barrier mesh"),
     # accuracy (shellbuckle.rg.flow.Accuracy reads these)
     Range("rtol", 1e-15, 1e-1, doc="DOP853 relative tolerance"),

@@ -71,12 +71,14 @@ def print_tables(wp, th, log=print):
     for r in wp:
         if r["criterion"] not in seen:
             seen.add(r["criterion"])
-            log(f"  reference {r['criterion']}: {r['reference']}, |p(1e-13) - p(1e-12)| = {r['reference_error']:.1e}")
+            ref_err = "-" if r["reference_error"] is None else f"{r['reference_error']:.1e}"
+            log(f"  reference {r['criterion']}: {r['reference']}, |p(1e-13) - p(1e-12)| = {ref_err}")
     log("")
     log("D_R criterion against its threshold r = D_R/m (p_c is the limit threshold -> 0)")
     log(f"{'Tbar':>8s} {'threshold':>9s} {'p_c/p_c(0)':>14s} {'time':>9s} {'RHS evals':>10s}")
     for r in th:
-        log(f"{r['tbar']:8.0e} {r['dr_threshold']:9.0e} {r['pc_ratio']:14.10f} {r['seconds'] * 1e3:7.1f}ms {r['nfev']:10d}"
+        pc = "-" if r["pc_ratio"] is None else f"{r['pc_ratio']:14.10f}"
+        log(f"{r['tbar']:8.0e} {r['dr_threshold']:9.0e} {pc:>14s} {r['seconds'] * 1e3:7.1f}ms {r['nfev']:10d}"
             + ("" if r["converged"] else "  (some flows hit max_steps)"))
 
 

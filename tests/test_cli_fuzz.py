@@ -1,0 +1,160 @@
+"""Property-based test of the whole command line (issue 12, part 4).
+
+Random argument vectors for every subcommand -- also those registered later through add_cli --
+with finite, huge, tiny, negative, NaN, infinite and string values.  Asserted: the exit code is 0
+or a documented one (shellbuckle.errors.EXIT_CODES), no traceback, no nan or inf printed as a number.
+
+The options and their allowed ranges are read from the parser itself (every ranged option's type
+carries its errors.Range).  To stay cheap, only `pc` and `flow` (with loose tolerances) and
+`ranges` may get all-valid vectors; every other subcommand gets at least one invalid value, so
+that its validation path runs but no long work.  Profiles (tests/conftest.py): "ci" (default,
+fixed seed, few examples) and `pytest --hypothesis-profile=long`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import re
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from shellbuckle import cli, errors
+
+NUMBER_WORD = re.compile(r"(?<![A-Za-z_])[-+]?(nan|inf|infinity)(?![A-Za-z_])", re.IGNORECASE)
+CHEAP = {"pc", "flow", "ranges"}
+# valid values that keep pc/flow cheap; out-of-range ones are drawn besides
+CHEAP_VALID = {
+    "rtol": ["1e-6", "1e-7"], "atol": ["1e-9", "1e-8"], "p_tol": ["1e-4", "1e-3"],
+    "dr_threshold": ["1e-3", "0.01", "0.5"], "cutoff_factor": ["2", "10", "100"],
+}
+HOSTILE = ["nan", "NaN", "inf", "-inf", "1e309", "-1e309", "abc", "", "0x10", "1,5", "--", "1e-320", "-0"]
+
+
+def subcommands():
+    ap = cli.build_parser()
+    sub = next(a for a in ap._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices
+
+
+SUBS = subcommands()
+
+
+def _options(p: argparse.ArgumentParser):
+    opts = [a for a in p._actions if a.option_strings and not isinstance(a, argparse._HelpAction)]
+    pos = [a for a in p._actions if not a.option_strings]
+    return opts, pos
+
+
+def _range(action):
+    return getattr(action.type, "range", None)
+
+
+def _rejected(r: errors.Range, s: str) -> bool:
+    try:
+        r.argtype("--x")(s)
+    except argparse.ArgumentTypeError:
+        return True
+    return False
+
+
+def _invalid(r: errors.Range):
+    """Values the range rejects (the hostile strings, beyond the ends, the open ends, fractions)."""
+    out = list(HOSTILE)
+    if r.lo is not None:
+        out += [repr(r.lo - max(1.0, abs(r.lo))), repr(-1e308)]
+        if r.lo_open:
+            out.append(repr(r.lo))
+    if r.hi is not None:
+        out += [repr(r.hi * 10 + 1), repr(1e308)]
+        if r.hi_open:
+            out.append(repr(r.hi))
+    if r.integer:
+        out += ["2.5", "1e3.5"]
+    return st.sampled_from([x for x in out if _rejected(r, x)])
+
+
+def _valid(r: errors.Range, cheap: bool):
+    if cheap and r.name in CHEAP_VALID:
+        return st.sampled_from(CHEAP_VALID[r.name])
+    lo = -1e300 if r.lo is None else r.lo
+    hi = 1e300 if r.hi is None else r.hi
+    if r.integer:
+        return st.integers(math.ceil(lo), int(min(hi, 10**9))).map(str)
+    edges = [repr(v) for v, op in ((r.lo, r.lo_open), (r.hi, r.hi_open)) if v is not None and not op]
+    f = st.floats(lo, hi, exclude_min=r.lo_open, exclude_max=r.hi_open, allow_nan=False).map(repr)
+    return st.one_of(f, st.sampled_from(edges)) if edges else f
+
+
+@st.composite
+def argv_for(draw, name):
+    p = SUBS[name]
+    opts, pos = _options(p)
+    cheap = name in CHEAP
+    argv = [name]
+    for a in pos:
+        argv.append(draw(st.sampled_from(["x.toml", "/nonexistent/x.toml", "", "-", "/", "nan"])))
+    bad_done = False
+    must_be_bad = not cheap
+    ranged = [a for a in opts if _range(a) is not None]
+    if must_be_bad and not ranged:  # no ranged option to break: an unknown option
+        return argv + ["--no-such-option", draw(st.sampled_from(HOSTILE))]
+    force = draw(st.sampled_from(ranged)) if must_be_bad else None
+    for a in opts:
+        flag = a.option_strings[-1]
+        if flag in ("--version",):
+            continue
+        r = _range(a)
+        required = getattr(a, "required", False)
+        if not (required or a is force or draw(st.booleans())):
+            continue
+        if a.nargs == 0:  # store_true
+            if name in CHEAP or flag not in ("--plot",):
+                argv.append(flag)
+            continue
+        if r is not None:
+            bad = a is force or draw(st.integers(0, 11 if cheap else 3)) == 0
+            bad_done |= bad
+            value = draw(_invalid(r) if bad else _valid(r, cheap))
+        elif a.choices:
+            value = draw(st.sampled_from(list(a.choices) + ["nope", ""]))
+        elif cheap and flag in ("--csv", "--plot", "--out"):  # cheap commands: no files written
+            continue
+        else:
+            value = draw(st.sampled_from(["/nonexistent/dir/f", "", "nan", "-1"]))
+        argv += [flag, value] if not value.startswith("-") else [f"{flag}={value}"]
+    if cheap and name in ("pc", "flow"):  # loose tolerances unless drawn above
+        for flag, v in (("--rtol", "1e-6"), ("--atol", "1e-9"), ("--p-tol", "1e-4")):
+            if flag not in argv and not any(x.startswith(flag + "=") for x in argv):
+                argv += [flag, v]
+    return argv
+
+
+def check(argv, capsys):
+    code = cli.main(list(argv))
+    out, err = capsys.readouterr()
+    assert code in errors.EXIT_CODES, (argv, code, err)
+    assert code != errors.EXIT_INTERNAL, (argv, err)  # an exception outside the taxonomy is a bug
+    assert "Traceback" not in err and "Traceback" not in out, (argv, err)
+    assert not NUMBER_WORD.search(out), (argv, out)
+    return code
+
+
+@pytest.mark.parametrize("name", sorted(SUBS))
+def test_random_argument_vectors(name, capsys):
+    @given(argv_for(name))
+    def prop(argv):
+        check(argv, capsys)
+
+    prop()
+
+
+def test_every_subcommand_is_fuzzed():
+    # the fuzz reads the parser: a subcommand registered later is covered with no change here
+    assert {"pc", "flow", "barrier", "curve", "bench", "accuracy", "run", "sweep", "ranges"} <= set(SUBS)
+    ranged = {n: [a.option_strings[-1] for a in _options(p)[0] if _range(a)] for n, p in SUBS.items()}
+    assert {"--tbar", "--gamma", "--nu", "--ln-time-ratio", "--rtol"} <= set(ranged["pc"])
+    assert {"--gamma", "--p-ratio", "--nodes"} <= set(ranged["barrier"])
+    assert {"--workers", "--chunk"} <= set(ranged["sweep"])
