@@ -254,6 +254,8 @@ def test_no_nan_or_inf_in_a_flow_csv_or_scene_table(capsys, tmp_path):
     from shellbuckle.scenes import _g
 
     assert _g(float("-inf")) == "n/a" and _g(float("nan")) == "n/a"
+    assert cli._csv_cell(float("nan")) == "" and cli._csv_cell(float("-inf")) == "" and cli._csv_cell(0.5) == "0.5"
+    assert errors.json_safe({"a": [1.0, float("inf")], "b": float("nan")}) == {"a": [1.0, None], "b": None}
     code, out, _ = run(capsys, "flow", "--tbar", "1", "--p-ratio", "0.9", "--through", "--rtol", "1e-6")
     assert code in (0, 3) and not NUMBER_WORD.search(out)
 
