@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from types import ModuleType
 
 import numpy as np
@@ -40,6 +40,17 @@ def default_kernels() -> ModuleType:
 
 
 DR_METHODS = ("limit", "threshold", "extrapolate")
+
+
+def _register_ranges():
+    """The accuracy settings of the threshold-free D_R criterion, in the one table."""
+    from shellbuckle.errors import Range, register
+
+    register(
+        Range("dr_limit_tol", 1e-12, 1e-1, doc="requested accuracy of the threshold -> 0 D_R limit"),
+        Range("dr_limit_floor", 1e-12, 1e-2, doc="smallest min D_R/m used in the limit fit"),
+        Range("stiff_rtol", 1e-15, 1e-4, doc="relative tolerance of the stiff (Rodas4) flows"),
+    )
 
 
 @dataclass(frozen=True)
@@ -93,25 +104,14 @@ class Accuracy:
     stiff_rtol: float = 1e-11
 
     def __post_init__(self):
-        for name, lo, hi in (
-            ("rtol", 1e-15, 1e-1),
-            ("atol", 1e-300, 1.0),
-            ("dr_threshold", 1e-12, 0.5),
-            ("cutoff_factor", 2.0, 1e6),
-            ("p_tol", 1e-15, 1e-1),
-            ("dr_limit_tol", 1e-12, 1e-1),
-            ("dr_limit_floor", 1e-12, 1e-2),
-            ("stiff_rtol", 1e-15, 1e-4),
-        ):
-            v = getattr(self, name)
-            if not (lo <= v <= hi):
-                raise ValueError(f"accuracy.{name} = {v!r} is outside the allowed range [{lo:g}, {hi:g}]")
-        if self.max_steps < 10:
-            raise ValueError(f"accuracy.max_steps = {self.max_steps} must be at least 10")
+        from shellbuckle.errors import RANGES, InputError  # the one table of allowed ranges
+
+        _register_ranges()
+        for f in fields(self):
+            if f.name in RANGES:
+                RANGES[f.name].check(getattr(self, f.name), f"accuracy.{f.name}")
         if self.dr_method not in DR_METHODS:
-            raise ValueError(f"accuracy.dr_method = {self.dr_method!r} must be one of {', '.join(DR_METHODS)}")
-        if self.scan_points < 3:
-            raise ValueError(f"accuracy.scan_points = {self.scan_points} must be at least 3")
+            raise InputError(f"accuracy.dr_method = {self.dr_method!r} must be one of {', '.join(DR_METHODS)}")
 
 
 def thermal_x(tbar: float) -> float:
