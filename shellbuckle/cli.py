@@ -180,16 +180,18 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p = sub.add_parser("ranges", help="the allowed range of every parameter, and the exit codes")
     p.set_defaults(func=cmd_ranges)
 
-    for name, module in (
+    modules = (
         ("curve", "figures"),
         ("accuracy", "rg.accuracy"),
         ("bench", "bench"),
         ("run", "scenes"),
         ("barrier", "barrier.axisym"),
         ("sweep", "sweep"),
-    ):
-        if command and command != name and command != "ranges" and not command.startswith("-"):
-            continue  # another subcommand: do not import this one's module (start-up)
+    )
+    known = {"pc", "flow"} | {n for n, _ in modules}
+    for name, module in modules:
+        if command in known and command != name:
+            continue  # another known subcommand: do not import this one's module (start-up)
         add = _sub(name, module)
         if add is not None:
             add(sub)
