@@ -273,6 +273,9 @@ register(
     Range("stall_ds", 1e-12, 1.0, doc="stall length in s = -ln q"),
     Range("window_width", 0.0, 1.0, doc="width of the window scan in p/p_c(0)"),
     Range("window_points", 0, 100_000, integer=True, doc="points of the window scan (0: off)"),
+    Range("dr_limit_tol", 1e-12, 1e-1, doc="requested accuracy of the threshold -> 0 D_R limit"),
+    Range("dr_limit_floor", 1e-12, 1e-2, doc="smallest min D_R/m used in the limit fit"),
+    Range("stiff_rtol", 1e-15, 1e-4, doc="relative tolerance of the stiff (Rodas4) flows"),
     # work sizes
     Range("points", 2, 100_000, integer=True, doc="Tbar values of a curve"),
     Range("processes", 1, 1024, integer=True, doc="worker processes"),

@@ -42,17 +42,6 @@ def default_kernels() -> ModuleType:
 DR_METHODS = ("limit", "threshold", "extrapolate")
 
 
-def _register_ranges():
-    """The accuracy settings of the threshold-free D_R criterion, in the one table."""
-    from shellbuckle.errors import Range, register
-
-    register(
-        Range("dr_limit_tol", 1e-12, 1e-1, doc="requested accuracy of the threshold -> 0 D_R limit"),
-        Range("dr_limit_floor", 1e-12, 1e-2, doc="smallest min D_R/m used in the limit fit"),
-        Range("stiff_rtol", 1e-15, 1e-4, doc="relative tolerance of the stiff (Rodas4) flows"),
-    )
-
-
 @dataclass(frozen=True)
 class Accuracy:
     """Numerical settings of one flow and of the root finding built on it.
@@ -106,7 +95,6 @@ class Accuracy:
     def __post_init__(self):
         from shellbuckle.errors import RANGES, InputError  # the one table of allowed ranges
 
-        _register_ranges()
         for f in fields(self):
             if f.name in RANGES:
                 RANGES[f.name].check(getattr(self, f.name), f"accuracy.{f.name}")
