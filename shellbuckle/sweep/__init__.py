@@ -256,7 +256,11 @@ INPUT_COLUMNS = ("point_id", "index", "criterion", "tbar", "gamma", "nu", "ln_ti
 RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
     "non_interval",
     "windows",
+    "method",  # how pc_ratio was obtained, its error estimate, the D_R threshold root (issue 11)
+    "pc_error_estimate",
+    "pc_threshold",
     "flows",
+    "stiff_flows",
     "nfev",
     "seconds",
     "converged",
@@ -267,9 +271,10 @@ RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
 COLUMNS = INPUT_COLUMNS + ("status",) + RECORD_COLUMNS + ("extra", "row_crc")
 # differ between two runs of the same point: wall time, and the CRC that covers it
 VOLATILE_COLUMNS = ("seconds", "row_crc")
-_INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "nfev")
+_INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "stiff_flows", "nfev")
 _BOOL_COLUMNS = ("boundary", "non_interval", "converged", "trusted")
-_STR_COLUMNS = ("point_id", "criterion", "barrier_model", "status", "windows", "flags", "note", "extra", "row_crc")
+_STR_COLUMNS = ("point_id", "criterion", "barrier_model", "status", "windows", "method", "flags", "note", "extra",
+                "row_crc")
 HEADER = ",".join(COLUMNS) + "\n"
 
 
