@@ -170,13 +170,15 @@ def touching_limit(
         p_fail = p_new
         frac = min(0.75, 1.5 * frac)
         if reached(summ) and not bisected:
-            if r_last <= 3.0 * floor:  # next to touching: is the crossing real?
-                check = run(p_new, verify=True)
-                if turned_away(check):
-                    if check.min_r < r_last:
-                        pts.append((p_new, check.min_r))
-                        out.points.append((p_new, check.min_r))
-                    continue
+            # is the crossing real?  Past a near-touch a flow that should turn away can be
+            # thrown onto the blow-up route by the integration error (at stiff rtol 1e-10
+            # even with min r ~ 1e-5): verified at 1/100 of the tolerance
+            check = run(p_new, verify=True)
+            if turned_away(check):
+                if check.min_r < r_last:
+                    pts.append((p_new, check.min_r))
+                    out.points.append((p_new, check.min_r))
+                continue
             # D_R reaches ~0 below the estimated tangency: a blow-up below it (the margin
             # jumps) or a step past p0; bisect
             bisected = True
@@ -193,16 +195,17 @@ def touching_limit(
 def _bisect_reached(run, pts, p_hi, s_hi, out, floor, tol):
     """Smallest p whose flow reaches D_R ~ 0, between a turned-away flow and one that
     reaches it, by bisection on that classification (to tol/2).  Turned-away flows met on
-    the way are added to pts.  Next to touching (min r <= 3 floor) the flows are
-    integrated at 1/100 of the tolerance; below floor the upper flows were past the
+    the way are added to pts.  A flow that reaches D_R ~ 0 counts only if it does so
+    again at 1/100 of the tolerance.  Below floor the upper flows were past the
     tangency p0: return the current upper end for the fit to go on.
     Otherwise a blow-up precedes the tangency: out.p0, out.error, out.blow_up are set."""
     lo, r_lo = pts[-1]
     hi = p_hi
     while hi - lo > 0.5 * tol and out.flows < 60:
         mid = 0.5 * (lo + hi)
-        verify = r_lo <= 3.0 * floor
-        summ = run(mid, verify)
+        summ = run(mid)
+        if reached(summ):  # verified, as above
+            summ = run(mid, verify=True)
         if turned_away(summ):
             lo, r_lo = mid, summ.min_r
             if r_lo < pts[-1][1]:
