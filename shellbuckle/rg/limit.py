@@ -127,6 +127,7 @@ def touching_limit(
     p_fail = math.inf
     last_x = math.nan
     bisected = False
+    refined = 0
     stop_r = 0.01 * floor  # below this a flow is not resolved: D_R reaches ~0 (crossed or captured)
 
     tight = replace(acc, rtol=acc.rtol * 1e-2, atol=acc.atol * 1e-2, max_steps=200_000)
@@ -149,10 +150,16 @@ def touching_limit(
         p_floor = est - math.sqrt(floor) / slope  # where min r is predicted to reach floor
         p_new = min(p_last + (1.0 - frac) * d, p_floor)
         if p_new <= p_last + 0.2 * d:
-            break  # cannot get closer without going below the resolved floor
+            # cannot get closer without going below the resolved floor: if not converged
+            # yet, refine between the last two points (a closer triple for the fit)
+            if refined >= 2 or len(pts) < 3 or out.error < tol:
+                break
+            refined += 1
+            p_new = 0.5 * (pts[-2][0] + pts[-1][0])
         summ = run(p_new)
-        if turned_away(summ) and summ.min_r < r_last:
+        if turned_away(summ) and summ.min_r >= 0.5 * floor and (summ.min_r < r_last or p_new < p_last):
             pts.append((p_new, summ.min_r))
+            pts.sort()
             out.points.append((p_new, summ.min_r))
             last_x = summ.x_min_r
             new = _zero_quadratic(pts) if len(pts) >= 3 else _zero_linear(pts)
@@ -175,7 +182,7 @@ def touching_limit(
             # even with min r ~ 1e-5): verified at 1/100 of the tolerance
             check = run(p_new, verify=True)
             if turned_away(check):
-                if check.min_r < r_last:
+                if 0.5 * floor <= check.min_r < r_last:
                     pts.append((p_new, check.min_r))
                     out.points.append((p_new, check.min_r))
                 continue
