@@ -157,6 +157,13 @@ def touching_limit(
             refined += 1
             p_new = 0.5 * (pts[-2][0] + pts[-1][0])
         summ = run(p_new)
+        if reached(summ) and not bisected:
+            # is the crossing real?  Past a near-touch a flow that should turn away can be
+            # thrown onto the blow-up route by the integration error (at stiff rtol 1e-10
+            # even with min r ~ 1e-5): verified at 1/100 of the tolerance
+            check = run(p_new, verify=True)
+            if turned_away(check):
+                summ = check
         if turned_away(summ) and summ.min_r >= 0.5 * floor and (summ.min_r < r_last or p_new < p_last):
             pts.append((p_new, summ.min_r))
             pts.sort()
@@ -177,15 +184,6 @@ def touching_limit(
         p_fail = p_new
         frac = min(0.75, 1.5 * frac)
         if reached(summ) and not bisected:
-            # is the crossing real?  Past a near-touch a flow that should turn away can be
-            # thrown onto the blow-up route by the integration error (at stiff rtol 1e-10
-            # even with min r ~ 1e-5): verified at 1/100 of the tolerance
-            check = run(p_new, verify=True)
-            if turned_away(check):
-                if 0.5 * floor <= check.min_r < r_last:
-                    pts.append((p_new, check.min_r))
-                    out.points.append((p_new, check.min_r))
-                continue
             # D_R reaches ~0 below the estimated tangency: a blow-up below it (the margin
             # jumps) or a step past p0; bisect
             bisected = True
