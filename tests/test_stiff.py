@@ -133,3 +133,19 @@ def test_lstar_jump_moves_below_0p0105_in_the_limit():
     assert 1.25 < hi.l_star_over_l_el < 1.55 and "blow-up" in hi.method
     # the blow-up branch lies below the tangency branch: a drop of p_c (measured 1.0e-3)
     assert lo.pc_ratio - hi.pc_ratio > 5e-4
+
+
+def test_kn_in_the_touching_regime_fires_with_the_d_r_limit():
+    """At Tbar <~ 5e-3 KN fired through the D_R threshold (D_R ~ 0 forces p_R >= p_c,R);
+    its threshold -> 0 limit is the D_R limit (h ~ 0.97 r > 0 on the turned-away flows)."""
+    kn = critical_pressure(1e-3, GAMMA, "kn")
+    dr = critical_pressure(1e-3, GAMMA, "dr")
+    assert kn.method.startswith("limit") and kn.converged
+    assert abs(kn.pc_ratio - dr.pc_ratio) < 1e-5  # measured 8e-8
+    assert abs(kn.pc_ratio - REF["dr_limit"]["0.001"]["p0"]) < 1e-5
+    old = critical_pressure(1e-3, GAMMA, "kn", Accuracy(dr_method="threshold"))
+    assert old.pc_ratio == kn.pc_threshold and kn.pc_ratio - old.pc_ratio > 2.5e-3
+    # where KN fires by h <= 0 (Tbar = 1) nothing changes
+    a = critical_pressure(1.0, GAMMA, "kn")
+    b = critical_pressure(1.0, GAMMA, "kn", Accuracy(dr_method="threshold"))
+    assert a.method == "root" and abs(a.pc_ratio - b.pc_ratio) <= 1e-9

@@ -400,6 +400,31 @@ def critical_pressure(
     converged = not f.failed
     method, err, pc_thr, pc, flows, nfev = "root", accuracy.p_tol, None, float(root), f.flows, f.nfev
     stiff = 0
+    if criterion == "kn" and accuracy.dr_method == "limit" and m_at.note == "dr_stop":
+        # KN fired through the D_R threshold (D_R ~ 0 forces p_R >= p_c,R): in the touching
+        # regime its threshold -> 0 limit is the D_R limit, if h = sqrt(k y) - P stays > 0
+        # on the turned-away flows below it (h ~ 0.97 r there)
+        from shellbuckle.rg.limit import touching_limit
+
+        seeds = [(p, m.summary.min_r) for p, m in f.cache.items()
+                 if p < root and m.summary.status == "end" and m.summary.min_r > 0.0]
+        lim = touching_limit(tbar, gamma, seeds, accuracy)
+        flows, nfev, stiff = flows + lim.flows, nfev + lim.nfev, lim.flows
+        pc_thr = float(root)
+        if lim.p0 is not None and not lim.blow_up and lim.min_h > 0.0:
+            pc, err, method = float(lim.p0), float(lim.error), "limit: with D_R -> 0 (touching), rodas4 fit"
+            converged = converged and err < accuracy.dr_limit_tol
+            if math.isfinite(lim.x_star):
+                x_star = lim.x_star
+                boundary = abs(math.log(x_star / xb)) < 1e-6
+            note = "; ".join(n for n in (note, f"touching regime: KN fires with D_R -> 0; limit from {lim.flows} "
+                                         f"stiff flows (min h {lim.min_h:.1e}), threshold root {root:.10f}") if n)
+        elif lim.blow_up:  # D_R blows up first: the threshold root is threshold-independent
+            note = "; ".join(n for n in (note, "KN fires with the D_R blow-up") if n)
+        else:
+            method, err, converged = "threshold", None, False
+            note = "; ".join(n for n in (note, "KN fired through the D_R threshold and its limit was not found "
+                                         f"({lim.note or 'h <= 0 on the stiff flows'})") if n)
     if criterion == "dr":
         pc_thr, method = float(root), "threshold"
         if accuracy.dr_method == "limit" and jumped:

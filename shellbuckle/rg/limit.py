@@ -55,6 +55,7 @@ class LimitResult:
     estimates: list = field(default_factory=list)
     note: str = ""
     blow_up: bool = False
+    min_h: float = math.inf  # smallest KN margin sqrt(k y) - P on the fitted (turned-away) flows
 
 
 def _zero_linear(pts):
@@ -168,6 +169,7 @@ def touching_limit(
             pts.append((p_new, summ.min_r))
             pts.sort()
             out.points.append((p_new, summ.min_r))
+            out.min_h = min(out.min_h, summ.min_h)
             last_x = summ.x_min_r
             new = _zero_quadratic(pts) if len(pts) >= 3 else _zero_linear(pts)
             if new is None:
