@@ -8,11 +8,15 @@ boundary; further keys depend on the criterion (flows, nfev, seconds, note, ...)
 
 from __future__ import annotations
 
+from dataclasses import dataclass, field
+
 from shellbuckle.rg.flow import Accuracy
 
 RG_CRITERIA = ("dr", "kn", "kappa")
 ACTIVATION_CRITERIA = ("activation", "combined-dr", "combined-kn")
 ALL_CRITERIA = RG_CRITERIA + ACTIVATION_CRITERIA
+
+
 def _contract_keys():
     from dataclasses import fields
 
@@ -57,3 +61,93 @@ def pc_record(
     if missing:
         raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")
     return rec
+
+
+# ----------------------------------------------------------------------------- the first functions a user calls
+# (re-exported lazily as shellbuckle.critical_pressure, .flow, .barrier; docs/api.md)
+
+
+def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", accuracy: Accuracy | None = None,
+                      nu: float = 1.0 / 3.0, ln_time_ratio: float = 1.0, barrier_model: str = "num", **options):
+    """p_c(T)/p_c(0) of a shell at Tbar = kB T sqrt(gamma)/kappa and gamma = Y R0^2/kappa under ``criterion``.
+
+    criterion: "dr" (D_R(q*) = 0, Eq. eq:bc0), "kn" (Kosmrlj-Nelson), "kappa"
+    (kappa_R = 0), "activation" (F_B/kT = ln(t_exp/tau), Eq. bcT2, barrier_model
+    num | app | pogorelov) or "combined-dr" / "combined-kn" (Eq. bcT3).  Returns the
+    result object of that criterion; every one has ``pc_ratio`` (p_c(T)/p_c(0),
+    p_c(0) = 4 sqrt(kappa Y)/R0^2).  The RG and combined results also carry
+    q_star_over_q_el, l_star_over_l_el, l_star_over_R0 and boundary.
+    """
+    accuracy = accuracy or Accuracy()
+    if criterion in RG_CRITERIA:
+        from shellbuckle.rg.criteria import critical_pressure as _rg_pc
+
+        return _rg_pc(tbar, gamma, criterion, accuracy, **options)
+    if criterion == "activation":
+        from shellbuckle.barrier.activation import activation_pc
+
+        return activation_pc(tbar, nu, ln_time_ratio, barrier_model, gamma=gamma, **options)
+    if criterion in ("combined-dr", "combined-kn"):
+        from shellbuckle.barrier.combined import combined_pc
+
+        return combined_pc(tbar, gamma, criterion.split("-")[1], nu, ln_time_ratio, accuracy, barrier_model, **options)
+    raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+
+
+def flow(tbar: float, gamma: float, p_ratio: float, accuracy: Accuracy | None = None, stop_at_buckling: bool = True):
+    """The renormalized flow kappa_R/kappa, Y_R/Y, p_R/p_c(0), D_R R0^2/Y over x = q/q_el (Eq. BetaFunctionsR).
+
+    A :class:`shellbuckle.rg.flow.Trajectory` (arrays x, k, y, P, d and a summary),
+    from the cutoff Lambda down to q = pi/R0, or to where D_R reaches the buckling
+    threshold (stop_at_buckling).  Plot it with :func:`shellbuckle.plots.flow_figure`.
+    """
+    from shellbuckle.rg.flow import renormalized_flow
+
+    return renormalized_flow(tbar, gamma, p_ratio, accuracy or Accuracy(), stop_at_buckling=stop_at_buckling)
+
+
+BARRIER_MODELS = ("num", "app", "pogorelov", "simulate")
+
+
+@dataclass(frozen=True)
+class Barrier:
+    """Single-dimple energy barrier F_B at p = p_ratio p_c(0).
+
+    F_B_over_YR0sq: F_B/(Y R0^2); F_B_over_kT: F_B/(kB T) (None without tbar), with
+    kB T/(Y R0^2) = Tbar gamma^(-3/2); error_estimate: absolute error of F_B/(Y R0^2)
+    (the Richardson estimate of the simulation; None for the fits, whose error is
+    that of the fit, docs/barrier-models.md); detail: the simulation's BarrierResult.
+    """
+
+    model: str
+    p_ratio: float
+    gamma: float
+    nu: float
+    F_B_over_YR0sq: float
+    F_B_over_kT: float | None = None
+    error_estimate: float | None = None
+    detail: object = field(default=None, repr=False, compare=False)
+
+
+def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "num", tbar: float | None = None,
+            exponent: float | None = None) -> Barrier:
+    """F_B of one dimple at p/p_c(0) = p_ratio: a fit (num | app | pogorelov, Eqs. eq:FBarrnum, eq:fapp,
+    FbarrTh) or the project's axisymmetric simulation (simulate, 0.1-15 s; docs/barrier.md)."""
+    if model not in BARRIER_MODELS:
+        raise ValueError(f"model = {model!r}: must be one of {', '.join(BARRIER_MODELS)}")
+    detail = err = None
+    if model == "simulate":
+        from shellbuckle.barrier import axisym
+
+        detail = axisym.barrier(gamma, nu, p_ratio)
+        fy, err = detail.F_B_over_YR2, detail.error_estimate
+    else:
+        from shellbuckle.barrier.fits import barrier as fit_barrier
+
+        fy = float(fit_barrier(p_ratio, gamma, nu, model, exponent=exponent))
+    fkT = None
+    if tbar is not None:
+        from generated import classical as _cl
+
+        fkT = fy * _cl.YR2_over_kT(gamma, tbar)
+    return Barrier(model, float(p_ratio), float(gamma), float(nu), float(fy), fkT, err, detail)

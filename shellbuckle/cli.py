@@ -85,6 +85,12 @@ def cmd_flow(a) -> int:
         print(f"wrote {len(lines) - 1} points to {a.csv}; status {tr.summary.status}, {tr.summary.nfev} evaluations")
     else:
         print("\n".join(lines))
+    if a.plot:
+        from shellbuckle import plots
+
+        f = plots.save(plots.flow_figure(tr, a.tbar, a.gamma, name="shellbuckle flow", extra=f"p/p_c(0) = {a.p_ratio:g}"),
+                       a.plot, a.format)
+        print(f"wrote {f}", file=sys.stderr if not a.csv else sys.stdout)
     return 0
 
 
@@ -122,6 +128,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--p-ratio", type=_positive_float("p-ratio"), required=True, help="bare p/p_c(0)")
     p.add_argument("--csv", help="write CSV here (default: stdout)")
     p.add_argument("--through", action="store_true", help="do not stop where D_R reaches the threshold")
+    p.add_argument("--plot", metavar="FILE", help="write a figure (PNG, or SVG by suffix or --format; shellbuckle[plot])")
+    p.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
     _accuracy_args(p)
     p.set_defaults(func=cmd_flow)
 

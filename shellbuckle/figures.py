@@ -78,6 +78,27 @@ def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
     return rows
 
 
+PTJUMP_TBARS = (0.01, 0.011)  # the paper's Fig. pTJump(b): below and above the jump of l*
+PTJUMP_DP = 1e-6  # p = p_c -+ PTJUMP_DP
+
+
+def pTJump_profiles(accuracy=Accuracy(p_tol=1e-8), tbars=PTJUMP_TBARS, gamma=1e8, dp=PTJUMP_DP) -> list:
+    """D_R(l) just below (stopped at the threshold) and just above p_c (integrated through) at each Tbar.
+
+    The flow is discontinuous in p at p_c where l* jumps: below p_c D_R has its
+    minimum near l_el; just above it a second minimum near 1.4 l_el dives below
+    zero at Tbar = 0.011 but not at 0.01 (docs/reproduction.md, Fig. lengthscale).
+    """
+    prof = []
+    for t in tbars:
+        pc = critical_pressure(t, gamma, "dr", accuracy).pc_ratio
+        for side, p, through in (("below", pc - dp, False), ("above", pc + dp, True)):
+            tr = renormalized_flow(t, gamma, p, accuracy, stop_at_buckling=not through)
+            for x, d in zip(tr.x, tr.d):
+                prof.append({"tbar": t, "p_ratio": p, "side": side, "ell_over_R0": boundary_x(gamma) / x, "D_R": d})
+    return prof
+
+
 def _write_csv(path: Path, rows, fields=None):
     fields = fields or list(rows[0].keys())
     with open(path, "w", newline="") as fh:
@@ -109,13 +130,7 @@ def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accur
     t2 = time.perf_counter()
     tb3 = np.linspace(0.01225, 0.01236, 23)
     data["pTJump_a"] = pc_curve(tb3, 1e8, ("dr",), replace(accuracy, scan_points=48), processes, check_interval=True)
-    prof = []
-    for t in (0.01, 0.011):
-        pc = critical_pressure(t, 1e8, "dr", accuracy).pc_ratio
-        tr = renormalized_flow(t, 1e8, pc - 1e-6, accuracy)
-        for x, d in zip(tr.x, tr.d):
-            prof.append({"tbar": t, "p_ratio": pc - 1e-6, "ell_over_R0": boundary_x(1e8) / x, "D_R": d})
-    data["pTJump_b"] = prof
+    data["pTJump_b"] = pTJump_profiles(accuracy)
     log(f"pTJump: {len(data['pTJump_a'])} + 2 flows in {time.perf_counter() - t2:.1f} s")
     t3 = time.perf_counter()
     data["Fbarr"] = fbarr_curve(np.logspace(-2, 4, max(points // 6, 12)), accuracy=accuracy)
@@ -126,6 +141,27 @@ def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accur
     _write_csv(out / "pTJump_a.csv", data["pTJump_a"], list(FIELDS))
     _write_csv(out / "pTJump_b.csv", data["pTJump_b"])
     return data
+
+
+def pTJump_b_axes(ax, rows, gamma=1e8):
+    """Fig. pTJump(b) on ax: D_R(l) on a symlog axis over l/R0 around l_el, below (solid) and above (dashed) p_c,
+    so that both minima (near l_el, and near 1.4 l_el where D_R falls below 0 above the jump) are visible."""
+    lel = boundary_x(gamma)
+    for i, t in enumerate(sorted({r["tbar"] for r in rows})):
+        for side, ls in (("below", "-"), ("above", "--")):
+            pr = [r for r in rows if r["tbar"] == t and r.get("side", "below") == side]
+            pr = [r for r in pr if 0.4 * lel <= r["ell_over_R0"] <= 4 * lel]
+            if pr:
+                ax.plot([r["ell_over_R0"] for r in pr], [r["D_R"] for r in pr], color=("C3", "C9")[i % 2], ls=ls,
+                        label=f"Tbar = {t}, p = p_c {'-' if side == 'below' else '+'} 1e-6")
+    ax.axvline(lel, color="k", lw=0.6, ls="--")
+    ax.axvline(1.4 * lel, color="k", lw=0.6, ls=":")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xscale("log")
+    ax.set_yscale("symlog", linthresh=1e-3)
+    ax.set(xlabel="l/R0   (-- l_el, : 1.4 l_el)", ylabel="D_R R0^2/Y (symlog, linear below 1e-3)",
+           title="Fig. pTJump(b): the two minima of D_R")
+    ax.legend(fontsize=7)
 
 
 def plot(data: dict, out: Path) -> list[Path]:
@@ -166,11 +202,7 @@ def plot(data: dict, out: Path) -> list[Path]:
     rows = data["pTJump_a"]
     b1.plot([r["tbar"] for r in rows], [r["pc_ratio"] for r in rows], "o-", ms=3)
     b1.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. pTJump(a)")
-    for t in (0.01, 0.011):
-        pr = [r for r in data["pTJump_b"] if r["tbar"] == t]
-        b2.semilogx([r["ell_over_R0"] for r in pr], [r["D_R"] for r in pr], label=f"Tbar = {t}")
-    b2.set(xlabel="l/R0", ylabel="D_R R0^2/Y", ylim=(-0.05, 1.0), title="Fig. pTJump(b), p = p_c - 1e-6")
-    b2.legend(fontsize=8)
+    pTJump_b_axes(b2, data["pTJump_b"])
     fig3.tight_layout()
     files.append(out / "pTJump.png")
     fig3.savefig(files[-1], dpi=130)

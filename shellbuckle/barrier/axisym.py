@@ -532,26 +532,10 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
 # ---------------------------------------------------------------------------------
 
 
-def _plot(res: BarrierResult, path: str):
-    import matplotlib
+def _plot(res: BarrierResult, path: str, fmt: str | None = None):
+    from shellbuckle.plots import barrier_figure, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    a1.plot(res.zeta, np.array(res.F) * res.gamma**1.5, ".-")
-    a1.axvline(res.zeta_B_over_R0, color="k", lw=0.5)
-    a1.set_xlabel(r"$\zeta/R_0$")
-    a1.set_ylabel(r"$[F(\zeta)-F(0)]\,\gamma^{3/2}/YR_0^2$")
-    a1.set_title(f"gamma={res.gamma:g}, nu={res.nu:g}, p/p_c={res.p_ratio:g}")
-    r, z = np.array(res.r_barrier), np.array(res.z_barrier)
-    s0 = np.array(res.s0)
-    a2.plot(r, z, "-", label="barrier shape")
-    a2.plot(np.sin(s0), np.cos(s0), ":", label="reference")
-    a2.set_aspect("equal")
-    a2.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    return save(barrier_figure(res), path, fmt)
 
 
 def add_cli(subparsers):
@@ -563,6 +547,7 @@ def add_cli(subparsers):
     sp.add_argument("--nodes", type=int, default=None, help="elements of the coarse mesh (fine: twice; default ~14 per elastic length)")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--plot", metavar="FILE", default=None, help="write F(zeta) and the barrier shape")
+    sp.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
     sp.set_defaults(func=_cli_barrier)
     return sp
 
@@ -570,7 +555,7 @@ def add_cli(subparsers):
 def _cli_barrier(args) -> int:
     res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes)
     if args.plot:
-        _plot(res, args.plot)
+        _plot(res, args.plot, getattr(args, "format", None))
     if args.json:
         print(json.dumps(res.to_json(), indent=2))
     else:

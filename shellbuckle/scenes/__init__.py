@@ -1107,6 +1107,11 @@ def cmd_run(a) -> int:
         print(json.dumps(doc, indent=1, allow_nan=False))
     else:
         print("\n\n".join(r.table() for r in results))
+    if getattr(a, "plot", None):
+        from shellbuckle.plots import write_scene_figures
+
+        for f in write_scene_figures(scenes, results, a.plot, a.format):
+            print(f"wrote {f}", file=sys.stderr)
     return 0
 
 
@@ -1115,6 +1120,8 @@ def add_cli(subparsers) -> None:
     p = subparsers.add_parser("run", help="compute scenes (TOML); without arguments the built-in example scenes")
     p.add_argument("scenes", nargs="*", metavar="SCENE.toml", help="scene files (default: the built-in scenes)")
     p.add_argument("--json", action="store_true", help="print one JSON document")
+    p.add_argument("--plot", metavar="DIR", help="write figures per scene into DIR (shellbuckle[plot]; docs/api.md)")
+    p.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default png)")
     p.set_defaults(func=cmd_run)
 
 

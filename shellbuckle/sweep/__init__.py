@@ -867,7 +867,8 @@ def run_sweep(
                 )
                 if backend.name != "serial" and pending:
                     report.roundtrip_seconds = backend.roundtrip()
-                bar = Progress(len(points), done=len(points) - len(pending), stream=stream, enabled=progress)
+                bar = Progress(len(points), done=len(points) - len(pending), stream=stream, enabled=progress,
+                               seconds_per_unit=per_point / w)
                 chunks = _chunks(pending, size)
                 t_par = time.perf_counter()
                 for res in backend.run(chunks, args):
@@ -910,6 +911,16 @@ def run_sweep(
     report.wall_seconds = time.perf_counter() - t_start
     report.parallel_seconds = par_wall
     return report
+
+
+def load(path, squeeze: bool = False, spec=None):
+    """A sweep output (CSV, Parquet, netCDF or an unfinished journal) as an xarray.Dataset indexed by the axes.
+
+    See :mod:`shellbuckle.sweep.dataset` (needs xarray: the extra ``data``).
+    """
+    from shellbuckle.sweep.dataset import load as _load
+
+    return _load(path, squeeze=squeeze, spec=spec)
 
 
 # ----------------------------------------------------------------------------- command line
