@@ -10,7 +10,7 @@ from __future__ import annotations
 import csv
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from pathlib import Path
 
@@ -43,8 +43,10 @@ def _chunk(args):
 
 
 def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy(), processes=None,
-             check_interval=False):
-    """p_c(T)/p_c(0) over tbars for each criterion: a list of row dicts (FIELDS)."""
+             check_interval=False, progress=None):
+    """p_c(T)/p_c(0) over tbars for each criterion: a list of row dicts (FIELDS).
+
+    progress: a shellbuckle.progress.Progress, advanced by one per critical pressure as chunks finish."""
     tbars = np.asarray(tbars, dtype=float)
     crit = list(criteria)
     if "kappa" in crit and "dr" in crit:  # kappa reuses the D_R result as its upper bracket
@@ -53,14 +55,22 @@ def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy
     chunks = [c for c in np.array_split(tbars, processes) if c.size]
     args = [(c, gamma, crit, accuracy, check_interval) for c in chunks]
     if processes == 1:
-        parts = [_chunk(a) for a in args]
+        parts = []
+        for a in args:
+            parts.append(_chunk(a))
+            if progress is not None:
+                progress.update(len(parts[-1]))
     else:
         with ProcessPoolExecutor(processes) as ex:
-            parts = list(ex.map(_chunk, args))
+            futures = [ex.submit(_chunk, a) for a in args]
+            for f in as_completed(futures):
+                if progress is not None:
+                    progress.update(len(f.result()))
+            parts = [f.result() for f in futures]
     return [row for part in parts for row in part]
 
 
-def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
+def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8), progress=None):
     """Fig. Fbarr: renormalization only (D_R), activation only (Eq. bcT2) and both
     (Eq. bcT3, q* from D_R and from KN), nu = 1/3 as in the paper's figure."""
     from shellbuckle.barrier.activation import activation_pc
@@ -75,6 +85,8 @@ def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
         for c in ("dr", "kn"):
             row[f"combined_{c}"] = combined_pc(t, gamma, c, nu, accuracy=accuracy, rg_result=rg[c]).pc_ratio
         rows.append(row)
+        if progress is not None:
+            progress.update(4)  # 2 renormalization + 2 combined critical pressures
     return rows
 
 
@@ -109,31 +121,46 @@ def _write_csv(path: Path, rows, fields=None):
 
 
 def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accuracy=Accuracy(p_tol=1e-8),
-                processes=None, log=print) -> dict:
-    """Compute and write the CSV files; returns {name: rows}."""
+                processes=None, log=print, progress: bool = False) -> dict:
+    """Compute and write the CSV files; returns {name: rows}.
+
+    progress: a bar on stderr counting critical pressures (tqdm on a terminal, plain lines otherwise)."""
+    from shellbuckle.progress import Progress
+
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     data = {}
-    t0 = time.perf_counter()
     tb = np.logspace(-4, 4, points)
-    data["pcs"] = pc_curve(tb, 1e8, ("dr", "kn", "kappa"), accuracy, processes)
-    log(f"pcs: {len(data['pcs'])} critical pressures in {time.perf_counter() - t0:.1f} s")
-    t1 = time.perf_counter()
     tb2 = np.logspace(-4, 4, max(points // 4, 10))
+    tb3 = np.linspace(0.01225, 0.01236, 23)
+    tb4 = np.logspace(-2, 4, max(points // 6, 12))
+    total = 3 * len(tb) + len(gammas) * len(tb2) + len(tb3) + len(PTJUMP_TBARS) + 4 * len(tb4)
+    bar = Progress(total, enabled=progress, label="p_c")
+    say = log if not progress else (lambda m: bar.write(m, log))
+    t0 = time.perf_counter()
+    bar.set_label("Fig. pcs")
+    data["pcs"] = pc_curve(tb, 1e8, ("dr", "kn", "kappa"), accuracy, processes, progress=bar)
+    say(f"pcs: {len(data['pcs'])} critical pressures in {time.perf_counter() - t0:.1f} s")
+    t1 = time.perf_counter()
     rows = []
     for g in gammas:
-        for r in pc_curve(tb2, g, ("dr",), accuracy, processes):
+        bar.set_label(f"Fig. non-universal, gamma = {g:g}")
+        for r in pc_curve(tb2, g, ("dr",), accuracy, processes, progress=bar):
             r["l_el_over_R0"] = boundary_x(g)
             rows.append(r)
     data["non_universal"] = rows
-    log(f"non-universal/lengthscale: {len(rows)} critical pressures in {time.perf_counter() - t1:.1f} s")
+    say(f"non-universal/lengthscale: {len(rows)} critical pressures in {time.perf_counter() - t1:.1f} s")
     t2 = time.perf_counter()
-    tb3 = np.linspace(0.01225, 0.01236, 23)
-    data["pTJump_a"] = pc_curve(tb3, 1e8, ("dr",), replace(accuracy, scan_points=48), processes, check_interval=True)
+    bar.set_label("Fig. pTJump")
+    data["pTJump_a"] = pc_curve(tb3, 1e8, ("dr",), replace(accuracy, scan_points=48), processes, check_interval=True,
+                                progress=bar)
     data["pTJump_b"] = pTJump_profiles(accuracy)
-    log(f"pTJump: {len(data['pTJump_a'])} + 2 flows in {time.perf_counter() - t2:.1f} s")
+    bar.update(len(PTJUMP_TBARS))
+    say(f"pTJump: {len(data['pTJump_a'])} + {2 * len(PTJUMP_TBARS)} flows in {time.perf_counter() - t2:.1f} s")
     t3 = time.perf_counter()
-    data["Fbarr"] = fbarr_curve(np.logspace(-2, 4, max(points // 6, 12)), accuracy=accuracy)
+    bar.set_label("Fig. Fbarr")
+    data["Fbarr"] = fbarr_curve(tb4, accuracy=accuracy, progress=bar)
+    bar.close()
     log(f"Fbarr: {len(data['Fbarr'])} rows in {time.perf_counter() - t3:.1f} s")
     _write_csv(out / "Fbarr.csv", data["Fbarr"])
     _write_csv(out / "pcs.csv", data["pcs"], list(FIELDS))
@@ -229,7 +256,8 @@ def plot(data: dict, out: Path) -> list[Path]:
 
 def cmd_curve(a) -> int:
     acc = Accuracy(p_tol=a.p_tol, rtol=a.rtol)
-    data = figure_data(Path(a.out), points=a.points, processes=a.processes, accuracy=acc)
+    data = figure_data(Path(a.out), points=a.points, processes=a.processes, accuracy=acc,
+                       progress=not a.no_progress)
     print(f"wrote CSV files to {a.out}/")
     if not a.no_plot:
         try:
@@ -248,6 +276,7 @@ def add_cli(sub):
     p.add_argument("--p-tol", type=float, default=1e-8, help="tolerance of p_c/p_c(0)")
     p.add_argument("--rtol", type=float, default=1e-10)
     p.add_argument("--no-plot", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=cmd_curve)
 
 

@@ -112,6 +112,15 @@ class Progress:
         else:
             self.label_now = text
 
+    def write(self, text: str, log=print) -> None:
+        """Print a message (through ``log``) without tearing the bar."""
+        if self._bar is not None:
+            self._bar.clear()
+            log(text)
+            self._bar.refresh()
+        else:
+            log(text)
+
     def _draw(self) -> None:
         line = self.line()
         now_label = getattr(self, "label_now", "")
@@ -150,8 +159,12 @@ def _tqdm_bar(p: Progress):
         from tqdm import tqdm
     except ImportError:  # tqdm is a core dependency; without it the plain bar is drawn in place
         return None
+    import shutil
+
+    # tqdm hides a bar when it reads a terminal size < 1 (a pty without a size): take the stdlib's fallback (80x24)
+    size = shutil.get_terminal_size()
     bar = tqdm(total=p.total, initial=p.done, file=p.stream, unit=p.label, mininterval=p.min_interval,
-               dynamic_ncols=True, smoothing=0.1, leave=True)
+               ncols=max(size.columns, 40), nrows=max(size.lines, 2), smoothing=0.1, leave=True, disable=False)
     if p.seconds_per_unit is not None:
         bar.set_postfix_str(f"calibrated ETA {format_duration(p.eta())}", refresh=True)
     return bar

@@ -334,12 +334,19 @@ def evolver_critical_pressure(gamma: float, nu: float, refinements: int = 3, x_s
 
 
 def compare(gamma: float, nu: float, p_ratio: float, refinements: int = 3, steps: int = 30,
-            timeout: float = 600, pole: str = "corner", h0: str = "discrete", out=print) -> dict:
+            timeout: float = 600, pole: str = "corner", h0: str = "discrete", out=print, progress: bool = False) -> dict:
     """Evolver barrier beside shellbuckle.barrier.axisym.barrier at the same point, with the ratio."""
     from shellbuckle.barrier.axisym import barrier
+    from shellbuckle.progress import Progress
 
-    ev = evolver_barrier(gamma, nu, p_ratio, refinements=refinements, steps=steps, timeout=timeout, pole=pole, h0=h0)
-    ax = barrier(gamma, nu, p_ratio)
+    with Progress(2, label="runs", enabled=progress) as bar:
+        bar.set_label("Surface Evolver")
+        ev = evolver_barrier(gamma, nu, p_ratio, refinements=refinements, steps=steps, timeout=timeout, pole=pole,
+                             h0=h0)
+        bar.update()
+        bar.set_label("axisym barrier")
+        ax = barrier(gamma, nu, p_ratio)
+        bar.update()
     g15 = gamma**1.5
     rows = [
         ("", "Surface Evolver", "axisym", "ratio SE/axisym"),
@@ -374,6 +381,7 @@ def main(argv=None) -> int:
                     help="instead: scan p/p_c from START to STOP for the Evolver critical pressure p_c,SE")
     ap.add_argument("--write", metavar="DIR", help="only render shell.fe into DIR and exit")
     ap.add_argument("--json", metavar="FILE", help="write the full result as JSON")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     a = ap.parse_args(argv)
     if a.write:
         text, meta = render_datafile(a.gamma, a.nu, a.p_ratio, a.refinements, a.steps, pole=a.pole, h0=a.h0)
@@ -392,7 +400,8 @@ def main(argv=None) -> int:
                   f"volume 2 % below the spherical trend: {res['p_c_SE_volume_over_p_c']}), "
                   f"{res['n_vertices']} vertices, {res['seconds']:.1f} s")
         else:
-            res = compare(a.gamma, a.nu, a.p_ratio, a.refinements, a.steps, a.timeout, a.pole, a.h0)
+            res = compare(a.gamma, a.nu, a.p_ratio, a.refinements, a.steps, a.timeout, a.pole, a.h0,
+                          progress=not a.no_progress)
     except EvolverNotFound as e:
         print(f"error: {e}")
         return 2

@@ -32,14 +32,17 @@ def _timed(tbar, gamma, crit, acc, repeat=3):
     return res, best
 
 
-def work_precision(tbar=1.0, gamma=1e8, criteria=("dr", "kn", "kappa"), rtols=RTOLS, repeat=3):
+def work_precision(tbar=1.0, gamma=1e8, criteria=("dr", "kn", "kappa"), rtols=RTOLS, repeat=3, progress=None):
+    """progress: a shellbuckle.progress.Progress, advanced by one per (criterion, rtol) and per reference."""
     rows = []
     for crit in criteria:
         ref, _ = _timed(tbar, gamma, crit, _acc(REF_RTOL), 1)
         ref2, _ = _timed(tbar, gamma, crit, _acc(1e-12), 1)
+        _advance(progress, 2)
         ref_err = abs(ref.pc_ratio - ref2.pc_ratio) if ref.pc_ratio is not None else None
         for rt in rtols:
             res, t = _timed(tbar, gamma, crit, _acc(rt), repeat)
+            _advance(progress)
             err = abs(res.pc_ratio - ref.pc_ratio) if res.pc_ratio is not None and ref.pc_ratio is not None else None
             rows.append({
                 "criterion": crit, "tbar": tbar, "gamma": gamma, "rtol": rt, "pc_ratio": res.pc_ratio,
@@ -49,12 +52,18 @@ def work_precision(tbar=1.0, gamma=1e8, criteria=("dr", "kn", "kappa"), rtols=RT
     return rows
 
 
-def threshold_study(tbars=(1e-3, 1e-2, 1.0), gamma=1e8, thresholds=(1e-2, 1e-3, 1e-4)):
+def _advance(progress, n=1):
+    if progress is not None:
+        progress.update(n)
+
+
+def threshold_study(tbars=(1e-3, 1e-2, 1.0), gamma=1e8, thresholds=(1e-2, 1e-3, 1e-4), progress=None):
     rows = []
     for t in tbars:
         for thr in thresholds:
             acc = Accuracy(dr_threshold=thr, p_tol=1e-11)
             res, sec = _timed(t, gamma, "dr", acc, 1)
+            _advance(progress)
             rows.append({"tbar": t, "dr_threshold": thr, "pc_ratio": res.pc_ratio, "seconds": sec,
                          "nfev": res.nfev, "converged": res.converged})
     return rows
@@ -100,8 +109,13 @@ def plot(wp, path):
 
 
 def cmd_accuracy(a) -> int:
-    wp = work_precision(a.tbar, a.gamma)
-    th = threshold_study()
+    from shellbuckle.progress import Progress
+
+    with Progress(3 * (2 + len(RTOLS)) + 9, label="settings", enabled=not a.no_progress) as bar:
+        bar.set_label("work-precision")
+        wp = work_precision(a.tbar, a.gamma, progress=bar)
+        bar.set_label("D_R threshold study")
+        th = threshold_study(progress=bar)
     print_tables(wp, th)
     if a.plot:
         try:
@@ -117,4 +131,5 @@ def add_cli(sub):
     p.add_argument("--tbar", type=float, default=1.0)
     p.add_argument("--gamma", type=float, default=1e8)
     p.add_argument("--plot", help="write a work-precision PNG here")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=cmd_accuracy)
