@@ -274,3 +274,17 @@ def test_api_barrier_units():
                                           rel=1e-12)
     with pytest.raises(ValueError, match="model = 'x'"):
         sb.barrier(0.5, 1e8, 0.3, "x")
+
+
+def test_api_doc_examples(tmp_path, monkeypatch):
+    """Every ```python block of docs/api.md runs, in order, in one namespace (their asserts are the checks)."""
+    import re
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "api.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    assert len(blocks) >= 5
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    for i, code in enumerate(blocks):
+        exec(compile(code, f"docs/api.md[block {i}]", "exec"), ns)  # noqa: S102
+    assert (tmp_path / "flow.png").read_bytes()[:8] == PNG and (tmp_path / "grid.csv").exists()
