@@ -185,6 +185,9 @@ def pTJump_b_axes(ax, rows, gamma=1e8):
     ax.axvline(1.4 * lel, color="k", lw=0.6, ls=":")
     ax.axhline(0.0, color="k", lw=0.5)
     ax.set_xscale("log")
+    ticks = [0.5 * lel, lel, 1.4 * lel, 2 * lel, 4 * lel]
+    ax.set_xticks(ticks, [f"{t:.3g}" for t in ticks])
+    ax.set_xticks([], minor=True)
     ax.set_yscale("symlog", linthresh=1e-3)
     ax.set(xlabel="l/R0   (-- l_el, : 1.4 l_el)", ylabel="D_R R0^2/Y (symlog, linear below 1e-3)",
            title="Fig. pTJump(b): the two minima of D_R")
@@ -197,6 +200,8 @@ def plot(data: dict, out: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from shellbuckle.plots import caption
+
     out = Path(out)
     files = []
     style = {"dr": ("C3", "-", "D_R(q*) = 0"), "kn": ("C0", "--", "p_R = p_c,R (KN)"), "kappa": ("C2", ":", "kappa_R = 0")}
@@ -208,6 +213,7 @@ def plot(data: dict, out: Path) -> list[Path]:
     ax.set(xlabel="Tbar = kB T sqrt(gamma)/kappa", ylabel="p_c(T)/p_c(0)", title="Fig. pcs (gamma = 1e8)")
     ax.legend(fontsize=8)
     fig.tight_layout()
+    caption(fig, f"Fig. pcs: gamma = 1e8, Tbar = 1e-4..1e4 ({len(data['pcs']) // 3} values), shellbuckle curve")
     files.append(out / "pcs.png")
     fig.savefig(files[-1], dpi=130)
     fig2, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
@@ -223,6 +229,7 @@ def plot(data: dict, out: Path) -> list[Path]:
     a2.set(xlabel="Tbar", ylabel="l*/R0", title="Fig. lengthscale (-- l_el, : 1.4 l_el)")
     a1.legend(fontsize=7)
     fig2.tight_layout()
+    caption(fig2, "Figs. non-universal and lengthscale: D_R criterion, gamma = 1e4..1e12, Tbar = 1e-4..1e4")
     files.append(out / "nonuniversal_lengthscale.png")
     fig2.savefig(files[-1], dpi=130)
     fig3, (b1, b2) = plt.subplots(1, 2, figsize=(9, 3.6))
@@ -231,6 +238,8 @@ def plot(data: dict, out: Path) -> list[Path]:
     b1.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. pTJump(a)")
     pTJump_b_axes(b2, data["pTJump_b"])
     fig3.tight_layout()
+    caption(fig3, "Fig. pTJump: D_R criterion, gamma = 1e8; (a) Tbar = 0.01225..0.01236, (b) Tbar = "
+                  + ", ".join(f"{t:g}" for t in sorted({r['tbar'] for r in data['pTJump_b']})))
     files.append(out / "pTJump.png")
     fig3.savefig(files[-1], dpi=130)
     if "Fbarr" in data:
@@ -248,6 +257,7 @@ def plot(data: dict, out: Path) -> list[Path]:
         ax4.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. Fbarr (gamma = 1e8)")
         ax4.legend(fontsize=7)
         fig4.tight_layout()
+        caption(fig4, "Fig. Fbarr: gamma = 1e8, nu = 1/3, ln(t_exp/tau) = 1, Tbar = 1e-2..1e4")
         files.append(out / "Fbarr.png")
         fig4.savefig(files[-1], dpi=130)
     plt.close("all")
