@@ -67,17 +67,13 @@ def _time(fn, repeat):
     return best, out
 
 
-def run_bench(log=print, curve_points=200, processes=2, progress=False):
+def run_bench(log=print, curve_points=200, processes=2):
     from scipy.optimize import brentq
 
     from shellbuckle.rg import flow
     from shellbuckle.rg.criteria import critical_pressure
     from shellbuckle.figures import pc_curve
 
-    from shellbuckle.progress import Progress
-
-    bar = Progress(3, label="cases", enabled=progress)
-    bar.set_label("one flow")
     acc = Accuracy(rtol=1e-10, atol=1e-12)
     tbar, gamma, p = 1.0, 1e8, 0.5
     flow.run(tbar, gamma, p, acc)  # load compiled kernels
@@ -90,8 +86,6 @@ def run_bench(log=print, curve_points=200, processes=2, progress=False):
     rows.append(("one flow, rtol 1e-10 (Tbar=1, p=0.5 p_c)", t_ours, t_base, f"nfev {summ.nfev} vs {sol.nfev}; "
                  f"|k_end diff| {end_diff:.1e}", 100e-6))
 
-    bar.update()
-    bar.set_label("one p_c")
     acc8 = Accuracy(rtol=1e-10, atol=1e-12, p_tol=1e-8)
     t_ours, res = _time(lambda: critical_pressure(tbar, gamma, "kn", acc8, check_interval=False), 5)
     lo, hi = res.pc_ratio - 0.02, res.pc_ratio + 0.02
@@ -108,8 +102,6 @@ def run_bench(log=print, curve_points=200, processes=2, progress=False):
                  f"{res.flows} flows (with bracket search) vs {calls['n']} (bracket given); "
                  f"|diff| {abs(root - res.pc_ratio):.1e}", 10e-3))
 
-    bar.update()
-    bar.set_label(f"Fig. pcs, {curve_points} Tbar")
     tb = np.logspace(-4, 4, curve_points)
     pc_curve(tb[:4], 1e8, ("dr", "kn", "kappa"), acc8, processes)  # warm the workers' caches
     t0 = time.perf_counter()
@@ -120,8 +112,6 @@ def run_bench(log=print, curve_points=200, processes=2, progress=False):
     ok = sum(r["pc_ratio"] is not None for r in curve)
     rows.append((f"Fig. pcs: {curve_points} Tbar x 3 criteria, {processes} processes", t_curve, t_base_curve,
                  f"{ok}/{len(curve)} p_c found; baseline extrapolated from its measured KN p_c", 5.0))
-    bar.update()
-    bar.close()
     log(f"{'case':<48s} {'ours':>11s} {'baseline':>11s} {'speed-up':>9s} {'target':>9s}  notes")
     for name, a, b, note, target in rows:
         flag = "ok" if a <= target else "MISSED"
@@ -141,9 +131,7 @@ def add_cli(sub):
     p = sub.add_parser("bench", help="speed against the lambdify + solve_ivp baseline (ratios)")
     p.add_argument("--points", type=int, default=200)
     p.add_argument("--processes", type=int, default=2)
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    p.set_defaults(func=lambda a: (run_bench(curve_points=a.points, processes=a.processes,
-                                             progress=not a.no_progress), 0)[1])
+    p.set_defaults(func=lambda a: (run_bench(curve_points=a.points, processes=a.processes), 0)[1])
 
 
 if __name__ == "__main__":
