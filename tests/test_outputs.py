@@ -212,24 +212,30 @@ def test_axisym_barrier_figure(tmp_path):
 
 
 def test_pTJump_b_shows_both_minima():
-    """Fig. pTJump(b): at Tbar = 0.011 the minimum near 1.4 l_el dives below 0 just above p_c (l* jumps there),
-    while just below p_c the only zero-approaching minimum sits at l_el; the axis shows both (symlog)."""
+    """Fig. pTJump(b): at Tbar = 0.011 (above the jump of l*) D_R has two minima just above p_c, a positive one at
+    l_el and one near 1.4 l_el that has dived below 0 (l* = 1.4 l_el); the symlog axis shows both."""
     from matplotlib.figure import Figure
 
     from shellbuckle.figures import pTJump_b_axes, pTJump_profiles
 
     rows = pTJump_profiles(Accuracy(p_tol=1e-8), tbars=(0.011,))
     lel = math.pi * 1e8**-0.25
-    below = [r for r in rows if r["side"] == "below"]
-    above = [r for r in rows if r["side"] == "above"]
-    b = min(below, key=lambda r: r["D_R"])
-    a = min((r for r in above if r["ell_over_R0"] > 1.2 * lel), key=lambda r: r["D_R"])
-    assert b["ell_over_R0"] == pytest.approx(lel, rel=0.02) and 0 < b["D_R"] < 0.01
-    assert a["ell_over_R0"] == pytest.approx(1.4 * lel, rel=0.1) and a["D_R"] < 0
+
+    def local_minima(side):
+        pr = [r for r in rows if r["side"] == side]
+        return [(pr[i]["ell_over_R0"] / lel, pr[i]["D_R"]) for i in range(1, len(pr) - 1)
+                if pr[i]["D_R"] < pr[i - 1]["D_R"] and pr[i]["D_R"] <= pr[i + 1]["D_R"]]
+
+    above = local_minima("above")
+    first = [d for l, d in above if abs(l - 1.0) < 0.02]
+    second = [d for l, d in above if 1.25 < l < 1.55]
+    assert first and 0 < first[0] < 0.01, above
+    assert second and second[0] < 0, above
+    assert any(abs(l - 1.0) < 0.02 and d > 0 for l, d in local_minima("below"))
     ax = Figure().subplots()
     pTJump_b_axes(ax, rows)
     lo, hi = ax.get_ylim()
-    assert ax.get_yscale() == "symlog" and lo < a["D_R"] and hi > 1.0 and len(ax.get_lines()) >= 2
+    assert ax.get_yscale() == "symlog" and lo < second[0] and hi > 1.0 and len(ax.get_lines()) >= 2
 
 
 # ----------------------------------------------------------------------------- progress, API
