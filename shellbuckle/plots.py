@@ -84,6 +84,14 @@ def describe(name: str, tbar: float, gamma: float, nu: float | None = None, extr
 # ----------------------------------------------------------------------------- flows
 
 
+def _no_minor_labels(*axes):
+    """Log x axes spanning little more than a decade label their minor ticks, which then overlap: keep the decades."""
+    from matplotlib.ticker import NullFormatter
+
+    for ax in axes:
+        ax.xaxis.set_minor_formatter(NullFormatter())
+
+
 def bare_kernel(x, p_ratio: float):
     """Bare D(q)/(Y/R0^2) at x = q/q_el (kappa_R = kappa, Y_R = Y, p_R = p): Eq. eq:DRq without renormalization."""
     from generated import rg_flow
@@ -118,6 +126,8 @@ def flow_figure(trajectories, tbar: float, gamma: float, l_star: dict | None = N
     lmax = 1.0 / boundary_x(gamma)  # R0/l_el
     xmax = 10.0 * max(1.0, 1.0 / marks.get("l_th", 1.0))  # q/q_el shown in (b)
     dmin = kmin = math.inf
+    kmax = -math.inf
+    trs = [tr for tr in trs if len(tr.x)]
     for i, tr in enumerate(trs):
         ell = 1.0 / np.asarray(tr.x)
         p = tr.summary.p_ratio
@@ -133,6 +143,7 @@ def flow_figure(trajectories, tbar: float, gamma: float, l_star: dict | None = N
         a2.plot(x, bare_kernel(x, p), color="0.5", ls=ls, lw=1.0, label=r"$D$ bare" + tag)
         dmin = min(dmin, float(np.min(d)) if d.size else dmin)
         kmin = min(kmin, float(np.min(tr.k)), float(np.min(tr.y)), float(np.min(tr.P)))
+        kmax = max(kmax, float(np.max(tr.k)), float(np.max(tr.y)), float(np.max(tr.P)))
     for label, v in marks.items():
         for ax, pos in ((a1, v), (a2, 1.0 / v)):
             ax.axvline(pos, color="k", lw=0.7, ls=":" if label == "l_th" else "--")
@@ -143,9 +154,9 @@ def flow_figure(trajectories, tbar: float, gamma: float, l_star: dict | None = N
             a2.axvline(1.0 / v, color=f"C{4 + j}", lw=1.0)
     a1.set_xlabel(r"$\ell/l_{el}$ = $q_{el}/q$   (-- $l_{el}$, : $l_{th}$, | $R_0$)")
     a1.set_ylabel("renormalized / bare")
-    if kmin > 0:
+    if kmin > 0 and kmax / kmin > 10:
         a1.set_yscale("log")
-    else:
+    elif kmin <= 0 and kmax - kmin > 10:
         a1.set_yscale("symlog", linthresh=1e-2)
     a1.set_title(r"(a) $\kappa_R$, $Y_R$, $p_R$ over length scale")
     a1.legend(fontsize=7)
@@ -155,6 +166,7 @@ def flow_figure(trajectories, tbar: float, gamma: float, l_star: dict | None = N
     else:
         a2.set_yscale("symlog", linthresh=1e-3)
         a2.set_ylim(bottom=max(dmin, -1.0))  # past the buckling threshold D_R dives; its depth says nothing
+    _no_minor_labels(a1, a2)
     a2.set_xlabel(r"$q/q_{el}$   (-- $q_{el}$, : $q_{th}$)")
     a2.set_ylabel(r"$D(q)\,R_0^2/Y$")
     a2.set_title(r"(b) $D_R(q)$ (Eq. DRq): bare and renormalized")
