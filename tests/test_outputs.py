@@ -287,7 +287,7 @@ def test_api_doc_examples(tmp_path, monkeypatch):
     import re
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "api.md").read_text()
-    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.S)
+    blocks = re.findall(r"```python\n(.*?)```", text, flags=re.DOTALL)
     assert len(blocks) >= 5
     monkeypatch.chdir(tmp_path)
     ns: dict = {}
