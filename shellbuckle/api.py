@@ -3,7 +3,7 @@
 ``pc_record(criterion, tbar, gamma, ...)`` is what `shellbuckle pc` prints and what
 sweeps call per grid point.  Keys always present: tbar, gamma, criterion,
 pc_ratio (p_c(T)/p_c(0)), q_star_over_q_el, l_star_over_l_el, l_star_over_R0,
-boundary; further keys depend on the criterion (flows, nfev, seconds, note, ...).
+boundary, and the validity: converged, flags, trusted (shellbuckle.errors.validity); further keys depend on the criterion (flows, nfev, seconds, note, ...).
 """
 
 from __future__ import annotations
@@ -38,8 +38,15 @@ def pc_record(
     barrier_model: str = "num",
     **options,
 ) -> dict:
-    """Critical pressure record for one (criterion, Tbar, gamma) point."""
+    """Critical pressure record for one (criterion, Tbar, gamma) point.
+
+    Inputs are checked against shellbuckle.errors.RANGES (InputError names the field);
+    the record carries its validity: converged, flags, trusted (errors.validity)."""
+    from shellbuckle import errors
+
     accuracy = accuracy or Accuracy()
+    tbar, gamma = errors.check("tbar", tbar), errors.check("gamma", gamma)
+    nu, ln_time_ratio = errors.check("nu", nu), errors.check("ln_time_ratio", ln_time_ratio)
     if criterion in RG_CRITERIA:
         from shellbuckle.rg.criteria import critical_pressure
 
@@ -56,11 +63,11 @@ def pc_record(
             accuracy=accuracy, barrier_model=barrier_model, **options,
         )
     else:
-        raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+        raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
     missing = [k for k in CONTRACT_KEYS if k not in rec]
     if missing:
         raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")
-    return rec
+    return errors.validity(rec, accuracy.cutoff_factor)
 
 
 # ----------------------------------------------------------------------------- the first functions a user calls
@@ -76,9 +83,14 @@ def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", ac
     num | app | pogorelov) or "combined-dr" / "combined-kn" (Eq. bcT3).  Returns the
     result object of that criterion; every one has ``pc_ratio`` (p_c(T)/p_c(0),
     p_c(0) = 4 sqrt(kappa Y)/R0^2).  The RG and combined results also carry
-    q_star_over_q_el, l_star_over_l_el, l_star_over_R0 and boundary.
+    q_star_over_q_el, l_star_over_l_el, l_star_over_R0 and boundary.  Inputs are checked
+    against shellbuckle.errors.RANGES (InputError names the field and the allowed range).
     """
+    from shellbuckle import errors
+
     accuracy = accuracy or Accuracy()
+    tbar, gamma = errors.check("tbar", tbar), errors.check("gamma", gamma)
+    nu, ln_time_ratio = errors.check("nu", nu), errors.check("ln_time_ratio", ln_time_ratio)
     if criterion in RG_CRITERIA:
         from shellbuckle.rg.criteria import critical_pressure as _rg_pc
 
@@ -91,7 +103,7 @@ def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", ac
         from shellbuckle.barrier.combined import combined_pc
 
         return combined_pc(tbar, gamma, criterion.split("-")[1], nu, ln_time_ratio, accuracy, barrier_model, **options)
-    raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+    raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
 
 
 def flow(tbar: float, gamma: float, p_ratio: float, accuracy: Accuracy | None = None, stop_at_buckling: bool = True):
@@ -101,8 +113,10 @@ def flow(tbar: float, gamma: float, p_ratio: float, accuracy: Accuracy | None = 
     from the cutoff Lambda down to q = pi/R0, or to where D_R reaches the buckling
     threshold (stop_at_buckling).  Plot it with :func:`shellbuckle.plots.flow_figure`.
     """
+    from shellbuckle import errors
     from shellbuckle.rg.flow import renormalized_flow
 
+    tbar, gamma, p_ratio = errors.check("tbar", tbar), errors.check("gamma", gamma), errors.check("p_ratio", p_ratio)
     return renormalized_flow(tbar, gamma, p_ratio, accuracy or Accuracy(), stop_at_buckling=stop_at_buckling)
 
 
@@ -133,10 +147,17 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
             exponent: float | None = None) -> Barrier:
     """F_B of one dimple at p/p_c(0) = p_ratio: a fit (num | app | pogorelov, Eqs. eq:FBarrnum, eq:fapp,
     FbarrTh) or the project's axisymmetric simulation (simulate, 0.1-15 s; docs/barrier.md)."""
+    from shellbuckle import errors
+
     if model not in BARRIER_MODELS:
-        raise ValueError(f"model = {model!r}: must be one of {', '.join(BARRIER_MODELS)}")
+        raise errors.InputError(f"model = {model!r}: must be one of {', '.join(BARRIER_MODELS)}")
+    nu = errors.check("nu", nu)
+    if tbar is not None:
+        tbar = errors.check("tbar", tbar)
     detail = err = None
     if model == "simulate":
+        p_ratio = errors.check("barrier_p_ratio", p_ratio, "p_ratio")
+        gamma = errors.check("barrier_gamma", gamma, "gamma")
         from shellbuckle.barrier import axisym
 
         detail = axisym.barrier(gamma, nu, p_ratio)
@@ -144,6 +165,7 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
     else:
         from shellbuckle.barrier.fits import barrier as fit_barrier
 
+        gamma = errors.check("gamma", gamma)
         fy = float(fit_barrier(p_ratio, gamma, nu, model, exponent=exponent))
     fkT = None
     if tbar is not None:

@@ -24,8 +24,11 @@ FORMATS = ("png", "svg")
 DPI = 130
 
 
-class PlotError(ValueError):
-    """A figure cannot be written (matplotlib missing, unknown format)."""
+from shellbuckle.errors import InputError
+
+
+class PlotError(InputError):
+    """A figure cannot be written (matplotlib missing, unknown format, no file name): exit 2."""
 
 
 def _figure(*args, **kw):
@@ -38,6 +41,8 @@ def _figure(*args, **kw):
 
 def out_path(path, fmt: str | None = None) -> Path:
     """The file a figure goes to: the suffix of ``path`` decides, ``fmt`` overrides (or is added)."""
+    if not str(path) or Path(path).name in ("", ".", ".."):
+        raise PlotError(f"--plot {str(path)!r}: give a file name, e.g. figure.png or figure.svg")
     path = Path(path)
     suffix = path.suffix.lower().lstrip(".")
     if fmt is not None:
