@@ -294,3 +294,13 @@ def test_api_doc_examples(tmp_path, monkeypatch):
     for i, code in enumerate(blocks):
         exec(compile(code, f"docs/api.md[block {i}]", "exec"), ns)  # noqa: S102
     assert (tmp_path / "flow.png").read_bytes()[:8] == PNG and (tmp_path / "grid.csv").exists()
+
+
+def test_without_matplotlib_the_error_says_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)  # import matplotlib.figure now raises ImportError
+    tr = sb.flow(1.0, 1e8, 0.5, ACC)
+    with pytest.raises(plots.PlotError, match=r"pip install 'shellbuckle\[plot\]'"):
+        plots.flow_figure(tr, 1.0, 1e8)
+    from shellbuckle.cli import main
+
+    assert main(["flow", "--tbar", "1", "--p-ratio", "0.5", "--rtol", "1e-6", "--plot", "x.png"]) == 2
