@@ -11,7 +11,7 @@ Variables: the outputs of the record (pc_ratio, q_star_over_q_el, ...), numeric
 keys of ``extra`` as ``extra.KEY``, and ``status`` ("ok", the error of a failed
 point, or "missing" for a point of the grid without a row, e.g. in an unfinished
 journal).  Where a point failed or is missing its numeric outputs are NaN.
-Booleans (boundary, converged, non_interval) are stored as floats 1/0/NaN so that
+Booleans (boundary, converged, non_interval, trusted) are stored as floats 1/0/NaN so that
 a missing value stays visible.  The accuracy settings and the barrier model,
 constant over a sweep, are attributes (``ds.attrs["accuracy.rtol"]``).
 
@@ -52,6 +52,8 @@ _DESCRIPTION = {
     "nfev": ("right-hand-side evaluations", "1"),
     "seconds": ("wall time of the point", "s"),
     "status": ("'ok', the error of the point, or 'missing' (no row)", ""),
+    "trusted": ("converged and inside the validity of its model (1 = yes; docs/errors.md)", "1"),
+    "flags": ("validity flags of the record (JSON list; docs/errors.md)", ""),
 }
 
 
