@@ -125,7 +125,8 @@ def pTJump_profiles(accuracy=Accuracy(p_tol=1e-8), tbars=PTJUMP_TBARS, gamma=1e8
         for side, p, through in (("below", pc - dp, False), ("above", pc + dp, True)):
             tr = renormalized_flow(t, gamma, p, accuracy, stop_at_buckling=not through)
             for x, d in zip(tr.x, tr.d):
-                prof.append({"tbar": t, "p_ratio": p, "side": side, "ell_over_R0": boundary_x(gamma) / x, "D_R": d})
+                prof.append({"tbar": t, "p_ratio": p, "side": side, "ell_over_R0": float(boundary_x(gamma) / x),
+                             "D_R": float(d)})
     return prof
 
 

@@ -211,7 +211,7 @@ def test_axisym_barrier_figure(tmp_path):
     assert b"<svg" in Path(p).read_bytes()[:400]
 
 
-def test_pTJump_b_shows_both_minima():
+def test_pTJump_b_shows_both_minima(tmp_path):
     """Fig. pTJump(b): at Tbar = 0.011 (above the jump of l*) D_R has two minima just above p_c, a positive one at
     l_el and one near 1.4 l_el that has dived below 0 (l* = 1.4 l_el); the symlog axis shows both."""
     from matplotlib.figure import Figure
@@ -236,6 +236,12 @@ def test_pTJump_b_shows_both_minima():
     pTJump_b_axes(ax, rows)
     lo, hi = ax.get_ylim()
     assert ax.get_yscale() == "symlog" and lo < second[0] and hi > 1.0 and len(ax.get_lines()) >= 2
+    from shellbuckle.figures import _write_csv
+
+    _write_csv(tmp_path / "b.csv", rows)  # plain numbers (not numpy reprs) in pTJump_b.csv
+    lines = (tmp_path / "b.csv").read_text().splitlines()
+    assert lines[0] == "tbar,p_ratio,side,ell_over_R0,D_R"
+    assert all(math.isfinite(float(c)) for line in lines[1:] for i, c in enumerate(line.split(",")) if i != 2)
 
 
 # ----------------------------------------------------------------------------- progress, API
@@ -304,3 +310,4 @@ def test_without_matplotlib_the_error_says_what_to_install(monkeypatch):
     from shellbuckle.cli import main
 
     assert main(["flow", "--tbar", "1", "--p-ratio", "0.5", "--rtol", "1e-6", "--plot", "x.png"]) == 2
+
