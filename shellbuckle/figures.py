@@ -258,6 +258,7 @@ def plot(data: dict, out: Path) -> list[Path]:
     rows = data["pTJump_a"]
     b1.plot([r["tbar"] for r in rows], [r["pc_ratio"] for r in rows], "o-", ms=3)
     b1.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. pTJump(a)")
+    b1.xaxis.set_major_locator(plt.MaxNLocator(4))  # five-digit Tbar labels overlap otherwise
     pTJump_b_axes(b2, data["pTJump_b"])
     fig3.tight_layout()
     caption(fig3, "Fig. pTJump: D_R criterion, gamma = 1e8; (a) Tbar = 0.01225..0.01236, (b) Tbar = "
