@@ -310,7 +310,8 @@ def scene_figures(scene, res) -> dict:
     sim = [(b.p_ratio, b.F_B_over_kT, None if b.error_estimate_over_YR0sq is None else
             b.error_estimate_over_YR0sq * b.F_B_over_kT / b.F_B_over_YR0sq)
            for b in res.barriers if b.model == "simulate" and b.F_B_over_kT]
-    note = "" if scene.effects.activation else "models not asked for by the scene, shown for comparison"
+    asked = [m for m in scene.effects.activation if m in FIT_MODELS]
+    note = "" if asked else "fit models not asked for by the scene, shown for comparison"
     figs["barrier"] = barrier_landscape_figure(
         curves, tbar, gamma, scene.p_ratios, apc, scene.conditions.ln_time_ratio, sim, name=name, nu=nu,
         pc0_Pa=res.parameters.get("pc0_Pa"), extra="; ".join(filter(None, [extra, note])),
