@@ -191,13 +191,15 @@ def fit_barrier_curves(tbar: float, gamma: float, nu: float, models, exponent=No
 
     from shellbuckle.barrier.fits import barrier_over_kT
 
+    import warnings
+
     x = np.linspace(0.01, p_max, points)
     out = {}
     for m in models:
         kw = {"exponent": exponent(m)} if callable(exponent) else {}
-        with np.errstate(all="ignore"):
-            out[m] = (x, np.asarray(barrier_over_kT(x, tbar, min(nu, 0.5) if m != "pogorelov" else nu, m,
-                                                     gamma=gamma, **kw), dtype=float))
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # nu > 0.5 extrapolates the fits: the scene's own result warns already
+            out[m] = (x, np.asarray(barrier_over_kT(x, tbar, nu, m, gamma=gamma, **kw), dtype=float))
     return out
 
 
