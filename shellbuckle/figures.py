@@ -12,7 +12,7 @@ import json
 import math
 import os
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import replace
 from pathlib import Path
 
@@ -47,8 +47,10 @@ def _chunk(args):
 
 
 def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy(), processes=None,
-             check_interval=False):
-    """p_c(T)/p_c(0) over tbars for each criterion: a list of row dicts (FIELDS)."""
+             check_interval=False, progress=None):
+    """p_c(T)/p_c(0) over tbars for each criterion: a list of row dicts (FIELDS).
+
+    progress: a shellbuckle.progress.Progress, advanced by one per critical pressure as chunks finish."""
     tbars = np.asarray(tbars, dtype=float)
     gamma = errors.check("gamma", gamma)
     for t in tbars:
@@ -62,14 +64,22 @@ def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy
     chunks = [c for c in np.array_split(tbars, processes) if c.size]
     args = [(c, gamma, crit, accuracy, check_interval) for c in chunks]
     if processes == 1:
-        parts = [_chunk(a) for a in args]
+        parts = []
+        for a in args:
+            parts.append(_chunk(a))
+            if progress is not None:
+                progress.update(len(parts[-1]))
     else:
         with ProcessPoolExecutor(processes) as ex:
-            parts = list(ex.map(_chunk, args))
+            futures = [ex.submit(_chunk, a) for a in args]
+            for f in as_completed(futures):
+                if progress is not None:
+                    progress.update(len(f.result()))
+            parts = [f.result() for f in futures]
     return [row for part in parts for row in part]
 
 
-def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
+def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8), progress=None):
     """Fig. Fbarr: renormalization only (D_R), activation only (Eq. bcT2) and both
     (Eq. bcT3, q* from D_R and from KN), nu = 1/3 as in the paper's figure."""
     from shellbuckle.barrier.activation import activation_pc
@@ -84,6 +94,8 @@ def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
         for c in ("dr", "kn"):
             row[f"combined_{c}"] = combined_pc(t, gamma, c, nu, accuracy=accuracy, rg_result=rg[c]).pc_ratio
         rows.append(row)
+        if progress is not None:
+            progress.update(4)  # 2 renormalization + 2 combined critical pressures
     return rows
 
 
@@ -96,6 +108,28 @@ def _cell(v):
     return v
 
 
+PTJUMP_TBARS = (0.01, 0.011)  # the paper's Fig. pTJump(b): below and above the jump of l*
+PTJUMP_DP = 1e-6  # p = p_c -+ PTJUMP_DP
+
+
+def pTJump_profiles(accuracy=Accuracy(p_tol=1e-8), tbars=PTJUMP_TBARS, gamma=1e8, dp=PTJUMP_DP) -> list:
+    """D_R(l) just below (stopped at the threshold) and just above p_c (integrated through) at each Tbar.
+
+    The flow is discontinuous in p at p_c where l* jumps: below p_c D_R has its
+    minimum near l_el; just above it a second minimum near 1.4 l_el dives below
+    zero at Tbar = 0.011 but not at 0.01 (docs/reproduction.md, Fig. lengthscale).
+    """
+    prof = []
+    for t in tbars:
+        pc = critical_pressure(t, gamma, "dr", accuracy).pc_ratio
+        for side, p, through in (("below", pc - dp, False), ("above", pc + dp, True)):
+            tr = renormalized_flow(t, gamma, p, accuracy, stop_at_buckling=not through)
+            for x, d in zip(tr.x, tr.d):
+                prof.append({"tbar": t, "p_ratio": p, "side": side, "ell_over_R0": float(boundary_x(gamma) / x),
+                             "D_R": float(d)})
+    return prof
+
+
 def _write_csv(path: Path, rows, fields=None):
     fields = fields or list(rows[0].keys())
     with errors.naming(path), open(path, "w", newline="") as fh:
@@ -106,40 +140,49 @@ def _write_csv(path: Path, rows, fields=None):
 
 
 def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accuracy=Accuracy(p_tol=1e-8),
-                processes=None, log=print) -> dict:
-    """Compute and write the CSV files; returns {name: rows}."""
+                processes=None, log=print, progress: bool = False) -> dict:
+    """Compute and write the CSV files; returns {name: rows}.
+
+    progress: a bar on stderr counting critical pressures (tqdm on a terminal, plain lines otherwise)."""
+    from shellbuckle.progress import Progress
+
     out = Path(out)
     points = errors.check("points", points)
     if out.exists() and not out.is_dir():
         raise errors.InputError(f"--out {out}: is a file; give a directory for the CSV and PNG files")
     out.mkdir(parents=True, exist_ok=True)
     data = {}
-    t0 = time.perf_counter()
     tb = np.logspace(-4, 4, points)
-    data["pcs"] = pc_curve(tb, 1e8, ("dr", "kn", "kappa"), accuracy, processes)
-    log(f"pcs: {len(data['pcs'])} critical pressures in {time.perf_counter() - t0:.1f} s")
-    t1 = time.perf_counter()
     tb2 = np.logspace(-4, 4, max(points // 4, 10))
+    tb3 = np.linspace(0.01225, 0.01236, 23)
+    tb4 = np.logspace(-2, 4, max(points // 6, 12))
+    total = 3 * len(tb) + len(gammas) * len(tb2) + len(tb3) + len(PTJUMP_TBARS) + 4 * len(tb4)
+    bar = Progress(total, enabled=progress, label="p_c")
+    say = log if not progress else (lambda m: bar.write(m, log))
+    t0 = time.perf_counter()
+    bar.set_label("Fig. pcs")
+    data["pcs"] = pc_curve(tb, 1e8, ("dr", "kn", "kappa"), accuracy, processes, progress=bar)
+    say(f"pcs: {len(data['pcs'])} critical pressures in {time.perf_counter() - t0:.1f} s")
+    t1 = time.perf_counter()
     rows = []
     for g in gammas:
-        for r in pc_curve(tb2, g, ("dr",), accuracy, processes):
+        bar.set_label(f"Fig. non-universal, gamma = {g:g}")
+        for r in pc_curve(tb2, g, ("dr",), accuracy, processes, progress=bar):
             r["l_el_over_R0"] = boundary_x(g)
             rows.append(r)
     data["non_universal"] = rows
-    log(f"non-universal/lengthscale: {len(rows)} critical pressures in {time.perf_counter() - t1:.1f} s")
+    say(f"non-universal/lengthscale: {len(rows)} critical pressures in {time.perf_counter() - t1:.1f} s")
     t2 = time.perf_counter()
-    tb3 = np.linspace(0.01225, 0.01236, 23)
-    data["pTJump_a"] = pc_curve(tb3, 1e8, ("dr",), replace(accuracy, scan_points=48), processes, check_interval=True)
-    prof = []
-    for t in (0.01, 0.011):
-        pc = critical_pressure(t, 1e8, "dr", accuracy).pc_ratio
-        tr = renormalized_flow(t, 1e8, pc - 1e-6, accuracy)
-        for x, d in zip(tr.x, tr.d):
-            prof.append({"tbar": t, "p_ratio": pc - 1e-6, "ell_over_R0": boundary_x(1e8) / x, "D_R": d})
-    data["pTJump_b"] = prof
-    log(f"pTJump: {len(data['pTJump_a'])} + 2 flows in {time.perf_counter() - t2:.1f} s")
+    bar.set_label("Fig. pTJump")
+    data["pTJump_a"] = pc_curve(tb3, 1e8, ("dr",), replace(accuracy, scan_points=48), processes, check_interval=True,
+                                progress=bar)
+    data["pTJump_b"] = pTJump_profiles(accuracy)
+    bar.update(len(PTJUMP_TBARS))
+    say(f"pTJump: {len(data['pTJump_a'])} + {2 * len(PTJUMP_TBARS)} flows in {time.perf_counter() - t2:.1f} s")
     t3 = time.perf_counter()
-    data["Fbarr"] = fbarr_curve(np.logspace(-2, 4, max(points // 6, 12)), accuracy=accuracy)
+    bar.set_label("Fig. Fbarr")
+    data["Fbarr"] = fbarr_curve(tb4, accuracy=accuracy, progress=bar)
+    bar.close()
     log(f"Fbarr: {len(data['Fbarr'])} rows in {time.perf_counter() - t3:.1f} s")
     _write_csv(out / "Fbarr.csv", data["Fbarr"])
     _write_csv(out / "pcs.csv", data["pcs"], list(FIELDS))
@@ -149,11 +192,37 @@ def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accur
     return data
 
 
+def pTJump_b_axes(ax, rows, gamma=1e8):
+    """Fig. pTJump(b) on ax: D_R(l) on a symlog axis over l/R0 around l_el, below (solid) and above (dashed) p_c,
+    so that both minima (near l_el, and near 1.4 l_el where D_R falls below 0 above the jump) are visible."""
+    lel = boundary_x(gamma)
+    for i, t in enumerate(sorted({r["tbar"] for r in rows})):
+        for side, ls in (("below", "-"), ("above", "--")):
+            pr = [r for r in rows if r["tbar"] == t and r.get("side", "below") == side]
+            pr = [r for r in pr if 0.4 * lel <= r["ell_over_R0"] <= 4 * lel]
+            if pr:
+                ax.plot([r["ell_over_R0"] for r in pr], [r["D_R"] for r in pr], color=("C3", "C9")[i % 2], ls=ls,
+                        label=f"Tbar = {t}, p = p_c {'-' if side == 'below' else '+'} 1e-6")
+    ax.axvline(lel, color="k", lw=0.6, ls="--")
+    ax.axvline(1.4 * lel, color="k", lw=0.6, ls=":")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_xscale("log")
+    ticks = [0.5 * lel, lel, 1.4 * lel, 2 * lel, 4 * lel]
+    ax.set_xticks(ticks, [f"{t:.3g}" for t in ticks])
+    ax.set_xticks([], minor=True)
+    ax.set_yscale("symlog", linthresh=1e-3)
+    ax.set(xlabel="l/R0   (-- l_el, : 1.4 l_el)", ylabel="D_R R0^2/Y (symlog, linear below 1e-3)",
+           title="Fig. pTJump(b): the two minima of D_R")
+    ax.legend(fontsize=7)
+
+
 def plot(data: dict, out: Path) -> list[Path]:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from shellbuckle.plots import caption
 
     out = Path(out)
     files = []
@@ -166,6 +235,7 @@ def plot(data: dict, out: Path) -> list[Path]:
     ax.set(xlabel="Tbar = kB T sqrt(gamma)/kappa", ylabel="p_c(T)/p_c(0)", title="Fig. pcs (gamma = 1e8)")
     ax.legend(fontsize=8)
     fig.tight_layout()
+    caption(fig, f"Fig. pcs: gamma = 1e8, Tbar = 1e-4..1e4 ({len(data['pcs']) // 3} values), shellbuckle curve")
     files.append(out / "pcs.png")
     fig.savefig(files[-1], dpi=130)
     fig2, (a1, a2) = plt.subplots(1, 2, figsize=(9, 3.6))
@@ -181,18 +251,18 @@ def plot(data: dict, out: Path) -> list[Path]:
     a2.set(xlabel="Tbar", ylabel="l*/R0", title="Fig. lengthscale (-- l_el, : 1.4 l_el)")
     a1.legend(fontsize=7)
     fig2.tight_layout()
+    caption(fig2, "Figs. non-universal and lengthscale: D_R criterion, gamma = 1e4..1e12, Tbar = 1e-4..1e4")
     files.append(out / "nonuniversal_lengthscale.png")
     fig2.savefig(files[-1], dpi=130)
     fig3, (b1, b2) = plt.subplots(1, 2, figsize=(9, 3.6))
     rows = data["pTJump_a"]
     b1.plot([r["tbar"] for r in rows], [r["pc_ratio"] for r in rows], "o-", ms=3)
     b1.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. pTJump(a)")
-    for t in (0.01, 0.011):
-        pr = [r for r in data["pTJump_b"] if r["tbar"] == t]
-        b2.semilogx([r["ell_over_R0"] for r in pr], [r["D_R"] for r in pr], label=f"Tbar = {t}")
-    b2.set(xlabel="l/R0", ylabel="D_R R0^2/Y", ylim=(-0.05, 1.0), title="Fig. pTJump(b), p = p_c - 1e-6")
-    b2.legend(fontsize=8)
+    b1.xaxis.set_major_locator(plt.MaxNLocator(4))  # five-digit Tbar labels overlap otherwise
+    pTJump_b_axes(b2, data["pTJump_b"])
     fig3.tight_layout()
+    caption(fig3, "Fig. pTJump: D_R criterion, gamma = 1e8; (a) Tbar = 0.01225..0.01236, (b) Tbar = "
+                  + ", ".join(f"{t:g}" for t in sorted({r['tbar'] for r in data['pTJump_b']})))
     files.append(out / "pTJump.png")
     fig3.savefig(files[-1], dpi=130)
     if "Fbarr" in data:
@@ -210,6 +280,7 @@ def plot(data: dict, out: Path) -> list[Path]:
         ax4.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. Fbarr (gamma = 1e8)")
         ax4.legend(fontsize=7)
         fig4.tight_layout()
+        caption(fig4, "Fig. Fbarr: gamma = 1e8, nu = 1/3, ln(t_exp/tau) = 1, Tbar = 1e-2..1e4")
         files.append(out / "Fbarr.png")
         fig4.savefig(files[-1], dpi=130)
     plt.close("all")
@@ -218,7 +289,8 @@ def plot(data: dict, out: Path) -> list[Path]:
 
 def cmd_curve(a) -> int:
     acc = Accuracy(p_tol=a.p_tol, rtol=a.rtol)
-    data = figure_data(Path(a.out), points=a.points, processes=a.processes, accuracy=acc)
+    data = figure_data(Path(a.out), points=a.points, processes=a.processes, accuracy=acc,
+                       progress=not a.no_progress)
     print(f"wrote CSV files to {a.out}/")
     if not a.no_plot:
         try:
@@ -239,6 +311,7 @@ def add_cli(sub):
     errors.add_argument(p, "--p-tol", default=1e-8, help="tolerance of p_c/p_c(0)")
     errors.add_argument(p, "--rtol", default=1e-10, help="DOP853 relative tolerance")
     p.add_argument("--no-plot", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=cmd_curve)
 
 
