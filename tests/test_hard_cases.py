@@ -249,12 +249,17 @@ def test_kernel_cancellation_along_near_critical_trajectories(mp_kernels, tbar):
 # ---------------------------------------------------------------------------------
 
 
+def _py(kernel):
+    """The plain-Python body of a kernel, whether or not it was compiled."""
+    return getattr(kernel, "py_func", kernel)
+
+
 def test_barrier_fit_jumps_and_zero():
     barrier = pytest.importorskip("generated.barrier")
-    f = barrier.f_p_num.py_func
-    fc = barrier.f_p_num_continuous.py_func
-    branches = barrier.f_p_num_branches.py_func
-    b0, b1, b2, x0 = barrier.f_p_num_breakpoints.py_func()
+    f = _py(barrier.f_p_num)
+    fc = _py(barrier.f_p_num_continuous)
+    branches = _py(barrier.f_p_num_branches)
+    b0, b1, b2, x0 = _py(barrier.f_p_num_breakpoints)()
     assert (b0, b1, b2) == (0.198, 0.418, 0.91)
     eps = 1e-12
     for i, b in enumerate((b0, b1, b2)):
@@ -262,7 +267,7 @@ def test_barrier_fit_jumps_and_zero():
         jump = f(b + eps) - f(b)  # f is the lower branch at b (x > b selects the next)
         assert jump == pytest.approx(hi_branch - lo_branch, abs=1e-7)  # f3, f4 sum terms ~1e4
         assert 0 < abs(jump) < 0.1 * abs(lo_branch), (b, jump)  # the printed fits nearly meet
-    for b in barrier.f_p_num_continuous_breakpoints.py_func()[:3]:
+    for b in _py(barrier.f_p_num_continuous_breakpoints)()[:3]:
         assert abs(fc(b + eps) - fc(b)) < 1e-7  # slope * eps ~ 3e-9
     assert 0.99 < x0 < 1.0
     assert abs(branches(x0)[3]) < 1e-9
@@ -272,7 +277,7 @@ def test_barrier_fit_jumps_and_zero():
 def test_barrier_inverse_limits():
     activation = pytest.importorskip("shellbuckle.barrier.activation")
     barrier = pytest.importorskip("generated.barrier")
-    x0 = barrier.f_p_num_breakpoints.py_func()[3]
+    x0 = _py(barrier.f_p_num_breakpoints)()[3]
     # Tbar -> 0: the target F_B/kT -> 0, so p_c(T)/p_c -> the zero x0 of f1
     r = activation.activation_pc(1e-12, 0.3, gamma=1e6)
     assert r.pc_ratio == pytest.approx(x0, abs=1e-9) and r.pc_ratio < x0

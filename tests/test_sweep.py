@@ -150,7 +150,11 @@ def test_rows_hold_inputs_record_and_per_point_errors(tmp_path, monkeypatch):
     rec = real("kn", 1.0, 1e8, accuracy=LOOSE_ACC)
     assert ok["status"] == "ok" and ok["converged"] == "True" and ok["flags"] == json.dumps(rec["flags"])
     assert ok["pc_ratio"] == repr(rec["pc_ratio"]) and ok["boundary"] == str(rec["boundary"])
-    assert ok["accuracy.rtol"] == "1e-08" and ok["accuracy.scan_points"] == "16" and ok["extra"] == ""
+    assert ok["accuracy.rtol"] == "1e-08" and ok["accuracy.scan_points"] == "16"
+    assert ok["method"] == rec["method"] and ok["pc_error_estimate"] == repr(rec["pc_error_estimate"])
+    # keys of the record that have no column of their own travel in `extra`, and only those
+    rest = {k: v for k, v in rec.items() if k not in sweep.COLUMNS and k != "accuracy"}  # accuracy.* columns
+    assert json.loads(ok["extra"] or "{}") == rest
     assert ok["windows"] == "[]"
     act = got[3]
     assert act["status"] == ("ok" if rec_trusted("activation", 1.0, 1e8) else act["status"])

@@ -262,6 +262,8 @@ RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
     "converged",
     "flags",
     "trusted",
+    "pc_error_estimate",
+    "method",
     "note",
 )
 COLUMNS = INPUT_COLUMNS + ("status",) + RECORD_COLUMNS + ("extra", "row_crc")
@@ -269,7 +271,9 @@ COLUMNS = INPUT_COLUMNS + ("status",) + RECORD_COLUMNS + ("extra", "row_crc")
 VOLATILE_COLUMNS = ("seconds", "row_crc")
 _INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "nfev")
 _BOOL_COLUMNS = ("boundary", "non_interval", "converged", "trusted")
-_STR_COLUMNS = ("point_id", "criterion", "barrier_model", "status", "windows", "flags", "note", "extra", "row_crc")
+_STR_COLUMNS = (
+    "point_id", "criterion", "barrier_model", "status", "windows", "flags", "method", "note", "extra", "row_crc"
+)
 HEADER = ",".join(COLUMNS) + "\n"
 
 
