@@ -256,25 +256,24 @@ INPUT_COLUMNS = ("point_id", "index", "criterion", "tbar", "gamma", "nu", "ln_ti
 RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
     "non_interval",
     "windows",
-    "method",  # how pc_ratio was obtained, its error estimate, the D_R threshold root (issue 11)
-    "pc_error_estimate",
-    "pc_threshold",
     "flows",
-    "stiff_flows",
     "nfev",
     "seconds",
     "converged",
     "flags",
     "trusted",
+    "pc_error_estimate",
+    "method",
     "note",
 )
 COLUMNS = INPUT_COLUMNS + ("status",) + RECORD_COLUMNS + ("extra", "row_crc")
 # differ between two runs of the same point: wall time, and the CRC that covers it
 VOLATILE_COLUMNS = ("seconds", "row_crc")
-_INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "stiff_flows", "nfev")
+_INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "nfev")
 _BOOL_COLUMNS = ("boundary", "non_interval", "converged", "trusted")
-_STR_COLUMNS = ("point_id", "criterion", "barrier_model", "status", "windows", "method", "flags", "note", "extra",
-                "row_crc")
+_STR_COLUMNS = (
+    "point_id", "criterion", "barrier_model", "status", "windows", "flags", "method", "note", "extra", "row_crc"
+)
 HEADER = ",".join(COLUMNS) + "\n"
 
 
@@ -1014,7 +1013,8 @@ def run_sweep(
                     )
                     if backend.name != "serial" and pending:
                         report.roundtrip_seconds = backend.roundtrip()
-                    bar = Progress(len(points), done=len(points) - len(pending), stream=stream, enabled=progress)
+                    bar = Progress(len(points), done=len(points) - len(pending), stream=stream, enabled=progress,
+                                   seconds_per_unit=per_point / w)
                     chunks = _chunks(pending, size)
                     t_par = time.perf_counter()
                     for res in backend.run(chunks, args):
@@ -1058,6 +1058,16 @@ def run_sweep(
     report.wall_seconds = time.perf_counter() - t_start
     report.parallel_seconds = par_wall
     return report
+
+
+def load(path, squeeze: bool = False, spec=None):
+    """A sweep output (CSV, Parquet, netCDF or an unfinished journal) as an xarray.Dataset indexed by the axes.
+
+    See :mod:`shellbuckle.sweep.dataset` (needs xarray: the extra ``data``).
+    """
+    from shellbuckle.sweep.dataset import load as _load
+
+    return _load(path, squeeze=squeeze, spec=spec)
 
 
 # ----------------------------------------------------------------------------- command line
