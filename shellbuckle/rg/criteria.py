@@ -400,7 +400,10 @@ def critical_pressure(
     converged = not f.failed
     method, err, pc_thr, pc, flows, nfev = "root", accuracy.p_tol, None, float(root), f.flows, f.nfev
     stiff = 0
-    if criterion == "kn" and accuracy.dr_method == "limit" and m_at.note == "dr_stop":
+    # at Tbar = 0 nothing renormalizes: min r is linear in 1 - p, not quadratic (no tangency
+    # of a fluctuating flow), and the limit fit does not apply; the threshold root stays
+    touching = tbar > 0.0 and accuracy.dr_method == "limit"
+    if criterion == "kn" and touching and m_at.note == "dr_stop":
         # KN fired through the D_R threshold (D_R ~ 0 forces p_R >= p_c,R): in the touching
         # regime its threshold -> 0 limit is the D_R limit, if h = sqrt(k y) - P stays > 0
         # on the turned-away flows below it (h ~ 0.97 r there)
@@ -429,7 +432,7 @@ def critical_pressure(
         pc_thr, method = float(root), "threshold"
         if accuracy.dr_method == "limit" and jumped:
             method = "limit: threshold-independent (blow-up)"
-        elif accuracy.dr_method == "limit":
+        elif touching:
             from shellbuckle.rg.limit import touching_limit
 
             seeds = [(p, m.summary.min_r) for p, m in f.cache.items()
