@@ -60,7 +60,8 @@ def pc_record(
         )
     else:
         raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+    rec = errors.validity(rec, accuracy.cutoff_factor)  # converged, flags, trusted
     missing = [k for k in CONTRACT_KEYS if k not in rec]
     if missing:
         raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")
-    return errors.validity(rec, accuracy.cutoff_factor)
+    return rec

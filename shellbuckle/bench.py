@@ -70,13 +70,9 @@ def _time(fn, repeat):
 def run_bench(log=print, curve_points=200, processes=2):
     from scipy.optimize import brentq
 
-    from shellbuckle import errors
-    from shellbuckle.figures import pc_curve
     from shellbuckle.rg import flow
     from shellbuckle.rg.criteria import critical_pressure
-
-    curve_points = errors.check("points", curve_points)
-    processes = errors.check("processes", processes)
+    from shellbuckle.figures import pc_curve
 
     acc = Accuracy(rtol=1e-10, atol=1e-12)
     tbar, gamma, p = 1.0, 1e8, 0.5
@@ -102,7 +98,7 @@ def run_bench(log=print, curve_points=200, processes=2):
     t0 = time.perf_counter()
     root = brentq(fb, lo, hi, xtol=1e-8)
     t_base = time.perf_counter() - t0
-    rows.append(("p_c to 1e-8, KN criterion (Tbar=1)", t_ours, t_base,
+    rows.append((f"p_c to 1e-8, KN criterion (Tbar=1)", t_ours, t_base,
                  f"{res.flows} flows (with bracket search) vs {calls['n']} (bracket given); "
                  f"|diff| {abs(root - res.pc_ratio):.1e}", 10e-3))
 
@@ -133,10 +129,8 @@ def _fmt(t):
 
 def add_cli(sub):
     p = sub.add_parser("bench", help="speed against the lambdify + solve_ivp baseline (ratios)")
-    from shellbuckle import errors
-
-    errors.add_argument(p, "--points", default=200, help="Tbar values of the Fig. pcs curve")
-    errors.add_argument(p, "--processes", default=2, help="worker processes")
+    p.add_argument("--points", type=int, default=200)
+    p.add_argument("--processes", type=int, default=2)
     p.set_defaults(func=lambda a: (run_bench(curve_points=a.points, processes=a.processes), 0)[1])
 
 

@@ -85,18 +85,13 @@ def cmd_pc(a) -> int:
     return code
 
 
-def _csv_cell(v) -> str:
-    v = float(v)
-    return repr(v) if math.isfinite(v) else ""
-
-
 def cmd_flow(a) -> int:
     from shellbuckle.rg.flow import renormalized_flow
 
     tr = renormalized_flow(a.tbar, a.gamma, a.p_ratio, _accuracy(a), stop_at_buckling=not a.through)
     rows = list(zip(tr.x, tr.k, tr.P, tr.y, tr.d))
     header = "q_over_q_el,kappa_R_over_kappa,p_R_over_p_c,Y_R_over_Y,D_R_over_Y_R0m2"
-    lines = [header] + [",".join(_csv_cell(v) for v in r) for r in rows]
+    lines = [header] + [",".join(errors.csv_cell(float(v)) for v in r) for r in rows]
     empty = sum(1 for r in rows if not all(math.isfinite(float(v)) for v in r))
     st = tr.summary.status
     if a.csv:
@@ -184,6 +179,8 @@ def build_parser() -> argparse.ArgumentParser:
         add = _sub(name, module)
         if add is not None:
             add(sub)
+    for p in sub.choices.values():  # the one table of ranges, also for options declared as plain float/int
+        errors.apply_table(p)
     return ap
 
 

@@ -301,10 +301,38 @@ def add_argument(parser, flag: str, name: str | None = None, help: str = "", **k
     return parser.add_argument(flag, type=r.argtype(flag), help=shown, **kw)
 
 
+def apply_table(parser) -> None:
+    """Give every plain ``type=float``/``type=int`` option whose name is in RANGES (``--tbar``, ``--points``,
+    ``--processes``, ...) the table's check and its range in ``--help``: also the options of subcommands
+    that other modules register through add_cli, with no change there."""
+    for act in parser._actions:
+        if act.type not in (float, int) or act.dest not in RANGES or not act.option_strings:
+            continue
+        r = RANGES[act.dest]
+        if r.integer != (act.type is int):
+            continue
+        act.type = r.argtype(act.option_strings[-1])
+        shown = f"allowed {r.text()}"
+        if act.default is not None and act.default is not argparse.SUPPRESS:
+            shown += f", default {act.default:g}" if isinstance(act.default, float) else f", default {act.default}"
+        act.help = f"{act.help}; {shown}" if act.help else shown
+
+
 def ranges_table() -> str:
     """The table as text (docs/errors.md; `shellbuckle ranges`)."""
     w = max(len(n) for n in RANGES)
     return "\n".join(f"{n:<{w}s}  {r.text():<28s}  {r.doc}" for n, r in sorted(RANGES.items()))
+
+
+def csv_cell(v):
+    """A CSV cell: floats by repr (exact), nan/inf as an empty cell, lists as JSON, others unchanged."""
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ""
+    if isinstance(v, (list, tuple)):
+        import json
+
+        return json.dumps(json_safe(list(v)))
+    return v
 
 
 def json_safe(v):

@@ -8,8 +8,6 @@ next) in contiguous chunks, one chunk per process.
 from __future__ import annotations
 
 import csv
-import json
-import math
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor
@@ -41,8 +39,7 @@ def _chunk(args):
                 dr = r
             if r.pc_ratio is not None:
                 hints[c] = r.pc_ratio
-            rec = {k: getattr(r, k) for k in FIELDS if hasattr(r, k)}
-            rows.append(errors.validity(rec, acc.cutoff_factor))  # converged, flags, trusted
+            rows.append(errors.validity({k: getattr(r, k) for k in FIELDS if hasattr(r, k)}, acc.cutoff_factor))
     return rows
 
 
@@ -50,11 +47,6 @@ def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy
              check_interval=False):
     """p_c(T)/p_c(0) over tbars for each criterion: a list of row dicts (FIELDS)."""
     tbars = np.asarray(tbars, dtype=float)
-    gamma = errors.check("gamma", gamma)
-    for t in tbars:
-        errors.check("tbar", float(t))
-    if processes is not None:
-        processes = errors.check("processes", processes)
     crit = list(criteria)
     if "kappa" in crit and "dr" in crit:  # kappa reuses the D_R result as its upper bracket
         crit = ["dr"] + [c for c in crit if c != "dr"]
@@ -87,31 +79,19 @@ def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8)):
     return rows
 
 
-def _cell(v):
-    """CSV text: floats by repr, nan/inf as an empty cell (never printed as a number), lists as JSON."""
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ""
-    if isinstance(v, (list, tuple)):
-        return json.dumps(errors.json_safe(list(v)))
-    return v
-
-
 def _write_csv(path: Path, rows, fields=None):
     fields = fields or list(rows[0].keys())
-    with errors.naming(path), open(path, "w", newline="") as fh:
+    with open(path, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
         for r in rows:
-            w.writerow({k: _cell(v) for k, v in r.items() if k in fields})
+            w.writerow({k: errors.csv_cell(v) for k, v in r.items() if k in fields})  # no nan/inf as numbers
 
 
 def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accuracy=Accuracy(p_tol=1e-8),
                 processes=None, log=print) -> dict:
     """Compute and write the CSV files; returns {name: rows}."""
     out = Path(out)
-    points = errors.check("points", points)
-    if out.exists() and not out.is_dir():
-        raise errors.InputError(f"--out {out}: is a file; give a directory for the CSV and PNG files")
     out.mkdir(parents=True, exist_ok=True)
     data = {}
     t0 = time.perf_counter()
@@ -232,14 +212,12 @@ def cmd_curve(a) -> int:
 def add_cli(sub):
     p = sub.add_parser("curve", help="data and plots of Figs. pcs, non-universal, lengthscale, pTJump")
     p.add_argument("--out", default="curves", help="output folder (default: curves/)")
-    from shellbuckle import errors
-
-    errors.add_argument(p, "--points", default=200, help="Tbar values of Fig. pcs (1e-4..1e4)")
-    errors.add_argument(p, "--processes", default=None, help="worker processes (default: 2 or the CPU count)")
-    errors.add_argument(p, "--p-tol", default=1e-8, help="tolerance of p_c/p_c(0)")
-    errors.add_argument(p, "--rtol", default=1e-10, help="DOP853 relative tolerance")
+    p.add_argument("--points", type=int, default=200, help="Tbar values of Fig. pcs (1e-4..1e4)")
+    p.add_argument("--processes", type=int, default=None, help="worker processes (default: 2 or the CPU count)")
+    p.add_argument("--p-tol", type=float, default=1e-8, help="tolerance of p_c/p_c(0)")
+    p.add_argument("--rtol", type=float, default=1e-10)
     p.add_argument("--no-plot", action="store_true")
     p.set_defaults(func=cmd_curve)
 
 
-__all__ = ["figure_data", "pc_curve", "plot"]
+__all__ = ["pc_curve", "figure_data", "plot"]

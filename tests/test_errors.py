@@ -192,7 +192,7 @@ def test_files_that_are_directories_or_cannot_be_written(capsys, tmp_path):
     assert code == 2 and "is a directory" in err
     (tmp_path / "afile").write_text("")
     code, _, err = run(capsys, "curve", "--out", str(tmp_path / "afile"), "--points", "2")
-    assert code == 2 and "is a file" in err
+    assert code == 2 and "afile" in err and "in the way" in err
     code, _, err = run(capsys, "run", str(tmp_path / "missing.toml"))
     assert code == 2 and "missing.toml" in err
 
@@ -254,7 +254,8 @@ def test_no_nan_or_inf_in_a_flow_csv_or_scene_table(capsys, tmp_path):
     from shellbuckle.scenes import _g
 
     assert _g(float("-inf")) == "n/a" and _g(float("nan")) == "n/a"
-    assert cli._csv_cell(float("nan")) == "" and cli._csv_cell(float("-inf")) == "" and cli._csv_cell(0.5) == "0.5"
+    assert errors.csv_cell(float("nan")) == "" and errors.csv_cell(float("-inf")) == ""
+    assert errors.csv_cell(0.5) == "0.5" and errors.csv_cell([0.5, float("nan")]) == "[0.5, null]"
     assert errors.json_safe({"a": [1.0, float("inf")], "b": float("nan")}) == {"a": [1.0, None], "b": None}
     code, out, _ = run(capsys, "flow", "--tbar", "1", "--p-ratio", "0.9", "--through", "--rtol", "1e-6")
     assert code in (0, 3) and not NUMBER_WORD.search(out)

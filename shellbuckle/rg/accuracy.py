@@ -116,9 +116,7 @@ def cmd_accuracy(a) -> int:
 
 def add_cli(sub):
     p = sub.add_parser("accuracy", help="work-precision table: error against time and RHS evaluations")
-    from shellbuckle import errors
-
-    errors.add_argument(p, "--tbar", default=1.0, help="Tbar = kB T sqrt(gamma)/kappa")
-    errors.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
+    p.add_argument("--tbar", type=float, default=1.0)
+    p.add_argument("--gamma", type=float, default=1e8)
     p.add_argument("--plot", help="write a work-precision PNG here")
     p.set_defaults(func=cmd_accuracy)

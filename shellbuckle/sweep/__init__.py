@@ -17,6 +17,7 @@ all points are done the file is rewritten once, atomically, in grid order.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import csv
 import dataclasses
 import hashlib
@@ -811,6 +812,7 @@ class _Dask:
 
     def close(self):
         if self._own:
+            self._own = False  # once
             self.client.close()
 
 
@@ -954,102 +956,102 @@ def run_sweep(
         raise OutputMismatch(f"--out {out}: the directory {out.parent} does not exist")
     if scheduler is not None:  # connect first: a cluster that is not there fails before anything is written
         backend = _Dask(scheduler)
-    try:
-        with _Lock(out):
-            rf = ResultsFile(journal)
-            done: dict = {}
-            if journal.exists() or (parquet and out.exists()):
-                if not resume:
-                    raise OutputMismatch(f"{out} exists: pass --resume to continue that sweep, or choose another --out")
-                if journal.exists():
-                    done, report.dropped_lines = rf.load()
-                else:
-                    done = {b.split(",", 1)[0]: b for b in parquet_bodies(out)}
-                foreign = [pid for pid in done if pid not in by_id]
-                if foreign:
-                    raise OutputMismatch(
-                        f"{journal}: {len(foreign)} rows (e.g. point_id {foreign[0]}) are not points of this spec "
-                        "(other axes, accuracy or barrier model): resume with the spec that wrote them, or another --out"
-                    )
-                if report.dropped_lines or not journal.exists():
-                    rf.rewrite(done.values())  # drop a torn tail before appending after it
-                    if report.dropped_lines:
-                        print(f"sweep: dropped {report.dropped_lines} torn or duplicate lines of {journal}", file=stream)
+    with contextlib.ExitStack() as closing, _Lock(out):
+        closing.callback(lambda: backend is not None and backend.close())  # on every path
+        rf = ResultsFile(journal)
+        done: dict = {}
+        if journal.exists() or (parquet and out.exists()):
+            if not resume:
+                raise OutputMismatch(f"{out} exists: pass --resume to continue that sweep, or choose another --out")
+            if journal.exists():
+                done, report.dropped_lines = rf.load()
             else:
-                rf.create()
-            report.resumed = len(done)
-            pending = [p for p in points if p.point_id not in done]
-            spec_cells = (spec.barrier_model, tuple(spec.accuracy_cells()))
-            args = (spec_cells, dataclasses.asdict(spec.accuracy), spec.barrier_model)
-            bar = None
-            try:
-                if pending:
-                    pending, per_point = _calibrate(pending, args, report, rf, stream)
-                    if backend is None:
-                        n = _default_workers() if workers is None else workers
-                        backend = _Serial() if n == 1 or len(pending) <= 1 else _Processes(n)
-                    report.backend, report.workers = backend.name, backend.workers
-                    w = backend.workers
-                    target = {"serial": 0.5, "processes": 0.25, "dask": 1.0}[backend.name]
-                    if chunk is None:
-                        size = max(1, round(target / max(per_point, 1e-6)))
-                        if backend.name != "serial":  # enough tasks to keep every worker busy to the end
-                            size = min(size, max(1, math.ceil(len(pending) / (4 * w))))
-                    else:
-                        size = chunk
-                    size = min(size, len(pending)) if pending else size
-                    report.chunk = size
-                    eta = len(pending) * per_point / w
-                    print(
-                        f"sweep: {len(points)} points, {report.resumed} already done; calibration "
-                        f"{1e3 * per_point:.1f} ms/point (first {report.first_point_seconds:.2f} s incl. loading kernels); "
-                        f"{len(pending)} to go on {backend.name} x {w} in chunks of {size}: "
-                        f"ETA {format_duration(eta)}",
-                        file=stream,
-                    )
-                    if backend.name != "serial" and pending:
-                        report.roundtrip_seconds = backend.roundtrip()
-                    bar = Progress(len(points), done=len(points) - len(pending), stream=stream, enabled=progress)
-                    chunks = _chunks(pending, size)
-                    t_par = time.perf_counter()
-                    for res in backend.run(chunks, args):
-                        rf.append(res["lines"])
-                        report.computed += res["n"]
-                        report.errors += res["errors"]
-                        report.untrusted += res.get("untrusted", 0)
-                        report.tasks += 1
-                        report.compute_seconds += res["compute_seconds"]
-                        report.cpu_seconds += res["cpu_seconds"]
-                        if res["first_point_seconds"] is not None and backend.name != "serial":
-                            report.worker_first_point_seconds.append(res["first_point_seconds"])
-                        bar.update(res["n"])
-                    bar.close()
-                    par_wall = time.perf_counter() - t_par
+                done = {b.split(",", 1)[0]: b for b in parquet_bodies(out)}
+            foreign = [pid for pid in done if pid not in by_id]
+            if foreign:
+                raise OutputMismatch(
+                    f"{journal}: {len(foreign)} rows (e.g. point_id {foreign[0]}) are not points of this spec "
+                    "(other axes, accuracy or barrier model): resume with the spec that wrote them, or another --out"
+                )
+            if report.dropped_lines or not journal.exists():
+                rf.rewrite(done.values())  # drop a torn tail before appending after it
+                if report.dropped_lines:
+                    print(f"sweep: dropped {report.dropped_lines} torn or duplicate lines of {journal}", file=stream)
+        else:
+            rf.create()
+        report.resumed = len(done)
+        pending = [p for p in points if p.point_id not in done]
+        spec_cells = (spec.barrier_model, tuple(spec.accuracy_cells()))
+        args = (spec_cells, dataclasses.asdict(spec.accuracy), spec.barrier_model)
+        bar = None
+        try:
+            if pending:
+                pending, per_point = _calibrate(pending, args, report, rf, stream)
+                if backend is None:
+                    n = _default_workers() if workers is None else workers
+                    backend = _Serial() if n == 1 or len(pending) <= 1 else _Processes(n)
+                report.backend, report.workers = backend.name, backend.workers
+                w = backend.workers
+                target = {"serial": 0.5, "processes": 0.25, "dask": 1.0}[backend.name]
+                if chunk is None:
+                    size = max(1, round(target / max(per_point, 1e-6)))
+                    if backend.name != "serial":  # enough tasks to keep every worker busy to the end
+                        size = min(size, max(1, math.ceil(len(pending) / (4 * w))))
                 else:
-                    par_wall = 0.0
-                # all points done: one atomic rewrite in grid order
-                rows, _ = rf.load()
-                if len(rows) != len(points):  # pragma: no cover - would be a bug
-                    raise SweepError(f"{journal}: {len(rows)} rows for {len(points)} points")
-                bodies = [_reindex(rows[p.point_id], p.index) for p in points]
-                if parquet:
-                    write_parquet([b.rsplit(",", 1)[0] for b in bodies], out)
-                    journal.unlink()
-                else:
-                    rf._atomic_write(HEADER + "".join(bodies))
-            except KeyboardInterrupt:
-                report.interrupted = True
-                if bar is not None:
-                    bar.close()
+                    size = chunk
+                size = min(size, len(pending)) if pending else size
+                report.chunk = size
+                eta = len(pending) * per_point / w
                 print(
-                    f"\nsweep: interrupted; {report.resumed + report.computed} of {len(points)} rows are saved in "
-                    f"{journal}: rerun with --resume to finish",
+                    f"sweep: {len(points)} points, {report.resumed} already done; calibration "
+                    f"{1e3 * per_point:.1f} ms/point (first {report.first_point_seconds:.2f} s incl. loading kernels); "
+                    f"{len(pending)} to go on {backend.name} x {w} in chunks of {size}: "
+                    f"ETA {format_duration(eta)}",
                     file=stream,
                 )
-                raise
-    finally:
-        if backend is not None:
-            backend.close()
+                if backend.name != "serial" and pending:
+                    report.roundtrip_seconds = backend.roundtrip()
+                bar = Progress(len(points), done=len(points) - len(pending), stream=stream, enabled=progress)
+                chunks = _chunks(pending, size)
+                t_par = time.perf_counter()
+                for res in backend.run(chunks, args):
+                    rf.append(res["lines"])
+                    report.computed += res["n"]
+                    report.errors += res["errors"]
+                    report.untrusted += res.get("untrusted", 0)
+                    report.tasks += 1
+                    report.compute_seconds += res["compute_seconds"]
+                    report.cpu_seconds += res["cpu_seconds"]
+                    if res["first_point_seconds"] is not None and backend.name != "serial":
+                        report.worker_first_point_seconds.append(res["first_point_seconds"])
+                    bar.update(res["n"])
+                bar.close()
+                par_wall = time.perf_counter() - t_par
+            else:
+                par_wall = 0.0
+            # all points done: one atomic rewrite in grid order
+            rows, _ = rf.load()
+            if len(rows) != len(points):  # pragma: no cover - would be a bug
+                raise SweepError(f"{journal}: {len(rows)} rows for {len(points)} points")
+            bodies = [_reindex(rows[p.point_id], p.index) for p in points]
+            if parquet:
+                write_parquet([b.rsplit(",", 1)[0] for b in bodies], out)
+                journal.unlink()
+            else:
+                rf._atomic_write(HEADER + "".join(bodies))
+        except KeyboardInterrupt:
+            report.interrupted = True
+            if bar is not None:
+                bar.close()
+            print(
+                f"\nsweep: interrupted; {report.resumed + report.computed} of {len(points)} rows are saved in "
+                f"{journal}: rerun with --resume to finish",
+                file=stream,
+            )
+            raise
+        finally:
+            if backend is not None:
+                backend.close()
     report.wall_seconds = time.perf_counter() - t_start
     report.parallel_seconds = par_wall
     return report
