@@ -116,6 +116,15 @@ def test_classify(exc, code):
         assert exc.filename in msg
 
 
+def test_real_dask_failures_are_cluster_failures():
+    client = pytest.importorskip("distributed.client")
+    from distributed.comm.core import CommClosedError
+
+    for exc in (client.FutureCancelledError("k", "scheduler-connection-lost"), CommClosedError("closed")):
+        code, _, msg = errors.classify(exc)
+        assert code == 4 and "--resume" in msg
+
+
 def test_the_numerical_failure_code_wins_over_outside_validity():
     assert errors.exit_code_of(["cutoff", "not_converged"]) == errors.EXIT_NUMERICAL
     assert errors.exit_code_of(["boundary", "non_interval"]) == 0
