@@ -184,8 +184,15 @@ def build_parser() -> argparse.ArgumentParser:
     return ap
 
 
+OUTPUT_FILES = {"flow": ("csv", "plot"), "barrier": ("plot",)}  # checked before the work starts
+
+
 def _check_parsed(ap, a) -> None:
-    """Every ranged option once more after parsing (argparse skips the type of "--flag=--")."""
+    """Every ranged option once more after parsing (argparse skips the type of "--flag=--"), and the
+    output files of OUTPUT_FILES before any work."""
+    for dest in OUTPUT_FILES.get(a.command, ()):
+        if getattr(a, dest, None):
+            errors.check_output_file(getattr(a, dest), "--" + dest)
     sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction)).choices.get(a.command)
     for act in sub._actions if sub is not None else ():
         r = getattr(act.type, "range", None)

@@ -318,6 +318,19 @@ def apply_table(parser) -> None:
         act.help = f"{act.help}; {shown}" if act.help else shown
 
 
+def check_output_file(path, what: str) -> None:
+    """Before any work: ``path`` can be a new or existing file (its directory exists and is writable)."""
+    import os
+
+    d = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise InputError(f"{what} {path}: is a directory; give a file name, e.g. {os.path.join(path, 'out.csv')}")
+    if not os.path.isdir(d):
+        raise InputError(f"{what} {path}: the directory {d} does not exist")
+    if not os.access(d, os.W_OK):
+        raise ResourceError(f"{what} {path}: the directory {d} is not writable (check the permissions)")
+
+
 def ranges_table() -> str:
     """The table as text (docs/errors.md; `shellbuckle ranges`)."""
     w = max(len(n) for n in RANGES)

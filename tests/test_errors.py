@@ -180,7 +180,9 @@ def test_bad_input_exits_2_naming_the_option_value_and_range(capsys, argv, words
 
 def test_files_that_are_directories_or_cannot_be_written(capsys, tmp_path):
     code, _, err = run(capsys, "flow", "--tbar", "1", "--p-ratio", "0.5", "--csv", str(tmp_path))
-    assert code == 2 and str(tmp_path) in err and "not a directory" in err
+    assert code == 2 and str(tmp_path) in err and "is a directory" in err
+    code, _, err = run(capsys, "barrier", "--gamma", "1e4", "--p-ratio", "0.5", "--plot", "/nonexistent/dir/b.png")
+    assert code == 2 and "/nonexistent/dir does not exist" in err  # before the (seconds-long) barrier
     if os.path.exists("/dev/full"):
         code, _, err = run(capsys, "flow", "--tbar", "1", "--p-ratio", "0.5", "--csv", "/dev/full")
         assert code == 4 and "/dev/full" in err and "disk is full" in err
