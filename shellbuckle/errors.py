@@ -476,6 +476,7 @@ def report(exc: BaseException, command: str = "", debug: bool = False, stream=No
 
     stream = stream or sys.stderr
     code, kind, msg = classify(exc)
+    msg = " ".join(str(msg).split())  # one line, whatever a library put into its message
     if debug:
         traceback.print_exception(type(exc), exc, exc.__traceback__, file=stream)
     where = f"shellbuckle {command}" if command else "shellbuckle"
@@ -487,10 +488,26 @@ def report(exc: BaseException, command: str = "", debug: bool = False, stream=No
     return code
 
 
+DEBUG = {"on": False}  # set by run_boundary; libraries' own tracebacks (Dask's logging) only with --debug
+
+
+def quiet_library_logging(prefixes=("distributed", "tornado", "asyncio")) -> None:
+    """Unless --debug: silence the logging of Dask and its event loop (it prints tracebacks of a lost
+    scheduler on stderr; the boundary prints one line instead)."""
+    import logging
+
+    if DEBUG["on"]:
+        return
+    names = [n for n in list(logging.root.manager.loggerDict) if n.split(".")[0] in prefixes]
+    for n in set(names) | set(prefixes):
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+
+
 def run_boundary(command: str, fn, debug: bool = False) -> int:
     """fn() -> exit code, with every exception turned into a message and a documented exit code."""
     import sys
 
+    DEBUG["on"] = debug
     try:
         code = fn()
         sys.stdout.flush()

@@ -779,6 +779,8 @@ class _Dask:
                 "`pip install 'shellbuckle[dask]'` (or run without --scheduler on this machine)"
             ) from None
         self._own = not isinstance(scheduler, Client)
+        if self._own:
+            errors.quiet_library_logging()  # a lost scheduler: one line from the boundary, not Dask's tracebacks
         self.client = Client(scheduler) if self._own else scheduler
         self.workers = max(1, sum(self.client.nthreads().values()))
 
