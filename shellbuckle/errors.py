@@ -488,15 +488,16 @@ def report(exc: BaseException, command: str = "", debug: bool = False, stream=No
     return code
 
 
-DEBUG = {"on": False}  # set by run_boundary; libraries' own tracebacks (Dask's logging) only with --debug
+DEBUG = {"on": False, "cli": False}  # set by run_boundary; libraries' tracebacks (Dask's logging) only with --debug
 
 
 def quiet_library_logging(prefixes=("distributed", "tornado", "asyncio")) -> None:
-    """Unless --debug: silence the logging of Dask and its event loop (it prints tracebacks of a lost
-    scheduler on stderr; the boundary prints one line instead)."""
+    """On the command line, unless --debug: silence the logging of Dask and its event loop (it prints
+    tracebacks of a lost scheduler on stderr; the boundary prints one line instead).  The Python API
+    leaves logging alone."""
     import logging
 
-    if DEBUG["on"]:
+    if DEBUG["on"] or not DEBUG["cli"]:
         return
     names = [n for n in list(logging.root.manager.loggerDict) if n.split(".")[0] in prefixes]
     for n in set(names) | set(prefixes):
@@ -507,7 +508,7 @@ def run_boundary(command: str, fn, debug: bool = False) -> int:
     """fn() -> exit code, with every exception turned into a message and a documented exit code."""
     import sys
 
-    DEBUG["on"] = debug
+    DEBUG["on"], DEBUG["cli"] = debug, True
     try:
         code = fn()
         sys.stdout.flush()
