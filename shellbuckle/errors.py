@@ -517,3 +517,5 @@ def run_boundary(command: str, fn, debug: bool = False) -> int:
         return exc.code if isinstance(exc.code, int) else (EXIT_INPUT if exc.code else 0)
     except BaseException as exc:  # noqa: BLE001 - the boundary: everything is classified
         return report(exc, command, debug)
+    finally:
+        DEBUG["on"], DEBUG["cli"] = False, False
