@@ -158,3 +158,36 @@ def test_every_subcommand_is_fuzzed():
     assert {"--tbar", "--gamma", "--nu", "--ln-time-ratio", "--rtol"} <= set(ranged["pc"])
     assert {"--gamma", "--p-ratio", "--nodes"} <= set(ranged["barrier"])
     assert {"--workers", "--chunk"} <= set(ranged["sweep"])
+
+
+# ----------------------------------------------------------------------------- sweep specs
+
+_scalar = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**12, 10**12), st.text(max_size=4), st.booleans(),
+    st.sampled_from([0.0, -1.0, 1e308, 5e-324, 50.0, 1e8, 0.5, 1]),
+)
+_axis = st.one_of(
+    _scalar, st.lists(_scalar, max_size=3),
+    st.fixed_dictionaries({"start": _scalar, "stop": _scalar, "num": _scalar}, optional={"log": _scalar, "x": _scalar}),
+)
+
+
+@given(st.fixed_dictionaries(
+    {"axes": st.fixed_dictionaries({"criterion": st.sampled_from(["kn", "dr", ["activation"], "bad", 3])},
+                                   optional={"tbar": _axis, "gamma": _axis, "nu": _axis, "ln_time_ratio": _axis})},
+    optional={"accuracy": st.dictionaries(st.sampled_from(["rtol", "p_tol", "max_steps", "scan_points", "bogus"]),
+                                          _scalar, max_size=2),
+              "barrier_model": st.sampled_from(["num", "app", "x"])},
+))
+def test_random_sweep_specs_are_valid_or_named_input_errors(d):
+    from shellbuckle.sweep import SpecError, SweepSpec
+
+    try:
+        spec = SweepSpec.from_dict(d)
+    except SpecError as exc:
+        assert isinstance(exc, errors.InputError) and str(exc)
+        return
+    n = math.prod(len(v) for v in spec.axes.values())
+    assert 1 <= n <= errors.RANGES["grid_points"].hi
+    for k in ("tbar", "gamma", "nu", "ln_time_ratio"):
+        assert all(errors.RANGES[k].contains(v) for v in spec.axes[k])
