@@ -30,6 +30,9 @@ CHEAP_VALID = {
     "rtol": ["1e-6", "1e-7"], "atol": ["1e-9", "1e-8"], "p_tol": ["1e-4", "1e-3"],
     "dr_threshold": ["1e-3", "0.01", "0.5"], "cutoff_factor": ["2", "10", "100"],
 }
+# choices that start long work (e.g. a simulated criterion, minutes per point) are left out of the cheap runs
+CHEAP_CHOICES = {"--criterion": ("dr", "kn", "kappa", "activation", "combined-dr", "combined-kn"),
+                 "--barrier-model": ("num", "app", "pogorelov")}
 HOSTILE = ["nan", "NaN", "inf", "-inf", "1e309", "-1e309", "abc", "", "0x10", "1,5", "--", "1e-320", "-0"]
 
 
@@ -119,7 +122,8 @@ def argv_for(draw, name):
             bad_done |= bad
             value = draw(_invalid(r) if bad else _valid(r, cheap))
         elif a.choices:
-            value = draw(st.sampled_from(list(a.choices) + ["nope", ""]))
+            allowed = [c for c in a.choices if not cheap or flag not in CHEAP_CHOICES or c in CHEAP_CHOICES[flag]]
+            value = draw(st.sampled_from(allowed + ["nope", ""]))
         elif cheap and flag in ("--csv", "--plot", "--out"):  # cheap commands: no files written
             continue
         else:
