@@ -33,6 +33,11 @@ CHEAP_VALID = {
 # choices that start long work (e.g. a simulated criterion, minutes per point) are left out of the cheap runs
 CHEAP_CHOICES = {"--criterion": ("dr", "kn", "kappa", "activation", "combined-dr", "combined-kn"),
                  "--barrier-model": ("num", "app", "pogorelov")}
+# options that the cheap (fully valid, computing) runs of pc/flow may draw; options added later by other
+# modules (a model to compile, a method that simulates) are drawn only in the other subcommands' invalid runs
+CHEAP_OPTIONS = {"--tbar", "--gamma", "--criterion", "--nu", "--ln-time-ratio", "--barrier-model", "--json",
+                 "--rtol", "--atol", "--dr-threshold", "--p-tol", "--cutoff-factor", "--dr-extrapolate",
+                 "--p-ratio", "--through"}
 HOSTILE = ["nan", "NaN", "inf", "-inf", "1e309", "-1e309", "abc", "", "0x10", "1,5", "--", "1e-320", "-0"]
 
 
@@ -111,6 +116,8 @@ def argv_for(draw, name):
             continue
         r = _range(a)
         required = getattr(a, "required", False)
+        if cheap and flag not in CHEAP_OPTIONS and not required:
+            continue
         if not (required or a is force or draw(st.booleans())):
             continue
         if a.nargs == 0:  # store_true
