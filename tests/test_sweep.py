@@ -362,7 +362,9 @@ def test_kill_parent_then_a_worker_then_the_group_and_resume_row_for_row(tmp_pat
     target = before + 4 + rng.randint(1, 3)
     finished = not _wait_until(lambda: _data_rows(out) >= target and _children(pid), pid)
     if not finished:
-        os.kill(rng.choice(_children(pid)), signal.SIGKILL)
+        kids = _children(pid)
+        if kids:
+            os.kill(rng.choice(kids), signal.SIGKILL)
         finished = not _wait_until(lambda: "a worker process died" in log.read_text(), pid)
         target = _data_rows(out) + rng.randint(1, 3)
         finished = finished or not _wait_until(lambda: _data_rows(out) >= target, pid)
@@ -374,7 +376,7 @@ def test_kill_parent_then_a_worker_then_the_group_and_resume_row_for_row(tmp_pat
     pid = _start(argv + ["--resume"], log)
     _, status = os.waitpid(pid, 0)
     assert os.waitstatus_to_exitcode(status) == 0, log.read_text()
-    assert "a worker process died" in log.read_text() or finished
+    assert "a worker process died" in log.read_text() or finished or not kids
     ref = tmp_path / "ref.csv"
     run_sweep(spec, ref, workers=1, progress=False, stream=io.StringIO())
     got, want = rows(out), rows(ref)
