@@ -324,7 +324,7 @@ def _wait_until(cond, pid: int, timeout: float = 30.0) -> bool:
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists() or not hasattr(os, "fork"), reason="needs Linux /proc, fork")
 def test_kill_parent_then_a_worker_then_the_group_and_resume_row_for_row(tmp_path):
-    """Batch-scheduler faults at random moments: SIGKILL of the parent alone (its workers must die with it and
+    """Batch-scheduler faults at random moments: SIGTERM or SIGKILL of the parent alone (its workers must die with it and
     must not keep the lock), of one worker alone (the pool restarts), of the whole process group; after each,
     --resume goes on, and the final output equals the uninterrupted run row for row."""
     import random
@@ -350,7 +350,7 @@ def test_kill_parent_then_a_worker_then_the_group_and_resume_row_for_row(tmp_pat
     target = 4 + rng.randint(1, 6)  # 4 calibration rows come from the parent itself
     assert _wait_until(lambda: _data_rows(out) >= target and _children(pid), pid), log.read_text()
     workers = _children(pid)
-    os.kill(pid, signal.SIGKILL)
+    os.kill(pid, rng.choice([signal.SIGTERM, signal.SIGKILL]))  # what a batch scheduler sends
     reap(pid)
     t0 = time.monotonic()
     while any(_alive(w) for w in workers) and time.monotonic() - t0 < 5:
