@@ -573,13 +573,11 @@ def add_cli(subparsers):
 
 
 def _cli_barrier(args) -> int:
-    from shellbuckle import errors
-
     res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes)
     if args.plot:
         _plot(res, args.plot)
     if args.json:
-        print(json.dumps(errors.json_safe(res.to_json()), indent=2, allow_nan=False))
+        print(json.dumps(res.to_json(), indent=2))
     else:
         print(f"F_B/(Y R0^2) = {res.F_B_over_YR2:.6e} +- {res.error_estimate:.1e}   "
               f"(F_B gamma^1.5 = {res.F_B_over_YR2 * res.gamma**1.5:.5f})")
