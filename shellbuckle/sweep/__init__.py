@@ -257,6 +257,10 @@ INPUT_COLUMNS = ("point_id", "index", "criterion", "tbar", "gamma", "nu", "ln_ti
 RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
     "non_interval",
     "windows",
+    "method",  # the D_R method and its error estimate (issue 11): empty for other criteria
+    "pc_error_estimate",
+    "pc_threshold",
+    "stiff_flows",
     "flows",
     "nfev",
     "seconds",
@@ -268,9 +272,10 @@ RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
 COLUMNS = INPUT_COLUMNS + ("status",) + RECORD_COLUMNS + ("extra", "row_crc")
 # differ between two runs of the same point: wall time, and the CRC that covers it
 VOLATILE_COLUMNS = ("seconds", "row_crc")
-_INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "nfev")
+_INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "nfev", "stiff_flows")
 _BOOL_COLUMNS = ("boundary", "non_interval", "converged", "trusted")
-_STR_COLUMNS = ("point_id", "criterion", "barrier_model", "status", "windows", "flags", "note", "extra", "row_crc")
+_STR_COLUMNS = ("point_id", "criterion", "barrier_model", "status", "windows", "method", "flags", "note", "extra",
+                "row_crc")
 HEADER = ",".join(COLUMNS) + "\n"
 
 
