@@ -203,7 +203,7 @@ def test_files_that_are_directories_or_cannot_be_written(capsys, tmp_path):
     assert code == 2 and "is a directory" in err
     (tmp_path / "afile").write_text("")
     code, _, err = run(capsys, "curve", "--out", str(tmp_path / "afile"), "--points", "2")
-    assert code == 2 and "afile" in err and "in the way" in err
+    assert code == 2 and "afile" in err and "is a file" in err
     code, _, err = run(capsys, "run", str(tmp_path / "missing.toml"))
     assert code == 2 and "missing.toml" in err
 
