@@ -137,7 +137,10 @@ def classify(exc: BaseException) -> tuple[int, str, str]:
     except ImportError:  # pragma: no cover
         pass
     if isinstance(exc, numerical):
-        return EXIT_NUMERICAL, NumericalError.kind, f"{type(exc).__name__}: {exc}"
+        return EXIT_NUMERICAL, NumericalError.kind, (
+            f"{type(exc).__name__}: {exc} (the computation did not succeed at these parameters: try other "
+            "tolerances or a point away from the edge of the allowed ranges; --debug for the traceback)"
+        )
     if isinstance(exc, (ValueError, UnicodeError)):
         return EXIT_INPUT, InputError.kind, str(exc)
     return EXIT_INTERNAL, "internal error", f"{type(exc).__name__}: {exc} (a bug: rerun with --debug and report it)"
