@@ -332,3 +332,13 @@ def test_no_temporary_file_is_left_after_enospc(tmp_path, monkeypatch):
     monkeypatch.setattr(os, "fsync", real)
     assert errors.classify(exc.value)[0] == 4 and "o.csv" in errors.classify(exc.value)[2]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_run_exits_3_when_a_critical_pressure_did_not_converge(capsys, tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('outputs = ["pc"]\n[shell]\ngamma = 1e8\n[conditions]\ntbar = 1.0\n'
+                 '[effects]\nrenormalization = "kn"\n[accuracy]\nmax_steps = 10\n')  # every flow hits max_steps
+    code, out, err = run(capsys, "run", str(p))
+    assert code == 3 and "NOT TRUSTED" in out and "not converged" in err
+    code, out, _ = run(capsys, "run", str(p), "--best-effort")
+    assert code == 0 and "NOT TRUSTED" in out
