@@ -159,8 +159,8 @@ def test_cli_flow_and_run_write_figures(tmp_path):
 
     f = tmp_path / "flow.svg"
     assert main(["flow", "--tbar", "1", "--p-ratio", "0.5", "--rtol", "1e-6", "--csv", str(tmp_path / "f.csv"),
-                 "--plot", str(f)]) == 0
-    assert b"<svg" in f.read_bytes()[:400]
+                 "--plot", str(tmp_path / "flow.png"), "--format", "svg"]) == 0
+    assert b"<svg" in f.read_bytes()[:400] and not (tmp_path / "flow.png").exists()
     scene = tmp_path / "my_shell.toml"
     scene.write_text(
         'name = "my shell"\noutputs = ["pc", "l_star", "barrier"]\n[shell]\ngamma = 1e8\n'
