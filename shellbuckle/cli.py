@@ -28,13 +28,17 @@ def _accuracy_args(p):
     errors.add_argument(g, "--cutoff-factor", default=100.0, help="Lambda = factor * max(q_el, q_th)")
     g.add_argument("--dr-extrapolate", action="store_true",
                    help="D_R criterion: extrapolate the threshold to 0 (thresholds t and t/10)")
+    g.add_argument("--dr-method", choices=("limit", "threshold", "extrapolate"), default="limit",
+                   help="D_R criterion: threshold -> 0 limit with an error estimate (default), "
+                        "the root at --dr-threshold, or the old two-threshold extrapolation")
 
 
 def _accuracy(a):
     from shellbuckle.rg.flow import Accuracy
 
     return Accuracy(rtol=a.rtol, atol=a.atol, dr_threshold=a.dr_threshold, p_tol=a.p_tol,
-                    cutoff_factor=a.cutoff_factor, dr_extrapolate=getattr(a, "dr_extrapolate", False))
+                    cutoff_factor=a.cutoff_factor, dr_extrapolate=getattr(a, "dr_extrapolate", False),
+                    dr_method=getattr(a, "dr_method", "limit"))
 
 
 def _num(v, fmt):
@@ -71,10 +75,11 @@ def cmd_pc(a) -> int:
             print(f"{key:<16s} {_num(rec[key], '.10g')}")
         print(f"{'converged':<16s} {rec['converged']}")
         print(f"{'flags':<16s} {', '.join(rec['flags']) or '-'}")
-        for key in ("windows", "flows", "nfev", "seconds", "note"):
+        for key in ("windows", "method", "pc_error_estimate", "pc_threshold", "flows", "nfev", "seconds", "note"):
             if key in rec and rec[key] not in ("", None, []):
                 v = rec[key]
-                print(f"{key:<16s} {_num(v, '.3g') if isinstance(v, float) else errors.json_safe(v)}")
+                fmt = ".10g" if key == "pc_threshold" else ".3g"
+                print(f"{key:<16s} {_num(v, fmt) if isinstance(v, float) else errors.json_safe(v)}")
         if bad:
             print(f"validity         NOT TRUSTED ({', '.join(bad)}): exit code {code}"
                   + ("" if a.best_effort else "; --best-effort to accept it"))
@@ -142,7 +147,9 @@ def _sub(name, module):
     return getattr(mod, "add_cli", None)
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser; with ``command`` (a subcommand name) only the modules that command
+    needs are imported (start-up: `pc --criterion activation` must not load numba)."""
     ap = argparse.ArgumentParser(
         prog="shellbuckle", description="Buckling of thermally fluctuating spherical shells",
         epilog="exit codes: " + "; ".join(f"{c} {w.split(':')[0]}" for c, w in sorted(errors.EXIT_CODES.items()))
@@ -181,14 +188,18 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("ranges", help="the allowed range of every parameter, and the exit codes")
     p.set_defaults(func=cmd_ranges)
 
-    for name, module in (
+    modules = (
         ("curve", "figures"),
         ("accuracy", "rg.accuracy"),
         ("bench", "bench"),
         ("run", "scenes"),
         ("barrier", "barrier.axisym"),
         ("sweep", "sweep"),
-    ):
+    )
+    known = {"pc", "flow"} | {n for n, _ in modules}
+    for name, module in modules:
+        if command in known and command != name:
+            continue  # another known subcommand: do not import this one's module (start-up)
         add = _sub(name, module)
         if add is not None:
             add(sub)
@@ -215,7 +226,7 @@ def main(argv=None) -> int:
     command = next((x for x in argv if not x.startswith("-")), "")
 
     def run():
-        ap = build_parser()
+        ap = build_parser(command or None)
         a = ap.parse_args(argv)
         a.debug, a.best_effort = debug, best_effort
         _check_parsed(ap, a)

@@ -39,6 +39,20 @@ def default_kernels() -> ModuleType:
     return _DEFAULT_KERNELS
 
 
+DR_METHODS = ("limit", "threshold", "extrapolate")
+
+
+def _register_ranges():
+    """The accuracy settings of the threshold-free D_R criterion, in the one table."""
+    from shellbuckle.errors import Range, register
+
+    register(
+        Range("dr_limit_tol", 1e-12, 1e-1, doc="requested accuracy of the threshold -> 0 D_R limit"),
+        Range("dr_limit_floor", 1e-12, 1e-2, doc="smallest min D_R/m used in the limit fit"),
+        Range("stiff_rtol", 1e-15, 1e-4, doc="relative tolerance of the stiff (Rodas4) flows"),
+    )
+
+
 @dataclass(frozen=True)
 class Accuracy:
     """Numerical settings of one flow and of the root finding built on it.
@@ -59,6 +73,18 @@ class Accuracy:
       cost where the threshold matters (Tbar <~ 0.011), no change elsewhere.
     cutoff_factor: Lambda/q_el = cutoff_factor * max(1, q_th/q_el).
     p_tol: absolute tolerance of the critical pressure, in units of p_c(0).
+    dr_method: "limit" (default): the D_R critical pressure is p0 = the limit
+      dr_threshold -> 0.  Where it depends on the threshold (the touching regime,
+      Tbar <~ 0.011; the margin is continuous at the threshold root) it is found
+      from turned-away flows integrated with the stiff integrator (shellbuckle/rg/
+      limit.py), with an error estimate; in the blow-up regime the threshold root is
+      already threshold-independent and is returned unchanged.  "threshold": the
+      smallest p with r <= dr_threshold.  "extrapolate": as dr_extrapolate.
+    dr_limit_tol: requested absolute accuracy of p0 (converged only if the error
+      estimate is below it).
+    dr_limit_floor: smallest min r used in the fit (smaller minima are not resolved
+      reliably, docs/numerics.md).
+    stiff_rtol: relative tolerance of the stiff (Rodas4) flows (atol = rtol/100).
     """
 
     rtol: float = 1e-10
@@ -72,13 +98,20 @@ class Accuracy:
     window_width: float = 0.01
     window_points: int = 64
     dr_extrapolate: bool = False
+    dr_method: str = "limit"
+    dr_limit_tol: float = 1e-5
+    dr_limit_floor: float = 2e-6
+    stiff_rtol: float = 1e-11
 
     def __post_init__(self):
-        from shellbuckle.errors import RANGES  # the one table of allowed ranges
+        from shellbuckle.errors import RANGES, InputError  # the one table of allowed ranges
 
+        _register_ranges()
         for f in fields(self):
             if f.name in RANGES:
                 RANGES[f.name].check(getattr(self, f.name), f"accuracy.{f.name}")
+        if self.dr_method not in DR_METHODS:
+            raise InputError(f"accuracy.dr_method = {self.dr_method!r} must be one of {', '.join(DR_METHODS)}")
 
 
 def thermal_x(tbar: float) -> float:
