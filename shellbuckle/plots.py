@@ -187,11 +187,11 @@ def flow_figure(trajectories, tbar: float, gamma: float, l_star: dict | None = N
 def fit_barrier_curves(tbar: float, gamma: float, nu: float, models, exponent=None, points: int = 300,
                        p_max: float = 1.0):
     """F_B(p)/kT of the fit models over p/p_c(0) in (0, p_max]: {model: (p_ratios, F_B/kT)}."""
+    import warnings
+
     import numpy as np
 
     from shellbuckle.barrier.fits import barrier_over_kT
-
-    import warnings
 
     x = np.linspace(0.01, p_max, points)
     out = {}
