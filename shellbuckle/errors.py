@@ -137,7 +137,10 @@ def classify(exc: BaseException) -> tuple[int, str, str]:
     except ImportError:  # pragma: no cover
         pass
     if isinstance(exc, numerical):
-        return EXIT_NUMERICAL, NumericalError.kind, f"{type(exc).__name__}: {exc}"
+        return EXIT_NUMERICAL, NumericalError.kind, (
+            f"{type(exc).__name__}: {exc} (the computation did not succeed at these parameters: try other "
+            "tolerances or a point away from the edge of the allowed ranges; --debug for the traceback)"
+        )
     if isinstance(exc, (ValueError, UnicodeError)):
         return EXIT_INPUT, InputError.kind, str(exc)
     return EXIT_INTERNAL, "internal error", f"{type(exc).__name__}: {exc} (a bug: rerun with --debug and report it)"
@@ -304,10 +307,51 @@ def add_argument(parser, flag: str, name: str | None = None, help: str = "", **k
     return parser.add_argument(flag, type=r.argtype(flag), help=shown, **kw)
 
 
+def apply_table(parser) -> None:
+    """Give every plain ``type=float``/``type=int`` option whose name is in RANGES (``--tbar``, ``--points``,
+    ``--processes``, ...) the table's check and its range in ``--help``: also the options of subcommands
+    that other modules register through add_cli, with no change there."""
+    for act in parser._actions:
+        if act.type not in (float, int) or act.dest not in RANGES or not act.option_strings:
+            continue
+        r = RANGES[act.dest]
+        if r.integer != (act.type is int):
+            continue
+        act.type = r.argtype(act.option_strings[-1])
+        shown = f"allowed {r.text()}"
+        if act.default is not None and act.default is not argparse.SUPPRESS:
+            shown += f", default {act.default:g}" if isinstance(act.default, float) else f", default {act.default}"
+        act.help = f"{act.help}; {shown}" if act.help else shown
+
+
+def check_output_file(path, what: str) -> None:
+    """Before any work: ``path`` can be a new or existing file (its directory exists and is writable)."""
+    import os
+
+    d = os.path.dirname(os.path.abspath(path))
+    if os.path.isdir(path):
+        raise InputError(f"{what} {path}: is a directory; give a file name, e.g. {os.path.join(path, 'out.csv')}")
+    if not os.path.isdir(d):
+        raise InputError(f"{what} {path}: the directory {d} does not exist")
+    if not os.access(d, os.W_OK):
+        raise ResourceError(f"{what} {path}: the directory {d} is not writable (check the permissions)")
+
+
 def ranges_table() -> str:
     """The table as text (docs/errors.md; `shellbuckle ranges`)."""
     w = max(len(n) for n in RANGES)
     return "\n".join(f"{n:<{w}s}  {r.text():<28s}  {r.doc}" for n, r in sorted(RANGES.items()))
+
+
+def csv_cell(v):
+    """A CSV cell: floats by repr (exact), nan/inf as an empty cell, lists as JSON, others unchanged."""
+    if isinstance(v, float):
+        return repr(v) if math.isfinite(v) else ""
+    if isinstance(v, (list, tuple)):
+        import json
+
+        return json.dumps(json_safe(list(v)))
+    return v
 
 
 def json_safe(v):
@@ -438,6 +482,7 @@ def report(exc: BaseException, command: str = "", debug: bool = False, stream=No
 
     stream = stream or sys.stderr
     code, kind, msg = classify(exc)
+    msg = " ".join(str(msg).split())  # one line, whatever a library put into its message
     if debug:
         traceback.print_exception(type(exc), exc, exc.__traceback__, file=stream)
     where = f"shellbuckle {command}" if command else "shellbuckle"
@@ -449,10 +494,27 @@ def report(exc: BaseException, command: str = "", debug: bool = False, stream=No
     return code
 
 
+DEBUG = {"on": False, "cli": False}  # set by run_boundary; libraries' tracebacks (Dask's logging) only with --debug
+
+
+def quiet_library_logging(prefixes=("distributed", "tornado", "asyncio")) -> None:
+    """On the command line, unless --debug: silence the logging of Dask and its event loop (it prints
+    tracebacks of a lost scheduler on stderr; the boundary prints one line instead).  The Python API
+    leaves logging alone."""
+    import logging
+
+    if DEBUG["on"] or not DEBUG["cli"]:
+        return
+    names = [n for n in list(logging.root.manager.loggerDict) if n.split(".")[0] in prefixes]
+    for n in set(names) | set(prefixes):
+        logging.getLogger(n).setLevel(logging.CRITICAL + 1)
+
+
 def run_boundary(command: str, fn, debug: bool = False) -> int:
     """fn() -> exit code, with every exception turned into a message and a documented exit code."""
     import sys
 
+    DEBUG["on"], DEBUG["cli"] = debug, True
     try:
         code = fn()
         sys.stdout.flush()
@@ -461,3 +523,5 @@ def run_boundary(command: str, fn, debug: bool = False) -> int:
         return exc.code if isinstance(exc.code, int) else (EXIT_INPUT if exc.code else 0)
     except BaseException as exc:  # noqa: BLE001 - the boundary: everything is classified
         return report(exc, command, debug)
+    finally:
+        DEBUG["on"], DEBUG["cli"] = False, False

@@ -116,6 +116,15 @@ def test_classify(exc, code):
         assert exc.filename in msg
 
 
+def test_real_dask_failures_are_cluster_failures():
+    client = pytest.importorskip("distributed.client")
+    from distributed.comm.core import CommClosedError
+
+    for exc in (client.FutureCancelledError("k", "scheduler-connection-lost"), CommClosedError("closed")):
+        code, _, msg = errors.classify(exc)
+        assert code == 4 and "--resume" in msg
+
+
 def test_the_numerical_failure_code_wins_over_outside_validity():
     assert errors.exit_code_of(["cutoff", "not_converged"]) == errors.EXIT_NUMERICAL
     assert errors.exit_code_of(["boundary", "non_interval"]) == 0
@@ -171,7 +180,9 @@ def test_bad_input_exits_2_naming_the_option_value_and_range(capsys, argv, words
 
 def test_files_that_are_directories_or_cannot_be_written(capsys, tmp_path):
     code, _, err = run(capsys, "flow", "--tbar", "1", "--p-ratio", "0.5", "--csv", str(tmp_path))
-    assert code == 2 and str(tmp_path) in err and "not a directory" in err
+    assert code == 2 and str(tmp_path) in err and "is a directory" in err
+    code, _, err = run(capsys, "barrier", "--gamma", "1e4", "--p-ratio", "0.5", "--plot", "/nonexistent/dir/b.png")
+    assert code == 2 and "/nonexistent/dir does not exist" in err  # before the (seconds-long) barrier
     if os.path.exists("/dev/full"):
         code, _, err = run(capsys, "flow", "--tbar", "1", "--p-ratio", "0.5", "--csv", "/dev/full")
         assert code == 4 and "/dev/full" in err and "disk is full" in err
@@ -192,7 +203,7 @@ def test_files_that_are_directories_or_cannot_be_written(capsys, tmp_path):
     assert code == 2 and "is a directory" in err
     (tmp_path / "afile").write_text("")
     code, _, err = run(capsys, "curve", "--out", str(tmp_path / "afile"), "--points", "2")
-    assert code == 2 and "is a file" in err
+    assert code == 2 and "afile" in err and "is a file" in err
     code, _, err = run(capsys, "run", str(tmp_path / "missing.toml"))
     assert code == 2 and "missing.toml" in err
 
@@ -254,7 +265,8 @@ def test_no_nan_or_inf_in_a_flow_csv_or_scene_table(capsys, tmp_path):
     from shellbuckle.scenes import _g
 
     assert _g(float("-inf")) == "n/a" and _g(float("nan")) == "n/a"
-    assert cli._csv_cell(float("nan")) == "" and cli._csv_cell(float("-inf")) == "" and cli._csv_cell(0.5) == "0.5"
+    assert errors.csv_cell(float("nan")) == "" and errors.csv_cell(float("-inf")) == ""
+    assert errors.csv_cell(0.5) == "0.5" and errors.csv_cell([0.5, float("nan")]) == "[0.5, null]"
     assert errors.json_safe({"a": [1.0, float("inf")], "b": float("nan")}) == {"a": [1.0, None], "b": None}
     code, out, _ = run(capsys, "flow", "--tbar", "1", "--p-ratio", "0.9", "--through", "--rtol", "1e-6")
     assert code in (0, 3) and not NUMBER_WORD.search(out)
@@ -320,3 +332,13 @@ def test_no_temporary_file_is_left_after_enospc(tmp_path, monkeypatch):
     monkeypatch.setattr(os, "fsync", real)
     assert errors.classify(exc.value)[0] == 4 and "o.csv" in errors.classify(exc.value)[2]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_run_exits_3_when_a_critical_pressure_did_not_converge(capsys, tmp_path):
+    p = tmp_path / "s.toml"
+    p.write_text('outputs = ["pc"]\n[shell]\ngamma = 1e8\n[conditions]\ntbar = 1.0\n'
+                 '[effects]\nrenormalization = "kn"\n[accuracy]\nmax_steps = 10\n')  # every flow hits max_steps
+    code, out, err = run(capsys, "run", str(p))
+    assert code == 3 and "NOT TRUSTED" in out and "not converged" in err
+    code, out, _ = run(capsys, "run", str(p), "--best-effort")
+    assert code == 0 and "NOT TRUSTED" in out
