@@ -105,7 +105,7 @@ def _startup(args, repeat=3):
     return best
 
 
-def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=True):
+def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=True, progress=False):
     """Each case: ours, baseline, ratio = baseline/ours, target (a time: ours <= target;
     or a ratio: ratio >= target), met, notes."""
     from scipy.optimize import brentq
@@ -124,8 +124,12 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
     flow.run(tbar, gamma, p, acc)  # load compiled kernels
     rhs = baseline_rhs()
     rows = []
+    from shellbuckle.progress import Progress
+
+    bar = Progress(5 + 2 * bool(startup), label="cases", enabled=progress)  # advanced by row()
 
     def row(name, ours, base, target, kind, note):
+        bar.update()
         ratio = base / ours if ours > 0 else math.inf
         met = ours <= target if kind == "time" else ratio >= target
         rows.append({"case": name, "ours_s": ours, "baseline_s": base, "ratio": ratio, "target": target,
@@ -188,6 +192,7 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
             t = _startup(["-m", "shellbuckle", "pc", "--tbar", "1", "--criterion", crit])
             row(f"start-up: whole process `pc --criterion {crit}` (warm cache)", t, floor, target, "time",
                 "baseline = `python -c pass` on this machine")
+    bar.close()
     if as_json:
         import json
 
@@ -218,8 +223,9 @@ def add_cli(sub):
     errors.add_argument(p, "--processes", default=2, help="worker processes")
     p.add_argument("--json", action="store_true", help="print the cases as JSON (ours, baseline, ratio, target)")
     p.add_argument("--no-startup", action="store_true", help="skip the whole-process start-up cases")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=lambda a: (run_bench(curve_points=a.points, processes=a.processes, as_json=a.json,
-                                             startup=not a.no_startup), 0)[1])
+                                             startup=not a.no_startup, progress=not a.no_progress), 0)[1])
 
 
 if __name__ == "__main__":
