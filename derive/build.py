@@ -31,6 +31,7 @@ def dop853_tableau() -> dict:
 
 
 def rg_module(model: ShellModel, filename: str = "rg_flow.py") -> GeneratedModule:
+    """The compiled flow of a model (every identity of its derivation is checked on the way)."""
     from . import rg
 
     return GeneratedModule(
@@ -38,7 +39,8 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py") -> GeneratedModul
         derivation="derive.rg.kernel_specs",
         template="rg_flow.py.jinja",
         specs=rg.kernel_specs(model),
-        context={"model_name": model.name, **dop853_tableau()},
+        context={"model_name": model.name, "parameters": [pp.name for pp in model.parameters],
+                 "pargs": "".join(f", {pp.name}" for pp in model.parameters), **dop853_tableau()},
     )
 
 
@@ -63,12 +65,61 @@ def classical_module() -> GeneratedModule:
     )
 
 
+def model_info_module(model: ShellModel, filename: str, rg_name: str) -> GeneratedModule:
+    """State layout, parameters and classical formulas of a model (plain Python)."""
+    from . import rg
+
+    q = __import__("sympy").Symbol("q", positive=True)
+    couplings = [(c.name, c.degree, "runs" if c.runs else "fixed", c.state if c.runs else str(c.value))
+                 for c in model.couplings]
+    return GeneratedModule(
+        filename=filename,
+        derivation="derive.rg.model_info_specs",
+        template="model_info.py.jinja",
+        specs=rg.model_info_specs(model),
+        context={"model_name": model.name, "model_doc": model.doc or model.name, "rg_module": rg_name,
+                 "routing": model.routing, "parameters": list(model.parameters), "couplings": couplings,
+                 "kernel": str(model.kernel(q**2)), "jit": False},
+    )
+
+
+def model_modules(model: ShellModel, folder: str = "") -> list[GeneratedModule]:
+    """A model's two modules in ``folder``: rg_flow.py (compiled flow) and model.py (its data)."""
+    pre = f"{folder}/" if folder else ""
+    return [rg_module(model, pre + "rg_flow.py"), model_info_module(model, pre + "model.py", "rg_flow")]
+
+
+def builtin_modules(timings: dict | None = None) -> list[GeneratedModule]:
+    """generated/models/<slug>/ for every built-in model; the paper's flow stays generated/rg_flow.py."""
+    from .models import BUILTIN, slug
+
+    out = []
+    for name, fn in BUILTIN.items():
+        t = time.perf_counter()
+        model = fn()
+        if name == "paper":
+            out.append(model_info_module(model, "models/paper/model.py", "generated.rg_flow"))
+        else:
+            out.extend(model_modules(model, f"models/{slug(name)}"))
+        if timings is not None:
+            timings[f"derive model {name}"] = time.perf_counter() - t
+    return out
+
+
 def modules(model: ShellModel | None = None, timings: dict | None = None) -> list[GeneratedModule]:
+    """Everything `python -m derive` writes; with a (user) model only that model's two modules."""
     import importlib
 
-    model = model or paper_model()
+    if model is not None:
+        t = time.perf_counter()
+        mods = model_modules(model)
+        if timings is not None:
+            timings[f"derive model {model.name}"] = time.perf_counter() - t
+        return mods
+    model = paper_model()
     mods = []
-    builders = [("rg_flow", lambda: rg_module(model)), ("classical", classical_module)]
+    builders = [("rg_flow", lambda: rg_module(model)), ("classical", classical_module),
+                ("built-in models", lambda: builtin_modules(timings))]
     for name, modname, fname in EXTRA_DERIVATIONS:
         builders.append((name, lambda m=modname, f=fname: getattr(importlib.import_module(m), f)()))
     for name, fn in builders:
@@ -101,11 +152,12 @@ def generate(outdir: Path = GENERATED, model: ShellModel | None = None, check: b
             written = write_if_changed(path, text)
             if verbose:
                 print(f"{'wrote' if written else 'unchanged'} {path.relative_to(outdir.parent) if outdir.parent in path.parents else path}")
-    if check:
-        if not init.exists() or init.read_text() != init_text:
-            stale.append((init, diff(init, init_text)))
-    else:
-        write_if_changed(init, init_text)
+    if model is None:  # the package marker of generated/ (a model folder needs none)
+        if check:
+            if not init.exists() or init.read_text() != init_text:
+                stale.append((init, diff(init, init_text)))
+        else:
+            write_if_changed(init, init_text)
     timings["total"] = time.perf_counter() - t0
     if verbose:
         for k, v in timings.items():

@@ -94,6 +94,12 @@ class NumbaPrinter(PythonCodePrinter):
             out = f"(({self._print(e)}) if ({self._print(c)}) else ({out}))"
         return out
 
+    def _print_Function(self, expr):
+        name = getattr(expr.func, "kernel_name", None)
+        if name is None:
+            return super()._print_Function(expr)
+        return f"{name}({', '.join(self._print(a) for a in expr.args)})"
+
     def _print_Abs(self, expr):
         return f"abs({self._print(expr.args[0])})"
 

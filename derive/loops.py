@@ -33,7 +33,21 @@ c_, s_ = sp.symbols("c s", real=True)  # cos and sin of the angle between k and 
 D0 = sp.Symbol("D", positive=True)  # the kernel on the shell, D(Lambda)
 u1, u2 = sp.symbols("u1 u2", real=True)  # an external slow momentum (vertex functions)
 
-ORDER = 4  # expansion order in q
+ORDER = 4  # expansion order in q of the paper's model (a model's own: model.order)
+
+
+def routing_momenta(model: ShellModel):
+    """(line of diagram c, the two lines leaving a vertex with external momentum q).
+
+    As (alpha, beta) for alpha k + beta q.  Symmetric: k + q/2; k - q/2 and -k - q/2.
+    Asymmetric: k; k and -k - q.  The momentum shell |k| = Lambda is not invariant
+    under k -> k + q/2, so the two give different q^2, q^4 coefficients.
+    """
+    if model.routing == "symmetric":
+        return (1, sp.Rational(1, 2)), (1, -sp.Rational(1, 2)), (-1, -sp.Rational(1, 2))
+    if model.routing == "asymmetric":
+        return (1, 0), (1, 0), (-1, -1)
+    raise ValueError(f"routing = {model.routing!r}: must be 'symmetric' or 'asymmetric'")
 
 
 def _vec(alpha, beta, order=ORDER, ext=None):
@@ -91,8 +105,9 @@ def _first_order_terms(model: ShellModel, order=ORDER):
     for i, j in itertools.combinations(legs, 2):
         m, n = [leg for leg in legs if leg not in (i, j)]
         mom = [None] * 4
-        mom[i] = (1, sp.Rational(1, 2))  # the line carries k + q/2
-        mom[j] = (-1, -sp.Rational(1, 2))
+        line = routing_momenta(model)[0]  # the line carries k + q/2 (symmetric)
+        mom[i] = line
+        mom[j] = (-line[0], -line[1])
         mom[m] = (0, 1)
         mom[n] = (0, -1)
         vecs = [_vec(a, b, order) for a, b in mom]
@@ -109,8 +124,7 @@ def _first_order_terms(model: ShellModel, order=ORDER):
 def _second_order_terms(model: ShellModel, order=ORDER):
     """-(1/2kT) <V3 V3>_c with one external leg per vertex (diagrams d-g)."""
     terms, record = [], []
-    kplus = (1, -sp.Rational(1, 2))  # -q/2 + k
-    kminus = (-1, -sp.Rational(1, 2))  # -q/2 - k
+    _, kplus, kminus = routing_momenta(model)  # -q/2 + k, -q/2 - k (symmetric)
     for a in range(3):
         for b in range(3):
             ia = [leg for leg in range(3) if leg != a]
@@ -159,8 +173,11 @@ class SelfEnergy:
 
 
 @lru_cache(maxsize=None)
-def self_energy(model: ShellModel, order: int = ORDER) -> SelfEnergy:
-    """One-loop two-point function: coefficients of q^0..q^order of delta D(q)/ds."""
+def self_energy(model: ShellModel, order: int | None = None) -> SelfEnergy:
+    """One-loop two-point function: coefficients of q^0..q^order of delta D(q)/ds.
+
+    The order defaults to the kernel's degree in q (model.order)."""
+    order = model.order if order is None else order
     t1, r1 = _first_order_terms(model, order)
     t2, r2 = _second_order_terms(model, order)
     X1, X2 = _sum(t1, order), _sum(t2, order)
@@ -203,7 +220,7 @@ def cubic_vertex_correction(model: ShellModel) -> sp.Expr:
     is external, the quartic vertex's external legs (u, -q-u) form one bracket.
     """
     order = 1  # q enters the projector through its direction only
-    kplus, kminus = (1, -sp.Rational(1, 2)), (-1, -sp.Rational(1, 2))
+    _, kplus, kminus = routing_momenta(model)
     total = sp.S.Zero
     for ext_bracket in ((0, 1), (2, 3)):
         internal = [leg for leg in range(4) if leg not in ext_bracket]
@@ -230,7 +247,7 @@ def quartic_vertex_correction(model: ShellModel) -> sp.Expr:
     bracket ((u, q-u) and (v, -q-v)); the other brackets form the loop.
     """
     order = 1
-    kplus, kminus = (1, -sp.Rational(1, 2)), (-1, -sp.Rational(1, 2))
+    _, kplus, kminus = routing_momenta(model)
     v1, v2 = sp.symbols("v1 v2", real=True)
     total = sp.S.Zero
     for extA in ((0, 1), (2, 3)):

@@ -16,13 +16,13 @@ From the one-loop self energy (loops.py) of a model (model.py):
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import sympy as sp
 
 from . import loops
-from .model import Lam, R0, ShellModel, Y, k_sub, kT, kappa, p, zeta_f
+from .model import GAMMA, P_C0, Q_EL, Lam, ModelError, R0, ShellModel, Y, kT, kappa, p, zeta_f
 
 D = loops.D0  # the kernel on the shell, kept as a symbol in the evaluation forms
 
@@ -34,19 +34,34 @@ k, y, P, x, d, Tbar = sp.symbols("k y P x d Tbar", real=True)
 s = sp.Symbol("s", real=True)
 
 
+def renormalized_symbol(c) -> sp.Symbol:
+    return {"kappa": kR, "p": pR, "Y": YR}.get(c.name) or sp.Symbol(f"{c.name}_R", real=True)
+
+
+def state_symbol(c) -> sp.Symbol:
+    return {"k": k, "P": P, "y": y}.get(c.state) or sp.Symbol(c.state, real=True)
+
+
+def parameter_symbols(model: ShellModel) -> tuple:
+    return tuple(pp.symbol for pp in model.parameters)
+
+
 @dataclass(frozen=True)
 class Flow:
-    """Rescaled beta functions (functions of kappa, p, Y, R0, Lambda, D, kT, zeta_f)."""
+    """Rescaled beta functions (functions of the couplings, R0, Lambda, D, kT, zeta_f)."""
 
-    beta_kappa: sp.Expr
-    beta_p: sp.Expr
-    beta_Y: sp.Expr
-    beta_R: sp.Expr
-    loop_kappa: sp.Expr  # the fluctuation parts (no rescaling term)
-    loop_p: sp.Expr
-    loop_Y: sp.Expr
+    betas: dict  # coupling name -> beta function (running couplings; fixed: rescaling only)
+    loops: dict  # coupling name -> the fluctuation part (no rescaling term)
     exponents: dict  # parameter -> exponent of b in the rescaling
     zeta: sp.Expr  # the consistent value of zeta_f
+    beta_R: sp.Expr
+    discarded: dict  # q^n coefficients of delta D with no running coupling (truncated)
+
+    def __getattr__(self, name):
+        for prefix, table in (("beta_", "betas"), ("loop_", "loops")):
+            if name.startswith(prefix) and name[len(prefix):] in object.__getattribute__(self, table):
+                return object.__getattribute__(self, table)[name[len(prefix):]]
+        raise AttributeError(name)
 
 
 def _monomial_R_power(expr) -> sp.Expr:
@@ -64,17 +79,19 @@ def _param_exponent(coupling, e_coupling, param):
 
 @lru_cache(maxsize=None)
 def rescaling(model: ShellModel) -> dict:
-    """Exponents of b for kappa, p, Y from each term; and the consistent zeta_f."""
+    """Exponents of b for every coupling from its term (C' = C b^(2 - n + m zeta_f)); the consistent zeta_f."""
+    model.validate()
     out = {}
-    params = {4: kappa, 2: p, 0: Y}
-    for n, C in model.kernel_terms:
-        out[("2pt", params[n])] = _param_exponent(C, 2 - n + 2 * zeta_f, params[n])
+    for c in model.couplings:
+        out[("2pt", c.symbol)] = _param_exponent(c.term, 2 - c.degree + 2 * zeta_f, c.symbol)
+    vc = model.coupling(model.vertex_coupling).symbol
     for t in model.vertex_terms:
-        out[(f"{t.f_degree}pt", Y)] = _param_exponent(t.coupling, 2 - t.q_degree + t.f_degree * zeta_f, Y)
-    eqs = [sp.Eq(out[("2pt", Y)], out[(f"{t.f_degree}pt", Y)]) for t in model.vertex_terms]
+        out[(f"{t.f_degree}pt", vc)] = _param_exponent(t.coupling, 2 - t.q_degree + t.f_degree * zeta_f, vc)
+    eqs = [sp.Eq(out[("2pt", vc)], out[(f"{t.f_degree}pt", vc)]) for t in model.vertex_terms]
     sol = sp.solve(eqs, zeta_f, dict=True)
     if len(sol) != 1:
-        raise ValueError(f"no unique zeta_f from {eqs}")
+        raise ModelError(model.name, "one field dimension zeta_f rescales the 2-, 3- and 4-point terms alike",
+                         f"no unique zeta_f from {eqs}")
     out["zeta_f"] = sol[0][zeta_f]
     return out
 
@@ -83,7 +100,8 @@ def rescaling(model: ShellModel) -> dict:
 def vertex_consistency(model: ShellModel) -> dict:
     """delta Y / Y per ds from the 2-, 3- and 4-point functions (must agree)."""
     se = loops.self_energy(model)
-    two = sp.expand(R0**2 * se.total[0] / Y)
+    c = model.coupling(model.vertex_coupling)
+    two = sp.expand(se.total[c.degree] / sp.diff(c.term, c.symbol) / c.symbol)
     return {
         "2pt": two,
         "3pt": loops.cubic_vertex_correction(model),
@@ -91,31 +109,41 @@ def vertex_consistency(model: ShellModel) -> dict:
     }
 
 
+def check_vertex_consistency(model: ShellModel) -> dict:
+    """Raise ModelError unless delta Y/Y is the same from the 2-, 3- and 4-point functions."""
+    v = vertex_consistency(model)
+    for n in ("3pt", "4pt"):
+        if sp.expand(sp.together(v["2pt"] - v[n])) != 0:
+            raise ModelError(model.name, f"equal delta {model.vertex_coupling} from the 2- and {n[0]}-point functions",
+                             f"delta {model.vertex_coupling}/{model.vertex_coupling} per ds = {v['2pt']} (2-point) "
+                             f"vs {v[n]} ({n[0]}-point)")
+    return v
+
+
 @lru_cache(maxsize=None)
 def flow(model: ShellModel) -> Flow:
     """The rescaled one-loop flow of Eq. (BetaFunctions), derived."""
     se = loops.self_energy(model)
-    c0, c2, c4 = se.total[0], se.total[2], se.total[4]
-    if sp.expand(se.total[1]) != 0 or sp.expand(se.total[3]) != 0:
-        raise ValueError("odd powers of q survive the angular integral")
-    terms = dict(model.kernel_terms)
-    # delta(coupling) = c_n  ->  delta(param) = c_n / (d coupling / d param)
-    loop_kappa = sp.expand(c4 / sp.diff(terms[4], kappa))
-    loop_p = sp.expand(c2 / sp.diff(terms[2], p))
-    loop_Y = sp.expand(c0 / sp.diff(terms[0], Y))
+    tot = se.total
+    odd = [n for n in range(1, len(tot), 2) if sp.expand(tot[n]) != 0]
+    if odd:
+        raise ModelError(model.name, "odd powers of q vanish after the angular integral", f"q^{odd} survive")
     ex = rescaling(model)
-    e_k, e_p, e_Y = ex[("2pt", kappa)], ex[("2pt", p)], ex[("2pt", Y)]
-    return Flow(
-        beta_kappa=e_k * kappa + loop_kappa,
-        beta_p=e_p * p + loop_p,
-        beta_Y=e_Y * Y + loop_Y,
-        beta_R=-R0,
-        loop_kappa=loop_kappa,
-        loop_p=loop_p,
-        loop_Y=loop_Y,
-        exponents={"kappa": e_k, "p": e_p, "Y": e_Y, "R0": sp.Integer(-1)},
-        zeta=ex["zeta_f"],
-    )
+    check_vertex_consistency(model)
+    betas, loops_, exps = {}, {}, {}
+    for c in model.couplings:
+        e = ex[("2pt", c.symbol)]
+        exps[c.name] = e
+        if c.runs:
+            # delta(coupling term) = c_n  ->  delta(coupling) = c_n / (d term / d coupling)
+            loops_[c.name] = sp.expand(tot[c.degree] / sp.diff(c.term, c.symbol))
+            betas[c.name] = e * c.symbol + loops_[c.name]
+        else:
+            betas[c.name] = e * c.symbol
+    exps["R0"] = sp.Integer(-1)
+    running_degrees = {c.degree for c in model.running}
+    discarded = {n: tot[n] for n in range(0, len(tot), 2) if n not in running_degrees and sp.expand(tot[n]) != 0}
+    return Flow(betas=betas, loops=loops_, exponents=exps, zeta=ex["zeta_f"], beta_R=-R0, discarded=discarded)
 
 
 def kernel_on_shell(model: ShellModel) -> sp.Expr:
@@ -124,17 +152,21 @@ def kernel_on_shell(model: ShellModel) -> sp.Expr:
 
 @dataclass(frozen=True)
 class UnrescaledFlow:
-    """-q d/dq of kappa_R, p_R, Y_R (Eq. BetaFunctionsR), functions of D_R."""
+    """-q d/dq of the running couplings (Eq. BetaFunctionsR), functions of D_R."""
 
-    kappa: sp.Expr
-    p: sp.Expr
-    Y: sp.Expr
-    D_R: sp.Expr  # D_R(q) in terms of kappa_R, p_R, Y_R, q
+    flows: dict  # coupling name -> -q d/dq of its renormalized value
+    D_R: sp.Expr  # D_R(q) in terms of the renormalized couplings, fixed ones and q
+
+    def __getattr__(self, name):
+        fl = object.__getattribute__(self, "flows")
+        if name in fl:
+            return fl[name]
+        raise AttributeError(name)
 
 
 @lru_cache(maxsize=None)
 def unrescaled(model: ShellModel) -> UnrescaledFlow:
-    """Undo the rescaling: kappa_R = kappa' b^-e_kappa, ..., with Lambda = q b.
+    """Undo the rescaling: C_R = C' b^-e_C for running C (fixed: C' = C b^e_C), Lambda = q b.
 
     d/ds of X_R = b^-e (beta_X - e X'), and -q d/dq = d/ds at fixed bare cutoff.
     The kernel on the shell, D', becomes b^m D_R; b must cancel (checked).
@@ -142,52 +174,62 @@ def unrescaled(model: ShellModel) -> UnrescaledFlow:
     fl = flow(model)
     z = fl.zeta
     e = {name: sp.expand(v.subs(zeta_f, z)) for name, v in fl.exponents.items()}
-    sub = {
-        kappa: kR * b ** e["kappa"],
-        p: pR * b ** e["p"],
-        Y: YR * b ** e["Y"],
-        R0: R0 * b ** e["R0"],
-        Lam: q * b,
-        k_sub: k_sub * b ** (2 + 2 * z),  # a q^0, f^2 coupling: b^(2 - 0 + 2 zeta_f)
-    }
-    DRexpr = model.kernel(q**2).subs({kappa: kR, p: pR, Y: YR})
+    sub = {R0: R0 * b ** e["R0"], Lam: q * b}
+    for c in model.couplings:
+        sub[c.symbol] = (renormalized_symbol(c) if c.runs else c.symbol) * b ** e[c.name]
+    DRexpr = model.kernel(q**2).subs({c.symbol: renormalized_symbol(c) for c in model.running})
     Dprime = sp.expand(kernel_on_shell(model).subs(sub, simultaneous=True))
     ratio = sp.simplify(Dprime / DRexpr)  # b^m, a monomial in b
     if ratio.free_symbols - {b}:
-        raise ValueError(f"D' / D_R = {ratio} is not a power of b")
+        raise ModelError(model.name, "the shell kernel rescales as a whole (D' = b^m D_R)",
+                         f"D' / D_R = {ratio} is not a power of b")
     out = {}
-    for name, loop in (("kappa", fl.loop_kappa), ("p", fl.loop_p), ("Y", fl.loop_Y)):
-        expr = loop.subs(sub, simultaneous=True).subs(D, ratio * DR) * b ** (-e[name])
+    for c in model.running:
+        expr = fl.loops[c.name].subs(sub, simultaneous=True).subs(D, ratio * DR) * b ** (-e[c.name])
         expr = sp.expand(sp.powsimp(sp.expand(expr), force=True))
         if expr.has(b):
-            raise ValueError(f"the scale factor does not cancel in the {name} flow: {expr}")
-        out[name] = expr
-    return UnrescaledFlow(out["kappa"], out["p"], out["Y"], DRexpr)
+            raise ModelError(model.name, "the scale factor b cancels in the unrescaled flow",
+                             f"the {c.name} flow keeps b: {expr}")
+        out[c.name] = expr
+    return UnrescaledFlow(out, DRexpr)
 
 
 @dataclass(frozen=True)
 class DimensionlessFlow:
-    """d/ds of k, P, y with s = -ln(q/q_el); functions of k, P, y, x = q/q_el, d, Tbar."""
+    """d/ds of the state with s = -ln(q/q_el); functions of the state, x = q/q_el, d, Tbar, parameters."""
 
-    k: sp.Expr
-    P: sp.Expr
-    y: sp.Expr
-    d: sp.Expr  # D_R / (Y/R0^2) in terms of k, P, y, x
+    flows: dict  # state name -> d/ds
+    d: sp.Expr  # D_R / (Y/R0^2) in terms of the state, x and the parameters
     subs: dict
 
+    def __getattr__(self, name):
+        fl = object.__getattribute__(self, "flows")
+        if name in fl:
+            return fl[name]
+        raise AttributeError(name)
 
-def classical(model: ShellModel | None = None, K=sp.S.Zero) -> dict:
+
+def classical(model: ShellModel | None = None) -> dict:
     """Classical quantities (Eqs. eq:pcb, eq:FvK, eq:lel, eq:barT, eq:Vcb, l_th).
 
     p_c and q_el are derived from the kernel: the smallest p at which D(q) has a
-    double zero, and the q where it happens.
+    double zero, and the q where it happens.  Without a model: the paper's kernel
+    (the reference scales of the dimensionless variables).  With a model: its kernel
+    with the fixed couplings at their values (a closed form while D is quadratic in
+    q^2; see double_zero for higher degrees).
     """
     q2 = sp.Symbol("q2", positive=True)
-    Dk = sp.expand(_paper_like_kernel(q2) if model is None else model.kernel(q2).subs(k_sub, K * Y / R0**2))
+    if model is None:
+        Dk = sp.expand(_paper_like_kernel(q2))
+    else:
+        Dk = sp.expand(model.kernel(q2).subs({c.symbol: c.value for c in model.fixed}, simultaneous=True))
     # double zero: D = 0 and dD/dq2 = 0
     sol = sp.solve([Dk, sp.diff(Dk, q2)], [p, q2], dict=True)
     ones = {v: 1 for v in Dk.free_symbols | {y}}
     sol = [s_ for s_ in sol if s_[q2].is_positive is not False and sp.N(s_[p].subs(ones)) > 0]
+    if not sol:
+        raise ModelError(getattr(model, "name", "paper"), "the kernel has a double zero at some p > 0, q > 0",
+                         f"no solution for D = {Dk}")
     pc = sp.simplify(sol[0][p])
     qel = sp.sqrt(sp.simplify(sol[0][q2]))
     gamma = Y * R0**2 / kappa
@@ -208,33 +250,42 @@ def _paper_like_kernel(q2):
     return kappa * q2**2 - p * R0 * q2 / 2 + Y / R0**2
 
 
-@lru_cache(maxsize=None)
-def dimensionless(model: ShellModel) -> DimensionlessFlow:
-    """Substitute kappa_R = kappa k, Y_R = Y y, p_R = p_c P, q = q_el x, kT = Tbar kappa/sqrt(gamma)."""
-    un = unrescaled(model)
+def dimensionless_substitution(model: ShellModel) -> dict:
+    """kappa_R = kappa k, Y_R = Y y, p_R = p_c(0) P, q = q_el x, kT = Tbar kappa/sqrt(gamma); fixed: values."""
     cl = classical()
     pc, qel = cl["p_c"], cl["q_el"]
+    sub = {q: qel * x, kT: Tbar * kappa / sp.sqrt(Y * R0**2 / kappa)}
+    for c in model.running:
+        sub[renormalized_symbol(c)] = (pc if c.pressure else c.symbol) * state_symbol(c)
+    for c in model.fixed:
+        sub[c.symbol] = c.value  # fixed, in units of the bare kappa, Y, R0
+    return sub
+
+
+@lru_cache(maxsize=None)
+def dimensionless(model: ShellModel) -> DimensionlessFlow:
+    """The unrescaled flow in k, P, y, x and Tbar (and the model's parameters); nothing else may survive."""
+    un = unrescaled(model)
+    cl = classical()
+    pc = cl["p_c"]
     Dscale = Y / R0**2
-    sub = {
-        kR: kappa * k,
-        YR: Y * y,
-        pR: pc * P,
-        q: qel * x,
-        kT: Tbar * kappa / sp.sqrt(Y * R0**2 / kappa),
-        k_sub: model.substrate * Y / R0**2,  # fixed, in units of the bare Y/R0^2
-    }
+    sub = dimensionless_substitution(model)
+    allowed = {c_ for c_ in map(state_symbol, model.running)} | {x, d, Tbar} | set(parameter_symbols(model))
     dexpr = sp.expand(sp.powsimp(sp.expand(un.D_R.subs(sub, simultaneous=True) / Dscale), force=True))
     out = {}
-    for name, expr, scale in (("k", un.kappa, kappa), ("P", un.p, pc), ("y", un.Y, Y)):
-        e = expr.subs(sub, simultaneous=True).subs(DR, Dscale * d) / scale
+    for c in model.running:
+        scale = pc if c.pressure else c.symbol
+        e = un.flows[c.name].subs(sub, simultaneous=True).subs(DR, Dscale * d) / scale
         e = sp.expand(sp.powsimp(sp.expand(e), force=True))
-        leftover = e.free_symbols - {k, P, y, x, d, Tbar}
+        leftover = e.free_symbols - allowed
         if leftover:
-            raise ValueError(f"dimensionless {name} flow still depends on {leftover}")
-        out[name] = e
-    if dexpr.free_symbols - {k, P, y, x}:
-        raise ValueError(f"d depends on {dexpr.free_symbols}")
-    return DimensionlessFlow(out["k"], out["P"], out["y"], dexpr, sub)
+            raise ModelError(model.name, "only Tbar (and the model's parameters) survive in the dimensionless flow",
+                             f"d{c.state}/ds still depends on {sorted(map(str, leftover))}")
+        out[c.state] = e
+    if dexpr.free_symbols - (allowed - {d, Tbar}):
+        raise ModelError(model.name, "d = D_R/(Y/R0^2) depends on the state, x and the parameters only",
+                         f"d depends on {dexpr.free_symbols}")
+    return DimensionlessFlow(out, dexpr, sub)
 
 
 def horner_factored(poly_expr, var) -> sp.Expr:
@@ -275,24 +326,113 @@ def regularization_scale(dl: DimensionlessFlow) -> sp.Expr:
     return sp.sqrt(1 + sum(t**2 for t in terms))
 
 
+U_DZ = sp.Symbol("u_dz", positive=True)  # x^2 at the double zero (Newton form only)
+
+
+class DoubleZeroU(sp.Function):
+    """x*^2 where D_R has its double zero, by Newton's method (printed as a call of the
+    generated kernel ``double_zero_u``; used when D is more than quadratic in q^2)."""
+
+    kernel_name = "double_zero_u"
+
+
+class NewtonStep(sp.Function):
+    """One Newton step u -> u - g(u)/g'(u) (printed as a call of ``double_zero_newton_step``)."""
+
+    kernel_name = "double_zero_newton_step"
+
+
+NEWTON_STEPS = 12
+
+
+def _u_coefficients(model: ShellModel, dl: DimensionlessFlow):
+    """d = sum_j a_j u^j - 2 P u with u = x^2; returns [a_0, a_1, ...] (P removed)."""
+    u = sp.Symbol("u_coef", positive=True)
+    A = sp.expand(dl.d.subs(x, sp.sqrt(u)) + 2 * P * u)
+    if A.has(P):
+        raise ModelError(model.name, "the pressure enters D only as -p R0 q^2/2", f"D_R + 2 P x^2 = {A}")
+    poly = sp.Poly(A, u)
+    return [poly.coeff_monomial(u**j) for j in range(poly.degree() + 1)]
+
+
+def double_zero_newton(model: ShellModel, dl: DimensionlessFlow, steps: int = NEWTON_STEPS):
+    """(u* as a Newton iteration, P*(u) = A(u)/(2u), [a_j]) for a kernel of degree > 2 in u = x^2.
+
+    P* = min_u A(u)/(2u) with A = d + 2 P u; the minimum solves g(u) = u A' - A =
+    sum_j (j-1) a_j u^j = 0.  With a_0 > 0 and a_j >= 0 for j >= 2, g is convex and
+    increasing on u > 0 and each u_j = (a_0/((j-1) a_j))^(1/j) lies right of the root,
+    so Newton's method from min_j u_j decreases monotonically to it.
+    """
+    a = _u_coefficients(model, dl)
+    tiny = sp.Float(1e-300)
+    u0 = None
+    for j in range(2, len(a)):
+        if a[j] == 0:
+            continue
+        uj = (a[0] / ((j - 1) * sp.Max(a[j], tiny))) ** sp.Rational(1, j)
+        u0 = uj if u0 is None else sp.Min(u0, uj)
+    g = lambda u: sum(((j - 1) * a[j] * u**j for j in range(len(a))), sp.S.Zero)  # noqa: E731
+    dg = lambda u: sum((j * (j - 1) * a[j] * u ** (j - 1) for j in range(2, len(a))), sp.S.Zero)  # noqa: E731
+    step = U_DZ - g(U_DZ) / dg(U_DZ)  # a kernel of its own: nested, the iteration would grow 6^steps
+    u = u0
+    for _ in range(steps):
+        u = NewtonStep(u, *step_args(model))
+    Pstar = sum((a[j] * U_DZ**j for j in range(len(a))), sp.S.Zero) / (2 * U_DZ)
+    return u, Pstar, a, step
+
+
+def step_args(model):
+    return (k, y) + parameter_symbols(model)
+
+
+def newton_specs(model: ShellModel, dl: DimensionlessFlow):
+    from .codegen import KernelSpec
+
+    u, _, _, step = double_zero_newton(model, dl)
+    args = step_args(model)
+    return [
+        KernelSpec("double_zero_newton_step", (U_DZ,) + args, (("u", step),),
+                   "One Newton step for the double zero of D_R in u = x^2.", "eq:pcb"),
+        KernelSpec("double_zero_u", args, (("u", u),),
+                   f"x*^2 at the double zero of D_R (Newton's method, {NEWTON_STEPS} steps from an upper bound).",
+                   "eq:pcb"),
+    ]
+
+
 def kn_threshold(model: ShellModel) -> sp.Expr:
-    """p_c,R / p_c = 4 sqrt(kappa_R Y_R)/R0^2 / p_c in dimensionless variables."""
+    """p_c,R / p_c(0): the pressure at which D_R has a double zero, in dimensionless variables.
+
+    Running couplings at their renormalized values (kappa_R = kappa k, Y_R = Y y),
+    fixed ones at their values (Kosmrlj-Nelson: 4 sqrt(kappa_R Y_R)/R0^2 for the paper).
+    For kernels of degree > 2 in q^2 the result contains u_dz (see double_zero_newton).
+    """
+    if model.degree > 4:
+        return double_zero_newton(model, dimensionless(model))[1]
     pc0 = classical()["p_c"]
-    # double zero of the model's D(q) with running kappa_R, Y_R and fixed constants
-    pcR = classical(model, K=model.substrate / y)["p_c"] if model.substrate else classical(model)["p_c"]
-    e = pcR.subs({kappa: kappa * k, Y: Y * y}, simultaneous=True) / pc0
+    symbolic = tuple(c if c.runs else replace(c, value=c.symbol) for c in model.couplings)
+    pcR = classical(model.with_(couplings=symbolic))["p_c"]
+    sub = {kappa: kappa * k, Y: Y * y}
+    sub.update({c.symbol: c.value for c in model.fixed})
+    e = pcR.subs(sub, simultaneous=True) / pc0
     return sp.powsimp(sp.simplify(e), force=True)
+
+
+def classical_pc_ratio(model: ShellModel) -> sp.Expr:
+    """p_c/p_c(0) of the model at T = 0 (the double zero of its bare kernel), parameters free."""
+    kn = kn_threshold(model)
+    if model.degree > 4:
+        return kn.subs({k: 1, y: 1}).xreplace({U_DZ: DoubleZeroU(1, 1, *parameter_symbols(model))})
+    return sp.simplify(kn.subs({k: 1, y: 1}))
 
 
 def kernel_specs(model: ShellModel):
     from .codegen import KernelSpec
 
     dl = dimensionless(model)
+    params = parameter_symbols(model)
     xs = sp.exp(-s)
     m = regularization_scale(dl)
     Fk, FP, Fy = (collect_in_d(e) for e in (dl.k, dl.P, dl.y))
-    # Regularized flow in the Sundman time tau: ds/dtau = w, w = d^6/(d^6 + (eps m)^6).
-    # d^6 F is a polynomial in d, so the regularized right-hand side is finite at D_R = 0.
     # Regularized flow in arc length tau of the curve (s, k, P, y):
     # ds/dtau = 1/N, dX/dtau = F_X/N, N = sqrt(1 + |F|^2).  With r = d/m and
     # G_X = r^6 F_X (a polynomial in d over m^6) this is G_X / sqrt(r^12 + |G|^2):
@@ -301,7 +441,8 @@ def kernel_specs(model: ShellModel):
     for e in (dl.k, dl.P, dl.y):
         poly = sp.expand(e * d**6)
         if any(sp.fraction(sp.together(t))[1].has(d) for t in sp.Add.make_args(poly)):
-            raise ValueError("the flow is more singular than D_R^-6")
+            raise ModelError(model.name, "the flow is at most D_R^-6 singular (the regularized form is finite)",
+                             "a term more singular than D_R^-6")
         reg.append(horner_factored(poly, d) / m**6)
     r6 = (d / m) ** 6
     den = sp.sqrt(r6**2 + reg[0] ** 2 + reg[1] ** 2 + reg[2] ** 2)
@@ -322,18 +463,25 @@ def kernel_specs(model: ShellModel):
     state = (s, k, P, y)
     dstate = sp.symbols("ds dk dP dy", real=True)
     margins = (X(r_margin), h_margin, k)
+    # u_dz is stationary (envelope theorem): the slope of h holds it fixed
     slopes = [sum(sp.diff(mg, v) * dv for v, dv in zip(state, dstate)) for mg in margins]
+    extra = []
+    if model.degree > 4:
+        uf = DoubleZeroU(sp.Max(k, sp.Float(1e-300)), y, *params)
+        margins = tuple(mg.xreplace({U_DZ: uf}) for mg in margins)
+        slopes = [sl.xreplace({U_DZ: uf}) for sl in slopes]
+        extra.extend(newton_specs(model, dl))
     specs = [
         KernelSpec(
             "reduced_kernel",
-            (k, P, y, x),
+            (k, P, y, x) + params,
             (("d", dl.d),),
             "d = D_R / (Y/R0^2) = k x^4 - 2 P x^2 + y (Eq. eq:DRq, dimensionless).",
             "eq:DRq",
         ),
         KernelSpec(
             "flow_rhs",
-            (k, P, y, x, Tbar),
+            (k, P, y, x, Tbar) + params,
             (("dk_ds", Fk.subs(dsub)), ("dP_ds", FP.subs(dsub)), ("dy_ds", Fy.subs(dsub))),
             "Dimensionless unrescaled flow (Eq. BetaFunctionsR): d/ds of k = kappa_R/kappa,\n"
             "P = p_R/p_c, y = Y_R/Y at x = q/q_el, s = -ln x; depends on Tbar only.",
@@ -341,7 +489,7 @@ def kernel_specs(model: ShellModel):
         ),
         KernelSpec(
             "regularized_rhs",
-            (s, k, P, y, Tbar),
+            (s, k, P, y, Tbar) + params,
             (
                 ("ds_dtau", X((r6 / den).subs(dsub))),
                 ("dk_dtau", X((reg[0] / den).subs(dsub))),
@@ -354,7 +502,7 @@ def kernel_specs(model: ShellModel):
         ),
         KernelSpec(
             "margins",
-            state,
+            state + params,
             (("r", margins[0]), ("h", margins[1]), ("kk", margins[2]), ("mag", X(sp.sqrt(m**2 - 1)))),
             "Buckling margins: r = d/m (D_R criterion), h = sqrt(k y) - P (Kosmrlj-Nelson),\n"
             "k (kappa_R = 0).  Each is positive while its criterion is not met.  mag is the\n"
@@ -363,18 +511,53 @@ def kernel_specs(model: ShellModel):
         ),
         KernelSpec(
             "margin_slopes",
-            state + tuple(dstate),
+            state + tuple(dstate) + params,
             (("dr", slopes[0]), ("dh", slopes[1]), ("dkk", slopes[2])),
             "Rates of change of the margins along a tangent (ds, dk, dP, dy).",
             "eq:bc0",
         ),
         KernelSpec(
             "dd_ds",
-            (k, P, y, x, Tbar),
+            (k, P, y, x, Tbar) + params,
             (("dd_ds", dd_ds),),
             "d/ds of d = D_R/(Y/R0^2) along the flow; q dD_R/dq = -(Y/R0^2) dd/ds (Eq. eq:bc0).",
             "eq:bc0",
         ),
+    ]
+    return extra + specs
+
+
+def model_info_specs(model: ShellModel):
+    """Plain-Python formulas of a model for the solver side (generated/models/<slug>/model.py)."""
+    from .codegen import KernelSpec
+
+    params = parameter_symbols(model)
+    dl = dimensionless(model)
+    kn = kn_threshold(model)
+    tiny = sp.Float(1e-300)
+    specs = []
+    if model.degree > 4:
+        specs.extend(newton_specs(model, dl))
+        uf = DoubleZeroU(sp.Max(k, tiny), y, *params)
+        kn_safe = kn.subs(k, sp.Max(k, tiny)).xreplace({U_DZ: uf})
+        x_star = sp.sqrt(DoubleZeroU(1, 1, *params))
+        pc_cl = kn.subs({k: 1, y: 1}).xreplace({U_DZ: DoubleZeroU(1, 1, *params)})
+    else:
+        kn_safe = kn.subs(k, sp.Max(k, tiny))
+        x_star = sp.simplify(classical(model)["q_el"] / Q_EL)
+        pc_cl = classical_pc_ratio(model)
+    kn_guarded = sp.Piecewise((kn_safe, k > 0), (0, True))
+    specs += [
+        KernelSpec("classical_pc_ratio", params, (("pc_ratio", pc_cl),),
+                   "p_c/p_c(0) at T = 0: the smallest p at which the bare D(q) has a double zero.", "eq:pcb",
+                   cse=False),
+        KernelSpec("classical_q_ratio", params, (("q_ratio", x_star),),
+                   "q/q_el at the classical double zero (q_el = (Y/(kappa R0^2))^(1/4)).", "eq:lel", cse=False),
+        KernelSpec("kn_pressure", (k, y) + params, (("P_kn", kn_guarded),),
+                   "p_c,R/p_c(0): double zero of D_R with kappa_R = kappa k, Y_R = Y y (Kosmrlj-Nelson type).",
+                   "bcT3"),
+        KernelSpec("kn_ratio", (k, P, y) + params, (("ratio", P / kn_guarded),),
+                   "p_R/p_c,R (the argument of f_p in the combined criterion, Eq. bcT3).", "bcT3"),
     ]
     return specs
 
