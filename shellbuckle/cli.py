@@ -53,9 +53,11 @@ def _accuracy(a):
 def cmd_pc(a) -> int:
     from shellbuckle.api import pc_record
 
+    from shellbuckle.models import parse_sets
+
     rec = pc_record(
         a.criterion, a.tbar, a.gamma, nu=a.nu, ln_time_ratio=a.ln_time_ratio, accuracy=_accuracy(a),
-        barrier_model=a.barrier_model,
+        barrier_model=a.barrier_model, model=a.model, model_params=parse_sets(a.set),
     )
     if a.json:
         print(json.dumps(rec, sort_keys=True))
@@ -113,6 +115,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ln-time-ratio", type=_positive_float("ln-time-ratio"), default=1.0, help="ln(t_exp/tau)")
     p.add_argument("--barrier-model", default="num", choices=["num", "app", "pogorelov"])
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--model", default=None, help="built-in model name or generated model folder (default paper)")
+    p.add_argument("--set", action="append", metavar="PARAM=VALUE", help="a model parameter (repeatable)")
     _accuracy_args(p)
     p.set_defaults(func=cmd_pc)
 
@@ -132,6 +136,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("run", "scenes"),
         ("barrier", "barrier.axisym"),
         ("sweep", "sweep"),
+        ("models", "models"),
     ):
         add = _sub(name, module)
         if add is not None:
