@@ -32,27 +32,45 @@ def pc_record(
     ln_time_ratio: float = 1.0,
     accuracy: Accuracy | None = None,
     barrier_model: str = "num",
+    model: str | None = None,
+    model_params: dict | None = None,
     **options,
 ) -> dict:
-    """Critical pressure record for one (criterion, Tbar, gamma) point."""
+    """Critical pressure record for one (criterion, Tbar, gamma) point.
+
+    ``model``: a built-in model name or a generated model folder (default: the paper's);
+    ``model_params``: its parameters (defaults otherwise).  Both are recorded.
+    """
     accuracy = accuracy or Accuracy()
+    kernels, model_keys = None, {}
+    if model is not None or model_params:
+        from shellbuckle.models import load
+
+        m = load(model)
+        kernels = m.kernels(model_params)
+        values = m.resolve(model_params)
+        model_keys = {"model": m.name, "model_params": values, "classical_pc_ratio": m.classical_pc_ratio(values)}
     if criterion in RG_CRITERIA:
         from shellbuckle.rg.criteria import critical_pressure
 
-        rec = critical_pressure(tbar, gamma, criterion, accuracy).as_dict()
+        rec = critical_pressure(tbar, gamma, criterion, accuracy, kernels=kernels).as_dict()
     elif criterion == "activation":
         from shellbuckle.barrier.activation import activation_pc_record
 
         rec = activation_pc_record(tbar, gamma, nu, ln_time_ratio, barrier_model)
+        if model_keys:
+            rec["note"] = "; ".join(n for n in (rec.get("note", ""), "activation uses the paper's barrier fits "
+                                                "(bare shell, Eqs. bcT1-bcT2): the model does not enter") if n)
     elif criterion in ("combined-dr", "combined-kn"):
         from shellbuckle.barrier.combined import combined_pc_record
 
         rec = combined_pc_record(
             tbar, gamma, criterion.split("-")[1], nu=nu, ln_time_ratio=ln_time_ratio,
-            accuracy=accuracy, barrier_model=barrier_model, **options,
+            accuracy=accuracy, barrier_model=barrier_model, kernels=kernels, **options,
         )
     else:
         raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+    rec.update(model_keys or {"model": "paper", "model_params": {}})
     missing = [k for k in CONTRACT_KEYS if k not in rec]
     if missing:
         raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")

@@ -59,8 +59,8 @@ def _tbar_eff(tbar, mode, sm):
     return tbar * _classical.tbar_ratio_renormalized(sm.k_end, sm.y_end)
 
 
-def _state_at(tbar, gamma, p, x_star, acc):
-    summ, _ = _flow.run(tbar, gamma, p, acc, x_end=x_star)
+def _state_at(tbar, gamma, p, x_star, acc, kernels=None):
+    summ, _ = _flow.run(tbar, gamma, p, acc, x_end=x_star, kernels=kernels)
     return summ
 
 
@@ -76,8 +76,12 @@ def combined_pc(
     dimples: int = 1,
     exponent: float = THREE_HALVES,
     rg_result=None,
+    kernels=None,
 ) -> CombinedResult:
-    """Smallest bare p/p_c(0) fulfilling Eq. (bcT3) under the chosen reading."""
+    """Smallest bare p/p_c(0) fulfilling Eq. (bcT3) under the chosen reading.
+
+    ``kernels``: another model's bound kernels (shellbuckle.models); its own KN ratio
+    p_R/p_c,R is used (default: the paper's)."""
     if criterion not in ("dr", "kn"):
         raise ValueError(f"criterion = {criterion!r}: the combined criterion takes q* from 'dr' or 'kn'")
     if tbar_mode not in ("bare", "renormalized"):
@@ -85,7 +89,8 @@ def combined_pc(
     if dimples not in (1, 2):
         raise ValueError(f"dimples = {dimples!r}: must be 1 or 2")
     t0 = time.perf_counter()
-    rg = rg_result or critical_pressure(tbar, gamma, criterion, accuracy, check_interval=False)
+    rg = rg_result or critical_pressure(tbar, gamma, criterion, accuracy, kernels=kernels, check_interval=False)
+    kn_ratio = getattr(kernels, "kn_ratio", None) or _classical.kn_ratio
     base = dict(tbar=float(tbar), gamma=float(gamma), criterion=f"combined-{criterion}", nu=nu,
                 ln_time_ratio=ln_time_ratio, barrier_model=barrier_model, tbar_mode=tbar_mode, dimples=dimples,
                 exponent=exponent)
@@ -105,12 +110,12 @@ def combined_pc(
 
     def g(p):
         flows["n"] += 1
-        sm = _state_at(tbar, gamma, p, x_star, accuracy)
+        sm = _state_at(tbar, gamma, p, x_star, accuracy, kernels)
         if sm.status != "end":
             return 1.0  # buckled by renormalization before q*: the criterion is surely met
         if sm.k_end <= 0.0:
             return 1.0
-        x_R = _classical.kn_ratio(sm.k_end, sm.P_end, sm.y_end)
+        x_R = kn_ratio(sm.k_end, sm.P_end, sm.y_end)
         return x_R - x_target(_tbar_eff(tbar, tbar_mode, sm))
 
     hi = rg.pc_ratio - 10 * accuracy.p_tol
@@ -132,13 +137,13 @@ def combined_pc(
     vals = [g(p) for p in grid]
     first = next(i for i, v in enumerate(vals) if v >= 0.0)
     root = brentq(g, grid[first - 1], grid[first], xtol=accuracy.p_tol, maxiter=200)
-    sm = _state_at(tbar, gamma, root, x_star, accuracy)
+    sm = _state_at(tbar, gamma, root, x_star, accuracy, kernels)
     t_eff = _tbar_eff(tbar, tbar_mode, sm)
     return CombinedResult(
         pc_ratio=float(root), q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
         l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary, rg_pc_ratio=rg.pc_ratio,
         activation_pc_ratio=x_target(t_eff), tbar_R_at_pc=t_eff,
-        x_R_at_pc=_classical.kn_ratio(sm.k_end, sm.P_end, sm.y_end) if sm.k_end > 0 else None,
+        x_R_at_pc=kn_ratio(sm.k_end, sm.P_end, sm.y_end) if sm.k_end > 0 else None,
         flows=flows["n"] + rg.flows, seconds=time.perf_counter() - t0, flags=sorted(flags), **base,
     )
 
