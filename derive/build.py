@@ -40,7 +40,7 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py") -> GeneratedModul
         template="rg_flow.py.jinja",
         specs=rg.kernel_specs(model),
         context={"model_name": model.name, "parameters": [pp.name for pp in model.parameters],
-                 "pargs": "".join(f", {pp.name}" for pp in model.parameters), **dop853_tableau()},
+                 "pargs": "".join(f", param_{pp.name}" for pp in model.parameters), **dop853_tableau()},
     )
 
 

@@ -222,6 +222,11 @@ class ShellModel:
         if self.routing not in ("symmetric", "asymmetric"):
             raise ModelError(self.name, "routing", f"routing = {self.routing!r}: 'symmetric' or 'asymmetric'")
         names = {pp.name for pp in self.parameters}
+        reserved = {"k", "P", "y", "x", "s", "d", "Tbar", "u_dz", "math", "q", "kappa", "Y", "R0", "p"}
+        for n in names:
+            if not n.isidentifier() or n in reserved:
+                raise ModelError(self.name, "parameter names are identifiers not used by the flow",
+                                 f"{n!r} (reserved: {', '.join(sorted(reserved))})")
         used = set().union(*[{str(s) for s in c.value.free_symbols} for c in self.fixed]) if self.fixed else set()
         if used - names - {"kappa", "Y", "R0"}:
             raise ModelError(self.name, "fixed values use declared parameters", f"unknown {used - names}")

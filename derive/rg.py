@@ -316,13 +316,15 @@ eps = sp.Symbol("eps", positive=True)
 
 
 def regularization_scale(dl: DimensionlessFlow) -> sp.Expr:
-    """m = sqrt(1 + sum of squares of the additive terms of d).
+    """m = sqrt(1 + sum of squares of the terms of d, one per power of x).
 
     The terms are those whose difference is D_R (in units of Y/R0^2), so r = d/m in
     (-1, 1) measures how close D_R is to zero relative to the size of its terms; the
     floor 1 (the bare stiffness term Y/R0^2) makes r -> 0 also when all moduli
     collapse together (kappa_R, p_R, Y_R -> 0 at a finite scale, seen above p_c)."""
-    terms = sp.Add.make_args(sp.expand(dl.d))
+    # one term per power of x: a fixed coupling joins the running one it adds to (the
+    # tension's 2 tension x^2 joins -2 P x^2), so r depends on D_R's coefficients only
+    terms = [c * x**n for (n,), c in sp.Poly(sp.expand(dl.d), x).terms()]
     return sp.sqrt(1 + sum(t**2 for t in terms))
 
 
@@ -524,7 +526,19 @@ def kernel_specs(model: ShellModel):
             "eq:bc0",
         ),
     ]
-    return extra + specs
+    return _code_parameters(model, extra + specs)
+
+
+def _code_parameters(model: ShellModel, specs):
+    """Parameters appear as param_<name> in the compiled module (no clash with the integrator's locals)."""
+    from .codegen import KernelSpec
+
+    rename = {pp.symbol: sp.Symbol("param_" + pp.name, real=True) for pp in model.parameters}
+    if not rename:
+        return specs
+    return [KernelSpec(sp_.name, tuple(rename.get(a, a) for a in sp_.args),
+                       tuple((n, e.xreplace(rename)) for n, e in sp_.outputs), sp_.doc, sp_.equation, sp_.cse)
+            for sp_ in specs]
 
 
 def model_info_specs(model: ShellModel):

@@ -1,6 +1,5 @@
 """Tier 2: generated kernels against their SymPy source; codegen determinism; model changes."""
 
-import importlib.util
 import math
 import os
 import random
@@ -69,18 +68,24 @@ def test_kernel_matches_sympy_at_30_digits(specs, name):
     assert checked >= 20
 
 
+def _tree(folder: Path) -> dict:
+    return {str(p.relative_to(folder)): p.read_bytes() for p in sorted(folder.rglob("*.py"))}
+
+
 def test_generation_is_deterministic_across_hash_seeds(tmp_path):
-    outs = []
-    for seed in ("0", "12345"):
-        out = tmp_path / f"gen{seed}"
+    """All of generated/ under one hash seed equals the committed files; a model under another seed too."""
+    def derive(seed, out, *extra):
         env = dict(os.environ, PYTHONHASHSEED=seed, PYTHONPATH=str(ROOT))
-        r = subprocess.run([sys.executable, "-m", "derive", "--out", str(out), "-q"], env=env, cwd=ROOT,
-                           capture_output=True, text=True, timeout=300)
+        r = subprocess.run([sys.executable, "-m", "derive", "--out", str(out), "-q", *extra], env=env, cwd=ROOT,
+                           capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
-        outs.append({p.name: p.read_bytes() for p in sorted(out.glob("*.py"))})
-    assert outs[0] == outs[1]
-    committed = {p.name: p.read_bytes() for p in sorted((ROOT / "generated").glob("*.py"))}
-    assert outs[0] == committed, "generated/ is stale: run python -m derive"
+
+    derive("0", tmp_path / "all")
+    committed = _tree(ROOT / "generated")
+    assert _tree(tmp_path / "all") == committed, "generated/ is stale: run python -m derive"
+    derive("12345", tmp_path / "substrate", "--model", "substrate")
+    assert _tree(tmp_path / "substrate") == {k[len("models/substrate/"):]: v for k, v in committed.items()
+                                             if k.startswith("models/substrate/")}
 
 
 def test_header_has_hash_and_no_date():
@@ -112,42 +117,6 @@ def test_printer_rejects_piecewise_without_default():
     x = sp.Symbol("x")
     with pytest.raises(ValueError):
         codegen.NumbaPrinter().doprint(sp.Piecewise((x, x > 0), (-x, x < 0)))
-
-
-def _load(path: Path, name: str):
-    spec = importlib.util.spec_from_file_location(name, path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-def test_model_change_substrate_regenerates_and_solves(tmp_path):
-    """A user's model change: a substrate stiffness k_sub = K Y/R0^2 adds a constant to D(q).
-
-    derive/ regenerates into a temporary folder and the unchanged solver runs on the
-    new kernels.  Physics check: the substrate stiffens the shell, so p_c rises; at
-    Tbar -> 0 the classical result for D = kappa q^4 - p R0 q^2/2 + (1+K) Y/R0^2 is
-    p_c = p_c(0) sqrt(1+K).  (Compiles one integrator, ~10 s.)
-    """
-    from shellbuckle.rg.criteria import critical_pressure
-    from shellbuckle.rg.flow import Accuracy
-
-    K = sp.Rational(1, 2)
-    model = paper_model(substrate=K)
-    mod_def = build.rg_module(model, filename="rg_flow_substrate.py")
-    path = tmp_path / mod_def.filename
-    codegen.write_if_changed(path, codegen.render(mod_def))
-    kernels = _load(path, "rg_flow_substrate")
-    assert kernels.MODEL_NAME.startswith("paper+substrate")
-    acc = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
-    # p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/reproduction.md), ~1e-3 at Tbar = 1e-10
-    ref = critical_pressure(1e-10, 1e8, "kn", acc)
-    sub = critical_pressure(1e-10, 1e8, "kn", acc, kernels=kernels)
-    assert ref.pc_ratio == pytest.approx(1.0, abs=3e-3)
-    assert sub.pc_ratio == pytest.approx(math.sqrt(1.5), abs=3e-3)
-    hot = critical_pressure(1.0, 1e8, "kn", acc, kernels=kernels)
-    hot_ref = critical_pressure(1.0, 1e8, "kn", acc)
-    assert hot.pc_ratio > hot_ref.pc_ratio
 
 
 def test_model_change_frozen_projector_is_a_different_flow():

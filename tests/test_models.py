@@ -1,0 +1,239 @@
+"""Models as data: refused models, built-in models' limits, a user model, mutation checks.
+
+Tier 1: the paper's dimensionless flow against a form typed here from the printed
+equations (Eqs. BetaFunctionsR, eq:Is with the errata), independently of derive/rg.py.
+Tier 3: classical (T -> 0) limits of every built-in model, from its generated model.py
+and, for the tension model and a user model, from the solver.
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import sympy as sp
+
+from derive import rg
+from derive.model import ModelError, paper_model, paper_vertices
+
+k, P, y, x, d, T = rg.k, rg.P, rg.y, rg.x, rg.d, rg.Tbar
+pi = sp.pi
+
+
+# ---------------------------------------------------------------- tier 1: typed dimensionless flow
+def typed_dimensionless_flow():
+    """d/ds of k, P, y typed from Eq. (BetaFunctionsR) with kappa_R q^4 -> (Y/R0^2) k x^4,
+    p_R R0 q^2 -> (Y/R0^2) 4 P x^2, Y_R/R0^2 -> (Y/R0^2) y, D_R -> (Y/R0^2) d and the
+    prefactors worked out by hand (kT = Tbar kappa^(3/2)/(sqrt(Y) R0), q_el^4 = Y/(kappa R0^2))."""
+    K, Ph = k * x**4, 4 * P * x**2  # kappa_R q^4 and p_R R0 q^2 in units of Y/R0^2
+    I_k1 = sp.Rational(1, 12) * (3 * Ph * y - Ph**2 - 16 * K * y + 7 * K * Ph - 8 * K**2)  # erratum 1 applied
+    I_k2 = sp.Rational(1, 768) * (
+        -24 * y**3 * K + y**2 * (9 * Ph**2 - 76 * Ph * K + 268 * K**2)
+        + y * (-5 * Ph**3 + 52 * Ph**2 * K - 204 * Ph * K**2 + 160 * K**3)
+        + (Ph**4 - 12 * Ph**3 * K + 56 * Ph**2 * K**2 - 96 * Ph * K**3 + 60 * K**4)
+    )
+    I_p = sp.Rational(1, 48) * (y * (3 * Ph - 16 * K) + (-Ph**2 + 7 * Ph * K - 8 * K**2))
+    dk = 3 * T * y * x**2 / (16 * pi * d) - 3 * T * y**2 * x**2 / (8 * pi * d**2) * (
+        sp.Rational(11, 12) + I_k1 / d**2 + I_k2 / d**4)  # erratum 2: Y_R^2
+    dP = 3 * T * y**2 * x**4 / (16 * pi * d**2) * (1 + I_p / d**2)
+    dy = -3 * T * y**2 * x**6 / (32 * pi * d**2)
+    return {"k": dk, "P": dP, "y": dy}
+
+
+def same_on_d(a, b) -> bool:
+    num, _ = sp.fraction(sp.together(sp.expand(a - b)))
+    return sp.expand(num.subs(d, k * x**4 - 2 * P * x**2 + y)) == 0
+
+
+def flow_matches_typed(dl) -> dict:
+    typed = typed_dimensionless_flow()
+    return {name: same_on_d(dl.flows[name], typed[name]) for name in typed}
+
+
+def test_dimensionless_flow_against_typed_form():
+    dl = rg.dimensionless(paper_model())
+    assert flow_matches_typed(dl) == {"k": True, "P": True, "y": True}
+    assert sp.expand(dl.d - (k * x**4 - 2 * P * x**2 + y)) == 0
+
+
+def test_mutation_halved_dP_is_caught():
+    """Halving dP/ds (the mutation that left every tier-1 test green before) fails the typed check."""
+    dl = rg.dimensionless(paper_model())
+    mutated = rg.DimensionlessFlow({**dl.flows, "P": dl.flows["P"] / 2}, dl.d, dl.subs)
+    assert flow_matches_typed(mutated)["P"] is False
+
+
+def test_mutation_in_loops_is_caught(monkeypatch):
+    """Break one coefficient of the diagram sum in derive/loops.py: the pipeline refuses the model."""
+    from derive import loops
+
+    orig = loops._second_order_terms
+
+    def broken(model, order=loops.ORDER):
+        terms, record = orig(model, order)
+        return [t * sp.Rational(11, 10) for t in terms], record  # -(1/2kT) -> -(11/20kT)
+
+    monkeypatch.setattr(loops, "_second_order_terms", broken)
+    loops.self_energy.cache_clear()
+    try:
+        with pytest.raises(ModelError, match="equal delta Y from the 2- and 3-point"):
+            rg.check_vertex_consistency(paper_model().with_(name="mutated"))
+    finally:
+        loops.self_energy.cache_clear()
+
+
+# ---------------------------------------------------------------- refused models
+def test_inconsistent_cubic_vertex_is_refused(tmp_path):
+    """Cubic vertex scaled by 3/2: delta Y/Y = -27 kT L^6/(128 pi D^2) (2-pt) vs -3 kT L^6/(32 pi D^2) (3-pt)."""
+    from derive.__main__ import main
+
+    f = tmp_path / "bad_model.py"
+    f.write_text(
+        "import sympy as sp\n"
+        "from derive.model import paper_model, paper_vertices\n"
+        "V3, V4 = paper_vertices(cubic_factor=sp.Rational(3, 2))\n"
+        "MODEL = paper_model().with_(name='cubic-x1.5', cubic=V3)\n"
+    )
+    out = tmp_path / "out"
+    assert main(["--model", str(f), "--out", str(out), "-q"]) == 3
+    assert not out.exists() or not any(out.iterdir())  # nothing written
+    V3, _ = paper_vertices(cubic_factor=sp.Rational(3, 2))
+    with pytest.raises(ModelError) as exc:
+        rg.check_vertex_consistency(paper_model().with_(name="cubic-x1.5", cubic=V3))
+    msg = str(exc.value)
+    assert "cubic-x1.5" in msg and "2- and 3-point" in msg
+    assert "27*Lambda**6*Y*kT/(128*pi*D**2)" in msg and "3*Lambda**6*Y*kT/(32*pi*D**2)" in msg
+
+
+def test_declaration_errors_name_the_model():
+    from derive.model import Coupling
+
+    m = paper_model()
+    odd = m.with_(name="odd", couplings=m.couplings + (Coupling("c3", sp.Symbol("c3"), 3, sp.Symbol("c3"),
+                                                                 (1, -1), False, value=sp.S.Zero),))
+    with pytest.raises(ModelError, match="'odd'.*polynomial in q\\^2"):
+        odd.validate()
+    wrong_dim = m.with_(name="dim", couplings=m.couplings + (Coupling("s", sp.Symbol("s2"), 2, sp.Symbol("s2"),
+                                                                      (1, 0), False, value=sp.S.Zero),))
+    with pytest.raises(ModelError, match="dimension"):
+        wrong_dim.validate()
+
+
+# ---------------------------------------------------------------- built-in models, classical limits
+def _minimize(f):
+    u = np.exp(np.linspace(-4, 4, 400001))
+    return float(np.min(f(u)))
+
+
+@pytest.mark.parametrize("value", [0.0, 0.3, 2.0])
+def test_classical_limits_of_builtin_models(value):
+    from shellbuckle.models import builtin_names, load
+
+    assert {"paper", "paper-frozen-projector", "substrate", "tension", "kappa6"} <= set(builtin_names())
+    for name in ("paper", "paper-frozen-projector", "paper-asymmetric"):
+        assert load(name).classical_pc_ratio() == pytest.approx(1.0, rel=1e-14)
+    assert load("tension").classical_pc_ratio({"tension": value}) == pytest.approx(1 + value, rel=1e-14)
+    assert load("substrate").classical_pc_ratio({"K": value}) == pytest.approx(math.sqrt(1 + value), rel=1e-14)
+    # kappa6: p_c/p_c(0) = min_u (kappa6 u^2 + u + 1/u)/2, u = (q/q_el)^2
+    got = load("kappa6").classical_pc_ratio({"kappa6": value})
+    assert got == pytest.approx(_minimize(lambda u: (value * u**2 + u + 1 / u) / 2), rel=1e-9)
+
+
+def test_generated_reduced_kernels_are_the_declared_kernels():
+    """d = D_R/(Y/R0^2) of each model, typed here from its declaration."""
+    from shellbuckle.models import load
+
+    kk, PP, yy, xx = 0.7, 0.4, 0.9, 1.3
+    paper_d = kk * xx**4 - 2 * PP * xx**2 + yy
+    cases = {"paper": ({}, paper_d), "tension": ({"tension": 0.5}, paper_d + 2 * 0.5 * xx**2),
+             "substrate": ({"K": 2.0}, paper_d + 2.0), "kappa6": ({"kappa6": 0.3}, paper_d + 0.3 * xx**6)}
+    for name, (params, ref) in cases.items():
+        m = load(name)
+        fn = m.rg_module().reduced_kernel.py_func
+        assert fn(kk, PP, yy, xx, *(m.resolve(params)[n] for n in m.parameters)) == pytest.approx(ref, rel=1e-14)
+
+
+def test_models_command_and_bad_set(capsys):
+    from shellbuckle.cli import main
+
+    assert main(["models", "--json"]) == 0
+    rows = {r["model"]: r for r in json.loads(capsys.readouterr().out)}
+    assert rows["tension"]["parameters"]["tension"]["default"] == 1.0
+    assert main(["pc", "--model", "tension", "--set", "tension=5000", "--tbar", "1", "--json"]) == 2
+    err = capsys.readouterr().err
+    assert "tension = 5000.0" in err and "[-0.9, 1000]" in err
+    assert main(["pc", "--model", "tension", "--set", "sigma=1", "--tbar", "1", "--json"]) == 2
+    assert "unknown" in capsys.readouterr().err
+
+
+def test_tension_zero_temperature_limit_from_the_solver(capsys):
+    """p_c(T -> 0)/p_c(0) = 1 + tension through `shellbuckle pc --model tension --set ...` (compiles once)."""
+    from shellbuckle.cli import main
+
+    assert main(["pc", "--model", "tension", "--set", "tension=0.5", "--tbar", "1e-10", "--criterion", "kn",
+                 "--json", "--p-tol", "1e-8", "--rtol", "1e-8", "--atol", "1e-10"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["model"] == "tension" and rec["model_params"] == {"tension": 0.5}
+    assert rec["classical_pc_ratio"] == pytest.approx(1.5, rel=1e-14)
+    # the paper's p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/reproduction.md): ~1e-3 at 1e-10
+    assert rec["pc_ratio"] == pytest.approx(1.5, abs=3e-3)
+    assert rec["pc_ratio"] < 1.5
+
+
+# ---------------------------------------------------------------- a user's model
+USER_MODEL = '''
+"""A user's model: the paper's shell on a Winkler foundation of stiffness K Y/R0^2."""
+import sympy as sp
+from derive.model import (PAPER_VERTEX_TERMS, R0, Coupling, Parameter, ShellModel, Y, paper_couplings,
+                          paper_vertices)
+
+K = Parameter("K", 0.5, 0.0, 100.0, "foundation stiffness k R0^2/Y")
+kf = sp.Symbol("k_f", nonnegative=True)
+V3, V4 = paper_vertices()
+MODEL = ShellModel(
+    name="user-foundation",
+    couplings=paper_couplings() + (Coupling("k_f", kf, 0, kf, (1, -4), False, value=K.symbol * Y / R0**2),),
+    cubic=V3, quartic=V4, vertex_terms=PAPER_VERTEX_TERMS, parameters=(K,),
+)
+'''
+
+
+def test_user_model_generates_and_solves(tmp_path):
+    """python -m derive --model FILE --out DIR, then the unchanged solver: p_c -> sqrt(1 + K) as T -> 0,
+    and at Tbar = 1 the foundation raises p_c above the paper's.  (Compiles one integrator.)"""
+    from derive.__main__ import main as derive_main
+    from shellbuckle.api import pc_record
+    from shellbuckle.rg.flow import Accuracy
+
+    f = tmp_path / "foundation.py"
+    f.write_text(USER_MODEL)
+    out = tmp_path / "foundation"
+    assert derive_main(["--model", str(f), "--out", str(out), "-q"]) == 0
+    assert derive_main(["--model", str(f), "--out", str(out), "--check", "-q"]) == 0
+    assert sorted(p.name for p in out.glob("*.py")) == ["model.py", "rg_flow.py"]
+    acc = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
+    cold = pc_record("kn", 1e-10, 1e8, accuracy=acc, model=str(out), model_params={"K": 0.5})
+    assert cold["model"] == "user-foundation" and cold["classical_pc_ratio"] == pytest.approx(math.sqrt(1.5))
+    assert cold["pc_ratio"] == pytest.approx(math.sqrt(1.5), abs=3e-3)
+    hot = pc_record("kn", 1.0, 1e8, accuracy=acc, model=str(out), model_params={"K": 0.5})
+    ref = pc_record("kn", 1.0, 1e8, accuracy=acc)
+    assert hot["pc_ratio"] > ref["pc_ratio"]
+
+
+def test_tension_enters_only_through_sigma_minus_p_R0_over_2():
+    """The vertices do not contain p, so the tension model's flow is the paper's with P -> P - tension:
+    every margin, and hence p_c(T)/p_c(0) = p_c,paper(T)/p_c(0) + tension at every Tbar (docs/models.md)."""
+    from generated import rg_flow as paper
+    from shellbuckle.models import load
+
+    ten = load("tension").rg_module()
+    rng = np.random.default_rng(7)
+    for _ in range(20):
+        kk, PP, yy, tau = rng.uniform(0.3, 1.5), rng.uniform(-1, 2), rng.uniform(0.3, 1.5), rng.uniform(-0.5, 3)
+        xx, ss, tb = math.exp(rng.uniform(-2, 2)), rng.uniform(-2, 2), 10 ** rng.uniform(-2, 2)
+        a = ten.flow_rhs.py_func(kk, PP, yy, xx, tb, tau)
+        b = paper.flow_rhs.py_func(kk, PP - tau, yy, xx, tb)
+        assert np.allclose(a, b, rtol=1e-12, atol=0)
+        ma = ten.margins.py_func(ss, kk, PP, yy, tau)
+        mb = paper.margins.py_func(ss, kk, PP - tau, yy)
+        assert np.allclose(ma, mb, rtol=1e-12, atol=1e-15)
