@@ -237,3 +237,15 @@ def test_tension_enters_only_through_sigma_minus_p_R0_over_2():
         ma = ten.margins.py_func(ss, kk, PP, yy, tau)
         mb = paper.margins.py_func(ss, kk, PP - tau, yy)
         assert np.allclose(ma, mb, rtol=1e-12, atol=1e-15)
+
+
+def test_equations_diff_against_the_print_shows_exactly_errata_1_and_2():
+    """docs/equations/paper.md's comparison: only I_kappa1 (erratum 1) and Eq. beta_kappaR (erratum 2) differ."""
+    from derive.equations import PRINTED_FORMS, _load_printed, compare_printed
+
+    rows = compare_printed(paper_model(), _load_printed(PRINTED_FORMS))
+    differing = {label: d for label, _, ok, d in rows if not ok}
+    assert set(differing) == {"eq:Ikappa1", "beta_kappaR"}
+    assert r"\left(\Lambda - 1\right) \left(\Lambda + 1\right)" in differing["eq:Ikappa1"]  # the missing Lambda^2
+    assert r"\left(Y_{R} - 1\right)" in differing["beta_kappaR"]  # Y_R where Y_R^2 belongs
+    assert len(rows) - len(differing) >= 10
