@@ -3,7 +3,7 @@
 ``pc_record(criterion, tbar, gamma, ...)`` is what `shellbuckle pc` prints and what
 sweeps call per grid point.  Keys always present: tbar, gamma, criterion,
 pc_ratio (p_c(T)/p_c(0)), q_star_over_q_el, l_star_over_l_el, l_star_over_R0,
-boundary; further keys depend on the criterion (flows, nfev, seconds, note, ...).
+boundary, and the validity: converged, flags, trusted (shellbuckle.errors.validity); further keys depend on the criterion (flows, nfev, seconds, note, ...).
 """
 
 from __future__ import annotations
@@ -40,8 +40,13 @@ def pc_record(
 
     ``model``: a built-in model name or a generated model folder (default: the paper's);
     ``model_params``: its parameters (defaults otherwise).  Both are recorded.
-    """
+    Inputs are checked against shellbuckle.errors.RANGES (InputError names the field);
+    the record carries its validity: converged, flags, trusted (errors.validity)."""
+    from shellbuckle import errors
+
     accuracy = accuracy or Accuracy()
+    tbar, gamma = errors.check("tbar", tbar), errors.check("gamma", gamma)
+    nu, ln_time_ratio = errors.check("nu", nu), errors.check("ln_time_ratio", ln_time_ratio)
     kernels, model_keys = None, {}
     if model is not None or model_params:
         from shellbuckle.models import load
@@ -69,9 +74,9 @@ def pc_record(
             accuracy=accuracy, barrier_model=barrier_model, kernels=kernels, **options,
         )
     else:
-        raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+        raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
     rec.update(model_keys or {"model": "paper", "model_params": {}})
     missing = [k for k in CONTRACT_KEYS if k not in rec]
     if missing:
         raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")
-    return rec
+    return errors.validity(rec, accuracy.cutoff_factor)

@@ -25,6 +25,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
 
+from shellbuckle.errors import InputError
+
 ROOT = Path(__file__).resolve().parent.parent
 BUILTIN_DIR = ROOT / "generated" / "models"
 DEFAULT = "paper"
@@ -101,14 +103,14 @@ class Model:
         for key, val in values.items():
             if key not in out:
                 allowed = ", ".join(self.parameters) or "none"
-                raise ValueError(f"model {self.name!r}: parameter {key!r} unknown (parameters: {allowed})")
+                raise InputError(f"model {self.name!r}: parameter {key!r} unknown (parameters: {allowed})")
             try:
                 v = float(val)
             except (TypeError, ValueError):
-                raise ValueError(f"model {self.name!r}: parameter {key} = {val!r} is not a number") from None
+                raise InputError(f"model {self.name!r}: parameter {key} = {val!r} is not a number") from None
             lo, hi = self.info.RANGES[key]
             if not (math.isfinite(v) and lo <= v <= hi):
-                raise ValueError(f"model {self.name!r}: parameter {key} = {v!r} outside the allowed range [{lo:g}, {hi:g}]")
+                raise InputError(f"model {self.name!r}: parameter {key} = {v!r} outside the allowed range [{lo:g}, {hi:g}]")
             out[key] = v
         return out
 
@@ -149,7 +151,7 @@ def load(name_or_dir: str | Path | None = None) -> Model:
     if not (folder / "model.py").is_file():
         folder = Path(name_or_dir)
     if not (folder / "model.py").is_file():
-        raise ValueError(f"model = {name_or_dir!r}: not a built-in model ({', '.join(builtin_names())}) "
+        raise InputError(f"model = {name_or_dir!r}: not a built-in model ({', '.join(builtin_names())}) "
                          "nor a folder with a generated model.py (python -m derive --model FILE.py --out DIR)")
     info = _info_module(folder)
     return Model(info.MODEL_NAME, folder, info)
@@ -161,7 +163,7 @@ def parse_sets(items) -> dict:
     for it in items or []:
         key, sep, val = it.partition("=")
         if not sep or not key.strip():
-            raise ValueError(f"--set {it!r}: expected PARAM=VALUE")
+            raise InputError(f"--set {it!r}: expected PARAM=VALUE")
         out[key.strip()] = val.strip()
     return out
 
