@@ -14,7 +14,7 @@ import pytest
 import sympy as sp
 
 from derive import rg
-from derive.model import ModelError, paper_model, paper_vertices
+from derive.model import ModelError, paper_model
 
 k, P, y, x, d, T = rg.k, rg.P, rg.y, rg.x, rg.d, rg.Tbar
 pi = sp.pi
@@ -83,7 +83,7 @@ def test_mutation_in_loops_is_caught(monkeypatch):
 
 
 # ---------------------------------------------------------------- refused models
-def test_inconsistent_cubic_vertex_is_refused(tmp_path):
+def test_inconsistent_cubic_vertex_is_refused(tmp_path, capsys):
     """Cubic vertex scaled by 3/2: delta Y/Y = -27 kT L^6/(128 pi D^2) (2-pt) vs -3 kT L^6/(32 pi D^2) (3-pt)."""
     from derive.__main__ import main
 
@@ -97,11 +97,8 @@ def test_inconsistent_cubic_vertex_is_refused(tmp_path):
     out = tmp_path / "out"
     assert main(["--model", str(f), "--out", str(out), "-q"]) == 3
     assert not out.exists() or not any(out.iterdir())  # nothing written
-    V3, _ = paper_vertices(cubic_factor=sp.Rational(3, 2))
-    with pytest.raises(ModelError) as exc:
-        rg.check_vertex_consistency(paper_model().with_(name="cubic-x1.5", cubic=V3))
-    msg = str(exc.value)
-    assert "cubic-x1.5" in msg and "2- and 3-point" in msg
+    msg = capsys.readouterr().err
+    assert "refused" in msg and "cubic-x1.5" in msg and "2- and 3-point" in msg
     assert "27*Lambda**6*Y*kT/(128*pi*D**2)" in msg and "3*Lambda**6*Y*kT/(32*pi*D**2)" in msg
 
 
@@ -167,17 +164,21 @@ def test_models_command_and_bad_set(capsys):
 
 
 def test_tension_zero_temperature_limit_from_the_solver(capsys):
-    """p_c(T -> 0)/p_c(0) = 1 + tension through `shellbuckle pc --model tension --set ...` (compiles once)."""
+    """p_c(T -> 0)/p_c(0) = 1 + tension through `shellbuckle pc --model tension --set ...` (compiles once),
+    and p_c(tension) = p_c,paper + tension at the same Tbar (the shift symmetry, through the whole solver)."""
     from shellbuckle.cli import main
 
-    assert main(["pc", "--model", "tension", "--set", "tension=0.5", "--tbar", "1e-10", "--criterion", "kn",
-                 "--json", "--p-tol", "1e-8", "--rtol", "1e-8", "--atol", "1e-10"]) == 0
+    args = ["--tbar", "1e-8", "--criterion", "kn", "--json"]
+    assert main(["pc", "--model", "tension", "--set", "tension=0.5", *args]) == 0
     rec = json.loads(capsys.readouterr().out)
+    assert main(["pc", *args]) == 0
+    ref = json.loads(capsys.readouterr().out)
     assert rec["model"] == "tension" and rec["model_params"] == {"tension": 0.5}
+    assert ref["model"] == "paper" and ref["model_params"] == {}
     assert rec["classical_pc_ratio"] == pytest.approx(1.5, rel=1e-14)
-    # the paper's p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/reproduction.md): ~1e-3 at 1e-10
-    assert rec["pc_ratio"] == pytest.approx(1.5, abs=3e-3)
-    assert rec["pc_ratio"] < 1.5
+    # the paper's p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/reproduction.md): ~3e-3 at 1e-8
+    assert rec["pc_ratio"] == pytest.approx(1.5, abs=5e-3) and rec["pc_ratio"] < 1.5
+    assert rec["pc_ratio"] - ref["pc_ratio"] == pytest.approx(0.5, abs=1e-8)
 
 
 # ---------------------------------------------------------------- a user's model
