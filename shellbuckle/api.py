@@ -75,7 +75,7 @@ def pc_record(
         )
     else:
         raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
-    rec.update(model_keys or {"model": "paper", "model_params": {}})
+    rec.update(model_keys)  # only with a model: the paper's records (and sweep rows) stay as they were
     missing = [k for k in CONTRACT_KEYS if k not in rec]
     if missing:
         raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")

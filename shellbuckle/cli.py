@@ -56,6 +56,8 @@ def cmd_pc(a) -> int:
         a.criterion, a.tbar, a.gamma, nu=a.nu, ln_time_ratio=a.ln_time_ratio, accuracy=_accuracy(a),
         barrier_model=a.barrier_model, model=a.model, model_params=parse_sets(a.set),
     )
+    rec.setdefault("model", "paper")
+    rec.setdefault("model_params", {})
     code = errors.exit_code_of(rec["flags"], a.best_effort, rec["pc_ratio"] is not None)
     if a.json:
         print_json(rec, sort_keys=True)

@@ -250,3 +250,34 @@ def test_equations_diff_against_the_print_shows_exactly_errata_1_and_2():
     assert r"\left(\Lambda - 1\right) \left(\Lambda + 1\right)" in differing["eq:Ikappa1"]  # the missing Lambda^2
     assert r"\left(Y_{R} - 1\right)" in differing["beta_kappaR"]  # Y_R where Y_R^2 belongs
     assert len(rows) - len(differing) >= 10
+
+
+def test_sweep_and_scene_take_a_model(tmp_path):
+    """Sweep specs and scenes accept model/model_params; the paper's sweep points keep their ids."""
+    from shellbuckle.scenes import Scene, run_scene
+    from shellbuckle.sweep import SpecError, SweepSpec, compute_chunk
+
+    axes = {"criterion": "kn", "tbar": 1.0, "gamma": 1e8}
+    paper_spec = SweepSpec.from_dict({"axes": axes})
+    spec = SweepSpec.from_dict({"axes": axes, "model": "tension", "model_params": {"tension": 0.5}})
+    assert spec.model == "tension" and spec.model_params == {"tension": 0.5}
+    assert spec.points()[0].point_id != paper_spec.points()[0].point_id
+    assert paper_spec.points()[0].point_id == SweepSpec.from_dict({"axes": axes}).points()[0].point_id
+    with pytest.raises(SpecError, match="tension = 5000.0"):
+        SweepSpec.from_dict({"axes": axes, "model": "tension", "model_params": {"tension": 5000}})
+    import dataclasses
+
+    res = compute_chunk(spec.points(), (spec.barrier_model, tuple(spec.accuracy_cells())),
+                        dataclasses.asdict(spec.accuracy), spec.barrier_model, spec.model, spec.model_params)
+    assert res["errors"] == 0
+    assert '""model"": ""tension""' in res["lines"][0] and '""model_params.tension"": 0.5' in res["lines"][0]
+    assert ",1.22512114" in res["lines"][0]  # the paper's kn p_c(1) = 0.725121 + tension
+
+    scene = Scene.from_dict({"shell": {"gamma": 1e8, "nu": 0.3}, "conditions": {"tbar": 1.0},
+                             "effects": {"renormalization": ["kn"]}, "outputs": ["pc"],
+                             "model": "tension", "model_params": {"tension": 0.5}}, bare_numbers="si")
+    r = run_scene(scene)
+    pc = {e.criterion: e.pc_ratio for e in r.critical_pressures}
+    # the paper's kn p_c(Tbar = 1) = 0.725121 (docs/models.md) plus the tension
+    assert pc["kn"] == pytest.approx(0.725121 + 0.5, abs=2e-6)
+    assert r.parameters["model"] == "tension"

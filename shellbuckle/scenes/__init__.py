@@ -67,7 +67,8 @@ EXPONENTS = (1.5, 1.52)
 TBAR_MODES = ("bare", "renormalized")
 FLOW_POINTS = 101  # points kept of a flow's trajectory in a result
 
-TOP_KEYS = ("name", "description", "assumptions", "shell", "conditions", "effects", "outputs", "accuracy")
+TOP_KEYS = ("name", "description", "assumptions", "shell", "conditions", "effects", "outputs", "accuracy", "model",
+            "model_params")
 SHELL_KEYS = ("E", "h", "R0", "nu", "kappa", "Y", "gamma")
 SHELL_FORMS = ("E, h, R0 [, nu]", "kappa, Y, R0 [, nu]", "gamma [, nu]")
 CONDITION_KEYS = ("temperature", "tbar", "pressure", "p_ratio", "ln_time_ratio", "time_ratio", "t_exp", "tau")
@@ -378,6 +379,16 @@ class Scene:
     description: str = ""
     assumptions: tuple = ()
     source: str | None = None
+    model: str | None = None  # built-in model name or generated model folder (docs/models.md); None: paper
+    model_params: dict = field(default_factory=dict)
+
+    def kernels(self):
+        """The model's bound kernels for the RG criteria (None: the paper's generated/rg_flow.py)."""
+        if self.model is None and not self.model_params:
+            return None
+        from shellbuckle.models import load
+
+        return load(self.model).kernels(self.model_params)
 
     def __post_init__(self):
         object.__setattr__(self, "outputs", _names(self.outputs, "outputs", OUTPUTS))
@@ -550,10 +561,22 @@ class Scene:
         for key, v in (("name", nm), ("description", desc)):
             if not isinstance(v, str):
                 raise SceneError(f"{key} = {v!r} must be a string")
+        model, mparams = d.get("model"), d.get("model_params", {})
+        if model is not None and not isinstance(model, str):
+            raise SceneError(f"model = {model!r}: must be a model name or folder (see `shellbuckle models`)")
+        if not isinstance(mparams, dict):
+            raise SceneError(f"model_params = {mparams!r}: must be a table PARAM = VALUE")
+        if model is not None or mparams:
+            from shellbuckle.models import load
+
+            try:
+                mparams = load(model).resolve(mparams)
+            except ValueError as exc:
+                raise SceneError(str(exc)) from None
         return cls(
             name=nm or "scene", shell=shell, conditions=conditions, effects=effects,
             outputs=d.get("outputs", DEFAULT_OUTPUTS), accuracy=accuracy, description=desc,
-            assumptions=tuple(assumptions), source=source,
+            assumptions=tuple(assumptions), source=source, model=model, model_params=mparams,
         )
 
     @classmethod
@@ -829,7 +852,9 @@ def run_scene(scene: Scene) -> SceneResult:
         "ln_time_ratio": L, "tau_s": co.tau,
         "pressures_Pa": list(co.pressures) if co.pressures else ([x * sh.pc0 for x in co.p_ratios] if sh.physical else None),
         "p_ratios": list(scene.p_ratios),
+        "model": scene.model or "paper", "model_params": dict(scene.model_params),
     }
+    kern = scene.kernels()
     res = SceneResult(
         name=scene.name, description=scene.description, source=scene.source, outputs=list(scene.outputs),
         parameters=params, assumptions=list(scene.assumptions),
@@ -843,7 +868,7 @@ def run_scene(scene: Scene) -> SceneResult:
                 e = CriticalPressureEntry("renormalization", crit, None, None, None)
                 with _delta(cost, e):
                     try:
-                        r = criteria.critical_pressure(tbar, gamma, crit, acc)
+                        r = criteria.critical_pressure(tbar, gamma, crit, acc, kernels=kern)
                         rg[crit] = r
                         e.pc_ratio, e.boundary, e.note = r.pc_ratio, r.boundary, r.note
                         _fill_lengths(e, scene, r.q_star_over_q_el)
@@ -877,11 +902,12 @@ def run_scene(scene: Scene) -> SceneResult:
                 with _delta(cost, e):
                     try:
                         if base not in rg:  # q* of the combined criterion comes from this RG criterion
-                            rg[base] = criteria.critical_pressure(tbar, gamma, base, acc, check_interval=False)
+                            rg[base] = criteria.critical_pressure(tbar, gamma, base, acc, kernels=kern,
+                                                                  check_interval=False)
                             cost.computed.append(f"pc:{base} (for {cc})")
                         r = combined_pc(
                             tbar, gamma, base, sh.nu, L, acc, ef.combination_barrier, ef.combination_tbar_mode,
-                            1, ef.exponent(ef.combination_barrier), rg_result=rg[base],
+                            1, ef.exponent(ef.combination_barrier), rg_result=rg[base], kernels=kern,
                         )
                         e.pc_ratio, e.boundary, e.note = r.pc_ratio, r.boundary, r.note
                         e.flags = _validity_flags(dataclasses.asdict(r), acc)
@@ -924,7 +950,7 @@ def run_scene(scene: Scene) -> SceneResult:
 
         if "flow" in scene.outputs:
             for x in scene.p_ratios:
-                tr = _flow.renormalized_flow(tbar, gamma, x, acc)
+                tr = _flow.renormalized_flow(tbar, gamma, x, acc, kernels=kern)
                 sm = tr.summary
                 step = max(1, math.ceil(len(tr.x) / FLOW_POINTS))
                 idx = list(range(0, len(tr.x), step))

@@ -47,7 +47,7 @@ except ImportError:  # Python 3.10
 AXES = ("criterion", "tbar", "gamma", "nu", "ln_time_ratio")
 REQUIRED_AXES = ("criterion", "tbar", "gamma")
 AXIS_DEFAULTS = {"nu": (1.0 / 3.0,), "ln_time_ratio": (1.0,)}
-TOP_KEYS = ("title", "barrier_model", "axes", "accuracy")
+TOP_KEYS = ("title", "barrier_model", "axes", "accuracy", "model", "model_params")
 RANGE_KEYS = ("start", "stop", "num", "log")
 BARRIER_MODELS = ("num", "app", "pogorelov")
 ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
@@ -148,6 +148,8 @@ class SweepSpec:
     accuracy: Accuracy = field(default_factory=Accuracy)
     barrier_model: str = "num"
     title: str = ""
+    model: str | None = None  # a built-in model name or a generated model folder (shellbuckle.models)
+    model_params: dict = field(default_factory=dict)  # resolved: every parameter of the model
 
     @classmethod
     def from_dict(cls, d: dict) -> SweepSpec:
@@ -202,7 +204,21 @@ class SweepSpec:
         title = d.get("title", "")
         if not isinstance(title, str):
             raise SpecError(f"title = {title!r}: must be a string")
-        return cls(axes=axes, accuracy=accuracy, barrier_model=bm, title=title)
+        model, params = d.get("model"), d.get("model_params", {})
+        if model is not None and not isinstance(model, str):
+            raise SpecError(f"model = {model!r}: must be a model name or folder (see `shellbuckle models`)")
+        if not isinstance(params, dict):
+            raise SpecError(f"model_params = {params!r}: must be a table PARAM = VALUE")
+        if model is not None or params:
+            from shellbuckle.models import load
+
+            try:
+                m = load(model)
+                params = m.resolve(params)
+            except ValueError as exc:
+                raise SpecError(str(exc)) from None
+            model = m.name if model in (None, m.name) else model
+        return cls(axes=axes, accuracy=accuracy, barrier_model=bm, title=title, model=model, model_params=params)
 
     @classmethod
     def from_toml(cls, path) -> SweepSpec:
@@ -224,6 +240,8 @@ class SweepSpec:
     def points(self) -> list[Point]:
         """The grid in a fixed order: criterion slowest, then tbar, gamma, nu, ln_time_ratio."""
         acc = ",".join(f"{f}={getattr(self.accuracy, f)!r}" for f in ACCURACY_FIELDS)
+        # the paper's points keep their ids (journals written before models existed resume)
+        model_key = "" if self.model is None else f"|{self.model}|{sorted(self.model_params.items())!r}"
         out = []
         a = self.axes
         i = 0
@@ -232,7 +250,7 @@ class SweepSpec:
                 for g in a["gamma"]:
                     for nu in a["nu"]:
                         for lt in a["ln_time_ratio"]:
-                            key = f"{c}|{t!r}|{g!r}|{nu!r}|{lt!r}|{self.barrier_model}|{acc}"
+                            key = f"{c}|{t!r}|{g!r}|{nu!r}|{lt!r}|{self.barrier_model}|{acc}" + model_key
                             pid = hashlib.sha256(key.encode()).hexdigest()[:16]
                             out.append(Point(i, pid, c, t, g, nu, lt))
                             i += 1
@@ -388,7 +406,8 @@ def _reindex(body: str, index: int) -> str:
 _FRESH = {"first_point_seconds": None}
 
 
-def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrier_model: str) -> dict:
+def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrier_model: str,
+                  model: str | None = None, model_params: dict | None = None) -> dict:
     """Compute a chunk of points; returns sealed lines and timings.  Runs in worker processes.
 
     A point whose pc_record raises (bad input, a criterion not importable yet, a
@@ -410,6 +429,8 @@ def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrie
                 ln_time_ratio=p.ln_time_ratio,
                 accuracy=accuracy,
                 barrier_model=barrier_model,
+                model=model,
+                model_params=model_params,
             )
             status = errors.status_of(rec)  # "ok" only for a trusted answer (converged, inside validity)
             untrusted += status != "ok"
@@ -980,7 +1001,7 @@ def run_sweep(
             report.resumed = len(done)
             pending = [p for p in points if p.point_id not in done]
             spec_cells = (spec.barrier_model, tuple(spec.accuracy_cells()))
-            args = (spec_cells, dataclasses.asdict(spec.accuracy), spec.barrier_model)
+            args = (spec_cells, dataclasses.asdict(spec.accuracy), spec.barrier_model, spec.model, spec.model_params)
             bar = None
             try:
                 if pending:
