@@ -19,6 +19,7 @@ derives everything else from this declaration; derive/models/ holds the built-in
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from functools import lru_cache
 from typing import Callable
 
 import sympy as sp
@@ -260,8 +261,12 @@ def paper_couplings() -> tuple[Coupling, ...]:
     )
 
 
+@lru_cache(maxsize=None)
 def paper_vertices(cubic_factor=1):
-    """V3 = (Y/2R0)[q2 P^T(q1) q3], V4 = (Y/8)[q1 P^T(q) q2][q3 P^T(q) q4] (Eq. eq:Fint)."""
+    """V3 = (Y/2R0)[q2 P^T(q1) q3], V4 = (Y/8)[q1 P^T(q) q2][q3 P^T(q) q4] (Eq. eq:Fint).
+
+    Cached: the same callables for the same factor, so that equal models hash equal and
+    the derivation's caches (keyed on the model) are shared between calls."""
 
     def V3(q1, q2, q3, freeze=False):
         return bracket(q2, q1, q3, freeze) * (cubic_factor * Y / (2 * R0))

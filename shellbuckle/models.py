@@ -157,6 +157,17 @@ def load(name_or_dir: str | Path | None = None) -> Model:
     return Model(info.MODEL_NAME, folder, info)
 
 
+def checked(model, params) -> tuple:
+    """(model, resolved parameters) of a scene or sweep spec's model/model_params keys; InputError if bad."""
+    if model is not None and not isinstance(model, str):
+        raise InputError(f"model = {model!r}: must be a model name or folder (see `shellbuckle models`)")
+    if not isinstance(params, dict):
+        raise InputError(f"model_params = {params!r}: must be a table PARAM = VALUE")
+    if model is None and not params:
+        return None, {}
+    return model, load(model).resolve(params)
+
+
 def parse_sets(items) -> dict:
     """['tension=0.5', ...] -> {'tension': '0.5'} (checked against the model by Model.resolve)."""
     out = {}

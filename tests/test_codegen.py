@@ -105,12 +105,14 @@ def test_write_if_changed_keeps_mtime(tmp_path):
 
 
 def test_check_detects_hand_edit(tmp_path):
+    from derive.models import substrate
+
     out = tmp_path / "gen"
-    assert build.generate(out, verbose=False) == 0
-    assert build.generate(out, check=True, verbose=False) == 0
+    assert build.generate(out, model=substrate(), verbose=False) == 0
+    assert build.generate(out, model=substrate(), check=True, verbose=False) == 0
     f = out / "rg_flow.py"
     f.write_text(f.read_text().replace("return -2.0*P*(x*x)", "return -2.5*P*(x*x)"))
-    assert build.generate(out, check=True, verbose=False) == 1
+    assert build.generate(out, model=substrate(), check=True, verbose=False) == 1
 
 
 def test_printer_rejects_piecewise_without_default():

@@ -561,18 +561,12 @@ class Scene:
         for key, v in (("name", nm), ("description", desc)):
             if not isinstance(v, str):
                 raise SceneError(f"{key} = {v!r} must be a string")
-        model, mparams = d.get("model"), d.get("model_params", {})
-        if model is not None and not isinstance(model, str):
-            raise SceneError(f"model = {model!r}: must be a model name or folder (see `shellbuckle models`)")
-        if not isinstance(mparams, dict):
-            raise SceneError(f"model_params = {mparams!r}: must be a table PARAM = VALUE")
-        if model is not None or mparams:
-            from shellbuckle.models import load
+        from shellbuckle.models import checked
 
-            try:
-                mparams = load(model).resolve(mparams)
-            except ValueError as exc:
-                raise SceneError(str(exc)) from None
+        try:
+            model, mparams = checked(d.get("model"), d.get("model_params", {}))
+        except ValueError as exc:
+            raise SceneError(str(exc)) from None
         return cls(
             name=nm or "scene", shell=shell, conditions=conditions, effects=effects,
             outputs=d.get("outputs", DEFAULT_OUTPUTS), accuracy=accuracy, description=desc,

@@ -204,20 +204,12 @@ class SweepSpec:
         title = d.get("title", "")
         if not isinstance(title, str):
             raise SpecError(f"title = {title!r}: must be a string")
-        model, params = d.get("model"), d.get("model_params", {})
-        if model is not None and not isinstance(model, str):
-            raise SpecError(f"model = {model!r}: must be a model name or folder (see `shellbuckle models`)")
-        if not isinstance(params, dict):
-            raise SpecError(f"model_params = {params!r}: must be a table PARAM = VALUE")
-        if model is not None or params:
-            from shellbuckle.models import load
+        from shellbuckle.models import checked
 
-            try:
-                m = load(model)
-                params = m.resolve(params)
-            except ValueError as exc:
-                raise SpecError(str(exc)) from None
-            model = m.name if model in (None, m.name) else model
+        try:
+            model, params = checked(d.get("model"), d.get("model_params", {}))
+        except ValueError as exc:
+            raise SpecError(str(exc)) from None
         return cls(axes=axes, accuracy=accuracy, barrier_model=bm, title=title, model=model, model_params=params)
 
     @classmethod
