@@ -228,7 +228,7 @@ class ShellModel:
             if not n.isidentifier() or n in reserved:
                 raise ModelError(self.name, "parameter names are identifiers not used by the flow",
                                  f"{n!r} (reserved: {', '.join(sorted(reserved))})")
-        used = set().union(*[{str(s) for s in c.value.free_symbols} for c in self.fixed]) if self.fixed else set()
+        used = set().union(*[{str(s) for s in sp.sympify(c.value).free_symbols} for c in self.fixed]) if self.fixed else set()
         if used - names - {"kappa", "Y", "R0"}:
             raise ModelError(self.name, "fixed values use declared parameters", f"unknown {used - names}")
 

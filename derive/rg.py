@@ -387,11 +387,42 @@ def step_args(model):
     return (k, y) + parameter_symbols(model)
 
 
+def check_newton(model: ShellModel, a, step, u, rtol: float = 1e-10) -> None:
+    """The generated Newton iteration reaches the root of g (numpy.roots) at sample points:
+    k in {1e-3 ... 10}, y in {1e-2 ... 10}, each parameter at its bounds and default."""
+    import itertools
+    import math
+
+    import numpy as np
+
+    args = step_args(model)
+    f_step = sp.lambdify((U_DZ,) + args, step, "math")
+    first = u
+    while isinstance(first, NewtonStep):
+        first = first.args[0]
+    f_u0 = sp.lambdify(args, first, [{"Max": max, "Min": min}, "math"])
+    f_a = sp.lambdify(args, a, "math")
+    grids = [[1e-3, 0.1, 1.0, 10.0], [1e-2, 1.0, 10.0]]
+    grids += [sorted({max(pp.lo, 0.0), pp.default, pp.hi}) for pp in model.parameters]
+    for pt in itertools.product(*grids):
+        coeffs = [(j - 1) * c for j, c in enumerate(f_a(*pt))]
+        roots = [float(r.real) for r in np.roots(coeffs[::-1]) if abs(r.imag) < 1e-9 * abs(r) and r.real > 0]
+        if len(roots) != 1:
+            raise ModelError(model.name, "one positive double zero of D_R", f"at (k, y, params) = {pt}: {roots}")
+        v = f_u0(*pt)
+        for _ in range(NEWTON_STEPS):
+            v = f_step(v, *pt)
+        if not (math.isfinite(v) and abs(v - roots[0]) <= rtol * roots[0]):
+            raise ModelError(model.name, f"Newton's method for the double zero converges in {NEWTON_STEPS} steps",
+                             f"at (k, y, params) = {pt}: {v!r} vs the root {roots[0]!r}")
+
+
 def newton_specs(model: ShellModel, dl: DimensionlessFlow):
     from .codegen import KernelSpec
 
-    u, _, _, step = double_zero_newton(model, dl)
+    u, _, a, step = double_zero_newton(model, dl)
     args = step_args(model)
+    check_newton(model, a, step, u)
     return [
         KernelSpec("double_zero_newton_step", (U_DZ,) + args, (("u", step),),
                    "One Newton step for the double zero of D_R in u = x^2.", "eq:pcb"),
