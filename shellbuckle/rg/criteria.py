@@ -402,8 +402,13 @@ def critical_pressure(
     stiff = 0
     if criterion == "dr":
         pc_thr, method = float(root), "threshold"
+        # the stiff twin (generated/rg_stiff.py) exists for the paper's kernels only
+        stiff_ok = kernels is None or getattr(kernels, "MODEL_NAME", "") == "paper"
         if accuracy.dr_method == "limit" and jumped:
             method = "limit: threshold-independent (blow-up)"
+        elif accuracy.dr_method == "limit" and not stiff_ok:
+            note = "; ".join(n for n in (note, "threshold -> 0 limit not available for this model (no stiff "
+                                         "kernels generated): D_R threshold value") if n)
         elif accuracy.dr_method == "limit":
             from shellbuckle.rg.limit import touching_limit
 
