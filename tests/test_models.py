@@ -281,3 +281,28 @@ def test_sweep_and_scene_take_a_model(tmp_path):
     # the paper's kn p_c(Tbar = 1) = 0.725121 (docs/models.md) plus the tension
     assert pc["kn"] == pytest.approx(0.725121 + 0.5, abs=2e-6)
     assert r.parameters["model"] == "tension"
+
+
+@pytest.mark.parametrize("name, g_star, eta", [
+    ("paper-asymmetric", 64 * pi / 15, sp.Rational(4, 5)),
+    # frozen: [q P^T(k) (k + q/2)] = q^2 sin^2/2 exactly, while the full P^T(k - q/2) has q-linear parts
+    # that add to the q^4 term: the derived flat-plate loop of beta_kappa is 1/4 of the paper's, eta = 1/2
+    ("paper-frozen-projector", 32 * pi / 3, sp.Rational(1, 2)),
+])
+def test_flat_plate_limit_of_the_paper_variants(name, g_star, eta):
+    """R0 -> infinity at p = 0 (flat membrane, g = kT Y/(kappa^2 Lambda^2)): the routing changes only
+    curved-shell terms (g* = 64 pi/15, eta = 4/5 as for the paper); the frozen projector does not
+    have the flat membrane's one-loop limit (docs/models.md)."""
+    from derive import loops
+    from derive.model import Lam, R0, Y, kT, kappa, p, zeta_f
+    from derive.models import BUILTIN
+
+    fl = rg.flow(BUILTIN[name]())
+    Dflat = kappa * Lam**4 + Y / R0**2
+    bk = sp.limit(fl.betas["kappa"].subs({p: 0, zeta_f: 1, loops.D0: Dflat}), R0, sp.oo)
+    bY = sp.limit(fl.betas["Y"].subs({p: 0, zeta_f: 1, loops.D0: Dflat}), R0, sp.oo)
+    g = sp.Symbol("g", positive=True)
+    sub = {kT: g * kappa**2 * Lam**2 / Y}
+    fixed = [r for r in sp.solve(sp.expand((bY / Y - 2 * bk / kappa).subs(sub) * g), g) if r != 0]
+    assert len(fixed) == 1 and sp.simplify(fixed[0] - g_star) == 0
+    assert sp.simplify((bk / kappa).subs(sub).subs(g, fixed[0])) == eta
