@@ -60,13 +60,12 @@ def compare_printed(model: ShellModel, printed) -> list[tuple[str, str, bool, st
 
     def row(label, what, derived, printed_expr, sub):
         diff = sp.together(sp.expand(derived - printed_expr))
-        num, den = sp.fraction(diff)
+        num, _ = sp.fraction(diff)
         ok = sp.expand(num.subs(sub)) == 0
         rows.append((label, what, ok, "" if ok else tex(sp.factor(sp.together(diff.subs(sub))))))
 
     sD = {D: shell}
     sDR = {rg.DR: un.D_R}
-    A = inverse_powers(fl.loops["kappa"], shell=shell)
     row("eq:Ikappa1", "I_kappa1 (in beta_kappa, other terms as printed)",
         fl.loops["kappa"], printed.beta_kappa_loop(printed.I_kappa1_printed()), sD)
     row("eq:Is", "I_kappa2 (beta_kappa with the corrected I_kappa1)",
@@ -82,7 +81,6 @@ def compare_printed(model: ShellModel, printed) -> list[tuple[str, str, bool, st
     row("BetaFunctionsR", "-q d Y_R/dq", un.flows["Y"], printed.YR_flow(), sDR)
     row("BetaFunctionsR", "-q d p_R/dq (printed with p' on the left: erratum 3, notation)",
         un.flows["p"], printed.pR_flow(), sDR)
-    del A
     return rows
 
 
@@ -165,7 +163,7 @@ def write_equations(model: ShellModel | None = None, out: Path | None = None, ch
     models = [model] if model is not None else [fn() for fn in BUILTIN.values()]
     stale = 0
     for m in models:
-        name = slug(m.name) if m.name in BUILTIN or model is None else slug(m.name)
+        name = slug(m.name)
         printed = _load_printed(PRINTED_FORMS) if m.name == "paper" and PRINTED_FORMS.exists() else None
         text = markdown(m, printed) + "\n"
         path = out / f"{name}.md"

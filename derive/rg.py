@@ -22,7 +22,7 @@ from functools import lru_cache
 import sympy as sp
 
 from . import loops
-from .model import GAMMA, P_C0, Q_EL, Lam, ModelError, R0, ShellModel, Y, kT, kappa, p, zeta_f
+from .model import Q_EL, Lam, ModelError, R0, ShellModel, Y, kT, kappa, p, zeta_f
 
 D = loops.D0  # the kernel on the shell, kept as a symbol in the evaluation forms
 
@@ -373,8 +373,8 @@ def double_zero_newton(model: ShellModel, dl: DimensionlessFlow, steps: int = NE
             continue
         uj = (a[0] / ((j - 1) * sp.Max(a[j], tiny))) ** sp.Rational(1, j)
         u0 = uj if u0 is None else sp.Min(u0, uj)
-    g = lambda u: sum(((j - 1) * a[j] * u**j for j in range(len(a))), sp.S.Zero)  # noqa: E731
-    dg = lambda u: sum((j * (j - 1) * a[j] * u ** (j - 1) for j in range(2, len(a))), sp.S.Zero)  # noqa: E731
+    g = lambda u: sum(((j - 1) * a[j] * u**j for j in range(len(a))), sp.S.Zero)
+    dg = lambda u: sum((j * (j - 1) * a[j] * u ** (j - 1) for j in range(2, len(a))), sp.S.Zero)
     step = U_DZ - g(U_DZ) / dg(U_DZ)  # a kernel of its own: nested, the iteration would grow 6^steps
     u = u0
     for _ in range(steps):
