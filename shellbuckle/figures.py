@@ -8,8 +8,6 @@ next) in contiguous chunks, one chunk per process.
 from __future__ import annotations
 
 import csv
-import json
-import math
 import os
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -99,15 +97,6 @@ def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8), p
     return rows
 
 
-def _cell(v):
-    """CSV text: floats by repr, nan/inf as an empty cell (never printed as a number), lists as JSON."""
-    if isinstance(v, float):
-        return repr(v) if math.isfinite(v) else ""
-    if isinstance(v, (list, tuple)):
-        return json.dumps(errors.json_safe(list(v)))
-    return v
-
-
 PTJUMP_TBARS = (0.01, 0.011)  # the paper's Fig. pTJump(b): below and above the jump of l*
 PTJUMP_DP = 1e-6  # p = p_c -+ PTJUMP_DP
 
@@ -117,8 +106,12 @@ def pTJump_profiles(accuracy=Accuracy(p_tol=1e-8), tbars=PTJUMP_TBARS, gamma=1e8
 
     The flow is discontinuous in p at p_c where l* jumps: below p_c D_R has its
     minimum near l_el; just above it a second minimum near 1.4 l_el dives below
-    zero at Tbar = 0.011 but not at 0.01 (docs/reproduction.md, Fig. lengthscale).
+    zero at Tbar = 0.011 but not at 0.01 (docs/figures.md, Fig. lengthscale).
+    p_c is that of the D_R criterion at its finite threshold (accuracy.dr_threshold,
+    as the paper's figure): in the threshold -> 0 limit D_R nearly touches 0 at l_el
+    below p_c, where the non-stiff flow drawn here is not accurate (docs/numerics.md).
     """
+    accuracy = replace(accuracy, dr_method="threshold")
     prof = []
     for t in tbars:
         pc = critical_pressure(t, gamma, "dr", accuracy).pc_ratio
@@ -136,7 +129,7 @@ def _write_csv(path: Path, rows, fields=None):
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
         for r in rows:
-            w.writerow({k: _cell(v) for k, v in r.items() if k in fields})
+            w.writerow({k: errors.csv_cell(v) for k, v in r.items() if k in fields})
 
 
 def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accuracy=Accuracy(p_tol=1e-8),

@@ -30,6 +30,14 @@ CHEAP_VALID = {
     "rtol": ["1e-6", "1e-7"], "atol": ["1e-9", "1e-8"], "p_tol": ["1e-4", "1e-3"],
     "dr_threshold": ["1e-3", "0.01", "0.5"], "cutoff_factor": ["2", "10", "100"],
 }
+# choices that start long work (e.g. a simulated criterion, minutes per point) are left out of the cheap runs
+CHEAP_CHOICES = {"--criterion": ("dr", "kn", "kappa", "activation", "combined-dr", "combined-kn"),
+                 "--barrier-model": ("num", "app", "pogorelov")}
+# options that the cheap (fully valid, computing) runs of pc/flow may draw; options added later by other
+# modules (a model to compile, a method that simulates) are drawn only in the other subcommands' invalid runs
+CHEAP_OPTIONS = {"--tbar", "--gamma", "--criterion", "--nu", "--ln-time-ratio", "--barrier-model", "--json",
+                 "--rtol", "--atol", "--dr-threshold", "--p-tol", "--cutoff-factor", "--dr-extrapolate",
+                 "--p-ratio", "--through"}
 HOSTILE = ["nan", "NaN", "inf", "-inf", "1e309", "-1e309", "abc", "", "0x10", "1,5", "--", "1e-320", "-0"]
 
 
@@ -108,6 +116,8 @@ def argv_for(draw, name):
             continue
         r = _range(a)
         required = getattr(a, "required", False)
+        if cheap and flag not in CHEAP_OPTIONS and not required:
+            continue
         if not (required or a is force or draw(st.booleans())):
             continue
         if a.nargs == 0:  # store_true
@@ -119,7 +129,8 @@ def argv_for(draw, name):
             bad_done |= bad
             value = draw(_invalid(r) if bad else _valid(r, cheap))
         elif a.choices:
-            value = draw(st.sampled_from(list(a.choices) + ["nope", ""]))
+            allowed = [c for c in a.choices if not cheap or flag not in CHEAP_CHOICES or c in CHEAP_CHOICES[flag]]
+            value = draw(st.sampled_from(allowed + ["nope", ""]))
         elif cheap and flag in ("--csv", "--plot", "--out"):  # cheap commands: no files written
             continue
         else:
@@ -158,3 +169,36 @@ def test_every_subcommand_is_fuzzed():
     assert {"--tbar", "--gamma", "--nu", "--ln-time-ratio", "--rtol"} <= set(ranged["pc"])
     assert {"--gamma", "--p-ratio", "--nodes"} <= set(ranged["barrier"])
     assert {"--workers", "--chunk"} <= set(ranged["sweep"])
+
+
+# ----------------------------------------------------------------------------- sweep specs
+
+_scalar = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**12, 10**12), st.text(max_size=4), st.booleans(),
+    st.sampled_from([0.0, -1.0, 1e308, 5e-324, 50.0, 1e8, 0.5, 1]),
+)
+_axis = st.one_of(
+    _scalar, st.lists(_scalar, max_size=3),
+    st.fixed_dictionaries({"start": _scalar, "stop": _scalar, "num": _scalar}, optional={"log": _scalar, "x": _scalar}),
+)
+
+
+@given(st.fixed_dictionaries(
+    {"axes": st.fixed_dictionaries({"criterion": st.sampled_from(["kn", "dr", ["activation"], "bad", 3])},
+                                   optional={"tbar": _axis, "gamma": _axis, "nu": _axis, "ln_time_ratio": _axis})},
+    optional={"accuracy": st.dictionaries(st.sampled_from(["rtol", "p_tol", "max_steps", "scan_points", "bogus"]),
+                                          _scalar, max_size=2),
+              "barrier_model": st.sampled_from(["num", "app", "x"])},
+))
+def test_random_sweep_specs_are_valid_or_named_input_errors(d):
+    from shellbuckle.sweep import SpecError, SweepSpec
+
+    try:
+        spec = SweepSpec.from_dict(d)
+    except SpecError as exc:
+        assert isinstance(exc, errors.InputError) and str(exc)
+        return
+    n = math.prod(len(v) for v in spec.axes.values())
+    assert 1 <= n <= errors.RANGES["grid_points"].hi
+    for k in ("tbar", "gamma", "nu", "ln_time_ratio"):
+        assert all(errors.RANGES[k].contains(v) for v in spec.axes[k])

@@ -328,7 +328,7 @@ def _wait_until(cond, pid: int, timeout: float = 30.0) -> bool:
 
 @pytest.mark.skipif(not Path("/proc/self/task").exists() or not hasattr(os, "fork"), reason="needs Linux /proc, fork")
 def test_kill_parent_then_a_worker_then_the_group_and_resume_row_for_row(tmp_path):
-    """Batch-scheduler faults at random moments: SIGKILL of the parent alone (its workers must die with it and
+    """Batch-scheduler faults at random moments: SIGTERM or SIGKILL of the parent alone (its workers must die with it and
     must not keep the lock), of one worker alone (the pool restarts), of the whole process group; after each,
     --resume goes on, and the final output equals the uninterrupted run row for row."""
     import random
@@ -354,7 +354,7 @@ def test_kill_parent_then_a_worker_then_the_group_and_resume_row_for_row(tmp_pat
     target = 4 + rng.randint(1, 6)  # 4 calibration rows come from the parent itself
     assert _wait_until(lambda: _data_rows(out) >= target and _children(pid), pid), log.read_text()
     workers = _children(pid)
-    os.kill(pid, signal.SIGKILL)
+    os.kill(pid, rng.choice([signal.SIGTERM, signal.SIGKILL]))  # what a batch scheduler sends
     reap(pid)
     t0 = time.monotonic()
     while any(_alive(w) for w in workers) and time.monotonic() - t0 < 5:
@@ -366,7 +366,9 @@ def test_kill_parent_then_a_worker_then_the_group_and_resume_row_for_row(tmp_pat
     target = before + 4 + rng.randint(1, 3)
     finished = not _wait_until(lambda: _data_rows(out) >= target and _children(pid), pid)
     if not finished:
-        os.kill(rng.choice(_children(pid)), signal.SIGKILL)
+        kids = _children(pid)
+        if kids:
+            os.kill(rng.choice(kids), signal.SIGKILL)
         finished = not _wait_until(lambda: "a worker process died" in log.read_text(), pid)
         target = _data_rows(out) + rng.randint(1, 3)
         finished = finished or not _wait_until(lambda: _data_rows(out) >= target, pid)
@@ -378,7 +380,7 @@ def test_kill_parent_then_a_worker_then_the_group_and_resume_row_for_row(tmp_pat
     pid = _start(argv + ["--resume"], log)
     _, status = os.waitpid(pid, 0)
     assert os.waitstatus_to_exitcode(status) == 0, log.read_text()
-    assert "a worker process died" in log.read_text() or finished
+    assert "a worker process died" in log.read_text() or finished or not kids
     ref = tmp_path / "ref.csv"
     run_sweep(spec, ref, workers=1, progress=False, stream=io.StringIO())
     got, want = rows(out), rows(ref)
