@@ -168,7 +168,9 @@ def test_tension_zero_temperature_limit_from_the_solver(capsys):
     and p_c(tension) = p_c,paper + tension at the same Tbar (the shift symmetry, through the whole solver)."""
     from shellbuckle.cli import main
 
-    args = ["--tbar", "1e-8", "--criterion", "kn", "--json"]
+    # the paper's KN threshold -> 0 limit needs its stiff twin, which other models do not have yet:
+    # compare like with like (docs/models.md)
+    args = ["--tbar", "1e-8", "--criterion", "kn", "--json", "--dr-method", "threshold"]
     assert main(["pc", "--model", "tension", "--set", "tension=0.5", *args]) == 0
     rec = json.loads(capsys.readouterr().out)
     assert main(["pc", *args]) == 0
