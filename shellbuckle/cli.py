@@ -54,11 +54,14 @@ def print_json(obj, **kw) -> None:
 
 def cmd_pc(a) -> int:
     from shellbuckle.api import pc_record
+    from shellbuckle.models import parse_sets
 
     rec = pc_record(
         a.criterion, a.tbar, a.gamma, nu=a.nu, ln_time_ratio=a.ln_time_ratio, accuracy=_accuracy(a),
-        barrier_model=a.barrier_model,
+        barrier_model=a.barrier_model, model=a.model, model_params=parse_sets(a.set),
     )
+    rec.setdefault("model", "paper")
+    rec.setdefault("model_params", {})
     code = errors.exit_code_of(rec["flags"], a.best_effort, rec["pc_ratio"] is not None)
     if a.json:
         print_json(rec, sort_keys=True)
@@ -166,6 +169,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     errors.add_argument(p, "--ln-time-ratio", default=1.0, help="ln(t_exp/tau)")
     p.add_argument("--barrier-model", default="num", choices=["num", "app", "pogorelov"])
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--model", default=None, help="built-in model name or generated model folder (default paper)")
+    p.add_argument("--set", action="append", metavar="PARAM=VALUE", help="a model parameter (repeatable)")
     _accuracy_args(p)
     p.set_defaults(func=cmd_pc)
 
@@ -190,6 +195,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("run", "scenes"),
         ("barrier", "barrier.axisym"),
         ("sweep", "sweep"),
+        ("models", "models"),
     )
     known = {"pc", "flow"} | {n for n, _ in modules}
     for name, module in modules:

@@ -403,7 +403,9 @@ def critical_pressure(
     # at Tbar = 0 nothing renormalizes: min r is linear in 1 - p, not quadratic (no tangency
     # of a fluctuating flow), and the limit fit does not apply; the threshold root stays
     touching = tbar > 0.0 and accuracy.dr_method == "limit"
-    if criterion == "kn" and touching and m_at.note == "dr_stop":
+    # the stiff twin (generated/rg_stiff.py) exists for the paper's kernels only
+    stiff_ok = kernels is None or getattr(kernels, "MODEL_NAME", "") == "paper"
+    if criterion == "kn" and touching and stiff_ok and m_at.note == "dr_stop":
         # KN fired through the D_R threshold (D_R ~ 0 forces p_R >= p_c,R): in the touching
         # regime its threshold -> 0 limit is the D_R limit, if h = sqrt(k y) - P stays > 0
         # on the turned-away flows below it (h ~ 0.97 r there)
@@ -428,10 +430,16 @@ def critical_pressure(
             method, err, converged = "threshold", None, False
             note = "; ".join(n for n in (note, "KN fired through the D_R threshold and its limit was not found "
                                          f"({lim.note or 'h <= 0 on the stiff flows'})") if n)
+    elif criterion == "kn" and touching and m_at.note == "dr_stop":
+        note = "; ".join(n for n in (note, "KN fired through the D_R threshold; its threshold -> 0 limit is not "
+                                     "available for this model (no stiff kernels generated)") if n)
     if criterion == "dr":
         pc_thr, method = float(root), "threshold"
         if accuracy.dr_method == "limit" and jumped:
             method = "limit: threshold-independent (blow-up)"
+        elif touching and not stiff_ok:
+            note = "; ".join(n for n in (note, "threshold -> 0 limit not available for this model (no stiff "
+                                         "kernels generated): D_R threshold value") if n)
         elif touching:
             from shellbuckle.rg.limit import touching_limit
 
