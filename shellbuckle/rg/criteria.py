@@ -27,11 +27,10 @@ from dataclasses import asdict, dataclass, field
 from types import ModuleType
 
 import numpy as np
-from scipy.optimize import brentq, minimize_scalar
-
 from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.contract import PcContract
 from shellbuckle.rg.flow import Accuracy
+from shellbuckle.rg.roots import brentq  # scipy's algorithm without importing scipy.optimize (~1 s)
 
 CRITERIA = ("dr", "kn", "kappa")
 _KN_STOP = 0.05  # stop a flow once its margin is this far past the criterion
@@ -357,6 +356,8 @@ def critical_pressure(
     # a dip of the margin between scan points may hide a thin buckling window
     for j in range(1, first):
         if vals[j] <= vals[j - 1] and vals[j] <= vals[j + 1]:
+            from scipy.optimize import minimize_scalar  # rare path: imported only here
+
             res = minimize_scalar(
                 f.value, bounds=(grid[j - 1], grid[j + 1]), method="bounded",
                 options={"xatol": 10 * accuracy.p_tol, "maxiter": 60},
