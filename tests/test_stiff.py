@@ -149,3 +149,55 @@ def test_kn_in_the_touching_regime_fires_with_the_d_r_limit():
     a = critical_pressure(1.0, GAMMA, "kn")
     b = critical_pressure(1.0, GAMMA, "kn", Accuracy(dr_method="threshold"))
     assert a.method == "root" and abs(a.pc_ratio - b.pc_ratio) <= 1e-9
+
+
+def test_local_brentq_is_scipys_algorithm():
+    """shellbuckle/rg/roots.py (no scipy.optimize import at start-up) takes scipy's iterates."""
+    from scipy.optimize import brentq as scipy_brentq
+
+    from shellbuckle.rg.roots import brentq
+
+    cases = [(lambda x: x**3 - 2 * x - 5, 2.0, 3.0), (lambda x: math.cos(x) - x, 0.0, 1.0),
+             (lambda x: math.tanh(50 * (x - 0.3)) + 0.2, 0.0, 1.0), (lambda x: (x - 0.7) ** 5, 0.0, 1.5),
+             (lambda x: -0.05 if x > 0.725 else 0.725 - x, 0.5, 0.9)]
+    for fn, a, b in cases:
+        for xtol in (1e-8, 1e-12):
+            assert brentq(fn, a, b, xtol=xtol) == scipy_brentq(fn, a, b, xtol=xtol)
+
+
+@pytest.mark.parametrize("tbar,p", [(1.0, 0.6), (1.0, 0.72), (10.0, 0.3), (0.1, 0.85)])
+def test_kn_margin_slope_against_finite_differences(tbar, p):
+    """The slope Newton uses (forward sensitivities on the recorded flow, grad h . (S - F S_s/F_s)
+    at the end point) against a central difference of the KN margin itself."""
+    from shellbuckle.rg.criteria import margin
+
+    m = margin("kn", p, tbar, GAMMA, slopes=True)
+    assert m.slope is not None
+    dp = 1e-5
+    fd = (margin("kn", p + dp, tbar, GAMMA).value - margin("kn", p - dp, tbar, GAMMA).value) / (2 * dp)
+    # measured 1e-7..1.3e-4 relative (the Hermite state between DOP853 steps); FD error ~1e-5
+    assert abs(m.slope - fd) < 1e-3 * abs(fd)
+    assert m.value == margin("kn", p, tbar, GAMMA).value  # recording does not change the flow
+
+
+@pytest.mark.parametrize("tbar", [0.1, 1.0, 10.0])
+def test_kn_newton_path_agrees_with_brent_path_in_fewer_flows(tbar):
+    acc = Accuracy(p_tol=1e-8)
+    brent = critical_pressure(tbar, GAMMA, "kn", acc, newton=False)
+    newton = critical_pressure(tbar, GAMMA, "kn", acc)
+    assert brent.method == newton.method == "root"
+    assert abs(newton.pc_ratio - brent.pc_ratio) < acc.p_tol
+    assert newton.q_star_over_q_el == brent.q_star_over_q_el and newton.windows == brent.windows
+    assert newton.flows < brent.flows  # measured 29 -> 21 at Tbar = 1
+
+
+def test_hermite_dip_test_flags_a_hidden_minimum():
+    from shellbuckle.rg.criteria import Margin, _hermite_dips
+
+    def m(v, d):
+        return Margin(v, 1.0, None, slope=d)
+
+    assert not _hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.1, -0.5))  # monotone, stays positive
+    assert _hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.5, 0.5))  # slope changes sign: a minimum inside
+    assert _hermite_dips(0.0, 1.0, m(0.05, -1.0), m(0.05, -3.0))  # cubic falls below 0 in between
+    assert _hermite_dips(0.0, 1.0, m(1.0, None), m(0.5, -1.0))  # no slope: sample the midpoint

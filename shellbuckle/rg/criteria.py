@@ -27,6 +27,7 @@ from dataclasses import asdict, dataclass, field
 from types import ModuleType
 
 import numpy as np
+
 from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.contract import PcContract
 from shellbuckle.rg.flow import Accuracy
@@ -46,6 +47,7 @@ class Margin:
     x_star: float
     summary: _flow.FlowSummary
     note: str = ""
+    slope: float | None = None  # d value/dp from the forward sensitivities, where smooth
 
 
 def margin(
@@ -55,9 +57,24 @@ def margin(
     gamma: float,
     accuracy: Accuracy = Accuracy(),
     kernels: ModuleType | None = None,
+    slopes: bool = False,
 ) -> Margin:
-    """Signed distance from the criterion along the flow for bare p = p_ratio p_c(0)."""
+    """Signed distance from the criterion along the flow for bare p = p_ratio p_c(0).
+
+    slopes (kn, paper kernels): also its derivative in p from the forward sensitivities
+    (shellbuckle/rg/sensitivity.py) where the margin is smooth, i.e. h = sqrt(k y) - P at
+    the end point q = pi/R0 of a flow that reached it (Margin.slope, else None).
+    """
     thr = accuracy.dr_threshold
+    if criterion == "kn" and slopes:
+        summ, traj = _flow.run(tbar, gamma, p_ratio, accuracy, stop_h=-_KN_STOP, stop_r=0.5 * thr,
+                               record=_SLOPE_RECORD, kernels=kernels)
+        if (summ.status == "end" and summ.min_r > thr and summ.min_h > -_KN_STOP and len(traj) < _SLOPE_RECORD
+                and abs(math.log(summ.x_min_h / summ.x_boundary)) < 1e-6):
+            from shellbuckle.rg.sensitivity import end_slope
+
+            return Margin(summ.min_h, summ.x_min_h, summ, slope=end_slope(traj, tbar, 1))
+        return _kn_margin(summ, thr)  # recording does not change the flow
     if criterion == "dr":
         summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_r=0.5 * thr, kernels=kernels)
         if summ.status == "singular":  # D_R -> 0 at a finite scale: the criterion is met there
@@ -65,12 +82,7 @@ def margin(
         return Margin(max(summ.min_r, 0.5 * thr) - thr, summ.x_min_r, summ)
     if criterion == "kn":
         summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_h=-_KN_STOP, stop_r=0.5 * thr, kernels=kernels)
-        if summ.status == "singular":
-            return Margin(min(summ.min_h, 0.0) - 0.5 * thr, summ.x_end, summ, note="singular")
-        if summ.min_r <= thr:
-            # D_R ~ 0 implies p_R >= p_c,R (h > 0 forces D_R >= 2 q^2 h > 0): triggered
-            return Margin(min(summ.min_h, 0.0) - (thr - summ.min_r), summ.x_min_h, summ, note="dr_stop")
-        return Margin(max(summ.min_h, -_KN_STOP), summ.x_min_h, summ)
+        return _kn_margin(summ, thr)
     if criterion == "kappa":
         summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_k=-_KN_STOP, stop_r=0.5 * thr, kernels=kernels)
         if summ.min_k > 0.0 and (summ.min_r <= thr or summ.status == "singular"):
@@ -78,6 +90,18 @@ def margin(
             return Margin(summ.min_k, summ.x_min_k, summ, note="dr_first")
         return Margin(max(summ.min_k, -_KN_STOP), summ.x_min_k, summ)
     raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
+
+
+def _kn_margin(summ: _flow.FlowSummary, thr: float) -> Margin:
+    if summ.status == "singular":
+        return Margin(min(summ.min_h, 0.0) - 0.5 * thr, summ.x_end, summ, note="singular")
+    if summ.min_r <= thr:
+        # D_R ~ 0 implies p_R >= p_c,R (h > 0 forces D_R >= 2 q^2 h > 0): triggered
+        return Margin(min(summ.min_h, 0.0) - (thr - summ.min_r), summ.x_min_h, summ, note="dr_stop")
+    return Margin(max(summ.min_h, -_KN_STOP), summ.x_min_h, summ)
+
+
+_SLOPE_RECORD = 8192  # steps recorded for the sensitivities (a longer flow gets no slope)
 
 
 @dataclass
@@ -119,8 +143,9 @@ class CriticalPressure(PcContract):
 
 
 class _Counter:
-    def __init__(self, criterion, tbar, gamma, accuracy, kernels):
+    def __init__(self, criterion, tbar, gamma, accuracy, kernels, slopes=False):
         self.args = (criterion, tbar, gamma, accuracy, kernels)
+        self.slopes = slopes
         self.flows = 0
         self.nfev = 0
         self.failed: list[float] = []  # pressures whose flow hit max_steps or failed
@@ -130,7 +155,7 @@ class _Counter:
         p = float(p)
         if p not in self.cache:
             c, t, g, a, k = self.args
-            m = margin(c, p, t, g, a, k)
+            m = margin(c, p, t, g, a, k, slopes=self.slopes)
             self.flows += 1
             self.nfev += m.summary.nfev
             if m.summary.status in ("max_steps", "failed"):
@@ -180,6 +205,78 @@ def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_ex
         if n > max_expand:
             raise BracketError(f"buckling down to p/p_c(0) = {p_lo:g}")
     return p_lo, p_hi
+
+
+def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
+    """Could the margin have a local minimum, or fall to <= 0, between a and b?
+
+    From the values and slopes at both ends: a minimum inside shows as slope < 0 at a
+    and > 0 at b; otherwise the cubic Hermite interpolant is checked for a value <= 0.
+    Without both slopes: True (the point between them must be sampled).
+    """
+    da, db = ma.slope, mb.slope
+    if da is None or db is None:
+        return True
+    if da < 0.0 < db:
+        return True
+    h = b - a
+    for t in np.linspace(0.0, 1.0, 33)[1:-1]:
+        v = ((1 + 2 * t) * (1 - t) ** 2 * ma.value + t * (1 - t) ** 2 * h * da
+             + t * t * (3 - 2 * t) * mb.value + t * t * (t - 1) * h * db)
+        if v <= 0.0:
+            return True
+    return False
+
+
+def _scan(f: _Counter, grid, stride: int):
+    """Values on the grid upwards to the first margin <= 0 (index ``first``).
+
+    stride 2 (slopes available): every second grid point; the one between two
+    evaluated points is sampled too where _hermite_dips says the margin may dip
+    between them, and always in the cell of the first non-positive value (so the
+    root's cell is the grid cell of the stride-1 scan).  Unsampled points stay NaN.
+    """
+    vals = np.full(grid.size, np.nan)
+    last = grid.size - 1
+    vals[0] = f.value(grid[0])
+    i = 0
+    while i < last:
+        j = min(i + stride, last)
+        vals[j] = f.value(grid[j])
+        if j - i == 2 and (vals[j] <= 0.0 or _hermite_dips(grid[i], grid[j], f(grid[i]), f(grid[j]))):
+            vals[i + 1] = f.value(grid[i + 1])
+            if vals[i + 1] <= 0.0:
+                return vals, i + 1
+        if vals[j] <= 0.0:
+            return vals, j
+        i = j
+    return vals, last
+
+
+def _rtsafe(f: _Counter, lo: float, hi: float, xtol: float, maxiter: int = 100) -> float | None:
+    """Root in [lo, hi] (margin > 0 at lo, <= 0 at hi) by Newton on the sensitivity slopes
+    inside the maintained bracket, bisecting where a Newton step leaves the bracket or
+    does not halve the step before last (Numerical Recipes' rtsafe).  None without a
+    slope at either end (then Brent)."""
+    ends = [(abs(m.value), x, m) for x, m in ((lo, f(lo)), (hi, f(hi))) if m.slope]
+    if not ends:
+        return None
+    _, x, m = min(ends)
+    dx_old = dx = hi - lo
+    for _ in range(maxiter):
+        xn = x - m.value / m.slope if m.slope else math.nan
+        if not (lo < xn < hi) or abs(2.0 * m.value) > abs(dx_old * m.slope):
+            xn = 0.5 * (lo + hi)
+        dx_old, dx = dx, abs(xn - x)
+        x = xn
+        if dx < 0.5 * xtol or hi - lo < xtol:
+            return float(x)
+        m = f(x)
+        if m.value > 0.0:
+            lo = x
+        else:
+            hi = x
+    return float(x)
 
 
 def _gaps(f: _Counter, grid, acc: Accuracy):
@@ -316,11 +413,16 @@ def critical_pressure(
     hint: float | None = None,
     check_interval: bool = True,
     dr_result: "CriticalPressure | None" = None,
+    newton: bool = True,
 ) -> CriticalPressure:
     """Smallest bare pressure p_c(T)/p_c(0) that triggers ``criterion``.
 
     Eq. (eq:bc0) and Sec. II.C of the paper; q*, l* = pi/q*, and whether q* sits
     on the boundary pi/R0 are returned with it.
+
+    newton (kn, paper kernels): use the margin's slope from the forward sensitivities:
+    a scan of every second grid point with a cubic Hermite dip test, and safeguarded
+    Newton for the root (docs/numerics.md); False: value-only scan and Brent.
     """
     if criterion not in CRITERIA:
         raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
@@ -328,7 +430,11 @@ def critical_pressure(
     if criterion == "dr" and (accuracy.dr_extrapolate or accuracy.dr_method == "extrapolate"):
         return _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interval)
     t0 = time.perf_counter()
-    f = _Counter(criterion, tbar, gamma, accuracy, kernels)
+    # the stiff twin (generated/rg_stiff.py, also the Jacobian of the sensitivities) exists
+    # for the paper's kernels only
+    stiff_ok = kernels is None or getattr(kernels, "MODEL_NAME", "") == "paper"
+    use_newton = newton and criterion == "kn" and stiff_ok
+    f = _Counter(criterion, tbar, gamma, accuracy, kernels, slopes=use_newton)
     note = ""
     try:
         if bracket is not None:
@@ -345,28 +451,26 @@ def critical_pressure(
     if not (f.value(p_lo) > 0.0 >= f.value(p_hi)):
         raise BracketError(f"bracket [{p_lo}, {p_hi}] does not enclose a sign change of the {criterion} margin")
     grid = np.linspace(p_lo, p_hi, accuracy.scan_points)
-    vals = np.full(grid.size, np.nan)
-    first = grid.size - 1
-    for i, pg in enumerate(grid):  # upwards: flows far above p_c are the expensive ones
-        vals[i] = f.value(pg)
-        if vals[i] <= 0.0:
-            first = i
-            break
+    stride = 2 if use_newton else 1
+    vals, first = _scan(f, grid, stride)  # upwards: flows far above p_c are the expensive ones
     lo, hi = grid[first - 1], grid[first]
     # a dip of the margin between scan points may hide a thin buckling window
-    for j in range(1, first):
-        if vals[j] <= vals[j - 1] and vals[j] <= vals[j + 1]:
+    seen = [i for i in range(first + 1) if np.isfinite(vals[i])]
+    for a, j, b in zip(seen, seen[1:], seen[2:]):
+        if vals[j] <= vals[a] and vals[j] <= vals[b]:
             from scipy.optimize import minimize_scalar  # rare path: imported only here
 
             res = minimize_scalar(
-                f.value, bounds=(grid[j - 1], grid[j + 1]), method="bounded",
+                f.value, bounds=(grid[a], grid[b]), method="bounded",
                 options={"xatol": 10 * accuracy.p_tol, "maxiter": 60},
             )
             if res.fun <= 0.0:
-                lo, hi = grid[j - 1], float(res.x)
+                lo, hi = grid[a], float(res.x)
                 note = "window found inside a dip of the margin"
                 break
-    root = brentq(f.value, lo, hi, xtol=accuracy.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
+    root = _rtsafe(f, lo, hi, accuracy.p_tol) if use_newton else None
+    if root is None:
+        root = brentq(f.value, lo, hi, xtol=accuracy.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
     gaps = []
     jumped = _jumps_at(f, root, accuracy)
     if accuracy.window_points > 0 and jumped:
@@ -381,9 +485,10 @@ def critical_pressure(
     xb = _flow.boundary_x(gamma)
     boundary = abs(math.log(x_star / xb)) < 1e-6
     # scan above the root: does buckling stop again (non-interval set)?
-    if check_interval:
-        for i in range(first + 1, grid.size):
-            vals[i] = f.value(grid[i])
+    if check_interval:  # (every stride-th point: windows above to stride grid spacings)
+        for i in sorted(set(range(first + stride, grid.size, stride)) | {grid.size - 1}):
+            if i > first:
+                vals[i] = f.value(grid[i])
     fine_end = root + (accuracy.window_width if accuracy.window_points > 0 else 0.0)
     above = [(p, v) for p, v in zip(grid, vals) if p > fine_end and np.isfinite(v)]
     windows, start = [], None
@@ -404,8 +509,6 @@ def critical_pressure(
     # at Tbar = 0 nothing renormalizes: min r is linear in 1 - p, not quadratic (no tangency
     # of a fluctuating flow), and the limit fit does not apply; the threshold root stays
     touching = tbar > 0.0 and accuracy.dr_method == "limit"
-    # the stiff twin (generated/rg_stiff.py) exists for the paper's kernels only
-    stiff_ok = kernels is None or getattr(kernels, "MODEL_NAME", "") == "paper"
     if criterion == "kn" and touching and stiff_ok and m_at.note == "dr_stop":
         # KN fired through the D_R threshold (D_R ~ 0 forces p_R >= p_c,R): in the touching
         # regime its threshold -> 0 limit is the D_R limit, if h = sqrt(k y) - P stays > 0

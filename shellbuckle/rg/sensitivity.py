@@ -1,0 +1,108 @@
+"""Forward sensitivities S = d(s, k, P, y)/dp of a recorded flow, and from them the
+derivative of a margin in the bare pressure (docs/numerics.md, "Newton on the
+sensitivities").
+
+dS/dtau = J S, S(0) = e_P (p enters only through P(Lambda)), with the exact
+generated Jacobian J of generated/rg_stiff.py (the same SymPy right-hand side as
+generated/rg_flow.py).  The flow itself is the DOP853 trajectory at its accepted
+steps; between steps the state is the cubic Hermite interpolant of (y, F), and the
+linear equation for S is integrated with classical RK4 on sub-steps of |J| h <= 0.5.
+That is a few-digit derivative (the Hermite state is O(h^4)), which is what a
+safeguarded Newton step needs; it is checked against central differences of the
+margin in tests/test_stiff.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from generated import rg_stiff as _G
+
+
+@numba.njit(cache=True)
+def _jnorm(Jm):
+    m = 0.0
+    for i in range(4):
+        r = 0.0
+        for j in range(4):
+            r += abs(Jm[i, j])
+        m = max(m, r)
+    return m
+
+
+@numba.njit(cache=True)
+def _matvec(A, v, out):
+    for i in range(4):
+        out[i] = 0.0
+        for j in range(4):
+            out[i] += A[i, j] * v[j]
+
+
+@numba.njit(cache=True)
+def sensitivities(traj, tbar):
+    """S at each recorded step of traj ((n, 5): tau, s, k, P, y); returns (n, 4)."""
+    n = traj.shape[0]
+    S = np.zeros((n, 4))
+    S[0, 2] = 1.0
+    F = np.empty((n, 4))
+    yv = np.empty(4)
+    for r in range(n):
+        for i in range(4):
+            yv[i] = traj[r, i + 1]
+        _G._rhs(yv, tbar, F[r])
+    J0 = np.empty((4, 4))
+    J1 = np.empty((4, 4))
+    Jh = np.empty((4, 4))
+    ya = np.empty(4)
+    k1 = np.empty(4)
+    k2 = np.empty(4)
+    k3 = np.empty(4)
+    k4 = np.empty(4)
+    cur = np.empty(4)
+    tmp = np.empty(4)
+    for r in range(1, n):
+        h = traj[r, 0] - traj[r - 1, 0]
+        y0 = traj[r - 1, 1:]
+        y1 = traj[r, 1:]
+        _G.jacobian(y0, tbar, J0)
+        nsub = max(1, math.ceil(h * _jnorm(J0) / 0.5))
+        for i in range(4):
+            cur[i] = S[r - 1, i]
+        for m in range(nsub):
+            ta = m / nsub
+            tb = (m + 1) / nsub
+            tm = 0.5 * (ta + tb)
+            hs = h / nsub
+            _G._hermite(y0, F[r - 1], y1, F[r], h, ta, ya)
+            _G.jacobian(ya, tbar, J0)
+            _G._hermite(y0, F[r - 1], y1, F[r], h, tm, ya)
+            _G.jacobian(ya, tbar, Jh)
+            _G._hermite(y0, F[r - 1], y1, F[r], h, tb, ya)
+            _G.jacobian(ya, tbar, J1)
+            _matvec(J0, cur, k1)
+            for i in range(4):
+                tmp[i] = cur[i] + 0.5 * hs * k1[i]
+            _matvec(Jh, tmp, k2)
+            for i in range(4):
+                tmp[i] = cur[i] + 0.5 * hs * k2[i]
+            _matvec(Jh, tmp, k3)
+            for i in range(4):
+                tmp[i] = cur[i] + hs * k3[i]
+            _matvec(J1, tmp, k4)
+            for i in range(4):
+                cur[i] += hs / 6.0 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i])
+        for i in range(4):
+            S[r, i] = cur[i]
+    return S, F
+
+
+def end_slope(traj: np.ndarray, tbar: float, which: int) -> float:
+    """d(margin at the end point s = s_end)/dp of margin ``which`` (0 r, 1 h, 2 k):
+    grad margin . (S - F S_s/F_s), the end being at fixed s, not at fixed arc length."""
+    S, F = sensitivities(traj, float(tbar))
+    Se, Fe, ye = S[-1], F[-1], traj[-1, 1:]
+    t = Se - Fe * (Se[0] / Fe[0])
+    return float(_G.margin_slopes(ye[0], ye[1], ye[2], ye[3], t[0], t[1], t[2], t[3])[which])
