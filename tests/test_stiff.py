@@ -195,7 +195,7 @@ def test_hermite_dip_test_flags_a_hidden_minimum():
     from shellbuckle.rg.criteria import Margin, _hermite_dips
 
     def m(v, d):
-        return Margin(v, 1.0, None, slope=d)
+        return Margin(v, 1.0, None, _slope=d)
 
     assert not _hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.1, -0.5))  # monotone, stays positive
     assert _hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.5, 0.5))  # slope changes sign: a minimum inside

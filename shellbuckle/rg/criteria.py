@@ -47,7 +47,18 @@ class Margin:
     x_star: float
     summary: _flow.FlowSummary
     note: str = ""
-    slope: float | None = None  # d value/dp from the forward sensitivities, where smooth
+    _slope: float | None = None
+    traj: np.ndarray | None = field(default=None, repr=False)  # the recorded flow, for the slope
+    tbar: float = 0.0
+
+    @property
+    def slope(self) -> float | None:
+        """d value/dp from the forward sensitivities, where smooth (computed when first asked)."""
+        if self._slope is None and self.traj is not None:
+            from shellbuckle.rg.sensitivity import end_slope
+
+            self._slope, self.traj = end_slope(self.traj, self.tbar, 1), None
+        return self._slope
 
 
 def margin(
@@ -71,9 +82,7 @@ def margin(
                                record=_SLOPE_RECORD, kernels=kernels)
         if (summ.status == "end" and summ.min_r > thr and summ.min_h > -_KN_STOP and len(traj) < _SLOPE_RECORD
                 and abs(math.log(summ.x_min_h / summ.x_boundary)) < 1e-6):
-            from shellbuckle.rg.sensitivity import end_slope
-
-            return Margin(summ.min_h, summ.x_min_h, summ, slope=end_slope(traj, tbar, 1))
+            return Margin(summ.min_h, summ.x_min_h, summ, traj=traj.copy(), tbar=tbar)
         return _kn_margin(summ, thr)  # recording does not change the flow
     if criterion == "dr":
         summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_r=0.5 * thr, kernels=kernels)
@@ -101,7 +110,7 @@ def _kn_margin(summ: _flow.FlowSummary, thr: float) -> Margin:
     return Margin(max(summ.min_h, -_KN_STOP), summ.x_min_h, summ)
 
 
-_SLOPE_RECORD = 8192  # steps recorded for the sensitivities (a longer flow gets no slope)
+_SLOPE_RECORD = 4096  # steps recorded for the sensitivities (a longer flow gets no slope)
 
 
 @dataclass
@@ -219,13 +228,10 @@ def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
         return True
     if da < 0.0 < db:
         return True
-    h = b - a
-    for t in np.linspace(0.0, 1.0, 33)[1:-1]:
-        v = ((1 + 2 * t) * (1 - t) ** 2 * ma.value + t * (1 - t) ** 2 * h * da
-             + t * t * (3 - 2 * t) * mb.value + t * t * (t - 1) * h * db)
-        if v <= 0.0:
-            return True
-    return False
+    t = np.linspace(0.0, 1.0, 33)[1:-1]
+    v = ((1 + 2 * t) * (1 - t) ** 2 * ma.value + t * (1 - t) ** 2 * (b - a) * da
+         + t * t * (3 - 2 * t) * mb.value + t * t * (t - 1) * (b - a) * db)
+    return bool(np.any(v <= 0.0))
 
 
 def _scan(f: _Counter, grid, stride: int):

@@ -21,6 +21,8 @@ import numpy as np
 
 from generated import rg_stiff as _G
 
+JH_MAX = 0.5  # |J| h per RK4 sub-step
+
 
 @numba.njit(cache=True)
 def _jnorm(Jm):
@@ -42,8 +44,9 @@ def _matvec(A, v, out):
 
 
 @numba.njit(cache=True)
-def sensitivities(traj, tbar):
-    """S at each recorded step of traj ((n, 5): tau, s, k, P, y); returns (n, 4)."""
+def sensitivities(traj, tbar, jh_max):
+    """S at each recorded step of traj ((n, 5): tau, s, k, P, y), RK4 on sub-steps with
+    |J| h <= jh_max; returns S (n, 4) and F (n, 4)."""
     n = traj.shape[0]
     S = np.zeros((n, 4))
     S[0, 2] = 1.0
@@ -67,8 +70,8 @@ def sensitivities(traj, tbar):
         h = traj[r, 0] - traj[r - 1, 0]
         y0 = traj[r - 1, 1:]
         y1 = traj[r, 1:]
-        _G.jacobian(y0, tbar, J0)
-        nsub = max(1, math.ceil(h * _jnorm(J0) / 0.5))
+        _G.jacobian(y0, tbar, J1)  # J at the start (J1 is J0 of the next sub-step)
+        nsub = max(1, math.ceil(h * _jnorm(J1) / jh_max))
         for i in range(4):
             cur[i] = S[r - 1, i]
         for m in range(nsub):
@@ -76,8 +79,7 @@ def sensitivities(traj, tbar):
             tb = (m + 1) / nsub
             tm = 0.5 * (ta + tb)
             hs = h / nsub
-            _G._hermite(y0, F[r - 1], y1, F[r], h, ta, ya)
-            _G.jacobian(ya, tbar, J0)
+            J0[:, :] = J1
             _G._hermite(y0, F[r - 1], y1, F[r], h, tm, ya)
             _G.jacobian(ya, tbar, Jh)
             _G._hermite(y0, F[r - 1], y1, F[r], h, tb, ya)
@@ -99,10 +101,10 @@ def sensitivities(traj, tbar):
     return S, F
 
 
-def end_slope(traj: np.ndarray, tbar: float, which: int) -> float:
+def end_slope(traj: np.ndarray, tbar: float, which: int, jh_max: float = JH_MAX) -> float:
     """d(margin at the end point s = s_end)/dp of margin ``which`` (0 r, 1 h, 2 k):
     grad margin . (S - F S_s/F_s), the end being at fixed s, not at fixed arc length."""
-    S, F = sensitivities(traj, float(tbar))
+    S, F = sensitivities(traj, float(tbar), float(jh_max))
     Se, Fe, ye = S[-1], F[-1], traj[-1, 1:]
     t = Se - Fe * (Se[0] / Fe[0])
     return float(_G.margin_slopes(ye[0], ye[1], ye[2], ye[3], t[0], t[1], t[2], t[3])[which])
