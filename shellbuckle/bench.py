@@ -126,7 +126,7 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
     rows = []
     from shellbuckle.progress import Progress
 
-    bar = Progress(5 + 2 * bool(startup), label="cases", enabled=progress)  # advanced by row()
+    bar = Progress(6 + 2 * bool(startup), label="cases", enabled=progress)  # advanced by row()
 
     def row(name, ours, base, target, kind, note):
         bar.update()
@@ -156,6 +156,10 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
     row("p_c to 1e-8, KN criterion (Tbar=1)", t_ours, t_base_kn, 100.0, "ratio",
         f"{res.flows} flows per p_c (with bracket search) vs {calls['n']} (bracket given); "
         f"|diff| {abs(root - res.pc_ratio):.1e}")
+    t_brent, res_b = _time(lambda: critical_pressure(tbar, gamma, "kn", acc8, check_interval=False, newton=False), 5)
+    row("p_c to 1e-8, KN, value-only scan + Brent (no sensitivities)", t_brent, t_base_kn, 100.0, "ratio",
+        f"{res_b.flows} flows per p_c vs {res.flows} with the sensitivity slopes; "
+        f"|diff| {abs(res_b.pc_ratio - res.pc_ratio):.1e}")
 
     # touching regime: one stiff flow, and the converged (threshold -> 0) D_R p_c
     tt, pt, rt = 1e-3, 0.9753, Accuracy().stiff_rtol

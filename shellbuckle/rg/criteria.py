@@ -216,6 +216,11 @@ def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_ex
     return p_lo, p_hi
 
 
+_T = np.linspace(0.0, 1.0, 33)[1:-1]  # where the cubic Hermite test looks between two points
+_H00, _H10 = (1 + 2 * _T) * (1 - _T) ** 2, _T * (1 - _T) ** 2
+_H01, _H11 = _T * _T * (3 - 2 * _T), _T * _T * (_T - 1)
+
+
 def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
     """Could the margin have a local minimum, or fall to <= 0, between a and b?
 
@@ -228,10 +233,8 @@ def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
         return True
     if da < 0.0 < db:
         return True
-    t = np.linspace(0.0, 1.0, 33)[1:-1]
-    v = ((1 + 2 * t) * (1 - t) ** 2 * ma.value + t * (1 - t) ** 2 * (b - a) * da
-         + t * t * (3 - 2 * t) * mb.value + t * t * (t - 1) * (b - a) * db)
-    return bool(np.any(v <= 0.0))
+    v = _H00 * ma.value + _H10 * ((b - a) * da) + _H01 * mb.value + _H11 * ((b - a) * db)
+    return bool((v <= 0.0).any())
 
 
 def _scan(f: _Counter, grid, stride: int):

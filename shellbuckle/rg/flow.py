@@ -188,7 +188,7 @@ def run(
     xb = boundary_x(gamma) if x_end is None else float(x_end)
     if not (boundary_x(gamma) * (1 - 1e-12) <= xb < xm):
         raise ValueError(f"x_end = {xb!r} outside [pi gamma^-1/4, Lambda/q_el) = [{boundary_x(gamma):g}, {xm:g})")
-    traj = np.zeros((record, 5))
+    traj = np.empty((record, 5))  # only the first OUT_NTRAJ rows are written and returned
     t0 = time.perf_counter()
     out = g.integrate(
         -math.log(xm),
