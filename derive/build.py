@@ -47,6 +47,7 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py") -> GeneratedModul
 EXTRA_DERIVATIONS: list[tuple[str, str, str]] = [
     ("axisym", "derive.axisym", "generated_module"),
     ("barrier", "derive.barrier", "generated_module"),
+    ("shell3d", "derive.shell3d", "generated_module"),
 ]
 
 

@@ -1,0 +1,154 @@
+"""Discrete energy of a triangulated, geometrically nonlinear spherical shell.
+
+Model (Baumgarten & Kierfeld PRE 97, 052801, Eq. (eq:Fdim)), energies in units of
+Y R0^2, lengths in units of R0, so only gamma = Y R0^2/kappa (kappa = 1/gamma), nu
+and the pressure p (in units of Y/R0) appear:
+
+* *stretching*: Hookean constant-strain triangles relative to the rest triangle, in
+  the Green-Lagrange strain M = (G0^{-1} G - 1)/2 (G, G0 the current and rest metric
+  of the two edge vectors x1 - x0, x2 - x0); per rest area
+      w_S = (nu (tr M)^2 + (1 - nu) tr M^2) / (2 (1 - nu^2)),
+  which for principal strains e1, e2 is (e1^2 + 2 nu e1 e2 + e2^2)/(2(1 - nu^2)), the
+  form of derive/axisym.py (equal to it to first order in the strain);
+* *pressure work* p (V - V0) with p > 0 compressive (as derive/axisym.py), V the sum
+  of the signed tetrahedron volumes x0 . (x1 x x2)/6 of the outward-oriented triangles
+  (exact for a closed surface, independent of the origin);
+* *bending*: Helfrich per actual area, w_B = (1/(2 gamma)) (2H - 2H0)^2 (nu_b = 1, as
+  the paper), discretised by the cotangent formula (Meyer, Desbrun, Schroeder & Barr
+  2003) at every vertex v:
+      K_v = 1/2 sum_{edges vj} (cot a_vj + cot b_vj) (x_v - x_j)   (= 2H n A_v),
+      A_v = 1/8 sum_{edges vj} (cot a_vj + cot b_vj) |x_v - x_j|^2 (Voronoi area),
+      N_v = sum of the area normals of the triangles at v,
+      2H_v = K_v . N_v / (|N_v| A_v),   E_v = (1/(2 gamma)) A_v (2H_v - c0_v)^2,
+  with c0_v the discrete 2H_v of the rest sphere (= 2/R0 + O(h^2)), so that the rest
+  mesh is exactly stress- and moment-free (as c0 in derive/axisym.py).
+
+K_v, A_v and N_v are sums of per-triangle contributions q (15 numbers per triangle:
+K and A for each of its three corners and the common area normal N).  The generated
+kernels are the triangle energy (stretching + pressure) with gradient and Hessian,
+the contributions q with their Jacobian dq/dx and the Hessian of a weighted sum
+w . q, and the vertex energy E_v(K, N, A) with gradient and Hessian; the chain rule
+that joins them (gradient J^T w, Hessian J^T H_v J + sum w d2q) is assembled in the
+template (derive/templates/shell3d.py.jinja).
+"""
+
+from __future__ import annotations
+
+import sympy as sp
+
+from .axisym import _egh_outputs
+from .codegen import GeneratedModule, KernelSpec
+
+X = sp.symbols("x0:9", real=True)  # triangle corners (x0, y0, z0, x1, ..., z2)
+a00, a01, a11 = sp.symbols("a00 a01 a11", real=True)  # inverse rest metric G0^{-1}
+A0, V0 = sp.symbols("A0 V0", real=True)  # rest area, rest tetra volume
+nu, p, inv_gamma, c0 = sp.symbols("nu p inv_gamma c0", real=True)
+Q = sp.symbols("K0:3 N0:3 Av", real=True)  # vertex sums: K (3), N (3), A
+W = sp.symbols("w0:15", real=True)  # weights of the 15 triangle contributions
+
+Q_LAYOUT = "K_0 (3), A_0, K_1 (3), A_1, K_2 (3), A_2, N (3)"
+
+
+def _corners():
+    return [sp.Matrix(X[3 * i:3 * i + 3]) for i in range(3)]
+
+
+def stretch_energy() -> sp.Expr:
+    """Triangle (x0, x1, x2): Hookean stretching (rest area A0) + pressure work p (V - V0)."""
+    P0, P1, P2 = _corners()
+    e1, e2 = P1 - P0, P2 - P0
+    G = sp.Matrix([[e1.dot(e1), e1.dot(e2)], [e1.dot(e2), e2.dot(e2)]])
+    Ginv0 = sp.Matrix([[a00, a01], [a01, a11]])
+    M = (Ginv0 * G - sp.eye(2)) / 2
+    trM = M.trace()
+    trM2 = (M * M).trace()
+    w = (nu * trM**2 + (1 - nu) * trM2) / (2 * (1 - nu**2))
+    vol = P0.dot(P1.cross(P2)) / 6
+    return A0 * w + p * (vol - V0)
+
+
+def _cot(a, b):
+    return a.dot(b) / sp.sqrt(a.cross(b).dot(a.cross(b)))
+
+
+def curvature_contributions() -> list[sp.Expr]:
+    """The 15 contributions q of one triangle, layout Q_LAYOUT."""
+    P = _corners()
+    out = []
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        cot_k = _cot(P[i] - P[k], P[j] - P[k])  # angle at k, opposite edge ij
+        cot_j = _cot(P[i] - P[j], P[k] - P[j])  # angle at j, opposite edge ik
+        eij, eik = P[i] - P[j], P[i] - P[k]
+        K = (cot_k * eij + cot_j * eik) / 2
+        A = (cot_k * eij.dot(eij) + cot_j * eik.dot(eik)) / 8
+        out.extend(list(K) + [A])
+    N = (P[1] - P[0]).cross(P[2] - P[0]) / 2
+    out.extend(list(N))
+    return out
+
+
+def vertex_bend_energy() -> sp.Expr:
+    """E_v = (1/(2 gamma)) A (K.N/(|N| A) - c0)^2 = (1/(2 gamma)) (K.N/|N| - c0 A)^2 / A."""
+    K = sp.Matrix(Q[0:3])
+    N = sp.Matrix(Q[3:6])
+    A = Q[6]
+    return inv_gamma / 2 * (K.dot(N) / sp.sqrt(N.dot(N)) - c0 * A) ** 2 / A
+
+
+def vertex_mean_curvature() -> sp.Expr:
+    K, N, A = sp.Matrix(Q[0:3]), sp.Matrix(Q[3:6]), Q[6]
+    return K.dot(N) / sp.sqrt(N.dot(N)) / A
+
+
+def _jac_outputs(qs, vars_):
+    outs = [(f"q{k}", q) for k, q in enumerate(qs)]
+    for k, q in enumerate(qs):
+        for i, v in enumerate(vars_):
+            outs.append((f"J{k}_{i}", sp.diff(q, v)))
+    return tuple(outs)
+
+
+def _weighted_hessian_outputs(qs, vars_):
+    s = sum(w * q for w, q in zip(W, qs))
+    grads = [sp.diff(s, v) for v in vars_]
+    n = len(vars_)
+    return tuple((f"h{i}_{j}", sp.diff(grads[i], vars_[j])) for i in range(n) for j in range(i, n))
+
+
+def kernel_specs() -> list[KernelSpec]:
+    st = stretch_energy()
+    qs = curvature_contributions()
+    eb = vertex_bend_energy()
+    targs = X + (a00, a01, a11, A0, V0, nu, p)
+    vargs = Q + (c0, inv_gamma)
+    return [
+        KernelSpec("tri_e", targs, (("E", st),),
+                   "Stretching + pressure energy of triangle (x0, x1, x2), units Y R0^2.", "eq:Fdim"),
+        KernelSpec("tri_egh", targs, _egh_outputs(st, X),
+                   "Triangle energy, gradient (9) and upper-triangle Hessian (45) in the corners.", "eq:Fdim"),
+        KernelSpec("tri_volume", X, (("V", sp.Matrix(X[0:3]).dot(sp.Matrix(X[3:6]).cross(sp.Matrix(X[6:9]))) / 6),),
+                   "Signed volume of the tetrahedron (origin, x0, x1, x2).", "eq:Fdim"),
+        KernelSpec("tri_curv", X, tuple((f"q{k}", q) for k, q in enumerate(qs)),
+                   f"Cotangent-formula contributions of a triangle, layout {Q_LAYOUT}.", "eq:Fdim"),
+        KernelSpec("tri_curv_jac", X, _jac_outputs(qs, X),
+                   "Contributions q (15) and their Jacobian dq_k/dx_i (15 x 9, row-major).", "eq:Fdim"),
+        KernelSpec("tri_curv_whess", X + W, _weighted_hessian_outputs(qs, X),
+                   "Upper-triangle Hessian (45) of the weighted sum w . q of the contributions.", "eq:Fdim"),
+        KernelSpec("vertex_e", vargs, (("E", eb),),
+                   "Helfrich bending energy of a vertex from its sums K (3), N (3), A.", "eq:Fdim"),
+        KernelSpec("vertex_egh", vargs, _egh_outputs(eb, Q),
+                   "Vertex bending energy, gradient (7) and upper Hessian (28) in (K, N, A).", "eq:Fdim"),
+        KernelSpec("vertex_H2", Q, (("H2", vertex_mean_curvature()),),
+                   "Discrete mean-curvature sum 2H = K.N/(|N| A) at a vertex.", "eq:Fdim"),
+    ]
+
+
+def generated_module() -> GeneratedModule:
+    return GeneratedModule(
+        filename="shell3d.py",
+        derivation="derive.shell3d.kernel_specs",
+        template="shell3d.py.jinja",
+        specs=kernel_specs(),
+        context={},
+    )

@@ -1,0 +1,129 @@
+"""Enthalpy of the triangulated shell (kernels and assembly in generated/shell3d.py).
+
+Units as the paper and shellbuckle.barrier.axisym: energies Y R0^2, lengths R0, pressure
+Y/R0 (p > 0 compressive), kappa/(Y R0^2) = 1/gamma.  The rest state is the mesh on the
+unit sphere: stretching is measured against each rest triangle and the spontaneous
+curvature of each vertex is its discrete rest 2H, so the rest mesh is stress-free.
+
+Stable interface (used by shellbuckle.simulate)::
+
+    from shellbuckle.shell3d.mesh import icosphere, cubesphere, sphere_mesh
+    from shellbuckle.shell3d.energy import ShellEnergy
+    se = ShellEnergy(icosphere(8), gamma=1e4, nu=0.3, p=0.0)
+    x = se.x0.copy()                  # flat float64, 3 V coordinates
+    se.energy(x); se.gradient(x); e, g = se.energy_gradient(x); H = se.hessian(x)  # scipy CSR
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import scipy.sparse as sps
+
+from generated import shell3d as _k
+
+from .mesh import Mesh
+
+
+def critical_pressure(gamma: float) -> float:
+    """Classical buckling pressure p_c = 4 gamma^(-1/2) in units Y/R0 (Eq. eq:pcb)."""
+    return 4.0 / math.sqrt(gamma)
+
+
+def rest_parameters(mesh: Mesh) -> np.ndarray:
+    """Per triangle (a00, a01, a11, A0, V0): inverse rest metric, rest area, rest tetra volume."""
+    v, t = mesh.vertices, mesh.triangles
+    e1 = v[t[:, 1]] - v[t[:, 0]]
+    e2 = v[t[:, 2]] - v[t[:, 0]]
+    g11 = np.einsum("ij,ij->i", e1, e1)
+    g12 = np.einsum("ij,ij->i", e1, e2)
+    g22 = np.einsum("ij,ij->i", e2, e2)
+    det = g11 * g22 - g12**2
+    out = np.empty((t.shape[0], 5))
+    out[:, 0] = g22 / det
+    out[:, 1] = -g12 / det
+    out[:, 2] = g11 / det
+    out[:, 3] = 0.5 * np.sqrt(det)
+    out[:, 4] = np.einsum("ij,ij->i", v[t[:, 0]], np.cross(v[t[:, 1]], v[t[:, 2]])) / 6.0
+    return out
+
+
+class ShellEnergy:
+    """Enthalpy E_S + E_B + p (V - V0) of a triangulated shell, rest state = ``mesh`` (unit sphere).
+
+    gamma = Y R0^2/kappa (> 0), nu in (-1, 0.5], p in units Y/R0 (p > 0 compressive)."""
+
+    def __init__(self, mesh: Mesh, gamma: float, nu: float = 0.3, p: float = 0.0):
+        if not (gamma > 0 and math.isfinite(gamma)):
+            raise ValueError(f"gamma = {gamma} must be a finite number > 0")
+        if not (-1 < nu <= 0.5):
+            raise ValueError(f"nu = {nu} must lie in (-1, 0.5]")
+        if not math.isfinite(p):
+            raise ValueError(f"p = {p} must be finite")
+        self.mesh = mesh
+        self.gamma, self.nu, self.p = float(gamma), float(nu), float(p)
+        self.inv_gamma = 1.0 / self.gamma
+        self.tris = mesh.triangles
+        self.tpar = rest_parameters(mesh)
+        self.x0 = mesh.x()
+        self.c0 = _k.mean_curvature(self.x0, self.tris)
+        self.V0 = float(self.tpar[:, 4].sum())
+
+    @property
+    def n_vertices(self) -> int:
+        return self.mesh.n_vertices
+
+    def with_pressure(self, p: float) -> "ShellEnergy":
+        other = object.__new__(ShellEnergy)
+        other.__dict__.update(self.__dict__)
+        other.p = float(p)
+        return other
+
+    def _args(self):
+        return (self.tris, self.tpar, self.c0, self.nu, self.p, self.inv_gamma)
+
+    def energy(self, x: np.ndarray) -> float:
+        """Enthalpy (units Y R0^2) at flat coordinates x (3V)."""
+        return _k.energy(x, *self._args())
+
+    def energy_gradient(self, x: np.ndarray):
+        """(enthalpy, gradient (3V))."""
+        return _k.energy_gradient(x, *self._args())
+
+    def gradient(self, x: np.ndarray) -> np.ndarray:
+        return _k.energy_gradient(x, *self._args())[1]
+
+    def hessian(self, x: np.ndarray) -> sps.csr_matrix:
+        """Sparse symmetric Hessian (3V x 3V, CSR)."""
+        m = self.mesh
+        r, c, v = _k.hessian_coo(x, *self._args(), m.vt_ptr, m.vt_tri, m.vt_corner)
+        n = x.size
+        return sps.csr_matrix((v, (r, c)), shape=(n, n))
+
+    def parts(self, x: np.ndarray) -> dict:
+        """Stretching, bending, pressure work (units Y R0^2) and volume (R0^3)."""
+        es, eb, vol = _k.energy_parts(x, self.tris, self.tpar, self.c0, self.nu, self.inv_gamma)
+        return {"stretch": es, "bend": eb, "pressure": self.p * (vol - self.V0), "volume": vol}
+
+    def mean_curvature(self, x: np.ndarray) -> np.ndarray:
+        """Discrete 2H per vertex (1/R0)."""
+        return _k.mean_curvature(x, self.tris)
+
+    def volume(self, x: np.ndarray) -> float:
+        return _k.volume(x, self.tris)
+
+
+def rigid_modes(x: np.ndarray) -> np.ndarray:
+    """Orthonormal basis (3V x 6) of the infinitesimal translations and rotations at x."""
+    X = x.reshape(-1, 3)
+    c = X - X.mean(axis=0)
+    B = np.zeros((x.size, 6))
+    for d in range(3):
+        B[d::3, d] = 1.0
+    for d in range(3):
+        e = np.zeros(3)
+        e[d] = 1.0
+        B[:, 3 + d] = np.cross(e, c).ravel()
+    q, _ = np.linalg.qr(B)
+    return q
