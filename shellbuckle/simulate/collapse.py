@@ -1,0 +1,142 @@
+"""Collapse pressures by simulation: the T = 0 threshold of the mesh, slow pressure ramps, waiting times.
+
+* :func:`mesh_pc0`: the pressure where the lowest non-rigid Hessian eigenvalue of the
+  compressed sphere crosses zero (T = 0 linear buckling of the triangulated model),
+  found by the secant method on lambda_min(p).  Simulated p_c(T) are reported over
+  this value, which takes out the mesh's discretisation error of p_c(0) to first order.
+* :func:`ramp_collapse`: p(t) = p_start + rate t from an equilibrated state at p_start;
+  the shell has collapsed when its volume falls ``drop`` (relative) below the
+  unbuckled volume at the current pressure, V_ref(p) = V_eq(p_start, T) - |dV/dp|_0 (p - p_start)
+  (V_eq measured at the start, the slope from the T = 0 compression).  Returns p at
+  the crossing.  A slower ramp lowers p_c when collapse is thermally activated.
+* :func:`waiting_time`: time to collapse at fixed p (censored at t_max); an
+  exponential distribution over seeds means activation (Kramers), a narrow one
+  means the state was no longer metastable.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from shellbuckle.simulate.langevin import Integrator
+from shellbuckle.simulate.run import ShellSystem, sample
+from shellbuckle.simulate.spectrum import minimize_enthalpy
+
+
+def lowest_internal_eigenvalue(system: ShellSystem, x, pressure: float, n_zero: int = 6) -> float:
+    H = system.hessian(x, pressure)
+    H = H.toarray() if hasattr(H, "toarray") else np.asarray(H)
+    lam = np.linalg.eigvalsh(0.5 * (H + H.T))
+    order = np.argsort(np.abs(lam))
+    return float(np.min(lam[np.sort(order[n_zero:])]))
+
+
+def mesh_pc0(system: ShellSystem, tol: float = 1e-4, max_iter: int = 12) -> dict:
+    """T = 0 buckling pressure of the triangulated model (secant on the lowest internal eigenvalue)."""
+    pc = system.pc0
+    cache = {}
+
+    def lam(p):
+        x = minimize_enthalpy(system.force, system.params, system.x_ref, p)
+        cache[p] = lowest_internal_eigenvalue(system, x, p)
+        return cache[p]
+
+    a, b = 0.7 * pc, 0.9 * pc
+    fa, fb = lam(a), lam(b)
+    for _ in range(max_iter):
+        c = b - fb * (b - a) / (fb - fa)
+        c = min(max(c, 0.3 * pc), 1.5 * pc)
+        fc = lam(c)
+        a, fa, b, fb = b, fb, c, fc
+        if abs(b - a) < tol * pc:
+            break
+    return {"pc0_mesh": float(b), "pc0_continuum": pc, "ratio": float(b / pc), "lambda_at_root": float(fb),
+            "evaluations": len(cache)}
+
+
+@dataclass
+class RampResult:
+    """One pressure ramp: p at collapse (units of p_c(0) of the continuum and of the mesh)."""
+
+    tbar: float
+    rate: float  # dp/dt in units p_c(0) per time unit
+    seed: int
+    p_collapse: float | None  # absolute (Y/R0)
+    p_ratio: float | None  # p_collapse / p_c(0) (continuum)
+    p_ratio_mesh: float | None  # p_collapse / p_c(0) of the mesh
+    steps: int
+    seconds: float
+    V_eq_start: float
+    note: str = ""
+    steps_dt: float = 0.0
+
+    def as_dict(self):
+        return asdict(self)
+
+
+def compression_slope(system: ShellSystem, p: float) -> float:
+    """-dV/dp of the T = 0 unbuckled state at p (finite difference of two minima)."""
+    dp = 0.01 * system.pc0
+    xa = minimize_enthalpy(system.force, system.params, system.x_ref, p)
+    xb = minimize_enthalpy(system.force, system.params, xa, p + dp)
+    return (system.volume(xa) - system.volume(xb)) / dp
+
+
+def equilibrate(system: ShellSystem, integrator: Integrator, pressure: float, n_steps: int, seed: int,
+                sample_every: int = 50):
+    """A thermalised state at fixed pressure, and its mean volume over the second half."""
+    x0 = minimize_enthalpy(system.force, system.params, system.x_ref, pressure)
+    tr = sample(system, integrator, n_steps, sample_every, seed=seed, pressure=pressure, x0=x0)
+    half = tr.volume[tr.volume.size // 2:]
+    return tr.final_state, float(half.mean())
+
+
+def ramp_collapse(system: ShellSystem, integrator: Integrator, tbar: float, p_start_ratio: float, rate: float,
+                  seed: int, equilibration_steps: int, max_steps: int, drop: float = 0.05, sample_every: int = 20,
+                  pc0_mesh: float | None = None, slope: float | None = None) -> RampResult:
+    """Collapse pressure of one ramp (module docstring); rate in p_c(0) per time unit."""
+    import time
+
+    t0 = time.perf_counter()
+    pc = system.pc0
+    p0 = p_start_ratio * pc
+    st, V_eq = equilibrate(system, integrator, p0, equilibration_steps, seed)
+    st.step = 0
+    slope = compression_slope(system, p0) if slope is None else slope
+
+    def stop(row):
+        v_ref = V_eq - slope * (row["pressure"] - p0)
+        return "collapse" if row["volume"] < (1.0 - drop) * v_ref else ""
+
+    tr = sample(system, integrator, max_steps, sample_every, seed=seed, pressure=p0, pressure_rate=rate * pc,
+                state=st, stop=stop)
+    collapsed = tr.stopped == "collapse" or tr.stopped.startswith("degenerate")
+    pcol = float(tr.pressure[-1]) if collapsed and tr.pressure.size else None
+    return RampResult(
+        tbar=tbar, rate=rate, seed=seed, p_collapse=pcol, p_ratio=None if pcol is None else pcol / pc,
+        p_ratio_mesh=None if (pcol is None or pc0_mesh is None) else pcol / pc0_mesh, steps=int(tr.step[-1]),
+        seconds=time.perf_counter() - t0, V_eq_start=V_eq,
+        note=tr.stopped if tr.stopped != "collapse" else "",
+        steps_dt=integrator.dt,
+    )
+
+
+def waiting_time(system: ShellSystem, integrator: Integrator, p_ratio: float, seed: int, equilibration_ratio: float,
+                 equilibration_steps: int, max_steps: int, drop: float = 0.05, sample_every: int = 20,
+                 slope: float | None = None) -> float:
+    """Time to collapse at fixed p = p_ratio p_c(0) after equilibrating at equilibration_ratio; inf if censored."""
+    pc = system.pc0
+    pe = equilibration_ratio * pc
+    st, V_eq = equilibrate(system, integrator, pe, equilibration_steps, seed)
+    slope = compression_slope(system, pe) if slope is None else slope
+    v_ref = V_eq - slope * (p_ratio * pc - pe)
+    st.step = 0
+    st.pressure = p_ratio * pc
+    st.enthalpy = float(system.force(st.x, st.grad, st.pressure, system.params))
+    tr = sample(system, integrator, max_steps, sample_every, seed=seed, pressure=p_ratio * pc, state=st,
+                stop=lambda row: "collapse" if row["volume"] < (1.0 - drop) * v_ref else "")
+    collapsed = tr.stopped == "collapse" or tr.stopped.startswith("degenerate")
+    return float(tr.time[-1]) if collapsed and tr.time.size else (0.0 if collapsed else math.inf)
