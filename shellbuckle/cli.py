@@ -132,6 +132,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("run", "scenes"),
         ("barrier", "barrier.axisym"),
         ("sweep", "sweep"),
+        ("simulate", "simulate.cli"),
     ):
         add = _sub(name, module)
         if add is not None:

@@ -184,7 +184,7 @@ def sample(
             save_checkpoint(checkpoint, state, meta)
             last_ckpt = state.step
         if progress is not None:
-            progress.update(state.step - start_step)
+            progress.update(n)
         if stop is not None:
             reason = stop(row) or ""
             if reason:

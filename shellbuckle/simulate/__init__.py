@@ -1,0 +1,9 @@
+"""Thermal simulation of the triangulated shell: BAOAB Langevin sampler, spectra, collapse pressures.
+
+Modules: rng (checkpointable xoshiro256**), langevin (BAOAB in numba, checkpoints),
+run (systems, sampling runs, block errors), model (the production shell on
+generated/shell3d.py), spectrum (f_lm, harmonic theories), collapse (ramps, waiting
+times, T = 0 threshold of the mesh), compare (against the RG flow), io (HDF5),
+study (journaled grids), cli (`shellbuckle simulate`), testmodels (test energies only).
+docs/simulation.md has the method, checks, cost and results.
+"""

@@ -1,0 +1,190 @@
+"""Grids of simulation points (collapse ramps, spectra) on worker processes, journaled for resume.
+
+Every point is a dict of inputs with a stable id (hash of the inputs); its result is
+appended as one JSON line (flush + fsync) to the journal, and ``resume`` skips the
+ids already there.  One point is one independent simulation (embarrassingly parallel).
+
+    python -m shellbuckle.simulate.study ramps  --out docs/data/sim_ramps.jsonl [--workers 2]
+    python -m shellbuckle.simulate.study spectra --out docs/data/sim_spectra.jsonl
+"""
+
+from __future__ import annotations
+
+import argparse
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+
+import numpy as np
+
+DT = 0.2  # BAOAB step (units R0 sqrt(m/Y) per unit vertex mass): omega_max dt ~ 0.5 on these meshes
+FRICTION = 0.2  # near critical damping of the softest (l = 2) modes
+
+
+def point_id(spec: dict) -> str:
+    return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:16]
+
+
+_SYSTEMS: dict = {}
+_PC0: dict = {}
+
+
+def _system(gamma, n_vertices, nu=1.0 / 3.0):
+    from shellbuckle.simulate.model import shell_system
+
+    key = (gamma, n_vertices, nu)
+    if key not in _SYSTEMS:
+        _SYSTEMS[key] = shell_system(gamma, nu, "ico", n_vertices)
+    return _SYSTEMS[key]
+
+
+def mesh_pc0_cached(gamma, n_vertices, nu=1.0 / 3.0):
+    from shellbuckle.simulate.collapse import mesh_pc0
+
+    key = (gamma, n_vertices, nu)
+    if key not in _PC0:
+        _PC0[key] = mesh_pc0(_system(gamma, n_vertices, nu))["pc0_mesh"]
+    return _PC0[key]
+
+
+def ramp_point(spec: dict) -> dict:
+    """One collapse ramp: spec keys gamma, n_vertices, tbar, rate, p_start, seed, max_steps."""
+    from shellbuckle.simulate.collapse import compression_slope, ramp_collapse
+    from shellbuckle.simulate.langevin import Integrator
+
+    sy = _system(spec["gamma"], spec["n_vertices"])
+    it = Integrator(dt=spec.get("dt", DT), kT=sy.kT_of_tbar(spec["tbar"]), friction=spec.get("friction", FRICTION))
+    pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"]) if spec.get("mesh_pc0", True) else None
+    slope = compression_slope(sy, spec["p_start"] * sy.pc0)
+    r = ramp_collapse(sy, it, spec["tbar"], spec["p_start"], spec["rate"], spec["seed"],
+                      spec.get("equilibration_steps", 2000), spec["max_steps"], drop=spec.get("drop", 0.05),
+                      pc0_mesh=pc0m, slope=slope)
+    out = r.as_dict()
+    out["pc0_mesh_ratio"] = None if pc0m is None else pc0m / sy.pc0
+    out["n_vertices"] = sy.n_vertices
+    out["mean_edge"] = sy.mean_edge()
+    return out
+
+
+def spectrum_point(spec: dict) -> dict:
+    """<f_lm^2> at fixed (tbar, p_ratio): spec keys gamma, n_vertices, tbar, p_ratio, seed, steps, l_max."""
+    from shellbuckle.simulate.langevin import Integrator
+    from shellbuckle.simulate.run import block_error, integrated_time, sample
+    from shellbuckle.simulate.spectrum import Projector, discrete_spectrum, minimize_enthalpy
+
+    sy = _system(spec["gamma"], spec["n_vertices"])
+    p = spec["p_ratio"] * sy.pc0
+    kT = sy.kT_of_tbar(spec["tbar"])
+    it = Integrator(dt=spec.get("dt", DT), kT=kT, friction=spec.get("friction", FRICTION))
+    proj = Projector(sy.x_ref, sy.tris, spec["l_max"], l_min=2)
+    xm = minimize_enthalpy(sy.force, sy.params, sy.x_ref, p)
+    every = spec.get("sample_every", 10)
+    burn = spec.get("burn_in", 4000)
+    tr = sample(sy, it, burn + spec["steps"], every, seed=spec["seed"], pressure=p, projector=proj, x0=xm)
+    f = tr.flm[burn // every:]
+    collapsed = bool(tr.stopped) or bool(np.any(tr.volume < 0.8 * sy.volume(xm)))
+    f = f - f.mean(axis=0)
+    ls, per = proj.per_l(f * f)  # (samples, l)
+    mean, err = block_error(per, 16)
+    harm, _ = discrete_spectrum(sy.hessian(xm, p), xm, proj, kT)
+    _, harm_l = proj.per_l(harm)
+    taus = [integrated_time(per[:, i]) for i in range(min(4, per.shape[1]))]
+    return {
+        "l": ls.tolist(), "flm2": mean.tolist(), "flm2_err": err.tolist(), "flm2_harmonic": harm_l.tolist(),
+        "kT": kT, "p": p, "R0": sy.R0, "kappa": sy.kappa, "Y": sy.Y, "nu": sy.nu, "collapsed": collapsed,
+        "tau_int_samples_l2_to_l5": taus, "sample_every": every, "samples": int(f.shape[0]), "seconds": tr.seconds,
+        "gram_error": proj.gram_error(), "n_vertices": sy.n_vertices, "mean_edge": sy.mean_edge(),
+        "stopped": tr.stopped,
+    }
+
+
+KINDS = {"ramps": ramp_point, "spectra": spectrum_point}
+
+
+def ramp_grid() -> list[dict]:
+    """The p_c(T) comparison grid of docs/simulation.md."""
+    pts = []
+    for gamma, nv in ((1e3, 642), (1e4, 1002)):
+        for tbar in ((1.0, 10.0, 100.0, 1000.0) if gamma == 1e3 else (1.0, 10.0, 100.0)):
+            p_start = 0.2 if tbar <= 10 else -0.4
+            rates = (2e-4, 1e-3) if gamma == 1e3 else (5e-4,)
+            for rate in rates:
+                for seed in (1, 2, 3):
+                    pts.append({"kind": "ramps", "gamma": gamma, "n_vertices": nv, "tbar": tbar, "rate": rate,
+                                "p_start": p_start, "seed": seed, "max_steps": int(1.6 / rate / DT)})
+    return pts
+
+
+def spectrum_grid() -> list[dict]:
+    pts = []
+    for tbar, p_ratio in ((0.01, 0.0), (10.0, 0.0), (10.0, 0.2), (100.0, 0.0)):
+        pts.append({"kind": "spectra", "gamma": 1e3, "n_vertices": 642, "tbar": tbar, "p_ratio": p_ratio,
+                    "seed": 1, "steps": 40000, "l_max": 12})
+    return pts
+
+
+def _run_one(spec):
+    t0 = time.perf_counter()
+    try:
+        res, status = KINDS[spec["kind"]](spec), "ok"
+    except Exception as exc:  # noqa: BLE001 - the point's failure is its status
+        res, status = {}, f"{type(exc).__name__}: {exc}"
+    return {"id": point_id(spec), "spec": spec, "status": status, "result": res, "wall": time.perf_counter() - t0}
+
+
+def load_journal(path) -> dict:
+    done = {}
+    if os.path.exists(path):
+        with open(path) as fh:
+            for line in fh:
+                try:
+                    rec = json.loads(line)
+                except json.JSONDecodeError:
+                    continue  # a torn last line
+                done[rec["id"]] = rec
+    return done
+
+
+def run_grid(points, out, workers: int = 1, resume: bool = True, progress: bool = True):
+    done = load_journal(out) if resume else {}
+    todo = [p for p in points if point_id(p) not in done]
+    print(f"{len(points)} points, {len(points) - len(todo)} done, {len(todo)} to run on {workers} workers",
+          file=sys.stderr)
+    with open(out, "a") as fh, ProcessPoolExecutor(max_workers=workers) as ex:
+        futs = [ex.submit(_run_one, p) for p in todo]
+        for i, f in enumerate(as_completed(futs)):
+            rec = f.result()
+            fh.write(json.dumps(rec, sort_keys=True, allow_nan=False, default=_plain) + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+            if progress:
+                print(f"[{i + 1}/{len(todo)}] {rec['status']} {rec['wall']:.1f}s {rec['spec']}", file=sys.stderr)
+    return load_journal(out)
+
+
+def _plain(v):
+    if isinstance(v, (np.floating, np.integer)):
+        return v.item()
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    raise TypeError(type(v))
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.simulate.study")
+    ap.add_argument("kind", choices=sorted(KINDS))
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--workers", type=int, default=1)
+    ap.add_argument("--no-resume", action="store_true")
+    a = ap.parse_args(argv)
+    pts = ramp_grid() if a.kind == "ramps" else spectrum_grid()
+    run_grid(pts, a.out, a.workers, resume=not a.no_resume)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
