@@ -128,3 +128,31 @@ def test_energy_conservation_at_zero_friction_is_second_order(small_shell):
             e.append(st.enthalpy + lg.kinetic(st))
         spread.append(np.std(e))
     assert 3.0 < spread[0] / spread[1] < 5.0, spread
+
+
+def test_scene_effect_simulation_is_parsed_and_refuses_unresolvable_gamma():
+    from shellbuckle.scenes import Effects, Scene, SceneError, run_scene
+
+    with pytest.raises(SceneError, match="effects.simulation"):
+        Effects(simulation=["monte-carlo"])
+    sc = Scene.from_dict({"shell": {"gamma": 1e8}, "conditions": {"tbar": 1.0}, "effects": {"simulation": ["thermal"]}})
+    res = run_scene(sc)
+    (e,) = [c for c in res.critical_pressures if c.effect == "simulation"]
+    assert e.pc_ratio is None and "needs more than 2562 vertices" in e.note
+    assert "pc:simulation-thermal" in res.cost.computed and res.cost.simulated_steps == 0
+
+
+def test_simulate_cli_writes_hdf5_and_resumes(tmp_path):
+    h5py = pytest.importorskip("h5py")
+    from shellbuckle.cli import main
+
+    out, ck = tmp_path / "a.h5", tmp_path / "a.npz"
+    args = ["simulate", "--gamma", "300", "--tbar", "1", "--n-vertices", "42", "--l-max", "4", "--no-progress",
+            "--checkpoint", str(ck)]
+    assert main(args + ["--steps", "400", "--out", str(out)]) == 0
+    assert main(args + ["--steps", "200", "--resume", "--out", str(tmp_path / "b.h5")]) == 0
+    with h5py.File(out) as h:
+        assert h["trajectory/volume"].shape == (40,) and h["trajectory/flm"].shape == (40, 21)
+        assert np.all(h["spectrum/D"][:] > 0)
+    with h5py.File(tmp_path / "b.h5") as h:
+        assert h["trajectory/step"][0] == 410 and h["trajectory/step"][-1] == 600

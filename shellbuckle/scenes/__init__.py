@@ -72,8 +72,9 @@ SHELL_FORMS = ("E, h, R0 [, nu]", "kappa, Y, R0 [, nu]", "gamma [, nu]")
 CONDITION_KEYS = ("temperature", "tbar", "pressure", "p_ratio", "ln_time_ratio", "time_ratio", "t_exp", "tau")
 EFFECT_KEYS = (
     "renormalization", "activation", "combination", "combination_barrier", "combination_tbar_mode",
-    "barrier_exponent",
+    "barrier_exponent", "simulation",
 )
+SIMULATIONS = ("thermal",)  # shellbuckle.simulate.scene: simulated pressure ramps (minutes per scene)
 RANGE_KEYS = ("start", "stop", "num", "log")
 ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
 
@@ -336,8 +337,10 @@ class Effects:
     combination_barrier: str = "num"
     combination_tbar_mode: str = "bare"
     barrier_exponent: float = 1.5
+    simulation: tuple = ()
 
     def __post_init__(self):
+        object.__setattr__(self, "simulation", _names(self.simulation, "effects.simulation", SIMULATIONS))
         object.__setattr__(self, "renormalization", _names(self.renormalization, "effects.renormalization", RG_CRITERIA))
         object.__setattr__(self, "activation", _names(self.activation, "effects.activation", BARRIER_MODELS))
         object.__setattr__(self, "combination", _names(self.combination, "effects.combination", COMBINED_CRITERIA))
@@ -357,7 +360,7 @@ class Effects:
 
     @property
     def any(self) -> bool:
-        return bool(self.renormalization or self.activation or self.combination)
+        return bool(self.renormalization or self.activation or self.combination or self.simulation)
 
     def exponent(self, model: str) -> float:
         """alpha for a fit model: 1.52 applies to "num" only, the others use 3/2."""
@@ -619,6 +622,7 @@ class Cost:
     barrier_evaluations: int = 0  # F_B of a fit model at a scene pressure
     activation_solves: int = 0  # F_B(p)/kT = ln(t_exp/tau) solved for p with a fit model
     simulated_barriers: int = 0  # axisym.barrier calls (0.1-15 s each)
+    simulated_steps: int = 0  # Langevin steps of effects.simulation (about 1-2 ms each at 642-1002 vertices)
     seconds: float = 0.0
     computed: list = field(default_factory=list)
 
@@ -891,6 +895,20 @@ def run_scene(scene: Scene) -> SceneResult:
                 e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
                 cost.computed.append(f"pc:{cc}")
                 res.critical_pressures.append(e)
+            for sim in ef.simulation:
+                e = CriticalPressureEntry("simulation", sim, None, None, None)
+                with _delta(cost, e):
+                    try:
+                        from shellbuckle.simulate.scene import thermal_pc
+
+                        r = thermal_pc(gamma, tbar, sh.nu)
+                        cost.simulated_steps += r["steps"]
+                        e.pc_ratio, e.note = r["pc_ratio"], r["note"]
+                    except ValueError as exc:
+                        e.note = f"failed: {exc}"
+                e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
+                cost.computed.append(f"pc:simulation-{sim}")
+                res.critical_pressures.append(e)
 
         if "barrier" in scene.outputs or "kramers_time" in scene.outputs:
             for model in ef.activation:
@@ -1064,7 +1082,7 @@ def format_table(res: SceneResult) -> str:
     c = res.cost
     out.append(f"   cost            {c.flows} flows, {c.rhs_evaluations} RHS evaluations, {c.barrier_evaluations} barrier "
                f"evaluations, {c.activation_solves} activation solves, {c.simulated_barriers} simulated barriers, "
-               f"{c.seconds:.2f} s")
+               f"{c.simulated_steps} simulated steps, {c.seconds:.2f} s")
     for a in res.assumptions:
         out.append(f"   assumption      {a}")
     for w in res.warnings:

@@ -1,0 +1,116 @@
+"""Figures of the simulation study (matplotlib, the extra ``plot``): spectrum against the RG, p_c(T) against the curves.
+
+    python -m shellbuckle.simulate.plots --spectra docs/data/sim_spectra.jsonl --ramps docs/data/sim_ramps.jsonl \
+        --theory docs/data/sim_theory.json --out docs/figures
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def _journal(path):
+    from shellbuckle.simulate.study import load_journal
+
+    return [r for r in load_journal(path).values() if r["status"] == "ok"]
+
+
+def plot_spectra(records, out: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from shellbuckle.simulate.compare import rg_spectrum
+
+    n = len(records)
+    fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), squeeze=False)
+    for ax, rec in zip(axes[0], sorted(records, key=lambda r: (r["spec"]["tbar"], r["spec"]["p_ratio"]))):
+        sp, r = rec["spec"], rec["result"]
+        l = np.array(r["l"])
+        f2, e2, h2 = map(np.array, (r["flm2"], r["flm2_err"], r["flm2_harmonic"]))
+        ratio = h2 / f2
+        ax.errorbar(l, ratio, yerr=ratio * e2 / f2, fmt="o", ms=3, label="simulation D/D_harm")
+        rg = rg_spectrum(sp["tbar"], sp["gamma"], sp["p_ratio"], l)
+        ax.plot(l, rg["ratio"], "-", label="one-loop RG D_R(T)/D_R(0)")
+        ax.axhline(1.0, color="0.6", lw=0.8)
+        ax.set_xlabel("l")
+        ax.set_title(f"Tbar={sp['tbar']:g}, p/p_c(0)={sp['p_ratio']:g}, gamma={sp['gamma']:g}", fontsize=9)
+    axes[0][0].set_ylabel("renormalisation factor of D(l)")
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "sim_spectrum_vs_rg.png", dpi=120)
+    plt.close(fig)
+
+
+def ramp_table(records):
+    """{(gamma, tbar, rate): (mean p/p_c,mesh(0), standard error, n)} over seeds."""
+    groups = {}
+    for rec in records:
+        s, r = rec["spec"], rec["result"]
+        if r.get("p_ratio_mesh") is None:
+            continue
+        groups.setdefault((s["gamma"], s["tbar"], s["rate"]), []).append(r["p_ratio_mesh"])
+    out = {}
+    for k, v in sorted(groups.items()):
+        v = np.array(v)
+        out[k] = (float(v.mean()), float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else float("nan"), v.size)
+    return out
+
+
+def plot_pc(records, theory, out: Path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    tab = ramp_table(records)
+    gammas = sorted({k[0] for k in tab} | {t["gamma"] for t in theory})
+    fig, axes = plt.subplots(1, len(gammas), figsize=(5 * len(gammas), 3.8), squeeze=False)
+    for ax, g in zip(axes[0], gammas):
+        th = sorted([t for t in theory if t["gamma"] == g], key=lambda t: t["tbar"])
+        T = [t["tbar"] for t in th]
+        for key, lab, st in (("dr", "D_R = 0", "-"), ("kn", "KN", "--"), ("activation_L5", "activation (ln=5)", ":"),
+                             ("combined_dr_bare_L5", "combined, bare Tbar (ln=5)", "-."),
+                             ("combined_dr_renormalized_L5", "combined, renorm. Tbar (ln=5)", (0, (5, 1, 1, 1)))):
+            ax.plot(T, [t.get(key) if t.get(key) is not None else np.nan for t in th], linestyle=st, marker=".",
+                    label=lab)
+        for (gg, tb, rate), (m, e, n) in tab.items():
+            if gg != g:
+                continue
+            ax.errorbar([tb * (1.08 if rate > 3e-4 else 1.0)], [m], yerr=[e], fmt="o" if rate < 3e-4 else "s",
+                        color="k" if rate < 3e-4 else "0.5", ms=4, capsize=2)
+        ax.set_xscale("log")
+        ax.set_xlabel("Tbar")
+        ax.set_ylabel("p_c(T)/p_c(0)")
+        ax.set_title(f"gamma = {g:g} (points: simulation, circles slow / squares fast ramps)", fontsize=8)
+        ax.axhline(0.0, color="0.7", lw=0.8)
+    axes[0][0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / "sim_pc_vs_theory.png", dpi=120)
+    plt.close(fig)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.simulate.plots")
+    ap.add_argument("--spectra")
+    ap.add_argument("--ramps")
+    ap.add_argument("--theory")
+    ap.add_argument("--out", default="docs/figures")
+    a = ap.parse_args(argv)
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    if a.spectra:
+        plot_spectra(_journal(a.spectra), out)
+    if a.ramps and a.theory:
+        plot_pc(_journal(a.ramps), json.loads(Path(a.theory).read_text()), out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,59 @@
+"""The scene effect ``simulation = ["thermal"]``: p_c(T)/p_c(0) from simulated pressure ramps.
+
+Settings (fixed, so that a scene's cost is predictable): icosahedral mesh with the mean
+edge at most l_el/2 (at least 642, at most 2562 vertices; larger gamma is refused),
+two seeds, ramp rate 1e-3 p_c(0) per time unit from p = 0.2 p_c(0) (Tbar <= 10) or
+-0.4 p_c(0) (Tbar > 10).  p_c is reported over the mesh's own T = 0 threshold
+(collapse.mesh_pc0); the error is the standard error over the seeds.
+"""
+
+from __future__ import annotations
+
+import math
+
+SIMULATIONS = ("thermal",)
+MAX_SCENE_VERTICES = 2562
+RATE = 1e-3
+SEEDS = (1, 2)
+
+
+def scene_vertices(gamma: float) -> int | None:
+    """Vertices of the icosphere whose mean edge (about 3.8/sqrt(V) R0) is at most l_el/2; None if > 2562."""
+    l_el = math.pi * gamma**-0.25
+    need = (2 * 3.8 / l_el) ** 2
+    for n in (642, 1002, 1442, 1962, 2562):
+        if n >= need:
+            return n
+    return None
+
+
+def thermal_pc(gamma: float, tbar: float, nu: float) -> dict:
+    """Simulated collapse pressure of a scene: pc_ratio (over the mesh's p_c(0)), error, cost, note."""
+    from shellbuckle.simulate.collapse import compression_slope, mesh_pc0, ramp_collapse
+    from shellbuckle.simulate.langevin import Integrator
+    from shellbuckle.simulate.model import shell_system
+    from shellbuckle.simulate.study import DT, FRICTION
+
+    n = scene_vertices(gamma)
+    if n is None:
+        raise ValueError(f"gamma = {gamma:.4g}: l_el/R0 = {math.pi * gamma**-0.25:.3g} needs more than "
+                         f"{MAX_SCENE_VERTICES} vertices for 2 edges per l_el; the simulation allows gamma <= ~1.9e5")
+    if not (-1.0 < nu <= 0.5):
+        raise ValueError(f"nu = {nu!r}: the triangulated shell allows nu in (-1, 0.5]")
+    sy = shell_system(gamma, nu, "ico", n)
+    pc0 = mesh_pc0(sy)["pc0_mesh"]
+    it = Integrator(dt=DT, kT=sy.kT_of_tbar(tbar), friction=FRICTION)
+    p_start = 0.2 if tbar <= 10 else -0.4
+    slope = compression_slope(sy, p_start * sy.pc0)
+    runs = [ramp_collapse(sy, it, tbar, p_start, RATE, s, 2000, int(1.6 / RATE / DT), pc0_mesh=pc0, slope=slope)
+            for s in SEEDS]
+    vals = [r.p_ratio_mesh for r in runs if r.p_ratio_mesh is not None]
+    steps = sum(r.steps for r in runs) + 2000 * len(runs)
+    if len(vals) < len(runs):
+        return {"pc_ratio": None, "error": None, "steps": steps, "n_vertices": n,
+                "note": f"{len(runs) - len(vals)} of {len(runs)} ramps did not collapse up to 1.6 p_c(0) above start"}
+    mean = sum(vals) / len(vals)
+    err = math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1) / len(vals))
+    return {"pc_ratio": mean, "error": err, "steps": steps, "n_vertices": n, "pc0_mesh_ratio": pc0 / sy.pc0,
+            "note": f"simulated: {n} vertices, {len(vals)} ramps at {RATE:g} p_c(0)/time, +- {err:.3f} (seeds); "
+                    f"over the mesh's p_c(0) = {pc0 / sy.pc0:.4f} p_c(0)"}
