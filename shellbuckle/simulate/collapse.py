@@ -28,8 +28,15 @@ from shellbuckle.simulate.spectrum import minimize_enthalpy
 
 def lowest_internal_eigenvalue(system: ShellSystem, x, pressure: float, n_zero: int = 6) -> float:
     H = system.hessian(x, pressure)
-    H = H.toarray() if hasattr(H, "toarray") else np.asarray(H)
-    lam = np.linalg.eigvalsh(0.5 * (H + H.T))
+    if hasattr(H, "toarray") and H.shape[0] > 1500:
+        from scipy.sparse.linalg import eigsh
+
+        # shift-invert just below 0: the 6 rigid zeros and the lowest internal eigenvalues
+        lam = eigsh(H.tocsc(), k=n_zero + 4, sigma=-1e-3 * abs(H.diagonal()).max(), which="LM",
+                    return_eigenvectors=False)
+    else:
+        H = H.toarray() if hasattr(H, "toarray") else np.asarray(H)
+        lam = np.linalg.eigvalsh(0.5 * (H + H.T))
     order = np.argsort(np.abs(lam))
     return float(np.min(lam[np.sort(order[n_zero:])]))
 
@@ -72,6 +79,9 @@ class RampResult:
     V_eq_start: float
     note: str = ""
     steps_dt: float = 0.0
+    V_std_start: float = 0.0  # thermal volume std at the start
+    p_onset_ratio: float | None = None  # p/p_c(0) of the last sample inside V_ref - 3 sigma (collapse onset)
+    p_onset_ratio_mesh: float | None = None
 
     def as_dict(self):
         return asdict(self)
@@ -87,11 +97,18 @@ def compression_slope(system: ShellSystem, p: float) -> float:
 
 def equilibrate(system: ShellSystem, integrator: Integrator, pressure: float, n_steps: int, seed: int,
                 sample_every: int = 50):
-    """A thermalised state at fixed pressure, and its mean volume over the second half."""
+    """A thermalised state at fixed pressure, its mean volume and the volume's std over the second half."""
     x0 = minimize_enthalpy(system.force, system.params, system.x_ref, pressure)
-    tr = sample(system, integrator, n_steps, sample_every, seed=seed, pressure=pressure, x0=x0)
+    tr = sample(system, integrator, n_steps, sample_every, seed=seed, pressure=pressure, x0=x0,
+                stop=lambda row: "collapse" if row["volume"] < 0.8 * system.volume(x0) else "")
+    if tr.stopped:
+        raise CollapsedDuringEquilibration(f"collapsed while equilibrating at p = {pressure:.6g}: {tr.stopped}")
     half = tr.volume[tr.volume.size // 2:]
-    return tr.final_state, float(half.mean())
+    return tr.final_state, float(half.mean()), float(half.std())
+
+
+class CollapsedDuringEquilibration(RuntimeError):
+    """The shell collapsed at the starting pressure: p_c(T) lies below it."""
 
 
 def ramp_collapse(system: ShellSystem, integrator: Integrator, tbar: float, p_start_ratio: float, rate: float,
@@ -103,7 +120,11 @@ def ramp_collapse(system: ShellSystem, integrator: Integrator, tbar: float, p_st
     t0 = time.perf_counter()
     pc = system.pc0
     p0 = p_start_ratio * pc
-    st, V_eq = equilibrate(system, integrator, p0, equilibration_steps, seed)
+    try:
+        st, V_eq, V_std = equilibrate(system, integrator, p0, equilibration_steps, seed)
+    except CollapsedDuringEquilibration as exc:
+        return RampResult(tbar=tbar, rate=rate, seed=seed, p_collapse=None, p_ratio=None, p_ratio_mesh=None, steps=0,
+                          seconds=time.perf_counter() - t0, V_eq_start=0.0, note=f"{exc}: p_c(T) < p_start")
     st.step = 0
     slope = compression_slope(system, p0) if slope is None else slope
 
@@ -115,10 +136,16 @@ def ramp_collapse(system: ShellSystem, integrator: Integrator, tbar: float, p_st
                 state=st, stop=stop)
     collapsed = tr.stopped == "collapse" or tr.stopped.startswith("degenerate")
     pcol = float(tr.pressure[-1]) if collapsed and tr.pressure.size else None
+    onset = None
+    if pcol is not None:
+        # the last sample still inside the thermal band V_ref - 3 sigma: where the collapse started
+        inside = np.flatnonzero(tr.volume >= V_eq - slope * (tr.pressure - p0) - 3.0 * V_std)
+        onset = float(tr.pressure[inside[-1]] / pc) if inside.size else float(p0 / pc)
     return RampResult(
         tbar=tbar, rate=rate, seed=seed, p_collapse=pcol, p_ratio=None if pcol is None else pcol / pc,
         p_ratio_mesh=None if (pcol is None or pc0_mesh is None) else pcol / pc0_mesh, steps=int(tr.step[-1]),
-        seconds=time.perf_counter() - t0, V_eq_start=V_eq,
+        seconds=time.perf_counter() - t0, V_eq_start=V_eq, V_std_start=V_std, p_onset_ratio=onset,
+        p_onset_ratio_mesh=None if (onset is None or pc0_mesh is None) else onset * pc / pc0_mesh,
         note=tr.stopped if tr.stopped != "collapse" else "",
         steps_dt=integrator.dt,
     )
@@ -130,7 +157,7 @@ def waiting_time(system: ShellSystem, integrator: Integrator, p_ratio: float, se
     """Time to collapse at fixed p = p_ratio p_c(0) after equilibrating at equilibration_ratio; inf if censored."""
     pc = system.pc0
     pe = equilibration_ratio * pc
-    st, V_eq = equilibrate(system, integrator, pe, equilibration_steps, seed)
+    st, V_eq, _ = equilibrate(system, integrator, pe, equilibration_steps, seed)
     slope = compression_slope(system, pe) if slope is None else slope
     v_ref = V_eq - slope * (p_ratio * pc - pe)
     st.step = 0

@@ -180,3 +180,24 @@ def minimize_enthalpy(force, params, x0, pressure, gtol=1e-10, maxiter=20000):
     res = minimize(fun, np.asarray(x0, float), jac=True, method="L-BFGS-B",
                    options={"gtol": gtol, "ftol": 1e-16, "maxiter": maxiter, "maxcor": 30})
     return res.x
+
+
+def discrete_spectrum_sparse(hessian, x_min, projector: Projector, kT: float = 1.0):
+    """As discrete_spectrum, for large meshes: sparse LU of the Hessian with the 6 rigid modes pinned.
+
+    Six coordinates (3 of the top vertex, 2 of the bottom one, 1 of the one furthest along x)
+    are fixed, which removes translations and rotations; since every row of C is orthogonal
+    to the rigid modes, c^T H^+ c = c_r^T H_r^-1 c_r on the remaining coordinates.
+    """
+    import scipy.sparse as sps
+    from scipy.sparse.linalg import splu
+
+    p = np.asarray(x_min, float).reshape(-1, 3)
+    top, bottom, side = int(np.argmax(p[:, 2])), int(np.argmin(p[:, 2])), int(np.argmax(p[:, 0]))
+    pinned = [3 * top, 3 * top + 1, 3 * top + 2, 3 * bottom, 3 * bottom + 1, 3 * side + 1]
+    free = np.setdiff1d(np.arange(p.size), pinned)
+    H = sps.csc_matrix(hessian)
+    lu = splu(H[free][:, free].tocsc())
+    C = projector.linear_map(x_min)
+    Y = lu.solve(np.ascontiguousarray(C[:, free].T))
+    return kT * np.einsum("ij,ji->i", C[:, free], Y)

@@ -110,7 +110,7 @@ def ramp_grid() -> list[dict]:
     pts = []
     for gamma, nv in ((1e3, 642), (1e4, 1002)):
         for tbar in ((1.0, 10.0, 100.0, 1000.0) if gamma == 1e3 else (1.0, 10.0, 100.0)):
-            p_start = 0.2 if tbar <= 10 else -0.4
+            p_start = 0.2 if tbar <= 1 else (0.0 if tbar <= 10 else -0.4)
             rates = (2e-4, 1e-3) if gamma == 1e3 else (5e-4,)
             for rate in rates:
                 for seed in (1, 2, 3):
@@ -123,7 +123,7 @@ def spectrum_grid() -> list[dict]:
     pts = []
     for tbar, p_ratio in ((0.01, 0.0), (10.0, 0.0), (10.0, 0.2), (100.0, 0.0)):
         pts.append({"kind": "spectra", "gamma": 1e3, "n_vertices": 642, "tbar": tbar, "p_ratio": p_ratio,
-                    "seed": 1, "steps": 40000, "l_max": 12})
+                    "seed": 1, "steps": 30000, "l_max": 12})
     return pts
 
 
@@ -145,12 +145,13 @@ def load_journal(path) -> dict:
                     rec = json.loads(line)
                 except json.JSONDecodeError:
                     continue  # a torn last line
-                done[rec["id"]] = rec
+                if rec["id"] not in done or rec["status"] == "ok":
+                    done[rec["id"]] = rec
     return done
 
 
 def run_grid(points, out, workers: int = 1, resume: bool = True, progress: bool = True):
-    done = load_journal(out) if resume else {}
+    done = {k: r for k, r in (load_journal(out) if resume else {}).items() if r["status"] == "ok"}
     todo = [p for p in points if point_id(p) not in done]
     print(f"{len(points)} points, {len(points) - len(todo)} done, {len(todo)} to run on {workers} workers",
           file=sys.stderr)
