@@ -12,7 +12,8 @@ from shellbuckle.rg.flow import Accuracy
 
 RG_CRITERIA = ("dr", "kn", "kappa")
 ACTIVATION_CRITERIA = ("activation", "combined-dr", "combined-kn")
-ALL_CRITERIA = RG_CRITERIA + ACTIVATION_CRITERIA
+SIMULATION_CRITERIA = ("simulation",)  # shellbuckle.simulate.scene.thermal_pc (minutes per point)
+ALL_CRITERIA = RG_CRITERIA + ACTIVATION_CRITERIA + SIMULATION_CRITERIA
 def _contract_keys():
     from dataclasses import fields
 
@@ -51,6 +52,10 @@ def pc_record(
             tbar, gamma, criterion.split("-")[1], nu=nu, ln_time_ratio=ln_time_ratio,
             accuracy=accuracy, barrier_model=barrier_model, **options,
         )
+    elif criterion == "simulation":
+        from shellbuckle.simulate.scene import thermal_pc_record
+
+        rec = thermal_pc_record(tbar, gamma, nu)
     else:
         raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
     missing = [k for k in CONTRACT_KEYS if k not in rec]

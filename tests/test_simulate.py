@@ -156,3 +156,14 @@ def test_simulate_cli_writes_hdf5_and_resumes(tmp_path):
         assert np.all(h["spectrum/D"][:] > 0)
     with h5py.File(tmp_path / "b.h5") as h:
         assert h["trajectory/step"][0] == 410 and h["trajectory/step"][-1] == 600
+
+
+def test_simulation_criterion_in_api_and_sweep_spec():
+    from shellbuckle.api import ALL_CRITERIA, pc_record
+    from shellbuckle.sweep import SweepSpec
+
+    assert "simulation" in ALL_CRITERIA
+    spec = SweepSpec.from_dict({"axes": {"criterion": "simulation", "tbar": [1.0, 10.0], "gamma": 1e3}})
+    assert [p.criterion for p in spec.points()] == ["simulation", "simulation"]
+    with pytest.raises(ValueError, match="2562 vertices"):
+        pc_record("simulation", 1.0, 1e8)

@@ -57,3 +57,12 @@ def thermal_pc(gamma: float, tbar: float, nu: float) -> dict:
     return {"pc_ratio": mean, "error": err, "steps": steps, "n_vertices": n, "pc0_mesh_ratio": pc0 / sy.pc0,
             "note": f"simulated: {n} vertices, {len(vals)} ramps at {RATE:g} p_c(0)/time, +- {err:.3f} (seeds); "
                     f"over the mesh's p_c(0) = {pc0 / sy.pc0:.4f} p_c(0)"}
+
+
+def thermal_pc_record(tbar: float, gamma: float, nu: float = 1.0 / 3.0) -> dict:
+    """thermal_pc as an api.pc_record record (criterion "simulation"; sweeps run it per grid point)."""
+    r = thermal_pc(gamma, tbar, nu)
+    return {"tbar": float(tbar), "gamma": float(gamma), "criterion": "simulation", "pc_ratio": r["pc_ratio"],
+            "q_star_over_q_el": None, "l_star_over_l_el": None, "l_star_over_R0": None, "boundary": None,
+            "pc_error": r["error"], "steps": r["steps"], "n_vertices": r["n_vertices"],
+            "pc0_mesh_ratio": r.get("pc0_mesh_ratio"), "note": r["note"]}
