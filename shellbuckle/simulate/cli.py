@@ -12,25 +12,43 @@ the discrete harmonic theory and the sphere kernel) and the run's settings as at
 from __future__ import annotations
 
 import json
-import math
+
+
+from shellbuckle import errors
+
+errors.register(
+    errors.Range("sim_gamma", errors.GAMMA_MIN, 1e8, lo_open=True, doc="gamma of the simulated shell (the mesh must "
+                 "resolve l_el = pi R0 gamma^-1/4)"),
+    errors.Range("sim_nu", -1.0, 0.5, lo_open=True, doc="Poisson ratio of the triangulated shell"),
+    errors.Range("sim_vertices", 12, 20_000, integer=True, doc="vertices of the simulated mesh"),
+    errors.Range("sim_steps", 1, 10**10, integer=True, doc="Langevin steps"),
+    errors.Range("sample_every", 1, 10**8, integer=True, doc="steps between samples"),
+    errors.Range("sim_dt", 1e-6, 2.0, doc="BAOAB time step (units R0 sqrt(m/Y))"),
+    errors.Range("friction", 0.0, 1e3, doc="Langevin friction rate"),
+    errors.Range("p_rate", -10.0, 10.0, doc="ramp rate d(p/p_c(0))/dt"),
+    errors.Range("seed", 0, 2**63 - 1, integer=True, doc="random seed"),
+    errors.Range("l_max", 2, 60, integer=True, doc="largest spherical-harmonic degree recorded"),
+    errors.Range("burn_in", 0, 10**9, integer=True, doc="samples dropped before the spectrum"),
+)
 
 
 def add_cli(subparsers) -> None:
     p = subparsers.add_parser("simulate", help="Langevin simulation of the triangulated shell (HDF5 output)")
-    p.add_argument("--gamma", type=float, default=1e3, help="Foeppl-von Karman number Y R0^2/kappa")
-    p.add_argument("--tbar", type=float, required=True, help="Tbar = kB T sqrt(gamma)/kappa")
-    p.add_argument("--nu", type=float, default=1.0 / 3.0, help="Poisson ratio")
-    p.add_argument("--p-ratio", type=float, default=0.0, help="pressure p/p_c(0) (at the start of a ramp)")
-    p.add_argument("--p-rate", type=float, default=0.0, help="ramp rate d(p/p_c(0))/dt (0: fixed pressure)")
+    ea = errors.add_argument
+    ea(p, "--gamma", "sim_gamma", "Foeppl-von Karman number Y R0^2/kappa", default=1e3)
+    ea(p, "--tbar", "tbar", "Tbar = kB T sqrt(gamma)/kappa", required=True)
+    ea(p, "--nu", "sim_nu", "Poisson ratio", default=1.0 / 3.0)
+    ea(p, "--p-ratio", "p_ratio", "pressure p/p_c(0) (at the start of a ramp)", default=0.0)
+    ea(p, "--p-rate", "p_rate", "ramp rate d(p/p_c(0))/dt (0: fixed pressure)", default=0.0)
     p.add_argument("--mesh", default="ico", choices=["ico", "cube"])
-    p.add_argument("--n-vertices", type=int, default=642, help="about this many vertices (up to ~10k)")
-    p.add_argument("--steps", type=int, default=20000)
-    p.add_argument("--sample-every", type=int, default=10)
-    p.add_argument("--dt", type=float, default=0.2, help="time step (units R0 sqrt(m/Y), unit vertex mass)")
-    p.add_argument("--friction", type=float, default=0.2, help="Langevin friction rate")
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--l-max", type=int, default=12, help="largest spherical-harmonic degree recorded")
-    p.add_argument("--burn-in", type=int, default=0, help="samples dropped before the spectrum is averaged")
+    ea(p, "--n-vertices", "sim_vertices", "about this many vertices", default=642)
+    ea(p, "--steps", "sim_steps", "Langevin steps", default=20000)
+    ea(p, "--sample-every", "sample_every", "steps between samples", default=10)
+    ea(p, "--dt", "sim_dt", "time step (unit vertex mass)", default=0.2)
+    ea(p, "--friction", "friction", "Langevin friction rate", default=0.2)
+    ea(p, "--seed", "seed", "random seed", default=0)
+    ea(p, "--l-max", "l_max", "largest spherical-harmonic degree recorded", default=12)
+    ea(p, "--burn-in", "burn_in", "samples dropped before the spectrum is averaged", default=0)
     p.add_argument("--stop-on-collapse", action="store_true", help="stop when V drops 5%% below the unbuckled V")
     p.add_argument("--harmonic", action="store_true", help="also compute the discrete harmonic theory (Hessian)")
     p.add_argument("--out", required=True, help="HDF5 file to write")
@@ -41,14 +59,11 @@ def add_cli(subparsers) -> None:
 
 
 def _check(a):
-    for name, v, lo, hi in (("gamma", a.gamma, 97.41, 1e10), ("tbar", a.tbar, 0.0, 1e6), ("nu", a.nu, -0.999, 0.5),
-                            ("n_vertices", a.n_vertices, 12, 20000), ("steps", a.steps, 1, 10**10),
-                            ("sample_every", a.sample_every, 1, 10**8), ("dt", a.dt, 1e-6, 2.0),
-                            ("friction", a.friction, 0.0, 1e3), ("l_max", a.l_max, 2, 60)):
-        if not (math.isfinite(v) and lo <= v <= hi):
-            raise ValueError(f"--{name.replace('_', '-')} = {v!r} outside the allowed range [{lo:g}, {hi:g}]")
     if a.resume and not a.checkpoint:
-        raise ValueError("--resume needs --checkpoint FILE")
+        raise errors.InputError("--resume needs --checkpoint FILE")
+    if a.l_max * a.l_max > 4 * a.n_vertices:
+        raise errors.InputError(f"--l-max = {a.l_max}: at most about 2 sqrt(n_vertices) = "
+                                f"{int(2 * a.n_vertices**0.5)} harmonics are resolved by {a.n_vertices} vertices")
 
 
 def cmd_simulate(a) -> int:
