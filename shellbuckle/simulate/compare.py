@@ -32,13 +32,17 @@ def rg_spectrum(tbar: float, gamma: float, p_ratio: float, ls, x_max: float | No
     ls = np.asarray(ls, float)
     x_l = np.sqrt(ls * (ls + 1.0)) * gamma**-0.25
     summ, traj = _flow.run(tbar, gamma, p_ratio, _flow.Accuracy(), stop_r=1e-3, record=200_000, x_max=x_max)
-    x = np.exp(-traj[:, 1])
-    d = np.array([g.reduced_kernel(k, P, y, xx) for k, P, y, xx in zip(traj[:, 2], traj[:, 3], traj[:, 4], x)])
-    order = np.argsort(x)
-    inside = (x_l >= x.min()) & (x_l <= x.max())
-    d_T = np.where(inside, np.interp(x_l, x[order], d[order]), np.nan)
+    s = traj[:, 1]
+    order = np.argsort(s)
+    s_l = -np.log(x_l)
+    inside = (s_l >= s.min()) & (s_l <= s.max())
+    # the moduli are smooth in s = -ln x (the kernel is not): interpolate them, then evaluate D_R
+    k, P, y = (np.interp(s_l, s[order], traj[order, j]) for j in (2, 3, 4))
+    d_T = np.array([g.reduced_kernel(a, b, c, xx) if ok else np.nan for a, b, c, xx, ok in zip(k, P, y, x_l, inside)])
     d_0 = np.array([g.reduced_kernel(1.0, p_ratio, 1.0, xx) for xx in x_l])
-    return {"x": x_l, "D_R": d_T, "D_0": d_0, "ratio": d_T / d_0, "status": summ.status, "x_end": summ.x_end}
+    return {"x": x_l, "D_R": d_T, "D_0": d_0, "ratio": d_T / d_0, "kappa_R": np.where(inside, k, np.nan),
+            "Y_R": np.where(inside, y, np.nan), "p_R": np.where(inside, P, np.nan), "status": summ.status,
+            "x_end": summ.x_end}
 
 
 def fit_moduli(l, dD, dD_err, nu: float, R0: float = 1.0):

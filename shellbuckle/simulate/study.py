@@ -102,7 +102,23 @@ def spectrum_point(spec: dict) -> dict:
     }
 
 
-KINDS = {"ramps": ramp_point, "spectra": spectrum_point}
+def wait_point(spec: dict) -> dict:
+    """Waiting time to collapse at fixed p: spec keys gamma, n_vertices, tbar, p_ratio_mesh, seed, max_steps."""
+    from shellbuckle.simulate.collapse import compression_slope, waiting_time
+    from shellbuckle.simulate.langevin import Integrator
+
+    sy = _system(spec["gamma"], spec["n_vertices"])
+    pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"])
+    it = Integrator(dt=spec.get("dt", DT), kT=sy.kT_of_tbar(spec["tbar"]), friction=spec.get("friction", FRICTION))
+    p_ratio = spec["p_ratio_mesh"] * pc0m / sy.pc0
+    pe = spec.get("equilibration_ratio", 0.0)
+    t = waiting_time(sy, it, p_ratio, spec["seed"], pe, spec.get("equilibration_steps", 2000), spec["max_steps"],
+                     slope=compression_slope(sy, pe * sy.pc0))
+    return {"waiting_time": t if math.isfinite(t) else None, "censored_at": spec["max_steps"] * it.dt,
+            "p_ratio": p_ratio, "pc0_mesh_ratio": pc0m / sy.pc0}
+
+
+KINDS = {"ramps": ramp_point, "spectra": spectrum_point, "waits": wait_point}
 
 
 def ramp_grid() -> list[dict]:
@@ -117,6 +133,21 @@ def ramp_grid() -> list[dict]:
                     pts.append({"kind": "ramps", "gamma": gamma, "n_vertices": nv, "tbar": tbar, "rate": rate,
                                 "p_start": p_start, "seed": seed, "max_steps": int(1.6 / rate / DT)})
     return pts
+
+
+def extra_ramp_grid() -> list[dict]:
+    """More seeds where the first three scattered (activation), and Tbar = 1000 at gamma = 1e4."""
+    pts = [{"kind": "ramps", "gamma": 1e3, "n_vertices": 642, "tbar": 10.0, "rate": 2e-4, "p_start": 0.0,
+            "seed": s, "max_steps": int(1.6 / 2e-4 / DT)} for s in (4, 5, 6)]
+    pts += [{"kind": "ramps", "gamma": 1e4, "n_vertices": 1002, "tbar": 1000.0, "rate": 5e-4, "p_start": -0.4,
+             "seed": s, "max_steps": int(1.6 / 5e-4 / DT)} for s in (1, 2)]
+    return pts
+
+
+def wait_grid() -> list[dict]:
+    """Waiting times at gamma = 1e3, Tbar = 10, fixed p = 0.2 and 0.3 p_c,mesh(0), 5 seeds, censored at t = 2000."""
+    return [{"kind": "waits", "gamma": 1e3, "n_vertices": 642, "tbar": 10.0, "p_ratio_mesh": pm, "seed": s,
+             "max_steps": 10000} for pm in (0.2, 0.3) for s in (1, 2, 3, 4, 5)]
 
 
 def spectrum_grid() -> list[dict]:
@@ -182,7 +213,7 @@ def main(argv=None) -> int:
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--no-resume", action="store_true")
     a = ap.parse_args(argv)
-    pts = ramp_grid() if a.kind == "ramps" else spectrum_grid()
+    pts = {"ramps": lambda: ramp_grid() + extra_ramp_grid(), "spectra": spectrum_grid, "waits": wait_grid}[a.kind]()
     run_grid(pts, a.out, a.workers, resume=not a.no_resume)
     return 0
 
