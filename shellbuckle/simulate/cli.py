@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import json
 
-
 from shellbuckle import errors
 
 errors.register(
