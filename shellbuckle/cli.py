@@ -152,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     errors.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
     p.add_argument(
         "--criterion", default="dr",
-        choices=["dr", "kn", "kappa", "activation", "combined-dr", "combined-kn"],
+        choices=["dr", "kn", "kappa", "activation", "combined-dr", "combined-kn", "simulation"],
     )
     errors.add_argument(p, "--nu", default=1.0 / 3.0, help="Poisson ratio (activation)")
     errors.add_argument(p, "--ln-time-ratio", default=1.0, help="ln(t_exp/tau)")

@@ -65,4 +65,6 @@ def thermal_pc_record(tbar: float, gamma: float, nu: float = 1.0 / 3.0) -> dict:
     return {"tbar": float(tbar), "gamma": float(gamma), "criterion": "simulation", "pc_ratio": r["pc_ratio"],
             "q_star_over_q_el": None, "l_star_over_l_el": None, "l_star_over_R0": None, "boundary": None,
             "pc_error": r["error"], "steps": r["steps"], "n_vertices": r["n_vertices"],
-            "pc0_mesh_ratio": r.get("pc0_mesh_ratio"), "note": r["note"]}
+            "pc0_mesh_ratio": r.get("pc0_mesh_ratio"), "note": r["note"],
+            "converged": r["pc_ratio"] is not None,
+            "flags": [] if r["pc_ratio"] is not None else ["ramps_without_collapse"]}
