@@ -25,10 +25,17 @@ def stats(v):
 
 ramps = [r for r in load_journal(D / "sim_ramps.jsonl").values() if r["status"] == "ok"]
 theory = {(t["gamma"], t["tbar"]): t for t in json.loads((D / "sim_theory.json").read_text())}
-groups = {}
+# one run per (gamma, tbar, rate, seed): a rerun with the onset recorded replaces the first run
+# (same seed, same trajectory: the collapse pressures agree to 1e-8)
+best = {}
 for r in ramps:
     s = r["spec"]
-    groups.setdefault((s["gamma"], s["tbar"], s["rate"]), []).append(r)
+    key = (s["gamma"], s["tbar"], s["rate"], s["seed"])
+    if key not in best or s.get("onset"):
+        best[key] = r
+groups = {}
+for (g, tb, rate, _), r in sorted(best.items()):
+    groups.setdefault((g, tb, rate), []).append(r)
 print("| γ | V | Tbar | rate | runs | collapse (5 % drop) | onset (3σ band) | ε_mesh | notes |")
 print("|---|---|---|---|---|---|---|---|---|")
 for (g, tb, rate), rs in sorted(groups.items()):
@@ -43,7 +50,7 @@ print()
 print("| γ | Tbar | D_R | KN | activation ln=1 / 5 | combined bare ln=1 / 5 | combined renorm. ln=1 / 5 |")
 print("|---|---|---|---|---|---|---|")
 for (g, tb), t in sorted(theory.items()):
-    def f(k):
+    def f(k, t=t):
         return "—" if t.get(k) is None else f"{t[k]:.3f}"
     print(f"| {g:g} | {tb:g} | {f('dr')} | {f('kn')} | {f('activation_L1')} / {f('activation_L5')} | "
           f"{f('combined_dr_bare_L1')} / {f('combined_dr_bare_L5')} | "

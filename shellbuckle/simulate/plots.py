@@ -49,13 +49,23 @@ def plot_spectra(records, out: Path):
 
 
 def ramp_table(records):
-    """{(gamma, tbar, rate): (mean p/p_c,mesh(0), standard error, n)} over seeds."""
-    groups = {}
+    """{(gamma, tbar, rate): (mean p/p_c,mesh(0), standard error, n)} over seeds.
+
+    The collapse onset where it was recorded, else the 5 % volume drop; one run per seed
+    (a rerun with the onset replaces the first run)."""
+    best = {}
     for rec in records:
+        s = rec["spec"]
+        key = (s["gamma"], s["tbar"], s["rate"], s["seed"])
+        if key not in best or s.get("onset"):
+            best[key] = rec
+    groups = {}
+    for rec in best.values():
         s, r = rec["spec"], rec["result"]
-        if r.get("p_ratio_mesh") is None:
+        v = r.get("p_onset_ratio_mesh") if r.get("p_onset_ratio_mesh") is not None else r.get("p_ratio_mesh")
+        if v is None:
             continue
-        groups.setdefault((s["gamma"], s["tbar"], s["rate"]), []).append(r["p_ratio_mesh"])
+        groups.setdefault((s["gamma"], s["tbar"], s["rate"]), []).append(v)
     out = {}
     for k, v in sorted(groups.items()):
         v = np.array(v)
@@ -88,7 +98,8 @@ def plot_pc(records, theory, out: Path):
         ax.set_xscale("log")
         ax.set_xlabel("Tbar")
         ax.set_ylabel("p_c(T)/p_c(0)")
-        ax.set_title(f"gamma = {g:g} (points: simulation, circles slow / squares fast ramps)", fontsize=8)
+        ax.set_title(f"gamma = {g:g}; points: simulated onset / p_c,mesh(0) (o slow, s fast "
+                     "ramps)", fontsize=8)
         ax.axhline(0.0, color="0.7", lw=0.8)
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
