@@ -87,6 +87,9 @@ def spectrum_point(spec: dict) -> dict:
     tr = sample(sy, it, burn + spec["steps"], every, seed=spec["seed"], pressure=p, projector=proj, x0=xm)
     f = tr.flm[burn // every:]
     collapsed = bool(tr.stopped) or bool(np.any(tr.volume < 0.8 * sy.volume(xm)))
+    if f.shape[0] < 32:
+        return {"collapsed": collapsed, "stopped": tr.stopped, "samples": int(f.shape[0]), "seconds": tr.seconds,
+                "steps_done": int(tr.final_state.step), "n_vertices": sy.n_vertices}
     f = f - f.mean(axis=0)
     ls, per = proj.per_l(f * f)  # (samples, l)
     mean, err = block_error(per, 16)
@@ -158,6 +161,8 @@ def spectrum_grid() -> list[dict]:
     for tbar, p_ratio in ((0.01, 0.0), (10.0, 0.0), (10.0, 0.2), (100.0, 0.0)):
         pts.append({"kind": "spectra", "gamma": 1e3, "n_vertices": 642, "tbar": tbar, "p_ratio": p_ratio,
                     "seed": 1, "steps": 30000, "l_max": 12})
+    pts.append({"kind": "spectra", "gamma": 1e4, "n_vertices": 1002, "tbar": 10.0, "p_ratio": 0.0, "seed": 1,
+                "steps": 30000, "l_max": 14})
     return pts
 
 
