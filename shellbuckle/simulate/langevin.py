@@ -33,7 +33,10 @@ import numpy as np
 from shellbuckle.simulate import rng as _rng
 
 
-@numba.njit(cache=True)
+# Not cached: it is compiled for the force function it receives, and a first-class function type
+# differs between processes, so a cache would only grow by one entry per process (about 2 s to
+# compile instead); the force kernels themselves are cached where that is safe.
+@numba.njit(cache=False)
 def baoab_steps(force, params, x, v, grad, pressure, inv_mass, dt, friction, kT, n_steps, rng_state, noise):
     """Advance (x, v) by n_steps BAOAB steps in place; grad holds grad H(x) on entry and exit.
 
