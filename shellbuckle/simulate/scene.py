@@ -2,8 +2,9 @@
 
 Settings (fixed, so that a scene's cost is predictable): icosahedral mesh with the mean
 edge at most l_el/2 (at least 642, at most 2562 vertices; larger gamma is refused),
-two seeds, ramp rate 1e-3 p_c(0) per time unit from p = 0.2 p_c(0) (Tbar <= 10) or
--0.4 p_c(0) (Tbar > 10).  p_c is reported over the mesh's own T = 0 threshold
+two seeds, ramp rate 1e-3 p_c(0) per time unit from p = 0.2 p_c(0) (Tbar <= 1), 0
+(Tbar <= 10) or -0.4 p_c(0) (above), 0.4 p_c(0) lower again if the shell collapses while
+equilibrating.  p_c is reported over the mesh's own T = 0 threshold
 (collapse.mesh_pc0); the error is the standard error over the seeds.
 """
 
@@ -43,15 +44,23 @@ def thermal_pc(gamma: float, tbar: float, nu: float) -> dict:
     sy = shell_system(gamma, nu, "ico", n)
     pc0 = mesh_pc0(sy)["pc0_mesh"]
     it = Integrator(dt=DT, kT=sy.kT_of_tbar(tbar), friction=FRICTION)
-    p_start = 0.2 if tbar <= 10 else -0.4
-    slope = compression_slope(sy, p_start * sy.pc0)
-    runs = [ramp_collapse(sy, it, tbar, p_start, RATE, s, 2000, int(1.6 / RATE / DT), pc0_mesh=pc0, slope=slope)
-            for s in SEEDS]
+    p_start = 0.2 if tbar <= 1 else (0.0 if tbar <= 10 else -0.4)
+    runs = []
+    for seed in SEEDS:
+        start = p_start
+        for _ in range(3):  # a collapse while equilibrating means p_c < start: start lower
+            r = ramp_collapse(sy, it, tbar, start, RATE, seed, 2000, int(1.6 / RATE / DT), pc0_mesh=pc0,
+                              slope=compression_slope(sy, start * sy.pc0))
+            if "while equilibrating" not in r.note:
+                break
+            start -= 0.4
+        runs.append(r)
     vals = [r.p_ratio_mesh for r in runs if r.p_ratio_mesh is not None]
     steps = sum(r.steps for r in runs) + 2000 * len(runs)
     if len(vals) < len(runs):
+        why = "; ".join(sorted({r.note for r in runs if r.p_ratio_mesh is None}))
         return {"pc_ratio": None, "error": None, "steps": steps, "n_vertices": n,
-                "note": f"{len(runs) - len(vals)} of {len(runs)} ramps did not collapse up to 1.6 p_c(0) above start"}
+                "note": f"{len(runs) - len(vals)} of {len(runs)} ramps without a collapse pressure: {why}"}
     mean = sum(vals) / len(vals)
     err = math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1) / len(vals))
     return {"pc_ratio": mean, "error": err, "steps": steps, "n_vertices": n, "pc0_mesh_ratio": pc0 / sy.pc0,
