@@ -21,6 +21,7 @@ def _journal(path):
 
 
 def plot_spectra(records, out: Path):
+    records = [r for r in records if "flm2" in r["result"]]
     import matplotlib
 
     matplotlib.use("Agg")
@@ -30,7 +31,7 @@ def plot_spectra(records, out: Path):
 
     n = len(records)
     fig, axes = plt.subplots(1, n, figsize=(4.2 * n, 3.6), squeeze=False)
-    for ax, rec in zip(axes[0], sorted(records, key=lambda r: (r["spec"]["tbar"], r["spec"]["p_ratio"]))):
+    for ax, rec in zip(axes[0], sorted(records, key=lambda r: (r["spec"]["gamma"], r["spec"]["tbar"], r["spec"]["p_ratio"]))):
         sp, r = rec["spec"], rec["result"]
         l = np.array(r["l"])
         f2, e2, h2 = map(np.array, (r["flm2"], r["flm2_err"], r["flm2_harmonic"]))
