@@ -147,6 +147,11 @@ def extra_ramp_grid() -> list[dict]:
     # gamma = 1e3, Tbar = 1 again with the collapse onset recorded (the first runs predate it)
     pts += [{"kind": "ramps", "gamma": 1e3, "n_vertices": 642, "tbar": 1.0, "rate": r, "p_start": 0.2, "seed": s,
              "max_steps": int(1.6 / r / DT), "onset": True} for r in (2e-4, 1e-3) for s in (1, 2, 3)]
+    # gamma = 1e4, Tbar = 100 decides between the readings of Eq. (bcT3): more seeds, and a slower rate
+    pts += [{"kind": "ramps", "gamma": 1e4, "n_vertices": 1002, "tbar": 100.0, "rate": 5e-4, "p_start": -0.4,
+             "seed": s, "max_steps": int(1.6 / 5e-4 / DT)} for s in (4, 5, 6, 7, 8)]
+    pts += [{"kind": "ramps", "gamma": 1e4, "n_vertices": 1002, "tbar": 100.0, "rate": 2e-4, "p_start": -0.4,
+             "seed": s, "max_steps": int(1.6 / 2e-4 / DT)} for s in (1, 2, 3)]
     return pts
 
 
