@@ -167,3 +167,21 @@ def test_simulation_criterion_in_api_and_sweep_spec():
     assert [p.criterion for p in spec.points()] == ["simulation", "simulation"]
     with pytest.raises(ValueError, match="2562 vertices"):
         pc_record("simulation", 1.0, 1e8)
+
+
+def test_spring_network_potential_energy_equipartition():
+    # an energy written here (not generated/shell3d.py): a Hookean spring network on the 42-vertex
+    # icosphere; at small T the mean potential energy is (3N - 6) kT / 2 (6 rigid zero modes)
+    f, p, x0, _ = tm.spring_shell(frequency=2, k=100.0)
+    kT = 1e-4
+    g = np.zeros_like(x0)
+    H0 = f(x0, g, 0.0, p)
+    lg = L.Langevin(f, p, L.Integrator(dt=0.5 / np.sqrt(600.0), kT=kT, friction=1.0))
+    st = lg.start(x0, seed=4)
+    lg.advance(st, 500)
+    pe = np.empty(8000)
+    for i in range(pe.size):
+        lg.advance(st, 10)
+        pe[i] = (st.enthalpy - H0) / (0.5 * kT * (x0.size - 6))
+    mean, err = R.block_error(pe, 16)
+    assert abs(mean - 1) < max(4 * err, 0.01), (mean, err)
