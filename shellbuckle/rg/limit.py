@@ -55,6 +55,7 @@ class LimitResult:
     estimates: list = field(default_factory=list)
     note: str = ""
     blow_up: bool = False
+    min_h: float = math.inf  # smallest KN margin sqrt(k y) - P on the fitted (turned-away) flows
 
 
 def _zero_linear(pts):
@@ -127,6 +128,7 @@ def touching_limit(
     p_fail = math.inf
     last_x = math.nan
     bisected = False
+    refined = 0
     stop_r = 0.01 * floor  # below this a flow is not resolved: D_R reaches ~0 (crossed or captured)
 
     tight = replace(acc, rtol=acc.rtol * 1e-2, atol=acc.atol * 1e-2, max_steps=200_000)
@@ -149,11 +151,25 @@ def touching_limit(
         p_floor = est - math.sqrt(floor) / slope  # where min r is predicted to reach floor
         p_new = min(p_last + (1.0 - frac) * d, p_floor)
         if p_new <= p_last + 0.2 * d:
-            break  # cannot get closer without going below the resolved floor
+            # cannot get closer without going below the resolved floor: if not converged
+            # yet, refine between the last two points (a closer triple for the fit)
+            if refined >= 2 or len(pts) < 3 or out.error < tol:
+                break
+            refined += 1
+            p_new = 0.5 * (pts[-2][0] + pts[-1][0])
         summ = run(p_new)
-        if turned_away(summ) and summ.min_r < r_last:
+        if reached(summ) and not bisected:
+            # is the crossing real?  Past a near-touch a flow that should turn away can be
+            # thrown onto the blow-up route by the integration error (at stiff rtol 1e-10
+            # even with min r ~ 1e-5): verified at 1/100 of the tolerance
+            check = run(p_new, verify=True)
+            if turned_away(check):
+                summ = check
+        if turned_away(summ) and summ.min_r >= 0.5 * floor and (summ.min_r < r_last or p_new < p_last):
             pts.append((p_new, summ.min_r))
+            pts.sort()
             out.points.append((p_new, summ.min_r))
+            out.min_h = min(out.min_h, summ.min_h)
             last_x = summ.x_min_r
             new = _zero_quadratic(pts) if len(pts) >= 3 else _zero_linear(pts)
             if new is None:
@@ -170,13 +186,6 @@ def touching_limit(
         p_fail = p_new
         frac = min(0.75, 1.5 * frac)
         if reached(summ) and not bisected:
-            if r_last <= 3.0 * floor:  # next to touching: is the crossing real?
-                check = run(p_new, verify=True)
-                if turned_away(check):
-                    if check.min_r < r_last:
-                        pts.append((p_new, check.min_r))
-                        out.points.append((p_new, check.min_r))
-                    continue
             # D_R reaches ~0 below the estimated tangency: a blow-up below it (the margin
             # jumps) or a step past p0; bisect
             bisected = True
@@ -193,16 +202,17 @@ def touching_limit(
 def _bisect_reached(run, pts, p_hi, s_hi, out, floor, tol):
     """Smallest p whose flow reaches D_R ~ 0, between a turned-away flow and one that
     reaches it, by bisection on that classification (to tol/2).  Turned-away flows met on
-    the way are added to pts.  Next to touching (min r <= 3 floor) the flows are
-    integrated at 1/100 of the tolerance; below floor the upper flows were past the
+    the way are added to pts.  A flow that reaches D_R ~ 0 counts only if it does so
+    again at 1/100 of the tolerance.  Below floor the upper flows were past the
     tangency p0: return the current upper end for the fit to go on.
     Otherwise a blow-up precedes the tangency: out.p0, out.error, out.blow_up are set."""
     lo, r_lo = pts[-1]
     hi = p_hi
     while hi - lo > 0.5 * tol and out.flows < 60:
         mid = 0.5 * (lo + hi)
-        verify = r_lo <= 3.0 * floor
-        summ = run(mid, verify)
+        summ = run(mid)
+        if reached(summ):  # verified, as above
+            summ = run(mid, verify=True)
         if turned_away(summ):
             lo, r_lo = mid, summ.min_r
             if r_lo < pts[-1][1]:

@@ -782,6 +782,8 @@ class _Dask:
                 "`pip install 'shellbuckle[dask]'` (or run without --scheduler on this machine)"
             ) from None
         self._own = not isinstance(scheduler, Client)
+        if self._own:
+            errors.quiet_library_logging()  # a lost scheduler: one line from the boundary, not Dask's tracebacks
         self.client = Client(scheduler) if self._own else scheduler
         self.workers = max(1, sum(self.client.nthreads().values()))
 
@@ -815,6 +817,7 @@ class _Dask:
 
     def close(self):
         if self._own:
+            self._own = False  # once
             self.client.close()
 
 
