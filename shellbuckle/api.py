@@ -102,7 +102,8 @@ def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", ac
 
     criterion: "dr" (D_R(q*) = 0, Eq. eq:bc0), "kn" (Kosmrlj-Nelson), "kappa"
     (kappa_R = 0), "activation" (F_B/kT = ln(t_exp/tau), Eq. bcT2, barrier_model
-    num | app | pogorelov) or "combined-dr" / "combined-kn" (Eq. bcT3).  Returns the
+    num | app | pogorelov), "combined-dr" / "combined-kn" (Eq. bcT3) or "simulation"
+    (the thermal simulation of issue 14, minutes per point; docs/simulation.md).  Returns the
     result object of that criterion; every one has ``pc_ratio`` (p_c(T)/p_c(0),
     p_c(0) = 4 sqrt(kappa Y)/R0^2).  The RG and combined results also carry
     q_star_over_q_el, l_star_over_l_el, l_star_over_R0 and boundary.  Inputs are checked
@@ -125,6 +126,11 @@ def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", ac
         from shellbuckle.barrier.combined import combined_pc
 
         return combined_pc(tbar, gamma, criterion.split("-")[1], nu, ln_time_ratio, accuracy, barrier_model, **options)
+    if criterion in SIMULATION_CRITERIA:  # the thermal simulation (minutes): its record, with attribute access
+        from types import SimpleNamespace
+
+        return SimpleNamespace(**pc_record(criterion, tbar, gamma, nu=nu, ln_time_ratio=ln_time_ratio,
+                                           accuracy=accuracy, barrier_model=barrier_model, **options))
     raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
 
 

@@ -311,3 +311,21 @@ def test_without_matplotlib_the_error_says_what_to_install(monkeypatch):
 
     assert main(["flow", "--tbar", "1", "--p-ratio", "0.5", "--rtol", "1e-6", "--plot", "x.png"]) == 2
 
+
+
+def test_api_simulation_criterion_is_the_pc_record(monkeypatch):
+    """sb.critical_pressure(..., "simulation") returns the simulation's record with attribute access (the
+    simulation itself takes minutes: replaced here by a record of the same shape)."""
+    scene = pytest.importorskip("shellbuckle.simulate.scene")
+    seen = {}
+
+    def fake(tbar, gamma, nu=1.0 / 3.0):
+        seen.update(tbar=tbar, gamma=gamma, nu=nu)
+        return {"tbar": tbar, "gamma": gamma, "criterion": "simulation", "pc_ratio": 0.61, "q_star_over_q_el": None,
+                "l_star_over_l_el": None, "l_star_over_R0": None, "boundary": None, "pc_error": 0.02, "note": "",
+                "converged": True, "flags": []}
+
+    monkeypatch.setattr(scene, "thermal_pc_record", fake)
+    r = sb.critical_pressure(2.0, 1e5, "simulation", nu=0.3)
+    assert seen == {"tbar": 2.0, "gamma": 1e5, "nu": 0.3}
+    assert r.pc_ratio == 0.61 and r.pc_error == 0.02 and r.criterion == "simulation"
