@@ -163,7 +163,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     errors.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
     p.add_argument(
         "--criterion", default="dr",
-        choices=["dr", "kn", "kappa", "activation", "combined-dr", "combined-kn"],
+        choices=["dr", "kn", "kappa", "activation", "combined-dr", "combined-kn", "simulation"],
     )
     errors.add_argument(p, "--nu", default=1.0 / 3.0, help="Poisson ratio (activation)")
     errors.add_argument(p, "--ln-time-ratio", default=1.0, help="ln(t_exp/tau)")
@@ -196,6 +196,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("barrier", "barrier.axisym"),
         ("sweep", "sweep"),
         ("models", "models"),
+        ("simulate", "simulate.cli"),
     )
     known = {"pc", "flow"} | {n for n, _ in modules}
     for name, module in modules:

@@ -1,0 +1,114 @@
+"""`shellbuckle simulate`: one thermal simulation of the triangulated shell, written to HDF5.
+
+    shellbuckle simulate --gamma 1e3 --tbar 10 --p-ratio 0.2 --n-vertices 642 --steps 40000 --out run.h5
+    shellbuckle simulate ... --p-rate 2e-4 --stop-on-collapse      (a pressure ramp, p in p_c(0) per time unit)
+    shellbuckle simulate ... --checkpoint run.npz [--resume]       (continue bit for bit)
+
+The file holds /trajectory (step, time, pressure, enthalpy, kinetic, volume, flm),
+/spectrum (l, <f_lm^2> averaged over m with block errors, D = kT/(R0^2 <f_lm^2>),
+the discrete harmonic theory and the sphere kernel) and the run's settings as attributes.
+"""
+
+from __future__ import annotations
+
+import json
+
+from shellbuckle import errors
+
+errors.register(
+    errors.Range("sim_gamma", errors.GAMMA_MIN, 1e8, lo_open=True, doc="gamma of the simulated shell (the mesh must "
+                 "resolve l_el = pi R0 gamma^-1/4)"),
+    errors.Range("sim_nu", -1.0, 0.5, lo_open=True, doc="Poisson ratio of the triangulated shell"),
+    errors.Range("sim_vertices", 12, 20_000, integer=True, doc="vertices of the simulated mesh"),
+    errors.Range("sim_steps", 1, 10**10, integer=True, doc="Langevin steps"),
+    errors.Range("sample_every", 1, 10**8, integer=True, doc="steps between samples"),
+    errors.Range("sim_dt", 1e-6, 2.0, doc="BAOAB time step (units R0 sqrt(m/Y))"),
+    errors.Range("friction", 0.0, 1e3, doc="Langevin friction rate"),
+    errors.Range("p_rate", -10.0, 10.0, doc="ramp rate d(p/p_c(0))/dt"),
+    errors.Range("seed", 0, 2**63 - 1, integer=True, doc="random seed"),
+    errors.Range("l_max", 2, 60, integer=True, doc="largest spherical-harmonic degree recorded"),
+    errors.Range("burn_in", 0, 10**9, integer=True, doc="samples dropped before the spectrum"),
+)
+
+
+def add_cli(subparsers) -> None:
+    p = subparsers.add_parser("simulate", help="Langevin simulation of the triangulated shell (HDF5 output)")
+    ea = errors.add_argument
+    ea(p, "--gamma", "sim_gamma", "Foeppl-von Karman number Y R0^2/kappa", default=1e3)
+    ea(p, "--tbar", "tbar", "Tbar = kB T sqrt(gamma)/kappa", required=True)
+    ea(p, "--nu", "sim_nu", "Poisson ratio", default=1.0 / 3.0)
+    ea(p, "--p-ratio", "p_ratio", "pressure p/p_c(0) (at the start of a ramp)", default=0.0)
+    ea(p, "--p-rate", "p_rate", "ramp rate d(p/p_c(0))/dt (0: fixed pressure)", default=0.0)
+    p.add_argument("--mesh", default="ico", choices=["ico", "cube"])
+    ea(p, "--n-vertices", "sim_vertices", "about this many vertices", default=642)
+    ea(p, "--steps", "sim_steps", "Langevin steps", default=20000)
+    ea(p, "--sample-every", "sample_every", "steps between samples", default=10)
+    ea(p, "--dt", "sim_dt", "time step (unit vertex mass)", default=0.2)
+    ea(p, "--friction", "friction", "Langevin friction rate", default=0.2)
+    ea(p, "--seed", "seed", "random seed", default=0)
+    ea(p, "--l-max", "l_max", "largest spherical-harmonic degree recorded", default=12)
+    ea(p, "--burn-in", "burn_in", "samples dropped before the spectrum is averaged", default=0)
+    p.add_argument("--stop-on-collapse", action="store_true", help="stop when V drops 5%% below the unbuckled V")
+    p.add_argument("--harmonic", action="store_true", help="also compute the discrete harmonic theory (Hessian)")
+    p.add_argument("--out", required=True, help="HDF5 file to write")
+    p.add_argument("--checkpoint", help="checkpoint file (.npz), written every 10 samples and at the end")
+    p.add_argument("--resume", action="store_true", help="continue the run in --checkpoint")
+    p.add_argument("--no-progress", action="store_true")
+    p.set_defaults(func=cmd_simulate)
+
+
+def _check(a):
+    if a.resume and not a.checkpoint:
+        raise errors.InputError("--resume needs --checkpoint FILE")
+    if a.l_max * a.l_max > 4 * a.n_vertices:
+        raise errors.InputError(f"--l-max = {a.l_max}: at most about 2 sqrt(n_vertices) = "
+                                f"{int(2 * a.n_vertices**0.5)} harmonics are resolved by {a.n_vertices} vertices")
+
+
+def cmd_simulate(a) -> int:
+    _check(a)
+    import numpy as np
+
+    from shellbuckle.progress import Progress
+    from shellbuckle.simulate import io as sio
+    from shellbuckle.simulate.langevin import Integrator, load_checkpoint
+    from shellbuckle.simulate.model import shell_system
+    from shellbuckle.simulate.run import sample
+    from shellbuckle.simulate.spectrum import Projector, minimize_enthalpy
+
+    sy = shell_system(a.gamma, a.nu, a.mesh, a.n_vertices)
+    it = Integrator(dt=a.dt, kT=sy.kT_of_tbar(a.tbar), friction=a.friction)
+    p0 = a.p_ratio * sy.pc0
+    proj = Projector(sy.x_ref, sy.tris, a.l_max, l_min=2)
+    state = None
+    if a.resume:
+        state, _ = load_checkpoint(a.checkpoint)
+    xm = minimize_enthalpy(sy.force, sy.params, sy.x_ref, p0)
+    stop = None
+    if a.stop_on_collapse:
+        from shellbuckle.simulate.collapse import compression_slope
+
+        slope, v0 = compression_slope(sy, p0), sy.volume(xm)
+
+        def stop(row):
+            return "collapse" if row["volume"] < 0.95 * (v0 - slope * (row["pressure"] - p0)) else ""
+
+    prog = Progress(a.steps, enabled=not a.no_progress, label="steps")
+    tr = sample(sy, it, a.steps, a.sample_every, seed=a.seed, pressure=p0, pressure_rate=a.p_rate * sy.pc0,
+                projector=proj, x0=xm, state=state, checkpoint=a.checkpoint,
+                checkpoint_every=10 * a.sample_every if a.checkpoint else 0, stop=stop, progress=prog)
+    prog.close()
+    harmonic = None
+    if a.harmonic:
+        from shellbuckle.simulate.spectrum import discrete_spectrum
+
+        harmonic, _ = discrete_spectrum(sy.hessian(xm, p0), xm, proj, it.kT)
+    spec = sio.write_run(a.out, sy, it, tr, proj, burn_in=a.burn_in, harmonic=harmonic,
+                         settings={k: v for k, v in vars(a).items() if k != "func"})
+    summary = {"out": a.out, "steps": int(tr.final_state.step), "samples": int(tr.step.size),
+               "stopped": tr.stopped, "seconds": round(tr.seconds, 3),
+               "p_end_over_pc0": float(tr.pressure[-1] / sy.pc0) if tr.pressure.size else None,
+               "mean_volume": float(np.mean(tr.volume)) if tr.volume.size else None,
+               "D_over_harmonic_l2_to_l5": spec.get("D_over_harmonic_l2_to_l5")}
+    print(json.dumps(summary))
+    return 0
