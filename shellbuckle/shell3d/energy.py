@@ -110,6 +110,23 @@ class ShellEnergy:
         """Discrete 2H per vertex (1/R0)."""
         return _k.mean_curvature(x, self.tris)
 
+    def admissible(self, x: np.ndarray) -> bool:
+        """No folded triangle: every Voronoi area positive and every triangle normal within 90 degrees
+        of the normals of its corners.  Outside this set the cotangent energy is meaningless."""
+        q = _k.vertex_sums(x, self.tris)
+        if not (q[:, 6] > 0).all():
+            return False
+        X = x.reshape(-1, 3)
+        t = self.tris
+        nt = np.cross(X[t[:, 1]] - X[t[:, 0]], X[t[:, 2]] - X[t[:, 0]])
+        nv = q[:, 3:6]
+        return bool(all((np.einsum("ij,ij->i", nt, nv[t[:, c]]) > 0).all() for c in range(3)))
+
+    def edge_length(self) -> float:
+        """Mean rest edge length (units R0)."""
+        e = self.mesh.edges()
+        return float(np.linalg.norm(self.mesh.vertices[e[:, 0]] - self.mesh.vertices[e[:, 1]], axis=1).mean())
+
     def volume(self, x: np.ndarray) -> float:
         return _k.volume(x, self.tris)
 

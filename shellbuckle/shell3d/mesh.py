@@ -153,4 +153,6 @@ def frequency_for(kind: str, n_vertices: int) -> int:
 
 def sphere_mesh(kind: str, n_vertices: int) -> Mesh:
     """Mesh of ``kind`` ('ico' or 'cube') with about ``n_vertices`` vertices."""
+    if kind not in MESHES:
+        raise ValueError(f"mesh = {kind!r} must be one of {sorted(MESHES)}")
     return MESHES[kind](frequency_for(kind, n_vertices))

@@ -1,0 +1,149 @@
+"""Transition states of the triangulated shell: stationary points of the enthalpy with one unstable mode.
+
+The saddle is found by Newton's method on the gradient (all dofs free except the six gauge
+pins of shellbuckle.shell3d.minimize, which cost no energy), from a starting shape, and is
+accepted only after the second-order check: Cholesky of H - sigma I proves that no eigenvalue of
+the reduced Hessian lies below sigma, and shift-invert Lanczos at sigma then gives the smallest
+eigenvalues; a saddle has exactly one negative.  Starting shapes:
+
+* ``axisym_start``: the axisymmetric solver's barrier shape r(s0), z(s0)
+  (shellbuckle.barrier.axisym) wrapped onto the mesh about the pole;
+* a state from the pole-constrained sweep near its force-free point.
+
+``count_dimples`` counts the connected regions that are pushed in by more than a fraction of the
+deepest indentation below the sphere fitted to the undeformed part.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sps
+import scipy.sparse.linalg as spla
+
+from .energy import ShellEnergy
+from .linalg import lowest_eigenpairs
+from .minimize import Gauge
+
+
+def axisym_start(se: ShellEnergy, s0, r, z) -> np.ndarray:
+    """Wrap an axisymmetric shape (r(s0), z(s0), s0 = 0 at the north pole) onto the mesh."""
+    v = se.mesh.vertices
+    s = np.arccos(np.clip(v[:, 2], -1, 1))
+    phi = np.arctan2(v[:, 1], v[:, 0])
+    rr = np.interp(s, s0, r)
+    zz = np.interp(s, s0, z)
+    return np.column_stack([rr * np.cos(phi), rr * np.sin(phi), zz]).ravel()
+
+
+@dataclass
+class SaddleResult:
+    x: np.ndarray = field(repr=False)
+    energy: float
+    gnorm: float
+    iterations: int
+    converged: bool
+    eigenvalues: list  # smallest eigenvalues of the reduced Hessian (ascending)
+    n_negative: int  # among them; the saddle check asks for exactly 1
+    seconds: float
+
+    @property
+    def is_saddle(self) -> bool:
+        return self.converged and self.n_negative == 1
+
+
+def hessian_index(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, k: int = 4):
+    """(smallest k eigenvalues of the reduced Hessian, number of negative ones among them)."""
+    free = np.setdiff1d(np.arange(x.size), fixed)
+    H = se.hessian(x)[free][:, free]
+    vals, vecs, _ = lowest_eigenpairs(H, k)
+    return vals, int((vals < 0).sum()), vecs, free
+
+
+def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float | None = None,
+                      maxit: int = 60) -> SaddleResult:
+    """Eigenvector-following Newton search for an index-1 saddle over the free dofs.
+
+    At every step the lowest eigenpair (lambda_1, v_1) of the reduced Hessian H is computed;
+    the step solves (H - mu I - 2 lambda_1 v_1 v_1^T) d = -(g - 2 (v_1.g) v_1): Newton uphill
+    along v_1 and downhill in every other direction, where mu = 0 unless the second eigenvalue
+    is negative too (a soft mode, e.g. the dimple sliding over the mesh), then mu = 1.5 lambda_2
+    so that those modes are relaxed rather than climbed.  H - mu I is factorised by LU, the rank-one
+    term by Sherman-Morrison.  Steps are capped at 0.3 edge lengths and keep every triangle
+    unfolded.  The result carries the index check (smallest eigenvalues after convergence)."""
+    t0 = time.perf_counter()
+    fixed = gauge.fixed(False)
+    free = np.setdiff1d(np.arange(x.size), fixed)
+    x = np.array(x, float)
+    gtol = gtol if gtol is not None else 1e-10 * max(se.inv_gamma, 1e-6)
+    cap = 0.3 * se.edge_length()
+    e, g = se.energy_gradient(x)
+    converged = False
+    it = 0
+    I = sps.identity(free.size, format="csc")
+    for it in range(1, maxit + 1):
+        gf = g[free]
+        gn = float(np.abs(gf).max())
+        if gn < gtol:
+            converged = True
+            break
+        H = se.hessian(x)[free][:, free].tocsc()
+        vals, vecs, _ = lowest_eigenpairs(H, 2)
+        lam1, v1 = vals[0], vecs[:, 0]
+        mu = 1.5 * vals[1] if vals[1] < 0 else 0.0
+        if lam1 >= 0:  # no unstable mode yet: climb the softest one
+            mu = min(mu, 0.0)
+        lu = spla.splu((H - mu * I).tocsc(), permc_spec="MMD_AT_PLUS_A")
+        c = -2.0 * lam1 if lam1 < 0 else -2.0 * abs(lam1) - 1e-3 * abs(vals[1])
+        r = -(gf - 2.0 * (v1 @ gf) * v1)
+        a, b = lu.solve(r), lu.solve(v1)
+        d = a - c * (v1 @ a) / (1.0 + c * (v1 @ b)) * b
+        t = min(1.0, cap / max(float(np.abs(d).max()), 1e-300))
+        for _ in range(30):
+            xt = x.copy()
+            xt[free] += t * d
+            if se.admissible(xt):
+                break
+            t *= 0.5
+        x = xt
+        e, g = se.energy_gradient(x)
+    gn = float(np.abs(g[free]).max())
+    vals, nneg, _, _ = hessian_index(se, x, fixed)
+    return SaddleResult(x, float(e), gn, it, converged, vals.tolist(), nneg, time.perf_counter() - t0)
+
+
+def fit_sphere(X: np.ndarray, iterations: int = 3):
+    """Centre and radius of the sphere through the undeformed part of the shape X (V x 3):
+    algebraic least squares, refitted without the points farther than 3 median deviations."""
+    keep = np.ones(X.shape[0], bool)
+    for _ in range(iterations):
+        A = np.column_stack([2 * X[keep], np.ones(keep.sum())])
+        b = (X[keep] ** 2).sum(axis=1)
+        sol = np.linalg.lstsq(A, b, rcond=None)[0]
+        c = sol[:3]
+        R = float(np.sqrt(sol[3] + c @ c))
+        res = np.linalg.norm(X - c, axis=1) - R
+        mad = np.median(np.abs(res[keep])) + 1e-15
+        keep = np.abs(res) < 3 * mad + 1e-12
+    return c, R
+
+
+def radial_depth(se: ShellEnergy, x: np.ndarray) -> np.ndarray:
+    """Inward displacement of every vertex from the sphere fitted to the undeformed part (units R0)."""
+    X = x.reshape(-1, 3)
+    c, R = fit_sphere(X)
+    return R - np.linalg.norm(X - c, axis=1)
+
+
+def count_dimples(se: ShellEnergy, x: np.ndarray, fraction: float = 0.3) -> int:
+    """Connected regions of vertices pushed in by more than ``fraction`` of the deepest indentation."""
+    depth = radial_depth(se, x)
+    mask = depth > fraction * depth.max()
+    e = se.mesh.edges()
+    keep = mask[e[:, 0]] & mask[e[:, 1]]
+    n = se.n_vertices
+    A = sps.coo_matrix((np.ones(keep.sum()), (e[keep, 0], e[keep, 1])), shape=(n, n))
+    _, labels = sps.csgraph.connected_components(A, directed=False)
+    return int(np.unique(labels[mask]).size)

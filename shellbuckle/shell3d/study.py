@@ -1,0 +1,87 @@
+"""3D barriers as records (the `barrier --method mesh|saddle` command and tools/shell3d_study.py).
+
+``saddle_barrier``: the transition state (index-1 saddle of the enthalpy) started from the
+axisymmetric solver's barrier shape, F_B = E(saddle) - E(compressed sphere).
+``constrained_barrier``: the paper's pole-distance constraint, max_zeta [F(zeta) - F(0)] along the
+branch of constrained minima that pass the second-order check; if the branch loses stability
+before its force-free point the record says so (``branch_complete`` False) and F_B is the largest
+value on the stable part, a lower bound of the constrained maximum.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+from ..barrier.axisym import barrier as axisym_barrier
+from . import minimize as mn
+from . import saddle as sd
+from .energy import ShellEnergy, critical_pressure
+from .mesh import MESHES
+
+
+def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular"):
+    if kind not in MESHES:
+        raise ValueError(f"mesh = {kind!r} must be one of {sorted(MESHES)}")
+    m = mn.oriented(MESHES[kind](frequency), pole)
+    se = ShellEnergy(m, gamma, nu, p_ratio * critical_pressure(gamma))
+    ga = mn.gauge_of(m)
+    sph = mn.compressed_sphere(se, ga)
+    if not (sph.converged and sph.second_order):
+        raise RuntimeError(f"compressed sphere failed at gamma={gamma}, p/p_c={p_ratio} on {kind} n={frequency}")
+    return se, ga, sph
+
+
+def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
+                   axisym=None, pole="regular", maxit: int = 60) -> dict:
+    """Index-1 saddle from the axisymmetric start; record with the axisymmetric comparison."""
+    t0 = time.perf_counter()
+    ax = axisym or axisym_barrier(gamma, nu, p_ratio)
+    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole)
+    x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+    r = sd.newton_stationary(se, x0, ga, maxit=maxit)
+    F = r.energy - sph.energy
+    depth = sd.radial_depth(se, r.x)
+    return {
+        "gamma": gamma, "nu": nu, "p_ratio": p_ratio, "method": "saddle", "mesh": kind, "frequency": frequency,
+        "n_vertices": se.n_vertices, "F_B_over_YR2": F, "zeta_B_over_R0": float(depth.max()),
+        "F_B_axisym": ax.F_B_over_YR2, "ratio_to_axisym": F / ax.F_B_over_YR2,
+        "converged": r.converged, "gradient_norm": r.gnorm, "newton_iterations": r.iterations,
+        "n_negative": r.n_negative, "eigenvalues": r.eigenvalues, "is_saddle": r.is_saddle,
+        "n_dimples": sd.count_dimples(se, r.x), "seconds": time.perf_counter() - t0,
+    }
+
+
+def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
+                        pole="regular", steps: int = 60) -> dict:
+    """The pole-distance-constrained barrier (Sec. III.E), with the branch's stability recorded."""
+    t0 = time.perf_counter()
+    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole)
+    zest = min(mn.pogorelov_zeta(gamma, p_ratio), 1.0)
+    zN0 = sph.x[3 * ga.north + 2]
+    fz = 3 * ga.north + 2
+    x, best, points, complete = sph.x, (0.0, 0.0), [], False
+    prev_force = None
+    for k in range(1, steps + 1):
+        zeta = k * 3.0 * zest / steps
+        r = mn.constrained_minimum(se, ga, x, zN0 - zeta)
+        if not (r.converged and r.second_order):
+            break
+        x = r.x
+        F = r.energy - sph.energy
+        force = -float(se.gradient(x)[fz])
+        points.append((zeta, F, force))
+        if F > best[1]:
+            best = (zeta, F)
+        if prev_force is not None and force < 0 < prev_force:
+            complete = True
+            break
+        prev_force = force
+    return {
+        "gamma": gamma, "nu": nu, "p_ratio": p_ratio, "method": "mesh", "mesh": kind, "frequency": frequency,
+        "n_vertices": se.n_vertices, "F_B_over_YR2": best[1], "zeta_B_over_R0": best[0],
+        "branch_complete": complete, "zeta_last_stable": points[-1][0] if points else 0.0,
+        "curve": points, "seconds": time.perf_counter() - t0, "error_estimate": math.nan,
+    }
