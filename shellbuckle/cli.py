@@ -131,6 +131,7 @@ def build_parser() -> argparse.ArgumentParser:
         ("bench", "bench"),
         ("run", "scenes"),
         ("barrier", "barrier.axisym"),
+        ("shapes", "shell3d.shapes"),
         ("sweep", "sweep"),
     ):
         add = _sub(name, module)

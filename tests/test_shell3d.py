@@ -169,3 +169,49 @@ def test_indented_minimum_passes_second_order_check_and_failure_is_flagged():
     bad = mn.newton_minimize(se, np.where(np.arange(sph.x.size) == 3 * ga.north + 2, zN0 - 0.05, sph.x),
                              ga.fixed(True), maxit=1)
     assert not bad.converged
+
+
+# --- the saddle -----------------------------------------------------------------------------
+
+def test_saddle_has_exactly_one_negative_eigenvalue_dense_check():
+    """Eigenvector following from the axisymmetric barrier shape (coarse axisymmetric run) on a
+    162-vertex mesh; the index is re-checked by a dense eigendecomposition of the reduced Hessian."""
+    from shellbuckle.barrier.axisym import barrier
+    from shellbuckle.shell3d import saddle as sd
+
+    g, pr = 100.0, 0.6
+    ax = barrier(g, 0.3, pr, n_nodes=100, refine=False)
+    m = mn.oriented(icosphere(4))
+    se = ShellEnergy(m, g, 0.3, pr * critical_pressure(g))
+    ga = mn.gauge_of(m)
+    sph = mn.compressed_sphere(se, ga)
+    x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+    r = sd.newton_stationary(se, x0, ga, maxit=40)
+    assert r.converged and r.is_saddle
+    free = np.setdiff1d(np.arange(r.x.size), ga.fixed(False))
+    lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
+    assert (lam < 0).sum() == 1
+    assert lam[0] == pytest.approx(r.eigenvalues[0], rel=1e-6)
+    # every gradient component vanishes, the six gauge pins included (they carry no reaction)
+    assert np.abs(se.gradient(r.x)).max() < 1e-12
+    assert 0 < r.energy - sph.energy < ax.F_B_over_YR2 * 1.2
+    assert sd.count_dimples(se, r.x) >= 1
+
+
+def test_shapes_command_writes_reversible_curve(tmp_path):
+    """Below the instability the constrained branch is reversible: reverse rows equal forward rows."""
+    import csv
+
+    from shellbuckle.cli import main
+
+    out = tmp_path / "curve.csv"
+    assert main(["shapes", "--gamma", "100", "--p-ratio", "0.5", "--vertices", "162", "--steps", "3",
+                 "--zeta-max", "0.15", "--csv", str(out)]) == 0
+    rows = list(csv.DictReader(out.open()))
+    fwd = {float(r["zeta_over_R0"]): float(r["F_over_YR2"]) for r in rows if r["direction"] == "forward"}
+    rev = {float(r["zeta_over_R0"]): float(r["F_over_YR2"]) for r in rows if r["direction"] == "reverse"}
+    assert len(fwd) == 3 and all(r["second_order"] == "1" for r in rows)
+    assert all(fwd[z] > 0 for z in fwd) and sorted(fwd.values()) == [fwd[z] for z in sorted(fwd)]
+    for z in fwd:
+        if z in rev:
+            assert rev[z] == pytest.approx(fwd[z], rel=1e-9)

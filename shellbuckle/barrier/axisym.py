@@ -563,16 +563,33 @@ def add_cli(subparsers):
     sp.add_argument("--nodes", type=int, default=None, help="elements of the coarse mesh (fine: twice; default ~14 per elastic length)")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--plot", metavar="FILE", default=None, help="write F(zeta) and the barrier shape")
+    sp.add_argument("--method", choices=["axisym", "mesh", "saddle"], default="axisym",
+                    help="axisym: meridian solver; mesh: 3D pole-distance-constrained minima; saddle: 3D transition "
+                         "state (shellbuckle.shell3d)")
+    sp.add_argument("--mesh", choices=["ico", "cube"], default="ico", help="3D mesh: icosahedral or refined cube")
+    sp.add_argument("--vertices", type=int, default=1442, help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2)")
     sp.set_defaults(func=_cli_barrier)
     return sp
 
 
 def _cli_barrier(args) -> int:
+    if getattr(args, "method", "axisym") != "axisym":
+        from ..shell3d.study import cli_record
+
+        rec = cli_record(args.method, args.gamma, args.nu, args.p_ratio, args.mesh, args.vertices)
+        if args.json:
+            print(json.dumps(rec, indent=2))
+        else:
+            print(f"F_B/(Y R0^2) = {rec['F_B_over_YR2']:.6e} +- {rec['error_estimate']:.1e}  ({rec['method']}, "
+                  f"{rec['mesh']} mesh, {rec['n_vertices']} vertices, {rec['n_dimples']} dimple(s), "
+                  f"{rec['n_negative']} negative eigenvalue(s))")
+        return 0
     res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes)
     if args.plot:
         _plot(res, args.plot)
     if args.json:
-        print(json.dumps(res.to_json(), indent=2))
+        print(json.dumps({**res.to_json(), "method": "axisym", "mesh": "meridian", "n_vertices": res.n_elements + 1,
+                          "n_dimples": 1, "n_negative": None}, indent=2))
     else:
         print(f"F_B/(Y R0^2) = {res.F_B_over_YR2:.6e} +- {res.error_estimate:.1e}   "
               f"(F_B gamma^1.5 = {res.F_B_over_YR2 * res.gamma**1.5:.5f})")

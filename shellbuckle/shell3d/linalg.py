@@ -50,7 +50,7 @@ def cholesky(A: sps.spmatrix) -> Factor | None:
     return Factor(F, A.shape[0])
 
 
-def lowest_eigenpairs(A: sps.spmatrix, k: int = 2, scale: float | None = None):
+def lowest_eigenpairs(A: sps.spmatrix, k: int = 2, scale: float | None = None, sigma: float | None = None):
     """The k smallest eigenvalues (ascending) and eigenvectors of symmetric sparse A.
 
     A shift sigma below the spectrum is found by Cholesky of A - sigma I (which proves that no

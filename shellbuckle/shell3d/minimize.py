@@ -195,10 +195,12 @@ class SweepPoint:
     x: np.ndarray = field(repr=False)
 
 
-def constrained_minimum(se: ShellEnergy, gauge: Gauge, x_start: np.ndarray, zN: float) -> NewtonResult:
+def constrained_minimum(se: ShellEnergy, gauge: Gauge, x_start: np.ndarray, zN: float,
+                        maxit: int = 200) -> NewtonResult:
+    """Minimum at pole height z_N (S fixed), started from x_start with its pole moved to z_N."""
     x = x_start.copy()
     x[3 * gauge.north + 2] = zN
-    return newton_minimize(se, x, gauge.fixed(True))
+    return newton_minimize(se, x, gauge.fixed(True), maxit=maxit)
 
 
 @dataclass

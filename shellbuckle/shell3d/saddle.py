@@ -83,6 +83,7 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     converged = False
     it = 0
     I = sps.identity(free.size, format="csc")
+    shift = None
     for it in range(1, maxit + 1):
         gf = g[free]
         gn = float(np.abs(gf).max())
@@ -90,8 +91,9 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
             converged = True
             break
         H = se.hessian(x)[free][:, free].tocsc()
-        vals, vecs, _ = lowest_eigenpairs(H, 2)
+        vals, vecs, _ = lowest_eigenpairs(H, 2, sigma=shift)
         lam1, v1 = vals[0], vecs[:, 0]
+        shift = 1.5 * lam1 if lam1 < 0 else None
         mu = 1.5 * vals[1] if vals[1] < 0 else 0.0
         if lam1 >= 0:  # no unstable mode yet: climb the softest one
             mu = min(mu, 0.0)
@@ -137,10 +139,11 @@ def radial_depth(se: ShellEnergy, x: np.ndarray) -> np.ndarray:
     return R - np.linalg.norm(X - c, axis=1)
 
 
-def count_dimples(se: ShellEnergy, x: np.ndarray, fraction: float = 0.3) -> int:
-    """Connected regions of vertices pushed in by more than ``fraction`` of the deepest indentation."""
+def count_dimples(se: ShellEnergy, x: np.ndarray, fraction: float = 0.3, floor: float = 0.0) -> int:
+    """Connected regions of vertices pushed in by more than ``fraction`` of the deepest indentation
+    (and more than ``floor``, units R0)."""
     depth = radial_depth(se, x)
-    mask = depth > fraction * depth.max()
+    mask = depth > max(fraction * depth.max(), floor)
     e = se.mesh.edges()
     keep = mask[e[:, 0]] & mask[e[:, 1]]
     n = se.n_vertices

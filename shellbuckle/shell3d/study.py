@@ -85,3 +85,36 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
         "branch_complete": complete, "zeta_last_stable": points[-1][0] if points else 0.0,
         "curve": points, "seconds": time.perf_counter() - t0, "error_estimate": math.nan,
     }
+
+
+# observed convergence order of the 3D barrier in the mesh spacing (docs/shapes.md)
+OBSERVED_ORDER = 1.0
+
+
+def cli_record(method: str, gamma: float, nu: float, p_ratio: float, kind: str, n_vertices: int) -> dict:
+    """`barrier --method mesh|saddle` record: the keys of the axisymmetric record plus method, mesh,
+    n_vertices, n_dimples, n_negative.  error_estimate is the Richardson estimate from a second mesh
+    of 3/4 the frequency with the observed order OBSERVED_ORDER."""
+    from .mesh import frequency_for
+
+    if method not in ("mesh", "saddle"):
+        raise ValueError(f"method = {method!r} must be 'mesh' or 'saddle'")
+    if not 40 <= n_vertices <= 20000:
+        raise ValueError(f"vertices = {n_vertices} must lie in [40, 20000]")
+    n = frequency_for(kind, n_vertices)
+    nc = max(3, round(0.75 * n))
+    ax = axisym_barrier(gamma, nu, p_ratio)
+    if method == "saddle":
+        fine, coarse = (saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax) for f in (n, nc))
+        ok = fine["is_saddle"] and coarse["is_saddle"]
+    else:
+        fine, coarse = (constrained_barrier(gamma, nu, p_ratio, kind, f) for f in (n, nc))
+        fine.pop("curve")
+        ok = fine["branch_complete"] and coarse["branch_complete"]
+        fine.update(n_dimples=1, n_negative=0)
+    q = (n / nc) ** OBSERVED_ORDER - 1
+    err = abs(fine["F_B_over_YR2"] - coarse["F_B_over_YR2"]) / q if ok else math.nan
+    rich = fine["F_B_over_YR2"] + (fine["F_B_over_YR2"] - coarse["F_B_over_YR2"]) / q if ok else math.nan
+    fine.update(error_estimate=err, F_B_richardson=rich, F_B_coarse=coarse["F_B_over_YR2"],
+                n_vertices_coarse=coarse["n_vertices"], F_B_axisym=ax.F_B_over_YR2, trusted=bool(ok))
+    return fine

@@ -1,0 +1,134 @@
+"""`shellbuckle shapes`: enthalpy curves F(zeta) of the pole-constrained shell, forward and reverse
+(Figs. Shapes and Lower_FB of the paper), as CSV, and the shapes as PNG (R(phi, theta) - R maps as in
+Fig. ShapesDisc, and 3D views; needs the plot extra).
+
+Forward: zeta = pole indentation raised in equal steps from the compressed sphere, each constrained
+minimum started from the previous one; reverse: lowered again from the last forward state.  Every
+row carries the Newton flags (converged, second_order): a row with second_order = 0 is not a
+minimum and is reported, never used as one.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+
+from . import minimize as mn
+from . import saddle as sd
+from .energy import ShellEnergy, critical_pressure
+from .mesh import MESHES, frequency_for
+
+
+def enthalpy_curves(se: ShellEnergy, gauge: mn.Gauge, zeta_max: float, steps: int, reverse: bool = True):
+    """Rows (direction, zeta, F - F_sphere, reaction force, converged, second_order, n_dimples) and the states."""
+    sph = mn.compressed_sphere(se, gauge)
+    zN0 = sph.x[3 * gauge.north + 2]
+    fz = 3 * gauge.north + 2
+    rows, states = [], []
+    x = sph.x
+    zetas = np.linspace(0.0, zeta_max, steps + 1)[1:]
+    seq = [("forward", z) for z in zetas]
+    if reverse:
+        seq += [("reverse", z) for z in zetas[::-1][1:]] + [("reverse", 0.0)]
+    for direction, z in seq:
+        if direction == "forward" and rows and not rows[-1][5]:
+            continue  # the forward branch was lost: no constrained minimum nearby (snap-through)
+        r = mn.constrained_minimum(se, gauge, x, zN0 - z, maxit=40)
+        if not (r.converged and r.second_order):
+            rows.append((direction, float(z), r.energy - sph.energy, math.nan, int(r.converged),
+                         int(r.second_order), -1))
+            states.append(r.x)
+            continue
+        x = r.x
+        force = -float(se.gradient(r.x)[fz])
+        rows.append((direction, float(z), r.energy - sph.energy, force, int(r.converged), int(r.second_order),
+                     sd.count_dimples(se, r.x) if z > 0 else 0))
+        states.append(r.x)
+    return rows, states, sph
+
+
+def depth_map_png(se: ShellEnergy, states, labels, path: str):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    v = se.mesh.vertices
+    theta = np.degrees(np.arccos(np.clip(v[:, 2], -1, 1)))
+    phi = np.degrees(np.arctan2(v[:, 1], v[:, 0]))
+    k = len(states)
+    fig = plt.figure(figsize=(5 * k, 8))
+    for i, (x, lab) in enumerate(zip(states, labels)):
+        d = -sd.radial_depth(se, x)  # R - R_fit
+        ax = fig.add_subplot(2, k, i + 1)
+        sc = ax.tripcolor(phi, theta, d, shading="gouraud", cmap="RdBu_r")
+        ax.set_xlabel(r"$\phi$ [deg]")
+        ax.set_ylabel(r"$\theta$ [deg]")
+        ax.invert_yaxis()
+        ax.set_title(lab, fontsize=9)
+        fig.colorbar(sc, ax=ax, label=r"$R - \bar R$ [$R_0$]")
+        X = x.reshape(-1, 3)
+        a3 = fig.add_subplot(2, k, k + i + 1, projection="3d")
+        a3.plot_trisurf(X[:, 0], X[:, 1], X[:, 2], triangles=se.mesh.triangles, cmap="viridis", linewidth=0,
+                        antialiased=False, array=d)
+        a3.set_box_aspect((1, 1, 1))
+        a3.view_init(elev=25, azim=30)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def add_cli(subparsers):
+    sp = subparsers.add_parser("shapes", help="3D enthalpy curves F(zeta) forward/reverse (CSV) and shapes (PNG)")
+    sp.add_argument("--gamma", type=float, required=True, help="Foeppl-von Karman number Y R0^2/kappa")
+    sp.add_argument("--nu", type=float, default=0.3, help="Poisson ratio")
+    sp.add_argument("--p-ratio", type=float, required=True, help="p/p_c with p_c = 4 gamma^(-1/2) Y/R0")
+    sp.add_argument("--mesh", choices=sorted(set(MESHES) - {"icosahedral"}), default="ico")
+    sp.add_argument("--vertices", type=int, default=1442, help="about this many vertices")
+    sp.add_argument("--pole", choices=["regular", "disclination"], default="regular",
+                    help="put the constrained pole on a regular vertex or on a disclination")
+    sp.add_argument("--zeta-max", type=float, default=None, help="largest indentation (R0); default 3x Pogorelov")
+    sp.add_argument("--steps", type=int, default=30)
+    sp.add_argument("--no-reverse", action="store_true", help="forward sweep only")
+    sp.add_argument("--csv", default=None, help="write the curves here (default: stdout)")
+    sp.add_argument("--png", default=None, help="write depth maps and 3D views of selected states here")
+    sp.set_defaults(func=_cli)
+    return sp
+
+
+def _cli(a) -> int:
+    if not 0 < a.p_ratio < 1.05:
+        raise ValueError(f"p_ratio = {a.p_ratio} must lie in (0, 1.05)")
+    if not 40 <= a.vertices <= 20000:
+        raise ValueError(f"vertices = {a.vertices} must lie in [40, 20000]")
+    if not 2 <= a.steps <= 400:
+        raise ValueError(f"steps = {a.steps} must lie in [2, 400]")
+    m = mn.oriented(MESHES[a.mesh](frequency_for(a.mesh, a.vertices)), a.pole)
+    se = ShellEnergy(m, a.gamma, a.nu, a.p_ratio * critical_pressure(a.gamma))
+    ga = mn.gauge_of(m)
+    zmax = a.zeta_max or min(3 * mn.pogorelov_zeta(a.gamma, a.p_ratio), 1.0)
+    rows, states, _ = enthalpy_curves(se, ga, zmax, a.steps, reverse=not a.no_reverse)
+    head = ["direction", "zeta_over_R0", "F_over_YR2", "force_over_YR0", "converged", "second_order", "n_dimples"]
+    if a.csv:
+        with open(a.csv, "w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(head)
+            w.writerows(rows)
+        print(f"wrote {len(rows)} rows to {a.csv} ({m.kind} mesh, {m.n_vertices} vertices)")
+    else:
+        print(",".join(head))
+        for r in rows:
+            print(",".join(str(c) for c in r))
+    if a.png:
+        fwd = [i for i, r in enumerate(rows) if r[0] == "forward" and r[5]]
+        ib = max(fwd, key=lambda i: rows[i][2]) if fwd else 0
+        pick = [ib, len([r for r in rows if r[0] == "forward"]) - 1]
+        depth_map_png(se, [states[i] for i in pick],
+                      [f"{rows[i][0]} zeta={rows[i][1]:.3f} F={rows[i][2]:.3e}" for i in pick], a.png)
+        print(f"wrote {a.png}")
+    return 0
+
+
+__all__ = ["enthalpy_curves", "depth_map_png", "add_cli"]
