@@ -2,7 +2,6 @@
 
 import math
 
-import mpmath
 import numpy as np
 import pytest
 import sympy as sp
@@ -215,3 +214,36 @@ def test_shapes_command_writes_reversible_curve(tmp_path):
     for z in fwd:
         if z in rev:
             assert rev[z] == pytest.approx(fwd[z], rel=1e-9)
+
+
+# --- hard cases (docs/hard-cases.md, section "3D shell") -------------------------------------
+
+def test_hard_case_sphere_above_the_mesh_critical_pressure_is_flagged():
+    """Large gamma on a coarse mesh above p_c: the discrete sphere is unstable; the
+    compressed sphere must come back flagged, not as a minimum.  Small p/p_c and p/p_c = 0.5
+    on the same mesh are genuine minima (second-order check passed)."""
+    m = mn.oriented(icosphere(6))
+    ga = mn.gauge_of(m)
+    g = 1e5
+    flags = {}
+    for pr in (0.05, 0.5, 1.2):
+        r = mn.compressed_sphere(ShellEnergy(m, g, 0.3, pr * critical_pressure(g)), ga)
+        flags[pr] = (r.converged, r.second_order)
+    assert flags[0.05] == (True, True) and flags[0.5] == (True, True)
+    assert flags[1.2] != (True, True)
+
+
+def test_hard_case_flags_are_consistent_with_an_independent_check():
+    """Deep indentation at small p/p_c on a coarse mesh: whatever Newton returns, its flags agree
+    with an independent check (max-norm of the free gradient, dense eigenvalues)."""
+    g = 300.0
+    m = mn.oriented(icosphere(4))
+    se = ShellEnergy(m, g, 0.3, 0.1 * critical_pressure(g))
+    ga = mn.gauge_of(m)
+    sph = mn.compressed_sphere(se, ga)
+    r = mn.constrained_minimum(se, ga, sph.x, sph.x[3 * ga.north + 2] - 0.4, maxit=40)
+    free = np.setdiff1d(np.arange(r.x.size), ga.fixed(True))
+    lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
+    assert r.second_order == bool(lam[0] > 0)
+    assert r.converged == bool(np.abs(se.gradient(r.x)[free]).max() < 1e-10 / g)
+    assert se.admissible(r.x)

@@ -74,7 +74,7 @@ class ShellEnergy:
     def n_vertices(self) -> int:
         return self.mesh.n_vertices
 
-    def with_pressure(self, p: float) -> "ShellEnergy":
+    def with_pressure(self, p: float) -> ShellEnergy:
         other = object.__new__(ShellEnergy)
         other.__dict__.update(self.__dict__)
         other.p = float(p)

@@ -17,7 +17,6 @@ accepted.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -181,7 +180,7 @@ def compressed_sphere(se: ShellEnergy, gauge: Gauge) -> NewtonResult:
 
     r = minimize_scalar(lambda R: se.energy(scaled(R)), bounds=(0.5, 1.5), method="bounded",
                         options={"xatol": 1e-12})
-    return newton_minimize(se, scaled(r.x), gauge.fixed(False))
+    return newton_minimize(se, scaled(r.x), gauge.fixed(False), maxit=50)
 
 
 @dataclass
@@ -279,5 +278,14 @@ def p_of(gamma: float, p_ratio: float) -> float:
     return p_ratio * critical_pressure(gamma)
 
 
-__all__ = ["Gauge", "gauge_of", "oriented", "newton_minimize", "compressed_sphere", "pole_barrier",
-           "constrained_minimum", "MeshBarrier", "NewtonResult"]
+__all__ = [
+    "Gauge",
+    "MeshBarrier",
+    "NewtonResult",
+    "compressed_sphere",
+    "constrained_minimum",
+    "gauge_of",
+    "newton_minimize",
+    "oriented",
+    "pole_barrier",
+]

@@ -131,4 +131,4 @@ def _cli(a) -> int:
     return 0
 
 
-__all__ = ["enthalpy_curves", "depth_map_png", "add_cli"]
+__all__ = ["add_cli", "depth_map_png", "enthalpy_curves"]
