@@ -70,4 +70,5 @@ def lowest_eigenpairs(A: sps.spmatrix, k: int = 2, scale: float | None = None, s
     op = spla.LinearOperator((n, n), matvec=F.solve, dtype=float)
     vals, vecs = spla.eigsh(A, k=k, sigma=sigma, which="LM", OPinv=op, tol=1e-10)
     order = np.argsort(vals)
+    lowest_eigenpairs.factor = F  # the Cholesky factor of A - sigma I, reused as a preconditioner
     return vals[order], vecs[:, order], sigma

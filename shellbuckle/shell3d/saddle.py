@@ -67,11 +67,12 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     """Eigenvector-following Newton search for an index-1 saddle over the free dofs.
 
     At every step the lowest eigenpair (lambda_1, v_1) of the reduced Hessian H is computed;
-    the step solves (H - mu I - 2 lambda_1 v_1 v_1^T) d = -(g - 2 (v_1.g) v_1): Newton uphill
-    along v_1 and downhill in every other direction, where mu = 0 unless the second eigenvalue
-    is negative too (a soft mode, e.g. the dimple sliding over the mesh), then mu = 1.5 lambda_2
-    so that those modes are relaxed rather than climbed.  H - mu I is factorised by LU, the rank-one
-    term by Sherman-Morrison.  Steps are capped at 0.3 edge lengths and keep every triangle
+    the step is Newton uphill along v_1, d_1 = (v_1.g)/|lambda_1|, and downhill in the complement,
+    P (H - mu I) P d = -P g (P = 1 - v_1 v_1^T), where mu = 0 unless the second eigenvalue is negative
+    too (a soft mode, e.g. the dimple sliding over the mesh), then mu = 1.5 lambda_2 so that those
+    modes are relaxed rather than climbed.  The complement system is positive definite and is solved
+    by conjugate gradients preconditioned with the Cholesky factor of H - sigma I (sigma < lambda_1)
+    that the eigen solve has already computed.  Steps are capped at 0.3 edge lengths and keep every triangle
     unfolded.  The result carries the index check (smallest eigenvalues after convergence)."""
     t0 = time.perf_counter()
     fixed = gauge.fixed(False)
@@ -82,7 +83,6 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     e, g = se.energy_gradient(x)
     converged = False
     it = 0
-    I = sps.identity(free.size, format="csc")
     shift = None
     for it in range(1, maxit + 1):
         gf = g[free]
@@ -95,13 +95,21 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
         lam1, v1 = vals[0], vecs[:, 0]
         shift = 1.5 * lam1 if lam1 < 0 else None
         mu = 1.5 * vals[1] if vals[1] < 0 else 0.0
-        if lam1 >= 0:  # no unstable mode yet: climb the softest one
-            mu = min(mu, 0.0)
-        lu = spla.splu((H - mu * I).tocsc(), permc_spec="MMD_AT_PLUS_A")
-        c = -2.0 * lam1 if lam1 < 0 else -2.0 * abs(lam1) - 1e-3 * abs(vals[1])
-        r = -(gf - 2.0 * (v1 @ gf) * v1)
-        a, b = lu.solve(r), lu.solve(v1)
-        d = a - c * (v1 @ a) / (1.0 + c * (v1 @ b)) * b
+        g1 = float(v1 @ gf)
+        d1 = g1 / max(abs(lam1), 1e-3 * abs(vals[1]))  # uphill along v1 (Newton where lam1 < 0)
+        # downhill in the complement of v1: P (H - mu I) P d = -P g by conjugate gradients,
+        # preconditioned by the Cholesky factor of H - sigma I from the eigen solve
+        F = lowest_eigenpairs.factor
+        alpha = abs(lam1) + abs(vals[1]) + 1e-30
+
+        def proj(u):
+            return u - (v1 @ u) * v1
+
+        A = spla.LinearOperator(H.shape, dtype=float,
+                                matvec=lambda u: proj(H @ proj(u) - mu * proj(u)) + alpha * (v1 @ u) * v1)
+        Mi = spla.LinearOperator(H.shape, dtype=float, matvec=lambda u: proj(F.solve(proj(u))) + (v1 @ u) * v1)
+        dperp, info = spla.cg(A, -proj(gf), M=Mi, rtol=1e-10, maxiter=500)
+        d = proj(dperp) + d1 * v1
         t = min(1.0, cap / max(float(np.abs(d).max()), 1e-300))
         for _ in range(30):
             xt = x.copy()
