@@ -5,11 +5,12 @@ Y R0^2, lengths in units of R0, so only gamma = Y R0^2/kappa (kappa = 1/gamma), 
 and the pressure p (in units of Y/R0) appear:
 
 * *stretching*: Hookean constant-strain triangles relative to the rest triangle, in
-  the Green-Lagrange strain M = (G0^{-1} G - 1)/2 (G, G0 the current and rest metric
-  of the two edge vectors x1 - x0, x2 - x0); per rest area
-      w_S = (nu (tr M)^2 + (1 - nu) tr M^2) / (2 (1 - nu^2)),
-  which for principal strains e1, e2 is (e1^2 + 2 nu e1 e2 + e2^2)/(2(1 - nu^2)), the
-  form of derive/axisym.py (equal to it to first order in the strain);
+  the principal stretches lambda_1,2 of the triangle (G, G0 the current and rest metric
+  of the two edge vectors x1 - x0, x2 - x0; lambda_i^2 the eigenvalues of G0^{-1} G);
+  per rest area, with e_i = lambda_i - 1,
+      w_S = (e1^2 + 2 nu e1 e2 + e2^2) / (2 (1 - nu^2)),
+  exactly the form of derive/axisym.py (same finite-strain law, so the two solvers share
+  one continuum model);
 * *pressure work* p (V - V0) with p > 0 compressive (as derive/axisym.py), V the sum
   of the signed tetrahedron volumes x0 . (x1 x x2)/6 of the outward-oriented triangles
   (exact for a closed surface, independent of the origin);
@@ -54,15 +55,26 @@ def _corners():
 
 
 def stretch_energy() -> sp.Expr:
-    """Triangle (x0, x1, x2): Hookean stretching (rest area A0) + pressure work p (V - V0)."""
+    """Triangle (x0, x1, x2): Hookean stretching (rest area A0) + pressure work p (V - V0).
+
+    The principal stretches lambda_i are the square roots of the eigenvalues of G0^{-1} G = 1 + 2M
+    (M the Green-Lagrange strain).  Their sum and product are smooth in tr M and det M, and the
+    strains e_i = lambda_i - 1 are written without cancellation (so that the energy is quadratic in
+    the rounding error of M at rest):
+        q = lambda_1 lambda_2 = sqrt(1 + 2 tr M + 4 det M),  s = lambda_1 + lambda_2 = sqrt(2 + 2 tr M + 2 q),
+        e_1 + e_2 = (2 tr M + (4 tr M + 8 det M)/(q + 1))/(s + 2),   e_1 e_2 = 4 det M/(q + s + 1),
+        e_1^2 + 2 nu e_1 e_2 + e_2^2 = (e_1 + e_2)^2 - 2 (1 - nu) e_1 e_2."""
     P0, P1, P2 = _corners()
     e1, e2 = P1 - P0, P2 - P0
     G = sp.Matrix([[e1.dot(e1), e1.dot(e2)], [e1.dot(e2), e2.dot(e2)]])
     Ginv0 = sp.Matrix([[a00, a01], [a01, a11]])
     M = (Ginv0 * G - sp.eye(2)) / 2
-    trM = M.trace()
-    trM2 = (M * M).trace()
-    w = (nu * trM**2 + (1 - nu) * trM2) / (2 * (1 - nu**2))
+    trM, detM = M.trace(), M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]  # not M.det(): it expands
+    q = sp.sqrt(1 + 2 * trM + 4 * detM)
+    s = sp.sqrt(2 + 2 * trM + 2 * q)
+    u = (2 * trM + (4 * trM + 8 * detM) / (q + 1)) / (s + 2)
+    v = 4 * detM / (q + s + 1)
+    w = (u**2 - 2 * (1 - nu) * v) / (2 * (1 - nu**2))
     vol = P0.dot(P1.cross(P2)) / 6
     return A0 * w + p * (vol - V0)
 

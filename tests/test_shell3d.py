@@ -73,9 +73,13 @@ def test_gradient_and_hessian_against_finite_differences(small):
     e, g = se.energy_gradient(x)
     assert e == pytest.approx(se.energy(x), rel=1e-13)
     d = RNG.standard_normal(x.size)
+
+    def cd(h):
+        return (se.energy(x + h * d) - se.energy(x - h * d)) / (2 * h)
+
+    fd = (4 * cd(1e-5) - cd(2e-5)) / 3  # Richardson: truncation O(h^4)
+    assert g @ d == pytest.approx(fd, rel=1e-8)
     h = 1e-6
-    fd = (se.energy(x + h * d) - se.energy(x - h * d)) / (2 * h)
-    assert g @ d == pytest.approx(fd, rel=1e-7)
     H = se.hessian(x)
     fdg = (se.gradient(x + h * d) - se.gradient(x - h * d)) / (2 * h)
     assert np.abs(H @ d - fdg).max() < 1e-7 * np.abs(fdg).max()
@@ -98,8 +102,8 @@ def test_uniform_dilation_stretching_is_exact(nu):
     se = ShellEnergy(icosphere(3), gamma=1e3, nu=nu)
     eps = 0.01
     parts = se.parts(se.x0 * (1 + eps))
-    m = ((1 + eps) ** 2 - 1) / 2  # Green strain, isotropic
-    assert parts["stretch"] == pytest.approx(m**2 / (1 - nu) * se.tpar[:, 3].sum(), rel=1e-12)
+    # principal stretches 1 + eps: w = (2 + 2 nu) eps^2 / (2 (1 - nu^2)) = eps^2/(1 - nu)
+    assert parts["stretch"] == pytest.approx(eps**2 / (1 - nu) * se.tpar[:, 3].sum(), rel=1e-10)
 
 
 def test_uniform_dilation_bending_exact_and_continuum_limit():
