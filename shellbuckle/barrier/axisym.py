@@ -494,11 +494,12 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
     :func:`default_elements`) and, with refine=True, on 2 n_nodes.  F_B is the fine value;
     error_estimate = |F_2n - F_n|/3 is the Richardson estimate of its error (the scheme is
     second order, checked in docs/barrier.md) and F_B_richardson the extrapolation."""
-    if not 0 < p_ratio < 1.5:
-        raise ValueError(f"p_ratio = {p_ratio} must lie in (0, 1.5)")
-    n_nodes = n_nodes or default_elements(gamma)
-    if n_nodes < 50:
-        raise ValueError(f"n_nodes = {n_nodes} must be >= 50")
+    from shellbuckle import errors
+
+    gamma = errors.check("barrier_gamma", gamma, "gamma")
+    nu = errors.check("nu", nu)
+    p_ratio = errors.check("barrier_p_ratio", p_ratio, "p_ratio")
+    n_nodes = errors.check("barrier_nodes", n_nodes or default_elements(gamma), "n_nodes")
     t0 = time.perf_counter()
     p = p_ratio * critical_pressure(gamma)
     zest = min(zeta_estimate or pogorelov_zeta_estimate(gamma, p_ratio), 1.0)
@@ -532,35 +533,23 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
 # ---------------------------------------------------------------------------------
 
 
-def _plot(res: BarrierResult, path: str):
-    import matplotlib
+def _plot(res: BarrierResult, path: str, fmt: str | None = None):
+    from shellbuckle.plots import barrier_figure, save
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4))
-    a1.plot(res.zeta, np.array(res.F) * res.gamma**1.5, ".-")
-    a1.axvline(res.zeta_B_over_R0, color="k", lw=0.5)
-    a1.set_xlabel(r"$\zeta/R_0$")
-    a1.set_ylabel(r"$[F(\zeta)-F(0)]\,\gamma^{3/2}/YR_0^2$")
-    a1.set_title(f"gamma={res.gamma:g}, nu={res.nu:g}, p/p_c={res.p_ratio:g}")
-    r, z = np.array(res.r_barrier), np.array(res.z_barrier)
-    s0 = np.array(res.s0)
-    a2.plot(r, z, "-", label="barrier shape")
-    a2.plot(np.sin(s0), np.cos(s0), ":", label="reference")
-    a2.set_aspect("equal")
-    a2.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=120)
+    return save(barrier_figure(res), path, fmt)
 
 
 def add_cli(subparsers):
     """Add the ``barrier`` subcommand to an argparse subparsers object."""
     sp = subparsers.add_parser("barrier", help="single-dimple energy barrier F_B of the axisymmetric shell")
-    sp.add_argument("--gamma", type=float, required=True, help="Foeppl-von Karman number Y R0^2/kappa")
-    sp.add_argument("--nu", type=float, default=0.3, help="Poisson ratio")
-    sp.add_argument("--p-ratio", type=float, required=True, help="p/p_c with p_c = 4 sqrt(Y kappa)/R0^2")
-    sp.add_argument("--nodes", type=int, default=None, help="elements of the coarse mesh (fine: twice; default ~14 per elastic length)")
+    from shellbuckle import errors
+
+    errors.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
+    errors.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
+    errors.add_argument(sp, "--p-ratio", "barrier_p_ratio", required=True,
+                        help="p/p_c with p_c = 4 sqrt(Y kappa)/R0^2")
+    errors.add_argument(sp, "--nodes", "barrier_nodes", default=None,
+                        help="elements of the coarse mesh (fine: twice; default ~14 per elastic length)")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--plot", metavar="FILE", default=None, help="write F(zeta) and the barrier shape")
     sp.add_argument("--method", choices=["axisym", "mesh", "saddle"], default="axisym",
@@ -568,6 +557,7 @@ def add_cli(subparsers):
                          "state (shellbuckle.shell3d)")
     sp.add_argument("--mesh", choices=["ico", "cube"], default="ico", help="3D mesh: icosahedral or refined cube")
     sp.add_argument("--vertices", type=int, default=1442, help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2)")
+    sp.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
     sp.set_defaults(func=_cli_barrier)
     return sp
 
@@ -586,7 +576,7 @@ def _cli_barrier(args) -> int:
         return 0
     res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes)
     if args.plot:
-        _plot(res, args.plot)
+        _plot(res, args.plot, getattr(args, "format", None))
     if args.json:
         print(json.dumps({**res.to_json(), "method": "axisym", "mesh": "meridian", "n_vertices": res.n_elements + 1,
                           "n_dimples": 1, "n_negative": None}, indent=2))
