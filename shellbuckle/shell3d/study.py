@@ -88,7 +88,7 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
 
 
 # observed convergence order of the 3D barrier in the mesh spacing (docs/shapes.md)
-OBSERVED_ORDER = 1.0
+OBSERVED_ORDER = 2.0
 
 
 def cli_record(method: str, gamma: float, nu: float, p_ratio: float, kind: str, n_vertices: int) -> dict:
