@@ -62,6 +62,19 @@ def hessian_index(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, k: int = 4)
     return vals, int((vals < 0).sum()), vecs, free
 
 
+def _complement_step(H, v1, mu, alpha, F, gf):
+    """Solve P (H - mu I) P d = -P g, P = 1 - v1 v1^T, by CG preconditioned with the factor F."""
+
+    def proj(u):
+        return u - (v1 @ u) * v1
+
+    A = spla.LinearOperator(H.shape, dtype=float,
+                            matvec=lambda u: proj(H @ proj(u) - mu * proj(u)) + alpha * (v1 @ u) * v1)
+    Mi = spla.LinearOperator(H.shape, dtype=float, matvec=lambda u: proj(F.solve(proj(u))) + (v1 @ u) * v1)
+    d, _ = spla.cg(A, -proj(gf), M=Mi, rtol=1e-10, maxiter=500)  # inexact steps only slow Newton down
+    return proj(d)
+
+
 def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float | None = None,
                       maxit: int = 60) -> SaddleResult:
     """Eigenvector-following Newton search for an index-1 saddle over the free dofs.
@@ -99,17 +112,8 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
         d1 = g1 / max(abs(lam1), 1e-3 * abs(vals[1]))  # uphill along v1 (Newton where lam1 < 0)
         # downhill in the complement of v1: P (H - mu I) P d = -P g by conjugate gradients,
         # preconditioned by the Cholesky factor of H - sigma I from the eigen solve
-        F = lowest_eigenpairs.factor
         alpha = abs(lam1) + abs(vals[1]) + 1e-30
-
-        def proj(u):
-            return u - (v1 @ u) * v1
-
-        A = spla.LinearOperator(H.shape, dtype=float,
-                                matvec=lambda u: proj(H @ proj(u) - mu * proj(u)) + alpha * (v1 @ u) * v1)
-        Mi = spla.LinearOperator(H.shape, dtype=float, matvec=lambda u: proj(F.solve(proj(u))) + (v1 @ u) * v1)
-        dperp, info = spla.cg(A, -proj(gf), M=Mi, rtol=1e-10, maxiter=500)
-        d = proj(dperp) + d1 * v1
+        d = _complement_step(H, v1, mu, alpha, lowest_eigenpairs.factor, gf) + d1 * v1
         t = min(1.0, cap / max(float(np.abs(d).max()), 1e-300))
         for _ in range(30):
             xt = x.copy()
