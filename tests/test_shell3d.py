@@ -251,3 +251,18 @@ def test_hard_case_flags_are_consistent_with_an_independent_check():
     assert r.second_order == bool(lam[0] > 0)
     assert r.converged == bool(np.abs(se.gradient(r.x)[free]).max() < 1e-10 / g)
     assert se.admissible(r.x)
+
+
+def test_barrier_cli_saddle_json_keys(capsys):
+    import json
+
+    from shellbuckle.cli import main
+
+    assert main(["barrier", "--gamma", "100", "--p-ratio", "0.6", "--method", "saddle", "--vertices", "162",
+                 "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    for key in ("F_B_over_YR2", "zeta_B_over_R0", "error_estimate", "method", "mesh", "n_vertices", "n_dimples",
+                "n_negative", "gamma", "nu", "p_ratio"):
+        assert key in rec
+    assert rec["method"] == "saddle" and rec["n_vertices"] == 162 and rec["n_negative"] == 1
+    assert rec["error_estimate"] > 0 and rec["F_B_over_YR2"] > 0
