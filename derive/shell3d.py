@@ -121,6 +121,11 @@ def _jac_outputs(qs, vars_):
     return tuple(outs)
 
 
+def _weighted_gradient_outputs(qs, vars_):
+    s = sum(w * q for w, q in zip(W, qs))
+    return tuple((f"g{i}", sp.diff(s, v)) for i, v in enumerate(vars_))
+
+
 def _weighted_hessian_outputs(qs, vars_):
     s = sum(w * q for w, q in zip(W, qs))
     grads = [sp.diff(s, v) for v in vars_]
@@ -139,12 +144,17 @@ def kernel_specs() -> list[KernelSpec]:
                    "Stretching + pressure energy of triangle (x0, x1, x2), units Y R0^2.", "eq:Fdim"),
         KernelSpec("tri_egh", targs, _egh_outputs(st, X),
                    "Triangle energy, gradient (9) and upper-triangle Hessian (45) in the corners.", "eq:Fdim"),
+        KernelSpec("tri_eg", targs, _egh_outputs(st, X)[:10],
+                   "Triangle energy and gradient (9) in the corners (no Hessian: for gradient-only callers).",
+                   "eq:Fdim"),
         KernelSpec("tri_volume", X, (("V", sp.Matrix(X[0:3]).dot(sp.Matrix(X[3:6]).cross(sp.Matrix(X[6:9]))) / 6),),
                    "Signed volume of the tetrahedron (origin, x0, x1, x2).", "eq:Fdim"),
         KernelSpec("tri_curv", X, tuple((f"q{k}", q) for k, q in enumerate(qs)),
                    f"Cotangent-formula contributions of a triangle, layout {Q_LAYOUT}.", "eq:Fdim"),
         KernelSpec("tri_curv_jac", X, _jac_outputs(qs, X),
                    "Contributions q (15) and their Jacobian dq_k/dx_i (15 x 9, row-major).", "eq:Fdim"),
+        KernelSpec("tri_curv_vjp", X + W, _weighted_gradient_outputs(qs, X),
+                   "Gradient (9) of the weighted sum w . q of the contributions (= J^T w).", "eq:Fdim"),
         KernelSpec("tri_curv_whess", X + W, _weighted_hessian_outputs(qs, X),
                    "Upper-triangle Hessian (45) of the weighted sum w . q of the contributions.", "eq:Fdim"),
         KernelSpec("vertex_e", vargs, (("E", eb),),

@@ -556,7 +556,10 @@ def add_cli(subparsers):
                     help="axisym: meridian solver; mesh: 3D pole-distance-constrained minima; saddle: 3D transition "
                          "state (shellbuckle.shell3d)")
     sp.add_argument("--mesh", choices=["ico", "cube"], default="ico", help="3D mesh: icosahedral or refined cube")
-    sp.add_argument("--vertices", type=int, default=1442, help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2)")
+    from ..shell3d import ranges  # noqa: F401  (registers shape_vertices)
+
+    errors.add_argument(sp, "--vertices", "shape_vertices", default=1442,
+                        help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2)")
     sp.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
     sp.set_defaults(func=_cli_barrier)
     return sp

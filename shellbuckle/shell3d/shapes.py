@@ -82,15 +82,20 @@ def depth_map_png(se: ShellEnergy, states, labels, path: str):
 
 def add_cli(subparsers):
     sp = subparsers.add_parser("shapes", help="3D enthalpy curves F(zeta) forward/reverse (CSV) and shapes (PNG)")
-    sp.add_argument("--gamma", type=float, required=True, help="Foeppl-von Karman number Y R0^2/kappa")
-    sp.add_argument("--nu", type=float, default=0.3, help="Poisson ratio")
-    sp.add_argument("--p-ratio", type=float, required=True, help="p/p_c with p_c = 4 gamma^(-1/2) Y/R0")
+    from shellbuckle import errors
+
+    from . import ranges  # noqa: F401  (registers the shape_* ranges)
+
+    errors.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
+    errors.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
+    errors.add_argument(sp, "--p-ratio", "shape_p_ratio", required=True, help="p/p_c with p_c = 4 gamma^(-1/2) Y/R0")
     sp.add_argument("--mesh", choices=sorted(set(MESHES) - {"icosahedral"}), default="ico")
-    sp.add_argument("--vertices", type=int, default=1442, help="about this many vertices")
+    errors.add_argument(sp, "--vertices", "shape_vertices", default=1442, help="about this many vertices")
     sp.add_argument("--pole", choices=["regular", "disclination"], default="regular",
                     help="put the constrained pole on a regular vertex or on a disclination")
-    sp.add_argument("--zeta-max", type=float, default=None, help="largest indentation (R0); default 3x Pogorelov")
-    sp.add_argument("--steps", type=int, default=30)
+    errors.add_argument(sp, "--zeta-max", "shape_zeta_max", default=None,
+                        help="largest indentation (R0); default 3x Pogorelov")
+    errors.add_argument(sp, "--steps", "shape_steps", default=30)
     sp.add_argument("--no-reverse", action="store_true", help="forward sweep only")
     sp.add_argument("--csv", default=None, help="write the curves here (default: stdout)")
     sp.add_argument("--png", default=None, help="write depth maps and 3D views of selected states here")
@@ -99,12 +104,6 @@ def add_cli(subparsers):
 
 
 def _cli(a) -> int:
-    if not 0 < a.p_ratio < 1.05:
-        raise ValueError(f"p_ratio = {a.p_ratio} must lie in (0, 1.05)")
-    if not 40 <= a.vertices <= 20000:
-        raise ValueError(f"vertices = {a.vertices} must lie in [40, 20000]")
-    if not 2 <= a.steps <= 400:
-        raise ValueError(f"steps = {a.steps} must lie in [2, 400]")
     m = mn.oriented(MESHES[a.mesh](frequency_for(a.mesh, a.vertices)), a.pole)
     se = ShellEnergy(m, a.gamma, a.nu, a.p_ratio * critical_pressure(a.gamma))
     ga = mn.gauge_of(m)
