@@ -5,11 +5,12 @@ Y R0^2, lengths in units of R0, so only gamma = Y R0^2/kappa (kappa = 1/gamma), 
 and the pressure p (in units of Y/R0) appear:
 
 * *stretching*: Hookean constant-strain triangles relative to the rest triangle, in
-  the Green-Lagrange strain M = (G0^{-1} G - 1)/2 (G, G0 the current and rest metric
-  of the two edge vectors x1 - x0, x2 - x0); per rest area
-      w_S = (nu (tr M)^2 + (1 - nu) tr M^2) / (2 (1 - nu^2)),
-  which for principal strains e1, e2 is (e1^2 + 2 nu e1 e2 + e2^2)/(2(1 - nu^2)), the
-  form of derive/axisym.py (equal to it to first order in the strain);
+  the principal stretches lambda_1,2 of the triangle (G, G0 the current and rest metric
+  of the two edge vectors x1 - x0, x2 - x0; lambda_i^2 the eigenvalues of G0^{-1} G);
+  per rest area, with e_i = lambda_i - 1,
+      w_S = (e1^2 + 2 nu e1 e2 + e2^2) / (2 (1 - nu^2)),
+  exactly the form of derive/axisym.py (same finite-strain law, so the two solvers share
+  one continuum model);
 * *pressure work* p (V - V0) with p > 0 compressive (as derive/axisym.py), V the sum
   of the signed tetrahedron volumes x0 . (x1 x x2)/6 of the outward-oriented triangles
   (exact for a closed surface, independent of the origin);
@@ -54,15 +55,26 @@ def _corners():
 
 
 def stretch_energy() -> sp.Expr:
-    """Triangle (x0, x1, x2): Hookean stretching (rest area A0) + pressure work p (V - V0)."""
+    """Triangle (x0, x1, x2): Hookean stretching (rest area A0) + pressure work p (V - V0).
+
+    The principal stretches lambda_i are the square roots of the eigenvalues of G0^{-1} G = 1 + 2M
+    (M the Green-Lagrange strain).  Their sum and product are smooth in tr M and det M, and the
+    strains e_i = lambda_i - 1 are written without cancellation (so that the energy is quadratic in
+    the rounding error of M at rest):
+        q = lambda_1 lambda_2 = sqrt(1 + 2 tr M + 4 det M),  s = lambda_1 + lambda_2 = sqrt(2 + 2 tr M + 2 q),
+        e_1 + e_2 = (2 tr M + (4 tr M + 8 det M)/(q + 1))/(s + 2),   e_1 e_2 = 4 det M/(q + s + 1),
+        e_1^2 + 2 nu e_1 e_2 + e_2^2 = (e_1 + e_2)^2 - 2 (1 - nu) e_1 e_2."""
     P0, P1, P2 = _corners()
     e1, e2 = P1 - P0, P2 - P0
     G = sp.Matrix([[e1.dot(e1), e1.dot(e2)], [e1.dot(e2), e2.dot(e2)]])
     Ginv0 = sp.Matrix([[a00, a01], [a01, a11]])
     M = (Ginv0 * G - sp.eye(2)) / 2
-    trM = M.trace()
-    trM2 = (M * M).trace()
-    w = (nu * trM**2 + (1 - nu) * trM2) / (2 * (1 - nu**2))
+    trM, detM = M.trace(), M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]  # not M.det(): it expands
+    q = sp.sqrt(1 + 2 * trM + 4 * detM)
+    s = sp.sqrt(2 + 2 * trM + 2 * q)
+    u = (2 * trM + (4 * trM + 8 * detM) / (q + 1)) / (s + 2)
+    v = 4 * detM / (q + s + 1)
+    w = (u**2 - 2 * (1 - nu) * v) / (2 * (1 - nu**2))
     vol = P0.dot(P1.cross(P2)) / 6
     return A0 * w + p * (vol - V0)
 
@@ -109,6 +121,11 @@ def _jac_outputs(qs, vars_):
     return tuple(outs)
 
 
+def _weighted_gradient_outputs(qs, vars_):
+    s = sum(w * q for w, q in zip(W, qs))
+    return tuple((f"g{i}", sp.diff(s, v)) for i, v in enumerate(vars_))
+
+
 def _weighted_hessian_outputs(qs, vars_):
     s = sum(w * q for w, q in zip(W, qs))
     grads = [sp.diff(s, v) for v in vars_]
@@ -127,12 +144,17 @@ def kernel_specs() -> list[KernelSpec]:
                    "Stretching + pressure energy of triangle (x0, x1, x2), units Y R0^2.", "eq:Fdim"),
         KernelSpec("tri_egh", targs, _egh_outputs(st, X),
                    "Triangle energy, gradient (9) and upper-triangle Hessian (45) in the corners.", "eq:Fdim"),
+        KernelSpec("tri_eg", targs, _egh_outputs(st, X)[:10],
+                   "Triangle energy and gradient (9) in the corners (no Hessian: for gradient-only callers).",
+                   "eq:Fdim"),
         KernelSpec("tri_volume", X, (("V", sp.Matrix(X[0:3]).dot(sp.Matrix(X[3:6]).cross(sp.Matrix(X[6:9]))) / 6),),
                    "Signed volume of the tetrahedron (origin, x0, x1, x2).", "eq:Fdim"),
         KernelSpec("tri_curv", X, tuple((f"q{k}", q) for k, q in enumerate(qs)),
                    f"Cotangent-formula contributions of a triangle, layout {Q_LAYOUT}.", "eq:Fdim"),
         KernelSpec("tri_curv_jac", X, _jac_outputs(qs, X),
                    "Contributions q (15) and their Jacobian dq_k/dx_i (15 x 9, row-major).", "eq:Fdim"),
+        KernelSpec("tri_curv_vjp", X + W, _weighted_gradient_outputs(qs, X),
+                   "Gradient (9) of the weighted sum w . q of the contributions (= J^T w).", "eq:Fdim"),
         KernelSpec("tri_curv_whess", X + W, _weighted_hessian_outputs(qs, X),
                    "Upper-triangle Hessian (45) of the weighted sum w . q of the contributions.", "eq:Fdim"),
         KernelSpec("vertex_e", vargs, (("E", eb),),

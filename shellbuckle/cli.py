@@ -194,6 +194,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("bench", "bench"),
         ("run", "scenes"),
         ("barrier", "barrier.axisym"),
+        ("shapes", "shell3d.shapes"),
         ("sweep", "sweep"),
         ("models", "models"),
         ("simulate", "simulate.cli"),
