@@ -73,19 +73,23 @@ def _tree(folder: Path) -> dict:
 
 
 def test_generation_is_deterministic_across_hash_seeds(tmp_path):
-    """All of generated/ under one hash seed equals the committed files; a model under another seed too."""
+    """One model derived under two hash seeds gives the same bytes, and those are the committed files.
+
+    The whole tree against the committed files is `python -m derive --check`, which CI runs after
+    the tests; deriving all models twice here would double that cost (~80 s on 2 loaded cores).
+    """
     def derive(seed, out, *extra):
         env = dict(os.environ, PYTHONHASHSEED=seed, PYTHONPATH=str(ROOT))
         r = subprocess.run([sys.executable, "-m", "derive", "--out", str(out), "-q", *extra], env=env, cwd=ROOT,
                            capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
 
-    derive("0", tmp_path / "all")
+    derive("0", tmp_path / "seed0", "--model", "substrate")
+    derive("12345", tmp_path / "seed12345", "--model", "substrate")
+    a, b = _tree(tmp_path / "seed0"), _tree(tmp_path / "seed12345")
+    assert a and a == b, "generation depends on PYTHONHASHSEED"
     committed = _tree(ROOT / "generated")
-    assert _tree(tmp_path / "all") == committed, "generated/ is stale: run python -m derive"
-    derive("12345", tmp_path / "substrate", "--model", "substrate")
-    assert _tree(tmp_path / "substrate") == {k[len("models/substrate/"):]: v for k, v in committed.items()
-                                             if k.startswith("models/substrate/")}
+    assert a == {k[len("models/substrate/"):]: v for k, v in committed.items() if k.startswith("models/substrate/")}
 
 
 def test_header_has_hash_and_no_date():
