@@ -2,6 +2,7 @@
 
 import math
 
+import mpmath
 import numpy as np
 import pytest
 import sympy as sp
@@ -22,23 +23,33 @@ def _triangle():
 
 
 def _mp(expr, subs):
-    return float(sp.N(expr.subs(subs), 30))
+    """expr at the point ``subs``, evaluated with mpmath at 30 digits."""
+    syms = sorted(expr.free_symbols, key=str)
+    with mpmath.workdps(30):
+        return float(sp.lambdify(syms, expr, "mpmath")(*[mpmath.mpf(float(subs[x])) for x in syms]))
 
 
 # --- tier 2: kernels against the SymPy source, evaluated at 30 digits ---------------------------
 
 def test_triangle_energy_kernel_matches_sympy():
+    """Energy against the SymPy expression at 30 digits; gradient and a Hessian entry against
+    mpmath's 30-digit numerical derivatives of that expression."""
     x = _triangle()
     par = dict(zip((d3.a00, d3.a01, d3.a11, d3.A0, d3.V0, d3.nu, d3.p), (2.1, -0.7, 1.9, 0.43, 0.11, 0.3, 0.02)))
-    subs = {**dict(zip(d3.X, x)), **par}
     E = d3.stretch_energy()
+    f = sp.lambdify(list(d3.X) + list(par), E, "mpmath")
     got = k3.tri_egh(*x, *par.values())
-    assert got[0] == pytest.approx(_mp(E, subs), rel=1e-13)
-    for i in (0, 4, 8):
-        assert got[1 + i] == pytest.approx(_mp(sp.diff(E, d3.X[i]), subs), rel=1e-12, abs=1e-15)
-    # Hessian entry (2, 7) in the upper-triangle layout
-    k = sum(9 - a for a in range(2)) + (7 - 2)
-    assert got[10 + k] == pytest.approx(_mp(sp.diff(E, d3.X[2], d3.X[7]), subs), rel=1e-11, abs=1e-14)
+    with mpmath.workdps(30):
+        pt = [mpmath.mpf(float(v)) for v in list(x) + list(par.values())]
+        assert got[0] == pytest.approx(float(f(*pt)), rel=1e-13)
+        for i in (0, 4, 8):
+            order = [0] * len(pt)
+            order[i] = 1
+            assert got[1 + i] == pytest.approx(float(mpmath.diff(f, pt, tuple(order))), rel=1e-12, abs=1e-15)
+        order = [0] * len(pt)
+        order[2] = order[7] = 1
+        k = sum(9 - a for a in range(2)) + (7 - 2)  # entry (2, 7) of the upper-triangle layout
+        assert got[10 + k] == pytest.approx(float(mpmath.diff(f, pt, tuple(order))), rel=1e-11, abs=1e-14)
 
 
 def test_curvature_contributions_and_vertex_energy_match_sympy():
@@ -215,9 +226,9 @@ def test_shapes_command_writes_reversible_curve(tmp_path):
     rev = {float(r["zeta_over_R0"]): float(r["F_over_YR2"]) for r in rows if r["direction"] == "reverse"}
     assert len(fwd) == 3 and all(r["second_order"] == "1" for r in rows)
     assert all(fwd[z] > 0 for z in fwd) and sorted(fwd.values()) == [fwd[z] for z in sorted(fwd)]
-    for z in fwd:
+    for z, f in fwd.items():
         if z in rev:
-            assert rev[z] == pytest.approx(fwd[z], rel=1e-9)
+            assert rev[z] == pytest.approx(f, rel=1e-9)
 
 
 # --- hard cases (docs/hard-cases.md, section "3D shell") -------------------------------------
