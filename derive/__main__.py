@@ -1,7 +1,7 @@
 """python -m derive [--check] [--out DIR] [--model NAME|FILE.py] [--equations]: regenerate from the derivation.
 
 Without --model: every generated module (generated/, including generated/models/<name>/
-for each built-in model).  With --model: that model's rg_flow.py and model.py into
+for each built-in model).  With --model: that model's rg_flow.py, rg_stiff.py and model.py into
 --out (required for a model file).  --equations writes docs/equations/<model>.md
 (all built-in models without --model) instead of kernels.
 """

@@ -30,7 +30,7 @@ def dop853_tableau() -> dict:
     }
 
 
-def rg_module(model: ShellModel, filename: str = "rg_flow.py") -> GeneratedModule:
+def rg_module(model: ShellModel, filename: str = "rg_flow.py", specs=None) -> GeneratedModule:
     """The compiled flow of a model (every identity of its derivation is checked on the way)."""
     from . import rg
 
@@ -38,7 +38,7 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py") -> GeneratedModul
         filename=filename,
         derivation="derive.rg.kernel_specs",
         template="rg_flow.py.jinja",
-        specs=rg.kernel_specs(model),
+        specs=rg.kernel_specs(model) if specs is None else specs,
         context={"model_name": model.name, "parameters": [pp.name for pp in model.parameters],
                  "pargs": "".join(f", param_{pp.name}" for pp in model.parameters), **dop853_tableau()},
     )
@@ -86,9 +86,15 @@ def model_info_module(model: ShellModel, filename: str, rg_name: str) -> Generat
 
 
 def model_modules(model: ShellModel, folder: str = "") -> list[GeneratedModule]:
-    """A model's two modules in ``folder``: rg_flow.py (compiled flow) and model.py (its data)."""
+    """A model's modules in ``folder``: rg_flow.py (compiled flow), rg_stiff.py (Rodas4 with the
+    exact Jacobian, derive/jacobian.py) and model.py (its data)."""
+    from . import rg
+    from .jacobian import stiff_module
+
     pre = f"{folder}/" if folder else ""
-    return [rg_module(model, pre + "rg_flow.py"), model_info_module(model, pre + "model.py", "rg_flow")]
+    specs = rg.kernel_specs(model)
+    return [rg_module(model, pre + "rg_flow.py", specs), stiff_module(model, pre + "rg_stiff.py", specs),
+            model_info_module(model, pre + "model.py", "rg_flow")]
 
 
 def builtin_modules(timings: dict | None = None) -> list[GeneratedModule]:
@@ -109,7 +115,7 @@ def builtin_modules(timings: dict | None = None) -> list[GeneratedModule]:
 
 
 def modules(model: ShellModel | None = None, timings: dict | None = None) -> list[GeneratedModule]:
-    """Everything `python -m derive` writes; with a (user) model only that model's two modules."""
+    """Everything `python -m derive` writes; with a (user) model only that model's modules."""
     import importlib
 
     if model is not None:

@@ -48,12 +48,16 @@ RODAS4 = {
 }
 
 
-def jacobian_specs(model):
-    """KernelSpecs: the rg kernels the stiff integrator uses, the Jacobian, J S."""
+def jacobian_specs(model, rg_specs=None):
+    """KernelSpecs: the rg kernels the stiff integrator uses, the Jacobian, J S.
+
+    rg_specs: the model's ``derive.rg.kernel_specs`` if already derived (not derived twice).
+    A model's parameters stay trailing scalar arguments (``param_<name>``), as in rg_flow.
+    """
     from .codegen import KernelSpec
     from .rg import kernel_specs
 
-    specs = {sp_.name: sp_ for sp_ in kernel_specs(model)}
+    specs = {sp_.name: sp_ for sp_ in (rg_specs if rg_specs is not None else kernel_specs(model))}
     reg = specs["regularized_rhs"]
     state = reg.args[:4]  # (s, k, P, y)
     F = [e for _, e in reg.outputs]
@@ -83,18 +87,19 @@ def _rows(d):
     return {i: [(j, repr(float(v))) for j, v in enumerate(row)] for i, row in d.items()}
 
 
-def generated_module():
+def stiff_module(model, filename="rg_stiff.py", rg_specs=None):
+    """The GeneratedModule rg_stiff.py of a model (its parameters as trailing arguments)."""
     from .codegen import GeneratedModule
-    from .model import paper_model
 
-    model = paper_model()
     return GeneratedModule(
-        filename="rg_stiff.py",
+        filename=filename,
         derivation="derive.jacobian.jacobian_specs",
         template="rg_stiff.py.jinja",
-        specs=jacobian_specs(model),
+        specs=jacobian_specs(model, rg_specs),
         context={
             "model_name": model.name,
+            "parameters": [pp.name for pp in model.parameters],
+            "pargs": "".join(f", param_{pp.name}" for pp in model.parameters),
             "gamma_ros": repr(RODAS4["gamma"]),
             "A": _rows(RODAS4["a"]),
             "C": _rows(RODAS4["c"]),
@@ -102,3 +107,10 @@ def generated_module():
             "order": RODAS4["order"],
         },
     )
+
+
+def generated_module():
+    """generated/rg_stiff.py, the paper's (the other models: generated/models/<slug>/rg_stiff.py)."""
+    from .model import paper_model
+
+    return stiff_module(paper_model())

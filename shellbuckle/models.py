@@ -5,11 +5,12 @@ generated/models/<slug>/, ``python -m derive --model FILE.py --out DIR`` for a u
 
     model.py    state layout, parameters (defaults, ranges), classical formulas, KN threshold
     rg_flow.py  the compiled flow and integrator (for the paper: generated/rg_flow.py)
+    rg_stiff.py the stiff twin: Rodas4 with the exact Jacobian (for the paper: generated/rg_stiff.py)
 
 :func:`load` returns a :class:`Model`; ``Model.kernels(params)`` is an object with the
 interface of generated/rg_flow.py (integrate, margins, ...) whose kernels receive the
 parameters, so the integrator, the criteria and the combined criterion run any model
-unchanged (``kernels=`` argument).  Nothing here knows a particular model.
+unchanged (``kernels=`` argument); ``.stiff()`` of it is the same for rg_stiff.py.  Nothing here knows a particular model.
 
     shellbuckle models                 (lists the built-in models and their parameters)
 """
@@ -32,7 +33,8 @@ BUILTIN_DIR = ROOT / "generated" / "models"
 DEFAULT = "paper"
 
 # kernels of rg_flow.py that take the model's parameters as trailing arguments
-_PARAM_KERNELS = ("integrate", "reduced_kernel", "flow_rhs", "regularized_rhs", "margins", "margin_slopes", "dd_ds")
+_PARAM_KERNELS = ("integrate", "reduced_kernel", "flow_rhs", "regularized_rhs", "margins", "margin_slopes", "dd_ds",
+                  "regularized_jac", "variational_rhs", "jacobian", "_rhs")  # the last three: rg_stiff.py
 
 
 def _slug(name: str) -> str:
@@ -70,6 +72,7 @@ class BoundKernels:
     module: ModuleType
     info: ModuleType
     params: tuple = ()
+    model: Model | None = None
 
     def __getattr__(self, name):
         attr = getattr(self.module, name)
@@ -77,6 +80,11 @@ class BoundKernels:
             params = self.params
             return lambda *a: attr(*a, *params)
         return attr
+
+    def stiff(self) -> BoundKernels | None:
+        """The model's stiff kernels (rg_stiff.py) with the same parameters; None if not generated."""
+        mod = self.model.stiff_module() if self.model is not None else None
+        return None if mod is None else BoundKernels(mod, self.info, self.params, self.model)
 
     def kn_ratio(self, k, P, y):
         """p_R/p_c,R of this model (Eq. bcT3's argument)."""
@@ -91,6 +99,7 @@ class Model:
     folder: Path
     info: ModuleType
     _rg: ModuleType | None = field(default=None, repr=False)
+    _stiff: ModuleType | None = field(default=None, repr=False)
 
     @property
     def parameters(self) -> tuple[str, ...]:
@@ -123,9 +132,23 @@ class Model:
                 self._rg = _load_file(self.folder / f"{ref}.py", self.info.__name__[: -len("_info")] + "_rg")
         return self._rg
 
+    def stiff_module(self) -> ModuleType | None:
+        """rg_stiff.py next to rg_flow.py (generated.rg_stiff for the paper); None if absent
+        (a model folder generated before rg_stiff.py existed)."""
+        if self._stiff is None:
+            ref = self.info.RG_MODULE.rsplit("rg_flow", 1)
+            ref = "rg_stiff".join(ref) if len(ref) == 2 else None
+            if ref is None:
+                return None
+            if "." in ref:
+                self._stiff = importlib.import_module(ref)
+            elif (self.folder / f"{ref}.py").is_file():
+                self._stiff = _load_file(self.folder / f"{ref}.py", self.info.__name__[: -len("_info")] + "_stiff")
+        return self._stiff
+
     def kernels(self, values: dict | None = None) -> BoundKernels:
         params = self.resolve(values)
-        return BoundKernels(self.rg_module(), self.info, tuple(params[n] for n in self.parameters))
+        return BoundKernels(self.rg_module(), self.info, tuple(params[n] for n in self.parameters), self)
 
     def classical_pc_ratio(self, values: dict | None = None) -> float:
         """p_c/p_c(0) at T = 0 (p_c(0) = 4 sqrt(kappa Y)/R0^2, the paper's)."""

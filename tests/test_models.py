@@ -168,8 +168,8 @@ def test_tension_zero_temperature_limit_from_the_solver(capsys):
     and p_c(tension) = p_c,paper + tension at the same Tbar (the shift symmetry, through the whole solver)."""
     from shellbuckle.cli import main
 
-    # the paper's KN threshold -> 0 limit needs its stiff twin, which other models do not have yet:
-    # compare like with like (docs/models.md)
+    # at the threshold root the shift is exact to the root tolerance (the threshold -> 0 limit, through
+    # each model's own stiff kernels, only to its error estimate ~1e-6: test_tension_dr_limit_...)
     args = ["--tbar", "1e-8", "--criterion", "kn", "--json", "--dr-method", "threshold"]
     assert main(["pc", "--model", "tension", "--set", "tension=0.5", *args]) == 0
     rec = json.loads(capsys.readouterr().out)
@@ -181,6 +181,27 @@ def test_tension_zero_temperature_limit_from_the_solver(capsys):
     # the paper's p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/reproduction.md): ~3e-3 at 1e-8
     assert rec["pc_ratio"] == pytest.approx(1.5, abs=5e-3) and rec["pc_ratio"] < 1.5
     assert rec["pc_ratio"] - ref["pc_ratio"] == pytest.approx(0.5, abs=1e-8)
+
+
+def test_tension_dr_limit_is_the_papers_plus_tension():
+    """The threshold-free D_R limit (default) through the tension model's own stiff kernels
+    (generated/models/tension/rg_stiff.py, tension bound): the shift symmetry p_c = p_c,paper +
+    tension holds for the limit too, at Tbar = 1e-3 (touching regime; compiles one integrator)."""
+    from dataclasses import replace
+
+    from shellbuckle.models import load
+    from shellbuckle.rg.criteria import critical_pressure
+    from shellbuckle.rg.flow import Accuracy
+
+    acc = Accuracy()
+    ten = critical_pressure(1e-3, 1e8, "dr", acc, kernels=load("tension").kernels({"tension": 0.5}))
+    ref = critical_pressure(1e-3, 1e8, "dr", acc)
+    assert ten.method.startswith("limit: rodas4") and ten.stiff_flows > 0 and ten.converged
+    assert ten.pc_ratio - ref.pc_ratio == pytest.approx(0.5, abs=1e-5)
+    # the limit, not the threshold value (which is 3.1e-3 lower, docs/models.md)
+    thr = critical_pressure(1e-3, 1e8, "dr", replace(acc, dr_method="threshold"),
+                            kernels=load("tension").kernels({"tension": 0.5}))
+    assert ten.pc_ratio - thr.pc_ratio > 2e-3
 
 
 # ---------------------------------------------------------------- a user's model
@@ -213,7 +234,7 @@ def test_user_model_generates_and_solves(tmp_path):
     out = tmp_path / "foundation"
     assert derive_main(["--model", str(f), "--out", str(out), "-q"]) == 0
     assert derive_main(["--model", str(f), "--out", str(out), "--check", "-q"]) == 0
-    assert sorted(p.name for p in out.glob("*.py")) == ["model.py", "rg_flow.py"]
+    assert sorted(p.name for p in out.glob("*.py")) == ["model.py", "rg_flow.py", "rg_stiff.py"]
     acc = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
     cold = pc_record("kn", 1e-10, 1e8, accuracy=acc, model=str(out), model_params={"K": 0.5})
     assert cold["model"] == "user-foundation" and cold["classical_pc_ratio"] == pytest.approx(math.sqrt(1.5))

@@ -201,3 +201,30 @@ def test_hermite_dip_test_flags_a_hidden_minimum():
     assert _hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.5, 0.5))  # slope changes sign: a minimum inside
     assert _hermite_dips(0.0, 1.0, m(0.05, -1.0), m(0.05, -3.0))  # cubic falls below 0 in between
     assert _hermite_dips(0.0, 1.0, m(1.0, None), m(0.5, -1.0))  # no slope: sample the midpoint
+
+
+def test_substrate_stiff_jacobian_against_finite_differences_of_its_rhs():
+    """A model's own generated/models/<slug>/rg_stiff.py (parameters trailing): its exact J
+    against central differences of that model's rg_flow right-hand side (pure-Python
+    kernels, nothing compiled), at one point and two substrate stiffnesses."""
+    from shellbuckle.models import load
+
+    m = load("substrate")
+    stiff, rg = m.stiff_module(), m.rg_module()
+    assert stiff.MODEL_NAME == "substrate" and stiff.PARAMETERS == ("K",)
+    v, tbar = np.array([-0.4, 0.8, 0.6, 1.1]), 3e-2
+    for K in (0.5, 4.0):
+        J = np.array(stiff.regularized_jac.py_func(*v, tbar, K)).reshape(4, 4)
+        assert stiff.regularized_rhs.py_func(*v, tbar, K) == rg.regularized_rhs.py_func(*v, tbar, K)
+        fd = np.empty((4, 4))
+        for j in range(4):
+            h = 1e-6 * max(1.0, abs(v[j]))
+            vp, vm = v.copy(), v.copy()
+            vp[j] += h
+            vm[j] -= h
+            fd[:, j] = (np.array(rg.regularized_rhs.py_func(*vp, tbar, K))
+                        - np.array(rg.regularized_rhs.py_func(*vm, tbar, K))) / (2 * h)
+        scale = max(1.0, np.max(np.abs(J)))
+        assert np.max(np.abs(J - fd)) < 1e-7 * scale
+        # K enters J (the model's parameter is bound, not the paper's J)
+        assert np.max(np.abs(J - np.array(rg_stiff.regularized_jac.py_func(*v, tbar)).reshape(4, 4))) > 1e-6

@@ -412,6 +412,18 @@ def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interv
     return fine
 
 
+def _stiff_twin(kernels):
+    """(stiff kernels for touching_limit, available?): None means the paper's generated/rg_stiff.py."""
+    if kernels is None:
+        return None, True
+    twin = getattr(kernels, "stiff", None)
+    if callable(twin):  # a model's BoundKernels (shellbuckle.models)
+        got = twin()
+        return got, got is not None
+    # a bare module: only the paper's rg_flow has a known twin
+    return None, getattr(kernels, "MODEL_NAME", "") == "paper"
+
+
 def critical_pressure(
     tbar: float,
     gamma: float,
@@ -439,10 +451,11 @@ def critical_pressure(
     if criterion == "dr" and (accuracy.dr_extrapolate or accuracy.dr_method == "extrapolate"):
         return _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interval)
     t0 = time.perf_counter()
-    # the stiff twin (generated/rg_stiff.py, also the Jacobian of the sensitivities) exists
-    # for the paper's kernels only
-    stiff_ok = kernels is None or getattr(kernels, "MODEL_NAME", "") == "paper"
-    use_newton = newton and criterion == "kn" and stiff_ok
+    # the stiff twin of the kernels: generated/rg_stiff.py for the paper's, the model's own
+    # rg_stiff.py (parameters bound) for a model's; the Newton sensitivities
+    # (shellbuckle/rg/sensitivity.py) are compiled against the paper's only
+    stiff_kernels, stiff_ok = _stiff_twin(kernels)
+    use_newton = newton and criterion == "kn" and (kernels is None or getattr(kernels, "MODEL_NAME", "") == "paper")
     f = _Counter(criterion, tbar, gamma, accuracy, kernels, slopes=use_newton)
     note = ""
     try:
@@ -526,7 +539,7 @@ def critical_pressure(
 
         seeds = [(p, m.summary.min_r) for p, m in f.cache.items()
                  if p < root and m.summary.status == "end" and m.summary.min_r > 0.0]
-        lim = touching_limit(tbar, gamma, seeds, accuracy)
+        lim = touching_limit(tbar, gamma, seeds, accuracy, kernels=stiff_kernels)
         flows, nfev, stiff = flows + lim.flows, nfev + lim.nfev, lim.flows
         pc_thr = float(root)
         if lim.p0 is not None and not lim.blow_up and lim.min_h > 0.0:
@@ -558,7 +571,7 @@ def critical_pressure(
 
             seeds = [(p, m.summary.min_r) for p, m in f.cache.items()
                      if p < root and m.summary.status == "end" and m.summary.min_r > 0.0]
-            lim = touching_limit(tbar, gamma, seeds, accuracy)
+            lim = touching_limit(tbar, gamma, seeds, accuracy, kernels=stiff_kernels)
             flows, nfev, stiff = flows + lim.flows, nfev + lim.nfev, lim.flows
             if lim.p0 is None:
                 converged = False
