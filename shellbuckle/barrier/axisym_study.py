@@ -1,6 +1,6 @@
 """Heavier studies of the axisymmetric barrier (run by hand; output copied into docs/barrier.md).
 
-    PYTHONPATH=. python -m shellbuckle.barrier.axisym_study [pc|convergence|table|beta|cost|all]
+    PYTHONPATH=. python -m shellbuckle.barrier.axisym_study [pc|convergence|table|beta|cost|nu|all]
 """
 
 from __future__ import annotations
@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 
+from generated import barrier as _gb
 from shellbuckle.barrier.fits import barrier as _fit_barrier
 
 from shellbuckle.barrier import axisym as A
@@ -143,6 +144,93 @@ def study_cost(g=1e5, x=0.5):
         prev = r.F_B
 
 
+NUS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5)
+NU_XS = (0.3, 0.5, 0.7)
+
+
+def pc_num_richardson(g: float, nu: float, rtol: float = 1e-6) -> tuple[float, float]:
+    """p_c,num/p_c from meshes n and 2n (n = max(400, default)), Richardson value and |b - a|/3."""
+    n = max(400, A.default_elements(g))
+    a = A.numerical_critical_pressure(g, nu, n, rtol=rtol)["p_c_num_over_p_c"]
+    b = A.numerical_critical_pressure(g, nu, 2 * n, rtol=rtol)["p_c_num_over_p_c"]
+    return b + (b - a) / 3, abs(b - a) / 3
+
+
+def f_nu_ratio(F_B: float, g: float, x: float, alpha: float) -> float:
+    """Eq. (ratio): F_B gamma^alpha / (Y R0^2 f_p,num(x)), single dimple (generated f_p_num = half the
+    printed two-dimple fit, the project's convention, docs/barrier-models.md)."""
+    return F_B * g**alpha / _gb.f_p_num(x)
+
+
+def fit_line(nus, vals, errs):
+    """Weighted least squares vals = a + b nu (weights 1/err^2); returns a, b, sigma_a, sigma_b, chi2/dof."""
+    nus, vals, errs = map(np.asarray, (nus, vals, errs))
+    w = 1.0 / errs**2
+    M = np.vstack([np.ones_like(nus), nus]).T
+    cov = np.linalg.inv(M.T @ (M * w[:, None]))
+    a, b = cov @ (M.T @ (w * vals))
+    chi2 = float(np.sum(w * (vals - a - b * nus) ** 2)) / max(len(nus) - 2, 1)
+    return float(a), float(b), float(math.sqrt(cov[0, 0])), float(math.sqrt(cov[1, 1])), chi2
+
+
+def study_nu(gammas=(1e4, 1e5)):
+    """f_nu(nu) of Eq. (ratio) from the axisymmetric barrier (Fig. nu-iso), in two normalisations:
+    (a) the paper's: p/p_c,num (the solver's own critical pressure, as the paper uses p_c,SE) and
+        gamma^1.52;  (b) p/p_c (classical) and gamma^(3/2).
+    For each nu, f_nu = mean over p/p_c in NU_XS, uncertainty = the spread (std) over p/p_c;
+    fit f_nu = a + b nu by least squares weighted with that spread."""
+    alpha = _gb.alpha_fit()
+    a0 = _gb.pogorelov_a(0.3, _gb.c_pog_paper())
+    res = {}
+    for g in gammas:
+        print(f"## f_nu, gamma = {g:.0e} (F_B: Richardson value; err: Richardson estimate of the 2n value)")
+        print("| nu | p_c,num/p_c | x | F_B gamma^1.5 (p/p_c = x) | err | f_nu (b) | "
+              "F_B gamma^1.5 (p/p_c,num = x) | err | f_nu (a) | s |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        for nu in NUS:
+            pcn, pce = pc_num_richardson(g, nu)
+            fa, fb = [], []
+            for x in NU_XS:
+                t = time.perf_counter()
+                rb = A.barrier(g, nu, x)
+                ra = A.barrier(g, nu, x * pcn)
+                fb.append(f_nu_ratio(rb.F_B_richardson, g, x, 1.5))
+                fa.append(f_nu_ratio(ra.F_B_richardson, g, x, alpha))
+                res[(g, nu, x)] = (rb.F_B_richardson, rb.error_estimate, ra.F_B_richardson, ra.error_estimate, pcn)
+                print(f"| {nu} | {pcn:.5f}({pce:.0e}) | {x} | {rb.F_B_richardson*g**1.5:.4f} | "
+                      f"{rb.error_estimate*g**1.5:.1e} | {fb[-1]:.4f} | {ra.F_B_richardson*g**1.5:.4f} | "
+                      f"{ra.error_estimate*g**1.5:.1e} | {fa[-1]:.4f} | {time.perf_counter()-t:.1f} |", flush=True)
+            res[(g, nu)] = (np.mean(fa), np.std(fa, ddof=1), np.mean(fb), np.std(fb, ddof=1))
+        print()
+        print(f"### gamma = {g:.0e}: f_nu averaged over p/p_c in {NU_XS} (+- std over p/p_c)")
+        print("| nu | f_nu (a) | +- | f_nu (b) | +- | paper 0.975+0.0857 nu | "
+              "(a)/(a at 0.3) | (b)/(b at 0.3) | paper/(paper at 0.3) | Pogorelov a(nu)/a(0.3) |")
+        print("|---|---|---|---|---|---|---|---|---|---|")
+        ra3, rb3 = res[(g, 0.3)][0], res[(g, 0.3)][2]
+        for nu in NUS:
+            ma, sa, mb, sb = res[(g, nu)]
+            print(f"| {nu} | {ma:.4f} | {sa:.4f} | {mb:.4f} | {sb:.4f} | {_gb.f_nu(nu):.4f} | {ma/ra3:.4f} | "
+                  f"{mb/rb3:.4f} | {_gb.f_nu(nu)/_gb.f_nu(0.3):.4f} | "
+                  f"{_gb.pogorelov_a(nu, _gb.c_pog_paper())/a0:.4f} |")
+        for lab, k in (("(a) p/p_c,num, gamma^1.52", 0), ("(b) p/p_c, gamma^1.5", 2)):
+            vals = [res[(g, nu)][k] for nu in NUS]
+            errs = [res[(g, nu)][k + 1] for nu in NUS]
+            a, b, sa, sb, chi2 = fit_line(NUS, vals, errs)
+            res[(g, lab)] = (a, b, sa, sb)
+            print(f"fit {lab}: f_nu = {a:.4f}(+-{sa:.4f}) + {b:.4f}(+-{sb:.4f}) nu, chi2/dof = {chi2:.3g}; "
+                  f"b/a = {b/a:.4f} (paper 0.9754744 + 0.08569536 nu, b/a = {0.08569536/0.9754744:.4f})")
+        # per-x slopes: the nu-dependence at each fixed x (no spread over x mixed in)
+        for lab, k in (("(a)", 2), ("(b)", 0)):
+            sl = []
+            for x in NU_XS:
+                F = [res[(g, nu, x)][k] for nu in NUS]
+                c = np.polyfit(NUS, np.array(F) / np.mean(F), 1)
+                sl.append(c[0])
+            print(f"d ln F_B/d nu at fixed x {lab}: " + ", ".join(f"x={x}: {s:+.4f}" for x, s in zip(NU_XS, sl)))
+        print(flush=True)
+    return res
+
+
 def main(argv=None):
     argv = argv or sys.argv[1:] or ["all"]
     what = argv[0]
@@ -156,6 +244,8 @@ def main(argv=None):
         study_table()
     if what in ("beta", "all"):
         study_beta()
+    if what in ("nu", "all"):
+        study_nu(tuple(float(a) for a in argv[1:]) or (1e4, 1e5))
 
 
 if __name__ == "__main__":
