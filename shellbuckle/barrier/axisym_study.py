@@ -12,9 +12,8 @@ import time
 import numpy as np
 
 from generated import barrier as _gb
-from shellbuckle.barrier.fits import barrier as _fit_barrier
-
 from shellbuckle.barrier import axisym as A
+from shellbuckle.barrier.fits import barrier as _fit_barrier
 
 NU = 0.3
 GAMMAS = (1e3, 1e4, 1e5, 1e6)
