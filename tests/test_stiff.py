@@ -201,3 +201,28 @@ def test_hermite_dip_test_flags_a_hidden_minimum():
     assert _hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.5, 0.5))  # slope changes sign: a minimum inside
     assert _hermite_dips(0.0, 1.0, m(0.05, -1.0), m(0.05, -3.0))  # cubic falls below 0 in between
     assert _hermite_dips(0.0, 1.0, m(1.0, None), m(0.5, -1.0))  # no slope: sample the midpoint
+
+
+@pytest.mark.parametrize("tbar", [0.0123, 1.0, 100.0])
+def test_loose_sign_flows_give_the_all_tight_root(tbar):
+    """Bracket/scan/jump-test flows at scan_rtol (the default) against every flow at rtol
+    (Tbar = 0.0123: next to the S-window, where the margin jumps at p_c)."""
+    acc = Accuracy(p_tol=1e-8)
+    tight = critical_pressure(tbar, GAMMA, "kn", Accuracy(p_tol=1e-8, scan_rtol=0.0))
+    loose = critical_pressure(tbar, GAMMA, "kn", acc)
+    assert tight.loose_flows == 0 and loose.loose_flows >= 8
+    assert abs(loose.pc_ratio - tight.pc_ratio) < acc.p_tol
+    assert loose.q_star_over_q_el == pytest.approx(tight.q_star_over_q_el, rel=1e-12)
+    assert loose.windows == tight.windows and loose.boundary == tight.boundary
+    # value-only scan + Brent takes the loose ends too
+    brent = critical_pressure(tbar, GAMMA, "kn", acc, newton=False)
+    assert brent.loose_flows > 0 and abs(brent.pc_ratio - tight.pc_ratio) < acc.p_tol
+
+
+def test_loose_margin_within_its_error_bound_falls_back_to_full_tolerance():
+    """scan_rtol = 0.05 (bound 100 x 0.05 = 5 > every |margin|): each loose margin is
+    distrusted and re-run at rtol, so the answer is the all-tight one."""
+    tight = critical_pressure(1.0, GAMMA, "kn", Accuracy(p_tol=1e-8, scan_rtol=0.0))
+    absurd = critical_pressure(1.0, GAMMA, "kn", Accuracy(p_tol=1e-8, scan_rtol=0.05))
+    assert absurd.loose_fallbacks == absurd.loose_flows > 0
+    assert abs(absurd.pc_ratio - tight.pc_ratio) < 1e-8

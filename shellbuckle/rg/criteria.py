@@ -110,6 +110,7 @@ def _kn_margin(summ: _flow.FlowSummary, thr: float) -> Margin:
     return Margin(max(summ.min_h, -_KN_STOP), summ.x_min_h, summ)
 
 
+_LOOSE_STEPS = 256  # loose sign flows that end take <= 31 steps (16 (Tbar, gamma), 1168 pressures)
 _SLOPE_RECORD = 4096  # steps recorded for the sensitivities (a longer flow gets no slope)
 
 
@@ -132,6 +133,8 @@ class CriticalPressure(PcContract):
       minima" or "extrapolate").
     pc_threshold: (dr) the root at accuracy.dr_threshold.
     stiff_flows: flows (of ``flows``) integrated with the stiff integrator (Rodas4).
+    loose_flows: flows (of ``flows``) run at accuracy.scan_rtol for the margin's sign;
+    loose_fallbacks: of those, how many were within their error bound and re-run at rtol.
     """
 
     non_interval: bool = False
@@ -141,6 +144,8 @@ class CriticalPressure(PcContract):
     pc_threshold: float | None = None
     flows: int = 0
     stiff_flows: int = 0
+    loose_flows: int = 0
+    loose_fallbacks: int = 0
     nfev: int = 0
     seconds: float = 0.0
     converged: bool = True
@@ -152,21 +157,41 @@ class CriticalPressure(PcContract):
 
 
 class _Counter:
-    def __init__(self, criterion, tbar, gamma, accuracy, kernels, slopes=False):
+    """Margins by pressure, cached.  f(p) / f.value(p): at accuracy.rtol.  f.sign(p): a
+    margin whose sign (or distance from ``about``) can be trusted: from a loose flow
+    (accuracy.scan_rtol) where it is farther than scan_safety * scan_rtol from ``about``,
+    else the full-tolerance one (docs/numerics.md, "Loose sign flows")."""
+
+    def __init__(self, criterion, tbar, gamma, accuracy, kernels, slopes=False, loose=False):
         self.args = (criterion, tbar, gamma, accuracy, kernels)
         self.slopes = slopes
         self.flows = 0
         self.nfev = 0
         self.failed: list[float] = []  # pressures whose flow hit max_steps or failed
         self.cache: dict[float, Margin] = {}
+        self.loose_cache: dict[float, Margin] = {}
+        self.loose_flows = 0  # flows run at scan_rtol
+        self.fallbacks = 0  # loose margins within their error bound, re-run at rtol
+        self.loose_acc = None
+        if loose and accuracy.scan_rtol > accuracy.rtol:
+            from dataclasses import replace
+
+            r = accuracy.scan_rtol
+            self.loose_acc = replace(accuracy, rtol=r, atol=max(accuracy.atol, r * 1e-2),
+                                     max_steps=min(accuracy.max_steps, _LOOSE_STEPS))
+            self.bound = accuracy.scan_safety * r
+
+    def _run(self, p: float, acc: Accuracy) -> Margin:
+        c, t, g, _, k = self.args
+        m = margin(c, p, t, g, acc, k, slopes=self.slopes)
+        self.flows += 1
+        self.nfev += m.summary.nfev
+        return m
 
     def __call__(self, p: float) -> Margin:
         p = float(p)
         if p not in self.cache:
-            c, t, g, a, k = self.args
-            m = margin(c, p, t, g, a, k, slopes=self.slopes)
-            self.flows += 1
-            self.nfev += m.summary.nfev
+            m = self._run(p, self.args[3])
             if m.summary.status in ("max_steps", "failed"):
                 self.failed.append(p)
             self.cache[p] = m
@@ -174,6 +199,26 @@ class _Counter:
 
     def value(self, p: float) -> float:
         return self(p).value
+
+    def sign(self, p: float, about: float = 0.0, probe: bool = False) -> Margin | None:
+        """probe: None (instead of the full-tolerance flow) where the loose flow did not
+        end within _LOOSE_STEPS steps (a slow collapse just above p_c)."""
+        p = float(p)
+        if self.loose_acc is None or p in self.cache:
+            return self(p)
+        m = self.loose_cache.get(p)
+        if m is None:
+            m = self.loose_cache[p] = self._run(p, self.loose_acc)
+            self.loose_flows += 1
+        if probe and m.summary.status == "max_steps":
+            return None
+        if m.summary.status in ("max_steps", "failed") or abs(abs(m.value) - about) <= self.bound:
+            self.fallbacks += 1
+            return self(p)
+        return m
+
+    def sval(self, p: float) -> float:
+        return self.sign(p).value
 
 
 def _linear_response_guess(f: _Counter) -> float | None:
@@ -183,7 +228,7 @@ def _linear_response_guess(f: _Counter) -> float | None:
     Only a starting point for the bracket (flows moderately above p_c collapse
     slowly and are the expensive ones; this avoids sampling them).
     """
-    m = f(0.0)
+    m = f.sign(0.0)  # a starting point only: the loose flow will do
     sm = m.summary
     if sm.status != "end":
         return None
@@ -200,15 +245,16 @@ def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_ex
         hint = _linear_response_guess(f)
     p_hi = 1.0 if hint is None else hint + width
     n = 0
-    while f.value(p_hi) > 0.0:
+    while f.sval(p_hi) > 0.0:
         p_hi = p_hi + width * 2**n
         n += 1
         if n > max_expand:
             raise BracketError(f"no buckling up to p/p_c(0) = {p_hi:g}")
     p_lo = p_hi - width if hint is None else hint - width
     n = 0
-    while f.value(p_lo) <= 0.0:
-        p_hi = p_lo  # a closer upper bound for free
+    while (m := f.sign(p_lo, probe=True)) is None or m.value <= 0.0:
+        if m is not None:  # (None: a slow collapse just above p_c, skipped: only a lower end is sought)
+            p_hi = p_lo  # a closer upper bound for free
         p_lo = p_lo - width * 2**n
         n += 1
         if n > max_expand:
@@ -247,13 +293,13 @@ def _scan(f: _Counter, grid, stride: int):
     """
     vals = np.full(grid.size, np.nan)
     last = grid.size - 1
-    vals[0] = f.value(grid[0])
+    vals[0] = f.sval(grid[0])
     i = 0
     while i < last:
         j = min(i + stride, last)
-        vals[j] = f.value(grid[j])
-        if j - i == 2 and (vals[j] <= 0.0 or _hermite_dips(grid[i], grid[j], f(grid[i]), f(grid[j]))):
-            vals[i + 1] = f.value(grid[i + 1])
+        vals[j] = f.sval(grid[j])
+        if j - i == 2 and (vals[j] <= 0.0 or _hermite_dips(grid[i], grid[j], f.sign(grid[i]), f.sign(grid[j]))):
+            vals[i + 1] = f.sval(grid[i + 1])
             if vals[i + 1] <= 0.0:
                 return vals, i + 1
         if vals[j] <= 0.0:
@@ -266,11 +312,14 @@ def _rtsafe(f: _Counter, lo: float, hi: float, xtol: float, maxiter: int = 100) 
     """Root in [lo, hi] (margin > 0 at lo, <= 0 at hi) by Newton on the sensitivity slopes
     inside the maintained bracket, bisecting where a Newton step leaves the bracket or
     does not halve the step before last (Numerical Recipes' rtsafe).  None without a
-    slope at either end (then Brent)."""
-    ends = [(abs(m.value), x, m) for x, m in ((lo, f(lo)), (hi, f(hi))) if m.slope]
+    slope at either end (then Brent).  The ends may be loose-flow margins (their sign is
+    trusted); the first step from one is only a better start, convergence is judged on
+    full-tolerance margins."""
+    ends = [(abs(m.value), x, m) for x, m in ((lo, f.sign(lo)), (hi, f.sign(hi))) if m.slope]
     if not ends:
         return None
     _, x, m = min(ends)
+    tight = f.cache.get(x) is m
     dx_old = dx = hi - lo
     for _ in range(maxiter):
         xn = x - m.value / m.slope if m.slope else math.nan
@@ -278,9 +327,9 @@ def _rtsafe(f: _Counter, lo: float, hi: float, xtol: float, maxiter: int = 100) 
             xn = 0.5 * (lo + hi)
         dx_old, dx = dx, abs(xn - x)
         x = xn
-        if dx < 0.5 * xtol or hi - lo < xtol:
+        if (tight and dx < 0.5 * xtol) or hi - lo < xtol:
             return float(x)
-        m = f(x)
+        m, tight = f(x), True
         if m.value > 0.0:
             lo = x
         else:
@@ -291,7 +340,7 @@ def _rtsafe(f: _Counter, lo: float, hi: float, xtol: float, maxiter: int = 100) 
 def _gaps(f: _Counter, grid, acc: Accuracy):
     """Non-buckling intervals (edges to p_tol) between consecutive grid points."""
     out, start = [], None
-    vals = [f.value(p) for p in grid]  # cached; the actual sign also at the roots
+    vals = [f.sval(p) for p in grid]  # cached; the actual sign also at the roots
     for i in range(1, len(grid)):
         a, b, va, vb = grid[i - 1], grid[i], vals[i - 1], vals[i]
         if va <= 0.0 < vb:
@@ -311,8 +360,11 @@ def _jumps_at(f: _Counter, root: float, acc: Accuracy) -> bool:
     window is a dip of the margin, which the coarse scan already refines.
     """
     d = 100 * acc.p_tol
-    lo, hi = f.value(root - d), f.value(root + d)
-    return max(abs(lo), abs(hi)) > 1e-3
+    lo, hi = (f.sign(p, about=_JUMP).value for p in (root - d, root + d))
+    return max(abs(lo), abs(hi)) > _JUMP
+
+
+_JUMP = 1e-3  # |margin| 100 p_tol from the root above which the margin jumps there
 
 
 def _window_check(f: _Counter, root: float, acc: Accuracy):
@@ -322,14 +374,14 @@ def _window_check(f: _Counter, root: float, acc: Accuracy):
     Returns (smallest root, [(gap_lo, gap_hi)] gaps without buckling above it, note).
     """
     grid = np.linspace(root - acc.window_width, root, acc.window_points, endpoint=False)
-    vals = [f.value(p) for p in grid]
+    vals = [f.sval(p) for p in grid]
     neg = [i for i, v in enumerate(vals) if v <= 0.0]
     note = ""
     if neg:
         i = neg[0]
         if i == 0:
             lo = root - 2 * acc.window_width
-            if f.value(lo) <= 0.0:
+            if f.sval(lo) <= 0.0:
                 return root, [], f"buckling also at p = {lo:.6f} below the scan: result may not be the smallest root"
         else:
             lo = grid[i - 1]
@@ -365,7 +417,7 @@ def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tupl
         raise BracketError("no D_R critical pressure to bound the kappa_R = 0 search")
     for n in range(12):
         p_hi = p_dr + accuracy.p_tol * 4**n
-        if f.value(p_hi) <= 0.0:
+        if f.sval(p_hi) <= 0.0:
             break
     else:
         raise BracketError(
@@ -374,7 +426,7 @@ def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tupl
         )
     n = 0
     p_lo = p_hi - 0.05
-    while f.value(p_lo) <= 0.0:
+    while f.sval(p_lo) <= 0.0:
         n += 1
         p_lo = p_hi - 0.05 * 2**n
         if n > 40:
@@ -443,7 +495,7 @@ def critical_pressure(
     # for the paper's kernels only
     stiff_ok = kernels is None or getattr(kernels, "MODEL_NAME", "") == "paper"
     use_newton = newton and criterion == "kn" and stiff_ok
-    f = _Counter(criterion, tbar, gamma, accuracy, kernels, slopes=use_newton)
+    f = _Counter(criterion, tbar, gamma, accuracy, kernels, slopes=use_newton, loose=criterion == "kn")
     note = ""
     try:
         if bracket is not None:
@@ -457,7 +509,7 @@ def critical_pressure(
             tbar, gamma, criterion, None, None, None, None, None, flows=f.flows, nfev=f.nfev,
             seconds=time.perf_counter() - t0, converged=False, note=str(exc), accuracy=asdict(accuracy),
         )
-    if not (f.value(p_lo) > 0.0 >= f.value(p_hi)):
+    if not (f.sval(p_lo) > 0.0 >= f.sval(p_hi)):
         raise BracketError(f"bracket [{p_lo}, {p_hi}] does not enclose a sign change of the {criterion} margin")
     grid = np.linspace(p_lo, p_hi, accuracy.scan_points)
     stride = 2 if use_newton else 1
@@ -478,26 +530,37 @@ def critical_pressure(
                 note = "window found inside a dip of the margin"
                 break
     root = _rtsafe(f, lo, hi, accuracy.p_tol) if use_newton else None
-    if root is None:
-        root = brentq(f.value, lo, hi, xtol=accuracy.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
+    if root is None:  # the ends' signs are known (loose flows will do there), the iterates at rtol
+        ends = {float(lo), float(hi)}
+        root = brentq(lambda p: f.sval(p) if p in ends else f.value(p), lo, hi, xtol=accuracy.p_tol,
+                      rtol=4 * np.finfo(float).eps, maxiter=200)
     gaps = []
     jumped = _jumps_at(f, root, accuracy)
     if accuracy.window_points > 0 and jumped:
         root, gaps, wnote = _window_check(f, root, accuracy)
         note = "; ".join(n for n in (note, wnote) if n)
-    # q* from the flow just below the root (touching) and at the root
-    m_below = f(max(lo, root - accuracy.p_tol))
-    m_at = f(min(hi, root + accuracy.p_tol))
-    x_star = m_at.x_star if criterion != "kappa" else m_at.x_star
-    if not math.isfinite(x_star):
-        x_star = m_below.x_star
+    # q* from the flow at the root (a full-tolerance flow of the root iterations within
+    # p_tol above it if there is one), else just below it (touching)
+    def near(side):
+        a, b = (root, root + accuracy.p_tol) if side > 0 else (root - accuracy.p_tol, root)
+        for p, m in f.cache.items():
+            if a <= p <= b and (m.value <= 0.0 if side > 0 else m.value > 0.0):
+                return m
+        return f(min(hi, root + accuracy.p_tol) if side > 0 else max(lo, root - accuracy.p_tol))
+
+    m_at = near(+1)
+    x_star = m_at.x_star
+    if criterion == "dr" or m_at.note == "dr_stop" or not math.isfinite(x_star):
+        m_below = near(-1)  # (also a seed of the touching limit)
+        if not math.isfinite(x_star):
+            x_star = m_below.x_star
     xb = _flow.boundary_x(gamma)
     boundary = abs(math.log(x_star / xb)) < 1e-6
     # scan above the root: does buckling stop again (non-interval set)?
     if check_interval:  # (every stride-th point: windows above to stride grid spacings)
         for i in sorted(set(range(first + stride, grid.size, stride)) | {grid.size - 1}):
             if i > first:
-                vals[i] = f.value(grid[i])
+                vals[i] = f.sval(grid[i])
     fine_end = root + (accuracy.window_width if accuracy.window_points > 0 else 0.0)
     above = [(p, v) for p, v in zip(grid, vals) if p > fine_end and np.isfinite(v)]
     windows, start = [], None
@@ -524,6 +587,12 @@ def critical_pressure(
         # on the turned-away flows below it (h ~ 0.97 r there)
         from shellbuckle.rg.limit import touching_limit
 
+        # the fit starts from the closest full-tolerance flow below the root and one at
+        # least 5e-4 below it: re-run the closest such loose-flow pressure at rtol
+        far = [p for p in f.loose_cache if p <= root - 5e-4 and p not in f.cache]
+        if far:
+            f(max(far))
+            flows, nfev = f.flows, f.nfev
         seeds = [(p, m.summary.min_r) for p, m in f.cache.items()
                  if p < root and m.summary.status == "end" and m.summary.min_r > 0.0]
         lim = touching_limit(tbar, gamma, seeds, accuracy)
@@ -594,6 +663,8 @@ def critical_pressure(
         pc_threshold=pc_thr,
         flows=flows,
         stiff_flows=stiff,
+        loose_flows=f.loose_flows,
+        loose_fallbacks=f.fallbacks,
         nfev=nfev,
         seconds=time.perf_counter() - t0,
         converged=converged,

@@ -74,6 +74,12 @@ class Accuracy:
     dr_limit_floor: smallest min r used in the fit (smaller minima are not resolved
       reliably, docs/numerics.md).
     stiff_rtol: relative tolerance of the stiff (Rodas4) flows (atol = rtol/100).
+    scan_rtol: (kn) DOP853 rtol of the flows that only need the margin's sign: the
+      bracket expansion, the upward scan, the jump test and the interval check
+      (atol = scan_rtol/100).  A loose margin is trusted only where |margin| >
+      scan_safety * scan_rtol; otherwise that pressure is re-run at rtol.  The root
+      iterations and q* always run at rtol.  0 (or scan_rtol <= rtol): every flow at
+      rtol (docs/numerics.md, "Loose sign flows").
     """
 
     rtol: float = 1e-10
@@ -91,6 +97,8 @@ class Accuracy:
     dr_limit_tol: float = 1e-5
     dr_limit_floor: float = 2e-6
     stiff_rtol: float = 1e-11
+    scan_rtol: float = 1e-6
+    scan_safety: float = 100.0
 
     def __post_init__(self):
         from shellbuckle.errors import RANGES, InputError  # the one table of allowed ranges
@@ -98,6 +106,10 @@ class Accuracy:
         for f in fields(self):
             if f.name in RANGES:
                 RANGES[f.name].check(getattr(self, f.name), f"accuracy.{f.name}")
+        if not (0.0 <= self.scan_rtol <= 0.1):
+            raise InputError(f"accuracy.scan_rtol = {self.scan_rtol!r} must be in [0, 0.1] (0: no loose flows)")
+        if not (1.0 <= self.scan_safety <= 1e12):
+            raise InputError(f"accuracy.scan_safety = {self.scan_safety!r} must be in [1, 1e12]")
         if self.dr_method not in DR_METHODS:
             raise InputError(f"accuracy.dr_method = {self.dr_method!r} must be one of {', '.join(DR_METHODS)}")
 
