@@ -110,6 +110,7 @@ def _kn_margin(summ: _flow.FlowSummary, thr: float) -> Margin:
     return Margin(max(summ.min_h, -_KN_STOP), summ.x_min_h, summ)
 
 
+_R_TRUST = 10.0  # a loose margin is trusted only if min D_R/m > _R_TRUST * dr_threshold on its flow
 _LOOSE_STEPS = 256  # loose sign flows that end take <= 31 steps (16 (Tbar, gamma), 1168 pressures)
 _SLOPE_RECORD = 4096  # steps recorded for the sensitivities (a longer flow gets no slope)
 
@@ -212,7 +213,10 @@ class _Counter:
             self.loose_flows += 1
         if probe and m.summary.status == "max_steps":
             return None
-        if m.summary.status in ("max_steps", "failed") or abs(abs(m.value) - about) <= self.bound:
+        # near D_R ~ 0 (threshold stop, singular flow, a deep dip of D_R/m) a loose flow's
+        # error is not bounded by its tolerance (it can step across the dip): not trusted
+        clean = m.note == "" and m.summary.min_r > _R_TRUST * self.args[3].dr_threshold
+        if m.summary.status in ("max_steps", "failed") or not clean or abs(abs(m.value) - about) <= self.bound:
             self.fallbacks += 1
             return self(p)
         return m
