@@ -202,8 +202,9 @@ class _Counter:
         return self(p).value
 
     def sign(self, p: float, about: float = 0.0, probe: bool = False) -> Margin | None:
-        """probe: None (instead of the full-tolerance flow) where the loose flow did not
-        end within _LOOSE_STEPS steps (a slow collapse just above p_c)."""
+        """probe: None instead of the full-tolerance flow where the loose one is not
+        trusted (e.g. a slow collapse just above p_c that does not end within
+        _LOOSE_STEPS steps)."""
         p = float(p)
         if self.loose_acc is None or p in self.cache:
             return self(p)
@@ -211,12 +212,12 @@ class _Counter:
         if m is None:
             m = self.loose_cache[p] = self._run(p, self.loose_acc)
             self.loose_flows += 1
-        if probe and m.summary.status == "max_steps":
-            return None
         # near D_R ~ 0 (threshold stop, singular flow, a deep dip of D_R/m) a loose flow's
         # error is not bounded by its tolerance (it can step across the dip): not trusted
         clean = m.note == "" and m.summary.min_r > _R_TRUST * self.args[3].dr_threshold
         if m.summary.status in ("max_steps", "failed") or not clean or abs(abs(m.value) - about) <= self.bound:
+            if probe:
+                return None
             self.fallbacks += 1
             return self(p)
         return m
@@ -239,11 +240,15 @@ def _linear_response_guess(f: _Counter) -> float | None:
     return math.sqrt(max(sm.k_end, 0.0) * sm.y_end) - sm.P_end
 
 
-def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_expand: int = 40):
+def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_expand: int = 40,
+             probe: bool = False):
     """[p_lo, p_hi] with margin(p_lo) > 0 >= margin(p_hi), expanding from a guess.
 
     Without a hint the guess is p_c(0) = 1 (fluctuations only lower p_c); a hint
-    (e.g. the neighbour on a curve) starts a narrower search there.
+    (e.g. the neighbour on a curve) starts a narrower search there.  probe: a lower
+    candidate whose loose sign is not trusted is skipped instead of re-run at rtol
+    (a slow collapse just above p_c costs ~1 ms at rtol); without the interval check
+    only, which would sample the wider bracket's grid above the root.
     """
     if hint is None:
         hint = _linear_response_guess(f)
@@ -256,8 +261,8 @@ def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_ex
             raise BracketError(f"no buckling up to p/p_c(0) = {p_hi:g}")
     p_lo = p_hi - width if hint is None else hint - width
     n = 0
-    while (m := f.sign(p_lo, probe=True)) is None or m.value <= 0.0:
-        if m is not None:  # (None: a slow collapse just above p_c, skipped: only a lower end is sought)
+    while (m := f.sign(p_lo, probe=probe)) is None or m.value <= 0.0:
+        if m is not None:  # (None: the loose sign is not trusted, skipped: only a lower end is sought)
             p_hi = p_lo  # a closer upper bound for free
         p_lo = p_lo - width * 2**n
         n += 1
@@ -507,7 +512,7 @@ def critical_pressure(
         elif criterion == "kappa":
             p_lo, p_hi = _kappa_bracket(f, tbar, gamma, accuracy, kernels, dr_result)
         else:
-            p_lo, p_hi = _bracket(f, hint)
+            p_lo, p_hi = _bracket(f, hint, probe=not check_interval)
     except BracketError as exc:
         return CriticalPressure(
             tbar, gamma, criterion, None, None, None, None, None, flows=f.flows, nfev=f.nfev,
