@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -142,7 +143,7 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
         f"nfev {summ.nfev} vs {sol.nfev}; |k_end diff| {end_diff:.1e}")
 
     acc8 = Accuracy(rtol=1e-10, atol=1e-12, p_tol=1e-8)
-    t_ours, res = _time(lambda: critical_pressure(tbar, gamma, "kn", acc8, check_interval=False), 5)
+    t_ours, res = _time(lambda: critical_pressure(tbar, gamma, "kn", acc8, check_interval=False), 20)
     lo, hi = res.pc_ratio - 0.02, res.pc_ratio + 0.02
     calls = {"n": 0}
 
@@ -154,9 +155,14 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
     root = brentq(fb, lo, hi, xtol=1e-8)
     t_base_kn = time.perf_counter() - t0
     row("p_c to 1e-8, KN criterion (Tbar=1)", t_ours, t_base_kn, 100.0, "ratio",
-        f"{res.flows} flows per p_c (with bracket search) vs {calls['n']} (bracket given); "
+        f"{res.flows} flows per p_c ({res.loose_flows} of them sign-only at scan_rtol {acc8.scan_rtol:g}, "
+        f"{res.loose_fallbacks} re-run; with bracket search) vs {calls['n']} (bracket given); "
         f"|diff| {abs(root - res.pc_ratio):.1e}")
-    t_brent, res_b = _time(lambda: critical_pressure(tbar, gamma, "kn", acc8, check_interval=False, newton=False), 5)
+    acc_t = replace(acc8, scan_rtol=0.0)
+    t_tight, res_t = _time(lambda: critical_pressure(tbar, gamma, "kn", acc_t, check_interval=False), 20)
+    row("p_c to 1e-8, KN, every flow at rtol (scan_rtol = 0)", t_tight, t_base_kn, 100.0, "ratio",
+        f"{res_t.flows} flows per p_c; |diff| {abs(res_t.pc_ratio - res.pc_ratio):.1e}")
+    t_brent, res_b = _time(lambda: critical_pressure(tbar, gamma, "kn", acc8, check_interval=False, newton=False), 20)
     row("p_c to 1e-8, KN, value-only scan + Brent (no sensitivities)", t_brent, t_base_kn, 100.0, "ratio",
         f"{res_b.flows} flows per p_c vs {res.flows} with the sensitivity slopes; "
         f"|diff| {abs(res_b.pc_ratio - res.pc_ratio):.1e}")
