@@ -645,7 +645,35 @@ def _printable_powers(e):
     )
 
 
+# Statements of derivation() that the generated barrier kernels rely on. They are checked
+# while generating (ModelError names the failed one, and barrier.py is not written). The
+# "*_matches_print" checks compare with the paper's printed forms instead (misprints are
+# possible there, docs/errata.md): the tests assert them, generation does not depend on them.
+REQUIRED_CHECKS = (
+    "path_linear_in_eps",
+    "leading_order_independent_of_A",
+    "correction_is_KA2sigma2",
+    "f0_is_maximum",
+    "dimple_scaling_gamma^-1_x^-4",
+    "saddle_at_ub_eq_u_i",
+    "saddle_indentation_eq_barrier",
+    "over_kT_gamma_free_at_3/2",
+    "pogorelov_over_kT_gamma_free",
+)
+
+
+def verify(deriv: Derivation | None = None) -> None:
+    """Raise ModelError if an identity the barrier kernels rely on does not hold."""
+    from .model import ModelError
+
+    checks = (deriv or derivation()).checks
+    for name in REQUIRED_CHECKS:
+        if checks.get(name) is not True:
+            raise ModelError("pogorelov-barrier", name, f"derive.barrier.derivation() gives {checks.get(name)!r}")
+
+
 def generated_module() -> GeneratedModule:
+    verify()
     return GeneratedModule(
         filename="barrier.py",
         derivation="derive.barrier.kernel_specs",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import random
+import re
 import warnings
 import zlib
 
@@ -48,6 +49,18 @@ def test_printed_forms_follow_from_the_model(deriv):
         "bcT1_matches_print",
     ):
         assert c[name] is True, name
+
+
+def test_generation_refuses_a_barrier_derivation_whose_identity_fails(deriv, monkeypatch):
+    """The pipeline checks REQUIRED_CHECKS itself: one failed identity, and barrier.py is not produced."""
+    from derive.model import ModelError
+
+    db.verify(deriv)  # the real derivation passes
+    for name in db.REQUIRED_CHECKS:
+        broken = db.Derivation(results=deriv.results, checks={**deriv.checks, name: False})
+        monkeypatch.setattr(db, "derivation", lambda broken=broken: broken)
+        with pytest.raises(ModelError, match=re.escape(name)):
+            db.generated_module()
 
 
 def test_a_nu_exact_and_independent_of_A(deriv):
