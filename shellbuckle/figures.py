@@ -59,7 +59,11 @@ def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy
     if "kappa" in crit and "dr" in crit:  # kappa reuses the D_R result as its upper bracket
         crit = ["dr"] + [c for c in crit if c != "dr"]
     processes = processes or min(os.cpu_count() or 1, 2)
-    chunks = [c for c in np.array_split(tbars, processes) if c.size]
+    # interleaved, not contiguous: the touching regime (low Tbar) costs ~2x the rest, so
+    # contiguous halves left one worker idle half the time (Fig. pcs 5.4 s -> ~3.8 s on 2
+    # cores); each chunk stays ordered in Tbar, so the p_c hints still come from a neighbour
+    n = max(1, min(processes, tbars.size))
+    chunks = [tbars[i::n] for i in range(n)]
     args = [(c, gamma, crit, accuracy, check_interval) for c in chunks]
     if processes == 1:
         parts = []
@@ -74,7 +78,13 @@ def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy
                 if progress is not None:
                     progress.update(len(f.result()))
             parts = [f.result() for f in futures]
-    return [row for part in parts for row in part]
+    # back into Tbar order: chunk i holds tbars[i::n], len(crit) rows per Tbar
+    k = len(crit)
+    ordered = [None] * (tbars.size * k)
+    for i, part in enumerate(parts):
+        for j in range(len(part) // k):
+            ordered[(i + j * n) * k:(i + j * n + 1) * k] = part[j * k:(j + 1) * k]
+    return ordered
 
 
 def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8), progress=None):

@@ -329,3 +329,20 @@ def test_api_simulation_criterion_is_the_pc_record(monkeypatch):
     r = sb.critical_pressure(2.0, 1e5, "simulation", nu=0.3)
     assert seen == {"tbar": 2.0, "gamma": 1e5, "nu": 0.3}
     assert r.pc_ratio == 0.61 and r.pc_error == 0.02 and r.criterion == "simulation"
+
+
+def test_pc_curve_interleaved_chunks_keep_tbar_order_and_values():
+    """Fig. pcs on 2 processes (interleaved Tbar chunks, hints from the chunk's own neighbours)
+    returns the rows in Tbar order with the serial values to the root tolerance."""
+    from shellbuckle.figures import pc_curve
+    from shellbuckle.rg.flow import Accuracy
+
+    tb = np.logspace(-1, 2, 5)
+    acc = Accuracy(p_tol=1e-7, rtol=1e-8, atol=1e-10)
+    serial = pc_curve(tb, 1e8, ("dr", "kn"), acc, processes=1)
+    par = pc_curve(tb, 1e8, ("dr", "kn"), acc, processes=2)
+    order = [(float(t), c) for t in tb for c in ("dr", "kn")]
+    assert [(r["tbar"], r["criterion"]) for r in serial] == order
+    assert [(r["tbar"], r["criterion"]) for r in par] == order
+    for a, b in zip(serial, par):
+        assert abs(a["pc_ratio"] - b["pc_ratio"]) < 10 * acc.p_tol, (a, b)
