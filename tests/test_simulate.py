@@ -185,3 +185,17 @@ def test_spring_network_potential_energy_equipartition():
         pe[i] = (st.enthalpy - H0) / (0.5 * kT * (x0.size - 6))
     mean, err = R.block_error(pe, 16)
     assert abs(mean - 1) < max(4 * err, 0.01), (mean, err)
+
+
+def test_mesh_pc0_brackets_the_zero_of_the_lowest_internal_eigenvalue(small_shell):
+    # the mesh's T = 0 threshold (approached from the stable side, docs/simulation.md): the lowest internal
+    # Hessian eigenvalue of the compressed sphere is positive 0.5 % below it and negative 0.5 % above it
+    from shellbuckle.simulate.collapse import lowest_internal_eigenvalue, mesh_pc0
+
+    sy = small_shell
+    r = mesh_pc0(sy)
+    assert r["root_step"] < 1e-4 * sy.pc0 and r["last_stable_p"] <= r["pc0_mesh"]
+    for f, sign in ((0.995, 1.0), (1.005, -1.0)):
+        p = f * r["pc0_mesh"]
+        x = S.minimize_enthalpy(sy.force, sy.params, sy.x_ref, p)
+        assert sign * lowest_internal_eigenvalue(sy, x, p) > 0.0

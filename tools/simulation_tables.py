@@ -5,6 +5,7 @@
 
 import json
 import math
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,29 +24,65 @@ def stats(v):
     return f"{v.mean():.3f} ± {v.std(ddof=1) / math.sqrt(v.size):.3f}"
 
 
-ramps = [r for r in load_journal(D / "sim_ramps.jsonl").values() if r["status"] == "ok"]
+def ramp_groups(journal):
+    """{(gamma, V, tbar, rate): [results]} of a ramps journal, one run per (gamma, V, tbar, rate, seed)."""
+    ramps = [r for r in load_journal(journal).values() if r["status"] == "ok" and r["spec"]["kind"] == "ramps"]
+    # a rerun with the onset recorded replaces the first run (same seed, same trajectory: the collapse
+    # pressures agree to 1e-8)
+    best = {}
+    for r in ramps:
+        s = r["spec"]
+        key = (s["gamma"], s["n_vertices"], s["tbar"], s["rate"], s["seed"])
+        if key not in best or s.get("onset"):
+            best[key] = r
+    groups = {}
+    for (g, nv, tb, rate, _), r in sorted(best.items()):
+        groups.setdefault((g, nv, tb, rate), []).append(r["result"])
+    return groups
+
+
+def print_ramps(groups):
+    print("| γ | V | Tbar | rate | runs | collapse (5 % drop) | onset (3σ band) | ε_mesh | p_c,mesh(0)/p_c(0) | notes |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for (g, nv, tb, rate), res in sorted(groups.items()):
+        notes = sorted({x["note"].split(":")[0] for x in res if x["note"]})
+        a = res[0].get("mean_edge")
+        eps = f"{math.sqrt(tb * g**-1.5 / a**2):.2f}" if a else "—"
+        pc0m = next((f"{x['pc0_mesh_ratio']:.4f}" for x in res if x.get("pc0_mesh_ratio")), "—")
+        print(f"| {g:g} | {nv} | {tb:g} | {rate:g} | {len(res)} | "
+              f"{stats([x['p_ratio_mesh'] for x in res])} | {stats([x.get('p_onset_ratio_mesh') for x in res])} | "
+              f"{eps} | {pc0m} | {'; '.join(notes)} |")
+
+
 theory = {(t["gamma"], t["tbar"]): t for t in json.loads((D / "sim_theory.json").read_text())}
-# one run per (gamma, tbar, rate, seed): a rerun with the onset recorded replaces the first run
-# (same seed, same trajectory: the collapse pressures agree to 1e-8)
-best = {}
-for r in ramps:
-    s = r["spec"]
-    key = (s["gamma"], s["tbar"], s["rate"], s["seed"])
-    if key not in best or s.get("onset"):
-        best[key] = r
-groups = {}
-for (g, tb, rate, _), r in sorted(best.items()):
-    groups.setdefault((g, tb, rate), []).append(r)
-print("| γ | V | Tbar | rate | runs | collapse (5 % drop) | onset (3σ band) | ε_mesh | notes |")
-print("|---|---|---|---|---|---|---|---|---|")
-for (g, tb, rate), rs in sorted(groups.items()):
-    res = [r["result"] for r in rs]
-    notes = sorted({x["note"].split(":")[0] for x in res if x["note"]})
-    a = res[0]["mean_edge"]
-    eps = math.sqrt(tb * g**-1.5 / a**2)
-    print(f"| {g:g} | {res[0]['n_vertices']} | {tb:g} | {rate:g} | {len(res)} | "
-          f"{stats([x['p_ratio_mesh'] for x in res])} | {stats([x.get('p_onset_ratio_mesh') for x in res])} | "
-          f"{eps:.2f} | {'; '.join(notes)} |")
+PS = "--ps" in sys.argv  # the session-3 journals (current kernels) instead of the first ones
+if PS:
+    old, new = ramp_groups(D / "sim_ramps.jsonl"), ramp_groups(D / "sim_ramps_ps.jsonl")
+    print_ramps(new)
+    print()
+    print("| γ | V | Tbar | rate | first kernel (SVK, d016c8b): drop / onset | current kernel: drop / onset | "
+          "new − old (onset) |")
+    print("|---|---|---|---|---|---|---|")
+    for key in sorted(set(old) | set(new)):
+        o, n = old.get(key, []), new.get(key, [])
+        if not n:
+            continue
+
+        def both(rs):
+            return f"{stats([x['p_ratio_mesh'] for x in rs])} / {stats([x.get('p_onset_ratio_mesh') for x in rs])}" \
+                if rs else "—"
+        on = [x.get("p_onset_ratio_mesh") for x in o if x.get("p_onset_ratio_mesh") is not None]
+        nn = [x.get("p_onset_ratio_mesh") for x in n if x.get("p_onset_ratio_mesh") is not None]
+        if len(on) > 1 and len(nn) > 1:
+            d = np.mean(nn) - np.mean(on)
+            e = math.hypot(np.std(on, ddof=1) / math.sqrt(len(on)), np.std(nn, ddof=1) / math.sqrt(len(nn)))
+            diff = f"{d:+.3f} ± {e:.3f} ({abs(d) / e:.1f}σ)"
+        else:
+            diff = "—"
+        g, nv, tb, rate = key
+        print(f"| {g:g} | {nv} | {tb:g} | {rate:g} | {both(o)} | {both(n)} | {diff} |")
+else:
+    print_ramps(ramp_groups(D / "sim_ramps.jsonl"))
 print()
 print("| γ | Tbar | D_R | KN | activation ln=1 / 5 | combined bare ln=1 / 5 | combined renorm. ln=1 / 5 |")
 print("|---|---|---|---|---|---|---|")

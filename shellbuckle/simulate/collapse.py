@@ -28,40 +28,90 @@ from shellbuckle.simulate.spectrum import minimize_enthalpy
 
 def lowest_internal_eigenvalue(system: ShellSystem, x, pressure: float, n_zero: int = 6) -> float:
     H = system.hessian(x, pressure)
+    lam = None
     if hasattr(H, "toarray") and H.shape[0] > 1500:
-        from scipy.sparse.linalg import eigsh
+        from scipy.sparse.linalg import ArpackNoConvergence, eigsh
 
-        # shift-invert just below 0: the 6 rigid zeros and the lowest internal eigenvalues
-        lam = eigsh(H.tocsc(), k=n_zero + 4, sigma=-1e-3 * abs(H.diagonal()).max(), which="LM",
-                    return_eigenvectors=False)
-    else:
+        # shift-invert just below 0: the 6 rigid zeros and the lowest internal eigenvalues.  k leaves room for a
+        # whole near-degenerate l multiplet of the sphere: with k = n_zero + 4 ARPACK did not converge at V = 1002
+        # (the lowest internal eigenvalue is several-fold degenerate to 1e-10), and a failure falls back to the dense solver
+        try:
+            v0 = np.random.default_rng(0).standard_normal(H.shape[0])  # ARPACK's start: fixed, so runs repeat
+            lam = eigsh(H.tocsc(), k=n_zero + 20, sigma=-1e-3 * abs(H.diagonal()).max(), which="LM",
+                        return_eigenvectors=False, maxiter=5000, v0=v0)
+        except ArpackNoConvergence:
+            lam = None
+    if lam is None:
         H = H.toarray() if hasattr(H, "toarray") else np.asarray(H)
         lam = np.linalg.eigvalsh(0.5 * (H + H.T))
     order = np.argsort(np.abs(lam))
     return float(np.min(lam[np.sort(order[n_zero:])]))
 
 
-def mesh_pc0(system: ShellSystem, tol: float = 1e-4, max_iter: int = 12) -> dict:
-    """T = 0 buckling pressure of the triangulated model (secant on the lowest internal eigenvalue)."""
+def mesh_pc0(system: ShellSystem, tol: float = 1e-4, max_iter: int = 16, relax: float = 0.9) -> dict:
+    """T = 0 buckling pressure of the triangulated model: the root of the lowest internal eigenvalue lambda(p).
+
+    lambda(p) is evaluated only on the stable side (lambda > 0), from below: the root is extrapolated by
+    the parabola (the line, at first) through the last three stable points and the next trial goes
+    ``relax`` of the way there.  Past the root the unbuckled minimum is a saddle, where L-BFGS takes
+    1-2 orders of magnitude longer and ARPACK's shift-invert did not converge (V = 1002: 250 s for one
+    evaluation, against 2-3 s below the root), or the minimiser slides into a dimpled minimum whose
+    lambda is positive (once at V = 1002: a "root" at 1.053 p_c(0)); a trial that lands there (lambda <= 0,
+    or a spread of the radii more than twice that of the compressed-sphere branch) is discarded and the
+    step halved.  Each minimisation starts from the previous stable minimum.  Returns the
+    extrapolated root, its change in the last iteration (``root_step``) and the last stable lambda.
+    """
     pc = system.pc0
-    cache = {}
+    stable = []  # (p, lambda, x, radial spread) with lambda > 0, p increasing
+    evaluations = 0
 
-    def lam(p):
-        x = minimize_enthalpy(system.force, system.params, system.x_ref, p)
-        cache[p] = lowest_internal_eigenvalue(system, x, p)
-        return cache[p]
+    def lam(p, x0):
+        nonlocal evaluations
+        evaluations += 1
+        x = minimize_enthalpy(system.force, system.params, x0, p)
+        r = np.linalg.norm(x.reshape(-1, 3) - x.reshape(-1, 3).mean(axis=0), axis=1)
+        spread = (r.max() - r.min()) / r.mean()  # grows ~ p on the compressed-sphere branch (mesh anisotropy)
+        if stable and spread > 2.0 * stable[0][3] * p / stable[0][0] + 1e-3:
+            return -1.0, x, spread  # the minimiser left the spherical branch (a dimple): past the root
+        return lowest_internal_eigenvalue(system, x, p), x, spread
 
-    a, b = 0.7 * pc, 0.9 * pc
-    fa, fb = lam(a), lam(b)
+    def root():
+        ps = np.array([q[0] for q in stable[-3:]])
+        ls = np.array([q[1] for q in stable[-3:]])
+        if ps.size == 3:
+            c2, c1, c0 = np.polyfit(ps - ps[-1], ls, 2)
+            disc = c1 * c1 - 4.0 * c2 * c0
+            if disc >= 0.0 and c2 != 0.0:
+                r = [(-c1 + sg * math.sqrt(disc)) / (2.0 * c2) for sg in (1.0, -1.0)]
+                r = [v for v in r if v > 0.0]
+                if r:
+                    return ps[-1] + min(r)
+        return ps[-1] - ls[-1] * (ps[-1] - ps[-2]) / (ls[-1] - ls[-2])
+
+    x = system.x_ref
+    for p in (0.7 * pc, 0.8 * pc):
+        v, x, sp = lam(p, x)
+        if v <= 0.0:
+            raise RuntimeError(f"mesh_pc0: the compressed sphere is unstable at p = {p / pc:.2f} p_c(0) already")
+        stable.append((p, v, x, sp))
+    r_old = math.inf
+    r = root()
     for _ in range(max_iter):
-        c = b - fb * (b - a) / (fb - fa)
-        c = min(max(c, 0.3 * pc), 1.5 * pc)
-        fc = lam(c)
-        a, fa, b, fb = b, fb, c, fc
-        if abs(b - a) < tol * pc:
+        if abs(r - r_old) < tol * pc:
             break
-    return {"pc0_mesh": float(b), "pc0_continuum": pc, "ratio": float(b / pc), "lambda_at_root": float(fb),
-            "evaluations": len(cache)}
+        p_last, _, x_last, _ = stable[-1]
+        step = relax * (min(r, 1.5 * pc) - p_last)
+        for _ in range(6):
+            v, x, sp = lam(p_last + step, x_last)
+            if v > 0.0:
+                stable.append((p_last + step, v, x, sp))
+                break
+            step *= 0.5  # past the root: closer
+        else:
+            break
+        r_old, r = r, root()
+    return {"pc0_mesh": float(r), "pc0_continuum": pc, "ratio": float(r / pc), "lambda_at_root": float(stable[-1][1]),
+            "last_stable_p": float(stable[-1][0]), "root_step": float(abs(r - r_old)), "evaluations": evaluations}
 
 
 @dataclass

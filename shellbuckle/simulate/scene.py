@@ -30,10 +30,9 @@ def scene_vertices(gamma: float) -> int | None:
 
 def thermal_pc(gamma: float, tbar: float, nu: float) -> dict:
     """Simulated collapse pressure of a scene: pc_ratio (over the mesh's p_c(0)), error, cost, note."""
-    from shellbuckle.simulate.collapse import compression_slope, mesh_pc0, ramp_collapse
+    from shellbuckle.simulate.collapse import compression_slope, ramp_collapse
     from shellbuckle.simulate.langevin import Integrator
-    from shellbuckle.simulate.model import shell_system
-    from shellbuckle.simulate.study import DT, FRICTION
+    from shellbuckle.simulate.study import DT, FRICTION, _system, mesh_pc0_cached
 
     n = scene_vertices(gamma)
     if n is None:
@@ -41,8 +40,8 @@ def thermal_pc(gamma: float, tbar: float, nu: float) -> dict:
                          f"{MAX_SCENE_VERTICES} vertices for 2 edges per l_el; the simulation allows gamma <= ~1.9e5")
     if not (-1.0 < nu <= 0.5):
         raise ValueError(f"nu = {nu!r}: the triangulated shell allows nu in (-1, 0.5]")
-    sy = shell_system(gamma, nu, "ico", n)
-    pc0 = mesh_pc0(sy)["pc0_mesh"]
+    sy = _system(gamma, n, nu)  # mesh and its p_c(0) cached per process: a sweep worker computes them once
+    pc0 = mesh_pc0_cached(gamma, n, nu)
     it = Integrator(dt=DT, kT=sy.kT_of_tbar(tbar), friction=FRICTION)
     p_start = 0.2 if tbar <= 1 else (0.0 if tbar <= 10 else -0.4)
     runs = []

@@ -18,6 +18,7 @@ import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
 
 import numpy as np
 
@@ -31,6 +32,7 @@ def point_id(spec: dict) -> str:
 
 _SYSTEMS: dict = {}
 _PC0: dict = {}
+_HARM: dict = {}
 
 
 def _system(gamma, n_vertices, nu=1.0 / 3.0):
@@ -42,22 +44,41 @@ def _system(gamma, n_vertices, nu=1.0 / 3.0):
     return _SYSTEMS[key]
 
 
+PC0_STORE = os.environ.get("SHELLBUCKLE_MESH_PC0_STORE", "")  # a JSON file: mesh p_c(0) across processes
+
+
 def mesh_pc0_cached(gamma, n_vertices, nu=1.0 / 3.0):
+    """collapse.mesh_pc0 once per process, and once per kernel if PC0_STORE names a JSON file (the studies)."""
     from shellbuckle.simulate.collapse import mesh_pc0
 
     key = (gamma, n_vertices, nu)
     if key not in _PC0:
-        _PC0[key] = mesh_pc0(_system(gamma, n_vertices, nu))["pc0_mesh"]
+        sy = _system(gamma, n_vertices, nu)
+        skey = f"{gamma:g} {sy.n_vertices} {nu!r} {sy.info['input_hash']}"
+        store = json.loads(Path(PC0_STORE).read_text()) if PC0_STORE and os.path.exists(PC0_STORE) else {}
+        if skey not in store:
+            store[skey] = mesh_pc0(sy)
+            if PC0_STORE:
+                with open(PC0_STORE + ".tmp", "w") as fh:
+                    json.dump(store, fh, indent=1, sort_keys=True)
+                os.replace(PC0_STORE + ".tmp", PC0_STORE)
+        _PC0[key] = store[skey]["pc0_mesh"]
     return _PC0[key]
+
+
+def _integrator(spec: dict, kT: float):
+    """BAOAB settings of a point: dt, friction and the mass per vertex coordinate (default 1) from the spec."""
+    from shellbuckle.simulate.langevin import Integrator
+
+    return Integrator(dt=spec.get("dt", DT), kT=kT, friction=spec.get("friction", FRICTION), mass=spec.get("mass", 1.0))
 
 
 def ramp_point(spec: dict) -> dict:
     """One collapse ramp: spec keys gamma, n_vertices, tbar, rate, p_start, seed, max_steps."""
     from shellbuckle.simulate.collapse import compression_slope, ramp_collapse
-    from shellbuckle.simulate.langevin import Integrator
 
     sy = _system(spec["gamma"], spec["n_vertices"])
-    it = Integrator(dt=spec.get("dt", DT), kT=sy.kT_of_tbar(spec["tbar"]), friction=spec.get("friction", FRICTION))
+    it = _integrator(spec, sy.kT_of_tbar(spec["tbar"]))
     pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"]) if spec.get("mesh_pc0", True) else None
     slope = compression_slope(sy, spec["p_start"] * sy.pc0)
     r = ramp_collapse(sy, it, spec["tbar"], spec["p_start"], spec["rate"], spec["seed"],
@@ -67,19 +88,19 @@ def ramp_point(spec: dict) -> dict:
     out["pc0_mesh_ratio"] = None if pc0m is None else pc0m / sy.pc0
     out["n_vertices"] = sy.n_vertices
     out["mean_edge"] = sy.mean_edge()
+    out["kernel_hash"] = sy.info["input_hash"]
     return out
 
 
 def spectrum_point(spec: dict) -> dict:
     """<f_lm^2> at fixed (tbar, p_ratio): spec keys gamma, n_vertices, tbar, p_ratio, seed, steps, l_max."""
-    from shellbuckle.simulate.langevin import Integrator
     from shellbuckle.simulate.run import block_error, integrated_time, sample
     from shellbuckle.simulate.spectrum import Projector, discrete_spectrum, minimize_enthalpy
 
     sy = _system(spec["gamma"], spec["n_vertices"])
     p = spec["p_ratio"] * sy.pc0
     kT = sy.kT_of_tbar(spec["tbar"])
-    it = Integrator(dt=spec.get("dt", DT), kT=kT, friction=spec.get("friction", FRICTION))
+    it = _integrator(spec, kT)
     proj = Projector(sy.x_ref, sy.tris, spec["l_max"], l_min=2)
     xm = minimize_enthalpy(sy.force, sy.params, sy.x_ref, p)
     every = spec.get("sample_every", 10)
@@ -93,26 +114,28 @@ def spectrum_point(spec: dict) -> dict:
     f = f - f.mean(axis=0)
     ls, per = proj.per_l(f * f)  # (samples, l)
     mean, err = block_error(per, 16)
-    harm, _ = discrete_spectrum(sy.hessian(xm, p), xm, proj, kT)
-    _, harm_l = proj.per_l(harm)
+    hkey = (spec["gamma"], spec["n_vertices"], p, spec["l_max"])
+    if hkey not in _HARM:  # the mesh's harmonic <f_lm^2>/kT: the same for every seed and Tbar
+        harm1, _ = discrete_spectrum(sy.hessian(xm, p), xm, proj, 1.0)
+        _HARM[hkey] = proj.per_l(harm1)[1]
+    harm_l = kT * _HARM[hkey]
     taus = [integrated_time(per[:, i]) for i in range(min(4, per.shape[1]))]
     return {
         "l": ls.tolist(), "flm2": mean.tolist(), "flm2_err": err.tolist(), "flm2_harmonic": harm_l.tolist(),
         "kT": kT, "p": p, "R0": sy.R0, "kappa": sy.kappa, "Y": sy.Y, "nu": sy.nu, "collapsed": collapsed,
         "tau_int_samples_l2_to_l5": taus, "sample_every": every, "samples": int(f.shape[0]), "seconds": tr.seconds,
         "gram_error": proj.gram_error(), "n_vertices": sy.n_vertices, "mean_edge": sy.mean_edge(),
-        "stopped": tr.stopped,
+        "stopped": tr.stopped, "kernel_hash": sy.info["input_hash"],
     }
 
 
 def wait_point(spec: dict) -> dict:
     """Waiting time to collapse at fixed p: spec keys gamma, n_vertices, tbar, p_ratio_mesh, seed, max_steps."""
     from shellbuckle.simulate.collapse import compression_slope, waiting_time
-    from shellbuckle.simulate.langevin import Integrator
 
     sy = _system(spec["gamma"], spec["n_vertices"])
     pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"])
-    it = Integrator(dt=spec.get("dt", DT), kT=sy.kT_of_tbar(spec["tbar"]), friction=spec.get("friction", FRICTION))
+    it = _integrator(spec, sy.kT_of_tbar(spec["tbar"]))
     p_ratio = spec["p_ratio_mesh"] * pc0m / sy.pc0
     pe = spec.get("equilibration_ratio", 0.0)
     t = waiting_time(sy, it, p_ratio, spec["seed"], pe, spec.get("equilibration_steps", 2000), spec["max_steps"],
@@ -171,6 +194,71 @@ def spectrum_grid() -> list[dict]:
     return pts
 
 
+# ---------------------------------------------------------------- session 3: the current (principal-stretch) kernels
+# New journals (docs/data/sim_*_ps.jsonl) so that the first measurements (Saint-Venant-Kirchhoff kernel, d016c8b)
+# stay where they are; every result records the kernel's input hash.
+
+
+def _ramp(gamma, nv, tbar, rate, seed, **kw):
+    p_start = 0.2 if tbar <= 1 else (0.0 if tbar <= 10 else -0.4)
+    dt = kw.pop("dt", DT)
+    return {"kind": "ramps", "gamma": gamma, "n_vertices": nv, "tbar": tbar, "rate": rate, "p_start": p_start,
+            "seed": seed, "max_steps": int(1.6 / rate / dt), "onset": True, "kernel": "principal-stretch",
+            **({"dt": dt} if dt != DT else {}), **kw}
+
+
+def ps_ramp_grid() -> list[dict]:
+    """The p_c(T) table re-measured on the current kernels: independent seeds, two rates at every point."""
+    pts = []
+    for tbar, rates, seeds in ((1.0, (2e-4, 1e-3), 6), (10.0, (2e-4, 1e-3), 8)):
+        pts += [_ramp(1e3, 642, tbar, r, s) for r in rates for s in range(1, seeds + 1)]
+    for tbar, rates, seeds in ((1.0, (5e-4,), 4), (10.0, (5e-4, 2e-4), 6), (100.0, (5e-4, 2e-4), 8)):
+        pts += [_ramp(1e4, 1002, tbar, r, s) for r in rates for s in range(1, seeds + 1)]
+    return pts
+
+
+def mass_scaled(nv: int, ref: int = 642) -> dict:
+    """Mass per coordinate ref/nv (the shell's total mass, hence its slow dynamics, fixed) and dt ~ sqrt(mass).
+
+    The stiffest (stretching) modes have omega_max^2 ~ Y/m independent of the mesh, so dt = DT sqrt(m) keeps
+    omega_max dt; the equilibration keeps its duration in time units (2000 DT)."""
+    m = ref / nv
+    return {"mass": m, "dt": DT * math.sqrt(m), "equilibration_steps": round(2000 / math.sqrt(m))}
+
+
+def ps_mesh_grid() -> list[dict]:
+    """Mesh convergence of p_c(T)/p_c,mesh(0) at gamma = 1e3, Tbar = 1, slow ramps, three meshes, same total mass."""
+    pts = []
+    for nv, seeds in ((642, 6), (1442, 6), (2562, 4)):
+        kw = mass_scaled(nv) if nv != 642 else {}
+        pts += [_ramp(1e3, nv, 1.0, 2e-4, s, **kw) for s in range(1, seeds + 1)]
+    return pts
+
+
+def ps_spectrum_grid() -> list[dict]:
+    """Spectra at Tbar = 10, p = 0, with independent seeds (gamma 1e3 on V = 642, gamma 1e4 on V = 1002)."""
+    pts = [{"kind": "spectra", "gamma": 1e3, "n_vertices": 642, "tbar": 10.0, "p_ratio": pr, "seed": s,
+            "steps": 30000, "l_max": 12, "kernel": "principal-stretch"} for pr, n in ((0.0, 4),)
+           for s in range(1, n + 1)]
+    pts += [{"kind": "spectra", "gamma": 1e4, "n_vertices": 1002, "tbar": 10.0, "p_ratio": 0.0, "seed": s,
+             "steps": 30000, "l_max": 14, "kernel": "principal-stretch"} for s in range(1, 5)]
+    return pts
+
+
+def ps_g1e5_grid() -> list[dict]:
+    """gamma = 1e5, Tbar = 100 (the bcT3 readings differ most there): 4 edges per l_el (V = 7292), 3 seeds.
+
+    Over the continuum p_c(0): the mesh's own p_c(0) (collapse.mesh_pc0, L-BFGS minima near the critical
+    point) would cost more than the ramps at this size; at 3.7 edges per l_el (gamma 1e3, V 642) it is 0.996."""
+    return [_ramp(1e5, 7292, 100.0, 5e-4, s, mesh_pc0=False, **mass_scaled(7292)) for s in range(1, 4)]
+
+
+GRIDS = {
+    "ramps": lambda: ramp_grid() + extra_ramp_grid(), "spectra": spectrum_grid, "waits": wait_grid,
+    "ps-ramps": ps_ramp_grid, "ps-mesh": ps_mesh_grid, "ps-spectra": ps_spectrum_grid, "ps-g1e5": ps_g1e5_grid,
+}
+
+
 def _run_one(spec):
     t0 = time.perf_counter()
     try:
@@ -221,12 +309,12 @@ def _plain(v):
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m shellbuckle.simulate.study")
-    ap.add_argument("kind", choices=sorted(KINDS))
+    ap.add_argument("kind", choices=sorted(GRIDS), help="the grid (ps-*: session 3, current kernels)")
     ap.add_argument("--out", required=True)
     ap.add_argument("--workers", type=int, default=1)
     ap.add_argument("--no-resume", action="store_true")
     a = ap.parse_args(argv)
-    pts = {"ramps": lambda: ramp_grid() + extra_ramp_grid(), "spectra": spectrum_grid, "waits": wait_grid}[a.kind]()
+    pts = GRIDS[a.kind]()
     run_grid(pts, a.out, a.workers, resume=not a.no_resume)
     return 0
 
