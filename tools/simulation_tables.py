@@ -81,6 +81,20 @@ if PS:
             diff = "—"
         g, nv, tb, rate = key
         print(f"| {g:g} | {nv} | {tb:g} | {rate:g} | {both(o)} | {both(n)} | {diff} |")
+    print()
+    print("Mesh convergence (γ = 1e3, Tbar = 1, rate 2e-4; meshes of equal total mass):")
+    print()
+    print("| V | edge/l_el | seeds | p_c,mesh(0)/p_c(0) | onset/p_c,mesh(0) | onset/p_c(0) | 5 % drop/p_c,mesh(0) | "
+          "thermal shift 1 − onset/p_c,mesh(0) |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (g, nv, tb, rate), res in sorted(new.items()):
+        if (g, tb, rate) != (1e3, 1.0, 2e-4):
+            continue
+        on = np.array([x["p_onset_ratio_mesh"] for x in res if x.get("p_onset_ratio_mesh") is not None])
+        oc = np.array([x["p_onset_ratio"] for x in res if x.get("p_onset_ratio") is not None])
+        se = on.std(ddof=1) / math.sqrt(on.size) if on.size > 1 else math.nan
+        print(f"| {nv} | {res[0]['mean_edge'] / (math.pi * g**-0.25):.3f} | {on.size} | {res[0]['pc0_mesh_ratio']:.4f} | "
+              f"{stats(on)} | {stats(oc)} | {stats([x['p_ratio_mesh'] for x in res])} | {1 - on.mean():.3f} ± {se:.3f} |")
 else:
     print_ramps(ramp_groups(D / "sim_ramps.jsonl"))
 print()
@@ -111,3 +125,45 @@ if waits:
         err = mle / math.sqrt(len(done)) if done else math.nan
         cv = np.std(done, ddof=1) / np.mean(done) if len(done) > 1 else math.nan
         print(f"| {g:g} | {tb:g} | {pm:g} | {shown} | {mle:.0f} ± {err:.0f} | {cv:.2f} |")
+
+if PS and (D / "sim_spectra_ps.jsonl").exists():
+    from shellbuckle.simulate.compare import fit_moduli, mesh_cutoff_x, rg_spectrum
+
+    spec_groups = {}
+    for r in load_journal(D / "sim_spectra_ps.jsonl").values():
+        if r["status"] == "ok" and "flm2" in r["result"] and not r["result"]["collapsed"]:
+            s = r["spec"]
+            spec_groups.setdefault((s["gamma"], s["n_vertices"], s["tbar"], s["p_ratio"]), []).append(r["result"])
+    for (g, nv, tb, pr), res in sorted(spec_groups.items()):
+        ls = np.array(res[0]["l"])
+        ratio = np.array([np.array(x["flm2_harmonic"]) / np.array(x["flm2"]) for x in res])  # D_sim / D_harm
+        n = ratio.shape[0]
+        m, e = ratio.mean(0), ratio.std(0, ddof=1) / math.sqrt(n)
+        blk = np.mean([np.array(x["flm2_err"]) / np.array(x["flm2"]) for x in res], axis=0) * m / math.sqrt(n)
+        # with 3-4 seeds the spread over seeds is itself uncertain by ~40 %: quote the larger of the two
+        e_seed, e = e, np.maximum(e, blk)
+        rg = rg_spectrum(tb, g, pr, ls)
+        rgm = rg_spectrum(tb, g, pr, ls, x_max=mesh_cutoff_x(res[0]["mean_edge"], g))
+        print()
+        print(f"Tbar = {tb:g}, p = {pr:g} p_c(0), gamma = {g:g}, V = {nv}, {n} seeds × {res[0]['samples']} samples "
+              f"(mean over seeds; error: the larger of the standard error over seeds and the block error of the mean)")
+        print()
+        print("| l | " + " | ".join(str(v) for v in ls) + " |")
+        print("|---" * (len(ls) + 1) + "|")
+        print("| simulation D/D_harm | " + " | ".join(f"{a:.3f}({round(1000 * b)})" for a, b in zip(m, e)) + " |")
+        print("| error over seeds / block error | " + " | ".join(f"{a:.3f} / {b:.3f}" for a, b in zip(e_seed, blk))
+              + " |")
+        print("| one-loop RG D_R(T)/D_R(0) | " + " | ".join("—" if not np.isfinite(v) else f"{v:.3f}"
+                                                        for v in rg["ratio"]) + " |")
+        print("| RG, cutoff at the mesh | " + " | ".join("—" if not np.isfinite(v) else f"{v:.3f}"
+                                                     for v in rgm["ratio"]) + " |")
+        print("| (sim − RG)/σ | " + " | ".join("—" if not np.isfinite(v) else f"{(a - v) / b:+.1f}"
+                                              for a, b, v in zip(m, e, rg["ratio"])) + " |")
+        kT, R0 = res[0]["kT"], res[0]["R0"]
+        dD = np.array([kT / R0**2 * (1 / np.array(x["flm2"]) - 1 / np.array(x["flm2_harmonic"])) for x in res])
+        coef, err, chi = fit_moduli(ls, dD.mean(0), dD.std(0, ddof=1) / math.sqrt(n) * e / e_seed, res[0]["nu"], R0)
+        pc0 = 4.0 * g**-0.5
+        print()
+        print(f"Fit of constant shifts over l = {ls[0]}..{ls[-1]}: kappa_R/kappa = {1 + coef[0] * g:.3f} ± "
+              f"{err[0] * g:.3f}, Y_R/Y = {1 + coef[1]:.3f} ± {err[1]:.3f}, (p_R − p)/p_c(0) = "
+              f"{coef[2] / pc0:.3f} ± {err[2] / pc0:.3f} (chi²/dof = {chi:.2f}).")
