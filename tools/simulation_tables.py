@@ -37,8 +37,25 @@ def ramp_groups(journal):
             best[key] = r
     groups = {}
     for (g, nv, tb, rate, _), r in sorted(best.items()):
-        groups.setdefault((g, nv, tb, rate), []).append(r["result"])
+        groups.setdefault((g, nv, tb, rate), []).append(_renormalised(r["result"], g, nv))
     return groups
+
+
+_STORE = json.loads((D / "sim_mesh_pc0.json").read_text()) if (D / "sim_mesh_pc0.json").exists() else {}
+
+
+def _renormalised(res, gamma, nv):
+    """Over the mesh p_c(0) of docs/data/sim_mesh_pc0.json where it holds this mesh and kernel (the store is
+    the final value: a ramp may have been run with an earlier, less converged root; p/p_c(0) is unchanged)."""
+    key = f"{gamma:g} {nv} {1.0 / 3.0!r} {res.get('kernel_hash')}"
+    if key not in _STORE or res.get("pc0_mesh_ratio") is None:
+        return res
+    ratio = _STORE[key]["ratio"]
+    out = dict(res, pc0_mesh_ratio=ratio)
+    for a, b in (("p_ratio", "p_ratio_mesh"), ("p_onset_ratio", "p_onset_ratio_mesh")):
+        if res.get(a) is not None:
+            out[b] = res[a] / ratio
+    return out
 
 
 def print_ramps(groups):

@@ -57,8 +57,8 @@ def mesh_pc0(system: ShellSystem, tol: float = 1e-4, max_iter: int = 16, relax: 
     1-2 orders of magnitude longer and ARPACK's shift-invert did not converge (V = 1002: 250 s for one
     evaluation, against 2-3 s below the root), or the minimiser slides into a dimpled minimum whose
     lambda is positive (once at V = 1002: a "root" at 1.053 p_c(0)); a trial that lands there (lambda <= 0,
-    or a spread of the radii more than twice that of the compressed-sphere branch) is discarded and the
-    step halved.  Each minimisation starts from the previous stable minimum.  Returns the
+    or a spread of the radii above 4 times that of the compressed-sphere branch + 1 %: a dimple; a tighter
+    test rejected the near-critical minima at gamma = 1e3) is discarded and the step halved.  Each minimisation starts from the previous stable minimum.  Returns the
     extrapolated root, its change in the last iteration (``root_step``) and the last stable lambda.
     """
     pc = system.pc0
@@ -68,10 +68,13 @@ def mesh_pc0(system: ShellSystem, tol: float = 1e-4, max_iter: int = 16, relax: 
     def lam(p, x0):
         nonlocal evaluations
         evaluations += 1
-        x = minimize_enthalpy(system.force, system.params, x0, p)
+        try:
+            x = minimize_enthalpy(system.force, system.params, x0, p)
+        except ZeroDivisionError:  # a triangle degenerated in a line search: far past the root
+            return -1.0, x0, math.inf
         r = np.linalg.norm(x.reshape(-1, 3) - x.reshape(-1, 3).mean(axis=0), axis=1)
         spread = (r.max() - r.min()) / r.mean()  # grows ~ p on the compressed-sphere branch (mesh anisotropy)
-        if stable and spread > 2.0 * stable[0][3] * p / stable[0][0] + 1e-3:
+        if stable and spread > 4.0 * stable[0][3] * p / stable[0][0] + 1e-2:
             return -1.0, x, spread  # the minimiser left the spherical branch (a dimple): past the root
         return lowest_internal_eigenvalue(system, x, p), x, spread
 
