@@ -30,6 +30,14 @@ def dop853_tableau() -> dict:
     }
 
 
+def exp_in_s(specs):
+    """The flow kernels print exp(c s) as powers of one exp (codegen.one_exp): ~25 % of a
+    flow's time was spent in the six exps of its right-hand side (docs/numerics.md)."""
+    from dataclasses import replace
+
+    return [replace(x, exp_var="s") if any(str(a) == "s" for a in x.args) else x for x in specs]
+
+
 def rg_module(model: ShellModel, filename: str = "rg_flow.py", specs=None) -> GeneratedModule:
     """The compiled flow of a model (every identity of its derivation is checked on the way)."""
     from . import rg
@@ -38,7 +46,7 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py", specs=None) -> Ge
         filename=filename,
         derivation="derive.rg.kernel_specs",
         template="rg_flow.py.jinja",
-        specs=rg.kernel_specs(model) if specs is None else specs,
+        specs=exp_in_s(rg.kernel_specs(model) if specs is None else specs),
         context={"model_name": model.name, "parameters": [pp.name for pp in model.parameters],
                  "pargs": "".join(f", param_{pp.name}" for pp in model.parameters), **dop853_tableau()},
     )

@@ -13,6 +13,7 @@ through a Jinja2 template, deterministically:
 from __future__ import annotations
 
 import difflib
+import functools
 import hashlib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,6 +41,7 @@ class KernelSpec:
     doc: str
     equation: str = ""
     cse: bool = True
+    exp_var: str = ""  # name of an argument v: exp(c v) are printed as powers of one exp (one_exp)
 
 
 @dataclass
@@ -114,16 +116,52 @@ def _printer() -> NumbaPrinter:
     return NumbaPrinter()
 
 
+def one_exp(exprs, var):
+    """exp(c var) for rational c, all as integer powers of one exp(g var) (g the rational gcd
+    of the c, negative if all are): (expressions over the symbols e_<var>, e_<var>_<n>,
+    [(symbol, definition)] to print first).  The same value to a few ulp, one exp instead of
+    one per coefficient; powers above 2 by multiplying lower ones (no pow call)."""
+    atoms = sorted({a for e in exprs for a in e.atoms(sp.exp) if (a.args[0] / var).is_Rational},
+                   key=sp.default_sort_key)
+    cs = [a.args[0] / var for a in atoms]
+    if len(atoms) < 2:
+        return exprs, []
+    g = functools.reduce(sp.gcd, cs)
+    if all(c < 0 for c in cs):
+        g = -abs(g)
+    ns = {a: int(c / g) for a, c in zip(atoms, cs)}
+    if min(ns.values()) < 1:  # mixed signs: left as they are
+        return exprs, []
+    base = sp.Symbol(f"e_{var}")
+    pw = {1: base}
+    prelude = [(base, sp.exp(g * var))]
+    for n in range(2, max(ns.values()) + 1):
+        pw[n] = sp.Symbol(f"e_{var}_{n}")
+        half = n // 2
+        prelude.append((pw[n], sp.Mul(pw[half], pw[n - half], evaluate=False)))
+    sub = {a: pw[n] for a, n in ns.items()}
+    need = set(sub.values())
+    for s_, d in reversed(prelude):  # what the used powers are built from
+        if s_ in need:
+            need |= d.free_symbols - {var}
+    prelude = [(s_, d) for s_, d in prelude if s_ in need]
+    return [e.xreplace(sub) for e in exprs], prelude
+
+
 def kernel_body(spec: KernelSpec) -> tuple[list[tuple[str, str]], list[str]]:
     """Return (temporaries, outputs) as source strings, after canonical CSE."""
     pr = _printer()
     exprs = [e for _, e in spec.outputs]
+    prelude = []
+    if spec.exp_var:
+        var = next(a for a in spec.args if str(a) == spec.exp_var)
+        exprs, prelude = one_exp(exprs, var)
     if spec.cse:
         symbols = sp.numbered_symbols("t")
         reps, reduced = sp.cse(exprs, symbols=symbols, order="canonical")
     else:
         reps, reduced = [], exprs
-    temps = [(str(s), pr.doprint(e)) for s, e in reps]
+    temps = [(str(s), pr.doprint(e)) for s, e in prelude + list(reps)]
     outs = [pr.doprint(e) for e in reduced]
     return temps, outs
 

@@ -89,13 +89,14 @@ def _rows(d):
 
 def stiff_module(model, filename="rg_stiff.py", rg_specs=None):
     """The GeneratedModule rg_stiff.py of a model (its parameters as trailing arguments)."""
+    from .build import exp_in_s
     from .codegen import GeneratedModule
 
     return GeneratedModule(
         filename=filename,
         derivation="derive.jacobian.jacobian_specs",
         template="rg_stiff.py.jinja",
-        specs=jacobian_specs(model, rg_specs),
+        specs=exp_in_s(jacobian_specs(model, rg_specs)),
         context={
             "model_name": model.name,
             "parameters": [pp.name for pp in model.parameters],

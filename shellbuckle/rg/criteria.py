@@ -79,7 +79,7 @@ def margin(
     thr = accuracy.dr_threshold
     if criterion == "kn" and slopes:
         summ, traj = _flow.run(tbar, gamma, p_ratio, accuracy, stop_h=-_KN_STOP, stop_r=0.5 * thr,
-                               record=_SLOPE_RECORD, kernels=kernels)
+                               record=_SLOPE_RECORD, kernels=kernels, buffer=_record_buffer())
         if (summ.status == "end" and summ.min_r > thr and summ.min_h > -_KN_STOP and len(traj) < _SLOPE_RECORD
                 and abs(math.log(summ.x_min_h / summ.x_boundary)) < 1e-6):
             return Margin(summ.min_h, summ.x_min_h, summ, traj=traj.copy(), tbar=tbar)
@@ -101,6 +101,30 @@ def margin(
     raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
 
 
+_BUFFER: list = []
+
+
+def _record_buffer() -> np.ndarray:
+    """One reused recording buffer (the slope path copies what it keeps)."""
+    if not _BUFFER:
+        _BUFFER.append(np.empty((_SLOPE_RECORD, 5)))
+    return _BUFFER[0]
+
+
+_ASDICT: dict = {}
+_LOOSE_ACC: dict = {}
+
+
+def _accuracy_dict(acc: Accuracy) -> dict:
+    """asdict(acc), computed once per (frozen, hashable) Accuracy; a fresh copy each call."""
+    d = _ASDICT.get(acc)
+    if d is None:
+        if len(_ASDICT) > 64:
+            _ASDICT.clear()
+        d = _ASDICT[acc] = asdict(acc)
+    return dict(d)
+
+
 def _kn_margin(summ: _flow.FlowSummary, thr: float) -> Margin:
     if summ.status == "singular":
         return Margin(min(summ.min_h, 0.0) - 0.5 * thr, summ.x_end, summ, note="singular")
@@ -111,7 +135,8 @@ def _kn_margin(summ: _flow.FlowSummary, thr: float) -> Margin:
 
 
 _R_TRUST = 10.0  # a loose margin is trusted only if min D_R/m > _R_TRUST * dr_threshold on its flow
-_LOOSE_STEPS = 256  # loose sign flows that end take <= 31 steps (16 (Tbar, gamma), 1168 pressures)
+_LOOSE_STEPS = 64  # loose sign flows that are trusted take <= 48 steps (docs/numerics.md); longer ones
+# (singular, D_R-threshold stops) are not trusted anyway
 _SLOPE_RECORD = 4096  # steps recorded for the sensitivities (a longer flow gets no slope)
 
 
@@ -175,11 +200,15 @@ class _Counter:
         self.fallbacks = 0  # loose margins within their error bound, re-run at rtol
         self.loose_acc = None
         if loose and accuracy.scan_rtol > accuracy.rtol:
-            from dataclasses import replace
-
             r = accuracy.scan_rtol
-            self.loose_acc = replace(accuracy, rtol=r, atol=max(accuracy.atol, r * 1e-2),
-                                     max_steps=min(accuracy.max_steps, _LOOSE_STEPS))
+            self.loose_acc = _LOOSE_ACC.get(accuracy)
+            if self.loose_acc is None:  # (validated once per Accuracy)
+                from dataclasses import replace
+
+                if len(_LOOSE_ACC) > 64:
+                    _LOOSE_ACC.clear()
+                self.loose_acc = _LOOSE_ACC[accuracy] = replace(
+                    accuracy, rtol=r, atol=max(accuracy.atol, r * 1e-2), max_steps=min(accuracy.max_steps, _LOOSE_STEPS))
             self.bound = accuracy.scan_safety * r
 
     def _run(self, p: float, acc: Accuracy) -> Margin:
@@ -292,6 +321,34 @@ def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
     return bool((v <= 0.0).any())
 
 
+def _hermite_root(va: float, da: float, vb: float, db: float, w: float) -> float | None:
+    """Smallest t in (0, 1) where the cubic Hermite of values va > 0 >= vb and slopes da, db
+    (per unit p) over an interval of width w vanishes (bisection on the sign change, then
+    Newton); None if the cubic has no sign change on a grid of 16 (not expected)."""
+    c0, c1 = va, w * da
+    c2 = 3.0 * (vb - va) - w * (2.0 * da + db)
+    c3 = 2.0 * (va - vb) + w * (da + db)
+
+    def cub(t):
+        return c0 + t * (c1 + t * (c2 + t * c3))
+
+    a = 0.0
+    for i in range(1, 17):
+        b = i / 16.0
+        if cub(b) <= 0.0:
+            break
+        a = b
+    else:
+        return None
+    for _ in range(30):  # [a, b] brackets the sign change: to ~1e-11 of the cell
+        mid = 0.5 * (a + b)
+        if cub(mid) > 0.0:
+            a = mid
+        else:
+            b = mid
+    return 0.5 * (a + b)
+
+
 def _scan(f: _Counter, grid, stride: int):
     """Values on the grid upwards to the first margin <= 0 (index ``first``).
 
@@ -324,12 +381,25 @@ def _rtsafe(f: _Counter, lo: float, hi: float, xtol: float, maxiter: int = 100) 
     slope at either end (then Brent).  The ends may be loose-flow margins (their sign is
     trusted); the first step from one is only a better start, convergence is judged on
     full-tolerance margins."""
-    ends = [(abs(m.value), x, m) for x, m in ((lo, f.sign(lo)), (hi, f.sign(hi))) if m.slope]
+    m_lo, m_hi = f.sign(lo), f.sign(hi)
+    ends = [(abs(m.value), x, m) for x, m in ((lo, m_lo), (hi, m_hi)) if m.slope]
     if not ends:
         return None
     _, x, m = min(ends)
     tight = f.cache.get(x) is m
     dx_old = dx = hi - lo
+    t = _hermite_root(m_lo.value, m_lo.slope, m_hi.value, m_hi.slope, hi - lo) if len(ends) == 2 else None
+    if t is not None and lo < lo + t * (hi - lo) < hi:
+        # first iterate: the root of the cubic Hermite of both ends (values and slopes), a
+        # loose flow where its sign is trusted (its Newton step is then only a better start)
+        x = lo + t * (hi - lo)
+        m = f.sign(x)
+        tight = f.cache.get(x) is m
+        if m.value > 0.0:
+            lo = x
+        else:
+            hi = x
+        dx_old = dx = hi - lo
     for _ in range(maxiter):
         xn = x - m.value / m.slope if m.slope else math.nan
         if not (lo < xn < hi) or abs(2.0 * m.value) > abs(dx_old * m.slope):
@@ -369,7 +439,19 @@ def _jumps_at(f: _Counter, root: float, acc: Accuracy) -> bool:
     window is a dip of the margin, which the coarse scan already refines.
     """
     d = 100 * acc.p_tol
-    lo, hi = (f.sign(p, about=_JUMP).value for p in (root - d, root + d))
+
+    def side(p_d: float, above: bool) -> float:
+        # a full-tolerance root iterate between the root and p_d on that side, with a
+        # slope (a smooth margin there; KN with Newton), stands in for the flow at p_d where its tangent
+        # puts the margin at p_d clearly below the jump level: that side is continuous
+        for p, m in f.cache.items():
+            if (root <= p <= p_d and m.value <= 0.0) if above else (p_d <= p < root and m.value > 0.0):
+                sl = m._slope  # only if already computed (a slope costs more than a loose flow)
+                if sl is not None and abs(m.value + sl * (p_d - p)) < 0.1 * _JUMP:
+                    return m.value + sl * (p_d - p)
+        return f.sign(p_d, about=_JUMP).value
+
+    lo, hi = side(root - d, False), side(root + d, True)
     return max(abs(lo), abs(hi)) > _JUMP
 
 
@@ -466,7 +548,7 @@ def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interv
         f"extrapolated from thresholds {accuracy.dr_threshold:g} ({coarse.pc_ratio:.10f}) and "
         f"{fine_acc.dr_threshold:g} ({fine.pc_ratio - shift:.10f}); shift {shift:.2e}",
     ) if n)
-    fine.accuracy = asdict(accuracy)
+    fine.accuracy = _accuracy_dict(accuracy)
     fine.method = "extrapolate"
     fine.pc_threshold = coarse.pc_ratio
     fine.pc_error_estimate = None  # no estimate: ~2e-4 against the stiff reference (docs/numerics.md)
@@ -529,7 +611,7 @@ def critical_pressure(
     except BracketError as exc:
         return CriticalPressure(
             tbar, gamma, criterion, None, None, None, None, None, flows=f.flows, nfev=f.nfev,
-            seconds=time.perf_counter() - t0, converged=False, note=str(exc), accuracy=asdict(accuracy),
+            seconds=time.perf_counter() - t0, converged=False, note=str(exc), accuracy=_accuracy_dict(accuracy),
         )
     if not (f.sval(p_lo) > 0.0 >= f.sval(p_hi)):
         raise BracketError(f"bracket [{p_lo}, {p_hi}] does not enclose a sign change of the {criterion} margin")
@@ -691,5 +773,5 @@ def critical_pressure(
         seconds=time.perf_counter() - t0,
         converged=converged,
         note="; ".join(n for n in (note, f"{len(f.failed)} flows hit max_steps" if f.failed else "") if n),
-        accuracy=asdict(accuracy),
+        accuracy=_accuracy_dict(accuracy),
     )

@@ -171,6 +171,7 @@ class FlowSummary:
         return asdict(self)
 
 
+_NO_TRAJ = np.empty((0, 5))
 _STATUS = {0: "end", 1: "stopped", 2: "max_steps", 3: "failed", 4: "singular"}
 
 
@@ -186,10 +187,13 @@ def run(
     kernels: ModuleType | None = None,
     x_max: float | None = None,
     x_end: float | None = None,
+    buffer: np.ndarray | None = None,
 ):
     """Integrate one flow from q = Lambda to q = pi/R0 for bare p = p_ratio p_c(0).
 
     x_end (>= pi gamma^-1/4) ends the flow at another q/q_el instead.
+    buffer: an (n >= record, 5) array to record into (the trajectory returned is then a
+    view of it, overwritten by the next flow recorded into it).
 
     Returns (FlowSummary, trajectory) with trajectory an (n, 5) array of
     (tau, s, k, P, y) at accepted steps (n <= record).
@@ -197,10 +201,17 @@ def run(
     g = kernels or default_kernels()
     check_inputs(tbar, gamma)
     xm = cutoff_x(tbar, accuracy.cutoff_factor) if x_max is None else x_max
-    xb = boundary_x(gamma) if x_end is None else float(x_end)
-    if not (boundary_x(gamma) * (1 - 1e-12) <= xb < xm):
-        raise ValueError(f"x_end = {xb!r} outside [pi gamma^-1/4, Lambda/q_el) = [{boundary_x(gamma):g}, {xm:g})")
-    traj = np.empty((record, 5))  # only the first OUT_NTRAJ rows are written and returned
+    xb0 = boundary_x(gamma)
+    xb = xb0 if x_end is None else float(x_end)
+    if not (xb0 * (1 - 1e-12) <= xb < xm):
+        raise ValueError(f"x_end = {xb!r} outside [pi gamma^-1/4, Lambda/q_el) = [{xb0:g}, {xm:g})")
+    # only the first OUT_NTRAJ rows are written and returned (a view of buffer if given)
+    if record == 0:
+        traj = _NO_TRAJ
+    elif buffer is not None and buffer.shape[0] >= record:
+        traj = buffer[:record]
+    else:
+        traj = np.empty((record, 5))
     t0 = time.perf_counter()
     out = g.integrate(
         -math.log(xm),
