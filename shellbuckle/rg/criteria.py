@@ -300,9 +300,7 @@ def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_ex
     return p_lo, p_hi
 
 
-_T = np.linspace(0.0, 1.0, 33)[1:-1]  # where the cubic Hermite test looks between two points
-_H00, _H10 = (1 + 2 * _T) * (1 - _T) ** 2, _T * (1 - _T) ** 2
-_H01, _H11 = _T * _T * (3 - 2 * _T), _T * _T * (_T - 1)
+_T_POINTS = 33  # the cubic Hermite test looks at the interior points of linspace(0, 1, 33)
 
 
 def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
@@ -317,8 +315,9 @@ def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
         return True
     if da < 0.0 < db:
         return True
-    v = _H00 * ma.value + _H10 * ((b - a) * da) + _H01 * mb.value + _H11 * ((b - a) * db)
-    return bool((v <= 0.0).any())
+    from shellbuckle.rg.sensitivity import hermite_dips_below_zero  # (imported with the slopes)
+
+    return bool(hermite_dips_below_zero(ma.value, (b - a) * da, mb.value, (b - a) * db, _T_POINTS))
 
 
 def _hermite_root(va: float, da: float, vb: float, db: float, w: float) -> float | None:

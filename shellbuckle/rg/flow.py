@@ -172,6 +172,7 @@ class FlowSummary:
 
 
 _NO_TRAJ = np.empty((0, 5))
+_ENDS: dict = {}  # (tbar, gamma, cutoff_factor, x_max, x_end) -> (x_max, x_end, s0, s_end), checked
 _STATUS = {0: "end", 1: "stopped", 2: "max_steps", 3: "failed", 4: "singular"}
 
 
@@ -199,12 +200,19 @@ def run(
     (tau, s, k, P, y) at accepted steps (n <= record).
     """
     g = kernels or default_kernels()
-    check_inputs(tbar, gamma)
-    xm = cutoff_x(tbar, accuracy.cutoff_factor) if x_max is None else x_max
-    xb0 = boundary_x(gamma)
-    xb = xb0 if x_end is None else float(x_end)
-    if not (xb0 * (1 - 1e-12) <= xb < xm):
-        raise ValueError(f"x_end = {xb!r} outside [pi gamma^-1/4, Lambda/q_el) = [{xb0:g}, {xm:g})")
+    key = (tbar, gamma, accuracy.cutoff_factor, x_max, x_end)
+    ends = _ENDS.get(key)
+    if ends is None:  # checked once per (Tbar, gamma, ends): a root needs ~15 flows of the same
+        check_inputs(tbar, gamma)
+        xm = cutoff_x(tbar, accuracy.cutoff_factor) if x_max is None else x_max
+        xb0 = boundary_x(gamma)
+        xb = xb0 if x_end is None else float(x_end)
+        if not (xb0 * (1 - 1e-12) <= xb < xm):
+            raise ValueError(f"x_end = {xb!r} outside [pi gamma^-1/4, Lambda/q_el) = [{xb0:g}, {xm:g})")
+        if len(_ENDS) > 256:
+            _ENDS.clear()
+        ends = _ENDS[key] = (xm, xb, -math.log(xm), -math.log(xb))
+    xm, xb, s0, s1 = ends
     # only the first OUT_NTRAJ rows are written and returned (a view of buffer if given)
     if record == 0:
         traj = _NO_TRAJ
@@ -214,8 +222,8 @@ def run(
         traj = np.empty((record, 5))
     t0 = time.perf_counter()
     out = g.integrate(
-        -math.log(xm),
-        -math.log(xb),
+        s0,
+        s1,
         1.0,
         float(p_ratio),
         1.0,

@@ -66,11 +66,14 @@ def sensitivities(traj, tbar, jh_max):
     k4 = np.empty(4)
     cur = np.empty(4)
     tmp = np.empty(4)
+    if n > 1:
+        _G.jacobian(traj[0, 1:], tbar, J1)  # J at the start (J1 is J0 of the next sub-step)
     for r in range(1, n):
         h = traj[r, 0] - traj[r - 1, 0]
         y0 = traj[r - 1, 1:]
         y1 = traj[r, 1:]
-        _G.jacobian(y0, tbar, J1)  # J at the start (J1 is J0 of the next sub-step)
+        # (J1 = J(y0): the last sub-step of the previous step ended at the Hermite state at
+        # t = 1, which is y0 exactly)
         nsub = max(1, math.ceil(h * _jnorm(J1) / jh_max))
         for i in range(4):
             cur[i] = S[r - 1, i]
@@ -99,6 +102,22 @@ def sensitivities(traj, tbar, jh_max):
         for i in range(4):
             S[r, i] = cur[i]
     return S, F
+
+
+@numba.njit(cache=True)
+def hermite_dips_below_zero(va, wda, vb, wdb, npts):
+    """Does the cubic Hermite of values va, vb and scaled slopes wda = w da, wdb = w db
+    fall to <= 0 at one of the npts - 2 interior points of linspace(0, 1, npts)?
+    (the same floating-point expression as the vectorized test it replaces)."""
+    for i in range(1, npts - 1):
+        t = i / (npts - 1)
+        h00 = (1 + 2 * t) * (1 - t) ** 2
+        h10 = t * (1 - t) ** 2
+        h01 = t * t * (3 - 2 * t)
+        h11 = t * t * (t - 1)
+        if h00 * va + h10 * wda + h01 * vb + h11 * wdb <= 0.0:
+            return True
+    return False
 
 
 def end_slope(traj: np.ndarray, tbar: float, which: int, jh_max: float = JH_MAX) -> float:
