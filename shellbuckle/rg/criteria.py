@@ -135,6 +135,8 @@ def _kn_margin(summ: _flow.FlowSummary, thr: float) -> Margin:
 
 
 _R_TRUST = 10.0  # a loose margin is trusted only if min D_R/m > _R_TRUST * dr_threshold on its flow
+_PROBE_STEPS = 40  # a probe (a candidate lower bracket end, skipped if not trusted): trusted loose
+# flows took <= 39 steps (accepted + rejected; 677 flows, 36 (Tbar, gamma), docs/numerics.md)
 _LOOSE_STEPS = 64  # loose sign flows that are trusted take <= 48 steps (docs/numerics.md); longer ones
 # (singular, D_R-threshold stops) are not trusted anyway
 _SLOPE_RECORD = 4096  # steps recorded for the sensitivities (a longer flow gets no slope)
@@ -207,8 +209,10 @@ class _Counter:
 
                 if len(_LOOSE_ACC) > 64:
                     _LOOSE_ACC.clear()
-                self.loose_acc = _LOOSE_ACC[accuracy] = replace(
-                    accuracy, rtol=r, atol=max(accuracy.atol, r * 1e-2), max_steps=min(accuracy.max_steps, _LOOSE_STEPS))
+                la = replace(accuracy, rtol=r, atol=max(accuracy.atol, r * 1e-2),
+                             max_steps=min(accuracy.max_steps, _LOOSE_STEPS))
+                self.loose_acc = _LOOSE_ACC[accuracy] = (la, replace(la, max_steps=min(la.max_steps, _PROBE_STEPS)))
+            self.loose_acc, self.probe_acc = self.loose_acc
             self.bound = accuracy.scan_safety * r
 
     def _run(self, p: float, acc: Accuracy) -> Margin:
@@ -239,7 +243,7 @@ class _Counter:
             return self(p)
         m = self.loose_cache.get(p)
         if m is None:
-            m = self.loose_cache[p] = self._run(p, self.loose_acc)
+            m = self.loose_cache[p] = self._run(p, self.probe_acc if probe else self.loose_acc)
             self.loose_flows += 1
         # near D_R ~ 0 (threshold stop, singular flow, a deep dip of D_R/m) a loose flow's
         # error is not bounded by its tolerance (it can step across the dip): not trusted
@@ -322,30 +326,11 @@ def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
 
 def _hermite_root(va: float, da: float, vb: float, db: float, w: float) -> float | None:
     """Smallest t in (0, 1) where the cubic Hermite of values va > 0 >= vb and slopes da, db
-    (per unit p) over an interval of width w vanishes (bisection on the sign change, then
-    Newton); None if the cubic has no sign change on a grid of 16 (not expected)."""
-    c0, c1 = va, w * da
-    c2 = 3.0 * (vb - va) - w * (2.0 * da + db)
-    c3 = 2.0 * (va - vb) + w * (da + db)
+    over an interval of width w vanishes (None if not found: not expected)."""
+    from shellbuckle.rg.sensitivity import hermite_root  # (imported with the slopes)
 
-    def cub(t):
-        return c0 + t * (c1 + t * (c2 + t * c3))
-
-    a = 0.0
-    for i in range(1, 17):
-        b = i / 16.0
-        if cub(b) <= 0.0:
-            break
-        a = b
-    else:
-        return None
-    for _ in range(30):  # [a, b] brackets the sign change: to ~1e-11 of the cell
-        mid = 0.5 * (a + b)
-        if cub(mid) > 0.0:
-            a = mid
-        else:
-            b = mid
-    return 0.5 * (a + b)
+    t = hermite_root(va, da, vb, db, w)
+    return None if t < 0.0 else float(t)
 
 
 def _scan(f: _Counter, grid, stride: int):

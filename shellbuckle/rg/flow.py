@@ -238,31 +238,18 @@ def run(
         traj,
     )
     dt = time.perf_counter() - t0
-    status = _STATUS[int(out[g.OUT_STATUS])]
+    o = out.tolist()  # Python floats (indexing the array would make a numpy scalar each)
+    status = _STATUS[int(o[g.OUT_STATUS])]
     summ = FlowSummary(
-        tbar=float(tbar),
-        gamma=float(gamma),
-        p_ratio=float(p_ratio),
-        status=status,
-        steps=int(out[g.OUT_STEPS]),
-        rejected=int(out[g.OUT_REJECTED]),
-        nfev=int(out[g.OUT_NFEV]),
-        min_r=float(out[g.OUT_MIN_R]),
-        x_min_r=math.exp(-out[g.OUT_S_MIN_R]),
-        min_h=float(out[g.OUT_MIN_H]),
-        x_min_h=math.exp(-out[g.OUT_S_MIN_H]),
-        min_k=float(out[g.OUT_MIN_K]),
-        x_min_k=math.exp(-out[g.OUT_S_MIN_K]),
-        x_end=math.exp(-out[g.OUT_S]),
-        k_end=float(out[g.OUT_K]),
-        P_end=float(out[g.OUT_P]),
-        y_end=float(out[g.OUT_Y]),
-        x_max=xm,
-        x_boundary=xb,
-        reached_boundary=status == "end",
-        seconds=dt,
+        float(tbar), float(gamma), float(p_ratio), status,
+        int(o[g.OUT_STEPS]), int(o[g.OUT_REJECTED]), int(o[g.OUT_NFEV]),
+        o[g.OUT_MIN_R], math.exp(-o[g.OUT_S_MIN_R]),
+        o[g.OUT_MIN_H], math.exp(-o[g.OUT_S_MIN_H]),
+        o[g.OUT_MIN_K], math.exp(-o[g.OUT_S_MIN_K]),
+        math.exp(-o[g.OUT_S]), o[g.OUT_K], o[g.OUT_P], o[g.OUT_Y],
+        xm, xb, status == "end", dt,
     )
-    return summ, traj[: int(out[g.OUT_NTRAJ])]
+    return summ, traj[: int(o[g.OUT_NTRAJ])]
 
 
 @dataclass

@@ -120,10 +120,45 @@ def hermite_dips_below_zero(va, wda, vb, wdb, npts):
     return False
 
 
+@numba.njit(cache=True)
+def _end_slope(traj, tbar, which, jh_max):
+    S, F = sensitivities(traj, tbar, jh_max)
+    n = traj.shape[0] - 1
+    t = np.empty(4)
+    for i in range(4):
+        t[i] = S[n, i] - F[n, i] * (S[n, 0] / F[n, 0])
+    return _G.margin_slopes(traj[n, 1], traj[n, 2], traj[n, 3], traj[n, 4], t[0], t[1], t[2], t[3])[which]
+
+
 def end_slope(traj: np.ndarray, tbar: float, which: int, jh_max: float = JH_MAX) -> float:
     """d(margin at the end point s = s_end)/dp of margin ``which`` (0 r, 1 h, 2 k):
     grad margin . (S - F S_s/F_s), the end being at fixed s, not at fixed arc length."""
-    S, F = sensitivities(traj, float(tbar), float(jh_max))
-    Se, Fe, ye = S[-1], F[-1], traj[-1, 1:]
-    t = Se - Fe * (Se[0] / Fe[0])
-    return float(_G.margin_slopes(ye[0], ye[1], ye[2], ye[3], t[0], t[1], t[2], t[3])[which])
+    return float(_end_slope(traj, float(tbar), int(which), float(jh_max)))
+
+
+@numba.njit(cache=True)
+def hermite_root(va, da, vb, db, w):
+    """Smallest t in (0, 1) where the cubic Hermite of values va > 0 >= vb and slopes da, db
+    (per unit p) over an interval of width w vanishes: the first of 16 cells where it is
+    <= 0, then 30 bisections; -1 if it stays > 0 on those 16 points (not expected)."""
+    c0 = va
+    c1 = w * da
+    c2 = 3.0 * (vb - va) - w * (2.0 * da + db)
+    c3 = 2.0 * (va - vb) + w * (da + db)
+    a = 0.0
+    b = -1.0
+    for i in range(1, 17):
+        t = i / 16.0
+        if c0 + t * (c1 + t * (c2 + t * c3)) <= 0.0:
+            b = t
+            break
+        a = t
+    if b < 0.0:
+        return -1.0
+    for _ in range(30):
+        mid = 0.5 * (a + b)
+        if c0 + mid * (c1 + mid * (c2 + mid * c3)) > 0.0:
+            a = mid
+        else:
+            b = mid
+    return 0.5 * (a + b)
