@@ -95,11 +95,29 @@ class ShellEnergy:
         return _k.energy_gradient(x, *self._args())[1]
 
     def hessian(self, x: np.ndarray) -> sps.csr_matrix:
-        """Sparse symmetric Hessian (3V x 3V, CSR)."""
-        m = self.mesh
-        r, c, v = _k.hessian_coo(x, *self._args(), m.vt_ptr, m.vt_tri, m.vt_corner)
+        """Sparse symmetric Hessian (3V x 3V, CSR with sorted indices, the mesh's fixed pattern)."""
+        pat = hessian_pattern(self.mesh)
         n = x.size
-        return sps.csr_matrix((v, (r, c)), shape=(n, n))
+        return sps.csr_matrix((self.hessian_data(x), pat.indices, pat.indptr), shape=(n, n))
+
+    def hessian_data(self, x: np.ndarray) -> np.ndarray:
+        """The Hessian's values in the fixed CSR pattern ``hessian_pattern(self.mesh)`` (no sort per call)."""
+        m = self.mesh
+        pat = hessian_pattern(m)
+        return _k.hessian_csr_data(x, *self._args(), m.vt_ptr, m.vt_tri, m.vt_corner, pat.slot, pat.nnz)
+
+    def reduced(self, free: np.ndarray):
+        """The Hessian restricted to the dofs ``free`` with a Cholesky factorization whose symbolic
+        analysis is done once per (mesh, free set); see shellbuckle.shell3d.linalg.ReducedHessian."""
+        from .linalg import ReducedHessian
+
+        free = np.asarray(free, np.int64)
+        cache = self.mesh.__dict__.setdefault("_reduced_cache", {})
+        key = hash(free.tobytes())
+        rh = cache.get(key)
+        if rh is None or not np.array_equal(rh.free, free):
+            rh = cache[key] = ReducedHessian(hessian_pattern(self.mesh), free, self.mesh)
+        return rh.bind(self)
 
     def parts(self, x: np.ndarray) -> dict:
         """Stretching, bending, pressure work (units Y R0^2) and volume (R0^3)."""
@@ -129,6 +147,40 @@ class ShellEnergy:
 
     def volume(self, x: np.ndarray) -> float:
         return _k.volume(x, self.tris)
+
+
+class HessianPattern:
+    """The CSR pattern (indptr, indices) of a mesh's Hessian and the slot of every hessian_coo triplet.
+
+    The triplet order of generated.shell3d.hessian_coo depends on the topology only, so the map is
+    computed once per mesh (one COO assembly and one sort) and every later Hessian is summed straight
+    into the CSR values (generated.shell3d.hessian_csr_data)."""
+
+    def __init__(self, mesh: Mesh):
+        x = mesh.x()
+        nv = mesh.n_vertices
+        # any admissible state gives the pattern; values are irrelevant
+        tpar = rest_parameters(mesh)
+        c0 = np.zeros(nv)
+        r, c, _ = _k.hessian_coo(x, mesh.triangles, tpar, c0, 0.3, 0.0, 1.0, mesh.vt_ptr, mesh.vt_tri,
+                                 mesh.vt_corner)
+        n = 3 * nv
+        key = r * n + c
+        uniq, slot = np.unique(key, return_inverse=True)
+        self.n = n
+        self.nnz = int(uniq.size)
+        self.slot = slot.astype(np.int64).ravel()
+        rows = uniq // n
+        self.indices = (uniq % n).astype(np.int32)
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))]).astype(np.int32)
+
+
+def hessian_pattern(mesh: Mesh) -> HessianPattern:
+    """The mesh's HessianPattern (computed on first use, then kept on the mesh)."""
+    pat = mesh.__dict__.get("_hessian_pattern")
+    if pat is None:
+        pat = mesh.__dict__["_hessian_pattern"] = HessianPattern(mesh)
+    return pat
 
 
 def rigid_modes(x: np.ndarray) -> np.ndarray:

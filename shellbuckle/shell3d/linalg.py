@@ -22,14 +22,22 @@ def _to_cvxopt(A: sps.spmatrix):
 
 
 class Factor:
-    """Cholesky factor of a sparse symmetric positive-definite matrix."""
+    """Cholesky factor of a sparse symmetric positive-definite matrix.
 
-    def __init__(self, F, n):
+    A factor made by ReducedHessian.cholesky shares the symbolic analysis with every later
+    factorization of the same ReducedHessian; it is valid until the next one, and solving with a
+    stale factor raises RuntimeError (never a silently wrong solve)."""
+
+    def __init__(self, F, n, owner=None):
         self._F, self.n = F, n
+        self._owner = owner
+        self._version = owner.version if owner is not None else 0
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         from cvxopt import cholmod, matrix
 
+        if self._owner is not None and self._owner.version != self._version:
+            raise RuntimeError("stale Cholesky factor: its ReducedHessian has been refactorized since")
         B = matrix(np.ascontiguousarray(b, float).reshape(self.n, -1))
         cholmod.solve(self._F, B)
         out = np.array(B)
@@ -50,18 +58,144 @@ def cholesky(A: sps.spmatrix) -> Factor | None:
     return Factor(F, A.shape[0])
 
 
-def lowest_eigenpairs(A: sps.spmatrix, k: int = 2, scale: float | None = None, sigma: float | None = None):
+def nested_dissection(A: sps.spmatrix, coords: np.ndarray, leaf: int = 64) -> np.ndarray:
+    """Fill-reducing ordering of the symmetric pattern A by geometric nested dissection.
+
+    The unknowns (rows of ``coords``, their positions) are split at the median of the widest
+    coordinate; the rows of the first half coupled to the second form the separator, ordered last;
+    both halves recursively.  On the closed shell this beats CHOLMOD's AMD (docs/shapes.md "Speed")."""
+    G = (A != 0).tocsr()
+    G = (G + G.T).tocsr()
+    out: list = []
+    stack = [np.arange(A.shape[0])]
+    # iterative post-order: (idx, separator) pairs, separators emitted after both halves
+    todo: list = [("split", stack[0])]
+    while todo:
+        kind, idx = todo.pop()
+        if kind == "emit":
+            out.extend(idx.tolist())
+            continue
+        if idx.size < leaf:
+            out.extend(idx.tolist())
+            continue
+        P = coords[idx]
+        ax = int(np.argmax(P.max(axis=0) - P.min(axis=0)))
+        med = np.median(P[:, ax])
+        a, b = idx[P[:, ax] <= med], idx[P[:, ax] > med]
+        if a.size == 0 or b.size == 0:
+            out.extend(idx.tolist())
+            continue
+        sep_mask = np.asarray(G[a][:, b].sum(axis=1)).ravel() > 0
+        sep, a = a[sep_mask], a[~sep_mask]
+        todo.append(("emit", sep))
+        todo.append(("split", b))
+        todo.append(("split", a))
+    perm = np.array(out, np.int64)
+    if np.unique(perm).size != A.shape[0]:
+        raise AssertionError("nested dissection lost or repeated an unknown")
+    return perm
+
+
+class ReducedHessian:
+    """The Hessian restricted to the dofs ``free`` in a fixed pattern, factorized by CHOLMOD with one
+    symbolic analysis (nested-dissection ordering) for every later numeric factorization.
+
+    Built once per (mesh, free set) from the mesh's HessianPattern: the positions of the free x free
+    entries in the full CSR values (so the reduced CSR needs no slicing) and of the lower-triangle
+    entries in cvxopt's column-major order (so a factorization needs no triplet sort).
+    ``bind(se)`` gives the object that evaluates at a state of one ShellEnergy."""
+
+    def __init__(self, pattern, free: np.ndarray, mesh):
+        from cvxopt import cholmod, matrix, spmatrix
+
+        n = pattern.n
+        self.free = np.asarray(free, np.int64)
+        m = self.free.size
+        self.m = m
+        where = np.full(n, -1, np.int64)
+        where[self.free] = np.arange(m)
+        rows_full = np.repeat(np.arange(n), np.diff(pattern.indptr))
+        ri, ci = where[rows_full], where[pattern.indices]
+        keep = (ri >= 0) & (ci >= 0)
+        self.sel = np.flatnonzero(keep)  # full-data positions of the reduced CSR values (CSR order kept)
+        self.indices = ci[keep].astype(np.int32)
+        self.indptr = np.concatenate([[0], np.cumsum(np.bincount(ri[keep], minlength=m))]).astype(np.int32)
+        rr, cc = ri[keep], ci[keep]
+        low = np.flatnonzero(rr >= cc)
+        order = np.lexsort((rr[low], cc[low]))  # column-major, rows ascending: cvxopt's CCS order
+        self.lsel = low[order]  # reduced-data positions of the lower-triangle values, cvxopt order
+        I, J = rr[self.lsel], cc[self.lsel]
+        self.diag = np.flatnonzero(I == J)
+        if self.diag.size != m:
+            raise AssertionError("reduced Hessian pattern lacks a diagonal entry")
+        self._M = spmatrix(np.ones(I.size), I, J, (m, m))
+        if not (np.array_equal(np.array(self._M.I).ravel(), I) and np.array_equal(np.array(self._M.J).ravel(), J)):
+            raise AssertionError("cvxopt reordered the reduced pattern")
+        Ared = sps.csr_matrix((np.ones(self.sel.size), self.indices, self.indptr), shape=(m, m))
+        coords = np.repeat(mesh.vertices, 3, axis=0)[self.free]
+        self.perm = nested_dissection(Ared, coords)
+        cholmod.options["supernodal"] = 2
+        self._F = cholmod.symbolic(self._M, p=matrix(self.perm.astype(int).tolist(), tc="i"))
+        self.version = 0
+        self._matrix = matrix
+
+    def bind(self, se):
+        return BoundReducedHessian(self, se)
+
+
+class BoundReducedHessian:
+    """A ReducedHessian evaluated for one ShellEnergy: ``at(x)`` assembles, then ``matrix()``,
+    ``diagonal()`` and ``cholesky(shift)`` (Factor of H + shift I, or None if not positive definite)."""
+
+    def __init__(self, rh: ReducedHessian, se):
+        self.rh, self.se = rh, se
+        self.data = None
+
+    def at(self, x: np.ndarray):
+        self.data = self.se.hessian_data(x)[self.rh.sel]
+        return self
+
+    def matrix(self) -> sps.csr_matrix:
+        rh = self.rh
+        return sps.csr_matrix((self.data, rh.indices, rh.indptr), shape=(rh.m, rh.m))
+
+    def diagonal(self) -> np.ndarray:
+        return self.data[self.rh.lsel[self.rh.diag]]
+
+    def cholesky(self, shift: float = 0.0) -> Factor | None:
+        from cvxopt import cholmod
+
+        rh = self.rh
+        v = self.data[rh.lsel]
+        if shift:
+            v = v.copy()
+            v[rh.diag] += shift
+        rh._M.V = rh._matrix(v)
+        rh.version += 1
+        cholmod.options["supernodal"] = 2
+        try:
+            cholmod.numeric(rh._M, rh._F)
+        except ArithmeticError:
+            return None
+        return Factor(rh._F, rh.m, rh)
+
+
+def lowest_eigenpairs(A: sps.spmatrix, k: int = 2, scale: float | None = None, sigma: float | None = None,
+                      system: BoundReducedHessian | None = None):
     """The k smallest eigenvalues (ascending) and eigenvectors of symmetric sparse A.
 
     A shift sigma below the spectrum is found by Cholesky of A - sigma I (which proves that no
     eigenvalue lies below sigma); shift-invert Lanczos at sigma then returns the k eigenvalues
-    nearest to it, i.e. the k smallest."""
+    nearest to it, i.e. the k smallest.  ``sigma`` (< 0) is the first shift tried (e.g. 1.5 times
+    the lowest eigenvalue of the previous Newton step), else -1e-9 scale; it is lowered 4-fold until
+    the Cholesky succeeds.  With ``system`` (A's BoundReducedHessian) the factorizations reuse its
+    symbolic analysis."""
     n = A.shape[0]
     scale = scale or float(abs(A.diagonal()).max())
-    sigma = -1e-9 * scale
+    sigma = sigma if (sigma is not None and sigma < 0) else -1e-9 * scale
     I = sps.identity(n, format="csr")
     for _ in range(60):
-        F = cholesky(A - sigma * I)
+        F = system.cholesky(-sigma) if system is not None else cholesky(A - sigma * I)
         if F is not None:
             break
         sigma *= 4.0

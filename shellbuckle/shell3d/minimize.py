@@ -21,10 +21,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sps
 
 from .energy import ShellEnergy, critical_pressure
-from .linalg import cholesky
 from .mesh import Mesh
 
 
@@ -102,10 +100,6 @@ class NewtonResult:
     factorizations: int = 0
 
 
-def _reduced(H: sps.csr_matrix, free: np.ndarray) -> sps.csr_matrix:
-    return H[free][:, free]
-
-
 def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: float | None = None,
                     maxit: int = 200) -> NewtonResult:
     """Minimise the enthalpy over the free dofs (``fixed`` dofs keep their values in ``x``).
@@ -118,6 +112,7 @@ def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: flo
     free = np.setdiff1d(np.arange(x.size), fixed)
     gtol = gtol if gtol is not None else 1e-10 * max(se.inv_gamma, 1e-6)
     max_step = 0.3 * se.edge_length()
+    system = se.reduced(free)  # fixed pattern, one symbolic Cholesky analysis per (mesh, free set)
     e, g = se.energy_gradient(x)
     mu = 0.0
     nfac = 0
@@ -129,11 +124,10 @@ def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: flo
         if gn < gtol:
             converged = True
             break
-        H = _reduced(se.hessian(x), free)
+        H = system.at(x)
         scale = float(abs(H.diagonal()).mean())
-        I = sps.identity(free.size, format="csr")
         while True:
-            F = cholesky(H + mu * I) if mu > 0 else cholesky(H)
+            F = H.cholesky(mu)
             nfac += 1
             if F is not None:
                 break
@@ -163,8 +157,7 @@ def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: flo
         if mu < 1e-12 * scale:
             mu = 0.0
     gn = float(np.abs(g[free]).max())
-    H = _reduced(se.hessian(x), free)
-    pd = cholesky(H) is not None
+    pd = system.at(x).cholesky() is not None
     return NewtonResult(x, float(e), gn, it, converged, pd, time.perf_counter() - t0, nfac)
 
 
