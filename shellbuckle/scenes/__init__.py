@@ -58,7 +58,8 @@ GAMMA_MIN = math.pi**4  # l_el = pi R0 gamma^(-1/4) < R0 (flow.check_inputs)
 GAMMA_UNIVERSAL = 1e3  # below: outside the shallow-shell, universal (Tbar-only) regime
 
 RG_CRITERIA = ("dr", "kn", "kappa")
-BARRIER_MODELS = ("num", "app", "pogorelov", "simulate")
+BARRIER_MODELS = ("num", "app", "pogorelov", "simulate", "saddle")
+SADDLE_MESHES = ("ico", "cube")  # effects.saddle_mesh (shellbuckle.shell3d.mesh)
 FIT_MODELS = ("num", "app", "pogorelov")
 COMBINED_CRITERIA = ("combined-dr", "combined-kn")
 OUTPUTS = ("pc", "q_star", "l_star", "barrier", "kramers_time", "flow")
@@ -74,7 +75,7 @@ SHELL_FORMS = ("E, h, R0 [, nu]", "kappa, Y, R0 [, nu]", "gamma [, nu]")
 CONDITION_KEYS = ("temperature", "tbar", "pressure", "p_ratio", "ln_time_ratio", "time_ratio", "t_exp", "tau")
 EFFECT_KEYS = (
     "renormalization", "activation", "combination", "combination_barrier", "combination_tbar_mode",
-    "barrier_exponent", "simulation",
+    "barrier_exponent", "simulation", "saddle_vertices", "saddle_mesh",
 )
 SIMULATIONS = ("thermal",)  # shellbuckle.simulate.scene: simulated pressure ramps (minutes per scene)
 RANGE_KEYS = ("start", "stop", "num", "log")
@@ -340,8 +341,18 @@ class Effects:
     combination_tbar_mode: str = "bare"
     barrier_exponent: float = 1.5
     simulation: tuple = ()
+    saddle_vertices: int = 1442  # mesh of activation "saddle" (about; ico 10 n^2 + 2, cube 12 n^2 + 2)
+    saddle_mesh: str = "ico"
 
     def __post_init__(self):
+        if self.saddle_mesh not in SADDLE_MESHES:
+            raise SceneError(f"effects.saddle_mesh = {self.saddle_mesh!r}: allowed: {', '.join(SADDLE_MESHES)}")
+        from shellbuckle.shell3d import ranges as _ranges3d  # noqa: F401  (registers the shape_* ranges)
+
+        sv = RANGES["shape_vertices"]
+        if not (isinstance(self.saddle_vertices, int) and not isinstance(self.saddle_vertices, bool)
+                and sv.contains(self.saddle_vertices)):
+            raise SceneError(f"effects.saddle_vertices = {self.saddle_vertices!r} outside the allowed range {sv.text()}")
         object.__setattr__(self, "simulation", _names(self.simulation, "effects.simulation", SIMULATIONS))
         object.__setattr__(self, "renormalization", _names(self.renormalization, "effects.renormalization", RG_CRITERIA))
         object.__setattr__(self, "activation", _names(self.activation, "effects.activation", BARRIER_MODELS))
@@ -641,6 +652,8 @@ class Cost:
     barrier_evaluations: int = 0  # F_B of a fit model at a scene pressure
     activation_solves: int = 0  # F_B(p)/kT = ln(t_exp/tau) solved for p with a fit model
     simulated_barriers: int = 0  # axisym.barrier calls (0.1-15 s each)
+    saddle_barriers: int = 0  # 3D index-1 saddle searches of activation "saddle" (3-15 s each at 1442 vertices)
+    saddle_seconds: float = 0.0  # their wall time
     simulated_steps: int = 0  # Langevin steps of effects.simulation (about 1-2 ms each at 642-1002 vertices)
     seconds: float = 0.0
     computed: list = field(default_factory=list)
@@ -788,8 +801,37 @@ def _simulated_barrier_over_YR0sq(scene: Scene, x: float, cost: Cost):
     return axisym.barrier(scene.gamma, scene.shell.nu, x)
 
 
-def _simulated_activation_pc(scene: Scene, cost: Cost) -> tuple[float | None, list, str]:
-    """p/p_c(0) with F_B,simulated(p)/kT = ln(t_exp/tau) (F_B decreases with p): bracket from the num fit, Brent."""
+def _saddle_barrier_over_YR0sq(scene: Scene, x: float, cost: Cost) -> dict:
+    """F_B = E(index-1 saddle) - E(compressed sphere) on the scene's 3D mesh (shellbuckle.shell3d.study);
+    RuntimeError unless the search converged to exactly one negative eigenvalue."""
+    from shellbuckle.shell3d.mesh import frequency_for
+    from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices, saddle_barrier
+
+    ef = scene.effects
+    if not RANGES["shape_p_ratio"].contains(x):
+        raise ValueError(f"p_ratio = {x!r}: the 3D saddle needs p/p_c(0) in {RANGES['shape_p_ratio'].text()}")
+    t0 = time.perf_counter()
+    cost.saddle_barriers += 1
+    try:
+        r = saddle_barrier(scene.gamma, min(scene.shell.nu, 0.5), x, ef.saddle_mesh,
+                           frequency_for(ef.saddle_mesh, ef.saddle_vertices))
+    finally:
+        cost.saddle_seconds += time.perf_counter() - t0
+    if not r["resolved"]:
+        raise RuntimeError(f"3D mesh of {r['n_vertices']} vertices has {r['edges_per_elastic_length']:.2f} edges per "
+                           f"elastic length gamma^(-1/4) at gamma = {scene.gamma:.4g}; the saddle needs >= "
+                           f"{MIN_EDGES_PER_ELASTIC_LENGTH}: effects.saddle_vertices >= "
+                           f"{min_resolved_vertices(scene.gamma, ef.saddle_mesh)}")
+    if not r["is_saddle"]:
+        raise RuntimeError(f"3D saddle search at p/p_c(0) = {x:.4g} on {r['n_vertices']} vertices not accepted "
+                           f"(converged {r['converged']}, {r['n_negative']} negative eigenvalues)")
+    r["F_B_over_YR2"] = float(r["F_B_over_YR2"])
+    return r
+
+
+def _simulated_activation_pc(scene: Scene, cost: Cost, saddle: bool = False) -> tuple[float | None, list, str]:
+    """p/p_c(0) with F_B(p)/kT = ln(t_exp/tau) (F_B decreases with p) for the simulated axisymmetric barrier
+    or (saddle) the 3D saddle: bracket from the num fit, Brent."""
     from scipy.optimize import brentq
 
     from shellbuckle.barrier.activation import activation_pc
@@ -798,6 +840,8 @@ def _simulated_activation_pc(scene: Scene, cost: Cost) -> tuple[float | None, li
     to_kT = g**1.5 / T
 
     def h(x):
+        if saddle:
+            return _saddle_barrier_over_YR0sq(scene, x, cost)["F_B_over_YR2"] * to_kT - L
         return _simulated_barrier_over_YR0sq(scene, x, cost).F_B_over_YR2 * to_kT - L
 
     x = activation_pc(T, min(scene.shell.nu, 0.5), L, "num", gamma=g).pc_ratio
@@ -814,6 +858,11 @@ def _simulated_activation_pc(scene: Scene, cost: Cost) -> tuple[float | None, li
         hx = h(x)
     else:
         return None, ["no_bracket"], f"simulated F_B/kT - ln(t_exp/tau) keeps its sign down/up to p/p_c(0) = {x:.4g}"
+    if saddle:
+        root = brentq(h, lo, hi, xtol=1e-3, rtol=1e-4, maxiter=40)
+        ef = scene.effects
+        return float(root), [], (f"3D saddle barrier ({ef.saddle_mesh}, ~{ef.saddle_vertices} vertices, mesh error "
+                                 "of F_B several % on coarse meshes: docs/shapes.md), p/p_c(0) to 1e-3")
     root = brentq(h, lo, hi, xtol=1e-4, rtol=1e-6, maxiter=40)
     return float(root), [], "simulated barrier (axisym), p/p_c(0) to 1e-4"
 
@@ -880,8 +929,8 @@ def run_scene(scene: Scene) -> SceneResult:
                 e = CriticalPressureEntry("activation", f"activation-{model}", model, None, None)
                 with _delta(cost, e):
                     try:
-                        if model == "simulate":
-                            e.pc_ratio, e.flags, e.note = _simulated_activation_pc(scene, cost)
+                        if model in ("simulate", "saddle"):
+                            e.pc_ratio, e.flags, e.note = _simulated_activation_pc(scene, cost, model == "saddle")
                         else:
                             cost.activation_solves += 1
                             r = activation_pc(tbar, sh.nu, L, model, gamma=gamma, exponent=ef.exponent(model))
@@ -940,6 +989,12 @@ def run_scene(scene: Scene) -> SceneResult:
                             b = _simulated_barrier_over_YR0sq(scene, x, cost)
                             fy, err = b.F_B_over_YR2, b.error_estimate
                             fkT = fy * _cl.YR2_over_kT(gamma, tbar)
+                        elif model == "saddle":
+                            b = _saddle_barrier_over_YR0sq(scene, x, cost)
+                            fy = b["F_B_over_YR2"]
+                            fkT = fy * _cl.YR2_over_kT(gamma, tbar)
+                            note = (f"3D saddle, {b['n_vertices']} vertices, {b['n_dimples']} dimple(s), "
+                                    f"{b['ratio_to_axisym']:.4f} x axisym")
                         else:
                             cost.barrier_evaluations += 1
                             alpha = ef.exponent(model)
@@ -1104,6 +1159,7 @@ def format_table(res: SceneResult) -> str:
     c = res.cost
     out.append(f"   cost            {c.flows} flows, {c.rhs_evaluations} RHS evaluations, {c.barrier_evaluations} barrier "
                f"evaluations, {c.activation_solves} activation solves, {c.simulated_barriers} simulated barriers, "
+               f"{c.saddle_barriers} saddle searches ({c.saddle_seconds:.1f} s), "
                f"{c.simulated_steps} simulated steps, {c.seconds:.2f} s")
     for a in res.assumptions:
         out.append(f"   assumption      {a}")

@@ -57,8 +57,8 @@ class SaddleResult:
 def hessian_index(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, k: int = 4):
     """(smallest k eigenvalues of the reduced Hessian, number of negative ones among them)."""
     free = np.setdiff1d(np.arange(x.size), fixed)
-    H = se.hessian(x)[free][:, free]
-    vals, vecs, _ = lowest_eigenpairs(H, k)
+    S = se.reduced(free).at(x)
+    vals, vecs, _ = lowest_eigenpairs(S.matrix(), k, system=S)
     return vals, int((vals < 0).sum()), vecs, free
 
 
@@ -93,6 +93,7 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     x = np.array(x, float)
     gtol = gtol if gtol is not None else 1e-10 * max(se.inv_gamma, 1e-6)
     cap = 0.3 * se.edge_length()
+    system = se.reduced(free)  # fixed pattern, one symbolic Cholesky analysis
     e, g = se.energy_gradient(x)
     converged = False
     it = 0
@@ -103,8 +104,9 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
         if gn < gtol:
             converged = True
             break
-        H = se.hessian(x)[free][:, free].tocsc()
-        vals, vecs, _ = lowest_eigenpairs(H, 2, sigma=shift)
+        S = system.at(x)
+        H = S.matrix()
+        vals, vecs, _ = lowest_eigenpairs(H, 2, sigma=shift, system=S)
         lam1, v1 = vals[0], vecs[:, 0]
         shift = 1.5 * lam1 if lam1 < 0 else None
         mu = 1.5 * vals[1] if vals[1] < 0 else 0.0

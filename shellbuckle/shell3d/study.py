@@ -19,13 +19,16 @@ from ..barrier.axisym import barrier as axisym_barrier
 from . import minimize as mn
 from . import saddle as sd
 from .energy import ShellEnergy, critical_pressure
+from .grading import graded
 from .mesh import MESHES
 
 
-def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular"):
+def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular", grading: float = 0.0):
     if kind not in MESHES:
         raise ValueError(f"mesh = {kind!r} must be one of {sorted(MESHES)}")
     m = mn.oriented(MESHES[kind](frequency), pole)
+    if grading:
+        m = graded(m, grading)
     se = ShellEnergy(m, gamma, nu, p_ratio * critical_pressure(gamma))
     ga = mn.gauge_of(m)
     sph = mn.compressed_sphere(se, ga)
@@ -35,23 +38,50 @@ def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular"):
 
 
 def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
-                   axisym=None, pole="regular", maxit: int = 60) -> dict:
-    """Index-1 saddle from the axisymmetric start; record with the axisymmetric comparison."""
+                   axisym=None, pole="regular", maxit: int = 60, grading: float = 0.0) -> dict:
+    """Index-1 saddle from the axisymmetric start; record with the axisymmetric comparison.
+    ``grading`` a > 0: the mesh graded towards the pole (shellbuckle.shell3d.grading)."""
     t0 = time.perf_counter()
     ax = axisym or axisym_barrier(gamma, nu, p_ratio)
-    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole)
+    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, grading)
     x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
     r = sd.newton_stationary(se, x0, ga, maxit=maxit)
     F = r.energy - sph.energy
     depth = sd.radial_depth(se, r.x)
+    epl = edges_per_elastic_length(se)
     return {
         "gamma": gamma, "nu": nu, "p_ratio": p_ratio, "method": "saddle", "mesh": kind, "frequency": frequency,
-        "n_vertices": se.n_vertices, "F_B_over_YR2": F, "zeta_B_over_R0": float(depth.max()),
+        "grading": grading, "n_vertices": se.n_vertices, "F_B_over_YR2": F, "zeta_B_over_R0": float(depth.max()),
+        "dimple_polar_angle": float(np.arccos(np.clip(r.x.reshape(-1, 3)[int(np.argmax(depth)), 2]
+                                                      / np.linalg.norm(r.x.reshape(-1, 3)[int(np.argmax(depth))]),
+                                                      -1, 1))),
         "F_B_axisym": ax.F_B_over_YR2, "ratio_to_axisym": F / ax.F_B_over_YR2,
         "converged": r.converged, "gradient_norm": r.gnorm, "newton_iterations": r.iterations,
         "n_negative": r.n_negative, "eigenvalues": r.eigenvalues, "is_saddle": r.is_saddle,
-        "n_dimples": sd.count_dimples(se, r.x), "seconds": time.perf_counter() - t0,
+        "n_dimples": sd.count_dimples(se, r.x), "edges_per_elastic_length": epl,
+        "resolved": epl >= MIN_EDGES_PER_ELASTIC_LENGTH, "seconds": time.perf_counter() - t0,
     }
+
+
+# Below this many mean edge lengths per elastic length gamma^(-1/4) a converged index-1 "saddle" is a
+# mesh artefact (gamma = 1e5 on 162 vertices, 0.19 edges: F_B 19x the axisymmetric barrier; ico n = 8 at
+# gamma = 1e3, 1.2 edges: the search collapses); 1.8 edges give F_B 7 % low (docs/shapes.md).
+MIN_EDGES_PER_ELASTIC_LENGTH = 1.5
+
+
+def min_resolved_vertices(gamma: float, kind: str = "ico") -> int:
+    """Smallest vertex count of a uniform ``kind`` mesh with MIN_EDGES_PER_ELASTIC_LENGTH (mean edge ~ c/n)."""
+    c = 8 * ShellEnergy(MESHES[kind](8), 1.0).edge_length()
+    n = math.ceil(MIN_EDGES_PER_ELASTIC_LENGTH * c * gamma**0.25)
+    return (10 if kind in ("ico", "icosahedral") else 12) * n * n + 2
+
+
+def edges_per_elastic_length(se: ShellEnergy) -> float:
+    """gamma^(-1/4) / mean rest edge length; for a graded mesh the mean edge times the spacing factor at the
+    fine pole (1 - a; the area average of the spacing factor 1 + a cos(theta) is 1)."""
+    from .grading import pole_spacing_factor
+
+    return se.gamma ** -0.25 / (se.edge_length() * pole_spacing_factor(getattr(se.mesh, "grading", 0.0)))
 
 
 def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,

@@ -1,0 +1,157 @@
+"""Benchmark: one pole-constrained minimisation of the triangulated shell (issue 13 "Speed").
+
+    python -m shellbuckle.shell3d.bench [--frequencies 16,24,32] [--evolver 4] [--json]
+
+Case: gamma = 1e4, nu = 0.3, p/p_c = 0.5, icosahedral mesh oriented about a regular vertex; the
+compressed sphere, then the minimum with the north pole moved down by zeta = 0.016 R0 (half the
+Pogorelov estimate of zeta_B) and the south pole fixed.  "One constrained minimisation" is the
+Newton solve from the compressed sphere with its pole moved to zeta to the converged, second-order
+checked minimum (gradient max-norm < 1e-10/gamma).
+
+*ours*: shellbuckle.shell3d.minimize.newton_minimize as it is (Hessian summed into the mesh's fixed CSR
+pattern, one CHOLMOD symbolic analysis per mesh; shellbuckle.shell3d.linalg.ReducedHessian);
+*old*: the same Newton iteration on the previous path, rebuilt here (COO triplets -> CSR by sort,
+H[free][:, free] slicing, a fresh CHOLMOD symbolic analysis (AMD) per factorization).  Both start from
+the same state and take the same steps, so the ratio is the cost of the linear algebra; the energies
+must agree to rounding (printed).
+
+``--evolver R``: Surface Evolver (shellbuckle.barrier.evolver) on its refined cube with R refinements
+(3 4^(R+1) + 2 vertices) and the project's solver on *the same vertices and triangles* at the same
+pressure: relax the sphere, fix the north pole at zeta, relax.  Printed: wall time of each (Evolver:
+the whole run, sphere and constrained state, as ours), F(zeta) - F(0) of each and their difference.
+The models differ slightly (Evolver's linear_elastic is St Venant-Kirchhoff in the Green strain and its
+bending is star_perp_sq_mean_curvature; ours is Hookean in the principal stretches with cotangent
+bending), so the energies are compared, not required to agree.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import numpy as np
+import scipy.sparse as sps
+
+from generated import shell3d as _k
+
+from . import minimize as mn
+from .energy import ShellEnergy, critical_pressure
+from .linalg import cholesky
+from .mesh import Mesh, icosphere
+
+GAMMA, NU, P_RATIO, ZETA = 1e4, 0.3, 0.5, 0.016
+TARGET_10K = 3.0  # s, "a few seconds on 2 cores" at ~10k vertices
+
+
+class _LegacyReduced:
+    """The previous Hessian path, with the interface of linalg.BoundReducedHessian."""
+
+    def __init__(self, se: ShellEnergy, free: np.ndarray):
+        self.se, self.free = se, free
+
+    def at(self, x):
+        se, m = self.se, self.se.mesh
+        r, c, v = _k.hessian_coo(x, *se._args(), m.vt_ptr, m.vt_tri, m.vt_corner)
+        H = sps.csr_matrix((v, (r, c)), shape=(x.size, x.size))
+        self.H = H[self.free][:, self.free]
+        return self
+
+    def diagonal(self):
+        return self.H.diagonal()
+
+    def cholesky(self, shift=0.0):
+        I = sps.identity(self.free.size, format="csr")
+        return cholesky(self.H + shift * I) if shift > 0 else cholesky(self.H)
+
+
+class _LegacyEnergy(ShellEnergy):
+    def reduced(self, free):
+        return _LegacyReduced(self, np.asarray(free, np.int64))
+
+
+def _legacy(se: ShellEnergy) -> ShellEnergy:
+    other = object.__new__(_LegacyEnergy)
+    other.__dict__.update(se.__dict__)
+    return other
+
+
+def constrained_case(mesh: Mesh, gamma=GAMMA, p_ratio=P_RATIO, zeta=ZETA, old=True) -> dict:
+    """Time one constrained minimisation (ours and, with old, the previous path) on an oriented mesh."""
+    se = ShellEnergy(mesh, gamma, NU, p_ratio * critical_pressure(gamma))
+    ga = mn.gauge_of(mesh)
+    t0 = time.perf_counter()
+    sph = mn.compressed_sphere(se, ga)
+    t_sphere = time.perf_counter() - t0
+    x_start = sph.x
+    zN = sph.x[3 * ga.north + 2] - zeta
+    t0 = time.perf_counter()
+    se.reduced(np.setdiff1d(np.arange(se.x0.size), ga.fixed(True)))  # pattern + symbolic analysis, once per mesh
+    t_setup = time.perf_counter() - t0
+    r = mn.constrained_minimum(se, ga, x_start, zN)
+    out = {"n_vertices": mesh.n_vertices, "sphere_seconds": t_sphere, "setup_seconds": t_setup, "ours_seconds": r.seconds,
+               "newton_iterations": r.iterations, "factorizations": r.factorizations, "converged": r.converged,
+               "second_order": r.second_order, "F_zeta": r.energy - sph.energy, "gradient_norm": r.gnorm}
+    if old:
+        ro = mn.constrained_minimum(_legacy(se), ga, x_start, zN)
+        out.update(old_seconds=ro.seconds, ratio=ro.seconds / r.seconds, old_iterations=ro.iterations,
+                   energy_difference=abs(ro.energy - r.energy))
+    return out
+
+
+def evolver_case(refinements: int, gamma=GAMMA, p_ratio=P_RATIO, zeta=ZETA) -> dict:
+    """Surface Evolver and ours on Evolver's refined cube (same vertices and triangles), one constrained state."""
+    from ..barrier import evolver as ev
+
+    text, meta = ev.render_datafile(gamma, NU, p_ratio, refinements, steps=1, zeta_max=zeta)
+    out, dt = ev._run(text, "run_barrier()", timeout=3600)
+    res = ev.parse_output(out)
+    st = res["states"]
+    if not res["done"] or len(st) < 2:
+        raise RuntimeError("evolver run incomplete:\n" + "\n".join(out.splitlines()[-10:]))
+    F_se = float(st[1, 2] - st[0, 2])
+    V, T = ev.cube_sphere(refinements, "corner")
+    north = int(np.argmax(V[:, 2]))
+    m = mn.oriented(Mesh(V, T, "cube", 2**refinements), north)
+    t0 = time.perf_counter()
+    c = constrained_case(m, gamma, p_ratio, zeta, old=False)
+    ours = time.perf_counter() - t0
+    return {"n_vertices": meta["n_vertices"], "evolver_seconds": dt, "evolver_F_zeta": F_se,
+                "evolver_relax_steps": res["relax_its"], "ours_total_seconds": ours, "ours_F_zeta": c["F_zeta"],
+                "relative_difference": (c["F_zeta"] - F_se) / F_se, "ours_converged": c["converged"],
+                "ours_second_order": c["second_order"]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.shell3d.bench", description=__doc__.split("\n")[0])
+    ap.add_argument("--frequencies", default="16,24,32", help="icosahedral frequencies n (V = 10 n^2 + 2)")
+    ap.add_argument("--evolver", default="", help="Evolver refinements R, comma separated (e.g. 4 -> 3074 V)")
+    ap.add_argument("--json", action="store_true")
+    a = ap.parse_args(argv)
+    rows, se_rows = [], []
+    print(f"one constrained minimisation, gamma = {GAMMA:g}, nu = {NU}, p/p_c = {P_RATIO}, zeta = {ZETA} R0 "
+          "(ico mesh, from the compressed sphere)")
+    print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'target':>7} {'Newton':>6} {'|dE| old-ours':>13} "
+          f"{'sphere s':>8} {'setup s':>7}")
+    for n in [int(s) for s in a.frequencies.split(",") if s]:
+        m = mn.oriented(icosphere(n))
+        r = constrained_case(m)
+        rows.append(r)
+        tgt = f"{TARGET_10K:.0f} s" if r["n_vertices"] >= 9000 else "-"
+        print(f"{r['n_vertices']:>7} {r['ours_seconds']:8.2f} {r['old_seconds']:8.2f} {r['ratio']:6.2f} {tgt:>7} "
+              f"{r['newton_iterations']:>6} {r['energy_difference']:13.1e} {r['sphere_seconds']:8.2f} "
+              f"{r['setup_seconds']:7.2f}", flush=True)
+    for R in [int(s) for s in a.evolver.split(",") if s]:
+        r = evolver_case(R)
+        se_rows.append(r)
+        print(f"Evolver refined cube R = {R}, V = {r['n_vertices']}: Evolver {r['evolver_seconds']:.2f} s, "
+              f"F(zeta) = {r['evolver_F_zeta']:.6e}; ours {r['ours_total_seconds']:.2f} s (sphere + constrained), "
+              f"F(zeta) = {r['ours_F_zeta']:.6e}; ours/Evolver - 1 = {r['relative_difference']:+.2e}; "
+              f"time ratio Evolver/ours = {r['evolver_seconds'] / r['ours_total_seconds']:.2f}", flush=True)
+    if a.json:
+        print(json.dumps({"constrained": rows, "evolver": se_rows}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

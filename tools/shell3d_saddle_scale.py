@@ -1,0 +1,62 @@
+"""Saddles at gamma 1e4 / 1e5 (issue 13, docs/shapes.md "Saddles at gamma 1e4/1e5"): mesh series per point.
+
+Appends one JSON line per (gamma, p/p_c, method, mesh, n, grading) to OUT (skips lines already there, so a
+killed run resumes).  method 'saddle': shellbuckle.shell3d.study.saddle_barrier (index-1 saddle from the
+axisymmetric start); 'mesh': study.constrained_barrier (the pole-distance constrained estimate).
+
+    nice -n 10 python tools/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING]
+"""
+
+import json
+import sys
+import time
+from pathlib import Path
+
+from shellbuckle.barrier.axisym import barrier as axisym_barrier
+from shellbuckle.shell3d.study import constrained_barrier, saddle_barrier
+
+
+def done(out: Path) -> set:
+    keys = set()
+    if out.exists():
+        for line in out.read_text().splitlines():
+            r = json.loads(line)
+            keys.add((r["gamma"], r["p_ratio"], r["method"], r["mesh"], r["frequency"], r.get("grading", 0.0)))
+    return keys
+
+
+def main(argv):
+    out = Path(argv[0])
+    gamma = float(argv[1])
+    prs = [float(a) for a in argv[2].split(",")]
+    method = argv[3]
+    ns = [int(a) for a in argv[4].split(",")]
+    grading = float(argv[5]) if len(argv) > 5 else 0.0
+    have = done(out)
+    for pr in prs:
+        ax = None
+        for n in ns:
+            if (gamma, pr, method, "ico", n, grading) in have:
+                continue
+            ax = ax or axisym_barrier(gamma, 0.3, pr)
+            t0 = time.perf_counter()
+            try:
+                if method == "saddle":
+                    r = saddle_barrier(gamma, 0.3, pr, "ico", n, axisym=ax, grading=grading)
+                else:
+                    r = constrained_barrier(gamma, 0.3, pr, "ico", n)
+                    r["F_B_axisym"] = ax.F_B_over_YR2
+                    r["ratio_to_axisym"] = r["F_B_over_YR2"] / ax.F_B_over_YR2
+                    r["grading"] = 0.0
+            except RuntimeError as exc:  # recorded, never dropped
+                r = {"gamma": gamma, "nu": 0.3, "p_ratio": pr, "method": method, "mesh": "ico", "frequency": n,
+                     "grading": grading, "failed": str(exc), "seconds": time.perf_counter() - t0}
+            r["F_B_axisym_error"] = ax.error_estimate
+            with out.open("a") as f:
+                f.write(json.dumps(r) + "\n")
+            print(json.dumps({k: r.get(k) for k in ("gamma", "p_ratio", "method", "frequency", "n_vertices",
+                                                     "ratio_to_axisym", "n_negative", "seconds")}), flush=True)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
