@@ -18,7 +18,6 @@ from pathlib import Path
 
 from scipy.optimize import brentq
 
-
 ORDER_RANGE = (1.9, 2.1)  # two-mesh points: the limit's spread over these orders is its error
 
 
