@@ -1,0 +1,271 @@
+"""The variance constraint Delta R^2 of the paper's Surface Evolver runs (Sec. III.E), alone or with z.
+
+Delta R^2 = (1/V) sum_i (R_i - Rbar)^2 with R_i = |x_i - c|, c = (1/V) sum_i x_i the centroid
+and Rbar = (1/V) sum_i R_i.  Written as (1/V) sum |x_i|^2 - |c|^2 - Rbar^2, its Hessian is a sparse
+block diagonal D plus a dense part of rank 7 through the centroid and Rbar:
+
+    C'' = D + U S U^T,   D = (2/V) I - (2 Rbar/V) blockdiag(Q_i),   Q_i = (I - n_i n_i^T)/R_i,
+    U = [T, B, grad Rbar] (3V x 7),  T = 1 (x) I_3,  B = stacked Q_i,
+    S = [[-(2/V^2) I - (2 Rbar/V^3) sum Q, (2 Rbar/V^2) I, 0], [(2 Rbar/V^2) I, 0, 0], [0, 0, -2]].
+
+``constrained_newton`` minimises the enthalpy E at fixed Delta R^2 (and, with ``fixed`` containing
+the pole's z, at fixed pole distance) by a feasible sequential-quadratic Newton method: the
+Lagrangian Hessian W = H + lambda C'' = K + U (lambda S) U^T, K = H + lambda D sparse, and the KKT
+system [[W, a], [a^T, 0]] is solved by eliminating the rank-8 border [U, a] against a sparse
+factorization of K (CHOLMOD if K is positive definite, SuperLU otherwise); every step is line
+searched on E after the state is projected back onto the constraint.  Levenberg shifts K + mu I
+are used where the step is not a descent direction.
+
+Second-order check (every accepted state): the Lagrangian Hessian restricted to the tangent
+space {d : a.d = 0} has no negative eigenvalue.  By the Haynsworth inertia additivity,
+
+    n_-(Z^T W Z) = n_-(K) + n_-(G) - n_+(Lambda) - 1,
+    G = [[-Lambda^-1, 0], [0, 0]] - [U', a]^T K^-1 [U', a],
+
+where U' Lambda U'^T = U (lambda S) U^T with Lambda the nonzero eigenvalues; n_-(K) is 0 if K has a
+Cholesky factor, otherwise it is counted by shift-invert Lanczos (shellbuckle.shell3d.linalg).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sps
+import scipy.sparse.linalg as spla
+
+from .energy import ShellEnergy
+from .linalg import cholesky, lowest_eigenpairs
+
+# ---------------------------------------------------------------------------------
+# Delta R^2 and its derivatives
+# ---------------------------------------------------------------------------------
+
+
+def variance(x: np.ndarray) -> float:
+    """Delta R^2 (units R0^2): variance of the vertex distances from the centroid."""
+    X = x.reshape(-1, 3)
+    R = np.linalg.norm(X - X.mean(axis=0), axis=1)
+    return float(((R - R.mean()) ** 2).mean())
+
+
+def variance_gradient(x: np.ndarray) -> np.ndarray:
+    """d(Delta R^2)/dx (3V): (2/V)(x_i - c) - (2 Rbar/V)(n_i - nbar)."""
+    X = x.reshape(-1, 3)
+    V = X.shape[0]
+    Y = X - X.mean(axis=0)
+    R = np.linalg.norm(Y, axis=1)
+    n = Y / R[:, None]
+    return ((2.0 / V) * Y - (2.0 * R.mean() / V) * (n - n.mean(axis=0))).ravel()
+
+
+@dataclass
+class VarianceHessian:
+    """C'' = D + U S U^T (see the module docstring)."""
+
+    D: sps.csr_matrix
+    U: np.ndarray
+    S: np.ndarray
+
+    def matvec(self, v: np.ndarray) -> np.ndarray:
+        return self.D @ v + self.U @ (self.S @ (self.U.T @ v))
+
+    def dense(self) -> np.ndarray:
+        return self.D.toarray() + self.U @ self.S @ self.U.T
+
+
+def variance_hessian(x: np.ndarray) -> VarianceHessian:
+    X = x.reshape(-1, 3)
+    V = X.shape[0]
+    Y = X - X.mean(axis=0)
+    R = np.linalg.norm(Y, axis=1)
+    n = Y / R[:, None]
+    Rb = R.mean()
+    Q = (np.eye(3)[None] - n[:, :, None] * n[:, None, :]) / R[:, None, None]  # V x 3 x 3
+    blocks = (2.0 / V) * np.eye(3)[None] - (2.0 * Rb / V) * Q
+    rows = (3 * np.arange(V)[:, None, None] + np.arange(3)[None, :, None]).repeat(3, axis=2)
+    cols = rows.transpose(0, 2, 1)
+    D = sps.csr_matrix((blocks.ravel(), (rows.ravel(), cols.ravel())), shape=(3 * V, 3 * V))
+    T = np.tile(np.eye(3), (V, 1))
+    B = Q.reshape(3 * V, 3)
+    gR = ((n - n.mean(axis=0)) / V).ravel()
+    U = np.column_stack([T, B, gR])
+    S = np.zeros((7, 7))
+    S[:3, :3] = -(2.0 / V**2) * np.eye(3) - (2.0 * Rb / V**3) * Q.sum(axis=0)
+    S[:3, 3:6] = S[3:6, :3] = (2.0 * Rb / V**2) * np.eye(3)
+    S[6, 6] = -2.0
+    return VarianceHessian(D, U, S)
+
+
+# ---------------------------------------------------------------------------------
+# Linear algebra of the bordered (KKT) system
+# ---------------------------------------------------------------------------------
+
+
+class _SparseSolve:
+    """Factor of a sparse symmetric matrix: CHOLMOD if positive definite, else SuperLU."""
+
+    def __init__(self, K: sps.spmatrix):
+        self.chol = cholesky(K)
+        self.pd = self.chol is not None
+        self.lu = None if self.pd else spla.splu(sps.csc_matrix(K), permc_spec="MMD_AT_PLUS_A")
+
+    def solve(self, b: np.ndarray) -> np.ndarray:
+        return self.chol.solve(b) if self.pd else self.lu.solve(np.asarray(b, float))
+
+
+def _kkt_solve(F: _SparseSolve, U: np.ndarray, M: np.ndarray, a: np.ndarray, r1: np.ndarray, r2: float):
+    """Solve [[K + U M U^T, a], [a^T, 0]] [d; y] = [r1; r2] given a factor F of K."""
+    Bm = np.column_stack([U, a])
+    Z = F.solve(Bm)
+    z1 = F.solve(r1)
+    k = U.shape[1]
+    # unknowns w = U^T d (k) and y: d = z1 - Z_U M w - Z_a y
+    A = np.zeros((k + 1, k + 1))
+    A[:k, :k] = np.eye(k) + U.T @ Z[:, :k] @ M
+    A[:k, k] = U.T @ Z[:, k]
+    A[k, :k] = a @ Z[:, :k] @ M
+    A[k, k] = a @ Z[:, k]
+    rhs = np.concatenate([U.T @ z1, [a @ z1 - r2]])
+    sol = np.linalg.solve(A, rhs)
+    w, y = sol[:k], sol[k]
+    d = z1 - Z[:, :k] @ (M @ w) - Z[:, k] * y
+    return d, y
+
+
+def _negative_count(K: sps.spmatrix, F: _SparseSolve, k: int = 8) -> int | None:
+    if F.pd:
+        return 0
+    vals, _, _ = lowest_eigenpairs(sps.csc_matrix(K), k)
+    nneg = int((vals < 0).sum())
+    return nneg if nneg < k else None
+
+
+def tangent_negative_count(K: sps.spmatrix, F: _SparseSolve, U: np.ndarray, M: np.ndarray, a: np.ndarray):
+    """Number of negative eigenvalues of K + U M U^T restricted to {d : a.d = 0} (None if not decided)."""
+    nK = _negative_count(K, F)
+    if nK is None:
+        return None
+    lam, Qm = np.linalg.eigh(0.5 * (M + M.T))
+    keep = np.abs(lam) > 1e-14 * max(np.abs(lam).max(), 1e-300)
+    Up = U @ Qm[:, keep]
+    Lm = lam[keep]
+    Bm = np.column_stack([Up, a])
+    G = -Bm.T @ F.solve(Bm)
+    G[: Lm.size, : Lm.size] -= np.diag(1.0 / Lm)
+    g = np.linalg.eigvalsh(0.5 * (G + G.T))
+    return nK + int((g < 0).sum()) - int((Lm > 0).sum()) - 1
+
+
+# ---------------------------------------------------------------------------------
+# Constrained Newton
+# ---------------------------------------------------------------------------------
+
+
+@dataclass
+class ConstrainedResult:
+    x: np.ndarray = field(repr=False)
+    energy: float
+    target: float  # Delta R^2 asked for
+    variance: float  # Delta R^2 reached
+    multiplier: float  # lambda: grad E + lambda grad C = 0 on the free dofs (= -dF/d(Delta R^2))
+    gnorm: float  # max-norm of the free Lagrangian gradient
+    iterations: int
+    converged: bool
+    second_order: bool  # no negative eigenvalue of the Lagrangian Hessian on the tangent space
+    n_negative_tangent: int | None
+    seconds: float
+
+
+def _restore(x, free, target, tol, maxit=20):
+    """Project x onto Delta R^2 = target along the constraint gradient (free dofs only)."""
+    x = x.copy()
+    for _ in range(maxit):
+        c = variance(x) - target
+        if abs(c) <= tol:
+            return x, True
+        a = variance_gradient(x)[free]
+        x[free] -= c / float(a @ a) * a
+    return x, abs(variance(x) - target) <= tol
+
+
+def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target: float,
+                       gtol: float | None = None, maxit: int = 80) -> ConstrainedResult:
+    """Minimum of the enthalpy at Delta R^2 = target over the dofs not in ``fixed`` (see module)."""
+    t0 = time.perf_counter()
+    n = x.size
+    free = np.setdiff1d(np.arange(n), fixed)
+    gtol = gtol if gtol is not None else 1e-10 * max(se.inv_gamma, 1e-6)
+    ctol = 1e-11 * target + 1e-18
+    max_step = 0.3 * se.edge_length()
+    x, ok = _restore(np.array(x, float), free, target, ctol)
+    if not ok:
+        raise ValueError(f"target Delta R^2 = {target:g} cannot be reached from this state")
+    e, g = se.energy_gradient(x)
+    mu, it, converged, lam = 0.0, 0, False, 0.0
+    for it in range(1, maxit + 1):
+        gf = g[free]
+        af = variance_gradient(x)[free]
+        lam = -float(af @ gf) / float(af @ af)
+        r = gf + lam * af
+        gn = float(np.abs(r).max())
+        if gn < gtol:
+            converged = True
+            break
+        H = se.hessian(x)[free][:, free]
+        Ch = variance_hessian(x)
+        K0 = H + lam * Ch.D[free][:, free]
+        U, M = Ch.U[free], lam * Ch.S
+        scale = float(abs(K0.diagonal()).mean())
+        I = sps.identity(free.size, format="csr")
+        accepted = False
+        for _ in range(12):
+            F = _SparseSolve(K0 + mu * I if mu > 0 else K0)
+            d, _ = _kkt_solve(F, U, M, af, -gf, -(variance(x) - target))
+            slope = float(gf @ d)
+            if not slope < 0:
+                mu = max(10 * mu, 1e-6 * scale)
+                continue
+            dmax = float(np.abs(d).max())
+            t = min(1.0, max_step / dmax) if dmax > 0 else 1.0
+            for _ in range(30):
+                xt = x.copy()
+                xt[free] += t * d
+                xt, ok = _restore(xt, free, target, ctol)
+                if ok and se.admissible(xt):
+                    et, gt = se.energy_gradient(xt)
+                    if et <= e + 1e-4 * t * slope or (abs(et - e) <= 1e-13 * max(abs(e), 1e-300)):
+                        accepted = True
+                        break
+                t *= 0.5
+            if accepted:
+                break
+            mu = max(10 * mu, 1e-6 * scale)
+        if not accepted:
+            break
+        x, e, g = xt, et, gt
+        mu = mu / 10 if t == 1.0 else mu
+        if mu < 1e-12 * scale:
+            mu = 0.0
+    gf = g[free]
+    af = variance_gradient(x)[free]
+    lam = -float(af @ gf) / float(af @ af)
+    gn = float(np.abs(gf + lam * af).max())
+    H = se.hessian(x)[free][:, free]
+    Ch = variance_hessian(x)
+    K0 = H + lam * Ch.D[free][:, free]
+    nneg = tangent_negative_count(K0, _SparseSolve(K0), Ch.U[free], lam * Ch.S, af)
+    return ConstrainedResult(x, float(e), target, variance(x), lam, gn, it, converged, nneg == 0, nneg,
+                             time.perf_counter() - t0)
+
+
+__all__ = [
+    "ConstrainedResult",
+    "VarianceHessian",
+    "constrained_newton",
+    "tangent_negative_count",
+    "variance",
+    "variance_gradient",
+    "variance_hessian",
+]
