@@ -223,7 +223,7 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
         for _ in range(12):
             F = _SparseSolve(K0 + mu * I if mu > 0 else K0)
             d, _ = _kkt_solve(F, U, M, af, -gf, -(variance(x) - target))
-            slope = float(gf @ d)
+            slope = float(r @ d)  # derivative of E along the constraint manifold (a.d ~ 0 is restored)
             if not slope < 0:
                 mu = max(10 * mu, 1e-6 * scale)
                 continue

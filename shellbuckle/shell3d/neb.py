@@ -21,6 +21,7 @@ accepted only with exactly one negative Hessian eigenvalue.
 
 from __future__ import annotations
 
+import itertools
 import time
 from dataclasses import dataclass, field
 
@@ -65,7 +66,7 @@ def _redistribute(phi: np.ndarray, lo: int, hi: int) -> None:
 
 
 def string_method(se: ShellEnergy, x_start: np.ndarray, x_end: np.ndarray, gauge: Gauge, images: int = 12,
-                  dt: float = 0.5, maxit: int = 300, climb_after: int = 20, rtol: float = 0.05,
+                  dt: float = 0.25, maxit: int = 300, climb_after: int = 60, rtol: float = 0.05,
                   path0: np.ndarray | None = None, diverge: float = 10.0) -> StringResult:
     """String from x_start (the compressed sphere) to x_end (a state beyond the barrier).
 
@@ -139,6 +140,15 @@ def string_method(se: ShellEnergy, x_start: np.ndarray, x_end: np.ndarray, gauge
     return StringResult(phi, E, c, it, float(res), time.perf_counter() - t0, hist, best[2])
 
 
+def path_through(states, subdivide: int = 2) -> np.ndarray:
+    """Initial string through ``states`` (e.g. the compressed sphere and Delta R^2-constrained minima),
+    with ``subdivide`` - 1 linearly interpolated images between neighbours."""
+    path = [np.asarray(states[0], float)]
+    for a, b in itertools.pairwise(states):
+        path += [a + (b - a) * k / subdivide for k in range(1, subdivide + 1)]
+    return np.array(path)
+
+
 def refine_climbing_image(se: ShellEnergy, res: StringResult, gauge: Gauge, maxit: int = 60):
     """The climbing image refined by shellbuckle.shell3d.saddle.newton_stationary (index checked there)."""
     from .saddle import newton_stationary
@@ -146,4 +156,4 @@ def refine_climbing_image(se: ShellEnergy, res: StringResult, gauge: Gauge, maxi
     return newton_stationary(se, res.images[res.climbing], gauge, maxit=maxit)
 
 
-__all__ = ["StringResult", "refine_climbing_image", "string_method"]
+__all__ = ["StringResult", "path_through", "refine_climbing_image", "string_method"]

@@ -11,10 +11,13 @@ minimum and is reported, never used as one.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import constraints as cs
 from . import minimize as mn
 from . import saddle as sd
 from .energy import ShellEnergy, critical_pressure
@@ -47,6 +50,80 @@ def enthalpy_curves(se: ShellEnergy, gauge: mn.Gauge, zeta_max: float, steps: in
                      sd.count_dimples(se, r.x) if z > 0 else 0))
         states.append(r.x)
     return rows, states, sph
+
+
+@dataclass
+class VariancePoint:
+    """One constrained minimum at fixed Delta R^2 (and, if ``pole_fixed``, fixed pole distance)."""
+
+    direction: str
+    dR2: float  # Delta R^2 reached (units R0^2)
+    F: float  # E - E(compressed sphere), units Y R0^2
+    multiplier: float  # lambda = -dF/d(Delta R^2) along the branch
+    zeta: float  # pole indentation: d_sphere - (z_N - z_S), units R0
+    converged: bool
+    second_order: bool
+    n_dimples: int
+    x: np.ndarray = field(repr=False)
+
+
+def _variance_point(se, gauge, sph, x, target, fixed, direction, maxit=60):
+    r = cs.constrained_newton(se, x, fixed, target, maxit=maxit)
+    zN0 = sph.x[3 * gauge.north + 2]
+    zeta = zN0 - r.x[3 * gauge.north + 2]
+    ok = r.converged and r.second_order
+    return VariancePoint(direction, r.variance, r.energy - sph.energy, r.multiplier, float(zeta), r.converged,
+                         r.second_order, sd.count_dimples(se, r.x) if ok else -1, r.x)
+
+
+def variance_curve(se: ShellEnergy, gauge: mn.Gauge, sph, targets, x_start=None, pole_fixed: bool = False,
+                   reverse: bool = False, maxit: int = 60) -> list:
+    """Constrained minima along ``targets`` (Delta R^2, ascending), each started from the previous
+    accepted state (continuation); with ``reverse`` the branch is then followed back down from its last
+    accepted state (the hysteresis of Fig. Lower_FB).  With ``pole_fixed`` the pole distance of
+    ``x_start`` is held too (both constraints).  A failed point is kept (flags 0) and the next one
+    starts from the last accepted state."""
+    fixed = gauge.fixed(pole_fixed)
+    x = sph.x if x_start is None else x_start
+    pts = []
+    seq = [("forward", t) for t in targets]
+    if reverse:
+        seq += [("reverse", t) for t in list(targets)[::-1][1:]]
+    for direction, t in seq:
+        pt = _variance_point(se, gauge, sph, x, t, fixed, direction, maxit)
+        pts.append(pt)
+        if pt.converged and pt.second_order:
+            x = pt.x
+    return pts
+
+
+def variance_maximum(se: ShellEnergy, gauge: mn.Gauge, sph, a: VariancePoint, b: VariancePoint,
+                     pole_fixed: bool = False, rtol: float = 1e-6) -> VariancePoint:
+    """The maximum of F(Delta R^2) between two accepted points whose multipliers bracket zero
+    (lambda = -dF/d(Delta R^2) changes sign from - to +), by Brent's method on lambda."""
+    from scipy.optimize import brentq
+
+    if not (a.multiplier < 0 < b.multiplier):
+        raise ValueError(f"multipliers {a.multiplier:g}, {b.multiplier:g} do not bracket a maximum")
+    fixed = gauge.fixed(pole_fixed)
+    cache = {}
+
+    def lam(t):
+        start = a.x if abs(t - a.dR2) < abs(t - b.dR2) else b.x
+        cache[t] = _variance_point(se, gauge, sph, start, t, fixed, "max")
+        return cache[t].multiplier
+
+    t = brentq(lam, a.dR2, b.dR2, xtol=rtol * b.dR2)
+    return cache.get(t) or _variance_point(se, gauge, sph, a.x, t, fixed, "max")
+
+
+def curve_maximum(se, gauge, sph, pts, pole_fixed: bool = False):
+    """Maximum of an ascending accepted forward curve (None if the multiplier never changes sign)."""
+    ok = [p for p in pts if p.direction == "forward" and p.converged and p.second_order]
+    for a, b in itertools.pairwise(ok):
+        if a.multiplier < 0 < b.multiplier:
+            return variance_maximum(se, gauge, sph, a, b, pole_fixed)
+    return None
 
 
 def depth_map_png(se: ShellEnergy, states, labels, path: str):
