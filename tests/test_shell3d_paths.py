@@ -130,3 +130,38 @@ def test_string_climbing_image_refines_to_the_saddle_and_constrained_maxima_are_
     assert top is not None and top.converged and top.second_order
     assert abs(top.multiplier) < 1e-6 * max(abs(p.multiplier) for p in pts)
     assert top.F >= F_saddle * (1 - 1e-9)
+
+
+def test_shapes_command_with_both_constraints(tmp_path):
+    """`shapes --constraint both`: the z-only minimum (the green dot of Fig. Shapes) is the lowest point
+    of its fixed-z curve, and every row holds both constraints as a minimum on the tangent space."""
+    import csv
+
+    from shellbuckle.cli import main
+
+    out = tmp_path / "both.csv"
+    assert main(["shapes", "--gamma", "100", "--p-ratio", "0.6", "--vertices", "162", "--steps", "2",
+                 "--constraint", "both", "--zeta", "0.4", "--csv", str(out)]) == 0
+    rows = list(csv.DictReader(out.open()))
+    assert [r["direction"] for r in rows] == ["z_only", "down", "up"]
+    assert all(r["second_order"] == "1" and float(r["zeta_over_R0"]) == 0.4 for r in rows)
+    F = {r["direction"]: float(r["F_over_YR2"]) for r in rows}
+    assert F["z_only"] < F["down"] and F["z_only"] < F["up"]
+    lam = {r["direction"]: float(r["multiplier"]) for r in rows}
+    assert lam["down"] > 0 > lam["up"]  # lambda = -dF/dDelta R^2 on either side of the minimum
+
+
+def test_escape_from_a_constrained_saddle_is_flagged_and_lower():
+    """From the rest sphere the constraint is first met along grad Delta R^2, a pattern set by the
+    mesh; Newton converges there to a constrained stationary point that fails the second-order check.
+    The escape descends to a minimum far below it and records the saddle it left."""
+    g, pr = 100.0, 0.6
+    m = mn.oriented(icosphere(4))
+    se = ShellEnergy(m, g, 0.3, pr * critical_pressure(g))
+    ga = mn.gauge_of(m)
+    sph = mn.compressed_sphere(se, ga)
+    stuck = cs.constrained_newton(se, sph.x, ga.fixed(False), 4e-4, escapes=0)
+    assert stuck.converged and not stuck.second_order
+    r = cs.constrained_newton(se, sph.x, ga.fixed(False), 4e-4)
+    assert r.converged and r.second_order and r.escaped_from[0] == pytest.approx(stuck.energy, rel=1e-9)
+    assert r.energy < stuck.energy - 0.5 * (stuck.energy - sph.energy)

@@ -176,23 +176,48 @@ class ConstrainedResult:
     second_order: bool  # no negative eigenvalue of the Lagrangian Hessian on the tangent space
     n_negative_tangent: int | None
     seconds: float
+    escaped_from: tuple = ()  # (energy, n_negative, ...) of constrained saddles left on the way
 
 
 def _restore(x, free, target, tol, maxit=20):
-    """Project x onto Delta R^2 = target along the constraint gradient (free dofs only)."""
+    """Project x onto Delta R^2 = target along the constraint gradient (free dofs only): on each ray
+    x + s grad C the root of Delta R^2 - target is bracketed (from the Newton step, doubling) and found by
+    Brent's method; near a perfect sphere Delta R^2 is quadratic and a plain Newton step would overshoot."""
+    from scipy.optimize import brentq
+
     x = x.copy()
     for _ in range(maxit):
         c = variance(x) - target
         if abs(c) <= tol:
             return x, True
-        a = variance_gradient(x)[free]
-        x[free] -= c / float(a @ a) * a
+        a = np.zeros_like(x)
+        a[free] = variance_gradient(x)[free]
+        s = -c / float(a @ a)
+
+        def phi(t, x=x, a=a):
+            return variance(x + t * a) - target
+
+        for _ in range(40):
+            if np.sign(phi(s)) != np.sign(c):
+                s = brentq(phi, 0.0, s, xtol=1e-16, rtol=1e-15)
+                break
+            s *= 2.0
+        else:
+            s = -c / float(a @ a)
+        x = x + s * a
     return x, abs(variance(x) - target) <= tol
 
 
 def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target: float,
-                       gtol: float | None = None, maxit: int = 80) -> ConstrainedResult:
-    """Minimum of the enthalpy at Delta R^2 = target over the dofs not in ``fixed`` (see module)."""
+                       gtol: float | None = None, maxit: int = 80, escapes: int = 2,
+                       convexify: bool = False) -> ConstrainedResult:
+    """Minimum of the enthalpy at Delta R^2 = target over the dofs not in ``fixed`` (see module).
+
+    If Newton converges to a stationary point that fails the second-order check, it is left by a
+    small seeded random displacement and Newton descends again (at most ``escapes`` times), now with
+    ``convexify``: every step's model is shifted (Levenberg) until it is positive definite on the
+    tangent space, so that Newton cannot return to the saddle.  The energies and negative counts of
+    the stationary points left are in ``escaped_from``."""
     t0 = time.perf_counter()
     n = x.size
     free = np.setdiff1d(np.arange(n), fixed)
@@ -221,10 +246,11 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
         I = sps.identity(free.size, format="csr")
         accepted = False
         for _ in range(12):
-            F = _SparseSolve(K0 + mu * I if mu > 0 else K0)
+            Km = K0 + mu * I if mu > 0 else K0
+            F = _SparseSolve(Km)
             d, _ = _kkt_solve(F, U, M, af, -gf, -(variance(x) - target))
             slope = float(r @ d)  # derivative of E along the constraint manifold (a.d ~ 0 is restored)
-            if not slope < 0:
+            if not slope < 0 or (convexify and tangent_negative_count(Km, F, U, M, af) != 0):
                 mu = max(10 * mu, 1e-6 * scale)
                 continue
             dmax = float(np.abs(d).max())
@@ -256,8 +282,19 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
     Ch = variance_hessian(x)
     K0 = H + lam * Ch.D[free][:, free]
     nneg = tangent_negative_count(K0, _SparseSolve(K0), Ch.U[free], lam * Ch.S, af)
-    return ConstrainedResult(x, float(e), target, variance(x), lam, gn, it, converged, nneg == 0, nneg,
-                             time.perf_counter() - t0)
+    res = ConstrainedResult(x, float(e), target, variance(x), lam, gn, it, converged, nneg == 0, nneg,
+                            time.perf_counter() - t0)
+    if converged and nneg != 0 and escapes > 0:
+        # a constrained saddle (e.g. a symmetric pattern of dimples at the disclinations): break the
+        # symmetry by a small seeded random displacement and descend again; the saddle is recorded
+        xs = x.copy()
+        xs[free] += 1e-3 * se.edge_length() * np.random.default_rng(escapes).standard_normal(free.size)
+        out = constrained_newton(se, xs, fixed, target, gtol, maxit, escapes - 1, convexify=True)
+        out.escaped_from = (res.energy, -1 if nneg is None else nneg, *res.escaped_from)
+        out.seconds += res.seconds
+        out.iterations += res.iterations
+        return out
+    return res
 
 
 __all__ = [

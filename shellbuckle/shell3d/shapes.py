@@ -174,19 +174,64 @@ def add_cli(subparsers):
                         help="largest indentation (R0); default 3x Pogorelov")
     errors.add_argument(sp, "--steps", "shape_steps", default=30)
     sp.add_argument("--no-reverse", action="store_true", help="forward sweep only")
+    sp.add_argument("--constraint", choices=["z", "dr2", "both"], default="z",
+                    help="z: pole distance (S fixed); dr2: the variance Delta R^2 about the centroid, z free, "
+                         "from the compressed sphere; both: Delta R^2 at the fixed pole indentation --zeta")
+    errors.add_argument(sp, "--dr2-max", "shape_dr2_max", default=None,
+                        help="dr2: largest Delta R^2 (R0^2); default 2 x that of the axisymmetric barrier shape")
+    errors.add_argument(sp, "--zeta", "shape_zeta_max", default=None,
+                        help="both: the fixed pole indentation (R0); default the axisymmetric zeta_B")
     sp.add_argument("--csv", default=None, help="write the curves here (default: stdout)")
     sp.add_argument("--png", default=None, help="write depth maps and 3D views of selected states here")
     sp.set_defaults(func=_cli)
     return sp
 
 
+def _variance_rows(a, se, ga):
+    """Rows and states of a `shapes --constraint dr2|both` sweep (see variance_curve)."""
+    from ..barrier.axisym import barrier as axisym_barrier
+
+    sph = mn.compressed_sphere(se, ga)
+    ax = axisym_barrier(a.gamma, a.nu, a.p_ratio)
+    xa = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+    if a.constraint == "dr2":
+        vmax = a.dr2_max or 2 * cs.variance(xa)
+        targets = vmax * np.linspace(0.0, 1.0, a.steps + 1)[1:] ** 2  # dense at small Delta R^2
+        pts = variance_curve(se, ga, sph, targets, reverse=not a.no_reverse)
+    else:
+        zeta = a.zeta or ax.zeta_B_over_R0
+        f = zeta / ax.zeta_B_over_R0
+        zN0 = sph.x[3 * ga.north + 2]
+        r = mn.constrained_minimum(se, ga, sph.x + f * (xa - sph.x), zN0 - zeta)
+        v0 = cs.variance(r.x)
+        targets = v0 * np.linspace(0.5, 1.5, a.steps + 1)
+        lo, hi = targets[targets < v0][::-1], targets[targets > v0]
+        pts = [VariancePoint("z_only", v0, r.energy - sph.energy, 0.0, zeta, r.converged, r.second_order,
+                             sd.count_dimples(se, r.x), r.x)]
+        if r.converged and r.second_order:
+            for side, name in ((lo, "down"), (hi, "up")):
+                for p in variance_curve(se, ga, sph, side, x_start=r.x, pole_fixed=True):
+                    p.direction = name
+                    pts.append(p)
+    rows = [(p.direction, p.dR2, p.F, p.multiplier, p.zeta, int(p.converged), int(p.second_order), p.n_dimples)
+            for p in pts]
+    return rows, [p.x for p in pts]
+
+
 def _cli(a) -> int:
     m = mn.oriented(MESHES[a.mesh](frequency_for(a.mesh, a.vertices)), a.pole)
     se = ShellEnergy(m, a.gamma, a.nu, a.p_ratio * critical_pressure(a.gamma))
     ga = mn.gauge_of(m)
-    zmax = a.zeta_max or min(3 * mn.pogorelov_zeta(a.gamma, a.p_ratio), 1.0)
-    rows, states, _ = enthalpy_curves(se, ga, zmax, a.steps, reverse=not a.no_reverse)
-    head = ["direction", "zeta_over_R0", "F_over_YR2", "force_over_YR0", "converged", "second_order", "n_dimples"]
+    if a.constraint == "z":
+        zmax = a.zeta_max or min(3 * mn.pogorelov_zeta(a.gamma, a.p_ratio), 1.0)
+        rows, states, _ = enthalpy_curves(se, ga, zmax, a.steps, reverse=not a.no_reverse)
+        head = ["direction", "zeta_over_R0", "F_over_YR2", "force_over_YR0", "converged", "second_order",
+                "n_dimples"]
+    else:
+        rows, states = _variance_rows(a, se, ga)
+        head = ["direction", "dR2_over_R0sq", "F_over_YR2", "multiplier", "zeta_over_R0", "converged",
+                "second_order", "n_dimples"]
+    ok = head.index("second_order")
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.writer(fh)
@@ -198,11 +243,11 @@ def _cli(a) -> int:
         for r in rows:
             print(",".join(str(c) for c in r))
     if a.png:
-        fwd = [i for i, r in enumerate(rows) if r[0] == "forward" and r[5]]
+        fwd = [i for i, r in enumerate(rows) if r[0] != "reverse" and r[ok]]
         ib = max(fwd, key=lambda i: rows[i][2]) if fwd else 0
-        pick = [ib, len([r for r in rows if r[0] == "forward"]) - 1]
+        pick = [ib, max(fwd) if fwd else len(rows) - 1]
         depth_map_png(se, [states[i] for i in pick],
-                      [f"{rows[i][0]} zeta={rows[i][1]:.3f} F={rows[i][2]:.3e}" for i in pick], a.png)
+                      [f"{rows[i][0]} {head[1]}={rows[i][1]:.3g} F={rows[i][2]:.3e}" for i in pick], a.png)
         print(f"wrote {a.png}")
     return 0
 
