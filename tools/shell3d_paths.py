@@ -29,7 +29,7 @@ from shellbuckle.shell3d import saddle as sd
 from shellbuckle.shell3d.energy import ShellEnergy, critical_pressure
 from shellbuckle.shell3d.mesh import MESHES
 
-FORWARD = [0.02, 0.05, 0.1, 0.2, 0.35, 0.5, 0.65, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5, 1.75, 2.0]
+FORWARD = [0.02, 0.05, 0.1, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5, 2.0]
 
 
 def setup(gamma, pr, kind, n):
@@ -76,21 +76,25 @@ def free_curve(out, se, ga, sph, vB, fractions, reverse):
     return pts
 
 
-def both_curves(out, se, ga, sph, xa, zeta_B, fzetas, spread=(0.7, 0.85, 1.15, 1.3)):
+def both_curves(out, se, ga, sph, xa, zeta_B, fzetas, spread=(0.7, 0.85, 1.15, 1.3), ring=False):
     zN0 = sph.x[3 * ga.north + 2]
+    fixed = shapes.south_ring_fixed(se, ga) if ring else ga.fixed(True)
     for f in fzetas:
         t0 = time.perf_counter()
         zeta = f * zeta_B
-        r = mn.constrained_minimum(se, ga, sph.x + f * (xa - sph.x), zN0 - zeta)
+        x = sph.x + f * (xa - sph.x)
+        x[fixed] = sph.x[fixed]  # the pins (S, its ring) where the compressed sphere has them
+        x[3 * ga.north + 2] = zN0 - zeta
+        r = mn.newton_minimize(se, x, fixed)
         v0 = cs.variance(r.x)
         out(curve="z_only", f_zeta=f, zeta=zeta, dR2=v0, F=r.energy - sph.energy, converged=r.converged,
-            second_order=r.second_order, n_dimples=sd.count_dimples(se, r.x))
+            second_order=r.second_order, n_dimples=sd.count_dimples(se, r.x), south_ring=ring)
         if not (r.converged and r.second_order):
             continue
         for side in ([s for s in spread if s < 1][::-1], [s for s in spread if s > 1]):
-            pts = shapes.variance_curve(se, ga, sph, v0 * np.array(side), x_start=r.x, pole_fixed=True)
+            pts = shapes.variance_curve(se, ga, sph, v0 * np.array(side), x_start=r.x, fixed=fixed)
             for p in pts:
-                point(out, "both", p, f_zeta=f)
+                point(out, "both", p, f_zeta=f, south_ring=ring)
         out(curve="timing", what=f"both f={f}", seconds=time.perf_counter() - t0)
 
 
@@ -103,6 +107,8 @@ def main():
     ap.add_argument("n", type=int)
     ap.add_argument("--zetas", type=float, nargs="*", default=[0.6, 0.8, 1.0, 1.2])
     ap.add_argument("--reverse", action="store_true")
+    ap.add_argument("--south-ring", action="store_true", help="fixed-z curves with the south one-ring pinned")
+    ap.add_argument("--only-both", action="store_true", help="curves: only the fixed-z curves")
     ap.add_argument("--out", default=None)
     a = ap.parse_args()
     se, ga, sph, ax, xa = setup(a.gamma, a.p_ratio, a.kind, a.n)
@@ -112,8 +118,9 @@ def main():
     out(curve="reference", F_B_axisym=ax.F_B_over_YR2, zeta_B_axisym=ax.zeta_B_over_R0, vB=vB,
         sphere_dR2=cs.variance(sph.x))
     if a.mode == "curves":
-        free_curve(out, se, ga, sph, vB, FORWARD, a.reverse)
-        both_curves(out, se, ga, sph, xa, ax.zeta_B_over_R0, a.zetas)
+        if not a.only_both:
+            free_curve(out, se, ga, sph, vB, FORWARD, a.reverse)
+        both_curves(out, se, ga, sph, xa, ax.zeta_B_over_R0, a.zetas, ring=a.south_ring)
         return
     # mep
     t0 = time.perf_counter()

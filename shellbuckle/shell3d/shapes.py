@@ -77,13 +77,13 @@ def _variance_point(se, gauge, sph, x, target, fixed, direction, maxit=60):
 
 
 def variance_curve(se: ShellEnergy, gauge: mn.Gauge, sph, targets, x_start=None, pole_fixed: bool = False,
-                   reverse: bool = False, maxit: int = 60) -> list:
+                   reverse: bool = False, maxit: int = 60, fixed=None) -> list:
     """Constrained minima along ``targets`` (Delta R^2, ascending), each started from the previous
     accepted state (continuation); with ``reverse`` the branch is then followed back down from its last
     accepted state (the hysteresis of Fig. Lower_FB).  With ``pole_fixed`` the pole distance of
     ``x_start`` is held too (both constraints).  A failed point is kept (flags 0) and the next one
-    starts from the last accepted state."""
-    fixed = gauge.fixed(pole_fixed)
+    starts from the last accepted state.  ``fixed`` overrides the pinned dofs (e.g. south_ring_fixed)."""
+    fixed = gauge.fixed(pole_fixed) if fixed is None else fixed
     x = sph.x if x_start is None else x_start
     pts = []
     seq = [("forward", t) for t in targets]
@@ -95,6 +95,16 @@ def variance_curve(se: ShellEnergy, gauge: mn.Gauge, sph, targets, x_start=None,
         if pt.converged and pt.second_order:
             x = pt.x
     return pts
+
+
+def south_ring_fixed(se: ShellEnergy, gauge: mn.Gauge) -> np.ndarray:
+    """The pole constraint with the south pole's one-ring pinned as well: pushing N towards a bare fixed
+    S indents both poles by zeta/2 each (two dimples); with the ring pinned S cannot dimple, so the
+    fixed-z states have the single dimple of the paper's construction ("one vertex fixed")."""
+    t = se.mesh.triangles
+    ring = np.unique(t[(t == gauge.south).any(axis=1)])
+    dofs = (3 * ring[:, None] + np.arange(3)).ravel()
+    return np.union1d(gauge.fixed(True), dofs)
 
 
 def variance_maximum(se: ShellEnergy, gauge: mn.Gauge, sph, a: VariancePoint, b: VariancePoint,
@@ -110,7 +120,7 @@ def variance_maximum(se: ShellEnergy, gauge: mn.Gauge, sph, a: VariancePoint, b:
 
     def lam(t):
         start = a.x if abs(t - a.dR2) < abs(t - b.dR2) else b.x
-        cache[t] = _variance_point(se, gauge, sph, start, t, fixed, "max")
+        cache[t] = _variance_point(se, gauge, sph, start, t, fixed, "max", maxit=200)
         return cache[t].multiplier
 
     t = brentq(lam, a.dR2, b.dR2, xtol=rtol * b.dR2)
