@@ -30,12 +30,16 @@ def dop853_tableau() -> dict:
     }
 
 
-def exp_in_s(specs):
-    """The flow kernels print exp(c s) as powers of one exp (codegen.one_exp): ~25 % of a
-    flow's time was spent in the six exps of its right-hand side (docs/numerics.md)."""
+def exp_in_s(specs, max_mul_power: int = 8):
+    """The flow kernels print exp(c s) as powers of one exp (codegen.one_exp; ~25 % of a
+    flow's time was in the six exps of its right-hand side); rg_flow also integer powers up
+    to 16 by multiplication (a pow() call for t^12 was another ~15 %; docs/numerics.md).
+    rg_stiff prints its copy of the right-hand side and margins the same way, its Jacobian
+    keeps pow() (derive/jacobian.py)."""
     from dataclasses import replace
 
-    return [replace(x, exp_var="s") if any(str(a) == "s" for a in x.args) else x for x in specs]
+    return [replace(x, exp_var="s" if any(str(a) == "s" for a in x.args) else "", max_mul_power=max_mul_power)
+            for x in specs]
 
 
 def rg_module(model: ShellModel, filename: str = "rg_flow.py", specs=None) -> GeneratedModule:
@@ -46,7 +50,7 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py", specs=None) -> Ge
         filename=filename,
         derivation="derive.rg.kernel_specs",
         template="rg_flow.py.jinja",
-        specs=exp_in_s(rg.kernel_specs(model) if specs is None else specs),
+        specs=exp_in_s(rg.kernel_specs(model) if specs is None else specs, max_mul_power=16),
         context={"model_name": model.name, "parameters": [pp.name for pp in model.parameters],
                  "pargs": "".join(f", param_{pp.name}" for pp in model.parameters), **dop853_tableau()},
     )

@@ -42,6 +42,7 @@ class KernelSpec:
     equation: str = ""
     cse: bool = True
     exp_var: str = ""  # name of an argument v: exp(c v) are printed as powers of one exp (one_exp)
+    max_mul_power: int = 8  # integer powers up to this (and x^(+-3/2)) by multiplication, not pow()
 
 
 @dataclass
@@ -75,12 +76,18 @@ class NumbaPrinter(PythonCodePrinter):
     def _print_Float(self, expr):
         return repr(float(expr))
 
+    max_mul_power = 8
+
     def _print_Pow(self, expr, rational=False):
         base, exp = expr.as_base_exp()
-        if exp.is_Integer and 1 <= abs(int(exp)) <= 8:
+        if exp.is_Integer and 1 <= abs(int(exp)) <= self.max_mul_power:
             n = abs(int(exp))
             b = self.parenthesize(base, 100)  # always parenthesize non-atoms
-            body = "*".join([b] * n)
+            body = _mul_power(b, n)
+            return f"({body})" if exp > 0 else f"(1.0/({body}))"
+        if self.max_mul_power > 8 and abs(exp) == sp.Rational(3, 2):
+            b = self.parenthesize(base, 100)
+            body = f"{b}*math.sqrt({self._print(base)})"
             return f"({body})" if exp > 0 else f"(1.0/({body}))"
         if exp == sp.Rational(1, 2):
             return f"math.sqrt({self._print(base)})"
@@ -112,8 +119,19 @@ class NumbaPrinter(PythonCodePrinter):
         return f"math.log({self._print(expr.args[0])})"
 
 
-def _printer() -> NumbaPrinter:
-    return NumbaPrinter()
+def _mul_power(b: str, n: int) -> str:
+    """b^n as products: b*b*... up to 8 factors (as always printed), above that the two
+    halves (the same subexpression twice: computed once by the compiler)."""
+    if n <= 8:
+        return "*".join([b] * n)
+    h = n // 2
+    return f"({_mul_power(b, h)})*({_mul_power(b, n - h)})"
+
+
+def _printer(max_mul_power: int = 8) -> NumbaPrinter:
+    pr = NumbaPrinter()
+    pr.max_mul_power = max_mul_power
+    return pr
 
 
 def one_exp(exprs, var):
@@ -150,7 +168,7 @@ def one_exp(exprs, var):
 
 def kernel_body(spec: KernelSpec) -> tuple[list[tuple[str, str]], list[str]]:
     """Return (temporaries, outputs) as source strings, after canonical CSE."""
-    pr = _printer()
+    pr = _printer(spec.max_mul_power)
     exprs = [e for _, e in spec.outputs]
     prelude = []
     if spec.exp_var:

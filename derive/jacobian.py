@@ -83,6 +83,9 @@ def jacobian_specs(model, rg_specs=None):
     return [reg, specs["margins"], specs["margin_slopes"], jac, var]
 
 
+_AS_IN_RG_FLOW = ("regularized_rhs", "margins", "margin_slopes")
+
+
 def _rows(d):
     return {i: [(j, repr(float(v))) for j, v in enumerate(row)] for i, row in d.items()}
 
@@ -96,7 +99,9 @@ def stiff_module(model, filename="rg_stiff.py", rg_specs=None):
         filename=filename,
         derivation="derive.jacobian.jacobian_specs",
         template="rg_stiff.py.jinja",
-        specs=exp_in_s(jacobian_specs(model, rg_specs)),
+        # the right-hand side and margins printed as in rg_flow (the same function, bit for bit);
+        # the Jacobian and J S keep pow() for large powers
+        specs=[exp_in_s([x], 16 if x.name in _AS_IN_RG_FLOW else 8)[0] for x in jacobian_specs(model, rg_specs)],
         context={
             "model_name": model.name,
             "parameters": [pp.name for pp in model.parameters],
