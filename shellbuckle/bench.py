@@ -151,9 +151,10 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
         calls["n"] += 1
         return baseline_kn_margin(rhs, tbar, gamma, pp, acc.rtol, acc.atol)[0]
 
-    t0 = time.perf_counter()
-    root = brentq(fb, lo, hi, xtol=1e-8)
-    t_base_kn = time.perf_counter() - t0
+    # best of 3, as ours is a best of 20: one ~60 ms run on a shared machine is often slowed
+    # by a factor 2 (the ratio then looks better than it is)
+    t_base_kn, root = _time(lambda: brentq(fb, lo, hi, xtol=1e-8), 3)
+    calls["n"] //= 3
     row("p_c to 1e-8, KN criterion (Tbar=1)", t_ours, t_base_kn, 100.0, "ratio",
         f"{res.flows} flows per p_c ({res.loose_flows} of them sign-only at scan_rtol {acc8.scan_rtol:g}, "
         f"{res.loose_fallbacks} re-run; with bracket search) vs {calls['n']} (bracket given); "
