@@ -170,3 +170,13 @@ def test_hard_case_saddle_near_the_critical_pressure_passes_an_independent_index
     assert lam[0] == pytest.approx(r.eigenvalues[0], rel=1e-6)
     assert 0 < r.energy - sph.energy < ax.F_B_over_YR2
     assert math.isfinite(r.energy)
+
+
+def test_bench_old_and_new_paths_take_the_same_steps_to_the_same_minimum():
+    from shellbuckle.shell3d import bench
+
+    r = bench.constrained_case(mn.oriented(icosphere(4)), gamma=1e3, p_ratio=0.5, zeta=0.02)
+    assert r["converged"] and r["second_order"]
+    assert r["old_iterations"] == r["newton_iterations"]
+    assert r["energy_difference"] <= 1e-11 * r["F_zeta"]  # rounding of the total enthalpy (~1e-3), not of F
+    assert r["F_zeta"] > 0
