@@ -177,6 +177,6 @@ def test_bench_old_and_new_paths_take_the_same_steps_to_the_same_minimum():
 
     r = bench.constrained_case(mn.oriented(icosphere(4)), gamma=1e3, p_ratio=0.5, zeta=0.02)
     assert r["converged"] and r["second_order"]
-    assert r["old_iterations"] == r["newton_iterations"]
+    assert r["old_iterations"] >= r["newton_iterations"]  # chord steps save Newton iterations
     assert r["energy_difference"] <= 1e-11 * r["F_zeta"]  # rounding of the total enthalpy (~1e-3), not of F
     assert r["F_zeta"] > 0

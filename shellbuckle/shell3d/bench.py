@@ -10,10 +10,10 @@ checked minimum (gradient max-norm < 1e-10/gamma).
 
 *ours*: shellbuckle.shell3d.minimize.newton_minimize as it is (Hessian summed into the mesh's fixed CSR
 pattern, one CHOLMOD symbolic analysis per mesh; shellbuckle.shell3d.linalg.ReducedHessian);
-*old*: the same Newton iteration on the previous path, rebuilt here (COO triplets -> CSR by sort,
-H[free][:, free] slicing, a fresh CHOLMOD symbolic analysis (AMD) per factorization).  Both start from
-the same state and take the same steps, so the ratio is the cost of the linear algebra; the energies
-must agree to rounding (printed).
+*old*: the previous Newton iteration on the previous path, rebuilt here (COO triplets -> CSR by sort,
+H[free][:, free] slicing, a fresh CHOLMOD symbolic analysis (AMD) per factorization, a new Hessian every
+step: no chord steps).  Both start from the same state and reach the same minimum; the energies must
+agree to rounding (printed).
 
 ``--evolver R``: Surface Evolver (shellbuckle.barrier.evolver) on its refined cube with R refinements
 (3 4^(R+1) + 2 vertices) and the project's solver on *the same vertices and triangles* at the same
@@ -66,6 +66,8 @@ class _LegacyReduced:
 
 
 class _LegacyEnergy(ShellEnergy):
+    newton_chord = False  # the previous Newton iteration: a new Hessian and factorization every step
+
     def reduced(self, free):
         return _LegacyReduced(self, np.asarray(free, np.int64))
 
@@ -131,7 +133,7 @@ def main(argv=None) -> int:
     rows, se_rows = [], []
     print(f"one constrained minimisation, gamma = {GAMMA:g}, nu = {NU}, p/p_c = {P_RATIO}, zeta = {ZETA} R0 "
           "(ico mesh, from the compressed sphere)")
-    print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'target':>7} {'Newton':>6} {'|dE| old-ours':>13} "
+    print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'target':>7} {'Newton':>6} {'old':>4} {'|dE| old-ours':>13} "
           f"{'sphere s':>8} {'setup s':>7}")
     for n in [int(s) for s in a.frequencies.split(",") if s]:
         m = mn.oriented(icosphere(n))
@@ -139,7 +141,7 @@ def main(argv=None) -> int:
         rows.append(r)
         tgt = f"{TARGET_10K:.0f} s" if r["n_vertices"] >= 9000 else "-"
         print(f"{r['n_vertices']:>7} {r['ours_seconds']:8.2f} {r['old_seconds']:8.2f} {r['ratio']:6.2f} {tgt:>7} "
-              f"{r['newton_iterations']:>6} {r['energy_difference']:13.1e} {r['sphere_seconds']:8.2f} "
+              f"{r['newton_iterations']:>6} {r['old_iterations']:>4} {r['energy_difference']:13.1e} {r['sphere_seconds']:8.2f} "
               f"{r['setup_seconds']:7.2f}", flush=True)
     for R in [int(s) for s in a.evolver.split(",") if s]:
         r = evolver_case(R)

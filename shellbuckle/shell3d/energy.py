@@ -54,6 +54,8 @@ class ShellEnergy:
 
     gamma = Y R0^2/kappa (> 0), nu in (-1, 0.5], p in units Y/R0 (p > 0 compressive)."""
 
+    newton_chord = True  # minimize.newton_minimize reuses a factor for chord steps (the bench's old path: False)
+
     def __init__(self, mesh: Mesh, gamma: float, nu: float = 0.3, p: float = 0.0):
         if not (gamma > 0 and math.isfinite(gamma)):
             raise ValueError(f"gamma = {gamma} must be a finite number > 0")

@@ -67,9 +67,8 @@ def nested_dissection(A: sps.spmatrix, coords: np.ndarray, leaf: int = 64) -> np
     G = (A != 0).tocsr()
     G = (G + G.T).tocsr()
     out: list = []
-    stack = [np.arange(A.shape[0])]
-    # iterative post-order: (idx, separator) pairs, separators emitted after both halves
-    todo: list = [("split", stack[0])]
+    # iterative post-order: each separator is emitted after both of its halves
+    todo: list = [("split", np.arange(A.shape[0]))]
     while todo:
         kind, idx = todo.pop()
         if kind == "emit":

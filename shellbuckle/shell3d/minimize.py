@@ -100,6 +100,29 @@ class NewtonResult:
     factorizations: int = 0
 
 
+def _chord_steps(se: ShellEnergy, F, x, e, g, free, gtol, max_step, shrink=0.25, maxit=4):
+    """Newton steps with the last Cholesky factor F (a solve and a gradient each, no assembly or
+    factorization), accepted while each cuts the free gradient's max-norm ``shrink``-fold, decreases
+    the energy and keeps every triangle unfolded.  The final second-order check is unaffected."""
+    for _ in range(maxit):
+        gf = g[free]
+        gn = float(np.abs(gf).max())
+        if gn < gtol:
+            break
+        d = -F.solve(gf)
+        if float(np.abs(d).max()) > max_step:
+            break
+        xt = x.copy()
+        xt[free] += d
+        if not se.admissible(xt):
+            break
+        et, gt = se.energy_gradient(xt)
+        if not (float(np.abs(gt[free]).max()) < shrink * gn and et <= e + 1e-4 * float(gf @ d)):
+            break
+        x, e, g = xt, et, gt
+    return x, e, g
+
+
 def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: float | None = None,
                     maxit: int = 200) -> NewtonResult:
     """Minimise the enthalpy over the free dofs (``fixed`` dofs keep their values in ``x``).
@@ -153,6 +176,8 @@ def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: flo
             mu = max(10 * mu, 1e-6 * scale)
             continue
         x, e, g = xt, et, gt
+        if t == 1.0 and mu == 0.0 and se.newton_chord:  # Newton's region: chord steps with this factor
+            x, e, g = _chord_steps(se, F, x, e, g, free, gtol, max_step)
         mu = mu / 10 if t == 1.0 else mu
         if mu < 1e-12 * scale:
             mu = 0.0
