@@ -158,8 +158,9 @@ def depth_map_png(se: ShellEnergy, states, labels, path: str):
         fig.colorbar(sc, ax=ax, label=r"$R - \bar R$ [$R_0$]")
         X = x.reshape(-1, 3)
         a3 = fig.add_subplot(2, k, k + i + 1, projection="3d")
-        a3.plot_trisurf(X[:, 0], X[:, 1], X[:, 2], triangles=se.mesh.triangles, cmap="viridis", linewidth=0,
-                        antialiased=False, array=d)
+        surf = a3.plot_trisurf(X[:, 0], X[:, 1], X[:, 2], triangles=se.mesh.triangles, cmap="RdBu_r", linewidth=0,
+                               antialiased=False)
+        surf.set_array(d[se.mesh.triangles].mean(axis=1))  # colour = R - R_fit per triangle
         a3.set_box_aspect((1, 1, 1))
         a3.view_init(elev=25, azim=30)
     fig.tight_layout()
