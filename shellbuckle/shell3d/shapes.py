@@ -161,6 +161,7 @@ def depth_map_png(se: ShellEnergy, states, labels, path: str):
         surf = a3.plot_trisurf(X[:, 0], X[:, 1], X[:, 2], triangles=se.mesh.triangles, cmap="RdBu_r", linewidth=0,
                                antialiased=False)
         surf.set_array(d[se.mesh.triangles].mean(axis=1))  # colour = R - R_fit per triangle
+        surf.autoscale()
         a3.set_box_aspect((1, 1, 1))
         a3.view_init(elev=25, azim=30)
     fig.tight_layout()
