@@ -505,3 +505,20 @@ def test_progress_line():
     p.close()
     assert s.getvalue().count("\n") == 1  # not drawn twice
     assert format_duration(3725) == "1:02:05" and format_duration(float("inf")) == "?"
+
+
+def test_bench_process_flows_match_the_kernel_signature():
+    """`sweep.bench --prange` runs raw flows; they must call the generated kernel as it is now."""
+    import math
+
+    import numpy as np
+
+    from shellbuckle.rg.flow import boundary_x, cutoff_x
+    from shellbuckle.sweep import bench
+
+    tbar = np.array([1.0, 10.0])
+    s0 = np.array([-math.log(cutoff_x(t)) for t in tbar])
+    got = bench._flows((s0, -math.log(boundary_x(1e8)), np.array([0.5, 0.5]), tbar))
+    assert got.shape == (2,) and np.all(np.isfinite(got))
+    # a colder shell keeps a larger margin at the same pressure
+    assert got[0] > got[1]

@@ -30,6 +30,9 @@ import time
 from pathlib import Path
 
 from shellbuckle import sweep
+from shellbuckle.rg.flow import Accuracy
+
+_STALL_DS = Accuracy().stall_ds  # the flows below use the default stall guard
 
 _FIRST_POINT = (
     "import time; t = time.perf_counter(); from shellbuckle.api import pc_record; from shellbuckle.rg.flow import Accuracy;"
@@ -71,7 +74,7 @@ def prange_vs_processes(n_flows: int = 400, workers: int = 2) -> list[tuple[str,
     def batch(s0, s_end, p, tbar, out):
         traj = np.zeros((0, 5))
         for i in numba.prange(s0.size):
-            r = g.integrate(s0[i], s_end, 1.0, p[i], 1.0, tbar[i], 1e-8, 1e-10, 200000, -np.inf, -0.05, -np.inf, traj)
+            r = g.integrate(s0[i], s_end, 1.0, p[i], 1.0, tbar[i], 1e-8, 1e-10, 200000, -np.inf, -0.05, -np.inf, _STALL_DS, traj)
             out[i] = r[g.OUT_MIN_H]
 
     res = np.empty(n_flows)
@@ -99,6 +102,8 @@ def prange_vs_processes(n_flows: int = 400, workers: int = 2) -> list[tuple[str,
     return rows
 
 
+
+
 def _flows(args):
     import numpy as np
 
@@ -108,7 +113,7 @@ def _flows(args):
     traj = np.zeros((0, 5))
     return np.array(
         [
-            g.integrate(a, s_end, 1.0, b, 1.0, t, 1e-8, 1e-10, 200000, -np.inf, -0.05, -np.inf, traj)[g.OUT_MIN_H]
+            g.integrate(a, s_end, 1.0, b, 1.0, t, 1e-8, 1e-10, 200000, -np.inf, -0.05, -np.inf, _STALL_DS, traj)[g.OUT_MIN_H]
             for a, b, t in zip(s0, p, tbar)
         ]
     )
