@@ -171,6 +171,8 @@ class FlowSummary:
         return asdict(self)
 
 
+_NO_TRAJ = np.empty((0, 5))
+_ENDS: dict = {}  # (tbar, gamma, cutoff_factor, x_max, x_end) -> (x_max, x_end, s0, s_end), checked
 _STATUS = {0: "end", 1: "stopped", 2: "max_steps", 3: "failed", 4: "singular"}
 
 
@@ -186,25 +188,42 @@ def run(
     kernels: ModuleType | None = None,
     x_max: float | None = None,
     x_end: float | None = None,
+    buffer: np.ndarray | None = None,
 ):
     """Integrate one flow from q = Lambda to q = pi/R0 for bare p = p_ratio p_c(0).
 
     x_end (>= pi gamma^-1/4) ends the flow at another q/q_el instead.
+    buffer: an (n >= record, 5) array to record into (the trajectory returned is then a
+    view of it, overwritten by the next flow recorded into it).
 
     Returns (FlowSummary, trajectory) with trajectory an (n, 5) array of
     (tau, s, k, P, y) at accepted steps (n <= record).
     """
     g = kernels or default_kernels()
-    check_inputs(tbar, gamma)
-    xm = cutoff_x(tbar, accuracy.cutoff_factor) if x_max is None else x_max
-    xb = boundary_x(gamma) if x_end is None else float(x_end)
-    if not (boundary_x(gamma) * (1 - 1e-12) <= xb < xm):
-        raise ValueError(f"x_end = {xb!r} outside [pi gamma^-1/4, Lambda/q_el) = [{boundary_x(gamma):g}, {xm:g})")
-    traj = np.empty((record, 5))  # only the first OUT_NTRAJ rows are written and returned
+    key = (tbar, gamma, accuracy.cutoff_factor, x_max, x_end)
+    ends = _ENDS.get(key)
+    if ends is None:  # checked once per (Tbar, gamma, ends): a root needs ~15 flows of the same
+        check_inputs(tbar, gamma)
+        xm = cutoff_x(tbar, accuracy.cutoff_factor) if x_max is None else x_max
+        xb0 = boundary_x(gamma)
+        xb = xb0 if x_end is None else float(x_end)
+        if not (xb0 * (1 - 1e-12) <= xb < xm):
+            raise ValueError(f"x_end = {xb!r} outside [pi gamma^-1/4, Lambda/q_el) = [{xb0:g}, {xm:g})")
+        if len(_ENDS) > 256:
+            _ENDS.clear()
+        ends = _ENDS[key] = (xm, xb, -math.log(xm), -math.log(xb))
+    xm, xb, s0, s1 = ends
+    # only the first OUT_NTRAJ rows are written and returned (a view of buffer if given)
+    if record == 0:
+        traj = _NO_TRAJ
+    elif buffer is not None and buffer.shape[0] >= record:
+        traj = buffer[:record]
+    else:
+        traj = np.empty((record, 5))
     t0 = time.perf_counter()
     out = g.integrate(
-        -math.log(xm),
-        -math.log(xb),
+        s0,
+        s1,
         1.0,
         float(p_ratio),
         1.0,
@@ -219,31 +238,18 @@ def run(
         traj,
     )
     dt = time.perf_counter() - t0
-    status = _STATUS[int(out[g.OUT_STATUS])]
+    o = out.tolist()  # Python floats (indexing the array would make a numpy scalar each)
+    status = _STATUS[int(o[g.OUT_STATUS])]
     summ = FlowSummary(
-        tbar=float(tbar),
-        gamma=float(gamma),
-        p_ratio=float(p_ratio),
-        status=status,
-        steps=int(out[g.OUT_STEPS]),
-        rejected=int(out[g.OUT_REJECTED]),
-        nfev=int(out[g.OUT_NFEV]),
-        min_r=float(out[g.OUT_MIN_R]),
-        x_min_r=math.exp(-out[g.OUT_S_MIN_R]),
-        min_h=float(out[g.OUT_MIN_H]),
-        x_min_h=math.exp(-out[g.OUT_S_MIN_H]),
-        min_k=float(out[g.OUT_MIN_K]),
-        x_min_k=math.exp(-out[g.OUT_S_MIN_K]),
-        x_end=math.exp(-out[g.OUT_S]),
-        k_end=float(out[g.OUT_K]),
-        P_end=float(out[g.OUT_P]),
-        y_end=float(out[g.OUT_Y]),
-        x_max=xm,
-        x_boundary=xb,
-        reached_boundary=status == "end",
-        seconds=dt,
+        float(tbar), float(gamma), float(p_ratio), status,
+        int(o[g.OUT_STEPS]), int(o[g.OUT_REJECTED]), int(o[g.OUT_NFEV]),
+        o[g.OUT_MIN_R], math.exp(-o[g.OUT_S_MIN_R]),
+        o[g.OUT_MIN_H], math.exp(-o[g.OUT_S_MIN_H]),
+        o[g.OUT_MIN_K], math.exp(-o[g.OUT_S_MIN_K]),
+        math.exp(-o[g.OUT_S]), o[g.OUT_K], o[g.OUT_P], o[g.OUT_Y],
+        xm, xb, status == "end", dt,
     )
-    return summ, traj[: int(out[g.OUT_NTRAJ])]
+    return summ, traj[: int(o[g.OUT_NTRAJ])]
 
 
 @dataclass

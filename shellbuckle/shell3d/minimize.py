@@ -21,10 +21,8 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sps
 
 from .energy import ShellEnergy, critical_pressure
-from .linalg import cholesky
 from .mesh import Mesh
 
 
@@ -102,8 +100,27 @@ class NewtonResult:
     factorizations: int = 0
 
 
-def _reduced(H: sps.csr_matrix, free: np.ndarray) -> sps.csr_matrix:
-    return H[free][:, free]
+def _chord_steps(se: ShellEnergy, F, x, e, g, free, gtol, max_step, shrink=0.25, maxit=4):
+    """Newton steps with the last Cholesky factor F (a solve and a gradient each, no assembly or
+    factorization), accepted while each cuts the free gradient's max-norm ``shrink``-fold, decreases
+    the energy and keeps every triangle unfolded.  The final second-order check is unaffected."""
+    for _ in range(maxit):
+        gf = g[free]
+        gn = float(np.abs(gf).max())
+        if gn < gtol:
+            break
+        d = -F.solve(gf)
+        if float(np.abs(d).max()) > max_step:
+            break
+        xt = x.copy()
+        xt[free] += d
+        if not se.admissible(xt):
+            break
+        et, gt = se.energy_gradient(xt)
+        if not (float(np.abs(gt[free]).max()) < shrink * gn and et <= e + 1e-4 * float(gf @ d)):
+            break
+        x, e, g = xt, et, gt
+    return x, e, g
 
 
 def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: float | None = None,
@@ -118,6 +135,7 @@ def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: flo
     free = np.setdiff1d(np.arange(x.size), fixed)
     gtol = gtol if gtol is not None else 1e-10 * max(se.inv_gamma, 1e-6)
     max_step = 0.3 * se.edge_length()
+    system = se.reduced(free)  # fixed pattern, one symbolic Cholesky analysis per (mesh, free set)
     e, g = se.energy_gradient(x)
     mu = 0.0
     nfac = 0
@@ -129,11 +147,10 @@ def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: flo
         if gn < gtol:
             converged = True
             break
-        H = _reduced(se.hessian(x), free)
+        H = system.at(x)
         scale = float(abs(H.diagonal()).mean())
-        I = sps.identity(free.size, format="csr")
         while True:
-            F = cholesky(H + mu * I) if mu > 0 else cholesky(H)
+            F = H.cholesky(mu)
             nfac += 1
             if F is not None:
                 break
@@ -159,12 +176,13 @@ def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: flo
             mu = max(10 * mu, 1e-6 * scale)
             continue
         x, e, g = xt, et, gt
+        if t == 1.0 and mu == 0.0 and se.newton_chord:  # Newton's region: chord steps with this factor
+            x, e, g = _chord_steps(se, F, x, e, g, free, gtol, max_step)
         mu = mu / 10 if t == 1.0 else mu
         if mu < 1e-12 * scale:
             mu = 0.0
     gn = float(np.abs(g[free]).max())
-    H = _reduced(se.hessian(x), free)
-    pd = cholesky(H) is not None
+    pd = system.at(x).cholesky() is not None
     return NewtonResult(x, float(e), gn, it, converged, pd, time.perf_counter() - t0, nfac)
 
 

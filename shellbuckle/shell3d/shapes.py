@@ -11,10 +11,13 @@ minimum and is reported, never used as one.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import constraints as cs
 from . import minimize as mn
 from . import saddle as sd
 from .energy import ShellEnergy, critical_pressure
@@ -49,6 +52,90 @@ def enthalpy_curves(se: ShellEnergy, gauge: mn.Gauge, zeta_max: float, steps: in
     return rows, states, sph
 
 
+@dataclass
+class VariancePoint:
+    """One constrained minimum at fixed Delta R^2 (and, if ``pole_fixed``, fixed pole distance)."""
+
+    direction: str
+    dR2: float  # Delta R^2 reached (units R0^2)
+    F: float  # E - E(compressed sphere), units Y R0^2
+    multiplier: float  # lambda = -dF/d(Delta R^2) along the branch
+    zeta: float  # pole indentation: d_sphere - (z_N - z_S), units R0
+    converged: bool
+    second_order: bool
+    n_dimples: int
+    x: np.ndarray = field(repr=False)
+
+
+def _variance_point(se, gauge, sph, x, target, fixed, direction, maxit=60):
+    r = cs.constrained_newton(se, x, fixed, target, maxit=maxit)
+    zN0 = sph.x[3 * gauge.north + 2]
+    zeta = zN0 - r.x[3 * gauge.north + 2]
+    ok = r.converged and r.second_order
+    return VariancePoint(direction, r.variance, r.energy - sph.energy, r.multiplier, float(zeta), r.converged,
+                         r.second_order, sd.count_dimples(se, r.x) if ok else -1, r.x)
+
+
+def variance_curve(se: ShellEnergy, gauge: mn.Gauge, sph, targets, x_start=None, pole_fixed: bool = False,
+                   reverse: bool = False, maxit: int = 60, fixed=None) -> list:
+    """Constrained minima along ``targets`` (Delta R^2, ascending), each started from the previous
+    accepted state (continuation); with ``reverse`` the branch is then followed back down from its last
+    accepted state (the hysteresis of Fig. Lower_FB).  With ``pole_fixed`` the pole distance of
+    ``x_start`` is held too (both constraints).  A failed point is kept (flags 0) and the next one
+    starts from the last accepted state.  ``fixed`` overrides the pinned dofs (e.g. south_ring_fixed)."""
+    fixed = gauge.fixed(pole_fixed) if fixed is None else fixed
+    x = sph.x if x_start is None else x_start
+    pts = []
+    seq = [("forward", t) for t in targets]
+    if reverse:
+        seq += [("reverse", t) for t in list(targets)[::-1][1:]]
+    for direction, t in seq:
+        pt = _variance_point(se, gauge, sph, x, t, fixed, direction, maxit)
+        pts.append(pt)
+        if pt.converged and pt.second_order:
+            x = pt.x
+    return pts
+
+
+def south_ring_fixed(se: ShellEnergy, gauge: mn.Gauge) -> np.ndarray:
+    """The pole constraint with the south pole's one-ring pinned as well: pushing N towards a bare fixed
+    S indents both poles by zeta/2 each (two dimples); with the ring pinned S cannot dimple, so the
+    fixed-z states have the single dimple of the paper's construction ("one vertex fixed")."""
+    t = se.mesh.triangles
+    ring = np.unique(t[(t == gauge.south).any(axis=1)])
+    dofs = (3 * ring[:, None] + np.arange(3)).ravel()
+    return np.union1d(gauge.fixed(True), dofs)
+
+
+def variance_maximum(se: ShellEnergy, gauge: mn.Gauge, sph, a: VariancePoint, b: VariancePoint,
+                     pole_fixed: bool = False, rtol: float = 1e-6) -> VariancePoint:
+    """The maximum of F(Delta R^2) between two accepted points whose multipliers bracket zero
+    (lambda = -dF/d(Delta R^2) changes sign from - to +), by Brent's method on lambda."""
+    from scipy.optimize import brentq
+
+    if not (a.multiplier < 0 < b.multiplier):
+        raise ValueError(f"multipliers {a.multiplier:g}, {b.multiplier:g} do not bracket a maximum")
+    fixed = gauge.fixed(pole_fixed)
+    cache = {}
+
+    def lam(t):
+        start = a.x if abs(t - a.dR2) < abs(t - b.dR2) else b.x
+        cache[t] = _variance_point(se, gauge, sph, start, t, fixed, "max", maxit=200)
+        return cache[t].multiplier
+
+    t = brentq(lam, a.dR2, b.dR2, xtol=rtol * b.dR2)
+    return cache.get(t) or _variance_point(se, gauge, sph, a.x, t, fixed, "max")
+
+
+def curve_maximum(se, gauge, sph, pts, pole_fixed: bool = False):
+    """Maximum of an ascending accepted forward curve (None if the multiplier never changes sign)."""
+    ok = [p for p in pts if p.direction == "forward" and p.converged and p.second_order]
+    for a, b in itertools.pairwise(ok):
+        if a.multiplier < 0 < b.multiplier:
+            return variance_maximum(se, gauge, sph, a, b, pole_fixed)
+    return None
+
+
 def depth_map_png(se: ShellEnergy, states, labels, path: str):
     import matplotlib
 
@@ -71,8 +158,10 @@ def depth_map_png(se: ShellEnergy, states, labels, path: str):
         fig.colorbar(sc, ax=ax, label=r"$R - \bar R$ [$R_0$]")
         X = x.reshape(-1, 3)
         a3 = fig.add_subplot(2, k, k + i + 1, projection="3d")
-        a3.plot_trisurf(X[:, 0], X[:, 1], X[:, 2], triangles=se.mesh.triangles, cmap="viridis", linewidth=0,
-                        antialiased=False, array=d)
+        surf = a3.plot_trisurf(X[:, 0], X[:, 1], X[:, 2], triangles=se.mesh.triangles, cmap="RdBu_r", linewidth=0,
+                               antialiased=False)
+        surf.set_array(d[se.mesh.triangles].mean(axis=1))  # colour = R - R_fit per triangle
+        surf.autoscale()
         a3.set_box_aspect((1, 1, 1))
         a3.view_init(elev=25, azim=30)
     fig.tight_layout()
@@ -97,19 +186,64 @@ def add_cli(subparsers):
                         help="largest indentation (R0); default 3x Pogorelov")
     errors.add_argument(sp, "--steps", "shape_steps", default=30)
     sp.add_argument("--no-reverse", action="store_true", help="forward sweep only")
+    sp.add_argument("--constraint", choices=["z", "dr2", "both"], default="z",
+                    help="z: pole distance (S fixed); dr2: the variance Delta R^2 about the centroid, z free, "
+                         "from the compressed sphere; both: Delta R^2 at the fixed pole indentation --zeta")
+    errors.add_argument(sp, "--dr2-max", "shape_dr2_max", default=None,
+                        help="dr2: largest Delta R^2 (R0^2); default 2 x that of the axisymmetric barrier shape")
+    errors.add_argument(sp, "--zeta", "shape_zeta_max", default=None,
+                        help="both: the fixed pole indentation (R0); default the axisymmetric zeta_B")
     sp.add_argument("--csv", default=None, help="write the curves here (default: stdout)")
     sp.add_argument("--png", default=None, help="write depth maps and 3D views of selected states here")
     sp.set_defaults(func=_cli)
     return sp
 
 
+def _variance_rows(a, se, ga):
+    """Rows and states of a `shapes --constraint dr2|both` sweep (see variance_curve)."""
+    from ..barrier.axisym import barrier as axisym_barrier
+
+    sph = mn.compressed_sphere(se, ga)
+    ax = axisym_barrier(a.gamma, a.nu, a.p_ratio)
+    xa = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+    if a.constraint == "dr2":
+        vmax = a.dr2_max or 2 * cs.variance(xa)
+        targets = vmax * np.linspace(0.0, 1.0, a.steps + 1)[1:] ** 2  # dense at small Delta R^2
+        pts = variance_curve(se, ga, sph, targets, reverse=not a.no_reverse)
+    else:
+        zeta = a.zeta or ax.zeta_B_over_R0
+        f = zeta / ax.zeta_B_over_R0
+        zN0 = sph.x[3 * ga.north + 2]
+        r = mn.constrained_minimum(se, ga, sph.x + f * (xa - sph.x), zN0 - zeta)
+        v0 = cs.variance(r.x)
+        targets = v0 * np.linspace(0.5, 1.5, a.steps + 1)
+        lo, hi = targets[targets < v0][::-1], targets[targets > v0]
+        pts = [VariancePoint("z_only", v0, r.energy - sph.energy, 0.0, zeta, r.converged, r.second_order,
+                             sd.count_dimples(se, r.x), r.x)]
+        if r.converged and r.second_order:
+            for side, name in ((lo, "down"), (hi, "up")):
+                for p in variance_curve(se, ga, sph, side, x_start=r.x, pole_fixed=True):
+                    p.direction = name
+                    pts.append(p)
+    rows = [(p.direction, p.dR2, p.F, p.multiplier, p.zeta, int(p.converged), int(p.second_order), p.n_dimples)
+            for p in pts]
+    return rows, [p.x for p in pts]
+
+
 def _cli(a) -> int:
     m = mn.oriented(MESHES[a.mesh](frequency_for(a.mesh, a.vertices)), a.pole)
     se = ShellEnergy(m, a.gamma, a.nu, a.p_ratio * critical_pressure(a.gamma))
     ga = mn.gauge_of(m)
-    zmax = a.zeta_max or min(3 * mn.pogorelov_zeta(a.gamma, a.p_ratio), 1.0)
-    rows, states, _ = enthalpy_curves(se, ga, zmax, a.steps, reverse=not a.no_reverse)
-    head = ["direction", "zeta_over_R0", "F_over_YR2", "force_over_YR0", "converged", "second_order", "n_dimples"]
+    if a.constraint == "z":
+        zmax = a.zeta_max or min(3 * mn.pogorelov_zeta(a.gamma, a.p_ratio), 1.0)
+        rows, states, _ = enthalpy_curves(se, ga, zmax, a.steps, reverse=not a.no_reverse)
+        head = ["direction", "zeta_over_R0", "F_over_YR2", "force_over_YR0", "converged", "second_order",
+                "n_dimples"]
+    else:
+        rows, states = _variance_rows(a, se, ga)
+        head = ["direction", "dR2_over_R0sq", "F_over_YR2", "multiplier", "zeta_over_R0", "converged",
+                "second_order", "n_dimples"]
+    ok = head.index("second_order")
     if a.csv:
         with open(a.csv, "w", newline="") as fh:
             w = csv.writer(fh)
@@ -121,11 +255,11 @@ def _cli(a) -> int:
         for r in rows:
             print(",".join(str(c) for c in r))
     if a.png:
-        fwd = [i for i, r in enumerate(rows) if r[0] == "forward" and r[5]]
+        fwd = [i for i, r in enumerate(rows) if r[0] != "reverse" and r[ok]]
         ib = max(fwd, key=lambda i: rows[i][2]) if fwd else 0
-        pick = [ib, len([r for r in rows if r[0] == "forward"]) - 1]
+        pick = [ib, max(fwd) if fwd else len(rows) - 1]
         depth_map_png(se, [states[i] for i in pick],
-                      [f"{rows[i][0]} zeta={rows[i][1]:.3f} F={rows[i][2]:.3e}" for i in pick], a.png)
+                      [f"{rows[i][0]} {head[1]}={rows[i][1]:.3g} F={rows[i][2]:.3e}" for i in pick], a.png)
         print(f"wrote {a.png}")
     return 0
 
