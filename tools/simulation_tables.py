@@ -66,8 +66,12 @@ def print_ramps(groups):
         a = res[0].get("mean_edge")
         eps = f"{math.sqrt(tb * g**-1.5 / a**2):.2f}" if a else "—"
         pc0m = next((f"{x['pc0_mesh_ratio']:.4f}" for x in res if x.get("pc0_mesh_ratio")), "—")
+        drop, onset = [x["p_ratio_mesh"] for x in res], [x.get("p_onset_ratio_mesh") for x in res]
+        if all(x.get("pc0_mesh_ratio") is None for x in res):  # run without the mesh's p_c(0) (gamma = 1e5)
+            drop, onset = [x["p_ratio"] for x in res], [x.get("p_onset_ratio") for x in res]
+            notes.append("over the continuum p_c(0)")
         print(f"| {g:g} | {nv} | {tb:g} | {rate:g} | {len(res)} | "
-              f"{stats([x['p_ratio_mesh'] for x in res])} | {stats([x.get('p_onset_ratio_mesh') for x in res])} | "
+              f"{stats(drop)} | {stats(onset)} | "
               f"{eps} | {pc0m} | {'; '.join(notes)} |")
 
 
