@@ -132,9 +132,10 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
     def row(name, ours, base, target, kind, note):
         bar.update()
         ratio = base / ours if ours > 0 else math.inf
-        met = ours <= target if kind == "time" else ratio >= target
+        # target None: a variant shown for comparison (what a design choice buys), no target of its own
+        met = None if target is None else bool(ours <= target if kind == "time" else ratio >= target)
         rows.append({"case": name, "ours_s": ours, "baseline_s": base, "ratio": ratio, "target": target,
-                     "target_kind": kind, "met": bool(met), "notes": note})
+                     "target_kind": kind, "met": met, "notes": note})
 
     t_ours, (summ, _) = _time(lambda: flow.run(tbar, gamma, p, acc), 50)
     t_base, sol = _time(lambda: baseline_flow(rhs, tbar, gamma, p, acc.rtol, acc.atol), 3)
@@ -161,10 +162,10 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
         f"|diff| {abs(root - res.pc_ratio):.1e}")
     acc_t = replace(acc8, scan_rtol=0.0)
     t_tight, res_t = _time(lambda: critical_pressure(tbar, gamma, "kn", acc_t, check_interval=False), 20)
-    row("p_c to 1e-8, KN, every flow at rtol (scan_rtol = 0)", t_tight, t_base_kn, 100.0, "ratio",
+    row("p_c to 1e-8, KN, every flow at rtol (scan_rtol = 0)", t_tight, t_base_kn, None, "ratio",
         f"{res_t.flows} flows per p_c; |diff| {abs(res_t.pc_ratio - res.pc_ratio):.1e}")
     t_brent, res_b = _time(lambda: critical_pressure(tbar, gamma, "kn", acc8, check_interval=False, newton=False), 20)
-    row("p_c to 1e-8, KN, value-only scan + Brent (no sensitivities)", t_brent, t_base_kn, 100.0, "ratio",
+    row("p_c to 1e-8, KN, value-only scan + Brent (no sensitivities)", t_brent, t_base_kn, None, "ratio",
         f"{res_b.flows} flows per p_c vs {res.flows} with the sensitivity slopes; "
         f"|diff| {abs(res_b.pc_ratio - res.pc_ratio):.1e}")
 
@@ -211,8 +212,11 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
         return rows
     log(f"{'case':<62s} {'ours':>10s} {'baseline':>10s} {'ratio':>8s} {'target':>10s}  notes")
     for r in rows:
-        tgt = _fmt(r["target"]) if r["target_kind"] == "time" else f">= {r['target']:.0f}x"
-        flag = "ok" if r["met"] else "MISSED"
+        if r["target"] is None:
+            tgt, flag = "(variant)", ""
+        else:
+            tgt = _fmt(r["target"]) if r["target_kind"] == "time" else f">= {r['target']:.0f}x"
+            flag = "ok" if r["met"] else "MISSED"
         log(f"{r['case']:<62s} {_fmt(r['ours_s']):>10s} {_fmt(r['baseline_s']):>10s} {r['ratio']:7.1f}x "
             f"{tgt:>10s} {flag:>6s}  {r['notes']}")
     return rows
