@@ -180,3 +180,18 @@ def test_bench_old_and_new_paths_take_the_same_steps_to_the_same_minimum():
     assert r["old_iterations"] >= r["newton_iterations"]  # chord steps save Newton iterations
     assert r["energy_difference"] <= 1e-11 * r["F_zeta"]  # rounding of the total enthalpy (~1e-3), not of F
     assert r["F_zeta"] > 0
+
+
+def test_saddle_by_pressure_continuation_starts_from_the_given_state():
+    """saddle_barrier(start=x): the saddle of a nearby pressure as the start (tools/shell3d_saddle_continuation.py).
+    The continued saddle is an index-1 saddle whose F_B lies below the lower pressure's (the barrier falls
+    with p), it says how it was started, and a start of the wrong size is refused."""
+    from shellbuckle.shell3d.study import saddle_barrier
+
+    a = saddle_barrier(300.0, 0.3, 0.6, "ico", 6, keep_state=True)
+    b = saddle_barrier(300.0, 0.3, 0.7, "ico", 6, start=a["x"])
+    assert a["is_saddle"] and b["is_saddle"] and b["n_negative"] == 1
+    assert a["start"] == "axisymmetric" and b["start"] == "continuation" and "x" not in b
+    assert 0 < b["F_B_over_YR2"] < a["F_B_over_YR2"]
+    with pytest.raises(ValueError, match="coordinates"):
+        saddle_barrier(300.0, 0.3, 0.7, "ico", 6, start=a["x"][:-3])

@@ -38,13 +38,22 @@ def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular", grading: float =
 
 
 def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
-                   axisym=None, pole="regular", maxit: int = 60, grading: float = 0.0) -> dict:
+                   axisym=None, pole="regular", maxit: int = 60, grading: float = 0.0, start=None,
+                   keep_state: bool = False) -> dict:
     """Index-1 saddle from the axisymmetric start; record with the axisymmetric comparison.
-    ``grading`` a > 0: the mesh graded towards the pole (shellbuckle.shell3d.grading)."""
+    ``grading`` a > 0: the mesh graded towards the pole (shellbuckle.shell3d.grading).
+    ``start``: vertex positions to start from instead of the axisymmetric shape (pressure continuation:
+    the saddle of a nearby pressure on the same mesh); the record's ``start`` says which was used.
+    ``keep_state``: the record also carries the saddle's positions under ``x`` (not JSON-serialisable)."""
     t0 = time.perf_counter()
     ax = axisym or axisym_barrier(gamma, nu, p_ratio)
     se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, grading)
-    x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+    if start is None:
+        x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+    else:
+        x0 = np.array(start, float)
+        if x0.shape != sph.x.shape:
+            raise ValueError(f"start has {x0.size} coordinates; the {kind} n={frequency} mesh has {sph.x.size}")
     r = sd.newton_stationary(se, x0, ga, maxit=maxit)
     F = r.energy - sph.energy
     depth = sd.radial_depth(se, r.x)
@@ -60,6 +69,8 @@ def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", f
         "n_negative": r.n_negative, "eigenvalues": r.eigenvalues, "is_saddle": r.is_saddle,
         "n_dimples": sd.count_dimples(se, r.x), "edges_per_elastic_length": epl,
         "resolved": epl >= MIN_EDGES_PER_ELASTIC_LENGTH, "seconds": time.perf_counter() - t0,
+        "start": "axisymmetric" if start is None else "continuation",
+        **({"x": r.x} if keep_state else {}),
     }
 
 
