@@ -102,8 +102,6 @@ def prange_vs_processes(n_flows: int = 400, workers: int = 2) -> list[tuple[str,
     return rows
 
 
-
-
 def _flows(args):
     import numpy as np
 
