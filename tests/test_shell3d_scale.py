@@ -147,22 +147,29 @@ def test_scene_effect_saddle_pc_solves_the_activation_condition(monkeypatch):
     assert res.cost.saddle_barriers == len(calls) >= 3
 
 
-def test_hard_case_saddle_near_the_critical_pressure_passes_an_independent_index_check():
-    """p/p_c = 0.97 at gamma = 300 on 362 vertices: the dimple is shallow and its unstable eigenvalue small;
-    the accepted saddle has exactly one negative eigenvalue in a dense decomposition and no gradient.
-    (From the coarse axisymmetric start, n_nodes=100, the same search runs into the collapsed shell and is
-    flagged: not converged, 4 negative eigenvalues; docs/hard-cases.md section 9.)"""
+def _axisym_saddle_case(g, pr, n):
+    """(axisymmetric barrier, energy, gauge, compressed sphere, wrapped axisymmetric start) on ico n."""
     from shellbuckle.barrier.axisym import barrier
     from shellbuckle.shell3d import saddle as sd
 
-    g, pr = 300.0, 0.97
     ax = barrier(g, 0.3, pr)
-    m = mn.oriented(icosphere(6))
+    m = mn.oriented(icosphere(n))
     se = ShellEnergy(m, g, 0.3, pr * critical_pressure(g))
     ga = mn.gauge_of(m)
-    sph = mn.compressed_sphere(se, ga)
-    r = sd.newton_stationary(se, sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier),
-                                                 np.array(ax.z_barrier)), ga, maxit=30)
+    x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+    return ax, se, ga, mn.compressed_sphere(se, ga), x0
+
+
+def test_hard_case_saddle_near_the_critical_pressure_passes_an_independent_index_check():
+    """p/p_c = 0.97 at gamma = 300 on 362 vertices: the dimple is shallow and its unstable eigenvalue small;
+    the accepted saddle has exactly one negative eigenvalue in a dense decomposition and no gradient.
+    (Last session, from the coarse axisymmetric start n_nodes=100, the same search ran into the collapsed shell;
+    with the current kernels it converges from both starts.)  The trust region finds the same saddle."""
+    from shellbuckle.shell3d import saddle as sd
+
+    g, pr = 300.0, 0.97
+    ax, se, ga, sph, x0 = _axisym_saddle_case(g, pr, 6)
+    r = sd.newton_stationary(se, x0, ga, maxit=30)
     free = np.setdiff1d(np.arange(r.x.size), ga.fixed(False))
     lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
     assert r.is_saddle == (r.converged and (lam < 0).sum() == 1)
@@ -170,6 +177,8 @@ def test_hard_case_saddle_near_the_critical_pressure_passes_an_independent_index
     assert lam[0] == pytest.approx(r.eigenvalues[0], rel=1e-6)
     assert 0 < r.energy - sph.energy < ax.F_B_over_YR2
     assert math.isfinite(r.energy)
+    t = sd.newton_stationary(se, x0, ga, maxit=30, trust=True)
+    assert t.is_saddle and abs(t.energy - r.energy) < 1e-10 * (r.energy - sph.energy)  # the trust region: same saddle
 
 
 def test_bench_old_and_new_paths_take_the_same_steps_to_the_same_minimum():
@@ -195,3 +204,25 @@ def test_saddle_by_pressure_continuation_starts_from_the_given_state():
     assert 0 < b["F_B_over_YR2"] < a["F_B_over_YR2"]
     with pytest.raises(ValueError, match="coordinates"):
         saddle_barrier(300.0, 0.3, 0.7, "ico", 6, start=a["x"][:-3])
+
+
+def test_trust_region_saddle_search_stays_in_the_index_1_region_where_the_plain_one_collapses():
+    """gamma = 1e4, p/p_c = 0.95 on 1002 vertices (under-resolved, 0.83 edges per elastic length: a test of the
+    search, not of the barrier).  The plain eigenvector-following search reaches |g| ~ 4e-7 with a near-zero
+    second eigenvalue, takes a step as long as the cap (0.3 edges) along it and ends in the collapsed shell,
+    the failure of gamma = 1e5 at 0.85/0.95 (docs/shapes.md).  The trust region (newton_stationary(trust=True))
+    rejects such steps and converges to an index-1 saddle with F_B > 0."""
+    from shellbuckle.shell3d import saddle as sd
+
+    g, pr = 1e4, 0.95
+    ax, se, ga, sph, x0 = _axisym_saddle_case(g, pr, 10)
+    plain_trace, trust_trace = [], []
+    plain = sd.newton_stationary(se, x0, ga, maxit=15, trace=plain_trace)
+    assert not plain.is_saddle and plain.n_negative >= 2 and plain.energy < sph.energy  # collapsed
+    jump = [t for t in plain_trace if t["step_edges"] > 0.29]
+    assert jump and jump[0]["gnorm"] < 1e-6 and abs(jump[0]["lam2"]) < 1e-3 * abs(jump[0]["lam1"])
+    r = sd.newton_stationary(se, x0, ga, maxit=25, trust=True, trace=trust_trace)
+    assert r.is_saddle and r.n_negative == 1 and r.gnorm < 1e-10 / g
+    assert sum(t["rejected"] for t in trust_trace) > 0  # the trust region acted
+    assert max(t["step_edges"] for t in trust_trace) < 0.29
+    assert 0 < r.energy - sph.energy < ax.F_B_over_YR2  # (7 shallow dimples here: the mesh is too coarse)

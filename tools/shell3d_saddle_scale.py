@@ -4,10 +4,14 @@ Appends one JSON line per (gamma, p/p_c, method, mesh, n, grading) to OUT (skips
 killed run resumes).  method 'saddle': shellbuckle.shell3d.study.saddle_barrier (index-1 saddle from the
 axisymmetric start); 'mesh': study.constrained_barrier (the pole-distance constrained estimate).
 
-    nice -n 10 python tools/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING]
+    nice -n 10 python tools/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING] [--trust]
+
+--trust: the trust-region saddle search (saddle.newton_stationary(trust=True)); records carry "trust": true
+and are keyed apart from the plain ones.  MAXIT=K in the environment sets the iteration limit (default 60).
 """
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -21,11 +25,15 @@ def done(out: Path) -> set:
     if out.exists():
         for line in out.read_text().splitlines():
             r = json.loads(line)
-            keys.add((r["gamma"], r["p_ratio"], r["method"], r["mesh"], r["frequency"], r.get("grading", 0.0)))
+            keys.add((r["gamma"], r["p_ratio"], r["method"], r["mesh"], r["frequency"], r.get("grading", 0.0),
+                      r.get("trust", False)))
     return keys
 
 
 def main(argv):
+    trust = "--trust" in argv
+    argv = [a for a in argv if a != "--trust"]
+    maxit = int(os.environ.get("MAXIT", 60))
     out = Path(argv[0])
     gamma = float(argv[1])
     prs = [float(a) for a in argv[2].split(",")]
@@ -36,13 +44,13 @@ def main(argv):
     for pr in prs:
         ax = None
         for n in ns:
-            if (gamma, pr, method, "ico", n, grading) in have:
+            if (gamma, pr, method, "ico", n, grading, trust) in have:
                 continue
             ax = ax or axisym_barrier(gamma, 0.3, pr)
             t0 = time.perf_counter()
             try:
                 if method == "saddle":
-                    r = saddle_barrier(gamma, 0.3, pr, "ico", n, axisym=ax, grading=grading)
+                    r = saddle_barrier(gamma, 0.3, pr, "ico", n, axisym=ax, grading=grading, trust=trust, maxit=maxit)
                 else:
                     r = constrained_barrier(gamma, 0.3, pr, "ico", n)
                     r["F_B_axisym"] = ax.F_B_over_YR2

@@ -75,8 +75,15 @@ def _complement_step(H, v1, mu, alpha, F, gf):
     return proj(d)
 
 
+# trust region of newton_stationary: a rejected step is recomputed with a 4-fold larger Levenberg shift of
+# the complement system, the first one TRUST_TAU0 |lambda_1|, at most TRUST_SHRINKS times
+TRUST_SHRINKS = 8
+TRUST_TAU0 = 1e-4
+TRUST_GROWTH = 10.0
+
+
 def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float | None = None,
-                      maxit: int = 60) -> SaddleResult:
+                      maxit: int = 60, trace: list | None = None, trust: bool = False) -> SaddleResult:
     """Eigenvector-following Newton search for an index-1 saddle over the free dofs.
 
     At every step the lowest eigenpair (lambda_1, v_1) of the reduced Hessian H is computed;
@@ -86,7 +93,20 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     modes are relaxed rather than climbed.  The complement system is positive definite and is solved
     by conjugate gradients preconditioned with the Cholesky factor of H - sigma I (sigma < lambda_1)
     that the eigen solve has already computed.  Steps are capped at 0.3 edge lengths and keep every triangle
-    unfolded.  The result carries the index check (smallest eigenvalues after convergence)."""
+    unfolded.  The result carries the index check (smallest eigenvalues after convergence).
+    ``trace``: a list that receives one dict per iteration (energy, max |g|, lambda_1, lambda_2, the step
+    length taken in edge lengths, the dimple count, the trials the trust region rejected).
+
+    ``trust``: a Levenberg trust region on the complement step, with the Euclidean norm of the free
+    gradient as merit function.  Without it a near-zero second eigenvalue (|lambda_2| ~ 1e-9 near p_c:
+    the dimple sliding over the mesh) makes the Newton step along v_2 as long as the cap, and such a
+    step lands in the collapsed shell (docs/shapes.md, "gamma = 1e5").  With it a trial step is accepted
+    only if it lowers |g|_2; otherwise the complement system is solved again with P (H - (mu - tau) I) P,
+    tau raised to TRUST_TAU0 |lambda_1| and then 4-fold (at most TRUST_SHRINKS times; the last trial is
+    then taken).  That shortens the steps along the soft modes only, stiff modes and v_1 keep their
+    Newton steps.  tau falls 4-fold after every step accepted at once, to 0 below TRUST_TAU0 |lambda_1|.
+    The exact Newton step is a descent direction of |g|^2, so near a non-degenerate index-1 saddle
+    nothing is rejected and the iterates are those of the plain search."""
     t0 = time.perf_counter()
     fixed = gauge.fixed(False)
     free = np.setdiff1d(np.arange(x.size), fixed)
@@ -98,6 +118,7 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     converged = False
     it = 0
     shift = None
+    tau = 0.0  # Levenberg shift of the complement system (trust region)
     for it in range(1, maxit + 1):
         gf = g[free]
         gn = float(np.abs(gf).max())
@@ -115,16 +136,42 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
         # downhill in the complement of v1: P (H - mu I) P d = -P g by conjugate gradients,
         # preconditioned by the Cholesky factor of H - sigma I from the eigen solve
         alpha = abs(lam1) + abs(vals[1]) + 1e-30
-        d = _complement_step(H, v1, mu, alpha, lowest_eigenpairs.factor, gf) + d1 * v1
-        t = min(1.0, cap / max(float(np.abs(d).max()), 1e-300))
-        for _ in range(30):
-            xt = x.copy()
-            xt[free] += t * d
-            if se.admissible(xt):
+        rejected = 0
+        while True:
+            d = _complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gf) + d1 * v1
+            dmax = max(float(np.abs(d).max()), 1e-300)
+            t = min(1.0, cap / dmax)
+            for _ in range(30):
+                xt = x.copy()
+                xt[free] += t * d
+                if se.admissible(xt):
+                    break
+                t *= 0.5
+            et, gt = se.energy_gradient(xt)
+            if trust:  # second-order correction: the same damped step from the trial point, same H and v1
+                dc = (_complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gt[free])
+                      + float(v1 @ gt[free]) / max(abs(lam1), 1e-3 * abs(vals[1])) * v1)
+                xc = xt.copy()
+                xc[free] += min(1.0, cap / max(float(np.abs(dc).max()), 1e-300)) * dc
+                if se.admissible(xc):
+                    xt = xc
+                    et, gt = se.energy_gradient(xt)
+            if not trust or rejected == TRUST_SHRINKS:
                 break
-            t *= 0.5
-        x = xt
-        e, g = se.energy_gradient(x)
+            gtn, gfn = np.linalg.norm(gt[free]), np.linalg.norm(gf)
+            climb = t * d1 * g1 + 0.5 * lam1 * (t * d1) ** 2  # the model's energy change along v1
+            if gtn < gfn or (gtn < TRUST_GROWTH * gfn and et < e + climb):
+                break
+            rejected += 1
+            tau = max(4.0 * tau, TRUST_TAU0 * abs(lam1))
+        if trust and not rejected:
+            tau = tau / 4.0 if tau > TRUST_TAU0 * abs(lam1) else 0.0
+        if trace is not None:
+            trace.append({"it": it, "energy": float(e), "gnorm": gn, "lam1": float(lam1), "lam2": float(vals[1]),
+                          "step_edges": float(t * dmax / se.edge_length()), "rejected": rejected, "tau": tau,
+                          "seconds": time.perf_counter() - t0,
+                          "n_dimples": count_dimples(se, x)})
+        x, e, g = xt, et, gt
     gn = float(np.abs(g[free]).max())
     vals, nneg, _, _ = hessian_index(se, x, fixed)
     return SaddleResult(x, float(e), gn, it, converged, vals.tolist(), nneg, time.perf_counter() - t0)
