@@ -21,12 +21,14 @@ from shellbuckle.shell3d.study import _setup
 class JsonlTrace(list):
     """A trace list that also appends every entry to a jsonl file (a killed run loses nothing)."""
 
-    def __init__(self, path, head, offset):
+    def __init__(self, path, head, offset=None):
         super().__init__()
         self.path, self.head, self.offset = path, head, offset
 
     def append(self, item):
-        item = {**self.head, **item, "F": item["energy"] - self.offset}
+        item = {**self.head, **item}
+        if self.offset is not None:
+            item["F"] = item["energy"] - self.offset
         super().append(item)
         with open(self.path, "a") as f:
             f.write(json.dumps(item) + "\n")

@@ -7,7 +7,8 @@ axisymmetric start); 'mesh': study.constrained_barrier (the pole-distance constr
     nice -n 10 python tools/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING] [--trust]
 
 --trust: the trust-region saddle search (saddle.newton_stationary(trust=True)); records carry "trust": true
-and are keyed apart from the plain ones.  MAXIT=K in the environment sets the iteration limit (default 60).
+and are keyed apart from the plain ones.  MAXIT=K in the environment sets the iteration limit (default 60);
+TRACE=PATH appends the search's per-iteration trace there (tools/shell3d_saddle_diagnose.py's format).
 """
 
 import json
@@ -18,6 +19,9 @@ from pathlib import Path
 
 from shellbuckle.barrier.axisym import barrier as axisym_barrier
 from shellbuckle.shell3d.study import constrained_barrier, saddle_barrier
+
+sys.path.insert(0, str(Path(__file__).parent))
+from shell3d_saddle_diagnose import JsonlTrace  # noqa: E402
 
 
 def done(out: Path) -> set:
@@ -50,7 +54,10 @@ def main(argv):
             t0 = time.perf_counter()
             try:
                 if method == "saddle":
-                    r = saddle_barrier(gamma, 0.3, pr, "ico", n, axisym=ax, grading=grading, trust=trust, maxit=maxit)
+                    tr = (JsonlTrace(os.environ["TRACE"], {"gamma": gamma, "p_ratio": pr, "frequency": n, "trust": trust})
+                          if "TRACE" in os.environ else None)
+                    r = saddle_barrier(gamma, 0.3, pr, "ico", n, axisym=ax, grading=grading, trust=trust, maxit=maxit,
+                                       trace=tr)
                 else:
                     r = constrained_barrier(gamma, 0.3, pr, "ico", n)
                     r["F_B_axisym"] = ax.F_B_over_YR2

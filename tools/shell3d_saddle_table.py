@@ -45,6 +45,15 @@ def table(rows):
         rs = sorted((r for r in rows if (r["gamma"], r["p_ratio"]) == (g, pr) and "failed" not in r
                      and r.get("grading", 0.0) == 0.0 and r["method"] == "saddle" and r["is_saddle"]),
                     key=lambda r: r["frequency"])
+        by_n = {}
+        for r in rs:  # the same mesh found twice (e.g. plain and trust-region search): one row, if they agree
+            if r["frequency"] in by_n:
+                F0, F1 = by_n[r["frequency"]]["F_B_over_YR2"], r["F_B_over_YR2"]
+                if abs(F1 - F0) > 1e-8 * abs(F0):
+                    raise ValueError(f"two saddles at gamma={g}, p/p_c={pr}, n={r['frequency']}: F_B {F0} and {F1}")
+            else:
+                by_n[r["frequency"]] = r
+        rs = list(by_n.values())
         if len(rs) < 2:
             continue
         ns = [r["frequency"] for r in rs]

@@ -80,6 +80,7 @@ def _complement_step(H, v1, mu, alpha, F, gf):
 TRUST_SHRINKS = 8
 TRUST_TAU0 = 1e-4
 TRUST_GROWTH = 10.0
+TRUST_MODEL = 0.5
 
 
 def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float | None = None,
@@ -97,16 +98,20 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     ``trace``: a list that receives one dict per iteration (energy, max |g|, lambda_1, lambda_2, the step
     length taken in edge lengths, the dimple count, the trials the trust region rejected).
 
-    ``trust``: a Levenberg trust region on the complement step, with the Euclidean norm of the free
-    gradient as merit function.  Without it a near-zero second eigenvalue (|lambda_2| ~ 1e-9 near p_c:
-    the dimple sliding over the mesh) makes the Newton step along v_2 as long as the cap, and such a
-    step lands in the collapsed shell (docs/shapes.md, "gamma = 1e5").  With it a trial step is accepted
-    only if it lowers |g|_2; otherwise the complement system is solved again with P (H - (mu - tau) I) P,
-    tau raised to TRUST_TAU0 |lambda_1| and then 4-fold (at most TRUST_SHRINKS times; the last trial is
-    then taken).  That shortens the steps along the soft modes only, stiff modes and v_1 keep their
-    Newton steps.  tau falls 4-fold after every step accepted at once, to 0 below TRUST_TAU0 |lambda_1|.
-    The exact Newton step is a descent direction of |g|^2, so near a non-degenerate index-1 saddle
-    nothing is rejected and the iterates are those of the plain search."""
+    ``trust``: a Levenberg trust region on the complement step.  Without it a near-zero second
+    eigenvalue (|lambda_2| ~ 1e-9 near p_c: the dimple sliding over the mesh) makes the Newton step along
+    v_2 as long as the cap, and such a step lands in the collapsed shell (docs/shapes.md, "gamma = 1e5").
+    With it a trial step is followed by one second-order correction (the same damped step from the trial
+    point, same H and v_1: it brings the stiff modes back into a curved valley), and the total step s is
+    accepted if it is shorter than the cap, |g|_2 falls and the linear model g + H s of the gradient is right to TRUST_MODEL |g|, or if
+    |g|_2 grows less than TRUST_GROWTH-fold while the energy falls below the climb along v_1 and the
+    quadratic model predicts the energy change to TRUST_MODEL (the dimple sliding down a nearly flat
+    valley).  Otherwise the complement system is solved again with P (H - (mu - tau) I) P, tau raised to
+    TRUST_TAU0 |lambda_1| and then 4-fold (at most TRUST_SHRINKS times; the last trial is then taken).  That
+    shortens the steps along the soft modes only; stiff modes and v_1 keep their Newton steps.  tau falls
+    4-fold after every step accepted at once, to 0 below TRUST_TAU0 |lambda_1|.  The iterates differ from
+    the plain search's (the correction), but where the plain search converges to an index-1 saddle the
+    trust region converges to the same one (tested)."""
     t0 = time.perf_counter()
     fixed = gauge.fixed(False)
     free = np.setdiff1d(np.arange(x.size), fixed)
@@ -140,6 +145,10 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
         while True:
             d = _complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gf) + d1 * v1
             dmax = max(float(np.abs(d).max()), 1e-300)
+            if trust and dmax > cap and rejected < TRUST_SHRINKS:  # the cap would shorten the stiff modes too
+                rejected += 1
+                tau = max(4.0 * tau, TRUST_TAU0 * abs(lam1))
+                continue
             t = min(1.0, cap / dmax)
             for _ in range(30):
                 xt = x.copy()
@@ -159,8 +168,13 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
             if not trust or rejected == TRUST_SHRINKS:
                 break
             gtn, gfn = np.linalg.norm(gt[free]), np.linalg.norm(gf)
-            climb = t * d1 * g1 + 0.5 * lam1 * (t * d1) ** 2  # the model's energy change along v1
-            if gtn < gfn or (gtn < TRUST_GROWTH * gfn and et < e + climb):
+            st = xt[free] - x[free]
+            Hs = H @ st
+            pred = float(gf @ st + 0.5 * st @ Hs)  # the quadratic model's energy change
+            climb = t * d1 * g1 + 0.5 * lam1 * (t * d1) ** 2  # its part along v1
+            grad_ok = np.linalg.norm(gt[free] - gf - Hs) <= TRUST_MODEL * gfn  # the linear gradient model holds
+            energy_ok = abs(et - e - pred) <= TRUST_MODEL * abs(pred) + 1e-15 * abs(e)
+            if (gtn < gfn and grad_ok) or (gtn < TRUST_GROWTH * gfn and et < e + climb and energy_ok):
                 break
             rejected += 1
             tau = max(4.0 * tau, TRUST_TAU0 * abs(lam1))

@@ -39,14 +39,14 @@ def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular", grading: float =
 
 def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
                    axisym=None, pole="regular", maxit: int = 60, grading: float = 0.0, start=None,
-                   keep_state: bool = False, trust: bool = False) -> dict:
+                   keep_state: bool = False, trust: bool = False, trace: list | None = None) -> dict:
     """Index-1 saddle from the axisymmetric start; record with the axisymmetric comparison.
     ``grading`` a > 0: the mesh graded towards the pole (shellbuckle.shell3d.grading).
     ``start``: vertex positions to start from instead of the axisymmetric shape (pressure continuation:
     the saddle of a nearby pressure on the same mesh); the record's ``start`` says which was used.
     ``keep_state``: the record also carries the saddle's positions under ``x`` (not JSON-serialisable).
     ``trust``: the trust-region search (saddle.newton_stationary(trust=True)); the record's ``trust`` says
-    which search ran."""
+    which search ran.  ``trace``: passed to newton_stationary (one dict per iteration)."""
     t0 = time.perf_counter()
     ax = axisym or axisym_barrier(gamma, nu, p_ratio)
     se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, grading)
@@ -56,7 +56,7 @@ def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", f
         x0 = np.array(start, float)
         if x0.shape != sph.x.shape:
             raise ValueError(f"start has {x0.size} coordinates; the {kind} n={frequency} mesh has {sph.x.size}")
-    r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust)
+    r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust, trace=trace)
     F = r.energy - sph.energy
     depth = sd.radial_depth(se, r.x)
     epl = edges_per_elastic_length(se)
