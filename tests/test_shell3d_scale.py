@@ -163,8 +163,9 @@ def _axisym_saddle_case(g, pr, n):
 def test_hard_case_saddle_near_the_critical_pressure_passes_an_independent_index_check():
     """p/p_c = 0.97 at gamma = 300 on 362 vertices: the dimple is shallow and its unstable eigenvalue small;
     the accepted saddle has exactly one negative eigenvalue in a dense decomposition and no gradient.
-    (Last session, from the coarse axisymmetric start n_nodes=100, the same search ran into the collapsed shell;
-    with the current kernels it converges from both starts.)  The trust region finds the same saddle."""
+    (From the coarse axisymmetric start, n_nodes=100 and refine=False, the same search runs into the collapsed
+    shell: not converged, 4 negative eigenvalues; the trust region stalls there at index 4, also flagged;
+    docs/hard-cases.md section 9.)  From this start the trust region finds the same saddle."""
     from shellbuckle.shell3d import saddle as sd
 
     g, pr = 300.0, 0.97
