@@ -75,6 +75,46 @@ def test_tangent_inertia_count_matches_dense(case, lam):
     assert count == dense
 
 
+needs_pardiso = pytest.mark.skipif(not cs.pardiso_available(), reason="pypardiso (MKL PARDISO) not installed")
+
+
+@needs_pardiso
+@pytest.mark.parametrize("lam", [0.0, -0.3, -3.0])
+def test_pardiso_ldl_inertia_and_solve_match_dense(case, lam):
+    """The LDL^T of K = H + lambda D on the reduced Hessian's pattern: K's values, its inertia (Sylvester)
+    and its solve against dense linear algebra, for three indefinite K."""
+    se, ga, sph, xa, _ = case
+    x = sph.x + 0.7 * (xa - sph.x)
+    free = np.setdiff1d(np.arange(x.size), ga.fixed(False))
+    Ch = cs.variance_hessian(x)
+    Kd = (se.hessian(x)[free][:, free] + lam * Ch.D[free][:, free]).toarray()
+    ks = cs._KSystem(se, free, "pardiso").at(x, lam, Ch)
+    assert np.abs(ks.matrix().toarray() - Kd).max() <= 1e-14 * np.abs(Kd).max()
+    F = ks.factor()
+    ev = np.linalg.eigvalsh(Kd)
+    assert F.n_negative == int((ev < 0).sum()) and F.n_positive == int((ev > 0).sum())
+    assert F.n_negative >= 1  # 0.7 of the way to the barrier shape K is indefinite: the case SuperLU served
+    b = np.random.default_rng(5).standard_normal((free.size, 3))
+    assert np.abs(F.solve(b) - np.linalg.solve(Kd, b)).max() <= 1e-9 * np.abs(np.linalg.solve(Kd, b)).max()
+    F2 = ks.factor(mu=1.0)  # a new factorization makes the old one stale: never a silently wrong solve
+    with pytest.raises(RuntimeError, match="stale"):
+        F.solve(b)
+    assert F2.n_negative == int((ev + 1.0 < 0).sum())
+
+
+@needs_pardiso
+def test_backends_give_the_same_constrained_minima(case):
+    """PARDISO's LDL^T (default) and the earlier CHOLMOD/SuperLU path: the same states to rounding."""
+    se, ga, sph, xa, pts = case
+    for p in pts[2:4]:
+        a = cs.constrained_newton(se, pts[1].x, ga.fixed(False), p.dR2, backend="pardiso")
+        b = cs.constrained_newton(se, pts[1].x, ga.fixed(False), p.dR2, backend="superlu")
+        assert a.converged and a.second_order and b.converged and b.second_order
+        assert np.abs(a.x - b.x).max() < 1e-10 and a.energy == pytest.approx(b.energy, rel=1e-12)
+    with pytest.raises(ValueError, match="backend = 'lu'"):
+        cs.constrained_newton(se, pts[1].x, ga.fixed(False), pts[2].dR2, backend="lu")
+
+
 def test_variance_constrained_minimum_holds_constraint_and_is_a_tangent_minimum(case):
     se, ga, sph, _, pts = case
     free = np.setdiff1d(np.arange(sph.x.size), ga.fixed(False))

@@ -12,9 +12,12 @@ block diagonal D plus a dense part of rank 7 through the centroid and Rbar:
 the pole's z, at fixed pole distance) by a feasible sequential-quadratic Newton method: the
 Lagrangian Hessian W = H + lambda C'' = K + U (lambda S) U^T, K = H + lambda D sparse, and the KKT
 system [[W, a], [a^T, 0]] is solved by eliminating the rank-8 border [U, a] against a sparse
-factorization of K (CHOLMOD if K is positive definite, SuperLU otherwise); every step is line
-searched on E after the state is projected back onto the constraint.  Levenberg shifts K + mu I
-are used where the step is not a descent direction.
+factorization of K: by default (``backend="auto"`` with pypardiso installed) one symmetric indefinite
+LDL^T of MKL PARDISO on the reduced Hessian's fixed pattern (one symbolic analysis per mesh and free
+set), which also gives K's inertia; ``backend="superlu"`` is the earlier path (CHOLMOD if K is positive
+definite, SuperLU otherwise, a fresh analysis per step).  Every step is line searched on E after the
+state is projected back onto the constraint.  Levenberg shifts K + mu I are used where the step is not
+a descent direction.
 
 Second-order check (every accepted state): the Lagrangian Hessian restricted to the tangent
 space {d : a.d = 0} has no negative eigenvalue.  By the Haynsworth inertia additivity,
@@ -22,8 +25,9 @@ space {d : a.d = 0} has no negative eigenvalue.  By the Haynsworth inertia addit
     n_-(Z^T W Z) = n_-(K) + n_-(G) - n_+(Lambda) - 1,
     G = [[-Lambda^-1, 0], [0, 0]] - [U', a]^T K^-1 [U', a],
 
-where U' Lambda U'^T = U (lambda S) U^T with Lambda the nonzero eigenvalues; n_-(K) is 0 if K has a
-Cholesky factor, otherwise it is counted by shift-invert Lanczos (shellbuckle.shell3d.linalg).
+where U' Lambda U'^T = U (lambda S) U^T with Lambda the nonzero eigenvalues; n_-(K) is the inertia of the
+LDL^T factor (Sylvester), 0 if K has a Cholesky factor, otherwise (SuperLU, or a PARDISO factor with
+perturbed pivots) it is counted by shift-invert Lanczos (shellbuckle.shell3d.linalg).
 """
 
 from __future__ import annotations
@@ -36,7 +40,7 @@ import scipy.sparse as sps
 import scipy.sparse.linalg as spla
 
 from .energy import ShellEnergy
-from .linalg import cholesky, lowest_eigenpairs
+from .linalg import cholesky, lowest_eigenpairs, pardiso_available
 
 # ---------------------------------------------------------------------------------
 # Delta R^2 and its derivatives
@@ -67,6 +71,7 @@ class VarianceHessian:
     D: sps.csr_matrix
     U: np.ndarray
     S: np.ndarray
+    blocks: np.ndarray = field(repr=False, default=None)  # V x 3 x 3: the diagonal blocks of D
 
     def matvec(self, v: np.ndarray) -> np.ndarray:
         return self.D @ v + self.U @ (self.S @ (self.U.T @ v))
@@ -95,7 +100,7 @@ def variance_hessian(x: np.ndarray) -> VarianceHessian:
     S[:3, :3] = -(2.0 / V**2) * np.eye(3) - (2.0 * Rb / V**3) * Q.sum(axis=0)
     S[:3, 3:6] = S[3:6, :3] = (2.0 * Rb / V**2) * np.eye(3)
     S[6, 6] = -2.0
-    return VarianceHessian(D, U, S)
+    return VarianceHessian(D, U, S, blocks)
 
 
 # ---------------------------------------------------------------------------------
@@ -104,22 +109,85 @@ def variance_hessian(x: np.ndarray) -> VarianceHessian:
 
 
 class _SparseSolve:
-    """Factor of a sparse symmetric matrix: CHOLMOD if positive definite, else SuperLU."""
+    """Factor of a sparse symmetric matrix: CHOLMOD if positive definite, else SuperLU (no inertia)."""
 
     def __init__(self, K: sps.spmatrix):
         self.chol = cholesky(K)
         self.pd = self.chol is not None
+        self.n_negative = 0 if self.pd else None
         self.lu = None if self.pd else spla.splu(sps.csc_matrix(K), permc_spec="MMD_AT_PLUS_A")
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         return self.chol.solve(b) if self.pd else self.lu.solve(np.asarray(b, float))
 
 
+BACKENDS = ("auto", "pardiso", "superlu")
+
+
+def resolve_backend(backend: str) -> str:
+    """"auto" -> "pardiso" if MKL PARDISO loads, else "superlu"; an unknown name is an error."""
+    if backend not in BACKENDS:
+        raise ValueError(f"backend = {backend!r}: expected one of {', '.join(BACKENDS)}")
+    if backend == "auto":
+        return "pardiso" if pardiso_available() else "superlu"
+    if backend == "pardiso" and not pardiso_available():
+        raise ImportError("backend = 'pardiso' needs the pypardiso package (pip install 'shellbuckle[shell3d]')")
+    return backend
+
+
+class _KSystem:
+    """K = H + lambda D (+ mu I) over the free dofs at one state, and its factorizations.
+
+    "pardiso": H's values in the reduced Hessian's fixed pattern (``se.reduced(free)``), D's 3 x 3 blocks
+    added into their slots, factorized by PARDISO's LDL^T on that pattern (analysis once per mesh and free
+    set; the factor carries K's inertia).  "superlu": the earlier path, H sliced from the full matrix,
+    CHOLMOD or SuperLU with a fresh analysis per factorization."""
+
+    def __init__(self, se: ShellEnergy, free: np.ndarray, backend: str):
+        self.se, self.free, self.backend = se, free, backend
+        if backend == "pardiso":
+            self.S = se.reduced(free)
+            rh = self.S.rh
+            gi, gj = rh.free[rh.lower_rows], rh.free[rh.lower_cols]
+            self.dpos = np.flatnonzero(gi // 3 == gj // 3)  # D's entries: dofs of one vertex
+            self.dv, self.da, self.db = gi[self.dpos] // 3, gi[self.dpos] % 3, gj[self.dpos] % 3
+            self.ddiag = rh.diag
+
+    def at(self, x: np.ndarray, lam: float, Ch: VarianceHessian):
+        free = self.free
+        if self.backend == "pardiso":
+            v = self.S.at(x).data[self.S.rh.lsel]
+            v[self.dpos] += lam * Ch.blocks[self.dv, self.da, self.db]
+            self.values = v
+            self.scale = float(np.abs(v[self.ddiag]).mean())
+        else:
+            self.K0 = self.se.hessian(x)[free][:, free] + lam * Ch.D[free][:, free]
+            self.scale = float(abs(self.K0.diagonal()).mean())
+        return self
+
+    def factor(self, mu: float = 0.0):
+        if self.backend == "pardiso":
+            v = self.values
+            if mu > 0:
+                v = v.copy()
+                v[self.ddiag] += mu
+            return self.S.rh.ldl().factor(v)
+        return _SparseSolve(self.matrix(mu))
+
+    def matrix(self, mu: float = 0.0) -> sps.csr_matrix:
+        if self.backend == "pardiso":
+            rh = self.S.rh
+            L = sps.csr_matrix((self.values, (rh.lower_rows, rh.lower_cols)), shape=(rh.m, rh.m))
+            K = (L + L.T - sps.diags(L.diagonal())).tocsr()
+        else:
+            K = self.K0
+        return K + mu * sps.identity(K.shape[0], format="csr") if mu > 0 else K
+
+
 def _kkt_solve(F: _SparseSolve, U: np.ndarray, M: np.ndarray, a: np.ndarray, r1: np.ndarray, r2: float):
     """Solve [[K + U M U^T, a], [a^T, 0]] [d; y] = [r1; r2] given a factor F of K."""
-    Bm = np.column_stack([U, a])
-    Z = F.solve(Bm)
-    z1 = F.solve(r1)
+    Z = F.solve(np.column_stack([U, a, r1]))  # one solve with every right-hand side
+    Z, z1 = Z[:, :-1], Z[:, -1]
     k = U.shape[1]
     # unknowns w = U^T d (k) and y: d = z1 - Z_U M w - Z_a y
     A = np.zeros((k + 1, k + 1))
@@ -134,16 +202,23 @@ def _kkt_solve(F: _SparseSolve, U: np.ndarray, M: np.ndarray, a: np.ndarray, r1:
     return d, y
 
 
-def _negative_count(K: sps.spmatrix, F: _SparseSolve, k: int = 8) -> int | None:
+def _negative_count(K, F, k: int = 8) -> int | None:
+    """n_-(K): from the factor's inertia where it has one, else by shift-invert Lanczos on K (a matrix, or a
+    callable that makes it)."""
     if F.pd:
         return 0
+    if getattr(F, "n_negative", None) is not None:
+        return F.n_negative
+    K = K() if callable(K) else K
     vals, _, _ = lowest_eigenpairs(sps.csc_matrix(K), k)
     nneg = int((vals < 0).sum())
     return nneg if nneg < k else None
 
 
-def tangent_negative_count(K: sps.spmatrix, F: _SparseSolve, U: np.ndarray, M: np.ndarray, a: np.ndarray):
-    """Number of negative eigenvalues of K + U M U^T restricted to {d : a.d = 0} (None if not decided)."""
+def tangent_negative_count(K, F, U: np.ndarray, M: np.ndarray, a: np.ndarray):
+    """Number of negative eigenvalues of K + U M U^T restricted to {d : a.d = 0} (None if not decided).
+    F is a factor of K (_SparseSolve or linalg.LDLFactor); K (matrix or callable) is used only when F
+    does not know K's inertia."""
     nK = _negative_count(K, F)
     if nK is None:
         return None
@@ -210,17 +285,19 @@ def _restore(x, free, target, tol, maxit=20):
 
 def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target: float,
                        gtol: float | None = None, maxit: int = 80, escapes: int = 2,
-                       convexify: bool = False) -> ConstrainedResult:
+                       convexify: bool = False, backend: str = "auto") -> ConstrainedResult:
     """Minimum of the enthalpy at Delta R^2 = target over the dofs not in ``fixed`` (see module).
 
     If Newton converges to a stationary point that fails the second-order check, it is left by a
     small seeded random displacement and Newton descends again (at most ``escapes`` times), now with
     ``convexify``: every step's model is shifted (Levenberg) until it is positive definite on the
     tangent space, so that Newton cannot return to the saddle.  The energies and negative counts of
-    the stationary points left are in ``escaped_from``."""
+    the stationary points left are in ``escaped_from``.  ``backend``: the factorization of K (module
+    docstring); both give the same states to rounding (tests/test_shell3d_paths.py)."""
     t0 = time.perf_counter()
     n = x.size
     free = np.setdiff1d(np.arange(n), fixed)
+    ks = _KSystem(se, free, resolve_backend(backend))
     gtol = gtol if gtol is not None else 1e-10 * max(se.inv_gamma, 1e-6)
     ctol = 1e-11 * target + 1e-18
     max_step = 0.3 * se.edge_length()
@@ -238,19 +315,16 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
         if gn < gtol:
             converged = True
             break
-        H = se.hessian(x)[free][:, free]
         Ch = variance_hessian(x)
-        K0 = H + lam * Ch.D[free][:, free]
+        ks.at(x, lam, Ch)
         U, M = Ch.U[free], lam * Ch.S
-        scale = float(abs(K0.diagonal()).mean())
-        I = sps.identity(free.size, format="csr")
+        scale = ks.scale
         accepted = False
         for _ in range(12):
-            Km = K0 + mu * I if mu > 0 else K0
-            F = _SparseSolve(Km)
+            F = ks.factor(mu)
             d, _ = _kkt_solve(F, U, M, af, -gf, -(variance(x) - target))
             slope = float(r @ d)  # derivative of E along the constraint manifold (a.d ~ 0 is restored)
-            if not slope < 0 or (convexify and tangent_negative_count(Km, F, U, M, af) != 0):
+            if not slope < 0 or (convexify and tangent_negative_count(lambda mu=mu: ks.matrix(mu), F, U, M, af) != 0):
                 mu = max(10 * mu, 1e-6 * scale)
                 continue
             dmax = float(np.abs(d).max())
@@ -278,10 +352,9 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
     af = variance_gradient(x)[free]
     lam = -float(af @ gf) / float(af @ af)
     gn = float(np.abs(gf + lam * af).max())
-    H = se.hessian(x)[free][:, free]
     Ch = variance_hessian(x)
-    K0 = H + lam * Ch.D[free][:, free]
-    nneg = tangent_negative_count(K0, _SparseSolve(K0), Ch.U[free], lam * Ch.S, af)
+    ks.at(x, lam, Ch)
+    nneg = tangent_negative_count(ks.matrix, ks.factor(), Ch.U[free], lam * Ch.S, af)
     res = ConstrainedResult(x, float(e), target, variance(x), lam, gn, it, converged, nneg == 0, nneg,
                             time.perf_counter() - t0)
     if converged and nneg != 0 and escapes > 0:
@@ -289,7 +362,7 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
         # symmetry by a small seeded random displacement and descend again; the saddle is recorded
         xs = x.copy()
         xs[free] += 1e-3 * se.edge_length() * np.random.default_rng(escapes).standard_normal(free.size)
-        out = constrained_newton(se, xs, fixed, target, gtol, maxit, escapes - 1, convexify=True)
+        out = constrained_newton(se, xs, fixed, target, gtol, maxit, escapes - 1, convexify=True, backend=backend)
         out.escaped_from = (res.energy, -1 if nneg is None else nneg, *res.escaped_from)
         out.seconds += res.seconds
         out.iterations += res.iterations
@@ -298,6 +371,8 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
 
 
 __all__ = [
+    "BACKENDS",
+    "pardiso_available",
     "ConstrainedResult",
     "VarianceHessian",
     "constrained_newton",

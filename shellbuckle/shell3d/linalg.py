@@ -5,9 +5,16 @@ supernodal Cholesky factorization *is* the second-order check of a minimum.
 ``inertia_near_zero`` counts the negative eigenvalues of a symmetric matrix with at most a
 few of them (saddles): Cholesky of A - sigma I proves that every eigenvalue exceeds sigma,
 and shift-invert Lanczos at sigma then finds the smallest ones.
+``PardisoLDL`` factorizes a symmetric *indefinite* matrix of a fixed pattern (MKL PARDISO, LDL^T with
+Bunch-Kaufman pivoting; the optional dependency ``pypardiso``) and reports its inertia: the Delta R^2
+constraint's Lagrangian Hessian K = H + lambda D is indefinite on the rising branch (docs/shapes.md).
 """
 
 from __future__ import annotations
+
+import contextlib
+import functools
+import os
 
 import numpy as np
 import scipy.sparse as sps
@@ -137,6 +144,18 @@ class ReducedHessian:
         self._F = cholmod.symbolic(self._M, p=matrix(self.perm.astype(int).tolist(), tc="i"))
         self.version = 0
         self._matrix = matrix
+        # the lower triangle in cvxopt's column-major order is the upper triangle in CSR order (the matrix is
+        # symmetric): the pattern PARDISO takes, and the local (row, column) of every value in it
+        self.lower_rows, self.lower_cols = I, J
+        self.upper_indptr = np.concatenate([[0], np.cumsum(np.bincount(J, minlength=m))]).astype(np.int32)
+        self.upper_indices = I.astype(np.int32)
+        self._ldl = None
+
+    def ldl(self) -> PardisoLDL:
+        """The PARDISO LDL^T of this pattern (one symbolic analysis, made on first use)."""
+        if self._ldl is None:
+            self._ldl = PardisoLDL(self.upper_indptr, self.upper_indices, self.m)
+        return self._ldl
 
     def bind(self, se):
         return BoundReducedHessian(self, se)
@@ -177,6 +196,99 @@ class BoundReducedHessian:
         except ArithmeticError:
             return None
         return Factor(rh._F, rh.m, rh)
+
+
+@functools.cache
+def pardiso_available() -> bool:
+    """Whether MKL PARDISO (the ``pypardiso`` package and its MKL runtime) can be loaded.  pypardiso
+    searches the whole prefix for libmkl_rt on every solver it makes (0.5 s); the path found the first
+    time is handed to the later ones through pypardiso's own variable PYPARDISO_MKL_RT."""
+    try:
+        from pypardiso import PyPardisoSolver
+
+        s = PyPardisoSolver()
+    except (ImportError, OSError):
+        return False
+    os.environ.setdefault("PYPARDISO_MKL_RT", s.libmkl._name)
+    return True
+
+
+class LDLFactor:
+    """One numeric LDL^T factorization made by PardisoLDL.factor: ``solve``, the inertia ``n_negative`` /
+    ``n_positive`` (Sylvester: the signs of D), and ``n_perturbed``, the pivots PARDISO had to perturb (then
+    the factor is of a nearby matrix: ``n_negative`` is reported as None and solves are refined).  Valid
+    until the next factorization of the same PardisoLDL; a stale factor raises RuntimeError."""
+
+    def __init__(self, owner, n_positive, n_negative, n_perturbed):
+        self._owner, self._version = owner, owner.version
+        self.n_positive, self.n_perturbed = n_positive, n_perturbed
+        self.n_negative = n_negative if n_perturbed == 0 and n_positive + n_negative == owner.n else None
+        self.pd = self.n_negative == 0
+
+    def solve(self, b: np.ndarray, refine: int = 2, rtol: float = 1e-12) -> np.ndarray:
+        """K^-1 b, with up to ``refine`` steps of iterative refinement while the relative residual
+        max|K x - b| / max|b| exceeds ``rtol``."""
+        o = self._owner
+        if o.version != self._version:
+            raise RuntimeError("stale LDL factor: its PardisoLDL has been refactorized since")
+        b = np.asarray(b, float)
+        x = o._solve(b)
+        bmax = float(np.abs(b).max()) or 1.0
+        for _ in range(refine):
+            r = b - o.matvec(x)
+            if float(np.abs(r).max()) <= rtol * bmax:
+                break
+            x = x + o._solve(r)
+        return x
+
+
+class PardisoLDL:
+    """Symmetric indefinite LDL^T (MKL PARDISO, mtype -2: Bunch-Kaufman pivoting within supernodes) of the
+    matrices of one sparsity pattern: the symbolic analysis (reordering) is done once, in the constructor;
+    ``factor(values)`` is the numeric phase.  The pattern is the upper triangle in CSR order (sorted
+    column indices, every diagonal entry present), ``values`` its entries in that order."""
+
+    def __init__(self, indptr: np.ndarray, indices: np.ndarray, n: int):
+        from pypardiso import PyPardisoSolver
+
+        if not pardiso_available():
+            raise ImportError("PardisoLDL needs the pypardiso package and MKL (pip install 'shellbuckle[shell3d]')")
+        self.n = n
+        self._s = PyPardisoSolver(mtype=-2)
+        self._A = sps.csr_matrix((np.ones(len(indices)), np.asarray(indices, np.int32),
+                                  np.asarray(indptr, np.int32)), shape=(n, n))
+        self._diag = np.asarray(self._A.diagonal() != 0)
+        if not self._diag.all():
+            raise ValueError("PardisoLDL: the pattern lacks a diagonal entry")
+        self._s.set_phase(11)
+        self._s._call_pardiso(self._A, np.zeros((n, 1)))
+        self.version = 0
+
+    def factor(self, values: np.ndarray) -> LDLFactor:
+        self._A.data[:] = values
+        self._s.set_phase(22)
+        self._s._call_pardiso(self._A, np.zeros((self.n, 1)))
+        self.version += 1
+        g = self._s.get_iparm
+        return LDLFactor(self, int(g(22)), int(g(23)), int(g(14)))
+
+    def _solve(self, b: np.ndarray) -> np.ndarray:
+        self._s.set_phase(33)
+        B = np.asfortranarray(b.reshape(self.n, -1))
+        return self._s._call_pardiso(self._A, B).reshape(b.shape)
+
+    def matvec(self, x: np.ndarray) -> np.ndarray:
+        """K x with K the symmetric matrix of the last factorization."""
+        A = self._A
+        X = x.reshape(self.n, -1)
+        out = A @ X + A.T @ X - A.diagonal()[:, None] * X
+        return out.reshape(x.shape)
+
+    def __del__(self):
+        # at interpreter shutdown the modules may be gone: MKL's memory goes with the process then
+        with contextlib.suppress(AttributeError, TypeError, ImportError, OSError):
+            self._s.set_phase(-1)
+            self._s._call_pardiso(sps.csr_matrix((0, 0)), np.zeros(0))
 
 
 def lowest_eigenpairs(A: sps.spmatrix, k: int = 2, scale: float | None = None, sigma: float | None = None,
