@@ -58,9 +58,9 @@ def point(out, kind, p, **extra):
         converged=p.converged, second_order=p.second_order, n_dimples=p.n_dimples, **extra)
 
 
-def free_curve(out, se, ga, sph, vB, fractions, reverse):
+def free_curve(out, se, ga, sph, vB, fractions, reverse, x_start=None):
     t0 = time.perf_counter()
-    pts = shapes.variance_curve(se, ga, sph, vB * np.array(fractions), reverse=reverse)
+    pts = shapes.variance_curve(se, ga, sph, vB * np.array(fractions), reverse=reverse, x_start=x_start)
     for p in pts:
         point(out, "z_free", p)
     for direction in ("forward", "reverse") if reverse else ("forward",):
@@ -109,8 +109,21 @@ def main():
     ap.add_argument("--reverse", action="store_true")
     ap.add_argument("--south-ring", action="store_true", help="fixed-z curves with the south one-ring pinned")
     ap.add_argument("--only-both", action="store_true", help="curves: only the fixed-z curves")
+    ap.add_argument("--start", choices=["sphere", "dimple"], default="sphere",
+                    help="curves: the z-free curve's first state from the compressed sphere (the mesh's own "
+                         "grad Delta R^2 pattern, as a constraint-projecting minimiser starts) or from the sphere "
+                         "moved by the first fraction towards the wrapped axisymmetric barrier shape")
+    ap.add_argument("--fractions", type=float, nargs="*", default=FORWARD,
+                    help="curves: z-free targets as fractions of v_B")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--verbose", action="store_true", help="log every constrained Newton step to stderr")
     a = ap.parse_args()
+    if a.verbose:
+        import logging
+
+        logging.basicConfig(level=logging.DEBUG, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
+        for noisy in ("numba", "matplotlib"):
+            logging.getLogger(noisy).setLevel(logging.WARNING)
     se, ga, sph, ax, xa = setup(a.gamma, a.p_ratio, a.kind, a.n)
     vB = cs.variance(xa)
     out = Out(a.out or f"docs/data/shell3d_paths_{a.mode}.jsonl", gamma=a.gamma, p_ratio=a.p_ratio, mesh=a.kind,
@@ -119,7 +132,9 @@ def main():
         sphere_dR2=cs.variance(sph.x))
     if a.mode == "curves":
         if not a.only_both:
-            free_curve(out, se, ga, sph, vB, FORWARD, a.reverse)
+            x0 = None if a.start == "sphere" else sph.x + a.fractions[0] * (xa - sph.x)
+            out(curve="start", start=a.start, fractions=a.fractions)
+            free_curve(out, se, ga, sph, vB, a.fractions, a.reverse, x0)
         both_curves(out, se, ga, sph, xa, ax.zeta_B_over_R0, a.zetas, ring=a.south_ring)
         return
     # mep

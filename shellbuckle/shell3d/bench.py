@@ -1,6 +1,6 @@
 """Benchmark: one pole-constrained minimisation of the triangulated shell (issue 13 "Speed").
 
-    python -m shellbuckle.shell3d.bench [--frequencies 16,24,32] [--evolver 4] [--json]
+    python -m shellbuckle.shell3d.bench [--frequencies 16,24,32] [--evolver 4] [--dr2 12,24] [--json]
 
 Case: gamma = 1e4, nu = 0.3, p/p_c = 0.5, icosahedral mesh oriented about a regular vertex; the
 compressed sphere, then the minimum with the north pole moved down by zeta = 0.016 R0 (half the
@@ -22,6 +22,9 @@ the whole run, sphere and constrained state, as ours), F(zeta) - F(0) of each an
 The models differ slightly (Evolver's linear_elastic is St Venant-Kirchhoff in the Green strain and its
 bending is star_perp_sq_mean_curvature; ours is Hookean in the principal stretches with cotangent
 bending), so the energies are compared, not required to agree.
+
+``--dr2 N,...``: Delta R^2-constrained minima on the rising branch (``dr2_case``), PARDISO's LDL^T
+against the earlier CHOLMOD/SuperLU path, in the same run; the states must agree to rounding (printed).
 """
 
 from __future__ import annotations
@@ -124,17 +127,58 @@ def evolver_case(refinements: int, gamma=GAMMA, p_ratio=P_RATIO, zeta=ZETA) -> d
                 "ours_second_order": c["second_order"]}
 
 
+DR2_GAMMA, DR2_P_RATIO, DR2_FRACTIONS = 1e3, 0.85, (0.5, 0.75)  # the gamma of the curves of docs/shapes.md
+
+
+def dr2_case(n: int, gamma=DR2_GAMMA, p_ratio=DR2_P_RATIO, fractions=DR2_FRACTIONS) -> dict:
+    """Delta R^2-constrained minima (z free) on the rising branch, where K = H + lambda D is indefinite:
+    the PARDISO LDL^T path (ours) against the CHOLMOD/SuperLU path (old), from the same start.
+
+    Start: the compressed sphere moved half-way to the wrapped axisymmetric barrier shape; the targets
+    are ``fractions`` of v_B (Delta R^2 of that shape), each state continued from the previous one."""
+    from ..barrier.axisym import barrier as axisym_barrier
+    from . import constraints as cs
+    from . import saddle as sd
+
+    m = mn.oriented(icosphere(n))
+    se = ShellEnergy(m, gamma, NU, p_ratio * critical_pressure(gamma))
+    ga = mn.gauge_of(m)
+    sph = mn.compressed_sphere(se, ga)
+    ax = axisym_barrier(gamma, NU, p_ratio)
+    xa = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+    vB = cs.variance(xa)
+    out = {"n_vertices": m.n_vertices, "gamma": gamma, "p_ratio": p_ratio, "fractions": list(fractions)}
+    states = {}
+    for backend in ("pardiso", "superlu"):
+        x, t, its, ok, F = sph.x + 0.5 * (xa - sph.x), 0.0, 0, True, []
+        for f in fractions:
+            r = cs.constrained_newton(se, x, ga.fixed(False), f * vB, backend=backend)
+            t, its, ok = t + r.seconds, its + r.iterations, ok and r.converged and r.second_order
+            F.append(r.energy - sph.energy)
+            x = r.x
+        states[backend] = x
+        out[backend] = {"seconds": t, "newton_iterations": its, "accepted": ok, "F": F,
+                        "multiplier_last": r.multiplier}
+    out["ratio"] = out["superlu"]["seconds"] / out["pardiso"]["seconds"]
+    out["max_state_difference"] = float(np.abs(states["pardiso"] - states["superlu"]).max())
+    out["max_relative_F_difference"] = max(abs(a - b) / abs(b) for a, b in zip(out["pardiso"]["F"],
+                                                                                 out["superlu"]["F"], strict=True))
+    return out
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m shellbuckle.shell3d.bench", description=__doc__.split("\n")[0])
     ap.add_argument("--frequencies", default="16,24,32", help="icosahedral frequencies n (V = 10 n^2 + 2)")
     ap.add_argument("--evolver", default="", help="Evolver refinements R, comma separated (e.g. 4 -> 3074 V)")
+    ap.add_argument("--dr2", default="", help="ico frequencies for the Delta R^2-constrained case, e.g. 12,24")
     ap.add_argument("--json", action="store_true")
     a = ap.parse_args(argv)
-    rows, se_rows = [], []
-    print(f"one constrained minimisation, gamma = {GAMMA:g}, nu = {NU}, p/p_c = {P_RATIO}, zeta = {ZETA} R0 "
-          "(ico mesh, from the compressed sphere)")
-    print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'target':>7} {'Newton':>6} {'old':>4} {'|dE| old-ours':>13} "
-          f"{'sphere s':>8} {'setup s':>7}")
+    rows, se_rows, dr2_rows = [], [], []
+    if a.frequencies:
+        print(f"one constrained minimisation, gamma = {GAMMA:g}, nu = {NU}, p/p_c = {P_RATIO}, zeta = {ZETA} R0 "
+              "(ico mesh, from the compressed sphere)")
+        print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'target':>7} {'Newton':>6} {'old':>4} "
+              f"{'|dE| old-ours':>13} {'sphere s':>8} {'setup s':>7}")
     for n in [int(s) for s in a.frequencies.split(",") if s]:
         m = mn.oriented(icosphere(n))
         r = constrained_case(m)
@@ -150,8 +194,19 @@ def main(argv=None) -> int:
               f"F(zeta) = {r['evolver_F_zeta']:.6e}; ours {r['ours_total_seconds']:.2f} s (sphere + constrained), "
               f"F(zeta) = {r['ours_F_zeta']:.6e}; ours/Evolver - 1 = {r['relative_difference']:+.2e}; "
               f"time ratio Evolver/ours = {r['evolver_seconds'] / r['ours_total_seconds']:.2f}", flush=True)
+    if a.dr2:
+        print(f"Delta R^2-constrained minima, gamma = {DR2_GAMMA:g}, p/p_c = {DR2_P_RATIO}, targets "
+              f"{'/'.join(str(f) for f in DR2_FRACTIONS)} v_B (rising branch, K indefinite): PARDISO LDL^T (ours) "
+              "vs CHOLMOD/SuperLU (old)")
+        print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'Newton':>6} {'old':>4} {'max|dx|':>9} {'max rel dF':>10}")
+    for n in [int(s) for s in a.dr2.split(",") if s]:
+        r = dr2_case(n)
+        dr2_rows.append(r)
+        print(f"{r['n_vertices']:>7} {r['pardiso']['seconds']:8.2f} {r['superlu']['seconds']:8.2f} {r['ratio']:6.2f} "
+              f"{r['pardiso']['newton_iterations']:>6} {r['superlu']['newton_iterations']:>4} "
+              f"{r['max_state_difference']:9.1e} {r['max_relative_F_difference']:10.1e}", flush=True)
     if a.json:
-        print(json.dumps({"constrained": rows, "evolver": se_rows}))
+        print(json.dumps({"constrained": rows, "evolver": se_rows, "dr2": dr2_rows}))
     return 0
 
 

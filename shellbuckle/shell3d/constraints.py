@@ -32,6 +32,7 @@ perturbed pivots) it is counted by shift-invert Lanczos (shellbuckle.shell3d.lin
 
 from __future__ import annotations
 
+import logging
 import time
 from dataclasses import dataclass, field
 
@@ -41,6 +42,8 @@ import scipy.sparse.linalg as spla
 
 from .energy import ShellEnergy
 from .linalg import cholesky, lowest_eigenpairs, pardiso_available
+
+log = logging.getLogger(__name__)  # one DEBUG line per Newton step (state, |g|, shift, step length)
 
 # ---------------------------------------------------------------------------------
 # Delta R^2 and its derivatives
@@ -345,6 +348,8 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
         if not accepted:
             break
         x, e, g = xt, et, gt
+        log.debug("dR2 Newton %d: target %.4e, E %.10e, |r| %.2e, lambda %.4e, mu %.1e, t %.3g", it, target, e,
+                  gn, lam, mu, t)
         mu = mu / 10 if t == 1.0 else mu
         if mu < 1e-12 * scale:
             mu = 0.0
@@ -372,10 +377,10 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
 
 __all__ = [
     "BACKENDS",
-    "pardiso_available",
     "ConstrainedResult",
     "VarianceHessian",
     "constrained_newton",
+    "pardiso_available",
     "tangent_negative_count",
     "variance",
     "variance_gradient",
