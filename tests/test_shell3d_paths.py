@@ -95,7 +95,9 @@ def test_pardiso_ldl_inertia_and_solve_match_dense(case, lam):
     assert F.n_negative == int((ev < 0).sum()) and F.n_positive == int((ev > 0).sum())
     assert F.n_negative >= 1  # 0.7 of the way to the barrier shape K is indefinite: the case SuperLU served
     b = np.random.default_rng(5).standard_normal((free.size, 3))
-    assert np.abs(F.solve(b) - np.linalg.solve(Kd, b)).max() <= 1e-9 * np.abs(np.linalg.solve(Kd, b)).max()
+    X = F.solve(b, refine=0)
+    assert F.backward_error(b, X) < 1e-14  # backward stable without refinement (refinement is the exception)
+    assert np.abs(X - np.linalg.solve(Kd, b)).max() <= 1e-9 * np.abs(np.linalg.solve(Kd, b)).max()
     F2 = ks.factor(mu=1.0)  # a new factorization makes the old one stale: never a silently wrong solve
     with pytest.raises(RuntimeError, match="stale"):
         F.solve(b)

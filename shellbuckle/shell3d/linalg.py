@@ -225,21 +225,30 @@ class LDLFactor:
         self.n_negative = n_negative if n_perturbed == 0 and n_positive + n_negative == owner.n else None
         self.pd = self.n_negative == 0
 
-    def solve(self, b: np.ndarray, refine: int = 2, rtol: float = 1e-12) -> np.ndarray:
-        """K^-1 b, with up to ``refine`` steps of iterative refinement while the relative residual
-        max|K x - b| / max|b| exceeds ``rtol``."""
+    def solve(self, b: np.ndarray, refine: int = 2, tol: float = 1e-14) -> np.ndarray:
+        """K^-1 b, with up to ``refine`` steps of iterative refinement while the normwise backward error
+        max|K x - b| / (|K|_inf |x|_inf + |b|_inf) of a column exceeds ``tol``.  Bunch-Kaufman LDL^T is
+        backward stable here (~1e-16 on the shell's K, tests/test_shell3d_paths.py), so refinement is the
+        exception (perturbed pivots); PARDISO's own refinement is off (it tripled the cost of a solve)."""
         o = self._owner
         if o.version != self._version:
             raise RuntimeError("stale LDL factor: its PardisoLDL has been refactorized since")
         b = np.asarray(b, float)
         x = o._solve(b)
-        bmax = float(np.abs(b).max()) or 1.0
         for _ in range(refine):
             r = b - o.matvec(x)
-            if float(np.abs(r).max()) <= rtol * bmax:
+            if self.backward_error(b, x, r) <= tol:
                 break
             x = x + o._solve(r)
         return x
+
+    def backward_error(self, b: np.ndarray, x: np.ndarray, r: np.ndarray | None = None) -> float:
+        """Largest normwise backward error over the columns of x as a solution of K x = b."""
+        o = self._owner
+        r = b - o.matvec(x) if r is None else r
+        ax = 0 if np.ndim(b) > 1 else None
+        den = o.norm_inf * np.abs(x).max(axis=ax) + np.abs(b).max(axis=ax)
+        return float(np.max(np.abs(r).max(axis=ax) / np.where(den > 0, den, 1.0)))
 
 
 class PardisoLDL:
@@ -260,15 +269,25 @@ class PardisoLDL:
         self._diag = np.asarray(self._A.diagonal() != 0)
         if not self._diag.all():
             raise ValueError("PardisoLDL: the pattern lacks a diagonal entry")
+        # explicit parameters (iparm(1) = 1; 1-based numbers as in MKL's manual): METIS nested dissection (2),
+        # no iterative refinement inside PARDISO (8; LDLFactor.solve refines when the backward error asks),
+        # pivot perturbation 1e-8 (10), no scaling or matching (11, 13), Bunch-Kaufman pivoting (21),
+        # report the factor's nonzeros (18)
+        for i, v in ((1, 1), (2, 2), (8, 0), (10, 8), (11, 0), (13, 0), (18, -1), (21, 1)):
+            self._s.set_iparm(i, v)
         self._s.set_phase(11)
         self._s._call_pardiso(self._A, np.zeros((n, 1)))
         self.version = 0
+        self.norm_inf = 0.0
 
     def factor(self, values: np.ndarray) -> LDLFactor:
         self._A.data[:] = values
         self._s.set_phase(22)
         self._s._call_pardiso(self._A, np.zeros((self.n, 1)))
         self.version += 1
+        a = np.abs(self._A)  # |K|_inf of the symmetric K from its upper triangle: row sums + column sums - diagonal
+        self.norm_inf = float((np.asarray(a.sum(axis=1)).ravel() + np.asarray(a.sum(axis=0)).ravel()
+                               - a.diagonal()).max())
         g = self._s.get_iparm
         return LDLFactor(self, int(g(22)), int(g(23)), int(g(14)))
 
