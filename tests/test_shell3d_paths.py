@@ -105,6 +105,26 @@ def test_pardiso_ldl_inertia_and_solve_match_dense(case, lam):
 
 
 @needs_pardiso
+def test_tangent_lowest_eigenpair_matches_dense(case):
+    """The lowest tangent eigenpair (used to leave a constrained saddle) against a dense projection."""
+    se, ga, sph, xa, _ = case
+    x = sph.x + 0.7 * (xa - sph.x)
+    free = np.setdiff1d(np.arange(x.size), ga.fixed(False))
+    lam = -0.3
+    Ch = cs.variance_hessian(x)
+    a = cs.variance_gradient(x)[free]
+    ev = _tangent_eigenvalues(_lagrangian_hessian(se, x, free, lam), a)
+    assert ev[0] < 0
+    ks = cs._KSystem(se, free, "pardiso").at(x, lam, Ch)
+    lmin, e = cs.tangent_lowest(ks, Ch.U[free], lam * Ch.S, a, ev[0] - 0.5 * (ev[1] - ev[0]), tol=1e-12)
+    assert lmin == pytest.approx(ev[0], rel=1e-8)
+    W = _lagrangian_hessian(se, x, free, lam)
+    P = np.eye(free.size) - np.outer(a, a) / (a @ a)
+    assert abs(a @ e) < 1e-12 * np.abs(a).max() * np.abs(e).sum()
+    assert np.abs(P @ W @ e - lmin * e).max() < 1e-6 * abs(lmin) * np.abs(e).max()
+
+
+@needs_pardiso
 def test_backends_give_the_same_constrained_minima(case):
     """PARDISO's LDL^T (default) and the earlier CHOLMOD/SuperLU path: the same states to rounding."""
     se, ga, sph, xa, pts = case

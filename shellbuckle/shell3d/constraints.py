@@ -236,6 +236,60 @@ def tangent_negative_count(K, F, U: np.ndarray, M: np.ndarray, a: np.ndarray):
     return nK + int((g < 0).sum()) - int((Lm > 0).sum()) - 1
 
 
+def tangent_lowest(ks: _KSystem, U: np.ndarray, M: np.ndarray, a: np.ndarray, sigma: float, tol: float = 1e-6):
+    """Lowest eigenpair (lambda, e) of the Lagrangian Hessian W = K + U M U^T on the tangent space {a.d = 0}.
+
+    Lanczos on the tangent inverse of W - sigma I, i.e. d = the KKT solve of [[K - sigma I + U M U^T, a],
+    [a^T, 0]] [d; y] = [v; 0] (its eigenvalues are 1 / (lambda_i - sigma) on the tangent space and 0 along a);
+    sigma must lie below the tangent spectrum (a tangent count of 0 at K - sigma I proves it)."""
+    F = ks.factor(-sigma)
+    n = a.size
+    op = spla.LinearOperator((n, n), dtype=float, matvec=lambda v: _kkt_solve(F, U, M, a, np.ravel(v), 0.0)[0])
+    vals, vecs = spla.eigsh(op, k=1, which="LA", tol=tol, v0=np.ones(n))
+    e = vecs[:, 0] - (a @ vecs[:, 0]) / (a @ a) * a
+    return sigma + 1.0 / float(vals[0]), e / float(np.abs(e).max())
+
+
+def _negative_curvature_step(se, ks, x, free, target, ctol, lam, e0):
+    """From a constrained stationary point with negative tangent curvature: the state, restored onto the
+    constraint, a step along the lowest tangent eigenvector (either sign, 0.3 ... 0.01 edge lengths) whose
+    energy is lowest and below e0, or None.  The shift for the eigen solve is the smallest 10^k 1e-8 scale
+    at which the tangent count vanishes (free with the LDL^T inertia)."""
+    Ch = variance_hessian(x)
+    ks.at(x, lam, Ch)
+    U, M = Ch.U[free], lam * Ch.S
+    af = variance_gradient(x)[free]
+    mu = 1e-8 * ks.scale
+    for _ in range(12):
+        if tangent_negative_count(lambda mu=mu: ks.matrix(mu), ks.factor(mu), U, M, af) == 0:
+            break
+        mu *= 10.0
+    else:
+        return None
+    try:
+        lmin, ev = tangent_lowest(ks, U, M, af, -mu)
+    except (spla.ArpackNoConvergence, np.linalg.LinAlgError):
+        return None
+    if not lmin < 0:
+        return None
+    best = None
+    h = se.edge_length()
+    for amp in (0.3, 0.1, 0.03, 0.01):
+        for sign in (1.0, -1.0):
+            xt = x.copy()
+            xt[free] += sign * amp * h * ev
+            xt, ok = _restore(xt, free, target, ctol)
+            if ok and se.admissible(xt):
+                et = se.energy(xt)
+                if et < e0 and (best is None or et < best[0]):
+                    best = (et, xt)
+        if best is not None:
+            break
+    log.debug("negative-curvature step: tangent lambda_min %.3e (shift %.1e), E %s -> %s", lmin, mu, e0,
+              None if best is None else best[0])
+    return None if best is None else best[1]
+
+
 # ---------------------------------------------------------------------------------
 # Constrained Newton
 # ---------------------------------------------------------------------------------
@@ -291,8 +345,9 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
                        convexify: bool = False, backend: str = "auto") -> ConstrainedResult:
     """Minimum of the enthalpy at Delta R^2 = target over the dofs not in ``fixed`` (see module).
 
-    If Newton converges to a stationary point that fails the second-order check, it is left by a
-    small seeded random displacement and Newton descends again (at most ``escapes`` times), now with
+    If Newton converges to a stationary point that fails the second-order check, it is left along the
+    lowest eigenvector of the tangent Hessian (``tangent_lowest``; a small seeded random displacement if
+    that finds no lower state) and Newton descends again (at most ``escapes`` times), now with
     ``convexify``: every step's model is shifted (Levenberg) until it is positive definite on the
     tangent space, so that Newton cannot return to the saddle.  The energies and negative counts of
     the stationary points left are in ``escaped_from``.  ``backend``: the factorization of K (module
@@ -363,10 +418,15 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
     res = ConstrainedResult(x, float(e), target, variance(x), lam, gn, it, converged, nneg == 0, nneg,
                             time.perf_counter() - t0)
     if converged and nneg != 0 and escapes > 0:
-        # a constrained saddle (e.g. a symmetric pattern of dimples at the disclinations): break the
-        # symmetry by a small seeded random displacement and descend again; the saddle is recorded
-        xs = x.copy()
-        xs[free] += 1e-3 * se.edge_length() * np.random.default_rng(escapes).standard_normal(free.size)
+        # a constrained saddle (e.g. a symmetric pattern of dimples at the disclinations, or a dimple on a
+        # Peierls ridge of the mesh): leave it downhill along its negative tangent curvature, else break the
+        # symmetry by a small seeded random displacement, and descend again; the saddle is recorded.  (At a
+        # stationary point the gradient along the unstable mode is ~0: a small kick along it is not undone by
+        # the convexified steps, but it is too small to move the state: seen at gamma = 1e5 on 16k vertices.)
+        xs = _negative_curvature_step(se, ks, x, free, target, ctol, lam, e)
+        if xs is None:
+            xs = x.copy()
+            xs[free] += 1e-3 * se.edge_length() * np.random.default_rng(escapes).standard_normal(free.size)
         out = constrained_newton(se, xs, fixed, target, gtol, maxit, escapes - 1, convexify=True, backend=backend)
         out.escaped_from = (res.energy, -1 if nneg is None else nneg, *res.escaped_from)
         out.seconds += res.seconds
@@ -381,6 +441,7 @@ __all__ = [
     "VarianceHessian",
     "constrained_newton",
     "pardiso_available",
+    "tangent_lowest",
     "tangent_negative_count",
     "variance",
     "variance_gradient",
