@@ -58,9 +58,9 @@ def point(out, kind, p, **extra):
         converged=p.converged, second_order=p.second_order, n_dimples=p.n_dimples, **extra)
 
 
-def free_curve(out, se, ga, sph, vB, fractions, reverse, x_start=None):
+def free_curve(out, se, ga, sph, vB, fractions, reverse, x_start=None, maxit=60):
     t0 = time.perf_counter()
-    pts = shapes.variance_curve(se, ga, sph, vB * np.array(fractions), reverse=reverse, x_start=x_start)
+    pts = shapes.variance_curve(se, ga, sph, vB * np.array(fractions), reverse=reverse, x_start=x_start, maxit=maxit)
     for p in pts:
         point(out, "z_free", p)
     for direction in ("forward", "reverse") if reverse else ("forward",):
@@ -116,6 +116,8 @@ def main():
     ap.add_argument("--fractions", type=float, nargs="*", default=FORWARD,
                     help="curves: z-free targets as fractions of v_B")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--maxit", type=int, default=60, help="curves: Newton steps per z-free state (the dimple may "
+                    "slide far over the mesh at gamma = 1e5)")
     ap.add_argument("--verbose", action="store_true", help="log every constrained Newton step to stderr")
     a = ap.parse_args()
     if a.verbose:
@@ -134,7 +136,7 @@ def main():
         if not a.only_both:
             x0 = None if a.start == "sphere" else sph.x + a.fractions[0] * (xa - sph.x)
             out(curve="start", start=a.start, fractions=a.fractions)
-            free_curve(out, se, ga, sph, vB, a.fractions, a.reverse, x0)
+            free_curve(out, se, ga, sph, vB, a.fractions, a.reverse, x0, a.maxit)
         both_curves(out, se, ga, sph, xa, ax.zeta_B_over_R0, a.zetas, ring=a.south_ring)
         return
     # mep

@@ -250,15 +250,16 @@ def tangent_lowest(ks: _KSystem, U: np.ndarray, M: np.ndarray, a: np.ndarray, si
     return sigma + 1.0 / float(vals[0]), e / float(np.abs(e).max())
 
 
-def _negative_curvature_step(se, ks, x, free, target, ctol, lam, e0):
+def _negative_curvature_step(se, ks, x, free, target, ctol, e0):
     """From a constrained stationary point with negative tangent curvature: the state, restored onto the
-    constraint, a step along the lowest tangent eigenvector (either sign, 0.3 ... 0.01 edge lengths) whose
+    constraint, a step along the lowest tangent eigenvector (either sign, 0.3 ... 5e-5 edge lengths) whose
     energy is lowest and below e0, or None.  The shift for the eigen solve is the smallest 10^k 1e-8 scale
     at which the tangent count vanishes (free with the LDL^T inertia)."""
+    af = variance_gradient(x)[free]
+    lam = -float(af @ se.gradient(x)[free]) / float(af @ af)
     Ch = variance_hessian(x)
     ks.at(x, lam, Ch)
     U, M = Ch.U[free], lam * Ch.S
-    af = variance_gradient(x)[free]
     mu = 1e-8 * ks.scale
     for _ in range(12):
         if tangent_negative_count(lambda mu=mu: ks.matrix(mu), ks.factor(mu), U, M, af) == 0:
@@ -272,9 +273,12 @@ def _negative_curvature_step(se, ks, x, free, target, ctol, lam, e0):
         return None
     if not lmin < 0:
         return None
+    # the well along the mode can be very narrow: at gamma = 1e5 (16k V, a dimple on a Peierls ridge) the
+    # energy is lowest 1e-3 edge lengths away (by 1e-14 Y R0^2) and rises again at 1e-2 (quartic terms), so
+    # the amplitudes are scanned geometrically from 0.3 down to 5e-5 edge lengths and the lowest is kept
     best = None
     h = se.edge_length()
-    for amp in (0.3, 0.1, 0.03, 0.01):
+    for amp in 0.3 * (1.0 / 3.0) ** np.arange(9):
         for sign in (1.0, -1.0):
             xt = x.copy()
             xt[free] += sign * amp * h * ev
@@ -283,8 +287,6 @@ def _negative_curvature_step(se, ks, x, free, target, ctol, lam, e0):
                 et = se.energy(xt)
                 if et < e0 and (best is None or et < best[0]):
                     best = (et, xt)
-        if best is not None:
-            break
     log.debug("negative-curvature step: tangent lambda_min %.3e (shift %.1e), E %s -> %s", lmin, mu, e0,
               None if best is None else best[0])
     return None if best is None else best[1]
@@ -345,6 +347,8 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
                        convexify: bool = False, backend: str = "auto") -> ConstrainedResult:
     """Minimum of the enthalpy at Delta R^2 = target over the dofs not in ``fixed`` (see module).
 
+    When a Levenberg-shifted step no longer lowers E (a stationary point with negative tangent curvature),
+    the next step is taken along the unstable tangent mode (at most 4 times).
     If Newton converges to a stationary point that fails the second-order check, it is left along the
     lowest eigenvector of the tangent Hessian (``tangent_lowest``; a small seeded random displacement if
     that finds no lower state) and Newton descends again (at most ``escapes`` times), now with
@@ -363,7 +367,7 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
     if not ok:
         raise ValueError(f"target Delta R^2 = {target:g} cannot be reached from this state")
     e, g = se.energy_gradient(x)
-    mu, it, converged, lam = 0.0, 0, False, 0.0
+    mu, it, converged, lam, curvature_steps = 0.0, 0, False, 0.0, 0
     for it in range(1, maxit + 1):
         gf = g[free]
         af = variance_gradient(x)[free]
@@ -402,9 +406,21 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
             mu = max(10 * mu, 1e-6 * scale)
         if not accepted:
             break
+        stalled = mu > 0 and abs(et - e) <= 1e-12 * max(abs(e), 1e-300)
         x, e, g = xt, et, gt
         log.debug("dR2 Newton %d: target %.4e, E %.10e, |r| %.2e, lambda %.4e, mu %.1e, t %.3g", it, target, e,
                   gn, lam, mu, t)
+        if stalled and curvature_steps < 4:
+            # the shifted step no longer lowers E: a stationary point with negative tangent curvature (e.g. a
+            # dimple on a flat Peierls ridge of the mesh, where the Levenberg steps slide off exponentially
+            # slowly, ~16 % growth of |r| per step at gamma = 1e5); step along the unstable mode instead
+            curvature_steps += 1
+            xs = _negative_curvature_step(se, ks, x, free, target, ctol, e)
+            if xs is not None:
+                x = xs
+                e, g = se.energy_gradient(x)
+                mu = 0.0
+                continue
         mu = mu / 10 if t == 1.0 else mu
         if mu < 1e-12 * scale:
             mu = 0.0
@@ -423,7 +439,7 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
         # symmetry by a small seeded random displacement, and descend again; the saddle is recorded.  (At a
         # stationary point the gradient along the unstable mode is ~0: a small kick along it is not undone by
         # the convexified steps, but it is too small to move the state: seen at gamma = 1e5 on 16k vertices.)
-        xs = _negative_curvature_step(se, ks, x, free, target, ctol, lam, e)
+        xs = _negative_curvature_step(se, ks, x, free, target, ctol, e)
         if xs is None:
             xs = x.copy()
             xs[free] += 1e-3 * se.edge_length() * np.random.default_rng(escapes).standard_normal(free.size)
