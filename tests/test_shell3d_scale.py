@@ -164,7 +164,7 @@ def test_hard_case_saddle_near_the_critical_pressure_passes_an_independent_index
     """p/p_c = 0.97 at gamma = 300 on 362 vertices: the dimple is shallow and its unstable eigenvalue small;
     the accepted saddle has exactly one negative eigenvalue in a dense decomposition and no gradient.
     (From the coarse axisymmetric start, n_nodes=100 and refine=False, the same search runs into the collapsed
-    shell: not converged, 4 negative eigenvalues; the trust region stalls there at index 4, also flagged;
+    shell: not converged, 4 negative eigenvalues; so does the trust region, whose steps are at the cap there;
     docs/hard-cases.md section 9.)  From this start the trust region finds the same saddle."""
     from shellbuckle.shell3d import saddle as sd
 

@@ -7,7 +7,7 @@ axisymmetric start); 'mesh': study.constrained_barrier (the pole-distance constr
     nice -n 10 python tools/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING] [--trust]
 
 --trust: the trust-region saddle search (saddle.newton_stationary(trust=True)); records carry "trust": true
-and are keyed apart from the plain ones.  MAXIT=K in the environment sets the iteration limit (default 60);
+and "trust_version" (none: version 1) and are keyed apart from the plain ones and from other versions.  MAXIT=K in the environment sets the iteration limit (default 60);
 TRACE=PATH appends the search's per-iteration trace there (tools/shell3d_saddle_diagnose.py's format).
 """
 
@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 
 from shellbuckle.barrier.axisym import barrier as axisym_barrier
+from shellbuckle.shell3d.saddle import TRUST_VERSION
 from shellbuckle.shell3d.study import constrained_barrier, saddle_barrier
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -30,7 +31,7 @@ def done(out: Path) -> set:
         for line in out.read_text().splitlines():
             r = json.loads(line)
             keys.add((r["gamma"], r["p_ratio"], r["method"], r["mesh"], r["frequency"], r.get("grading", 0.0),
-                      r.get("trust", False)))
+                      r.get("trust_version", 1) if r.get("trust") else 0))
     return keys
 
 
@@ -48,7 +49,7 @@ def main(argv):
     for pr in prs:
         ax = None
         for n in ns:
-            if (gamma, pr, method, "ico", n, grading, trust) in have:
+            if (gamma, pr, method, "ico", n, grading, TRUST_VERSION if trust else 0) in have:
                 continue
             ax = ax or axisym_barrier(gamma, 0.3, pr)
             t0 = time.perf_counter()

@@ -78,9 +78,13 @@ def _complement_step(H, v1, mu, alpha, F, gf):
 # trust region of newton_stationary: a rejected step is recomputed with a 4-fold larger Levenberg shift of
 # the complement system, the first one TRUST_TAU0 |lambda_1|, at most TRUST_SHRINKS times
 TRUST_SHRINKS = 8
+TRUST_VERSION = 3  # 1: without the index-2 / capped-step switch and the cap on tau (the first gamma 1e5
+# records); 2: without the capped-step switch
 TRUST_TAU0 = 1e-4
 TRUST_GROWTH = 10.0
 TRUST_MODEL = 0.5
+TRUST_TAU_MAX = 1e2
+TRUST_INDEX2 = 1e-2  # the trust region is off while lambda_2 < -TRUST_INDEX2 |lambda_1|
 
 
 def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float | None = None,
@@ -109,7 +113,11 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     valley).  Otherwise the complement system is solved again with P (H - (mu - tau) I) P, tau raised to
     TRUST_TAU0 |lambda_1| and then 4-fold (at most TRUST_SHRINKS times; the last trial is then taken).  That
     shortens the steps along the soft modes only; stiff modes and v_1 keep their Newton steps.  tau falls
-    4-fold after every step accepted at once, to 0 below TRUST_TAU0 |lambda_1|.  The iterates differ from
+    4-fold after every step accepted at once, to 0 below TRUST_TAU0 |lambda_1|, and never exceeds
+    TRUST_TAU_MAX |lambda_1|.  The trust region acts only near an index-1 saddle: lambda_2 > -TRUST_INDEX2
+    |lambda_1| and the previous step shorter than the cap.  Elsewhere the plain step is taken: there the
+    acceptance tests made the search wander into the collapsed shell (gamma 1e4, 0.85, 5762 V, where the
+    plain search passes through F < 0 at the cap and still converges in 53 iterations).  The iterates differ from
     the plain search's (the correction), but where the plain search converges to an index-1 saddle the
     trust region converges to the same one (tested)."""
     t0 = time.perf_counter()
@@ -124,6 +132,7 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     it = 0
     shift = None
     tau = 0.0  # Levenberg shift of the complement system (trust region)
+    capped = False
     for it in range(1, maxit + 1):
         gf = g[free]
         gn = float(np.abs(gf).max())
@@ -142,12 +151,17 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
         # preconditioned by the Cholesky factor of H - sigma I from the eigen solve
         alpha = abs(lam1) + abs(vals[1]) + 1e-30
         rejected = 0
+        # the trust region acts in the index-1 region only; where a second eigenvalue is clearly negative
+        # (far from the saddle, e.g. gamma 1e4, 0.85 from the axisymmetric start) the plain step is taken
+        active = trust and vals[1] > -TRUST_INDEX2 * abs(lam1) and not capped
+        if not active:
+            tau = 0.0
         while True:
             d = _complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gf) + d1 * v1
             dmax = max(float(np.abs(d).max()), 1e-300)
-            if trust and dmax > cap and rejected < TRUST_SHRINKS:  # the cap would shorten the stiff modes too
+            if active and dmax > cap and rejected < TRUST_SHRINKS:  # the cap would shorten the stiff modes too
                 rejected += 1
-                tau = max(4.0 * tau, TRUST_TAU0 * abs(lam1))
+                tau = min(max(4.0 * tau, TRUST_TAU0 * abs(lam1)), TRUST_TAU_MAX * abs(lam1))
                 continue
             t = min(1.0, cap / dmax)
             for _ in range(30):
@@ -157,7 +171,7 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
                     break
                 t *= 0.5
             et, gt = se.energy_gradient(xt)
-            if trust:  # second-order correction: the same damped step from the trial point, same H and v1
+            if active:  # second-order correction: the same damped step from the trial point, same H and v1
                 dc = (_complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gt[free])
                       + float(v1 @ gt[free]) / max(abs(lam1), 1e-3 * abs(vals[1])) * v1)
                 xc = xt.copy()
@@ -165,7 +179,7 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
                 if se.admissible(xc):
                     xt = xc
                     et, gt = se.energy_gradient(xt)
-            if not trust or rejected == TRUST_SHRINKS:
+            if not active or rejected == TRUST_SHRINKS:
                 break
             gtn, gfn = np.linalg.norm(gt[free]), np.linalg.norm(gf)
             st = xt[free] - x[free]
@@ -177,12 +191,13 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
             if (gtn < gfn and grad_ok) or (gtn < TRUST_GROWTH * gfn and et < e + climb and energy_ok):
                 break
             rejected += 1
-            tau = max(4.0 * tau, TRUST_TAU0 * abs(lam1))
-        if trust and not rejected:
+            tau = min(max(4.0 * tau, TRUST_TAU0 * abs(lam1)), TRUST_TAU_MAX * abs(lam1))
+        capped = t * dmax >= 0.999 * cap  # a step at the cap: far from the saddle, the next step is plain
+        if active and not rejected:
             tau = tau / 4.0 if tau > TRUST_TAU0 * abs(lam1) else 0.0
         if trace is not None:
             trace.append({"it": it, "energy": float(e), "gnorm": gn, "lam1": float(lam1), "lam2": float(vals[1]),
-                          "step_edges": float(t * dmax / se.edge_length()), "rejected": rejected, "tau": tau,
+                          "step_edges": float(t * dmax / se.edge_length()), "rejected": rejected, "tau": tau, "trust_active": bool(active),
                           "seconds": time.perf_counter() - t0,
                           "n_dimples": count_dimples(se, x)})
         x, e, g = xt, et, gt

@@ -72,6 +72,7 @@ def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", f
         "n_dimples": sd.count_dimples(se, r.x), "edges_per_elastic_length": epl,
         "resolved": epl >= MIN_EDGES_PER_ELASTIC_LENGTH, "seconds": time.perf_counter() - t0,
         "start": "axisymmetric" if start is None else "continuation", "trust": trust,
+        **({"trust_version": sd.TRUST_VERSION} if trust else {}),
         **({"x": r.x} if keep_state else {}),
     }
 
