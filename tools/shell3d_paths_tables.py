@@ -11,6 +11,7 @@ Delta R^2 for the z-free curve (forward solid, reverse dashed; accepted states o
 (colour = zeta), their z-only minima (the paper's green dots), the Brent maxima, the axisymmetric barrier and,
 from --saddles (records of shellbuckle.shell3d.study.saddle_barrier), the index-1 saddle on the same mesh."""
 
+import itertools
 import json
 import sys
 from collections import defaultdict
@@ -21,6 +22,22 @@ from scipy.interpolate import CubicHermiteSpline
 
 def load(path):
     return [json.loads(line) for line in open(path)]
+
+
+def hermite_maximum(pts):
+    """Maximum of the cubic Hermite (Delta R^2, F, dF/dDelta R^2 = -lambda) between the first two neighbouring
+    accepted states (ascending Delta R^2) whose multipliers change sign from - to +; None if there are none.
+    Returns (F_max, Delta R^2 at it, and both bracketing states' Delta R^2, F, lambda).  Used where Brent's
+    method on the multiplier is too costly (gamma = 1e5: every evaluation lets the dimple slide over the mesh)."""
+    ok = sorted((r for r in pts if r["converged"] and r["second_order"]), key=lambda r: r["dR2"])
+    for a, b in itertools.pairwise(ok):
+        if a["multiplier"] < 0 < b["multiplier"]:
+            spl = CubicHermiteSpline([a["dR2"], b["dR2"]], [a["F"], b["F"]], [-a["multiplier"], -b["multiplier"]])
+            t = np.linspace(a["dR2"], b["dR2"], 2001)
+            i = int(np.argmax(spl(t)))
+            return (float(spl(t[i])), float(t[i]), a["dR2"], a["F"], a["multiplier"], b["dR2"], b["F"],
+                    b["multiplier"])
+    return None
 
 
 def figure(runs, out, saddles=()):
@@ -88,6 +105,12 @@ def main(path="docs/data/shell3d_paths_curves.jsonl", *opts):
         for t in tops:
             print(f"Brent max ({t['branch']}): F = {t['F']:.5e} at dR2 = {t['dR2']:.4e}, "
                   f"converged {t['converged']}, second order {t['second_order']}")
+        for d in ("forward", "reverse"):
+            h = hermite_maximum([r for r in rows if r["curve"] == "z_free" and r["direction"] == d])
+            if h is not None:
+                print(f"interpolated max ({d}): F = {h[0]:.5e} at dR2 = {h[1]:.4e}, between accepted states at "
+                      f"dR2 = {h[2]:.4e} (F {h[3]:.5e}, lambda {h[4]:+.3e}) and {h[5]:.4e} (F {h[6]:.5e}, "
+                      f"lambda {h[7]:+.3e})")
         if len(free) < 2:
             continue
         x = np.array([r["dR2"] for r in free])
