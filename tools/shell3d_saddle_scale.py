@@ -4,10 +4,12 @@ Appends one JSON line per (gamma, p/p_c, method, mesh, n, grading) to OUT (skips
 killed run resumes).  method 'saddle': shellbuckle.shell3d.study.saddle_barrier (index-1 saddle from the
 axisymmetric start); 'mesh': study.constrained_barrier (the pole-distance constrained estimate).
 
-    nice -n 10 python tools/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING] [--trust]
+    nice -n 10 python tools/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING]
+        [--trust]   (the flag may stand anywhere)
 
 --trust: the trust-region saddle search (saddle.newton_stationary(trust=True)); records carry "trust": true
-and "trust_version" (none: version 1) and are keyed apart from the plain ones and from other versions.  MAXIT=K in the environment sets the iteration limit (default 60);
+and "trust_version" (none: version 1) and are keyed apart from the plain ones and from other versions.
+MAXIT=K in the environment sets the iteration limit (default 60);
 TRACE=PATH appends the search's per-iteration trace there (tools/shell3d_saddle_diagnose.py's format).
 """
 
@@ -22,7 +24,7 @@ from shellbuckle.shell3d.saddle import TRUST_VERSION
 from shellbuckle.shell3d.study import constrained_barrier, saddle_barrier
 
 sys.path.insert(0, str(Path(__file__).parent))
-from shell3d_saddle_diagnose import JsonlTrace  # noqa: E402
+from shell3d_saddle_diagnose import JsonlTrace
 
 
 def done(out: Path) -> set:
@@ -38,7 +40,7 @@ def done(out: Path) -> set:
 def main(argv):
     trust = "--trust" in argv
     argv = [a for a in argv if a != "--trust"]
-    maxit = int(os.environ.get("MAXIT", 60))
+    maxit = int(os.environ.get("MAXIT", "60"))
     out = Path(argv[0])
     gamma = float(argv[1])
     prs = [float(a) for a in argv[2].split(",")]
@@ -55,8 +57,8 @@ def main(argv):
             t0 = time.perf_counter()
             try:
                 if method == "saddle":
-                    tr = (JsonlTrace(os.environ["TRACE"], {"gamma": gamma, "p_ratio": pr, "frequency": n, "trust": trust})
-                          if "TRACE" in os.environ else None)
+                    head = {"gamma": gamma, "p_ratio": pr, "frequency": n, "trust": trust}
+                    tr = JsonlTrace(os.environ["TRACE"], head) if "TRACE" in os.environ else None
                     r = saddle_barrier(gamma, 0.3, pr, "ico", n, axisym=ax, grading=grading, trust=trust, maxit=maxit,
                                        trace=tr)
                 else:

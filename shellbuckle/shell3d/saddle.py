@@ -107,8 +107,9 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     v_2 as long as the cap, and such a step lands in the collapsed shell (docs/shapes.md, "gamma = 1e5").
     With it a trial step is followed by one second-order correction (the same damped step from the trial
     point, same H and v_1: it brings the stiff modes back into a curved valley), and the total step s is
-    accepted if it is shorter than the cap, |g|_2 falls and the linear model g + H s of the gradient is right to TRUST_MODEL |g|, or if
-    |g|_2 grows less than TRUST_GROWTH-fold while the energy falls below the climb along v_1 and the
+    accepted if it is shorter than the cap, |g|_2 falls and the linear model g + H s of the gradient is
+    right to TRUST_MODEL |g|, or if |g|_2 grows less than TRUST_GROWTH-fold while the energy falls below
+    the climb along v_1 and the
     quadratic model predicts the energy change to TRUST_MODEL (the dimple sliding down a nearly flat
     valley).  Otherwise the complement system is solved again with P (H - (mu - tau) I) P, tau raised to
     TRUST_TAU0 |lambda_1| and then 4-fold (at most TRUST_SHRINKS times; the last trial is then taken).  That
@@ -117,9 +118,10 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     TRUST_TAU_MAX |lambda_1|.  The trust region acts only near an index-1 saddle: lambda_2 > -TRUST_INDEX2
     |lambda_1| and the previous step shorter than the cap.  Elsewhere the plain step is taken: there the
     acceptance tests made the search wander into the collapsed shell (gamma 1e4, 0.85, 5762 V, where the
-    plain search passes through F < 0 at the cap and still converges in 53 iterations).  The iterates differ from
-    the plain search's (the correction), but where the plain search converges to an index-1 saddle the
-    trust region converges to the same one (tested)."""
+    plain search passes through F < 0 at the cap and still converges in 53 iterations).  The iterates
+    differ from the plain search's (the correction), but where the plain search converges to an index-1
+    saddle the trust region converges to the same one (tested on 362 V; gamma 1e4, 0.85, 5762 V: F_B
+    to 1.4e-11)."""
     t0 = time.perf_counter()
     fixed = gauge.fixed(False)
     free = np.setdiff1d(np.arange(x.size), fixed)
@@ -197,7 +199,8 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
             tau = tau / 4.0 if tau > TRUST_TAU0 * abs(lam1) else 0.0
         if trace is not None:
             trace.append({"it": it, "energy": float(e), "gnorm": gn, "lam1": float(lam1), "lam2": float(vals[1]),
-                          "step_edges": float(t * dmax / se.edge_length()), "rejected": rejected, "tau": tau, "trust_active": bool(active),
+                          "step_edges": float(t * dmax / se.edge_length()), "rejected": rejected, "tau": tau,
+                          "trust_active": bool(active),
                           "seconds": time.perf_counter() - t0,
                           "n_dimples": count_dimples(se, x)})
         x, e, g = xt, et, gt
