@@ -109,6 +109,7 @@ def main():
     ap.add_argument("--reverse", action="store_true")
     ap.add_argument("--south-ring", action="store_true", help="fixed-z curves with the south one-ring pinned")
     ap.add_argument("--only-both", action="store_true", help="curves: only the fixed-z curves")
+    ap.add_argument("--only-free", action="store_true", help="curves: only the z-free curve (and its maxima)")
     ap.add_argument("--start", choices=["sphere", "dimple"], default="sphere",
                     help="curves: the z-free curve's first state from the compressed sphere (the mesh's own "
                          "grad Delta R^2 pattern, as a constraint-projecting minimiser starts) or from the sphere "
@@ -137,7 +138,8 @@ def main():
             x0 = None if a.start == "sphere" else sph.x + a.fractions[0] * (xa - sph.x)
             out(curve="start", start=a.start, fractions=a.fractions)
             free_curve(out, se, ga, sph, vB, a.fractions, a.reverse, x0, a.maxit)
-        both_curves(out, se, ga, sph, xa, ax.zeta_B_over_R0, a.zetas, ring=a.south_ring)
+        if not a.only_free:
+            both_curves(out, se, ga, sph, xa, ax.zeta_B_over_R0, a.zetas, ring=a.south_ring)
         return
     # mep
     t0 = time.perf_counter()
