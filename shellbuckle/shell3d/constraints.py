@@ -406,6 +406,12 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
             mu = max(10 * mu, 1e-6 * scale)
         if not accepted:
             break
+        if mu > 1e6 * scale:
+            # the step is ~|r|/mu, i.e. nothing: the residual is at its rounding floor above gtol (seen at gamma =
+            # 1e5, |r| ~ 3e-14 against gtol 1e-15, with mu growing to 1e20 over 150 steps); stop, flagged
+            log.debug("dR2 Newton %d: Levenberg shift %.1e >> scale %.1e, |r| %.2e at its floor; stopped", it, mu,
+                      scale, gn)
+            break
         stalled = mu > 0 and abs(et - e) <= 1e-12 * max(abs(e), 1e-300)
         x, e, g = xt, et, gt
         log.debug("dR2 Newton %d: target %.4e, E %.10e, |r| %.2e, lambda %.4e, mu %.1e, t %.3g", it, target, e,
