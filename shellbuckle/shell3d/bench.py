@@ -24,7 +24,8 @@ bending is star_perp_sq_mean_curvature; ours is Hookean in the principal stretch
 bending), so the energies are compared, not required to agree.
 
 ``--dr2 N,...``: Delta R^2-constrained minima on the rising branch (``dr2_case``), PARDISO's LDL^T
-against the earlier CHOLMOD/SuperLU path, in the same run; the states must agree to rounding (printed).
+against the earlier CHOLMOD/SuperLU path, in the same run; the states must agree to rounding (printed);
+and one factorization of the indefinite K at the last state each way (best of 3), with K's inertia.
 """
 
 from __future__ import annotations
@@ -159,6 +160,23 @@ def dr2_case(n: int, gamma=DR2_GAMMA, p_ratio=DR2_P_RATIO, fractions=DR2_FRACTIO
         states[backend] = x
         out[backend] = {"seconds": t, "newton_iterations": its, "accepted": ok, "F": F,
                         "multiplier_last": r.multiplier}
+    # one factorization of the indefinite K = H + lambda D at the last state, each way (best of 3)
+    x = states["pardiso"]
+    free = np.setdiff1d(np.arange(x.size), ga.fixed(False))
+    af = cs.variance_gradient(x)[free]
+    lam = -float(af @ se.gradient(x)[free]) / float(af @ af)
+    Ch = cs.variance_hessian(x)
+    for backend in ("pardiso", "superlu"):
+        ks = cs._KSystem(se, free, backend).at(x, lam, Ch)
+        ks.factor()  # PARDISO: the symbolic analysis, once per pattern
+        best = []
+        for _ in range(3):
+            t0 = time.perf_counter()
+            F = ks.factor()
+            best.append(time.perf_counter() - t0)
+        out[backend]["factor_seconds"] = min(best)
+        out[backend]["n_negative_K"] = F.n_negative  # None: SuperLU gives no inertia (unless K is definite)
+    out["factor_ratio"] = out["superlu"]["factor_seconds"] / out["pardiso"]["factor_seconds"]
     out["ratio"] = out["superlu"]["seconds"] / out["pardiso"]["seconds"]
     out["max_state_difference"] = float(np.abs(states["pardiso"] - states["superlu"]).max())
     out["max_relative_F_difference"] = max(abs(a - b) / abs(b) for a, b in zip(out["pardiso"]["F"],
@@ -198,13 +216,16 @@ def main(argv=None) -> int:
         print(f"Delta R^2-constrained minima, gamma = {DR2_GAMMA:g}, p/p_c = {DR2_P_RATIO}, targets "
               f"{'/'.join(str(f) for f in DR2_FRACTIONS)} v_B (rising branch, K indefinite): PARDISO LDL^T (ours) "
               "vs CHOLMOD/SuperLU (old)")
-        print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'Newton':>6} {'old':>4} {'max|dx|':>9} {'max rel dF':>10}")
+        print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'Newton':>6} {'old':>4} {'max|dx|':>9} {'max rel dF':>10}"
+              f" {'factor ours':>11} {'old':>7} {'ratio':>6} {'n_-(K)':>6}")
     for n in [int(s) for s in a.dr2.split(",") if s]:
         r = dr2_case(n)
         dr2_rows.append(r)
         print(f"{r['n_vertices']:>7} {r['pardiso']['seconds']:8.2f} {r['superlu']['seconds']:8.2f} {r['ratio']:6.2f} "
               f"{r['pardiso']['newton_iterations']:>6} {r['superlu']['newton_iterations']:>4} "
-              f"{r['max_state_difference']:9.1e} {r['max_relative_F_difference']:10.1e}", flush=True)
+              f"{r['max_state_difference']:9.1e} {r['max_relative_F_difference']:10.1e} "
+              f"{r['pardiso']['factor_seconds']:10.3f}s {r['superlu']['factor_seconds']:6.3f}s {r['factor_ratio']:6.2f} "
+              f"{r['pardiso']['n_negative_K']!s:>6}", flush=True)
     if a.json:
         print(json.dumps({"constrained": rows, "evolver": se_rows, "dr2": dr2_rows}))
     return 0
