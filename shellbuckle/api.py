@@ -3,7 +3,7 @@
 ``pc_record(criterion, tbar, gamma, ...)`` is what `shellbuckle pc` prints and what
 sweeps call per grid point.  Keys always present: tbar, gamma, criterion,
 pc_ratio (p_c(T)/p_c(0)), q_star_over_q_el, l_star_over_l_el, l_star_over_R0,
-boundary, and the validity: converged, flags, trusted (shellbuckle.errors.validity); further keys depend on the criterion (flows, nfev, seconds, note, ...).
+boundary, and the validity: converged, flags, trusted (shellbuckle.validity.pc); further keys depend on the criterion (flows, nfev, seconds, note, ...).
 """
 
 from __future__ import annotations
@@ -46,8 +46,8 @@ def pc_record(
     ``model``: a built-in model name or a generated model folder (default: the paper's);
     ``model_params``: its parameters (defaults otherwise).  Both are recorded.
     Inputs are checked against shellbuckle.errors.RANGES (InputError names the field);
-    the record carries its validity: converged, flags, trusted (errors.validity)."""
-    from shellbuckle import errors
+    the record carries its validity: converged, flags, trusted (validity.pc)."""
+    from shellbuckle import errors, validity
 
     accuracy = accuracy or Accuracy()
     tbar, gamma = errors.check("tbar", tbar), errors.check("gamma", gamma)
@@ -85,7 +85,7 @@ def pc_record(
     else:
         raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
     rec.update(model_keys)  # only with a model: the paper's records (and sweep rows) stay as they were
-    rec = errors.validity(rec, accuracy.cutoff_factor)  # converged, flags, trusted
+    rec = validity.pc(rec, accuracy.cutoff_factor)  # converged, flags, trusted
     missing = [k for k in CONTRACT_KEYS if k not in rec]
     if missing:
         raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")

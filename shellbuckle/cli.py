@@ -16,7 +16,7 @@ import json
 import math
 import sys
 
-from . import __version__, errors
+from . import __version__, errors, validity
 
 
 def _accuracy_args(p):
@@ -62,12 +62,12 @@ def cmd_pc(a) -> int:
     )
     rec.setdefault("model", "paper")
     rec.setdefault("model_params", {})
-    code = errors.exit_code_of(rec["flags"], a.best_effort, rec["pc_ratio"] is not None)
+    code = validity.exit_code_of(rec["flags"], a.best_effort, rec["pc_ratio"] is not None)
     if a.json:
         print_json(rec, sort_keys=True)
     else:
         pc = rec["pc_ratio"]
-        bad = [f for f in rec["flags"] if f in errors.UNTRUSTED_FLAGS]
+        bad = [f for f in rec["flags"] if f in validity.UNTRUSTED_FLAGS]
         shown = "none" if pc is None else _num(pc, ".10f")
         if bad and pc is not None:
             shown += f"   (NOT TRUSTED: {', '.join(bad)})"
@@ -87,7 +87,7 @@ def cmd_pc(a) -> int:
             print(f"validity         NOT TRUSTED ({', '.join(bad)}): exit code {code}"
                   + ("" if a.best_effort else "; --best-effort to accept it"))
     if code:
-        bad = ", ".join(f for f in rec["flags"] if f in errors.UNTRUSTED_FLAGS)
+        bad = ", ".join(f for f in rec["flags"] if f in validity.UNTRUSTED_FLAGS)
         print(f"shellbuckle pc: the answer is not trusted ({bad}); exit {code}, --best-effort to accept it "
               "(docs/errors.md)", file=sys.stderr)
     return code

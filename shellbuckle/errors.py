@@ -390,67 +390,7 @@ __all__ = [
 
 
 # --------------------------------------------------------------------------- validity of an answer
-
-# flags that make an answer untrustworthy (sweep status != "ok", exit code 3 or 5); others inform
-UNTRUSTED_FLAGS = {
-    "no_answer": EXIT_NUMERICAL,  # no critical pressure was found
-    "not_converged": EXIT_NUMERICAL,  # a flow hit max_steps, a bracket was not found, ...
-    "no_bracket": EXIT_NUMERICAL,
-    "cutoff": EXIT_OUTSIDE_VALIDITY,  # q* at the ultraviolet cutoff Lambda: depends on the arbitrary cutoff_factor
-    "outside_validity": EXIT_OUTSIDE_VALIDITY,  # an activation fit used outside its range
-    "below_unbuckling_pressure": EXIT_OUTSIDE_VALIDITY,
-}
-INFO_FLAGS = {
-    "boundary": "q* at pi/R0 (l* = R0): the flow ends at the size of the shell",
-    "non_interval": "buckling pressures above p_c do not form an interval (windows)",
-    "jump_ambiguous": "the barrier fit jumps at a breakpoint; the smallest root is returned",
-}
-
-
-def validity(rec: dict, cutoff_factor: float = 100.0) -> dict:
-    """Add ``converged``, ``flags`` (sorted) and ``trusted`` to a critical-pressure record (in place; returned).
-
-    flags: the record's own flags plus no_answer, not_converged, boundary (q* at pi/R0),
-    cutoff (q* at the cutoff Lambda), non_interval.  trusted: no flag of UNTRUSTED_FLAGS."""
-    flags = set(rec.get("flags") or ())
-    pc = rec.get("pc_ratio")
-    if pc is None or not math.isfinite(pc):
-        flags.add("no_answer")
-        rec["pc_ratio"] = None
-    conv = rec.get("converged", True)
-    rec["converged"] = bool(conv) and "no_answer" not in flags
-    if not conv:
-        flags.add("not_converged")
-    if rec.get("boundary"):
-        flags.add("boundary")
-    if rec.get("non_interval"):
-        flags.add("non_interval")
-    x = rec.get("q_star_over_q_el")
-    tbar = rec.get("tbar")
-    if x is not None and tbar is not None and math.isfinite(x) and x > 0:
-        from shellbuckle.rg.flow import cutoff_x
-
-        if abs(math.log(x / cutoff_x(tbar, cutoff_factor))) < 1e-6:
-            flags.add("cutoff")
-    rec["flags"] = sorted(flags)
-    rec["trusted"] = not (flags & set(UNTRUSTED_FLAGS))
-    return rec
-
-
-def exit_code_of(flags, best_effort: bool = False, answered: bool = True) -> int:
-    """The exit code for an answer with these flags (0 if trusted or best effort with an answer)."""
-    codes = [UNTRUSTED_FLAGS[f] for f in flags if f in UNTRUSTED_FLAGS]
-    if not codes:
-        return EXIT_OK
-    if best_effort and answered:
-        return EXIT_OK
-    return min(codes)  # a numerical failure (3) before outside validity (5)
-
-
-def status_of(rec: dict) -> str:
-    """A sweep row's status: "ok" for a trusted answer, else "untrusted: flag, flag"."""
-    bad = [f for f in rec.get("flags", ()) if f in UNTRUSTED_FLAGS]
-    return "ok" if not bad else "untrusted: " + ", ".join(bad)
+# lives in shellbuckle.validity (the one table of flags and the per-kind functions)
 
 
 # --------------------------------------------------------------------------- the boundary

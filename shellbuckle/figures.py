@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shellbuckle import errors
+from shellbuckle import errors, validity
 from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy, boundary_x, renormalized_flow
 
@@ -40,7 +40,7 @@ def _chunk(args):
             if r.pc_ratio is not None:
                 hints[c] = r.pc_ratio
             rec = {k: getattr(r, k) for k in FIELDS if hasattr(r, k)}
-            rows.append(errors.validity(rec, acc.cutoff_factor))  # converged, flags, trusted
+            rows.append(validity.pc(rec, acc.cutoff_factor))  # converged, flags, trusted
     return rows
 
 

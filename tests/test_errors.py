@@ -11,7 +11,7 @@ import re
 
 import pytest
 
-from shellbuckle import cli, errors, sweep
+from shellbuckle import cli, errors, sweep, validity
 from shellbuckle.errors import RANGES, InputError, Range
 
 NUMBER_WORD = re.compile(r"(?<![A-Za-z_])[-+]?(nan|inf|infinity)(?![A-Za-z_])", re.IGNORECASE)
@@ -126,11 +126,11 @@ def test_real_dask_failures_are_cluster_failures():
 
 
 def test_the_numerical_failure_code_wins_over_outside_validity():
-    assert errors.exit_code_of(["cutoff", "not_converged"]) == errors.EXIT_NUMERICAL
-    assert errors.exit_code_of(["boundary", "non_interval"]) == 0
-    assert errors.exit_code_of(["outside_validity"]) == 5
-    assert errors.exit_code_of(["outside_validity"], best_effort=True) == 0
-    assert errors.exit_code_of(["no_answer"], best_effort=True, answered=False) == 3
+    assert validity.exit_code_of(["cutoff", "not_converged"]) == errors.EXIT_NUMERICAL
+    assert validity.exit_code_of(["boundary", "non_interval"]) == 0
+    assert validity.exit_code_of(["outside_validity"]) == 5
+    assert validity.exit_code_of(["outside_validity"], best_effort=True) == 0
+    assert validity.exit_code_of(["no_answer"], best_effort=True, answered=False) == 3
 
 
 # ----------------------------------------------------------------------------- the boundary catches everything

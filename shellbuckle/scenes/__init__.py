@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from generated import classical as _cl
-from shellbuckle import errors
+from shellbuckle import errors, validity
 from shellbuckle.errors import RANGES, InputError, json_safe
 from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.flow import Accuracy
@@ -868,8 +868,8 @@ def _simulated_activation_pc(scene: Scene, cost: Cost, saddle: bool = False) -> 
 
 
 def _validity_flags(rec: dict, acc) -> list:
-    """errors.validity's flags of a record, without "boundary" (the table shows it by itself)."""
-    return [f for f in errors.validity(dict(rec), acc.cutoff_factor)["flags"] if f != "boundary"]
+    """validity.pc's flags of a record, without "boundary" (the table shows it by itself)."""
+    return [f for f in validity.pc(dict(rec), acc.cutoff_factor)["flags"] if f != "boundary"]
 
 
 _SIM_ERRORS = (RuntimeError, ValueError, ArithmeticError)  # numpy's LinAlgError is a ValueError
@@ -1124,7 +1124,7 @@ def format_table(res: SceneResult) -> str:
                 r += [_g(e.q_star_over_q_el), _g(e.q_star_per_m)]
             if "l_star" in wants:
                 r += [_g(e.l_star_over_l_el), _g(e.l_star_m), _g(e.l_star_over_R0)]
-            bad = [f for f in e.flags if f in errors.UNTRUSTED_FLAGS]
+            bad = [f for f in e.flags if f in validity.UNTRUSTED_FLAGS]
             r += [str(e.flows), f"{e.seconds:.2f}",
                   ", ".join(filter(None, ["NOT TRUSTED" if bad else "", ", ".join(e.flags), e.note,
                                           "boundary q* = pi/R0" if e.boundary else ""]))]

@@ -31,7 +31,7 @@ import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from shellbuckle import errors
+from shellbuckle import errors, validity
 from shellbuckle.api import ALL_CRITERIA, CONTRACT_KEYS
 from shellbuckle.errors import InputError, ResourceError
 from shellbuckle.progress import Progress, format_duration
@@ -428,7 +428,7 @@ def compute_chunk(points: list, spec_cells: tuple, accuracy_kwargs: dict, barrie
                 model=model,
                 model_params=model_params,
             )
-            status = errors.status_of(rec)  # "ok" only for a trusted answer (converged, inside validity)
+            status = validity.status_of(rec)  # "ok" only for a trusted answer (converged, inside validity)
             untrusted += status != "ok"
         except Exception as exc:  # noqa: BLE001 - any failure of one point is that point's status
             rec, status = None, f"{type(exc).__name__}: {exc}"
