@@ -162,3 +162,13 @@ def status_of(rec: dict) -> str:
     """A sweep row's status: "ok" for a trusted answer, else "untrusted: flag, flag"."""
     bad = untrusted(rec.get("flags", ()))
     return "ok" if not bad else "untrusted: " + ", ".join(bad)
+
+
+def flags_table() -> str:
+    """The Markdown table of every flag (docs/errors.md embeds it between the markers
+    ``<!-- flags-table -->`` and ``<!-- /flags-table -->``; tests/test_validity.py keeps them equal)."""
+    lines = ["| flag | meaning | trusted? |", "| --- | --- | --- |"]
+    for f in _FLAGS:
+        trust = "yes (informative)" if f.exit_code is None else f"no, exit {f.exit_code}"
+        lines.append(f"| `{f.name}` | {f.doc} | {trust} |")
+    return "\n".join(lines)
