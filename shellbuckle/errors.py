@@ -194,11 +194,12 @@ class Range:
         shown = repr(value) if shown is None else shown
         if isinstance(value, bool) or value is None:
             raise InputError(f"{where} = {shown}: must be a {'whole ' if self.integer else ''}number in {self.text()}")
+        exact = self.integer and hasattr(value, "__index__")  # float() would round integers above 2**53 (seeds)
         try:
-            v = float(value)
+            v = value.__index__() if exact else float(value)
         except (TypeError, ValueError):
             raise InputError(f"{where} = {shown} is not a number; allowed: {self.text()}") from None
-        if self.integer:
+        if self.integer and not exact:
             if not math.isfinite(v) or v != int(v):
                 raise InputError(f"{where} = {shown} is not a whole number; allowed: {self.text()}")
             v = int(v)

@@ -4,6 +4,13 @@
     shellbuckle simulate ... --p-rate 2e-4 --stop-on-collapse      (a pressure ramp, p in p_c(0) per time unit)
     shellbuckle simulate ... --checkpoint run.npz [--resume]       (continue bit for bit)
 
+--stop-on-collapse first equilibrates at the starting pressure (--equilibration-steps, default 2000 as the
+study) and takes the thermal mean volume there as the reference (collapse.CollapseCriterion, the test of
+the study's ramps); the trajectory starts after it.  --n-vertices defaults to the smallest mesh the
+sampler's resolution rule calls resolved (checks.py: mean edge <= l_el/2); a coarser explicit mesh gives
+an answer flagged under_resolved.  The summary (one JSON line) carries converged, flags and trusted
+(shellbuckle.validity.simulation); the exit code follows them (docs/errors.md).
+
 The file holds /trajectory (step, time, pressure, enthalpy, kinetic, volume, flm),
 /spectrum (l, <f_lm^2> averaged over m with block errors, D = kT/(R0^2 <f_lm^2>),
 the discrete harmonic theory and the sphere kernel) and the run's settings as attributes.
@@ -28,6 +35,8 @@ errors.register(
     errors.Range("seed", 0, 2**63 - 1, integer=True, doc="random seed"),
     errors.Range("l_max", 2, 60, integer=True, doc="largest spherical-harmonic degree recorded"),
     errors.Range("burn_in", 0, 10**9, integer=True, doc="samples dropped before the spectrum"),
+    errors.Range("equilibration_steps", 1, 10**8, integer=True, doc="Langevin steps at the starting pressure "
+                 "before a --stop-on-collapse run (its thermal reference volume)"),
 )
 
 
@@ -40,7 +49,8 @@ def add_cli(subparsers) -> None:
     ea(p, "--p-ratio", "p_ratio", "pressure p/p_c(0) (at the start of a ramp)", default=0.0)
     ea(p, "--p-rate", "p_rate", "ramp rate d(p/p_c(0))/dt (0: fixed pressure)", default=0.0)
     p.add_argument("--mesh", default="ico", choices=["ico", "cube"])
-    ea(p, "--n-vertices", "sim_vertices", "about this many vertices", default=642)
+    ea(p, "--n-vertices", "sim_vertices", "about this many vertices (default: the smallest resolved mesh, "
+       "mean edge <= l_el/2)", default=None)
     ea(p, "--steps", "sim_steps", "Langevin steps", default=20000)
     ea(p, "--sample-every", "sample_every", "steps between samples", default=10)
     ea(p, "--dt", "sim_dt", "time step (unit vertex mass)", default=0.2)
@@ -48,7 +58,11 @@ def add_cli(subparsers) -> None:
     ea(p, "--seed", "seed", "random seed", default=0)
     ea(p, "--l-max", "l_max", "largest spherical-harmonic degree recorded", default=12)
     ea(p, "--burn-in", "burn_in", "samples dropped before the spectrum is averaged", default=0)
-    p.add_argument("--stop-on-collapse", action="store_true", help="stop when V drops 5%% below the unbuckled V")
+    p.add_argument("--stop-on-collapse", action="store_true",
+                   help="equilibrate at the starting pressure, then stop when V drops 5%% below the thermal "
+                        "unbuckled V (the study's criterion)")
+    ea(p, "--equilibration-steps", "equilibration_steps", "steps at the starting pressure before a "
+       "--stop-on-collapse run", default=2000)
     p.add_argument("--harmonic", action="store_true", help="also compute the discrete harmonic theory (Hessian)")
     p.add_argument("--out", required=True, help="HDF5 file to write")
     p.add_argument("--checkpoint", help="checkpoint file (.npz), written every 10 samples and at the end")
@@ -57,58 +71,107 @@ def add_cli(subparsers) -> None:
     p.set_defaults(func=cmd_simulate)
 
 
-def _check(a):
+def _vertices(a) -> int:
+    """--n-vertices, or the smallest mesh the resolution rule calls resolved (InputError if above the range)."""
+    from shellbuckle.simulate.checks import MIN_EDGES_PER_L_EL, resolved_vertices
+
+    if a.n_vertices is not None:
+        return a.n_vertices
+    need = resolved_vertices(a.gamma, a.mesh)
+    hi = errors.RANGES["sim_vertices"].hi
+    if need > hi:
+        raise errors.InputError(f"--gamma = {a.gamma:g}: a resolved {a.mesh} mesh ({MIN_EDGES_PER_L_EL:g} edges per "
+                                f"l_el = pi R0 gamma^-1/4) needs {need} vertices, above the allowed {hi:g}; give "
+                                "--n-vertices for an answer flagged under_resolved, or a smaller gamma")
+    return need
+
+
+def _check(a, n_vertices):
     if a.resume and not a.checkpoint:
         raise errors.InputError("--resume needs --checkpoint FILE")
-    if a.l_max * a.l_max > 4 * a.n_vertices:
+    if a.l_max * a.l_max > 4 * n_vertices:
         raise errors.InputError(f"--l-max = {a.l_max}: at most about 2 sqrt(n_vertices) = "
-                                f"{int(2 * a.n_vertices**0.5)} harmonics are resolved by {a.n_vertices} vertices")
+                                f"{int(2 * n_vertices**0.5)} harmonics are resolved by {n_vertices} vertices")
 
 
 def cmd_simulate(a) -> int:
-    _check(a)
+    import sys
+
+    n_vertices = _vertices(a)
+    _check(a, n_vertices)
     import numpy as np
 
+    from shellbuckle import validity
     from shellbuckle.progress import Progress
+    from shellbuckle.simulate import checks
     from shellbuckle.simulate import io as sio
+    from shellbuckle.simulate.collapse import CollapseCriterion, CollapsedDuringEquilibration, thermal_start
     from shellbuckle.simulate.langevin import Integrator, load_checkpoint
     from shellbuckle.simulate.model import shell_system
     from shellbuckle.simulate.run import sample
     from shellbuckle.simulate.spectrum import Projector, minimize_enthalpy
 
-    sy = shell_system(a.gamma, a.nu, a.mesh, a.n_vertices)
+    errors.check_output_file(a.out, "--out")
+    sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices)
     it = Integrator(dt=a.dt, kT=sy.kT_of_tbar(a.tbar), friction=a.friction)
     p0 = a.p_ratio * sy.pc0
     proj = Projector(sy.x_ref, sy.tris, a.l_max, l_min=2)
-    state = None
+    integrity = checks.Integrity(sy)
+    identity = checks.run_identity(sy, it, tbar=a.tbar, p_ratio=a.p_ratio, p_rate=a.p_rate, seed=a.seed,
+                                   sample_every=a.sample_every, stop_on_collapse=bool(a.stop_on_collapse),
+                                   equilibration_steps=a.equilibration_steps if a.stop_on_collapse else 0)
+    state, crit, x0, stopped_early = None, None, None, ""
     if a.resume:
-        state, _ = load_checkpoint(a.checkpoint)
-    xm = minimize_enthalpy(sy.force, sy.params, sy.x_ref, p0)
-    stop = None
-    if a.stop_on_collapse:
-        from shellbuckle.simulate.collapse import compression_slope
-
-        slope, v0 = compression_slope(sy, p0), sy.volume(xm)
-
-        def stop(row):
-            return "collapse" if row["volume"] < 0.95 * (v0 - slope * (row["pressure"] - p0)) else ""
-
+        state, meta = load_checkpoint(a.checkpoint)
+        checks.check_checkpoint(a.checkpoint, state, meta, identity)
+        if a.stop_on_collapse:
+            crit = CollapseCriterion.from_dict(meta["collapse"])
+    elif a.stop_on_collapse:
+        try:
+            state, crit = thermal_start(sy, it, p0, a.equilibration_steps, a.seed, integrity=integrity)
+        except CollapsedDuringEquilibration as exc:
+            stopped_early = str(exc) if not exc.crumpled else f"crumpled while equilibrating: {exc}"
+    else:
+        x0 = minimize_enthalpy(sy.force, sy.params, sy.x_ref, p0)
+    meta = {"identity": identity}
+    if crit is not None:
+        meta["collapse"] = crit.as_dict()
     prog = Progress(a.steps, enabled=not a.no_progress, label="steps")
-    tr = sample(sy, it, a.steps, a.sample_every, seed=a.seed, pressure=p0, pressure_rate=a.p_rate * sy.pc0,
-                projector=proj, x0=xm, state=state, checkpoint=a.checkpoint,
-                checkpoint_every=10 * a.sample_every if a.checkpoint else 0, stop=stop, progress=prog)
+    tr = sample(sy, it, 0 if stopped_early else a.steps, a.sample_every, seed=a.seed, pressure=p0,
+                pressure_rate=a.p_rate * sy.pc0, projector=proj, x0=x0 if x0 is not None else sy.x_ref, state=state,
+                checkpoint=a.checkpoint, checkpoint_every=10 * a.sample_every if a.checkpoint else 0, stop=crit,
+                progress=prog, integrity=integrity, meta=meta)
     prog.close()
+    stopped = stopped_early or tr.stopped
     harmonic = None
     if a.harmonic:
         from shellbuckle.simulate.spectrum import discrete_spectrum
 
+        xm = x0 if x0 is not None else minimize_enthalpy(sy.force, sy.params, sy.x_ref, p0)
         harmonic, _ = discrete_spectrum(sy.hessian(xm, p0), xm, proj, it.kT)
+    res = checks.resolution(sy)
+    rec = {"out": a.out, "steps": int(tr.final_state.step), "samples": int(tr.step.size), "stopped": stopped,
+           "seconds": round(tr.seconds, 3), "n_vertices": sy.n_vertices, "mesh": a.mesh,
+           "kernel_hash": sy.info["input_hash"], **res, "mesh_strain": checks.mesh_strain(sy, it.kT),
+           "p_end_over_pc0": float(tr.pressure[-1] / sy.pc0) if tr.pressure.size else None,
+           "mean_volume": float(np.mean(tr.volume)) if tr.volume.size else None,
+           "min_area_ratio": tr.meta.get("min_area_ratio"), "min_fold_cos": tr.meta.get("min_fold_cos"),
+           "crumpled": checks.stop_is_crumpled(stopped),
+           "flags": ["nonfinite"] if stopped.startswith("non-finite") else []}
+    if crit is not None:
+        rec["collapse_reference"] = {**crit.as_dict(), "rule": "V < (1 - drop)(v_eq - slope (p - p_start)), v_eq "
+                                                               "the thermal mean volume at p_start"}
+        rec["p_collapse_over_pc0"] = rec["p_end_over_pc0"] if stopped == "collapse" else None
+    rec["converged"] = not rec["flags"]
+    rec = checks.record(rec)
     spec = sio.write_run(a.out, sy, it, tr, proj, burn_in=a.burn_in, harmonic=harmonic,
-                         settings={k: v for k, v in vars(a).items() if k != "func"})
-    summary = {"out": a.out, "steps": int(tr.final_state.step), "samples": int(tr.step.size),
-               "stopped": tr.stopped, "seconds": round(tr.seconds, 3),
-               "p_end_over_pc0": float(tr.pressure[-1] / sy.pc0) if tr.pressure.size else None,
-               "mean_volume": float(np.mean(tr.volume)) if tr.volume.size else None,
-               "D_over_harmonic_l2_to_l5": spec.get("D_over_harmonic_l2_to_l5")}
-    print(json.dumps(summary))
-    return 0
+                         settings={k: v for k, v in vars(a).items() if k != "func"}, record=rec)
+    rec["D_over_harmonic_l2_to_l5"] = spec.get("D_over_harmonic_l2_to_l5")
+    print(json.dumps(errors.json_safe(rec), allow_nan=False, sort_keys=True))
+    code = validity.exit_code_of(rec["flags"], getattr(a, "best_effort", False), answered=True)
+    bad = validity.untrusted(rec["flags"])
+    if bad:
+        print(f"shellbuckle simulate: the run is not trusted ({', '.join(bad)}); exit {code}"
+              + ("" if getattr(a, "best_effort", False) else ", --best-effort to accept it") + " (docs/errors.md)",
+              file=sys.stderr)
+    return code

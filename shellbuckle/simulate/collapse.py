@@ -7,8 +7,9 @@
 * :func:`ramp_collapse`: p(t) = p_start + rate t from an equilibrated state at p_start;
   the shell has collapsed when its volume falls ``drop`` (relative) below the
   unbuckled volume at the current pressure, V_ref(p) = V_eq(p_start, T) - |dV/dp|_0 (p - p_start)
-  (V_eq measured at the start, the slope from the T = 0 compression).  Returns p at
-  the crossing.  A slower ramp lowers p_c when collapse is thermally activated.
+  (V_eq measured at the start, the slope from the T = 0 compression): :class:`CollapseCriterion`,
+  the one test of every path (also the command line's).  Returns p at the crossing; a run whose
+  mesh crumpled (checks.Integrity) is marked ``crumpled``.  A slower ramp lowers p_c when collapse is thermally activated.
 * :func:`waiting_time`: time to collapse at fixed p (censored at t_max); an
   exponential distribution over seeds means activation (Kramers), a narrow one
   means the state was no longer metastable.
@@ -117,6 +118,36 @@ def mesh_pc0(system: ShellSystem, tol: float = 1e-4, max_iter: int = 16, relax: 
             "last_stable_p": float(stable[-1][0]), "root_step": float(abs(r - r_old)), "evaluations": evaluations}
 
 
+@dataclass(frozen=True)
+class CollapseCriterion:
+    """The one collapse test of every path: ramps, waiting times and ``shellbuckle simulate --stop-on-collapse``.
+
+    The shell has collapsed when its volume falls ``drop`` (relative) below the unbuckled volume at the
+    current pressure, V_ref(p) = v_eq - slope (p - p_start): v_eq is the *thermal* mean volume measured at
+    p_start (the second half of an equilibration there), slope = -dV/dp of the T = 0 unbuckled state.  The
+    T = 0 volume is never the reference: at gamma 1e3, Tbar 10 the thermal shell is already 8 % smaller
+    (3.818 against 4.153 on V = 642), so a T = 0 reference "collapsed" every such run at once."""
+
+    v_eq: float
+    v_std: float
+    slope: float
+    p_start: float
+    drop: float = 0.05
+
+    def v_ref(self, p):
+        return self.v_eq - self.slope * (p - self.p_start)
+
+    def __call__(self, row) -> str:
+        return "collapse" if row["volume"] < (1.0 - self.drop) * self.v_ref(row["pressure"]) else ""
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> CollapseCriterion:
+        return cls(**{k: float(d[k]) for k in ("v_eq", "v_std", "slope", "p_start", "drop")})
+
+
 @dataclass
 class RampResult:
     """One pressure ramp: p at collapse (units of p_c(0) of the continuum and of the mesh)."""
@@ -135,6 +166,7 @@ class RampResult:
     V_std_start: float = 0.0  # thermal volume std at the start
     p_onset_ratio: float | None = None  # p/p_c(0) of the last sample inside V_ref - 3 sigma (collapse onset)
     p_onset_ratio_mesh: float | None = None
+    crumpled: bool = False  # the mesh degenerated (checks.Integrity): not a buckling, flag "collapsed"
 
     def as_dict(self):
         return asdict(self)
@@ -148,20 +180,48 @@ def compression_slope(system: ShellSystem, p: float) -> float:
     return (system.volume(xa) - system.volume(xb)) / dp
 
 
+def _integrity(system, integrity):
+    from shellbuckle.simulate.checks import Integrity
+
+    return Integrity(system) if integrity is None else integrity
+
+
 def equilibrate(system: ShellSystem, integrator: Integrator, pressure: float, n_steps: int, seed: int,
-                sample_every: int = 50):
-    """A thermalised state at fixed pressure, its mean volume and the volume's std over the second half."""
+                sample_every: int = 50, integrity=None):
+    """A thermalised state at fixed pressure, its mean volume and the volume's std over the second half.
+
+    A volume 20 % below the T = 0 minimum's, or a crumpled mesh, raises CollapsedDuringEquilibration
+    (its ``crumpled`` says which)."""
     x0 = minimize_enthalpy(system.force, system.params, system.x_ref, pressure)
     tr = sample(system, integrator, n_steps, sample_every, seed=seed, pressure=pressure, x0=x0,
-                stop=lambda row: "collapse" if row["volume"] < 0.8 * system.volume(x0) else "")
+                stop=lambda row: "collapse" if row["volume"] < 0.8 * system.volume(x0) else "",
+                integrity=_integrity(system, integrity))
     if tr.stopped:
-        raise CollapsedDuringEquilibration(f"collapsed while equilibrating at p = {pressure:.6g}: {tr.stopped}")
+        from shellbuckle.simulate.checks import stop_is_crumpled
+
+        raise CollapsedDuringEquilibration(f"collapsed while equilibrating at p = {pressure:.6g}: {tr.stopped}",
+                                           crumpled=stop_is_crumpled(tr.stopped))
     half = tr.volume[tr.volume.size // 2:]
     return tr.final_state, float(half.mean()), float(half.std())
 
 
 class CollapsedDuringEquilibration(RuntimeError):
-    """The shell collapsed at the starting pressure: p_c(T) lies below it."""
+    """The shell collapsed at the starting pressure: p_c(T) lies below it (or its mesh crumpled: ``crumpled``)."""
+
+    def __init__(self, msg: str, crumpled: bool = False):
+        super().__init__(msg)
+        self.crumpled = crumpled
+
+
+def thermal_start(system: ShellSystem, integrator: Integrator, p_start: float, equilibration_steps: int, seed: int,
+                  drop: float = 0.05, slope: float | None = None, integrity=None):
+    """(state at step 0, CollapseCriterion): equilibrate at p_start, the thermal reference volume from it.
+
+    The start of every collapse measurement (ramp_collapse, waiting_time, the command line)."""
+    st, V_eq, V_std = equilibrate(system, integrator, p_start, equilibration_steps, seed, integrity=integrity)
+    st.step = 0
+    slope = compression_slope(system, p_start) if slope is None else slope
+    return st, CollapseCriterion(v_eq=V_eq, v_std=V_std, slope=float(slope), p_start=float(p_start), drop=drop)
 
 
 def ramp_collapse(system: ShellSystem, integrator: Integrator, tbar: float, p_start_ratio: float, rate: float,
@@ -170,37 +230,36 @@ def ramp_collapse(system: ShellSystem, integrator: Integrator, tbar: float, p_st
     """Collapse pressure of one ramp (module docstring); rate in p_c(0) per time unit."""
     import time
 
+    from shellbuckle.simulate.checks import Integrity, stop_is_crumpled
+
     t0 = time.perf_counter()
     pc = system.pc0
     p0 = p_start_ratio * pc
+    integrity = Integrity(system)
     try:
-        st, V_eq, V_std = equilibrate(system, integrator, p0, equilibration_steps, seed)
+        st, crit = thermal_start(system, integrator, p0, equilibration_steps, seed, drop, slope, integrity)
     except CollapsedDuringEquilibration as exc:
         return RampResult(tbar=tbar, rate=rate, seed=seed, p_collapse=None, p_ratio=None, p_ratio_mesh=None, steps=0,
-                          seconds=time.perf_counter() - t0, V_eq_start=0.0, note=f"{exc}: p_c(T) < p_start")
-    st.step = 0
-    slope = compression_slope(system, p0) if slope is None else slope
-
-    def stop(row):
-        v_ref = V_eq - slope * (row["pressure"] - p0)
-        return "collapse" if row["volume"] < (1.0 - drop) * v_ref else ""
-
+                          seconds=time.perf_counter() - t0, V_eq_start=0.0, note=f"{exc}: p_c(T) < p_start",
+                          crumpled=exc.crumpled)
     tr = sample(system, integrator, max_steps, sample_every, seed=seed, pressure=p0, pressure_rate=rate * pc,
-                state=st, stop=stop)
-    collapsed = tr.stopped == "collapse" or tr.stopped.startswith("degenerate")
+                state=st, stop=crit, integrity=integrity)
+    crumpled = stop_is_crumpled(tr.stopped)
+    collapsed = tr.stopped == "collapse" or crumpled
     pcol = float(tr.pressure[-1]) if collapsed and tr.pressure.size else None
     onset = None
     if pcol is not None:
         # the last sample still inside the thermal band V_ref - 3 sigma: where the collapse started
-        inside = np.flatnonzero(tr.volume >= V_eq - slope * (tr.pressure - p0) - 3.0 * V_std)
+        inside = np.flatnonzero(tr.volume >= crit.v_ref(tr.pressure) - 3.0 * crit.v_std)
         onset = float(tr.pressure[inside[-1]] / pc) if inside.size else float(p0 / pc)
     return RampResult(
         tbar=tbar, rate=rate, seed=seed, p_collapse=pcol, p_ratio=None if pcol is None else pcol / pc,
-        p_ratio_mesh=None if (pcol is None or pc0_mesh is None) else pcol / pc0_mesh, steps=int(tr.step[-1]),
-        seconds=time.perf_counter() - t0, V_eq_start=V_eq, V_std_start=V_std, p_onset_ratio=onset,
+        p_ratio_mesh=None if (pcol is None or pc0_mesh is None) else pcol / pc0_mesh,
+        steps=int(tr.step[-1]) if tr.step.size else 0,
+        seconds=time.perf_counter() - t0, V_eq_start=crit.v_eq, V_std_start=crit.v_std, p_onset_ratio=onset,
         p_onset_ratio_mesh=None if (onset is None or pc0_mesh is None) else onset * pc / pc0_mesh,
         note=tr.stopped if tr.stopped != "collapse" else "",
-        steps_dt=integrator.dt,
+        steps_dt=integrator.dt, crumpled=crumpled,
     )
 
 
@@ -208,15 +267,17 @@ def waiting_time(system: ShellSystem, integrator: Integrator, p_ratio: float, se
                  equilibration_steps: int, max_steps: int, drop: float = 0.05, sample_every: int = 20,
                  slope: float | None = None) -> float:
     """Time to collapse at fixed p = p_ratio p_c(0) after equilibrating at equilibration_ratio; inf if censored."""
+    from shellbuckle.simulate.checks import Integrity, stop_is_crumpled
+
     pc = system.pc0
-    pe = equilibration_ratio * pc
-    st, V_eq, _ = equilibrate(system, integrator, pe, equilibration_steps, seed)
-    slope = compression_slope(system, pe) if slope is None else slope
-    v_ref = V_eq - slope * (p_ratio * pc - pe)
-    st.step = 0
+    integrity = Integrity(system)
+    st, crit = thermal_start(system, integrator, equilibration_ratio * pc, equilibration_steps, seed, drop, slope,
+                             integrity)
     st.pressure = p_ratio * pc
     st.enthalpy = float(system.force(st.x, st.grad, st.pressure, system.params))
-    tr = sample(system, integrator, max_steps, sample_every, seed=seed, pressure=p_ratio * pc, state=st,
-                stop=lambda row: "collapse" if row["volume"] < (1.0 - drop) * v_ref else "")
-    collapsed = tr.stopped == "collapse" or tr.stopped.startswith("degenerate")
+    tr = sample(system, integrator, max_steps, sample_every, seed=seed, pressure=p_ratio * pc, state=st, stop=crit,
+                integrity=integrity)
+    if stop_is_crumpled(tr.stopped):
+        raise RuntimeError(f"waiting time at p = {p_ratio:g} p_c(0): the mesh crumpled ({tr.stopped}), not a collapse")
+    collapsed = tr.stopped == "collapse"
     return float(tr.time[-1]) if collapsed and tr.time.size else (0.0 if collapsed else math.inf)

@@ -20,7 +20,9 @@ def spectrum_of(tr, proj, kT: float, R0: float = 1.0, burn_in: int = 0) -> dict:
     return {"l": ls, "flm2": mean, "flm2_err": err, "D": D, "D_err": D * err / mean}
 
 
-def write_run(path, system, integrator, tr, proj, burn_in: int = 0, harmonic=None, settings=None) -> dict:
+def write_run(path, system, integrator, tr, proj, burn_in: int = 0, harmonic=None, settings=None,
+              record=None) -> dict:
+    """Write the run to HDF5; ``record``: the command's summary (flags, trusted) as the attribute "record"."""
     import h5py
 
     spec = spectrum_of(tr, proj, integrator.kT, system.R0, burn_in) if tr.flm is not None and len(tr.flm) > 2 else {}
@@ -29,6 +31,10 @@ def write_run(path, system, integrator, tr, proj, burn_in: int = 0, harmonic=Non
         h.attrs["system"] = json.dumps(system.info, sort_keys=True, default=str)
         h.attrs["meta"] = json.dumps(tr.meta, sort_keys=True, default=str)
         h.attrs["stopped"] = tr.stopped
+        if record is not None:
+            from shellbuckle.errors import json_safe
+
+            h.attrs["record"] = json.dumps(json_safe(record), sort_keys=True, allow_nan=False, default=str)
         h.attrs["kT"] = integrator.kT
         h.attrs["units"] = "lengths R0, energies Y R0^2, pressure Y/R0, time R0 sqrt(m/Y)"
         g = h.create_group("trajectory")

@@ -138,6 +138,8 @@ def sample(
     checkpoint_every: int = 0,
     stop=None,
     progress=None,
+    integrity=None,
+    meta: dict | None = None,
 ) -> Trajectory:
     """Run n_steps BAOAB steps, recording every sample_every steps.
 
@@ -146,6 +148,9 @@ def sample(
     resumed checkpoint) instead of a fresh one from x0 (default the reference) and seed.
     stop(row) -> str: a non-empty reason ends the run after that sample (e.g. collapse).
     checkpoint: written every checkpoint_every steps and at the end.
+    integrity: a checks.Integrity: a crumpled mesh ends the run ("crumpled: ..."); the smallest triangle
+    area ratio and fold cosine seen are kept in the trajectory's meta.  meta: extra keys of the
+    trajectory's (and the checkpoint's) metadata.
     """
     if n_steps < 0 or sample_every < 1:
         raise ValueError(f"n_steps = {n_steps}, sample_every = {sample_every}: need n_steps >= 0, sample_every >= 1")
@@ -161,7 +166,9 @@ def sample(
     last_ckpt = start_step
     meta = {"seed": seed, "dt": integrator.dt, "kT": integrator.kT, "friction": integrator.friction,
             "mass": integrator.mass, "pressure": p0, "pressure_rate": pressure_rate, "system": system.name,
-            "n_vertices": system.n_vertices, "start_step": start_step}
+            "n_vertices": system.n_vertices, "start_step": start_step, **(meta or {})}
+    if integrity is not None:
+        meta["min_area_ratio"], meta["min_fold_cos"] = integrity.measure(state.x)
     while state.step < end:
         n = min(sample_every, end - state.step)
         if pressure_rate:
@@ -175,6 +182,10 @@ def sample(
         if not np.isfinite(state.enthalpy):
             reason = "non-finite enthalpy (dt too large or the mesh degenerated)"
             break
+        if integrity is not None:
+            ar, fc = integrity.measure(state.x)
+            meta["min_area_ratio"], meta["min_fold_cos"] = min(meta["min_area_ratio"], ar), min(meta["min_fold_cos"], fc)
+            crumpled = integrity.reason(ar, fc)
         row = {"step": state.step, "time": state.step * integrator.dt, "pressure": state.pressure,
                "enthalpy": state.enthalpy, "kinetic": lg.kinetic(state), "volume": system.volume(state.x)}
         rows.append(row)
@@ -185,6 +196,9 @@ def sample(
             last_ckpt = state.step
         if progress is not None:
             progress.update(n)
+        if integrity is not None and crumpled:
+            reason = crumpled
+            break
         if stop is not None:
             reason = stop(row) or ""
             if reason:
