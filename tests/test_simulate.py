@@ -147,7 +147,7 @@ def test_simulate_cli_writes_hdf5_and_resumes(tmp_path):
     from shellbuckle.cli import main
 
     out, ck = tmp_path / "a.h5", tmp_path / "a.npz"
-    args = ["simulate", "--gamma", "300", "--tbar", "1", "--n-vertices", "42", "--l-max", "4", "--no-progress",
+    args = ["simulate", "--gamma", "300", "--tbar", "1", "--n-vertices", "162", "--l-max", "4", "--no-progress",
             "--checkpoint", str(ck)]
     assert main(args + ["--steps", "400", "--out", str(out)]) == 0
     assert main(args + ["--steps", "200", "--resume", "--out", str(tmp_path / "b.h5")]) == 0

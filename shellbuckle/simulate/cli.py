@@ -49,8 +49,8 @@ def add_cli(subparsers) -> None:
     ea(p, "--p-ratio", "p_ratio", "pressure p/p_c(0) (at the start of a ramp)", default=0.0)
     ea(p, "--p-rate", "p_rate", "ramp rate d(p/p_c(0))/dt (0: fixed pressure)", default=0.0)
     p.add_argument("--mesh", default="ico", choices=["ico", "cube"])
-    ea(p, "--n-vertices", "sim_vertices", "about this many vertices (default: the smallest resolved mesh, "
-       "mean edge <= l_el/2)", default=None)
+    ea(p, "--n-vertices", "sim_vertices", "about this many vertices (default 642, or the smallest resolved "
+       "mesh, mean edge <= l_el/2, if 642 is not)", default=None)
     ea(p, "--steps", "sim_steps", "Langevin steps", default=20000)
     ea(p, "--sample-every", "sample_every", "steps between samples", default=10)
     ea(p, "--dt", "sim_dt", "time step (unit vertex mass)", default=0.2)
@@ -71,13 +71,19 @@ def add_cli(subparsers) -> None:
     p.set_defaults(func=cmd_simulate)
 
 
+DEFAULT_VERTICES = 642
+
+
 def _vertices(a) -> int:
-    """--n-vertices, or the smallest mesh the resolution rule calls resolved (InputError if above the range)."""
+    """--n-vertices, or 642, or the smallest mesh the resolution rule calls resolved if 642 is not (InputError
+    if that is above the allowed range)."""
     from shellbuckle.simulate.checks import MIN_EDGES_PER_L_EL, resolved_vertices
 
     if a.n_vertices is not None:
         return a.n_vertices
     need = resolved_vertices(a.gamma, a.mesh)
+    if need <= DEFAULT_VERTICES:
+        return DEFAULT_VERTICES
     hi = errors.RANGES["sim_vertices"].hi
     if need > hi:
         raise errors.InputError(f"--gamma = {a.gamma:g}: a resolved {a.mesh} mesh ({MIN_EDGES_PER_L_EL:g} edges per "

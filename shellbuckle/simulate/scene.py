@@ -5,7 +5,10 @@ edge at most l_el/2 (at least 642, at most 2562 vertices; larger gamma is refuse
 two seeds, ramp rate 1e-3 p_c(0) per time unit from p = 0.2 p_c(0) (Tbar <= 1), 0
 (Tbar <= 10) or -0.4 p_c(0) (above), 0.4 p_c(0) lower again if the shell collapses while
 equilibrating.  p_c is reported over the mesh's own T = 0 threshold
-(collapse.mesh_pc0); the error is the standard error over the seeds.
+(collapse.mesh_pc0); the error is the standard error over the seeds.  The mesh follows the
+sampler's resolution rule (checks.py, mean edge <= l_el/2: ``resolved``); a ramp whose mesh
+crumpled (checks.Integrity) makes the answer ``collapsed`` (untrusted), one without a collapse
+pressure makes it ``no_answer``.  The record goes through shellbuckle.validity.simulation.
 """
 
 from __future__ import annotations
@@ -19,9 +22,11 @@ SEEDS = (1, 2)
 
 
 def scene_vertices(gamma: float) -> int | None:
-    """Vertices of the icosphere whose mean edge (about 3.8/sqrt(V) R0) is at most l_el/2; None if > 2562."""
-    l_el = math.pi * gamma**-0.25
-    need = (2 * 3.8 / l_el) ** 2
+    """Vertices of the smallest icosphere of (642, 1002, 1442, 1962, 2562) that the sampler's resolution rule
+    (checks.py: mean edge <= l_el/2) calls resolved; None if it needs more than 2562."""
+    from shellbuckle.simulate.checks import resolved_vertices
+
+    need = resolved_vertices(gamma, "ico")
     for n in (642, 1002, 1442, 1962, 2562):
         if n >= need:
             return n
@@ -54,25 +59,38 @@ def thermal_pc(gamma: float, tbar: float, nu: float) -> dict:
                 break
             start -= 0.4
         runs.append(r)
+    from shellbuckle.simulate.checks import mesh_strain, resolution
+
+    facts = {**resolution(sy), "mesh_strain": mesh_strain(sy, it.kT), "n_vertices": n,
+             "crumpled": any(r.crumpled for r in runs)}
+    if facts["crumpled"]:  # a crumpled mesh is not a buckled shell: no collapse pressure from it
+        why = "; ".join(sorted({r.note for r in runs if r.crumpled}))
+        return {"pc_ratio": None, "error": None, "steps": sum(r.steps for r in runs) + 2000 * len(runs), **facts,
+                "flags": ["collapsed"], "note": f"the mesh crumpled (not a buckling): {why}"}
     vals = [r.p_ratio_mesh for r in runs if r.p_ratio_mesh is not None]
     steps = sum(r.steps for r in runs) + 2000 * len(runs)
     if len(vals) < len(runs):
         why = "; ".join(sorted({r.note for r in runs if r.p_ratio_mesh is None}))
-        return {"pc_ratio": None, "error": None, "steps": steps, "n_vertices": n,
+        return {"pc_ratio": None, "error": None, "steps": steps, **facts, "flags": ["no_answer"],
                 "note": f"{len(runs) - len(vals)} of {len(runs)} ramps without a collapse pressure: {why}"}
     mean = sum(vals) / len(vals)
     err = math.sqrt(sum((v - mean) ** 2 for v in vals) / (len(vals) - 1) / len(vals))
-    return {"pc_ratio": mean, "error": err, "steps": steps, "n_vertices": n, "pc0_mesh_ratio": pc0 / sy.pc0,
+    return {"pc_ratio": mean, "error": err, "steps": steps, **facts, "flags": [], "pc0_mesh_ratio": pc0 / sy.pc0,
             "note": f"simulated: {n} vertices, {len(vals)} ramps at {RATE:g} p_c(0)/time, +- {err:.3f} (seeds); "
                     f"over the mesh's p_c(0) = {pc0 / sy.pc0:.4f} p_c(0)"}
 
 
 def thermal_pc_record(tbar: float, gamma: float, nu: float = 1.0 / 3.0) -> dict:
-    """thermal_pc as an api.pc_record record (criterion "simulation"; sweeps run it per grid point)."""
+    """thermal_pc as an api.pc_record record (criterion "simulation"; sweeps run it per grid point), through
+    shellbuckle.validity.simulation (flags collapsed, under_resolved, no_answer as the command's)."""
+    from shellbuckle.simulate.checks import record
+
     r = thermal_pc(gamma, tbar, nu)
-    return {"tbar": float(tbar), "gamma": float(gamma), "criterion": "simulation", "pc_ratio": r["pc_ratio"],
-            "q_star_over_q_el": None, "l_star_over_l_el": None, "l_star_over_R0": None, "boundary": None,
-            "pc_error": r["error"], "steps": r["steps"], "n_vertices": r["n_vertices"],
-            "pc0_mesh_ratio": r.get("pc0_mesh_ratio"), "note": r["note"],
-            "converged": r["pc_ratio"] is not None,
-            "flags": [] if r["pc_ratio"] is not None else ["ramps_without_collapse"]}
+    rec = {"tbar": float(tbar), "gamma": float(gamma), "criterion": "simulation", "pc_ratio": r["pc_ratio"],
+           "q_star_over_q_el": None, "l_star_over_l_el": None, "l_star_over_R0": None, "boundary": None,
+           "pc_error": r["error"], "steps": r["steps"], "n_vertices": r["n_vertices"],
+           "pc0_mesh_ratio": r.get("pc0_mesh_ratio"), "note": r["note"],
+           "edges_per_l_el": r["edges_per_l_el"], "min_edges_per_l_el": r["min_edges_per_l_el"],
+           "resolved": r["resolved"], "mesh_strain": r["mesh_strain"], "crumpled": r["crumpled"],
+           "converged": True, "flags": list(r["flags"])}  # the ramps ran; a missing value is no_answer
+    return record(rec)

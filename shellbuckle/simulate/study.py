@@ -45,6 +45,9 @@ def _system(gamma, n_vertices, nu=1.0 / 3.0):
 
 
 PC0_STORE = os.environ.get("SHELLBUCKLE_MESH_PC0_STORE", "")  # a JSON file: mesh p_c(0) across processes
+# Keys "gamma V nu kernel_hash": a regenerated kernel misses every entry; mesh_pc0_cached then says so on stderr,
+# and tests/test_simulate_contract.py checks that docs/data/sim_mesh_pc0.json and docs/simulation.md name the
+# current kernel (a stale doc or store fails the suite instead of passing silently).
 
 
 def mesh_pc0_cached(gamma, n_vertices, nu=1.0 / 3.0):
@@ -57,6 +60,12 @@ def mesh_pc0_cached(gamma, n_vertices, nu=1.0 / 3.0):
         skey = f"{gamma:g} {sy.n_vertices} {nu!r} {sy.info['input_hash']}"
         store = json.loads(Path(PC0_STORE).read_text()) if PC0_STORE and os.path.exists(PC0_STORE) else {}
         if skey not in store:
+            stale = sorted(k.split()[-1][:8] for k in store if k.rsplit(" ", 1)[0] == skey.rsplit(" ", 1)[0])
+            if stale:  # never silently: the store (docs/data) holds this mesh for other kernels only
+                print(f"mesh_pc0_cached: {PC0_STORE} has p_c,mesh(0) of gamma {gamma:g}, V {sy.n_vertices} for "
+                      f"kernel(s) {', '.join(stale)} only, not for the current generated/shell3d.py "
+                      f"({sy.info['input_hash'][:8]}): computing it (15-90 s) and adding it; numbers and docs "
+                      "citing the old kernel's value are stale until compared", file=sys.stderr)
             store[skey] = mesh_pc0(sy)
             if PC0_STORE:
                 with open(PC0_STORE + ".tmp", "w") as fh:
