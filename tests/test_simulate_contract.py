@@ -66,6 +66,14 @@ def test_the_command_and_ramp_collapse_share_one_collapse_criterion(tmp_path, ca
     assert code == 0 and rec["stopped"] == "collapse"
     assert rec["p_collapse_over_pc0"] == r.p_ratio
     assert rec["collapse_reference"]["v_eq"] == r.V_eq_start
+    # interrupted and resumed (the criterion travels in the checkpoint): the same collapse
+    args = ["simulate", "--gamma", "300", "--tbar", "1", "--n-vertices", "162", "--l-max", "4", "--p-ratio", "0.2",
+            "--p-rate", "1e-2", "--stop-on-collapse", "--seed", "7", "--equilibration-steps", "400", "--sample-every",
+            "20", "--no-progress", "--checkpoint", str(tmp_path / "r.npz")]
+    code, first, _ = _run(capsys, args + ["--steps", "100", "--out", str(tmp_path / "r1.h5")])
+    assert code == 0 and first["stopped"] == "" and first["steps"] == 100
+    code, rec, _ = _run(capsys, args + ["--steps", "1900", "--resume", "--out", str(tmp_path / "r2.h5")])
+    assert code == 0 and rec["p_collapse_over_pc0"] == r.p_ratio
 
 
 # ------------------------------------------------------------------ item 8: checkpoints and seeds
