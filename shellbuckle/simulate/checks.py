@@ -120,7 +120,8 @@ class Integrity:
         if ratio < MIN_AREA_RATIO:
             return f"crumpled: a triangle at {ratio:.3g} of its rest area (< {MIN_AREA_RATIO:g})"
         if cos < MAX_FOLD_COS:
-            return f"crumpled: two adjacent triangles folded flat ({math.degrees(math.acos(max(cos, -1.0))):.0f} degrees)"
+            deg = math.degrees(math.acos(max(cos, -1.0)))
+            return f"crumpled: two adjacent triangles folded flat ({deg:.0f} degrees)"
         return ""
 
 

@@ -9,7 +9,8 @@
   unbuckled volume at the current pressure, V_ref(p) = V_eq(p_start, T) - |dV/dp|_0 (p - p_start)
   (V_eq measured at the start, the slope from the T = 0 compression): :class:`CollapseCriterion`,
   the one test of every path (also the command line's).  Returns p at the crossing; a run whose
-  mesh crumpled (checks.Integrity) is marked ``crumpled``.  A slower ramp lowers p_c when collapse is thermally activated.
+  mesh crumpled (checks.Integrity) is marked ``crumpled``.  A slower ramp lowers p_c when
+  collapse is thermally activated.
 * :func:`waiting_time`: time to collapse at fixed p (censored at t_max); an
   exponential distribution over seeds means activation (Kramers), a narrow one
   means the state was no longer metastable.

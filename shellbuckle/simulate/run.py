@@ -184,7 +184,8 @@ def sample(
             break
         if integrity is not None:
             ar, fc = integrity.measure(state.x)
-            meta["min_area_ratio"], meta["min_fold_cos"] = min(meta["min_area_ratio"], ar), min(meta["min_fold_cos"], fc)
+            meta["min_area_ratio"] = min(meta["min_area_ratio"], ar)
+            meta["min_fold_cos"] = min(meta["min_fold_cos"], fc)
             crumpled = integrity.reason(ar, fc)
         row = {"step": state.step, "time": state.step * integrator.dt, "pressure": state.pressure,
                "enthalpy": state.enthalpy, "kinetic": lg.kinetic(state), "volume": system.volume(state.x)}
