@@ -24,6 +24,7 @@ from typing import Callable
 
 import sympy as sp
 
+from .errors import InputError
 from .series import Ser
 
 # Physical symbols (all positive except the pressure, which may be tensile).
@@ -49,12 +50,19 @@ Q_EL = (Y / (kappa * R0**2)) ** sp.Rational(1, 4)
 P_C0 = 4 * sp.sqrt(kappa * Y) / R0**2
 
 
-class ModelError(ValueError):
-    """A model declaration or an identity of its derivation fails (the model is not written)."""
+class ModelError(InputError):
+    """A model declaration or an identity of its derivation fails (the model is not written).
+
+    An InputError (exit 2 from ``python -m derive``) when the model is the user's; the
+    command line turns it into an internal error for a built-in model (a bug in derive/)."""
 
     def __init__(self, model: str, identity: str, detail: str):
         self.model, self.identity, self.detail = model, identity, detail
-        super().__init__(f"model {model!r}: identity '{identity}' fails: {detail}")
+        super().__init__(f"model {model!r} refused: identity '{identity}' fails: {detail}")
+
+
+class ModelFileError(InputError):
+    """A model file that does not exist, does not parse, raises, or defines no ShellModel."""
 
 
 # cos and sin of the angle between the loop momentum and q (see loops.py)
@@ -194,58 +202,197 @@ class ShellModel:
         return next(c for c in self.couplings if c.pressure)
 
     def validate(self) -> None:
-        """Declaration checks: even degrees, one running coupling per degree, dimensions."""
-        seen = {}
-        for c in self.couplings:
-            if c.degree % 2 or c.degree < 0:
-                raise ModelError(self.name, "kernel is a polynomial in q^2", f"{c.name} has q-degree {c.degree}")
-            if c.runs:
-                if c.degree in seen:
-                    raise ModelError(self.name, "one running coupling per power of q",
-                                     f"{seen[c.degree]} and {c.name} both run at q^{c.degree}")
-                seen[c.degree] = c.name
-                if not c.state:
-                    raise ModelError(self.name, "running couplings name a state variable", c.name)
-            elif c.value is None:
-                raise ModelError(self.name, "fixed couplings give a value", c.name)
-            dims = dict(DIMENSIONS)
-            dims[c.symbol] = c.dimension
-            got = dimension_of(c.term, dims)
-            if got != (1, c.degree - 4):
-                raise ModelError(self.name, "dimension of each kernel term is [D] q^-degree",
-                                 f"{c.name}: term {c.term} has (E, L) = {got}, need {(1, c.degree - 4)}")
-        if [c.state for c in self.running] != ["k", "P", "y"]:
-            raise ModelError(self.name, "state layout (k, P, y)",
-                             f"running couplings {[c.name for c in self.running]}: the compiled integrator "
-                             "takes kappa, p, Y as its running state (a running extra coupling is not supported)")
-        if sum(c.pressure for c in self.couplings) != 1:
-            raise ModelError(self.name, "one pressure coupling", "mark exactly one coupling pressure=True")
-        if self.routing not in ("symmetric", "asymmetric"):
-            raise ModelError(self.name, "routing", f"routing = {self.routing!r}: 'symmetric' or 'asymmetric'")
-        names = {pp.name for pp in self.parameters}
-        reserved = {"k", "P", "y", "x", "s", "d", "Tbar", "u_dz", "math", "q", "kappa", "Y", "R0", "p"}
-        for n in names:
-            if not n.isidentifier() or n in reserved:
-                raise ModelError(self.name, "parameter names are identifiers not used by the flow",
-                                 f"{n!r} (reserved: {', '.join(sorted(reserved))})")
-        used = set().union(*[{str(s) for s in sp.sympify(c.value).free_symbols} for c in self.fixed]) if self.fixed else set()
-        if used - names - {"kappa", "Y", "R0"}:
-            raise ModelError(self.name, "fixed values use declared parameters", f"unknown {used - names}")
+        """Declaration checks, each naming the field, its value and what is allowed: the types of the
+        fields, the routing, the parameters (finite, default inside the range), even degrees, one running
+        coupling per degree, the dimension of every term and of every fixed value, the symbols a fixed
+        value may use (kappa, Y, R0 and the declared parameters), the state layout."""
+        _validate(self)
+
+
+_ROUTINGS = {"symmetric": "internal lines k +- q/2, the paper's", "asymmetric": "internal lines k and k + q"}
+_RESERVED = ("k", "P", "y", "x", "s", "d", "Tbar", "u_dz", "math", "q", "kappa", "Y", "R0", "p")
+
+
+def _close(word, options) -> str:
+    """' (did you mean 'x'?)' for the closest of ``options`` to ``word``, else ''."""
+    import difflib
+
+    options = [str(o) for o in options]
+    low = {o.lower(): o for o in options}
+    hit = difflib.get_close_matches(str(word).lower(), list(low), n=1, cutoff=0.6)
+    return f" (did you mean {low[hit[0]]!r}?)" if hit else ""
+
+
+def _is_number(v) -> bool:
+    import math
+
+    if isinstance(v, bool):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except (TypeError, ValueError):
+        return False
+
+
+def _factor_text(de: int, dl: int) -> str:
+    """An example factor of dimension (E, L) = (de, dl) in kappa [E] and R0 [L]."""
+    parts = ([f"kappa**{de}" if de != 1 else "kappa"] if de else []) + ([f"R0**{dl}" if dl != 1 else "R0"] if dl else [])
+    return "*".join(parts) or "1"
+
+
+def _validate(m: "ShellModel") -> None:
+    name = m.name if isinstance(m.name, str) else repr(m.name)
+
+    def refuse(identity, detail):
+        raise ModelError(name, identity, detail)
+
+    if not isinstance(m.name, str) or not m.name.strip():
+        refuse("the model has a name", f"name = {m.name!r}: must be a non-empty string")
+    if not isinstance(m.routing, str) or m.routing not in _ROUTINGS:
+        refuse("routing", f"routing = {m.routing!r}: must be "
+               + " or ".join(f"{r!r} ({w})" for r, w in _ROUTINGS.items()) + _close(m.routing, _ROUTINGS))
+    if not isinstance(m.freeze_internal_projector, bool):
+        refuse("freeze_internal_projector", f"freeze_internal_projector = {m.freeze_internal_projector!r}: "
+               "must be True or False")
+    for field_, what in (("cubic", "V3(q1, q2, q3, freeze=False)"), ("quartic", "V4(q1, q2, q3, q4, freeze=False)")):
+        if not callable(getattr(m, field_)):
+            refuse("the vertices are callables", f"{field_} = {getattr(m, field_)!r}: must be a function "
+                   f"{what} returning a truncated series (e.g. derive.model.paper_vertices())")
+    vt = m.vertex_terms
+    if not isinstance(vt, (tuple, list)) or not vt or not all(isinstance(t, Term) for t in vt):
+        refuse("vertex_terms lists the rescaling data of the vertices",
+               f"vertex_terms = {vt!r}: must be a non-empty tuple of derive.model.Term (coupling, q-degree, "
+               "f-degree) for the 3- and 4-point vertices, e.g. derive.model.PAPER_VERTEX_TERMS")
+    cs = m.couplings
+    if not isinstance(cs, (tuple, list)) or not cs or not all(isinstance(c, Coupling) for c in cs):
+        refuse("couplings", f"couplings = {cs!r}: must be a non-empty tuple of derive.model.Coupling "
+               "(e.g. derive.model.paper_couplings() + (...,))")
+    cnames = [c.name for c in cs]
+    if m.vertex_coupling not in cnames:
+        refuse("vertex_coupling names a declared coupling",
+               f"vertex_coupling = {m.vertex_coupling!r}: declared couplings are {', '.join(map(repr, cnames))}"
+               + _close(m.vertex_coupling, cnames))
+    for c in cs:
+        if not isinstance(c.name, str) or not c.name.isidentifier():
+            refuse("coupling names are identifiers", f"coupling name {c.name!r}")
+        if not isinstance(c.symbol, sp.Symbol):
+            refuse("each coupling has a SymPy symbol", f"coupling {c.name!r}: symbol = {c.symbol!r}")
+        if isinstance(c.degree, bool) or not isinstance(c.degree, int):
+            refuse("kernel is a polynomial in q^2", f"coupling {c.name!r}: degree = {c.degree!r} must be an integer")
+        if (not isinstance(c.dimension, tuple) or len(c.dimension) != 2
+                or not all(isinstance(v, int) and not isinstance(v, bool) for v in c.dimension)):
+            refuse("each coupling has a dimension", f"coupling {c.name!r}: dimension = {c.dimension!r} must be "
+                   "(energy exponent, length exponent), two integers, e.g. (1, -2) for a tension")
+        if not isinstance(c.runs, bool):
+            refuse("each coupling runs or is fixed", f"coupling {c.name!r}: runs = {c.runs!r} must be True or False")
+    if len(set(cnames)) != len(cnames):
+        refuse("coupling names are unique", f"{sorted(n for n in set(cnames) if cnames.count(n) > 1)} declared twice")
+
+    # parameters: dimensionless knobs with a default inside their own range
+    ps = m.parameters
+    if not isinstance(ps, (tuple, list)) or not all(isinstance(pp, Parameter) for pp in ps):
+        refuse("parameters", f"parameters = {ps!r}: must be a tuple of derive.model.Parameter")
+    pnames = [pp.name for pp in ps]
+    for pp in ps:
+        if not isinstance(pp.name, str) or not pp.name.isidentifier() or pp.name in _RESERVED:
+            refuse("parameter names are identifiers not used by the flow",
+                   f"{pp.name!r} (reserved: {', '.join(sorted(_RESERVED))})")
+        for f_ in ("default", "lo", "hi"):
+            if not _is_number(getattr(pp, f_)):
+                refuse("parameter values are finite numbers", f"parameter {pp.name!r}: {f_} = {getattr(pp, f_)!r}")
+        if not float(pp.lo) <= float(pp.hi):
+            refuse("parameter ranges are lo <= hi", f"parameter {pp.name!r}: range [{pp.lo!r}, {pp.hi!r}]")
+        if not float(pp.lo) <= float(pp.default) <= float(pp.hi):
+            refuse("a parameter's default lies inside its range",
+                   f"parameter {pp.name!r}: default = {pp.default!r} is outside its range [{pp.lo!r}, {pp.hi!r}]")
+    if len(set(pnames)) != len(pnames):
+        refuse("parameter names are unique", f"{sorted(n for n in set(pnames) if pnames.count(n) > 1)} declared twice")
+
+    # couplings: degrees, running ones, dimensions of terms and of fixed values
+    seen = {}
+    base = {str(s): s for s in (kappa, Y, R0)}
+    psyms = {pp.name: pp.symbol for pp in ps}
+    allowed = {**base, **psyms}
+    used_params = set()
+    for c in cs:
+        if c.degree % 2 or c.degree < 0:
+            refuse("kernel is a polynomial in q^2", f"{c.name} has q-degree {c.degree}")
+        if c.runs:
+            if c.degree in seen:
+                refuse("one running coupling per power of q", f"{seen[c.degree]} and {c.name} both run at q^{c.degree}")
+            seen[c.degree] = c.name
+            if not c.state:
+                refuse("running couplings name a state variable", c.name)
+        elif c.value is None:
+            refuse("fixed couplings give a value", c.name)
+        dims = dict(DIMENSIONS)
+        dims[c.symbol] = c.dimension
+        got = dimension_of(c.term, dims)
+        if got != (1, c.degree - 4):
+            refuse("dimension of each kernel term is [D] q^-degree",
+                   f"{c.name}: term {c.term} has (E, L) = {got}, need {(1, c.degree - 4)}")
+        if c.runs:
+            continue
+        try:
+            value = sp.sympify(c.value)
+        except (sp.SympifyError, TypeError, ValueError) as exc:
+            refuse("fixed values are expressions", f"coupling {c.name!r}: value = {c.value!r} ({exc})")
+        for s in sorted(value.free_symbols, key=str):
+            n = str(s)
+            if n not in allowed:
+                refuse("fixed values use kappa, Y, R0 and the declared parameters",
+                       f"coupling {c.name!r}: value {value} uses the unknown symbol {n!r}"
+                       f"{_close(n, allowed)}; allowed: {', '.join(allowed)}"
+                       + ("" if psyms else " (the model declares no parameters)"))
+            if s != allowed[n]:
+                want = (f"Parameter({n!r}, ...).symbol, i.e. sp.Symbol({n!r}, real=True)" if n in psyms
+                        else f"derive.model.{n}")
+                refuse("fixed values use kappa, Y, R0 and the declared parameters",
+                       f"coupling {c.name!r}: the symbol {n!r} in value {value} has other assumptions "
+                       f"({s.assumptions0}) than {want}: use that symbol")
+            if n in psyms:
+                used_params.add(n)
+        if value != 0:
+            vdim = dimension_of(value)
+            if vdim is None:
+                refuse("a fixed value has the dimension of its coupling",
+                       f"coupling {c.name!r}: value {value} is not dimensionally homogeneous (parameters are "
+                       f"dimensionless; kappa [E], Y [E L^-2], R0 [L]); need (E, L) = {c.dimension}")
+            if vdim != c.dimension:
+                de, dl = c.dimension[0] - vdim[0], c.dimension[1] - vdim[1]
+                refuse("a fixed value has the dimension of its coupling",
+                       f"coupling {c.name!r}: value {value} has dimension (E, L) = {vdim}, the coupling's declared "
+                       f"dimension is {c.dimension} (parameters are dimensionless): a factor of dimension "
+                       f"(E, L) = ({de}, {dl}) is missing, e.g. {_factor_text(de, dl)}")
+    unused = [n for n in pnames if n not in used_params]
+    if unused:
+        refuse("every parameter sets a fixed coupling",
+               f"parameter(s) {', '.join(map(repr, unused))} declared but used by no fixed coupling's value "
+               "(a knob that changes nothing)")
+    if [c.state for c in m.running] != ["k", "P", "y"]:
+        refuse("state layout (k, P, y)",
+               f"running couplings {[c.name for c in m.running]}: the compiled integrator "
+               "takes kappa, p, Y as its running state (a running extra coupling is not supported)")
+    if sum(bool(c.pressure) for c in cs) != 1:
+        refuse("one pressure coupling", "mark exactly one coupling pressure=True")
 
 
 def dimension_of(expr, dims=DIMENSIONS):
-    """(energy, length) exponents of a monomial-like expression, or None if not homogeneous."""
+    """(energy, length) exponents of a monomial-like expression (symbols outside ``dims`` are
+    dimensionless), or None if it is not homogeneous.  Integers where they are, else Rationals
+    (sqrt(kappa) is (1/2, 0))."""
     E, L = sp.symbols("E_dim L_dim", positive=True)
+    expr = sp.sympify(expr)
     scale = {s: s * E**a * L**b for s, (a, b) in dims.items()}
-    ratio = sp.powsimp(sp.expand_power_base(sp.cancel(sp.sympify(expr).subs(scale, simultaneous=True) / expr),
+    ratio = sp.powsimp(sp.expand_power_base(sp.cancel(expr.subs(scale, simultaneous=True) / expr),
                                             force=True), force=True)
     if ratio.free_symbols - {E, L}:
         return None
     ea = sp.simplify(sp.diff(sp.log(ratio), E) * E)
     la = sp.simplify(sp.diff(sp.log(ratio), L) * L)
-    if not (ea.is_number and la.is_number):
+    if not (ea.is_number and la.is_number and ea.is_rational and la.is_rational):
         return None
-    return (int(ea), int(la))
+    return tuple(int(v) if v.is_integer else sp.Rational(v) for v in (ea, la))
 
 
 # ----------------------------------------------------------------------------------

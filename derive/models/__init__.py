@@ -18,6 +18,7 @@ from ..model import (
     R0,
     Coupling,
     ModelError,
+    ModelFileError,
     Parameter,
     ShellModel,
     Y,
@@ -102,23 +103,80 @@ def slug(name: str) -> str:
     return name.replace("-", "_").replace("+", "_")
 
 
-def load_model_file(path) -> ShellModel:
-    """A user model: a Python file defining MODEL (a ShellModel) or model()."""
-    path = Path(path)
+def _where(exc: BaseException, path: Path) -> str:
+    """', line N' of the innermost frame of ``exc`` in the file ``path`` ('' if none)."""
+    import traceback
+
+    if isinstance(exc, SyntaxError) and exc.filename and Path(exc.filename).resolve() == path.resolve():
+        return f", line {exc.lineno}" if exc.lineno else ""
+    frames = [f for f in traceback.extract_tb(exc.__traceback__) if Path(f.filename).resolve() == path.resolve()]
+    return f", line {frames[-1].lineno}" if frames else ""
+
+
+def _exec_model_file(path: Path):
+    """The module of a model file, or ModelFileError naming the file, the line and what went wrong."""
+    if not path.exists():
+        raise ModelFileError(f"model file {str(path)!r} does not exist")
     if not path.is_file():
-        raise FileNotFoundError(f"model file {str(path)!r} does not exist")
+        raise ModelFileError(f"model file {str(path)!r} is not a file (a .py file defining MODEL or model())")
     spec = importlib.util.spec_from_file_location(f"user_model_{slug(path.stem)}", path)
     mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    m = getattr(mod, "MODEL", None) or (mod.model() if hasattr(mod, "model") else None)
+    try:
+        spec.loader.exec_module(mod)
+    except SyntaxError as exc:
+        raise ModelFileError(f"model file {str(path)!r}{_where(exc, path)}: does not parse: "
+                             f"{type(exc).__name__}: {exc.msg}") from exc
+    except SystemExit as exc:
+        raise ModelFileError(f"model file {str(path)!r}{_where(exc, path)}: calls sys.exit({exc.code!r}) "
+                             "while being read (a model file only defines MODEL or model())") from exc
+    except Exception as exc:  # noqa: BLE001 - whatever the user's file raises, it is bad input
+        raise ModelFileError(f"model file {str(path)!r}{_where(exc, path)}: raises {type(exc).__name__}: {exc}") from exc
+    return mod
+
+
+def load_model_file(path) -> ShellModel:
+    """A user model: a Python file defining MODEL (a ShellModel) or model() returning one.
+
+    Every failure is a ModelFileError (an InputError, exit 2) naming the file and what is wrong;
+    the model is validated (ShellModel.validate) before anything is derived."""
+    path = Path(path)
+    mod = _exec_model_file(path)
+    has_model, has_fn = hasattr(mod, "MODEL"), hasattr(mod, "model")
+    if has_model:
+        m, what = mod.MODEL, "MODEL"
+    elif has_fn:
+        if not callable(mod.model):
+            raise ModelFileError(f"model file {str(path)!r}: model = {mod.model!r} must be a function returning "
+                                 "a derive.model.ShellModel")
+        try:
+            m = mod.model()
+        except SystemExit as exc:
+            raise ModelFileError(f"model file {str(path)!r}{_where(exc, path)}: model() calls "
+                                 f"sys.exit({exc.code!r})") from exc
+        except Exception as exc:  # noqa: BLE001
+            raise ModelFileError(f"model file {str(path)!r}{_where(exc, path)}: model() raises "
+                                 f"{type(exc).__name__}: {exc}") from exc
+        what = "model()"
+    else:
+        raise ModelFileError(f"model file {str(path)!r} defines neither MODEL (a derive.model.ShellModel) "
+                             "nor model() returning one")
     if not isinstance(m, ShellModel):
-        raise ModelError(str(path), "a model file defines MODEL or model()", "neither found")
+        shown = repr(m)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        raise ModelFileError(f"model file {str(path)!r}: {what} = {shown} is of type {type(m).__name__}; "
+                             "it must be a derive.model.ShellModel (e.g. derive.model.paper_model().with_(...))")
+    m.validate()
     return m
 
 
 def get(name_or_path: str) -> ShellModel:
+    """A built-in model by name or a user model file (.py); ModelFileError otherwise."""
     if name_or_path in BUILTIN:
         return BUILTIN[name_or_path]()
     if name_or_path.endswith(".py"):
         return load_model_file(name_or_path)
-    raise ModelError(name_or_path, "known model", f"must be one of {', '.join(BUILTIN)} or a .py file")
+    import difflib
+
+    hit = difflib.get_close_matches(name_or_path, list(BUILTIN), n=1)
+    raise ModelFileError(f"--model {name_or_path!r}: not a built-in model ({', '.join(BUILTIN)}) nor a model "
+                         "file ending in .py" + (f" (did you mean {hit[0]!r}?)" if hit else ""))
