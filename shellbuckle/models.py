@@ -51,18 +51,44 @@ def builtin_names() -> list[str]:
 
 
 def _load_file(path: Path, name: str) -> ModuleType:
+    """Import ``path`` as module ``name``; whatever the file does wrong (a syntax error, an exception,
+    sys.exit) is an InputError naming the file, and leaves nothing in sys.modules."""
     if name in sys.modules and getattr(sys.modules[name], "__file__", None) == str(path):
         return sys.modules[name]
     spec = importlib.util.spec_from_file_location(name, path)
     mod = importlib.util.module_from_spec(spec)
     sys.modules[name] = mod  # numba's cache locator and pickling look the module up by name
-    spec.loader.exec_module(mod)
+    try:
+        spec.loader.exec_module(mod)
+    except BaseException as exc:  # noqa: BLE001 - a model folder is input: its files' failures are bad input
+        sys.modules.pop(name, None)
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        if isinstance(exc, SyntaxError):
+            what = f"does not parse (line {exc.lineno}: {exc.msg})"
+        elif isinstance(exc, SystemExit):
+            what = f"calls sys.exit({exc.code!r}) when imported"
+        else:
+            what = f"raises {type(exc).__name__}: {exc} when imported"
+        raise InputError(f"model file {str(path)!r} {what}; regenerate the folder with "
+                         "`python -m derive --model FILE.py --out DIR`") from exc
     return mod
+
+
+# what shellbuckle reads from a generated model.py (derive/templates/model_info.py.jinja)
+_INFO_NAMES = ("MODEL_NAME", "RG_MODULE", "ROUTING", "PARAMETERS", "DEFAULTS", "RANGES", "PARAMETER_DOCS",
+               "COUPLINGS", "KERNEL", "classical_pc_ratio", "kn_ratio")
 
 
 def _info_module(folder: Path) -> ModuleType:
     key = "shellbuckle_model_" + _slug(str(folder.resolve()).strip("/").replace("/", "_").replace(".", "_"))
-    return _load_file(folder / "model.py", key + "_info")
+    mod = _load_file(folder / "model.py", key + "_info")
+    missing = [n for n in _INFO_NAMES if not hasattr(mod, n)]
+    if missing:
+        sys.modules.pop(key + "_info", None)
+        raise InputError(f"model file {str(folder / 'model.py')!r} is not a model written by derive: it lacks "
+                         f"{', '.join(missing)}; generate the folder with `python -m derive --model FILE.py --out DIR`")
+    return mod
 
 
 @dataclass
