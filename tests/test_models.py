@@ -95,7 +95,7 @@ def test_inconsistent_cubic_vertex_is_refused(tmp_path, capsys):
         "MODEL = paper_model().with_(name='cubic-x1.5', cubic=V3)\n"
     )
     out = tmp_path / "out"
-    assert main(["--model", str(f), "--out", str(out), "-q"]) == 3
+    assert main(["--model", str(f), "--out", str(out), "-q"]) == 2  # a refused model is bad input, as in shellbuckle
     assert not out.exists() or not any(out.iterdir())  # nothing written
     msg = capsys.readouterr().err
     assert "refused" in msg and "cubic-x1.5" in msg and "2- and 3-point" in msg
@@ -264,15 +264,17 @@ def test_tension_enters_only_through_sigma_minus_p_R0_over_2():
 
 
 def test_equations_diff_against_the_print_shows_exactly_errata_1_and_2():
-    """docs/equations/paper.md's comparison: only I_kappa1 (erratum 1) and Eq. beta_kappaR (erratum 2) differ."""
-    from derive.equations import PRINTED_FORMS, _load_printed, compare_printed
+    """docs/equations/paper.md's comparison of whole expressions: only beta_kappa with the printed I_kappa1
+    (erratum 1) and Eq. beta_kappaR (erratum 2) differ (the term-by-term rows: tests/test_derive_errors.py)."""
+    from derive import printed
+    from derive.equations import compare_printed, tex
 
-    rows = compare_printed(paper_model(), _load_printed(PRINTED_FORMS))
-    differing = {label: d for label, _, ok, d in rows if not ok}
+    rows = compare_printed(paper_model(), printed)
+    differing = {r.label: tex(r.difference) for r in rows if r.scope == "sum" and not r.agrees}
     assert set(differing) == {"eq:Ikappa1", "beta_kappaR"}
     assert r"\left(\Lambda - 1\right) \left(\Lambda + 1\right)" in differing["eq:Ikappa1"]  # the missing Lambda^2
     assert r"\left(Y_{R} - 1\right)" in differing["beta_kappaR"]  # Y_R where Y_R^2 belongs
-    assert len(rows) - len(differing) >= 10
+    assert sum(r.agrees for r in rows) >= 10
 
 
 def test_sweep_and_scene_take_a_model(tmp_path):
