@@ -259,13 +259,14 @@ def _validate(m: "ShellModel") -> None:
             refuse("the vertices are callables", f"{field_} = {getattr(m, field_)!r}: must be a function "
                    f"{what} returning a truncated series (e.g. derive.model.paper_vertices())")
     vt = m.vertex_terms
-    if not isinstance(vt, (tuple, list)) or not vt or not all(isinstance(t, Term) for t in vt):
+    if (not isinstance(vt, tuple) or not vt or not all(isinstance(t, Term) for t in vt)
+            or not all(isinstance(n, int) and not isinstance(n, bool) for t in vt for n in (t.q_degree, t.f_degree))):
         refuse("vertex_terms lists the rescaling data of the vertices",
-               f"vertex_terms = {vt!r}: must be a non-empty tuple of derive.model.Term (coupling, q-degree, "
+               f"vertex_terms = {vt!r}: must be a non-empty tuple (not a list: the model is hashed) of derive.model.Term (coupling, q-degree, "
                "f-degree) for the 3- and 4-point vertices, e.g. derive.model.PAPER_VERTEX_TERMS")
     cs = m.couplings
-    if not isinstance(cs, (tuple, list)) or not cs or not all(isinstance(c, Coupling) for c in cs):
-        refuse("couplings", f"couplings = {cs!r}: must be a non-empty tuple of derive.model.Coupling "
+    if not isinstance(cs, tuple) or not cs or not all(isinstance(c, Coupling) for c in cs):
+        refuse("couplings", f"couplings = {cs!r}: must be a non-empty tuple (not a list: the model is hashed) of derive.model.Coupling "
                "(e.g. derive.model.paper_couplings() + (...,))")
     cnames = [c.name for c in cs]
     if m.vertex_coupling not in cnames:
@@ -290,8 +291,8 @@ def _validate(m: "ShellModel") -> None:
 
     # parameters: dimensionless knobs with a default inside their own range
     ps = m.parameters
-    if not isinstance(ps, (tuple, list)) or not all(isinstance(pp, Parameter) for pp in ps):
-        refuse("parameters", f"parameters = {ps!r}: must be a tuple of derive.model.Parameter")
+    if not isinstance(ps, tuple) or not all(isinstance(pp, Parameter) for pp in ps):
+        refuse("parameters", f"parameters = {ps!r}: must be a tuple (not a list: the model is hashed) of derive.model.Parameter")
     pnames = [pp.name for pp in ps]
     for pp in ps:
         if not isinstance(pp.name, str) or not pp.name.isidentifier() or pp.name in _RESERVED:

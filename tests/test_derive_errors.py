@@ -273,3 +273,14 @@ def test_the_print_is_compared_term_by_term_and_as_a_whole():
     assert coefficients(ks["printed"]["I1"])[mono] == sp.Rational(-2, 3)
     text = (EQ_DIR / "paper.md").read_text()
     assert "| eq:Is | I_κ2, coefficient by coefficient | term | **no** |" in text  # not "agrees"
+
+
+def test_list_fields_are_refused_with_the_reason():
+    """A list where a tuple belongs would fail later as 'unhashable' (an internal error): refused up front."""
+    from derive.model import ModelError, paper_model
+
+    m = paper_model()
+    for field, value in (("couplings", list(m.couplings)), ("vertex_terms", list(m.vertex_terms)),
+                         ("parameters", [])):
+        with pytest.raises(ModelError, match=f"{field} = .*must be a .*tuple \\(not a list"):
+            m.with_(**{field: value}).validate()
