@@ -29,6 +29,83 @@ def _contract_keys():
 CONTRACT_KEYS = _contract_keys()
 
 
+GAMMA_PAPER_MIN = 1e3  # the paper's shells (and its barrier fits) have gamma >= 1e3: below, p_c depends on gamma
+PAPER_MODEL = "paper"
+
+
+def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model, model, model_params, options):
+    """(result object, record) of one point: the one path of pc_record and critical_pressure."""
+    from shellbuckle import errors
+
+    tbar, gamma = errors.check("tbar", tbar), errors.check("gamma", gamma)
+    nu, ln_time_ratio = errors.check("nu", nu), errors.check("ln_time_ratio", ln_time_ratio)
+    if accuracy is not None and not isinstance(accuracy, Accuracy):
+        raise errors.InputError(f"accuracy = {accuracy!r}: must be a shellbuckle.Accuracy (or None for the default)")
+    accuracy = accuracy or Accuracy()
+    if criterion not in ALL_CRITERIA:
+        raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+    if barrier_model not in BARRIER_MODELS[:3]:
+        raise errors.InputError(f"barrier_model = {barrier_model!r}: must be one of {', '.join(BARRIER_MODELS[:3])}")
+    kernels, model_keys = None, {}
+    if model is not None or model_params:
+        from shellbuckle.models import load
+
+        m = load(model)
+        kernels = m.kernels(model_params)
+        values = m.resolve(model_params)
+        model_keys = {"model": m.name, "model_params": values, "classical_pc_ratio": m.classical_pc_ratio(values)}
+    flags, notes = set(), []
+    if criterion in RG_CRITERIA:
+        from shellbuckle.rg.criteria import critical_pressure as _rg_pc
+
+        res = _rg_pc(tbar, gamma, criterion, accuracy, kernels=kernels, **options)
+        rec = res.as_dict()
+    elif criterion == "activation":
+        from shellbuckle.barrier.activation import activation_pc, activation_record
+
+        res = activation_pc(tbar, nu, ln_time_ratio, barrier_model, gamma=gamma, **options)
+        rec = activation_record(res, gamma)
+    elif criterion in ("combined-dr", "combined-kn"):
+        from dataclasses import asdict
+
+        from shellbuckle.barrier.combined import combined_pc
+
+        res = combined_pc(tbar, gamma, criterion.split("-")[1], nu, ln_time_ratio, accuracy, barrier_model,
+                          kernels=kernels, **options)
+        rec = asdict(res)
+    else:  # the thermal simulation (minutes): its record (critical_pressure gives it attribute access)
+        from shellbuckle.simulate.scene import thermal_pc_record
+
+        if options:
+            raise errors.InputError(f"options {', '.join(sorted(options))}: not used by criterion 'simulation'")
+        rec = thermal_pc_record(tbar, gamma, nu)
+        res = None
+    if criterion in ACTIVATION_CRITERIA and model_keys and model_keys["model"] != PAPER_MODEL:
+        flags.add("paper_component")  # the barrier fits are the paper's bare shell's (Eqs. bcT1-bcT2)
+        notes.append(f"the activation part uses the paper's barrier fits (bare shell, Eqs. bcT1-bcT2): the model "
+                     f"{model_keys['model']!r} does not enter it (paper_component)")
+    if criterion not in SIMULATION_CRITERIA and gamma < GAMMA_PAPER_MIN:
+        flags.add("outside_validity")
+        notes.append(f"gamma = {gamma:.6g} < 1e3: outside the shallow-shell, universal regime of the paper (results "
+                     "depend on gamma, not on Tbar alone; l_el is not small against R0)")
+    if flags:
+        rec["flags"] = sorted(set(rec.get("flags") or ()) | flags)
+    if notes:
+        rec["note"] = "; ".join(n for n in [rec.get("note", "")] + notes if n)
+    rec.update(model_keys)  # only with a model: the paper's records (and sweep rows) stay as they were
+    return res, rec, accuracy
+
+
+def _validated(rec: dict, criterion: str, accuracy: Accuracy) -> dict:
+    from shellbuckle import validity
+
+    rec = validity.pc(rec, accuracy.cutoff_factor)  # converged, flags, trusted
+    missing = [k for k in CONTRACT_KEYS if k not in rec]
+    if missing:
+        raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")
+    return rec
+
+
 def pc_record(
     criterion: str,
     tbar: float,
@@ -46,50 +123,12 @@ def pc_record(
     ``model``: a built-in model name or a generated model folder (default: the paper's);
     ``model_params``: its parameters (defaults otherwise).  Both are recorded.
     Inputs are checked against shellbuckle.errors.RANGES (InputError names the field);
-    the record carries its validity: converged, flags, trusted (validity.pc)."""
-    from shellbuckle import errors, validity
-
-    accuracy = accuracy or Accuracy()
-    tbar, gamma = errors.check("tbar", tbar), errors.check("gamma", gamma)
-    nu, ln_time_ratio = errors.check("nu", nu), errors.check("ln_time_ratio", ln_time_ratio)
-    kernels, model_keys = None, {}
-    if model is not None or model_params:
-        from shellbuckle.models import load
-
-        m = load(model)
-        kernels = m.kernels(model_params)
-        values = m.resolve(model_params)
-        model_keys = {"model": m.name, "model_params": values, "classical_pc_ratio": m.classical_pc_ratio(values)}
-    if criterion in RG_CRITERIA:
-        from shellbuckle.rg.criteria import critical_pressure
-
-        rec = critical_pressure(tbar, gamma, criterion, accuracy, kernels=kernels).as_dict()
-    elif criterion == "activation":
-        from shellbuckle.barrier.activation import activation_pc_record
-
-        rec = activation_pc_record(tbar, gamma, nu, ln_time_ratio, barrier_model)
-        if model_keys:
-            rec["note"] = "; ".join(n for n in (rec.get("note", ""), "activation uses the paper's barrier fits "
-                                                "(bare shell, Eqs. bcT1-bcT2): the model does not enter") if n)
-    elif criterion in ("combined-dr", "combined-kn"):
-        from shellbuckle.barrier.combined import combined_pc_record
-
-        rec = combined_pc_record(
-            tbar, gamma, criterion.split("-")[1], nu=nu, ln_time_ratio=ln_time_ratio,
-            accuracy=accuracy, barrier_model=barrier_model, kernels=kernels, **options,
-        )
-    elif criterion == "simulation":
-        from shellbuckle.simulate.scene import thermal_pc_record
-
-        rec = thermal_pc_record(tbar, gamma, nu)
-    else:
-        raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
-    rec.update(model_keys)  # only with a model: the paper's records (and sweep rows) stay as they were
-    rec = validity.pc(rec, accuracy.cutoff_factor)  # converged, flags, trusted
-    missing = [k for k in CONTRACT_KEYS if k not in rec]
-    if missing:
-        raise RuntimeError(f"record for {criterion} lacks the contract keys {missing}")
-    return rec
+    the record carries its validity: converged, flags, trusted (validity.pc), with
+    ``outside_validity`` for gamma < 1e3 and ``paper_component`` for an activation or
+    combined answer of another model (the barrier fits are the paper's)."""
+    _, rec, accuracy = _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model, model,
+                                model_params, options)
+    return _validated(rec, criterion, accuracy)
 
 
 # ----------------------------------------------------------------------------- the first functions a user calls
@@ -97,7 +136,8 @@ def pc_record(
 
 
 def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", accuracy: Accuracy | None = None,
-                      nu: float = 1.0 / 3.0, ln_time_ratio: float = 1.0, barrier_model: str = "num", **options):
+                      nu: float = 1.0 / 3.0, ln_time_ratio: float = 1.0, barrier_model: str = "num",
+                      model: str | None = None, model_params: dict | None = None, **options):
     """p_c(T)/p_c(0) of a shell at Tbar = kB T sqrt(gamma)/kappa and gamma = Y R0^2/kappa under ``criterion``.
 
     criterion: "dr" (D_R(q*) = 0, Eq. eq:bc0), "kn" (Kosmrlj-Nelson), "kappa"
@@ -105,33 +145,21 @@ def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", ac
     num | app | pogorelov), "combined-dr" / "combined-kn" (Eq. bcT3) or "simulation"
     (the thermal simulation of issue 14, minutes per point; docs/simulation.md).  Returns the
     result object of that criterion; every one has ``pc_ratio`` (p_c(T)/p_c(0),
-    p_c(0) = 4 sqrt(kappa Y)/R0^2).  The RG and combined results also carry
-    q_star_over_q_el, l_star_over_l_el, l_star_over_R0 and boundary.  Inputs are checked
-    against shellbuckle.errors.RANGES (InputError names the field and the allowed range).
+    p_c(0) = 4 sqrt(kappa Y)/R0^2) and the validity of the answer, the same as pc_record's:
+    ``converged``, ``flags`` (sorted) and ``trusted`` (shellbuckle.validity).  The RG and combined
+    results also carry q_star_over_q_el, l_star_over_l_el, l_star_over_R0 and boundary.  Inputs are
+    checked against shellbuckle.errors.RANGES (InputError names the field and the allowed range).
     """
-    from shellbuckle import errors
-
-    accuracy = accuracy or Accuracy()
-    tbar, gamma = errors.check("tbar", tbar), errors.check("gamma", gamma)
-    nu, ln_time_ratio = errors.check("nu", nu), errors.check("ln_time_ratio", ln_time_ratio)
-    if criterion in RG_CRITERIA:
-        from shellbuckle.rg.criteria import critical_pressure as _rg_pc
-
-        return _rg_pc(tbar, gamma, criterion, accuracy, **options)
-    if criterion == "activation":
-        from shellbuckle.barrier.activation import activation_pc
-
-        return activation_pc(tbar, nu, ln_time_ratio, barrier_model, gamma=gamma, **options)
-    if criterion in ("combined-dr", "combined-kn"):
-        from shellbuckle.barrier.combined import combined_pc
-
-        return combined_pc(tbar, gamma, criterion.split("-")[1], nu, ln_time_ratio, accuracy, barrier_model, **options)
-    if criterion in SIMULATION_CRITERIA:  # the thermal simulation (minutes): its record, with attribute access
+    res, rec, accuracy = _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model, model,
+                                  model_params, options)
+    rec = _validated(rec, criterion, accuracy)
+    if res is None:
         from types import SimpleNamespace
 
-        return SimpleNamespace(**pc_record(criterion, tbar, gamma, nu=nu, ln_time_ratio=ln_time_ratio,
-                                           accuracy=accuracy, barrier_model=barrier_model, **options))
-    raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
+        return SimpleNamespace(**rec)
+    for k in ("converged", "flags", "trusted"):  # also on frozen results: the record's validity, nothing else
+        object.__setattr__(res, k, rec[k])
+    return res
 
 
 def flow(tbar: float, gamma: float, p_ratio: float, accuracy: Accuracy | None = None, stop_at_buckling: bool = True):
@@ -158,31 +186,45 @@ class Barrier:
     F_B_over_YR0sq: F_B/(Y R0^2); F_B_over_kT: F_B/(kB T) (None without tbar), with
     kB T/(Y R0^2) = Tbar gamma^(-3/2); error_estimate: absolute error of F_B/(Y R0^2)
     (the Richardson estimate of the simulation; None for the fits, whose error is
-    that of the fit, docs/barrier-models.md); detail: the simulation's BarrierResult.
+    that of the fit, docs/barrier-models.md); detail: the simulation's BarrierResult;
+    converged, flags, trusted: the validity of the answer (shellbuckle.validity.barrier).
     """
 
     model: str
     p_ratio: float
     gamma: float
     nu: float
-    F_B_over_YR0sq: float
+    F_B_over_YR0sq: float | None
     F_B_over_kT: float | None = None
     error_estimate: float | None = None
     detail: object = field(default=None, repr=False, compare=False)
+    converged: bool = True
+    flags: tuple = ()
+    trusted: bool = True
 
 
 def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "num", tbar: float | None = None,
             exponent: float | None = None) -> Barrier:
     """F_B of one dimple at p/p_c(0) = p_ratio: a fit (num | app | pogorelov, Eqs. eq:FBarrnum, eq:fapp,
-    FbarrTh) or the project's axisymmetric simulation (simulate, 0.1-15 s; docs/barrier.md)."""
-    from shellbuckle import errors
+    FbarrTh) or the project's axisymmetric simulation (simulate, 0.1-15 s; docs/barrier.md).
+
+    p_ratio > 0 (at p = 0 there is no barrier to cross: F_B is infinite) and tbar > 0 if given
+    (F_B/kT); a value that is not finite (F_B/kT beyond 1.8e308 at a tiny tbar) is None with the
+    flag ``nonfinite``; a fit used outside its nu or p range carries ``outside_validity``."""
+    import math
+
+    from shellbuckle import errors, validity
 
     if model not in BARRIER_MODELS:
         raise errors.InputError(f"model = {model!r}: must be one of {', '.join(BARRIER_MODELS)}")
     nu = errors.check("nu", nu)
     if tbar is not None:
         tbar = errors.check("tbar", tbar)
+        if tbar == 0.0:
+            raise errors.InputError("tbar = 0.0: F_B/kT is infinite at T = 0; give tbar > 0, or leave it out for "
+                                    "F_B/(Y R0^2) alone")
     detail = err = None
+    rec: dict = {"flags": set()}
     if model == "simulate":
         p_ratio = errors.check("barrier_p_ratio", p_ratio, "p_ratio")
         gamma = errors.check("barrier_gamma", gamma, "gamma")
@@ -190,14 +232,32 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
 
         detail = axisym.barrier(gamma, nu, p_ratio)
         fy, err = detail.F_B_over_YR2, detail.error_estimate
+        rec["flags"] |= set(getattr(detail, "flags", None) or ())
+        rec["converged"] = bool(getattr(detail, "converged", True))
+        if getattr(detail, "resolved", None) is False:
+            rec["resolved"] = False
     else:
+        from shellbuckle.barrier.fits import FIT_NU_MAX, FIT_NU_MIN, POG_MAX_P_RATIO
         from shellbuckle.barrier.fits import barrier as fit_barrier
 
+        p_ratio = errors.check("fit_p_ratio", p_ratio, "p_ratio")
         gamma = errors.check("gamma", gamma)
         fy = float(fit_barrier(p_ratio, gamma, nu, model, exponent=exponent))
+        if model != "pogorelov" and not FIT_NU_MIN <= nu <= FIT_NU_MAX:
+            rec["flags"].add("outside_validity")  # the fits were simulated for 0.05 <= nu <= 0.5
+        if model == "pogorelov" and not p_ratio < POG_MAX_P_RATIO:
+            rec["flags"].add("outside_validity")  # Pogorelov's dimple holds for p/p_c < 0.8 (Eq. PogSection)
+        if gamma < GAMMA_PAPER_MIN:
+            rec["flags"].add("outside_validity")  # the fits come from shells with gamma >= 1e3
     fkT = None
     if tbar is not None:
         from generated import classical as _cl
 
         fkT = fy * _cl.YR2_over_kT(gamma, tbar)
-    return Barrier(model, float(p_ratio), float(gamma), float(nu), float(fy), fkT, err, detail)
+        if not math.isfinite(fkT):
+            rec["flags"].add("nonfinite")
+            fkT = None
+    rec.update(F_B_over_YR0sq=fy, error_estimate=err)
+    rec = validity.barrier(rec, "F_B_over_YR0sq")
+    return Barrier(model, float(p_ratio), float(gamma), float(nu), rec["F_B_over_YR0sq"], fkT,
+                   rec["error_estimate"], detail, rec["converged"], tuple(rec["flags"]), rec["trusted"])

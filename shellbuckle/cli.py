@@ -145,10 +145,24 @@ def _sub(name, module):
     return getattr(mod, "add_cli", None)
 
 
+_MODULES = (  # subcommands that other modules register through add_cli
+    ("curve", "figures"),
+    ("accuracy", "rg.accuracy"),
+    ("bench", "bench"),
+    ("run", "scenes"),
+    ("barrier", "barrier.axisym"),
+    ("shapes", "shell3d.shapes"),
+    ("sweep", "sweep"),
+    ("models", "models"),
+    ("simulate", "simulate.cli"),
+)
+KNOWN_COMMANDS = ("pc", "flow", "ranges") + tuple(n for n, _ in _MODULES)
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser; with ``command`` (a subcommand name) only the modules that command
     needs are imported (start-up: `pc --criterion activation` must not load numba)."""
-    ap = argparse.ArgumentParser(
+    ap = errors.OneLineParser(
         prog="shellbuckle", description="Buckling of thermally fluctuating spherical shells",
         epilog="exit codes: " + "; ".join(f"{c} {w.split(':')[0]}" for c, w in sorted(errors.EXIT_CODES.items()))
         + " (docs/errors.md; `shellbuckle ranges` lists every parameter's allowed range)",
@@ -188,20 +202,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p = sub.add_parser("ranges", help="the allowed range of every parameter, and the exit codes")
     p.set_defaults(func=cmd_ranges)
 
-    modules = (
-        ("curve", "figures"),
-        ("accuracy", "rg.accuracy"),
-        ("bench", "bench"),
-        ("run", "scenes"),
-        ("barrier", "barrier.axisym"),
-        ("shapes", "shell3d.shapes"),
-        ("sweep", "sweep"),
-        ("models", "models"),
-        ("simulate", "simulate.cli"),
-    )
-    known = {"pc", "flow"} | {n for n, _ in modules}
-    for name, module in modules:
-        if command in known and command != name:
+    for name, module in _MODULES:
+        if command in KNOWN_COMMANDS and command != name:
             continue  # another known subcommand: do not import this one's module (start-up)
         add = _sub(name, module)
         if add is not None:
@@ -244,7 +246,8 @@ def main(argv=None) -> int:
         _check_parsed(ap, a)
         return a.func(a)
 
-    return errors.run_boundary(command, run, debug)
+    # a message names the subcommand only if there is one ("shellbuckle foo: ..." would name a typo)
+    return errors.run_boundary(command if command in KNOWN_COMMANDS else "", run, debug)
 
 
 if __name__ == "__main__":

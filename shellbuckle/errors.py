@@ -191,11 +191,13 @@ class Range:
     def check(self, value, where: str | None = None, shown: str | None = None):
         """The value as float (int if integer), or InputError naming the field, the value and the range."""
         where = where or self.name
-        shown = repr(value) if shown is None else shown
+        shown = _short(repr(value) if shown is None else shown)
         if isinstance(value, bool) or value is None:
             raise InputError(f"{where} = {shown}: must be a {'whole ' if self.integer else ''}number in {self.text()}")
         try:
             v = float(value)
+        except OverflowError:  # an integer beyond the largest float (1.8e308): outside any range
+            raise InputError(f"{where} = {shown} is outside the allowed range {self.text()}") from None
         except (TypeError, ValueError):
             raise InputError(f"{where} = {shown} is not a number; allowed: {self.text()}") from None
         if self.integer:
@@ -236,6 +238,12 @@ class Range:
         return conv
 
 
+def _short(s: str, n: int = 40) -> str:
+    """A value as shown in a message: at most n characters (a 400-digit integer is not repeated whole)."""
+    s = str(s)
+    return s if len(s) <= n else f"{s[:n - 12]}... ({len(s)} characters)"
+
+
 GAMMA_MIN = math.pi**4  # l_el = pi R0 gamma^-1/4 < R0: shallow-shell theory applies
 
 RANGES: dict[str, Range] = {}
@@ -265,11 +273,15 @@ register(
     Range("barrier_gamma", GAMMA_MIN, 1e10, lo_open=True,
           doc="gamma of the simulated barrier (~14 elements per elastic length: 1.4e4 at 1e10)"),
     Range("barrier_nodes", 50, 20_000, integer=True, doc="elements of the coarse barrier mesh"),
+    Range("fit_p_ratio", 0.0, 10.0, lo_open=True,
+          doc="p/p_c(0) of a barrier fit: at p = 0 there is no barrier to cross (F_B infinite); 0 above p_c"),
     # accuracy (shellbuckle.rg.flow.Accuracy reads these)
-    Range("rtol", 1e-15, 1e-1, doc="DOP853 relative tolerance"),
-    Range("atol", 1e-300, 1.0, doc="DOP853 absolute tolerance"),
+    # rtol, atol, cutoff_factor: the loosest values at which p_c stays within ~2e-7 (tolerances) and ~1e-4
+    # (cutoff) of the default's (measured at Tbar = 0.005 and 1, dr and kn; docs/errors.md "Accuracy")
+    Range("rtol", 1e-15, 1e-6, doc="DOP853 relative tolerance (looser: p_c off by > 1e-7)"),
+    Range("atol", 1e-300, 1e-8, doc="DOP853 absolute tolerance (looser: p_c off by > 1e-7)"),
     Range("dr_threshold", 1e-12, 0.5, doc="D_R/m at which the D_R criterion fires"),
-    Range("cutoff_factor", 2.0, 1e6, doc="Lambda/max(q_el, q_th)"),
+    Range("cutoff_factor", 10.0, 1e6, doc="Lambda/max(q_el, q_th) (below 10, p_c depends on Lambda by > 1e-4)"),
     Range("p_tol", 1e-15, 1e-1, doc="absolute tolerance of p_c/p_c(0)"),
     Range("max_steps", 10, 100_000_000, integer=True, doc="steps of one flow"),
     Range("scan_points", 3, 100_000, integer=True, doc="coarse scan of the pressure"),
@@ -279,6 +291,8 @@ register(
     Range("dr_limit_tol", 1e-12, 1e-1, doc="requested accuracy of the threshold -> 0 D_R limit"),
     Range("dr_limit_floor", 1e-12, 1e-2, doc="smallest min D_R/m used in the limit fit"),
     Range("stiff_rtol", 1e-15, 1e-4, doc="relative tolerance of the stiff (Rodas4) flows"),
+    Range("scan_rtol", 0.0, 0.1, doc="rtol of the sign-only flows (0: every flow at rtol)"),
+    Range("scan_safety", 1.0, 1e12, doc="a loose margin is trusted where |margin| > scan_safety * scan_rtol"),
     # work sizes
     Range("points", 2, 100_000, integer=True, doc="Tbar values of a curve"),
     Range("processes", 1, 1024, integer=True, doc="worker processes"),
@@ -312,6 +326,9 @@ def apply_table(parser) -> None:
     ``--processes``, ...) the table's check and its range in ``--help``: also the options of subcommands
     that other modules register through add_cli, with no change there."""
     for act in parser._actions:
+        if act.type is int and act.option_strings and not (act.dest in RANGES and RANGES[act.dest].integer):
+            act.type = bounded_int(act.option_strings[-1])  # no range known: at least no 1e400
+            continue
         if act.type not in (float, int) or act.dest not in RANGES or not act.option_strings:
             continue
         r = RANGES[act.dest]
@@ -399,6 +416,37 @@ GLOBAL_FLAGS = {
     "--debug": "show the traceback of an error (else one line naming the field or file, the value and what to do)",
     "--best-effort": "print a non-converged or out-of-validity answer with its flags and exit 0",
 }
+
+
+class UsageError(InputError):
+    """A command line argparse refused: printed as one line with a pointer to --help (exit 2)."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose rejections are one line (``shellbuckle CMD: error (bad input): ...
+    (see `shellbuckle CMD --help`)``, exit 2) instead of the usage block; its subparsers are of this
+    class too (argparse makes them of the parent's class)."""
+
+    def error(self, message):
+        raise UsageError(f"{message} (see `{self.prog} --help`)")
+
+
+def bounded_int(flag: str, limit: int = 2**63 - 1):
+    """An argparse ``type=`` for an integer option outside the table: an integer of at most ``limit`` in
+    magnitude (a 400-digit integer overflows every float and int64 downstream), named by ``flag``."""
+
+    def conv(s):
+        try:
+            v = int(s)
+        except (TypeError, ValueError):
+            raise argparse.ArgumentTypeError(f"{flag} = {_short(s)!r} is not a whole number") from None
+        if abs(v) > limit:
+            raise argparse.ArgumentTypeError(f"{flag} = {_short(s)} is too large (at most {limit} in magnitude)")
+        return v
+
+    conv.__name__ = "int"
+    conv.bounded = limit
+    return conv
 
 
 def split_global_flags(argv):

@@ -61,6 +61,7 @@ _FLAGS = (
     Flag("boundary", None, "q* at pi/R0 (l* = R0): the flow ends at the size of the shell"),
     Flag("non_interval", None, "buckling pressures above p_c do not form an interval (see windows)"),
     Flag("jump_ambiguous", None, "the barrier fit jumps at a breakpoint; the smallest root is returned"),
+    Flag("in_jump", None, "F_B/kT steps across ln(t_exp/tau) at a downward jump of the literal num fit: p_c is the breakpoint"),
     Flag("touching", None, "D_R touches zero instead of crossing it (Tbar below ~0.0104): p_c is the "
                            "threshold -> 0 limit"),
 )

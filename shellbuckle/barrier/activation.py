@@ -28,6 +28,8 @@ from generated import barrier as gb
 
 from shellbuckle.barrier.fits import (
     MODELS,
+    FIT_NU_MAX,
+    FIT_NU_MIN,
     POG_MAX_P_RATIO,
     THREE_HALVES,
     _f_nu,
@@ -161,14 +163,18 @@ def activation_pc(tbar, nu, ln_time_ratio=1.0, model="num", gamma=None, exponent
         pieces = [(lo, hi, _branch(i)) for lo, hi, i in _num_pieces(fit)]
         x, more = solve_piecewise_decreasing(pieces, target)
         flags += more
-    if model != "pogorelov" and nu > 0.5:
-        flags.append("outside_validity")
+    if model != "pogorelov" and not FIT_NU_MIN <= nu <= FIT_NU_MAX:
+        flags.append("outside_validity")  # the fits were simulated for 0.05 <= nu <= 0.5 (Sec. III.B)
     return ActivationResult(float(x), model, nu, tbar, L, g, alpha, fit, float(target), tuple(dict.fromkeys(flags)))
 
 
 def activation_pc_record(tbar, gamma, nu, ln_time_ratio=1.0, model="num") -> dict:
     """JSON-ready record for `shellbuckle pc --criterion activation` (q* keys are None)."""
-    r = activation_pc(tbar, nu, ln_time_ratio, model, gamma=gamma)
+    return activation_record(activation_pc(tbar, nu, ln_time_ratio, model, gamma=gamma), gamma)
+
+
+def activation_record(r: ActivationResult, gamma) -> dict:
+    """The record of an activation result (api.pc_record adds its validity)."""
     rec = {
         "tbar": r.tbar,
         "gamma": gamma,
@@ -189,4 +195,5 @@ def add_cli(subparsers) -> None:
     return
 
 
-__all__ = ["MODELS", "ActivationResult", "activation_pc", "activation_pc_record", "solve_piecewise_decreasing"]
+__all__ = ["MODELS", "ActivationResult", "activation_pc", "activation_pc_record", "activation_record",
+           "solve_piecewise_decreasing"]

@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass, field
+from types import SimpleNamespace
 
 import numpy as np
 from scipy.optimize import brentq
@@ -51,6 +52,7 @@ class CombinedResult(PcContract):
     seconds: float = 0.0
     note: str = ""
     flags: list = field(default_factory=list)
+    converged: bool = True
 
 
 def _tbar_eff(tbar, mode, sm):
@@ -60,6 +62,10 @@ def _tbar_eff(tbar, mode, sm):
 
 
 def _state_at(tbar, gamma, p, x_star, acc, kernels=None):
+    if x_star >= _flow.cutoff_x(tbar, acc.cutoff_factor) * (1.0 - 1e-12):
+        # q* at the cutoff Lambda (kn at Tbar = 0; the record is flagged "cutoff"): no flow between
+        # Lambda and q*, the state there is the bare one, the start of every flow (k = y = 1, P = p)
+        return SimpleNamespace(status="end", k_end=1.0, P_end=float(p), y_end=1.0)
     summ, _ = _flow.run(tbar, gamma, p, acc, x_end=x_star, kernels=kernels)
     return summ
 
@@ -94,14 +100,19 @@ def combined_pc(
     base = dict(tbar=float(tbar), gamma=float(gamma), criterion=f"combined-{criterion}", nu=nu,
                 ln_time_ratio=ln_time_ratio, barrier_model=barrier_model, tbar_mode=tbar_mode, dimples=dimples,
                 exponent=exponent)
+    # the renormalization-only root (its q*, its upper bound) is part of every answer: its flags and its
+    # convergence go into every return below, as do the activation fit's flags
+    rg_flags = set(getattr(rg, "flags", None) or ()) - {"non_interval", "boundary"}  # recomputed from this record
+    base["converged"] = bool(getattr(rg, "converged", True))
     if rg.pc_ratio is None:
         return CombinedResult(pc_ratio=None, q_star_over_q_el=None, l_star_over_l_el=None, l_star_over_R0=None,
                               boundary=None, rg_pc_ratio=None, activation_pc_ratio=None, x_R_at_pc=None,
-                              tbar_R_at_pc=None, note="no renormalization-only critical pressure: " + rg.note, **base)
+                              tbar_R_at_pc=None, note="no renormalization-only critical pressure: " + rg.note,
+                              flags=sorted(rg_flags), **base)
     x_star = rg.q_star_over_q_el
     L = ln_time_ratio / dimples
     flows = {"n": 0}
-    flags: set[str] = set()
+    flags: set[str] = set(rg_flags)
 
     def x_target(t_eff):
         r = activation_pc(t_eff, nu, L, barrier_model, gamma=gamma, exponent=exponent)
@@ -123,7 +134,7 @@ def combined_pc(
         return CombinedResult(pc_ratio=rg.pc_ratio, q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
                               l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary,
                               rg_pc_ratio=rg.pc_ratio, activation_pc_ratio=None, x_R_at_pc=None, tbar_R_at_pc=None,
-                              flows=flows["n"], seconds=time.perf_counter() - t0,
+                              flows=flows["n"], seconds=time.perf_counter() - t0, flags=sorted(flags),
                               note="activation does not lower p_c below the renormalization-only value", **base)
     # scan downwards for a pressure where the criterion is not met, then the smallest root above it
     lo, width = hi, 0.05

@@ -43,12 +43,13 @@ def _f_nu(model: str, nu: float) -> float:
 
 
 def check_nu(nu: float, model: str) -> float:
-    """ValueError outside -1 < nu < 1; a warning where a fit is used beyond nu <= 0.5."""
+    """ValueError outside -1 < nu < 1; a warning where a fit is used outside 0.05 <= nu <= 0.5."""
     nu = float(nu)
     if not -1.0 < nu < 1.0:
         raise ValueError(f"nu = {nu!r} outside the allowed range -1 < nu < 1")
-    if model in ("num", "app") and nu > FIT_NU_MAX:
-        warnings.warn(f"nu = {nu!r}: the {model!r} barrier fit is for nu <= {FIT_NU_MAX} (extrapolating)", stacklevel=3)
+    if model in ("num", "app") and not FIT_NU_MIN <= nu <= FIT_NU_MAX:
+        warnings.warn(f"nu = {nu!r}: the {model!r} barrier fit was made for {FIT_NU_MIN} <= nu <= {FIT_NU_MAX} "
+                      "(extrapolating)", stacklevel=3)
     return nu
 
 

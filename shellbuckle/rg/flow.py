@@ -101,17 +101,36 @@ class Accuracy:
     scan_safety: float = 100.0
 
     def __post_init__(self):
-        from shellbuckle.errors import RANGES, InputError  # the one table of allowed ranges
+        # every field typed and ranged through the one table (shellbuckle.errors.RANGES): a value is
+        # coerced only where that is exact (16.0 -> 16 for an integer field), otherwise refused
+        from shellbuckle.errors import RANGES, InputError
 
         for f in fields(self):
-            if f.name in RANGES:
-                RANGES[f.name].check(getattr(self, f.name), f"accuracy.{f.name}")
-        if not (0.0 <= self.scan_rtol <= 0.1):
-            raise InputError(f"accuracy.scan_rtol = {self.scan_rtol!r} must be in [0, 0.1] (0: no loose flows)")
-        if not (1.0 <= self.scan_safety <= 1e12):
-            raise InputError(f"accuracy.scan_safety = {self.scan_safety!r} must be in [1, 1e12]")
-        if self.dr_method not in DR_METHODS:
-            raise InputError(f"accuracy.dr_method = {self.dr_method!r} must be one of {', '.join(DR_METHODS)}")
+            v, where = getattr(self, f.name), f"accuracy.{f.name}"
+            kind = type(f.default)
+            if kind is bool:
+                if type(v).__name__ == "bool_":  # numpy's boolean
+                    v = bool(v)
+                if not isinstance(v, bool):
+                    raise InputError(f"{where} = {v!r}: must be true or false (a boolean, not {type(v).__name__})")
+            elif kind is str:
+                if not isinstance(v, str) or v not in DR_METHODS:
+                    raise InputError(f"{where} = {v!r} must be one of {', '.join(DR_METHODS)}")
+            else:
+                r = RANGES[f.name]
+                if isinstance(v, str) or not _is_real(v):
+                    raise InputError(f"{where} = {v!r}: must be a {'whole ' if r.integer else ''}number in "
+                                     f"{r.text()}, not {type(v).__name__}")
+                v = r.check(v, where)
+                v = int(v) if r.integer else float(v)
+            object.__setattr__(self, f.name, v)
+
+
+def _is_real(v) -> bool:
+    """A real number (int, float, numpy's), not a bool."""
+    import numbers
+
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
 
 
 def thermal_x(tbar: float) -> float:

@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import csv
 import dataclasses
+import errno
 import hashlib
 import io
 import json
@@ -127,6 +128,21 @@ def _axis_values(name: str, value) -> tuple:
     raise SpecError(f"{where} = {value!r}: must be a number, a list, or a table {{start, stop, num, log}}")
 
 
+def _no_duplicates(name: str, vals: tuple) -> tuple:
+    """The axis values, or SpecError naming the axis and the repeated value (a grid point computed twice
+    would have one row for two points: the sweep could never finish)."""
+    seen = []
+    for i, v in enumerate(vals):
+        for j, w in enumerate(seen):
+            if v == w:  # also 0.0 and -0.0, 1 and 1.0: the same point
+                raise SpecError(
+                    f"axes.{name}: the value {v!r} appears twice (positions {j + 1} and {i + 1} of {len(vals)}); "
+                    "give each value once (a range with num > 1 needs start != stop)"
+                )
+        seen.append(v)
+    return vals
+
+
 @dataclass(frozen=True)
 class Point:
     """One grid point; ``point_id`` is a hash of everything that determines its result."""
@@ -167,7 +183,8 @@ class SweepSpec:
         for k in REQUIRED_AXES:
             if k not in axes_in:
                 raise SpecError(f"axes: missing axis {k!r} (required: {', '.join(REQUIRED_AXES)})")
-        axes = {k: _axis_values(k, axes_in[k]) if k in axes_in else AXIS_DEFAULTS[k] for k in AXES}
+        axes = {k: _no_duplicates(k, _axis_values(k, axes_in[k])) if k in axes_in else AXIS_DEFAULTS[k]
+                for k in AXES}
         for k in AXES[1:]:  # every value against the one table of ranges, before any work
             for v in axes[k]:
                 try:
@@ -186,16 +203,8 @@ class SweepSpec:
         unknown = sorted(set(acc_in) - set(ACCURACY_FIELDS))
         if unknown:
             raise SpecError(f"accuracy: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(ACCURACY_FIELDS)}")
-        kw = {}
-        for k, v in acc_in.items():
-            want = _ACCURACY_TYPES[k]
-            if want is int and not (isinstance(v, int) and not isinstance(v, bool)):
-                raise SpecError(f"accuracy.{k} = {v!r}: must be an integer")
-            if want is float and not _is_number(v):
-                raise SpecError(f"accuracy.{k} = {v!r}: must be a number")
-            kw[k] = want(v)
-        try:
-            accuracy = Accuracy(**kw)
+        try:  # Accuracy types every field (coerced only where exact, else refused, naming the field)
+            accuracy = Accuracy(**acc_in)
         except ValueError as exc:
             raise SpecError(str(exc)) from None
         bm = d.get("barrier_model", "num")
@@ -214,9 +223,13 @@ class SweepSpec:
 
     @classmethod
     def from_toml(cls, path) -> SweepSpec:
+        _require_regular(path, "spec", must_exist=True)
         try:
             with open(path, "rb") as fh:
                 d = tomllib.load(fh)
+        except RecursionError:
+            raise SpecError(f"{path}: nested too deeply to be a sweep spec (tables and lists are at most a few "
+                            "levels deep, docs/sweeps.md)") from None
         except tomllib.TOMLDecodeError as exc:
             raise SpecError(f"{path}: not valid TOML: {exc}") from None
         except UnicodeDecodeError as exc:
@@ -247,6 +260,22 @@ class SweepSpec:
                             out.append(Point(i, pid, c, t, g, nu, lt))
                             i += 1
         return out
+
+
+def _require_regular(path, what: str, must_exist: bool = False) -> None:
+    """``path`` is a regular file (or, unless must_exist, absent): a device, a FIFO or a socket
+    (/dev/zero, /dev/full) would be read without end or written into the void."""
+    import stat
+
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        if must_exist:
+            raise
+        return
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else "not a regular file (a device, FIFO or socket)"
+        raise SpecError(f"{what} {path}: is {kind}; give a regular file")
 
 
 def load_spec(spec) -> SweepSpec:
@@ -597,7 +626,21 @@ class _Lock:
         key = os.path.realpath(self.path)
         if key in _LOCKED_PATHS:  # lockf does not exclude this process itself
             raise SweepError(f"{self.path}: another sweep in this process is writing this output")
-        self.fh = open(self.path, "w")  # non-inheritable across exec (PEP 446)
+        try:  # O_NOFOLLOW: a symlink at the lock's name is refused, its target never touched (no O_TRUNC)
+            fd = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC, 0o644)
+        except OSError as exc:
+            if exc.errno == errno.ELOOP or os.path.islink(self.path):
+                raise OutputMismatch(
+                    f"{self.path}: the lock file of this output is a symbolic link; remove it (it is not a lock a "
+                    "sweep made) and rerun"
+                ) from None
+            raise
+        import stat
+
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            os.close(fd)
+            raise OutputMismatch(f"{self.path}: the lock file of this output is not a regular file; remove it")
+        self.fh = os.fdopen(fd, "w")  # non-inheritable across exec (PEP 446)
         try:
             fcntl.lockf(self.fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except OSError:
@@ -959,19 +1002,27 @@ def run_sweep(
         chunk = errors.check("chunk", chunk)
     _check_scheduler(scheduler)
     spec = load_spec(spec)
-    out = Path(out)
+    # the output is its real file: the lock, the journal and the atomic rewrite all go through the
+    # resolved path, so two sweeps writing one file through two (symlinked) names exclude each other
+    shown_out = Path(out)
+    out = Path(os.path.realpath(out))
     parquet = out.suffix == ".parquet"
     if parquet:
         _require_pyarrow()
     journal = out.with_name(out.name + ".journal.csv") if parquet else out
     points = spec.points()
     by_id = {p.point_id: p for p in points}
-    report = SweepReport(out=str(out), total=len(points))
+    report = SweepReport(out=str(shown_out), total=len(points))
     backend = None
     if out.is_dir() or journal.is_dir():
         raise OutputMismatch(f"--out {out}: is a directory; give a file name, e.g. {out / 'results.csv'}")
     if not out.parent.is_dir():
-        raise OutputMismatch(f"--out {out}: the directory {out.parent} does not exist")
+        raise OutputMismatch(f"--out {shown_out}: the directory {out.parent} does not exist")
+    for f in (out, journal):  # /dev/full, /dev/zero, a FIFO: never read or written as a sweep output
+        try:
+            _require_regular(f, "--out")
+        except SpecError as exc:
+            raise OutputMismatch(str(exc)) from None
     if scheduler is not None:  # connect first: a cluster that is not there fails before anything is written
         backend = _Dask(scheduler)
     try:
@@ -1122,8 +1173,9 @@ def add_cli(subparsers) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m shellbuckle.sweep", description=__doc__.split("\n")[0])
+    ap = errors.OneLineParser(prog="python -m shellbuckle.sweep", description=__doc__.split("\n")[0])
     _add_arguments(ap)
+    errors.apply_table(ap)
     argv, debug, _ = errors.split_global_flags(list(sys.argv[1:] if argv is None else argv))
     return errors.run_boundary("sweep", lambda: cmd_sweep(ap.parse_args(argv)), debug)
 
