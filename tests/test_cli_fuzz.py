@@ -28,7 +28,7 @@ CHEAP = {"pc", "flow", "ranges"}
 # valid values that keep pc/flow cheap; out-of-range ones are drawn besides
 CHEAP_VALID = {
     "rtol": ["1e-6", "1e-7"], "atol": ["1e-9", "1e-8"], "p_tol": ["1e-4", "1e-3"],
-    "dr_threshold": ["1e-3", "0.01", "0.5"], "cutoff_factor": ["2", "10", "100"],
+    "dr_threshold": ["1e-3", "0.01", "0.5"], "cutoff_factor": ["10", "100"],
 }
 # choices that start long work (e.g. a simulated criterion, minutes per point) are left out of the cheap runs
 CHEAP_CHOICES = {"--criterion": ("dr", "kn", "kappa", "activation", "combined-dr", "combined-kn"),
@@ -202,3 +202,93 @@ def test_random_sweep_specs_are_valid_or_named_input_errors(d):
     assert 1 <= n <= errors.RANGES["grid_points"].hi
     for k in ("tbar", "gamma", "nu", "ln_time_ratio"):
         assert all(errors.RANGES[k].contains(v) for v in spec.axes[k])
+        assert len(set(spec.axes[k])) == len(spec.axes[k])  # no point twice (issue 20: "1 rows for 2 points")
+    a = spec.accuracy
+    for f in ("rtol", "p_tol", "max_steps", "scan_points"):
+        assert type(getattr(a, f)) is (int if errors.RANGES[f].integer else float)  # typed, not "1e-8"
+
+
+# ----------------------------------------------------------------------------- issue 20, item 8: the command line
+
+HUGE = "1" + "0" * 400  # above 1.8e308: int() takes it, float() overflows
+
+
+def _int_options():
+    """(subcommand, option) of every option that takes an integer (ranged or not)."""
+    out = []
+    for name, p in SUBS.items():
+        for a in _options(p)[0]:
+            r = _range(a)
+            if (r is not None and r.integer) or getattr(a.type, "bounded", None):
+                out.append((name, a.option_strings[-1]))
+    return out
+
+
+INT_OPTIONS = _int_options()
+
+
+def test_integer_options_are_found():
+    assert {("curve", "--points"), ("sweep", "--workers"), ("sweep", "--chunk")} <= set(INT_OPTIONS)
+
+
+@pytest.mark.parametrize("name, flag", INT_OPTIONS)
+def test_integers_beyond_every_float_are_bad_input_naming_the_option(name, flag, capsys):
+    """Was: exit 3 "OverflowError: int too large to convert to float", naming no option."""
+    code = cli.main([name, flag, HUGE])
+    err = capsys.readouterr().err
+    assert code == errors.EXIT_INPUT, err
+    assert flag in err and "OverflowError" not in err and len(err.strip().splitlines()) == 1
+    assert len(err) < 400  # the 401-digit value is not repeated whole
+
+
+@pytest.mark.parametrize("argv", [
+    ["pc"], ["pc", "--tbar", "x"], ["pc", "--tbar", "1", "--criterion", "nope"], ["pc", "--tbar", "1", "--nope"],
+    ["nope"], [], ["sweep"], ["flow", "--tbar", "1"], ["pc", "--tbar"],
+])
+def test_every_argparse_rejection_is_one_line_with_a_hint(argv, capsys):
+    """Was: the 7-10-line usage block of argparse."""
+    code = cli.main(argv)
+    out, err = capsys.readouterr()
+    lines = err.strip().splitlines()
+    assert code == errors.EXIT_INPUT and len(lines) == 1, err
+    assert re.match(r"shellbuckle( \w+)?: error \(bad input\): ", lines[0]) and "--help" in lines[0], lines[0]
+    assert "usage:" not in err and out == ""
+
+
+def test_sweep_module_entry_point_is_one_line_too(capsys):
+    from shellbuckle import sweep
+
+    assert sweep.main(["--chunk", HUGE]) == errors.EXIT_INPUT
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "--chunk" in err and "--help" in err
+
+
+@pytest.mark.parametrize("deep", ["[" * 5000 + "]" * 5000, "{a = " * 5000 + "1" + "}" * 5000])
+def test_deeply_nested_sweep_spec_is_bad_input(deep, tmp_path, capsys):
+    """Was: exit 3 RecursionError."""
+    f = tmp_path / "deep.toml"
+    f.write_text(f'[axes]\ncriterion = "kn"\ngamma = 1e8\ntbar = {deep}\n')
+    code = cli.main(["sweep", str(f), "--out", str(tmp_path / "o.csv")])
+    err = capsys.readouterr().err
+    assert code == errors.EXIT_INPUT and "nested too deeply" in err and "Recursion" not in err
+    assert not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["pc", "--tbar", "1", "--atol", "1"], ["--atol", "[1e-300, 1e-08]"]),
+    (["pc", "--tbar", "1", "--rtol", "0.1"], ["--rtol", "[1e-15, 1e-06]"]),
+    (["pc", "--tbar", "1", "--cutoff-factor", "2"], ["--cutoff-factor", "[10, 1e+06]"]),
+])
+def test_accuracy_the_method_cannot_honour_is_refused_at_the_command_line(argv, words, capsys):
+    """pc --tbar 1 --atol 1 gave 0.771129 and --rtol 0.1 0.762457, trusted, exit 0."""
+    assert cli.main(argv) == errors.EXIT_INPUT
+    err = capsys.readouterr().err
+    for w in words:
+        assert w in err
+
+
+def test_text_output_prints_paper_component(capsys):
+    code = cli.main(["pc", "--tbar", "1", "--criterion", "activation", "--model", "tension", "--set", "tension=2"])
+    out = capsys.readouterr().out
+    assert code == errors.EXIT_OUTSIDE_VALIDITY
+    assert "NOT TRUSTED: paper_component" in out and re.search(r"^flags\s+paper_component", out, re.M)

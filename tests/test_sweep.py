@@ -76,7 +76,7 @@ def serial_csv(tmp_path_factory):
         ),
         (
             {"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "accuracy": {"max_steps": 1.5}},
-            ["accuracy.max_steps", "integer"],
+            ["accuracy.max_steps", "whole number"],
         ),
         (
             {"axes": {"criterion": "kn", "tbar": [1.0], "gamma": [1e8]}, "barrier_model": "exact"},
@@ -415,6 +415,96 @@ def test_a_forked_worker_never_holds_the_lock(tmp_path):
         pass
     with sweep._Lock(out), pytest.raises(SweepError, match="another sweep"):
         sweep._Lock(out).__enter__()  # and a second sweep in this process is refused
+
+
+# ----------------------------------------------------------------------------- hostile specs and outputs (issue 20)
+
+ACT = {"criterion": "activation", "tbar": [1.0, 2.0], "gamma": [1e8]}  # cheap points (no flow)
+
+
+@pytest.mark.parametrize("axes, name, value", [
+    ({"tbar": [1.0, 1.0]}, "tbar", "1.0"),
+    ({"tbar": [1, 2.0, 1.0]}, "tbar", "1.0"),
+    ({"gamma": {"start": 1e8, "stop": 1e8, "num": 3}}, "gamma", "100000000.0"),
+    ({"nu": [0.3, 0.3]}, "nu", "0.3"),
+    ({"criterion": ["kn", "activation", "kn"]}, "criterion", "'kn'"),
+    ({"tbar": [0.0, -0.0]}, "tbar", "-0.0"),
+])
+def test_duplicate_axis_values_are_refused_naming_the_axis(tmp_path, axes, name, value):
+    """Was: computed, then exit 4 "1 rows for 2 points", and --resume repeated that for ever."""
+    out = tmp_path / "d.csv"
+    with pytest.raises(SpecError) as exc:
+        run_sweep({"axes": {**ACT, **axes}}, out, workers=1, progress=False, stream=io.StringIO())
+    assert f"axes.{name}" in str(exc.value) and value in str(exc.value) and "twice" in str(exc.value)
+    assert not out.exists()
+
+
+def test_accuracy_of_a_spec_is_typed_by_field():
+    ok = sweep.load_spec({"axes": ACT, "accuracy": {"scan_points": 16.0, "dr_extrapolate": True}})
+    assert type(ok.accuracy.scan_points) is int and ok.accuracy.dr_extrapolate is True
+    with pytest.raises(SpecError, match=r"accuracy\.dr_extrapolate = 'false': must be true or false"):
+        sweep.load_spec({"axes": ACT, "accuracy": {"dr_extrapolate": "false"}})
+    with pytest.raises(SpecError, match=r"accuracy\.rtol = '1e-8'"):
+        sweep.load_spec({"axes": ACT, "accuracy": {"rtol": "1e-8"}})
+
+
+def test_a_second_sweep_through_a_symlinked_name_is_refused(tmp_path):
+    """The lock belongs to the file, not to the --out name: a process holding the lock of o.csv
+    excludes a sweep writing it as link.csv (was: both ran, 6 duplicated point_ids)."""
+    out, link = tmp_path / "o.csv", tmp_path / "link.csv"
+    link.symlink_to(out.name)
+    go, held = os.pipe()
+    stop_r, stop_w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - another sweep holding the lock of the real file
+        code = 1
+        try:
+            os.close(go)
+            os.close(stop_w)
+            with sweep._Lock(out):
+                os.write(held, b"x")
+                os.read(stop_r, 1)
+            code = 0
+        finally:
+            os._exit(code)
+    os.close(held)
+    os.close(stop_r)
+    try:
+        assert os.read(go, 1) == b"x"
+        with pytest.raises(SweepError, match="another sweep is writing this output"):
+            run_sweep({"axes": ACT}, link, workers=1, progress=False, stream=io.StringIO())
+    finally:
+        os.write(stop_w, b"x")
+        os.waitpid(pid, 0)
+    rep = run_sweep({"axes": ACT}, link, workers=1, progress=False, stream=io.StringIO())
+    assert rep.computed == 2 and link.is_symlink() and len(rows(out)) == 2  # the link still points at the file
+
+
+def test_a_lock_path_that_is_a_symlink_is_refused_and_its_target_kept(tmp_path):
+    target = tmp_path / "precious.txt"
+    target.write_text("keep me\n")
+    (tmp_path / ".o.csv.lock").symlink_to(target)
+    with pytest.raises(sweep.OutputMismatch, match="lock file of this output is a symbolic link"):
+        run_sweep({"axes": ACT}, tmp_path / "o.csv", workers=1, progress=False, stream=io.StringIO())
+    assert target.read_text() == "keep me\n" and not (tmp_path / "o.csv").exists()
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["/dev/zero", "--out", "OUT"], ["spec /dev/zero", "not a regular file"]),
+    (["SPEC", "--out", "/dev/full", "--resume"], ["--out /dev/full", "not a regular file"]),
+    (["SPEC", "--out", "/dev/null"], ["--out /dev/null", "not a regular file"]),
+])
+def test_devices_are_refused_not_read_without_end(tmp_path, argv, words):
+    if not os.path.exists("/dev/zero"):  # pragma: no cover
+        pytest.skip("no /dev/zero")
+    spec = tmp_path / "s.toml"
+    spec.write_text('[axes]\ncriterion = "activation"\ntbar = [1.0]\ngamma = [1e8]\n')
+    argv = [str(spec) if a == "SPEC" else str(tmp_path / "o.csv") if a == "OUT" else a for a in argv]
+    p = subprocess.run([sys.executable, "-m", "shellbuckle", "sweep", *argv], capture_output=True, text=True,
+                       timeout=60, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    assert p.returncode == 2, p.stderr
+    for w in words:
+        assert w in p.stderr
 
 
 # ----------------------------------------------------------------------------- backends
