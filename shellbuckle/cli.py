@@ -246,8 +246,7 @@ def main(argv=None) -> int:
         _check_parsed(ap, a)
         return a.func(a)
 
-    # a message names the subcommand only if there is one ("shellbuckle foo: ..." would name a typo)
-    return errors.run_boundary(command if command in KNOWN_COMMANDS else "", run, debug)
+    return errors.run_boundary(command, run, debug)
 
 
 if __name__ == "__main__":

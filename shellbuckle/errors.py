@@ -280,6 +280,8 @@ register(
     # (cutoff) of the default's (measured at Tbar = 0.005 and 1, dr and kn; docs/errors.md "Accuracy")
     Range("rtol", 1e-15, 1e-6, doc="DOP853 relative tolerance (looser: p_c off by > 1e-7)"),
     Range("atol", 1e-300, 1e-8, doc="DOP853 absolute tolerance (looser: p_c off by > 1e-7)"),
+    Range("sign_rtol", 1e-15, 1e-1, doc="rtol of a sign-only flow or an error study (Accuracy.beyond_honoured)"),
+    Range("sign_atol", 1e-300, 1.0, doc="atol of a sign-only flow or an error study (Accuracy.beyond_honoured)"),
     Range("dr_threshold", 1e-12, 0.5, doc="D_R/m at which the D_R criterion fires"),
     Range("cutoff_factor", 10.0, 1e6, doc="Lambda/max(q_el, q_th) (below 10, p_c depends on Lambda by > 1e-4)"),
     Range("p_tol", 1e-15, 1e-1, doc="absolute tolerance of p_c/p_c(0)"),
@@ -290,7 +292,8 @@ register(
     Range("window_points", 0, 100_000, integer=True, doc="points of the window scan (0: off)"),
     Range("dr_limit_tol", 1e-12, 1e-1, doc="requested accuracy of the threshold -> 0 D_R limit"),
     Range("dr_limit_floor", 1e-12, 1e-2, doc="smallest min D_R/m used in the limit fit"),
-    Range("stiff_rtol", 1e-15, 1e-4, doc="relative tolerance of the stiff (Rodas4) flows"),
+    # stiff_rtol: at 1e-9 (Tbar = 0.005) the limit switched method and p_c moved by 2.2e-4 with an estimate of 1.7e-6
+    Range("stiff_rtol", 1e-15, 1e-10, doc="relative tolerance of the stiff (Rodas4) flows (looser: p_c off by > 1e-4)"),
     Range("scan_rtol", 0.0, 0.1, doc="rtol of the sign-only flows (0: every flow at rtol)"),
     Range("scan_safety", 1.0, 1e12, doc="a loose margin is trusted where |margin| > scan_safety * scan_rtol"),
     # work sizes
@@ -419,7 +422,12 @@ GLOBAL_FLAGS = {
 
 
 class UsageError(InputError):
-    """A command line argparse refused: printed as one line with a pointer to --help (exit 2)."""
+    """A command line argparse refused: printed as one line with a pointer to --help (exit 2);
+    ``prog`` is the (sub)command whose parser refused it."""
+
+    def __init__(self, message: str, prog: str = ""):
+        super().__init__(message)
+        self.prog = prog
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -428,7 +436,15 @@ class OneLineParser(argparse.ArgumentParser):
     class too (argparse makes them of the parent's class)."""
 
     def error(self, message):
-        raise UsageError(f"{message} (see `{self.prog} --help`)")
+        raise UsageError(f"{message} (see `{self.prog} --help`)", self.prog)
+
+    def parse_args(self, args=None, namespace=None):
+        a, rest = self.parse_known_args(args, namespace)
+        if rest:  # named by the subcommand they were given to, not by the top parser
+            sub = getattr(a, "command", None)
+            prog = f"{self.prog} {sub}" if sub else self.prog
+            raise UsageError(f"unrecognized arguments: {' '.join(rest)} (see `{prog} --help`)", prog)
+        return a
 
 
 def bounded_int(flag: str, limit: int = 2**63 - 1):
@@ -473,7 +489,7 @@ def report(exc: BaseException, command: str = "", debug: bool = False, stream=No
     msg = " ".join(str(msg).split())  # one line, whatever a library put into its message
     if debug:
         traceback.print_exception(type(exc), exc, exc.__traceback__, file=stream)
-    where = f"shellbuckle {command}" if command else "shellbuckle"
+    where = getattr(exc, "prog", "") or (f"shellbuckle {command}" if command else "shellbuckle")
     if code == EXIT_INTERRUPTED:
         print(f"\n{where}: interrupted", file=stream)
     else:

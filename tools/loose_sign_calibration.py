@@ -48,7 +48,7 @@ def main():
     print("|---|---|---|---|---|")
     print(f"criterion {crit}")
     for sr in args.scan_rtol:
-        la = Accuracy(rtol=sr, atol=sr * 1e-2, max_steps=64)
+        la = Accuracy.beyond_honoured(rtol=sr, atol=sr * 1e-2, max_steps=64)  # sign-only flows
         loose = [margin(crit, p, t, g, la) for t, g, p, _, _ in pts]
         for safety in (10.0, 100.0):
             n = bad = 0

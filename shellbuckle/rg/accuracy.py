@@ -23,7 +23,8 @@ REF_RTOL = 1e-13
 
 
 def _acc(rtol, **kw):
-    return Accuracy(rtol=rtol, atol=rtol * 1e-2, p_tol=1e-13, **kw)
+    # the table measures the error of loose tolerances too (1e-4, 1e-5): beyond what a p_c honours
+    return Accuracy.beyond_honoured(rtol=rtol, atol=rtol * 1e-2, p_tol=1e-13, **kw)
 
 
 def _timed(tbar, gamma, crit, acc, repeat=3):

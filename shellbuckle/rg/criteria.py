@@ -205,13 +205,12 @@ class _Counter:
             r = accuracy.scan_rtol
             self.loose_acc = _LOOSE_ACC.get(accuracy)
             if self.loose_acc is None:  # (validated once per Accuracy)
-                from dataclasses import replace
-
                 if len(_LOOSE_ACC) > 64:
                     _LOOSE_ACC.clear()
-                la = replace(accuracy, rtol=r, atol=max(accuracy.atol, r * 1e-2),
-                             max_steps=min(accuracy.max_steps, _LOOSE_STEPS))
-                self.loose_acc = _LOOSE_ACC[accuracy] = (la, replace(la, max_steps=min(la.max_steps, _PROBE_STEPS)))
+                la = Accuracy.beyond_honoured(accuracy, rtol=r, atol=max(accuracy.atol, r * 1e-2),  # sign-only
+                                              max_steps=min(accuracy.max_steps, _LOOSE_STEPS))
+                self.loose_acc = _LOOSE_ACC[accuracy] = (
+                    la, Accuracy.beyond_honoured(la, max_steps=min(la.max_steps, _PROBE_STEPS)))
             self.loose_acc, self.probe_acc = self.loose_acc
             self.bound = accuracy.scan_safety * r
 

@@ -18,6 +18,7 @@ along the trajectory, refined between steps on the dense output.
 
 from __future__ import annotations
 
+import contextvars
 import math
 import time
 from dataclasses import asdict, dataclass, field, fields
@@ -100,11 +101,27 @@ class Accuracy:
     scan_rtol: float = 1e-6
     scan_safety: float = 100.0
 
+    @classmethod
+    def beyond_honoured(cls, base: Accuracy | None = None, **changes) -> Accuracy:
+        """An Accuracy whose rtol and atol may lie beyond the ranges a critical pressure honours, up to the
+        integrator's limits (RANGES "sign_rtol", "sign_atol": rtol <= 0.1, atol <= 1).  Only for flows whose
+        margin gives a sign that is trusted only beyond its error bound (the loose flows of
+        shellbuckle.rg.criteria) and for studies of the error itself (the work-precision table); never
+        for an answer reported as p_c.  ``base``: the Accuracy to change (dataclasses.replace)."""
+        from dataclasses import replace
+
+        token = _BEYOND_HONOURED.set(True)
+        try:
+            return replace(base, **changes) if base is not None else cls(**changes)
+        finally:
+            _BEYOND_HONOURED.reset(token)
+
     def __post_init__(self):
         # every field typed and ranged through the one table (shellbuckle.errors.RANGES): a value is
         # coerced only where that is exact (16.0 -> 16 for an integer field), otherwise refused
         from shellbuckle.errors import RANGES, InputError
 
+        beyond = _BEYOND_HONOURED.get()
         for f in fields(self):
             v, where = getattr(self, f.name), f"accuracy.{f.name}"
             kind = type(f.default)
@@ -117,13 +134,16 @@ class Accuracy:
                 if not isinstance(v, str) or v not in DR_METHODS:
                     raise InputError(f"{where} = {v!r} must be one of {', '.join(DR_METHODS)}")
             else:
-                r = RANGES[f.name]
+                r = RANGES[f"sign_{f.name}" if beyond and f.name in ("rtol", "atol") else f.name]
                 if isinstance(v, str) or not _is_real(v):
                     raise InputError(f"{where} = {v!r}: must be a {'whole ' if r.integer else ''}number in "
                                      f"{r.text()}, not {type(v).__name__}")
                 v = r.check(v, where)
                 v = int(v) if r.integer else float(v)
             object.__setattr__(self, f.name, v)
+
+
+_BEYOND_HONOURED = contextvars.ContextVar("beyond_honoured", default=False)  # inside Accuracy.beyond_honoured only
 
 
 def _is_real(v) -> bool:
