@@ -52,7 +52,6 @@ TOP_KEYS = ("title", "barrier_model", "axes", "accuracy", "model", "model_params
 RANGE_KEYS = ("start", "stop", "num", "log")
 BARRIER_MODELS = ("num", "app", "pogorelov")
 ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
-_ACCURACY_TYPES = {f.name: type(f.default) for f in dataclasses.fields(Accuracy)}
 
 
 class SpecError(InputError):
