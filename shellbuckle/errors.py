@@ -191,7 +191,7 @@ class Range:
     def check(self, value, where: str | None = None, shown: str | None = None):
         """The value as float (int if integer), or InputError naming the field, the value and the range."""
         where = where or self.name
-        shown = _short(repr(value) if shown is None else shown)
+        shown = _short(shown_value(value) if shown is None else shown)
         if isinstance(value, bool) or value is None:
             raise InputError(f"{where} = {shown}: must be a {'whole ' if self.integer else ''}number in {self.text()}")
         try:
@@ -236,6 +236,15 @@ class Range:
         conv.__name__ = self.name  # argparse names the type in some messages
         conv.range = self  # the command-line fuzz test finds every ranged option through this
         return conv
+
+
+def shown_value(v) -> str:
+    """repr(v) for a message, bounded in depth and length (a list nested 5000 deep has no repr)."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxlevel, r.maxstring, r.maxother, r.maxlong = 4, 40, 40, 40
+    return r.repr(v)
 
 
 def _short(s: str, n: int = 40) -> str:

@@ -439,6 +439,17 @@ def test_duplicate_axis_values_are_refused_naming_the_axis(tmp_path, axes, name,
     assert not out.exists()
 
 
+def test_a_spec_dict_nested_thousands_deep_is_a_spec_error():
+    """The API's spec dict: the repr of a 5000-deep list raised RecursionError (exit 3)."""
+    deep = 1.0
+    for _ in range(5000):
+        deep = [deep]
+    for d in ({"axes": {**ACT, "tbar": deep}}, {"axes": {**ACT, "criterion": deep}}, {"axes": ACT, "title": deep},
+              {"axes": ACT, "accuracy": {"rtol": deep}}):
+        with pytest.raises(SpecError, match="nested too deeply|accuracy.rtol"):
+            sweep.load_spec(d)
+
+
 def test_accuracy_of_a_spec_is_typed_by_field():
     ok = sweep.load_spec({"axes": ACT, "accuracy": {"scan_points": 16.0, "dr_extrapolate": True}})
     assert type(ok.accuracy.scan_points) is int and ok.accuracy.dr_extrapolate is True

@@ -119,7 +119,7 @@ class Accuracy:
     def __post_init__(self):
         # every field typed and ranged through the one table (shellbuckle.errors.RANGES): a value is
         # coerced only where that is exact (16.0 -> 16 for an integer field), otherwise refused
-        from shellbuckle.errors import RANGES, InputError
+        from shellbuckle.errors import RANGES, InputError, shown_value
 
         beyond = _BEYOND_HONOURED.get()
         for f in fields(self):
@@ -129,14 +129,15 @@ class Accuracy:
                 if type(v).__name__ == "bool_":  # numpy's boolean
                     v = bool(v)
                 if not isinstance(v, bool):
-                    raise InputError(f"{where} = {v!r}: must be true or false (a boolean, not {type(v).__name__})")
+                    raise InputError(f"{where} = {shown_value(v)}: must be true or false (a boolean, not "
+                                     f"{type(v).__name__})")
             elif kind is str:
                 if not isinstance(v, str) or v not in DR_METHODS:
-                    raise InputError(f"{where} = {v!r} must be one of {', '.join(DR_METHODS)}")
+                    raise InputError(f"{where} = {shown_value(v)} must be one of {', '.join(DR_METHODS)}")
             else:
                 r = RANGES[f"sign_{f.name}" if beyond and f.name in ("rtol", "atol") else f.name]
                 if isinstance(v, str) or not _is_real(v):
-                    raise InputError(f"{where} = {v!r}: must be a {'whole ' if r.integer else ''}number in "
+                    raise InputError(f"{where} = {shown_value(v)}: must be a {'whole ' if r.integer else ''}number in "
                                      f"{r.text()}, not {type(v).__name__}")
                 v = r.check(v, where)
                 v = int(v) if r.integer else float(v)

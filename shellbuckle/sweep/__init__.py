@@ -168,6 +168,14 @@ class SweepSpec:
 
     @classmethod
     def from_dict(cls, d: dict) -> SweepSpec:
+        try:
+            return cls._from_dict(d)
+        except RecursionError:  # a value nested thousands deep (its repr, its checks)
+            raise SpecError("spec: a value is nested too deeply to be part of a sweep spec (tables and lists are at "
+                            "most a few levels deep, docs/sweeps.md)") from None
+
+    @classmethod
+    def _from_dict(cls, d: dict) -> SweepSpec:
         if not isinstance(d, dict):
             raise SpecError(f"spec = {d!r}: must be a table")
         unknown = sorted(set(d) - set(TOP_KEYS))
