@@ -285,14 +285,15 @@ register(
     Range("fit_p_ratio", 0.0, 10.0, lo_open=True,
           doc="p/p_c(0) of a barrier fit: at p = 0 there is no barrier to cross (F_B infinite); 0 above p_c"),
     # accuracy (shellbuckle.rg.flow.Accuracy reads these)
-    # rtol, atol, cutoff_factor: the loosest values at which p_c stays within ~2e-7 (tolerances) and ~1e-4
-    # (cutoff) of the default's (measured at Tbar = 0.005 and 1, dr and kn; docs/errors.md "Accuracy")
+    # rtol, atol: the loosest values at which p_c stays within ~2e-7 of the default's (dr, kn, kappa at
+    # Tbar = 0.005 ... 100); cutoff_factor: p_c - p_c(Lambda -> oo) ~ -0.115/cutoff_factor^2 (Tbar 1 ... 100),
+    # 1.3e-4 at 30 (docs/errors.md "Where the limits come from")
     Range("rtol", 1e-15, 1e-6, doc="DOP853 relative tolerance (looser: p_c off by > 1e-7)"),
     Range("atol", 1e-300, 1e-8, doc="DOP853 absolute tolerance (looser: p_c off by > 1e-7)"),
     Range("sign_rtol", 1e-15, 1e-1, doc="rtol of a sign-only flow or an error study (Accuracy.beyond_honoured)"),
     Range("sign_atol", 1e-300, 1.0, doc="atol of a sign-only flow or an error study (Accuracy.beyond_honoured)"),
     Range("dr_threshold", 1e-12, 0.5, doc="D_R/m at which the D_R criterion fires"),
-    Range("cutoff_factor", 10.0, 1e6, doc="Lambda/max(q_el, q_th) (below 10, p_c depends on Lambda by > 1e-4)"),
+    Range("cutoff_factor", 30.0, 1e6, doc="Lambda/max(q_el, q_th) (p_c off by ~0.115/factor^2: 1.3e-4 at 30)"),
     Range("p_tol", 1e-15, 1e-1, doc="absolute tolerance of p_c/p_c(0)"),
     Range("max_steps", 10, 100_000_000, integer=True, doc="steps of one flow"),
     Range("scan_points", 3, 100_000, integer=True, doc="coarse scan of the pressure"),

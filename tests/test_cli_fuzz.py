@@ -28,7 +28,7 @@ CHEAP = {"pc", "flow", "ranges"}
 # valid values that keep pc/flow cheap; out-of-range ones are drawn besides
 CHEAP_VALID = {
     "rtol": ["1e-6", "1e-7"], "atol": ["1e-9", "1e-8"], "p_tol": ["1e-4", "1e-3"],
-    "dr_threshold": ["1e-3", "0.01", "0.5"], "cutoff_factor": ["10", "100"],
+    "dr_threshold": ["1e-3", "0.01", "0.5"], "cutoff_factor": ["30", "100"],
 }
 # choices that start long work (e.g. a simulated criterion, minutes per point) are left out of the cheap runs
 CHEAP_CHOICES = {"--criterion": ("dr", "kn", "kappa", "activation", "combined-dr", "combined-kn"),
@@ -277,7 +277,7 @@ def test_deeply_nested_sweep_spec_is_bad_input(deep, tmp_path, capsys):
 @pytest.mark.parametrize("argv, words", [
     (["pc", "--tbar", "1", "--atol", "1"], ["--atol", "[1e-300, 1e-08]"]),
     (["pc", "--tbar", "1", "--rtol", "0.1"], ["--rtol", "[1e-15, 1e-06]"]),
-    (["pc", "--tbar", "1", "--cutoff-factor", "2"], ["--cutoff-factor", "[10, 1e+06]"]),
+    (["pc", "--tbar", "1", "--cutoff-factor", "10"], ["--cutoff-factor", "[30, 1e+06]"]),
 ])
 def test_accuracy_the_method_cannot_honour_is_refused_at_the_command_line(argv, words, capsys):
     """pc --tbar 1 --atol 1 gave 0.771129 and --rtol 0.1 0.762457, trusted, exit 0."""

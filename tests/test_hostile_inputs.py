@@ -27,7 +27,7 @@ FIELDS = {f.name: f for f in dataclasses.fields(Accuracy)}
 
 
 @pytest.mark.parametrize("field, value", [("atol", 1.0), ("rtol", 0.1), ("atol", 1e-4), ("rtol", 1e-4),
-                                          ("cutoff_factor", 2.0)])
+                                          ("cutoff_factor", 2.0), ("cutoff_factor", 10.0)])
 def test_accuracy_the_method_cannot_honour_is_refused_naming_field_and_range(field, value):
     """pc --tbar 1 --atol 1 gave 0.771129 and --rtol 0.1 0.762457, both trusted (the answer is 0.736858)."""
     with pytest.raises(InputError) as exc:
@@ -45,13 +45,23 @@ def test_the_loosest_allowed_tolerances_keep_pc_within_2e_7():
         assert r.trusted and abs(r.pc_ratio - ref) < 2e-7
 
 
+def test_the_smallest_allowed_cutoff_keeps_pc_within_1p5e_4_of_the_infinite_cutoff():
+    """p_c(Lambda) - p_c(Lambda -> oo) falls as cutoff_factor^-2 (measured: -1.3e-4 at 30, -1.15e-5 at 100,
+    Tbar = 10); factor 10, allowed before, gave -1.2e-3."""
+    pc = {f: sb.critical_pressure(10.0, 1e8, "dr", Accuracy(cutoff_factor=f)).pc_ratio
+          for f in (errors.RANGES["cutoff_factor"].lo, 100.0, 1e4)}
+    lo = errors.RANGES["cutoff_factor"].lo
+    assert abs(pc[lo] - pc[1e4]) < 1.5e-4
+    assert 0.7 * (100.0 / lo) ** 2 < (pc[lo] - pc[1e4]) / (pc[100.0] - pc[1e4]) < 1.3 * (100.0 / lo) ** 2
+
+
 @pytest.mark.parametrize("kw, words", [
     ({"rtol": "1e-8"}, ["accuracy.rtol", "'1e-8'", "not str"]),
     ({"dr_extrapolate": "false"}, ["accuracy.dr_extrapolate", "'false'", "true or false"]),
     ({"dr_extrapolate": 1}, ["accuracy.dr_extrapolate", "true or false"]),
     ({"scan_points": 16.5}, ["accuracy.scan_points", "16.5", "whole number"]),
     ({"scan_points": True}, ["accuracy.scan_points", "True"]),
-    ({"max_steps": 10**400}, ["accuracy.max_steps", "characters", "allowed range"]),
+    ({"max_steps": 10**400}, ["accuracy.max_steps", "...", "allowed range"]),
     ({"rtol": None}, ["accuracy.rtol", "None"]),
     ({"dr_method": "Limit"}, ["accuracy.dr_method", "limit, threshold, extrapolate"]),
     ({"scan_rtol": 0.5}, ["accuracy.scan_rtol", "[0, 0.1]"]),
@@ -61,6 +71,7 @@ def test_accuracy_fields_are_typed_field_by_field(kw, words):
         Accuracy(**kw)
     for w in words:
         assert w in str(exc.value)
+    assert len(str(exc.value)) < 200  # a value is shown shortened, never whole
 
 
 def test_accuracy_coerces_only_exactly():
