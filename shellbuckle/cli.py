@@ -145,20 +145,6 @@ def _sub(name, module):
     return getattr(mod, "add_cli", None)
 
 
-_MODULES = (  # subcommands that other modules register through add_cli
-    ("curve", "figures"),
-    ("accuracy", "rg.accuracy"),
-    ("bench", "bench"),
-    ("run", "scenes"),
-    ("barrier", "barrier.axisym"),
-    ("shapes", "shell3d.shapes"),
-    ("sweep", "sweep"),
-    ("models", "models"),
-    ("simulate", "simulate.cli"),
-)
-KNOWN_COMMANDS = ("pc", "flow", "ranges") + tuple(n for n, _ in _MODULES)
-
-
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser; with ``command`` (a subcommand name) only the modules that command
     needs are imported (start-up: `pc --criterion activation` must not load numba)."""
@@ -202,8 +188,20 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p = sub.add_parser("ranges", help="the allowed range of every parameter, and the exit codes")
     p.set_defaults(func=cmd_ranges)
 
-    for name, module in _MODULES:
-        if command in KNOWN_COMMANDS and command != name:
+    modules = (
+        ("curve", "figures"),
+        ("accuracy", "rg.accuracy"),
+        ("bench", "bench"),
+        ("run", "scenes"),
+        ("barrier", "barrier.axisym"),
+        ("shapes", "shell3d.shapes"),
+        ("sweep", "sweep"),
+        ("models", "models"),
+        ("simulate", "simulate.cli"),
+    )
+    known = {"pc", "flow"} | {n for n, _ in modules}
+    for name, module in modules:
+        if command in known and command != name:
             continue  # another known subcommand: do not import this one's module (start-up)
         add = _sub(name, module)
         if add is not None:
