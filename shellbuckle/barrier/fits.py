@@ -48,7 +48,7 @@ def check_nu(nu: float, model: str) -> float:
     if not -1.0 < nu < 1.0:
         raise ValueError(f"nu = {nu!r} outside the allowed range -1 < nu < 1")
     if model in ("num", "app") and not FIT_NU_MIN <= nu <= FIT_NU_MAX:
-        warnings.warn(f"nu = {nu!r}: the {model!r} barrier fit is for nu in [{FIT_NU_MIN}, {FIT_NU_MAX}] "
+        warnings.warn(f"nu = {nu!r}: the {model!r} barrier fit is for nu <= {FIT_NU_MAX} and nu >= {FIT_NU_MIN} "
                       "(extrapolating)", stacklevel=3)  # (scenes recognise "barrier fit is for nu")
     return nu
 
