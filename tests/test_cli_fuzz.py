@@ -292,3 +292,18 @@ def test_text_output_prints_paper_component(capsys):
     out = capsys.readouterr().out
     assert code == errors.EXIT_OUTSIDE_VALIDITY
     assert "NOT TRUSTED: paper_component" in out and re.search(r"^flags\s+paper_component", out, re.M)
+
+
+def test_a_later_plain_int_option_is_bounded_too(capsys, monkeypatch):
+    """An add_cli subcommand's plain type=int option outside the table gets errors.bounded_int."""
+    def add_cli(sub):
+        p = sub.add_parser("count")
+        p.add_argument("--copies", type=int, default=1)
+        p.set_defaults(func=lambda a: 0)
+
+    real = cli._sub
+    monkeypatch.setattr(cli, "_sub", lambda name, module: add_cli if name == "sweep" else real(name, module))
+    assert cli.main(["count", "--copies", HUGE]) == errors.EXIT_INPUT
+    err = capsys.readouterr().err
+    assert "--copies" in err and "too large" in err and len(err.strip().splitlines()) == 1
+    assert cli.main(["count", "--copies", str(2**63 - 1)]) == 0
