@@ -148,7 +148,7 @@ def _sub(name, module):
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser; with ``command`` (a subcommand name) only the modules that command
     needs are imported (start-up: `pc --criterion activation` must not load numba)."""
-    ap = argparse.ArgumentParser(
+    ap = errors.OneLineParser(
         prog="shellbuckle", description="Buckling of thermally fluctuating spherical shells",
         epilog="exit codes: " + "; ".join(f"{c} {w.split(':')[0]}" for c, w in sorted(errors.EXIT_CODES.items()))
         + " (docs/errors.md; `shellbuckle ranges` lists every parameter's allowed range)",

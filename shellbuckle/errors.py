@@ -182,7 +182,7 @@ class Range:
         return f"{s} (whole numbers)" if self.integer else s
 
     def contains(self, v) -> bool:
-        if not math.isfinite(v):
+        if not isinstance(v, int) and not math.isfinite(v):  # exact integers (seeds) may exceed any float
             return False
         if self.lo is not None and (v < self.lo or (self.lo_open and v == self.lo)):
             return False
@@ -191,12 +191,14 @@ class Range:
     def check(self, value, where: str | None = None, shown: str | None = None):
         """The value as float (int if integer), or InputError naming the field, the value and the range."""
         where = where or self.name
-        shown = repr(value) if shown is None else shown
+        shown = _short(shown_value(value) if shown is None else shown)
         if isinstance(value, bool) or value is None:
             raise InputError(f"{where} = {shown}: must be a {'whole ' if self.integer else ''}number in {self.text()}")
         exact = self.integer and hasattr(value, "__index__")  # float() would round integers above 2**53 (seeds)
         try:
             v = value.__index__() if exact else float(value)
+        except OverflowError:  # an integer beyond the largest float (1.8e308): outside any range
+            raise InputError(f"{where} = {shown} is outside the allowed range {self.text()}") from None
         except (TypeError, ValueError):
             raise InputError(f"{where} = {shown} is not a number; allowed: {self.text()}") from None
         if self.integer and not exact:
@@ -237,6 +239,21 @@ class Range:
         return conv
 
 
+def shown_value(v) -> str:
+    """repr(v) for a message, bounded in depth and length (a list nested 5000 deep has no repr)."""
+    import reprlib
+
+    r = reprlib.Repr()
+    r.maxlevel, r.maxstring, r.maxother, r.maxlong = 4, 40, 40, 40
+    return r.repr(v)
+
+
+def _short(s: str, n: int = 40) -> str:
+    """A value as shown in a message: at most n characters (a 400-digit integer is not repeated whole)."""
+    s = str(s)
+    return s if len(s) <= n else f"{s[:n - 12]}... ({len(s)} characters)"
+
+
 GAMMA_MIN = math.pi**4  # l_el = pi R0 gamma^-1/4 < R0: shallow-shell theory applies
 
 RANGES: dict[str, Range] = {}
@@ -266,11 +283,18 @@ register(
     Range("barrier_gamma", GAMMA_MIN, 1e10, lo_open=True,
           doc="gamma of the simulated barrier (~14 elements per elastic length: 1.4e4 at 1e10)"),
     Range("barrier_nodes", 50, 20_000, integer=True, doc="elements of the coarse barrier mesh"),
+    Range("fit_p_ratio", 0.0, 10.0, lo_open=True,
+          doc="p/p_c(0) of a barrier fit: at p = 0 there is no barrier to cross (F_B infinite); 0 above p_c"),
     # accuracy (shellbuckle.rg.flow.Accuracy reads these)
-    Range("rtol", 1e-15, 1e-1, doc="DOP853 relative tolerance"),
-    Range("atol", 1e-300, 1.0, doc="DOP853 absolute tolerance"),
+    # rtol, atol: the loosest values at which p_c stays within ~2e-7 of the default's (dr, kn, kappa at
+    # Tbar = 0.005 ... 100); cutoff_factor: p_c - p_c(Lambda -> oo) ~ -0.115/cutoff_factor^2 (Tbar 1 ... 100),
+    # 1.3e-4 at 30 (docs/errors.md "Where the limits come from")
+    Range("rtol", 1e-15, 1e-6, doc="DOP853 relative tolerance (looser: p_c off by > 1e-7)"),
+    Range("atol", 1e-300, 1e-8, doc="DOP853 absolute tolerance (looser: p_c off by > 1e-7)"),
+    Range("sign_rtol", 1e-15, 1e-1, doc="rtol of a sign-only flow or an error study (Accuracy.beyond_honoured)"),
+    Range("sign_atol", 1e-300, 1.0, doc="atol of a sign-only flow or an error study (Accuracy.beyond_honoured)"),
     Range("dr_threshold", 1e-12, 0.5, doc="D_R/m at which the D_R criterion fires"),
-    Range("cutoff_factor", 2.0, 1e6, doc="Lambda/max(q_el, q_th)"),
+    Range("cutoff_factor", 30.0, 1e6, doc="Lambda/max(q_el, q_th) (p_c off by ~0.115/factor^2: 1.3e-4 at 30)"),
     Range("p_tol", 1e-15, 1e-1, doc="absolute tolerance of p_c/p_c(0)"),
     Range("max_steps", 10, 100_000_000, integer=True, doc="steps of one flow"),
     Range("scan_points", 3, 100_000, integer=True, doc="coarse scan of the pressure"),
@@ -279,7 +303,10 @@ register(
     Range("window_points", 0, 100_000, integer=True, doc="points of the window scan (0: off)"),
     Range("dr_limit_tol", 1e-12, 1e-1, doc="requested accuracy of the threshold -> 0 D_R limit"),
     Range("dr_limit_floor", 1e-12, 1e-2, doc="smallest min D_R/m used in the limit fit"),
-    Range("stiff_rtol", 1e-15, 1e-4, doc="relative tolerance of the stiff (Rodas4) flows"),
+    # stiff_rtol: at 1e-9 (Tbar = 0.005) the limit switched method and p_c moved by 2.2e-4 with an estimate of 1.7e-6
+    Range("stiff_rtol", 1e-15, 1e-10, doc="relative tolerance of the stiff (Rodas4) flows (looser: p_c off by > 1e-4)"),
+    Range("scan_rtol", 0.0, 0.1, doc="rtol of the sign-only flows (0: every flow at rtol)"),
+    Range("scan_safety", 1.0, 1e12, doc="a loose margin is trusted where |margin| > scan_safety * scan_rtol"),
     # work sizes
     Range("points", 2, 100_000, integer=True, doc="Tbar values of a curve"),
     Range("processes", 1, 1024, integer=True, doc="worker processes"),
@@ -313,6 +340,9 @@ def apply_table(parser) -> None:
     ``--processes``, ...) the table's check and its range in ``--help``: also the options of subcommands
     that other modules register through add_cli, with no change there."""
     for act in parser._actions:
+        if act.type is int and act.option_strings and not (act.dest in RANGES and RANGES[act.dest].integer):
+            act.type = bounded_int(act.option_strings[-1])  # no range known: at least no 1e400
+            continue
         if act.type not in (float, int) or act.dest not in RANGES or not act.option_strings:
             continue
         r = RANGES[act.dest]
@@ -402,6 +432,50 @@ GLOBAL_FLAGS = {
 }
 
 
+class UsageError(InputError):
+    """A command line argparse refused: printed as one line with a pointer to --help (exit 2);
+    ``prog`` is the (sub)command whose parser refused it."""
+
+    def __init__(self, message: str, prog: str = ""):
+        super().__init__(message)
+        self.prog = prog
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An ArgumentParser whose rejections are one line (``shellbuckle CMD: error (bad input): ...
+    (see `shellbuckle CMD --help`)``, exit 2) instead of the usage block; its subparsers are of this
+    class too (argparse makes them of the parent's class)."""
+
+    def error(self, message):
+        raise UsageError(f"{message} (see `{self.prog} --help`)", self.prog)
+
+    def parse_args(self, args=None, namespace=None):
+        a, rest = self.parse_known_args(args, namespace)
+        if rest:  # named by the subcommand they were given to, not by the top parser
+            sub = getattr(a, "command", None)
+            prog = f"{self.prog} {sub}" if sub else self.prog
+            raise UsageError(f"unrecognized arguments: {' '.join(rest)} (see `{prog} --help`)", prog)
+        return a
+
+
+def bounded_int(flag: str, limit: int = 2**63 - 1):
+    """An argparse ``type=`` for an integer option outside the table: an integer of at most ``limit`` in
+    magnitude (a 400-digit integer overflows every float and int64 downstream), named by ``flag``."""
+
+    def conv(s):
+        try:
+            v = int(s)
+        except (TypeError, ValueError):
+            raise argparse.ArgumentTypeError(f"{flag} = {_short(s)!r} is not a whole number") from None
+        if abs(v) > limit:
+            raise argparse.ArgumentTypeError(f"{flag} = {_short(s)} is too large (at most {limit} in magnitude)")
+        return v
+
+    conv.__name__ = "int"
+    conv.bounded = limit
+    return conv
+
+
 def split_global_flags(argv):
     """(argv without --debug/--best-effort, debug, best_effort): accepted anywhere before a '--'."""
     rest, seen = [], set()
@@ -426,7 +500,7 @@ def report(exc: BaseException, command: str = "", debug: bool = False, stream=No
     msg = " ".join(str(msg).split())  # one line, whatever a library put into its message
     if debug:
         traceback.print_exception(type(exc), exc, exc.__traceback__, file=stream)
-    where = f"shellbuckle {command}" if command else "shellbuckle"
+    where = getattr(exc, "prog", "") or (f"shellbuckle {command}" if command else "shellbuckle")
     if code == EXIT_INTERRUPTED:
         print(f"\n{where}: interrupted", file=stream)
     else:

@@ -28,41 +28,62 @@ class Flag:
     name: str
     exit_code: int | None
     doc: str
+    set_by: str = ""
 
 
 _FLAGS = (
     # ---- untrusted: a numerical failure (exit 3)
-    Flag("no_answer", EXIT_NUMERICAL, "no value was found (no root, no barrier); the value is null"),
+    Flag("no_answer", EXIT_NUMERICAL, "no value was found (no root, no barrier); the value is null",
+         set_by="validity.pc / validity.barrier (null or non-finite value); rg criteria (kappa_R never 0 below the D_R p_c); simulate (no collapse in any ramp)"),
     Flag("not_converged", EXIT_NUMERICAL, "an iteration stopped before its tolerance (a flow hit max_steps, "
-                                          "Newton or a saddle search did not converge)"),
-    Flag("no_bracket", EXIT_NUMERICAL, "a root could not be bracketed"),
+                                          "Newton or a saddle search did not converge)",
+         set_by="rg.criteria (a flow hit max_steps, a bracket search failed); shell3d saddle/mesh searches; simulate"),
+    Flag("no_bracket", EXIT_NUMERICAL, "a root could not be bracketed",
+         set_by="rg.criteria"),
     Flag("root_uncertified", EXIT_NUMERICAL, "the margin scan could not certify that the root is the smallest "
-                                             "buckled pressure (a dip narrower than the scan, a non-finite margin)"),
-    Flag("not_a_saddle", EXIT_NUMERICAL, "the 3D stationary point does not have exactly one negative eigenvalue"),
-    Flag("nonfinite", EXIT_NUMERICAL, "a reported number is NaN or infinite"),
+                                             "buckled pressure (a dip narrower than the scan, a non-finite margin)",
+         set_by="rg.criteria (the margin scan)"),
+    Flag("not_a_saddle", EXIT_NUMERICAL, "the 3D stationary point does not have exactly one negative eigenvalue",
+         set_by="shell3d.study (barrier --method saddle)"),
+    Flag("nonfinite", EXIT_NUMERICAL, "a reported number is NaN or infinite",
+         set_by="api.barrier (F_B/kT beyond the float range); simulate (a non-finite enthalpy)"),
     # ---- untrusted: outside the validity of the answer (exit 5)
-    Flag("cutoff", EXIT_OUTSIDE_VALIDITY, "q* at the ultraviolet cutoff Lambda: depends on the arbitrary cutoff_factor"),
+    Flag("cutoff", EXIT_OUTSIDE_VALIDITY, "q* at the ultraviolet cutoff Lambda: depends on the arbitrary cutoff_factor",
+         set_by="validity.pc (q* at Lambda = cutoff_factor max(q_el, q_th))"),
     Flag("outside_validity", EXIT_OUTSIDE_VALIDITY, "an input lies outside the range where the method or fit "
                                                     "applies (an activation fit's nu or p range, gamma below the "
-                                                    "shallow-shell limit pi^4)"),
+                                                    "shallow-shell limit pi^4)",
+         set_by="api.pc_record and api.barrier (gamma < 1e3, every criterion but simulation); barrier.activation and combined (nu outside 0.05-0.5 for num/app, Pogorelov p/p_c >= 0.8)"),
     Flag("below_unbuckling_pressure", EXIT_OUTSIDE_VALIDITY, "the pressure lies below the unbuckling pressure of "
-                                                             "the barrier fit"),
+                                                             "the barrier fit",
+         set_by="barrier.activation (Pogorelov)"),
     Flag("under_resolved", EXIT_OUTSIDE_VALIDITY, "the mesh has fewer edges per elastic length than the method "
-                                                  "needs (3D: about 1.5; simulation: its l_max/vertex rule)"),
+                                                  "needs (3D: about 1.5; simulation: its l_max/vertex rule)",
+         set_by="validity.barrier (record's resolved = false: shell3d mesh/saddle); simulate (mean edge > l_el/2)"),
     Flag("order_unconfirmed", EXIT_OUTSIDE_VALIDITY, "the mesh sequence does not confirm the asymptotic range "
                                                      "(observed order far from the expected one): no error "
-                                                     "estimate is given"),
+                                                     "estimate is given",
+         set_by="shell3d.study (three-mesh sequence)"),
     Flag("paper_component", EXIT_OUTSIDE_VALIDITY, "a component that knows only the paper's model (its barrier "
                                                    "fits, its shell energies) produced part of an answer for "
-                                                   "another model"),
-    Flag("branch_incomplete", EXIT_OUTSIDE_VALIDITY, "a constrained-minimum branch ended before its energy maximum"),
-    Flag("collapsed", EXIT_OUTSIDE_VALIDITY, "the simulated shell crumpled (degenerate triangles), not buckled"),
+                                                   "another model",
+         set_by="api.pc_record (activation, combined of a non-paper model); scenes (activation/combined rows of a non-paper model)"),
+    Flag("branch_incomplete", EXIT_OUTSIDE_VALIDITY, "a constrained-minimum branch ended before its energy maximum",
+         set_by="shell3d.study (barrier --method mesh)"),
+    Flag("collapsed", EXIT_OUTSIDE_VALIDITY, "the simulated shell crumpled (degenerate triangles), not buckled",
+         set_by="simulate.checks (a triangle below 0.1 of its rest area, a fold > 150 degrees)"),
     # ---- informative
-    Flag("boundary", None, "q* at pi/R0 (l* = R0): the flow ends at the size of the shell"),
-    Flag("non_interval", None, "buckling pressures above p_c do not form an interval (see windows)"),
-    Flag("jump_ambiguous", None, "the barrier fit jumps at a breakpoint; the smallest root is returned"),
+    Flag("boundary", None, "q* at pi/R0 (l* = R0): the flow ends at the size of the shell",
+         set_by="validity.pc"),
+    Flag("non_interval", None, "buckling pressures above p_c do not form an interval (see windows)",
+         set_by="rg.criteria (windows of buckled pressures above p_c)"),
+    Flag("jump_ambiguous", None, "the barrier fit jumps at a breakpoint; the smallest root is returned",
+         set_by="barrier.activation (num fit)"),
+    Flag("in_jump", None, "F_B/kT steps across ln(t_exp/tau) at a downward jump of the literal num fit: p_c is the breakpoint",
+         set_by="barrier.activation (num fit)"),
     Flag("touching", None, "D_R touches zero instead of crossing it (Tbar below ~0.0104): p_c is the "
-                           "threshold -> 0 limit"),
+                           "threshold -> 0 limit",
+         set_by="rg.criteria (D_R limit method)"),
 )
 
 FLAGS: dict[str, Flag] = {f.name: f for f in _FLAGS}
@@ -167,8 +188,8 @@ def status_of(rec: dict) -> str:
 def flags_table() -> str:
     """The Markdown table of every flag (docs/errors.md embeds it between the markers
     ``<!-- flags-table -->`` and ``<!-- /flags-table -->``; tests/test_validity.py keeps them equal)."""
-    lines = ["| flag | meaning | trusted? |", "| --- | --- | --- |"]
+    lines = ["| flag | meaning | set by | trusted? |", "| --- | --- | --- | --- |"]
     for f in _FLAGS:
         trust = "yes (informative)" if f.exit_code is None else f"no, exit {f.exit_code}"
-        lines.append(f"| `{f.name}` | {f.doc} | {trust} |")
+        lines.append(f"| `{f.name}` | {f.doc} | {f.set_by} | {trust} |")
     return "\n".join(lines)

@@ -18,6 +18,7 @@ along the trajectory, refined between steps on the dense output.
 
 from __future__ import annotations
 
+import contextvars
 import math
 import time
 from dataclasses import asdict, dataclass, field, fields
@@ -100,18 +101,57 @@ class Accuracy:
     scan_rtol: float = 1e-6
     scan_safety: float = 100.0
 
-    def __post_init__(self):
-        from shellbuckle.errors import RANGES, InputError  # the one table of allowed ranges
+    @classmethod
+    def beyond_honoured(cls, base: Accuracy | None = None, **changes) -> Accuracy:
+        """An Accuracy whose rtol and atol may lie beyond the ranges a critical pressure honours, up to the
+        integrator's limits (RANGES "sign_rtol", "sign_atol": rtol <= 0.1, atol <= 1).  Only for flows whose
+        margin gives a sign that is trusted only beyond its error bound (the loose flows of
+        shellbuckle.rg.criteria) and for studies of the error itself (the work-precision table); never
+        for an answer reported as p_c.  ``base``: the Accuracy to change (dataclasses.replace)."""
+        from dataclasses import replace
 
+        token = _BEYOND_HONOURED.set(True)
+        try:
+            return replace(base, **changes) if base is not None else cls(**changes)
+        finally:
+            _BEYOND_HONOURED.reset(token)
+
+    def __post_init__(self):
+        # every field typed and ranged through the one table (shellbuckle.errors.RANGES): a value is
+        # coerced only where that is exact (16.0 -> 16 for an integer field), otherwise refused
+        from shellbuckle.errors import RANGES, InputError, shown_value
+
+        beyond = _BEYOND_HONOURED.get()
         for f in fields(self):
-            if f.name in RANGES:
-                RANGES[f.name].check(getattr(self, f.name), f"accuracy.{f.name}")
-        if not (0.0 <= self.scan_rtol <= 0.1):
-            raise InputError(f"accuracy.scan_rtol = {self.scan_rtol!r} must be in [0, 0.1] (0: no loose flows)")
-        if not (1.0 <= self.scan_safety <= 1e12):
-            raise InputError(f"accuracy.scan_safety = {self.scan_safety!r} must be in [1, 1e12]")
-        if self.dr_method not in DR_METHODS:
-            raise InputError(f"accuracy.dr_method = {self.dr_method!r} must be one of {', '.join(DR_METHODS)}")
+            v, where = getattr(self, f.name), f"accuracy.{f.name}"
+            kind = type(f.default)
+            if kind is bool:
+                if type(v).__name__ == "bool_":  # numpy's boolean
+                    v = bool(v)
+                if not isinstance(v, bool):
+                    raise InputError(f"{where} = {shown_value(v)}: must be true or false (a boolean, not "
+                                     f"{type(v).__name__})")
+            elif kind is str:
+                if not isinstance(v, str) or v not in DR_METHODS:
+                    raise InputError(f"{where} = {shown_value(v)} must be one of {', '.join(DR_METHODS)}")
+            else:
+                r = RANGES[f"sign_{f.name}" if beyond and f.name in ("rtol", "atol") else f.name]
+                if isinstance(v, str) or not _is_real(v):
+                    raise InputError(f"{where} = {shown_value(v)}: must be a {'whole ' if r.integer else ''}number in "
+                                     f"{r.text()}, not {type(v).__name__}")
+                v = r.check(v, where)
+                v = int(v) if r.integer else float(v)
+            object.__setattr__(self, f.name, v)
+
+
+_BEYOND_HONOURED = contextvars.ContextVar("beyond_honoured", default=False)  # inside Accuracy.beyond_honoured only
+
+
+def _is_real(v) -> bool:
+    """A real number (int, float, numpy's), not a bool."""
+    import numbers
+
+    return isinstance(v, numbers.Real) and not isinstance(v, bool) and type(v).__name__ != "bool_"
 
 
 def thermal_x(tbar: float) -> float:
