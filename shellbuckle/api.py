@@ -131,6 +131,17 @@ def pc_record(
     return _validated(rec, criterion, accuracy)
 
 
+def pc_point(criterion: str, tbar: float, gamma: float, nu: float = 1.0 / 3.0, ln_time_ratio: float = 1.0,
+             accuracy: Accuracy | None = None, barrier_model: str = "num", model: str | None = None,
+             model_params: dict | None = None, **options):
+    """(result object, record) of one point, on the one path of pc_record: for callers that reuse the
+    result (a curve passes the D_R result on as the kappa criterion's bracket, and each p_c as the next
+    point's hint)."""
+    res, rec, accuracy = _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model, model,
+                                  model_params, options)
+    return res, _validated(rec, criterion, accuracy)
+
+
 # ----------------------------------------------------------------------------- the first functions a user calls
 # (re-exported lazily as shellbuckle.critical_pressure, .flow, .barrier; docs/api.md)
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from shellbuckle import errors, validity
+from shellbuckle.api import pc_point
 from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy, boundary_x, renormalized_flow
 
@@ -34,13 +35,13 @@ def _chunk(args):
             kw = {}
             if c == "kappa" and dr is not None:
                 kw["dr_result"] = dr
-            r = critical_pressure(float(t), gamma, c, acc, hint=hints[c], check_interval=check_interval, **kw)
+            # the one path of `shellbuckle pc` (api.pc_point): the same record, flags and trusted
+            r, full = pc_point(c, float(t), gamma, accuracy=acc, hint=hints[c], check_interval=check_interval, **kw)
             if c == "dr":
                 dr = r
-            if r.pc_ratio is not None:
-                hints[c] = r.pc_ratio
-            rec = {k: getattr(r, k) for k in FIELDS if hasattr(r, k)}
-            rows.append(validity.pc(rec, acc.cutoff_factor))  # converged, flags, trusted
+            if full["pc_ratio"] is not None:
+                hints[c] = full["pc_ratio"]
+            rows.append({k: full[k] for k in FIELDS if k in full})
     return rows
 
 
@@ -90,17 +91,19 @@ def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy
 def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8), progress=None):
     """Fig. Fbarr: renormalization only (D_R), activation only (Eq. bcT2) and both
     (Eq. bcT3, q* from D_R and from KN), nu = 1/3 as in the paper's figure."""
-    from shellbuckle.barrier.activation import activation_pc
-    from shellbuckle.barrier.combined import combined_pc
-
     rows = []
     for t in tbars:
         t = float(t)
-        rg = {c: critical_pressure(t, gamma, c, accuracy, check_interval=False) for c in ("dr", "kn")}
-        row = {"tbar": t, "renormalization_dr": rg["dr"].pc_ratio, "renormalization_kn": rg["kn"].pc_ratio,
-               "activation": activation_pc(t, nu).pc_ratio}
+        # the one path of `shellbuckle pc` (api.pc_point): each column's flags are those of its record
+        rg = {c: pc_point(c, t, gamma, accuracy=accuracy, check_interval=False) for c in ("dr", "kn")}
+        recs = {"renormalization_dr": rg["dr"][1], "renormalization_kn": rg["kn"][1],
+                "activation": pc_point("activation", t, gamma, nu=nu)[1]}
         for c in ("dr", "kn"):
-            row[f"combined_{c}"] = combined_pc(t, gamma, c, nu, accuracy=accuracy, rg_result=rg[c]).pc_ratio
+            recs[f"combined_{c}"] = pc_point(f"combined-{c}", t, gamma, nu=nu, accuracy=accuracy,
+                                             rg_result=rg[c][0])[1]
+        row = {"tbar": t, **{k: r["pc_ratio"] for k, r in recs.items()}}
+        row["untrusted"] = "; ".join(f"{k}: {' '.join(validity.untrusted(r['flags']))}"
+                                     for k, r in recs.items() if not r["trusted"])
         rows.append(row)
         if progress is not None:
             progress.update(4)  # 2 renormalization + 2 combined critical pressures
