@@ -67,7 +67,7 @@ def pc_record(
     elif criterion == "activation":
         from shellbuckle.barrier.activation import activation_pc_record
 
-        rec = activation_pc_record(tbar, gamma, nu, ln_time_ratio, barrier_model)
+        rec = activation_pc_record(tbar, gamma, nu, ln_time_ratio, barrier_model, **options)
         if model_keys:
             rec["note"] = "; ".join(n for n in (rec.get("note", ""), "activation uses the paper's barrier fits "
                                                 "(bare shell, Eqs. bcT1-bcT2): the model does not enter") if n)
@@ -85,6 +85,8 @@ def pc_record(
     else:
         raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
     rec.update(model_keys)  # only with a model: the paper's records (and sweep rows) stay as they were
+    if model_keys and model_keys["model"] != "paper" and criterion in ACTIVATION_CRITERIA:
+        rec["flags"] = sorted(set(rec.get("flags") or ()) | {"paper_component"})  # the barrier fits are the paper's
     rec = validity.pc(rec, accuracy.cutoff_factor)  # converged, flags, trusted
     missing = [k for k in CONTRACT_KEYS if k not in rec]
     if missing:

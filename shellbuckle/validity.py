@@ -143,6 +143,23 @@ def simulation(rec: dict) -> dict:
     return _finish(rec, flags, conv)
 
 
+def flow(rec: dict) -> dict:
+    """Add ``converged``, ``flags`` and ``trusted`` to a renormalized-flow record (a scene's flow row).
+
+    ``status`` max_steps or failed (the integrator gave up) adds not_converged; a reported end value
+    (``value_keys``) that is not finite adds nonfinite and is set to None."""
+    flags = set(rec.get("flags") or ())
+    conv = rec.get("status") not in ("max_steps", "failed")
+    if not conv:
+        flags.add("not_converged")
+    for k in rec.get("value_keys", ()):
+        if not _finite(rec.get(k)):
+            flags.add("nonfinite")
+            rec[k] = None
+    rec.pop("value_keys", None)
+    return _finish(rec, flags, conv)
+
+
 def exit_code_of(flags, best_effort: bool = False, answered: bool = True) -> int:
     """The exit code for an answer with these flags (0 if trusted, or best effort with an answer)."""
     codes = [UNTRUSTED_FLAGS[f] for f in flags if f in UNTRUSTED_FLAGS]

@@ -166,9 +166,9 @@ def activation_pc(tbar, nu, ln_time_ratio=1.0, model="num", gamma=None, exponent
     return ActivationResult(float(x), model, nu, tbar, L, g, alpha, fit, float(target), tuple(dict.fromkeys(flags)))
 
 
-def activation_pc_record(tbar, gamma, nu, ln_time_ratio=1.0, model="num") -> dict:
+def activation_pc_record(tbar, gamma, nu, ln_time_ratio=1.0, model="num", exponent=THREE_HALVES) -> dict:
     """JSON-ready record for `shellbuckle pc --criterion activation` (q* keys are None)."""
-    r = activation_pc(tbar, nu, ln_time_ratio, model, gamma=gamma)
+    r = activation_pc(tbar, nu, ln_time_ratio, model, gamma=gamma, exponent=exponent)
     rec = {
         "tbar": r.tbar,
         "gamma": gamma,

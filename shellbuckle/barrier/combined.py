@@ -51,6 +51,7 @@ class CombinedResult(PcContract):
     seconds: float = 0.0
     note: str = ""
     flags: list = field(default_factory=list)
+    nfev: int = 0  # RHS evaluations of the flows (with those of the renormalization-only p_c it starts from)
 
 
 def _tbar_eff(tbar, mode, sm):
@@ -100,7 +101,7 @@ def combined_pc(
                               tbar_R_at_pc=None, note="no renormalization-only critical pressure: " + rg.note, **base)
     x_star = rg.q_star_over_q_el
     L = ln_time_ratio / dimples
-    flows = {"n": 0}
+    flows = {"n": 0, "nfev": getattr(rg, "nfev", 0)}
     flags: set[str] = set()
 
     def x_target(t_eff):
@@ -111,6 +112,7 @@ def combined_pc(
     def g(p):
         flows["n"] += 1
         sm = _state_at(tbar, gamma, p, x_star, accuracy, kernels)
+        flows["nfev"] += sm.nfev
         if sm.status != "end":
             return 1.0  # buckled by renormalization before q*: the criterion is surely met
         if sm.k_end <= 0.0:
@@ -123,7 +125,7 @@ def combined_pc(
         return CombinedResult(pc_ratio=rg.pc_ratio, q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
                               l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary,
                               rg_pc_ratio=rg.pc_ratio, activation_pc_ratio=None, x_R_at_pc=None, tbar_R_at_pc=None,
-                              flows=flows["n"], seconds=time.perf_counter() - t0,
+                              flows=flows["n"] + rg.flows, nfev=flows["nfev"], seconds=time.perf_counter() - t0,
                               note="activation does not lower p_c below the renormalization-only value", **base)
     # scan downwards for a pressure where the criterion is not met, then the smallest root above it
     lo, width = hi, 0.05
@@ -138,13 +140,16 @@ def combined_pc(
     first = next(i for i, v in enumerate(vals) if v >= 0.0)
     root = brentq(g, grid[first - 1], grid[first], xtol=accuracy.p_tol, maxiter=200)
     sm = _state_at(tbar, gamma, root, x_star, accuracy, kernels)
+    flows["n"] += 1
+    flows["nfev"] += sm.nfev
     t_eff = _tbar_eff(tbar, tbar_mode, sm)
     return CombinedResult(
         pc_ratio=float(root), q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
         l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary, rg_pc_ratio=rg.pc_ratio,
         activation_pc_ratio=x_target(t_eff), tbar_R_at_pc=t_eff,
         x_R_at_pc=kn_ratio(sm.k_end, sm.P_end, sm.y_end) if sm.k_end > 0 else None,
-        flows=flows["n"] + rg.flows, seconds=time.perf_counter() - t0, flags=sorted(flags), **base,
+        flows=flows["n"] + rg.flows, nfev=flows["nfev"], seconds=time.perf_counter() - t0, flags=sorted(flags),
+        **base,
     )
 
 

@@ -18,9 +18,14 @@ A scene (docs/scenes.md) names
 
 Only what a scene asks for is computed; the result reports what was computed and
 what it cost (flows integrated, RHS evaluations, barrier evaluations, wall time).
-Flows and RHS evaluations are counted at the one place every flow passes,
-:func:`shellbuckle.rg.flow.run`, which is wrapped for the duration of a scene (not
-thread-safe: run scenes of one process one after another).
+
+One path: every critical pressure of a scene is the record of
+:func:`shellbuckle.api.pc_record` (what `shellbuckle pc` prints and a sweep row holds),
+every barrier the record of the builder `barrier` uses (:func:`shellbuckle.api.barrier`
+for the fits and the axisymmetric simulation, ``shell3d.study.cli_record`` for the 3D
+saddle), and their ``converged``/``flags``/``trusted`` come from shellbuckle.validity.
+Flows and RHS evaluations are read off those records (``flows``, ``nfev``).
+Inputs are checked through the one range table (shellbuckle.errors.RANGES).
 
 Quantities in TOML files carry units ("0.1 GPa", "1 nm", "10 um", "300 K",
 "1 kPa"), parsed by pint (the optional extra ``units``).  Python callers may also
@@ -32,6 +37,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
+import types
 import importlib.resources
 import json
 import math
@@ -145,6 +151,9 @@ def quantity(name: str, value, bare_numbers: str = "si") -> float:
             raise SceneError(f"{name} = {value!r} has no unit: write it with one, e.g. {name} = {example!r} ({dim})")
         v = float(value)
     else:
+        if isinstance(value, str) and "," in value:  # pint reads "3,9 um" as 39 um and "0,3 Pa" as 0 Pa
+            raise SceneError(f"{name} = {value!r}: a comma is not allowed in a quantity (not as a decimal point, "
+                             f"not between thousands); write the decimal point as '.', e.g. {example!r}")
         ureg = unit_registry()
         from pint.errors import PintError
 
@@ -169,6 +178,40 @@ def quantity(name: str, value, bare_numbers: str = "si") -> float:
 # ----------------------------------------------------------------------------- checks
 
 
+def _check(name: str, value, where: str | None = None):
+    """``value`` checked against the one range table (errors.RANGES[name]); SceneError names ``where``."""
+    try:
+        return RANGES[name].check(value, where or name)
+    except InputError as exc:
+        raise SceneError(str(exc)) from None
+
+
+def _safe(fn) -> float:
+    """fn() as a float; an overflow is +inf and a division by zero nan (refused by the checks that follow)."""
+    try:
+        return float(fn())
+    except OverflowError:
+        return math.inf
+    except ZeroDivisionError:
+        return math.nan
+
+
+def _num(v: float) -> str:
+    """A number in a message: never 'inf' or 'nan' as if it were one."""
+    if math.isnan(v):
+        return "undefined (0/0)"
+    if math.isinf(v):
+        return "+oo (beyond double precision)" if v > 0 else "-oo"
+    return f"{v:.4g}"
+
+
+def _pow10(e: float) -> str:
+    """10**e for a message, also where it is beyond double precision."""
+    if not math.isfinite(e):
+        return _num(e)
+    return f"{10.0 ** e:.4g}" if -300 < e < 300 else f"1e{e:+.0f}"
+
+
 def _positive(name: str, v: float, unit: str = "") -> float:
     if v is None:
         raise SceneError(f"{name} is missing")
@@ -180,11 +223,8 @@ def _positive(name: str, v: float, unit: str = "") -> float:
 
 def _check_nu(nu) -> float:
     if not _is_number(nu):
-        raise SceneError(f"nu = {nu!r} must be a number in (-1, 1)")
-    nu = float(nu)
-    if not -1.0 < nu < 1.0:
-        raise SceneError(f"nu = {nu!r} outside the allowed range (-1, 1)")
-    return nu
+        raise SceneError(f"nu = {nu!r} must be a number in {RANGES['nu'].text()}")
+    return float(_check("nu", float(nu)))
 
 
 def _names(value, field_name: str, allowed: tuple) -> tuple:
@@ -246,18 +286,51 @@ class Shell:
                 _positive(name, v, unit)
         if self.h is not None and self.R0 is not None and self.h >= self.R0:
             raise SceneError(f"h = {self.h:.6g} m outside the allowed range (0, R0 = {self.R0:.6g} m): a thin shell")
-        if not self.gamma > GAMMA_MIN:
+        if not self.physical:
+            _check("gamma", self.gamma_value)
+            return
+        self._check_derived()
+
+    def _check_derived(self):
+        """gamma = Y R0^2/kappa in the table's range (naming what each modulus may be, the others as given);
+        p_c(0) and l_el representable (no 0 or inf: they divide the scene's pressures and lengths)."""
+        k, Y, R0 = self.kappa, self.Y, self.R0
+        g = _safe(lambda: _cl.foppl_von_karman(Y, R0, k))
+        r = RANGES["gamma"]
+        if not r.contains(g):
+            lk, lY, lR = math.log10(k), math.log10(Y), math.log10(R0)
+            lo, hi = math.log10(r.lo), math.log10(r.hi)
+            src = f" (from E = {self.E:.4g} Pa, h = {self.h:.4g} m)" if self.E is not None else ""
             raise SceneError(
-                f"gamma = {self.gamma:.6g} outside the allowed range (pi^4 = {GAMMA_MIN:.4g}, inf): "
-                "l_el = pi R0 gamma^(-1/4) would exceed R0"
+                f"shell: gamma = Y R0^2/kappa = {_num(g)} (kappa = {k:.4g} J, Y = {Y:.4g} N/m, R0 = {R0:.4g} m"
+                f"{src}) is outside the allowed range {r.text()} of gamma; with the other two as given, "
+                f"kappa must lie in [{_pow10(lY + 2 * lR - hi)}, {_pow10(lY + 2 * lR - lo)}) J, "
+                f"Y in ({_pow10(lo + lk - 2 * lR)}, {_pow10(hi + lk - 2 * lR)}] N/m, "
+                f"R0 in ({_pow10((lo + lk - lY) / 2)}, {_pow10((hi + lk - lY) / 2)}] m"
             )
+        for what, formula, unit, fn in (
+            ("p_c(0)", "4 sqrt(kappa Y)/R0^2", "Pa", lambda: _cl.classical_pc(k, Y, R0)),
+            ("l_el", "pi R0 gamma^(-1/4)", "m", lambda: _cl.elastic_length(k, Y, R0)),
+        ):
+            v = _safe(fn)
+            if not (math.isfinite(v) and v > 0.0):
+                raise SceneError(
+                    f"shell: {what} = {formula} = {_num(v)} {unit} (kappa = {k:.4g} J, Y = {Y:.4g} N/m, "
+                    f"R0 = {R0:.4g} m): outside (0, +oo) in double precision; give moduli of a less extreme size"
+                )
 
     @classmethod
     def from_material(cls, E: float, h: float, R0: float, nu: float = 1.0 / 3.0) -> Shell:
         """Isotropic material of Young's modulus E (Pa) and thickness h (m): kappa = E h^3/(12(1-nu^2)), Y = E h."""
         nu = _check_nu(nu)
         E, h = _positive("E", E, "Pa"), _positive("h", h, "m")
-        return cls(nu=nu, kappa=_cl.kappa_from_material(E, h, nu), Y=_cl.Y_from_material(E, h), R0=R0, E=E, h=h)
+        kappa = _safe(lambda: _cl.kappa_from_material(E, h, nu))
+        Y = _safe(lambda: _cl.Y_from_material(E, h))
+        for name, v, formula, unit in (("kappa", kappa, "E h^3/(12(1-nu^2))", "J"), ("Y", Y, "E h", "N/m")):
+            if not (math.isfinite(v) and v > 0.0):
+                raise SceneError(f"shell: E = {E:.4g} Pa, h = {h:.4g} m give {name} = {formula} = {_num(v)} {unit}, "
+                                 "outside (0, +oo) in double precision")
+        return cls(nu=nu, kappa=kappa, Y=Y, R0=R0, E=E, h=h)
 
     @classmethod
     def from_moduli(cls, kappa: float, Y: float, R0: float, nu: float = 1.0 / 3.0) -> Shell:
@@ -317,6 +390,7 @@ class Conditions:
             _positive("temperature", self.temperature, "K")
         if self.tbar is not None:
             _positive("tbar", self.tbar)
+            _check("tbar", self.tbar)
         if self.pressures and self.p_ratios:
             raise SceneError("conditions: give pressure or p_ratio, not both")
         for name, vals in (("pressure", self.pressures), ("p_ratio", self.p_ratios)):
@@ -324,8 +398,9 @@ class Conditions:
                 if not (_is_number(v) and math.isfinite(v)):
                     raise SceneError(f"{name} = {v!r} must be a finite number")
         L = self.ln_time_ratio
-        if not (_is_number(L) and math.isfinite(L) and L >= 0.0):
-            raise SceneError(f"ln_time_ratio = {L!r} outside the allowed range [0, inf) (t_exp >= tau)")
+        if not _is_number(L):
+            raise SceneError(f"ln_time_ratio = {L!r} must be a number in {RANGES['ln_time_ratio'].text()}")
+        _check("ln_time_ratio", L, "ln_time_ratio (= ln(t_exp/tau))")
         if self.tau is not None:
             _positive("tau", self.tau, "s")
 
@@ -341,7 +416,8 @@ class Effects:
     combination_tbar_mode: str = "bare"
     barrier_exponent: float = 1.5
     simulation: tuple = ()
-    saddle_vertices: int = 1442  # mesh of activation "saddle" (about; ico 10 n^2 + 2, cube 12 n^2 + 2)
+    saddle_vertices: int | None = None  # mesh of activation "saddle" (about; ico 10 n^2 + 2, cube 12 n^2 + 2);
+    # None: the smallest resolved mesh at the scene's gamma (shell3d.study.min_resolved_vertices)
     saddle_mesh: str = "ico"
 
     def __post_init__(self):
@@ -350,7 +426,8 @@ class Effects:
         from shellbuckle.shell3d import ranges as _ranges3d  # noqa: F401  (registers the shape_* ranges)
 
         sv = RANGES["shape_vertices"]
-        if not (isinstance(self.saddle_vertices, int) and not isinstance(self.saddle_vertices, bool)
+        if self.saddle_vertices is not None and not (
+                isinstance(self.saddle_vertices, int) and not isinstance(self.saddle_vertices, bool)
                 and sv.contains(self.saddle_vertices)):
             raise SceneError(f"effects.saddle_vertices = {self.saddle_vertices!r} outside the allowed range {sv.text()}")
         object.__setattr__(self, "simulation", _names(self.simulation, "effects.simulation", SIMULATIONS))
@@ -414,6 +491,22 @@ class Scene:
                 raise SceneError("conditions.pressure (Pa) needs a physical shell (p_c(0) in Pa); give p_ratio instead")
         elif c.tbar is not None:
             raise SceneError("conditions.tbar: a physical shell takes a temperature; Tbar follows from it")
+        if c.temperature is not None:
+            t = _safe(lambda: s.tbar(c.temperature))
+            r = RANGES["tbar"]
+            if not r.contains(t):
+                t_max = _safe(lambda: r.hi * s.kappa / (K_B * math.sqrt(s.gamma)))
+                raise SceneError(
+                    f"conditions.temperature = {c.temperature:.6g} K gives Tbar = kB T sqrt(gamma)/kappa = {_num(t)}, "
+                    f"outside the allowed range {r.text()} of tbar: for this shell the temperature must lie in "
+                    f"(0, {_num(t_max)}] K"
+                )
+        pr = RANGES["p_ratio"]
+        for i, x in enumerate(self.p_ratios):
+            if not pr.contains(x):
+                shown = (f"pressure = {c.pressures[i]:.6g} Pa (p/p_c(0) = {_num(x)}, p_c(0) = {s.pc0:.4g} Pa)"
+                         if c.pressures else f"p_ratio = {_num(x)}")
+                raise SceneError(f"conditions.{shown} is outside the allowed range {pr.text()} of p/p_c(0)")
         if not o:
             raise SceneError(f"outputs = []: ask for at least one of {', '.join(OUTPUTS)}")
         if self.wants_pc and not e.any:
@@ -440,6 +533,26 @@ class Scene:
                 if "simulate" in e.activation and not RANGES["barrier_p_ratio"].contains(x):
                     raise SceneError(f"p_ratio = {x!r}: the simulated barrier needs p/p_c(0) in "
                                      f"{RANGES['barrier_p_ratio'].text()}")
+        if "saddle" in e.activation:
+            if s.nu > 0.5:
+                raise SceneError(f"nu = {s.nu:.6g}: activation \"saddle\" (the 3D shell energy) takes nu in (-1, 0.5]")
+            if e.saddle_vertices is None:
+                from shellbuckle.shell3d.study import min_resolved_vertices
+
+                n = min_resolved_vertices(self.gamma, e.saddle_mesh)
+                sv = RANGES["shape_vertices"]
+                if not sv.contains(n):
+                    raise SceneError(
+                        f"activation \"saddle\" at gamma = {self.gamma:.4g} needs a {e.saddle_mesh} mesh of >= {n} "
+                        f"vertices (1.5 edges per elastic length), outside the allowed range {sv.text()} of "
+                        "effects.saddle_vertices; a smaller explicit saddle_vertices gives an under-resolved "
+                        "(untrusted) answer"
+                    )
+            if wants_barrier:
+                for x in self.p_ratios:
+                    if not RANGES["shape_p_ratio"].contains(x):
+                        raise SceneError(f"p_ratio = {x!r}: the 3D saddle needs p/p_c(0) in "
+                                         f"{RANGES['shape_p_ratio'].text()}")
         if e.barrier_exponent == 1.52 and "num" not in e.activation + (e.combination_barrier,):
             raise SceneError("effects.barrier_exponent = 1.52 applies to the num barrier only, which is not used")
         if not isinstance(self.accuracy, Accuracy):
@@ -449,6 +562,30 @@ class Scene:
     @property
     def gamma(self) -> float:
         return self.shell.gamma
+
+    @property
+    def saddle_vertices(self) -> int:
+        """Vertices of the 3D mesh of activation "saddle": as given, else the smallest resolved mesh."""
+        if self.effects.saddle_vertices is not None:
+            return self.effects.saddle_vertices
+        from shellbuckle.shell3d.study import min_resolved_vertices
+
+        return min_resolved_vertices(self.gamma, self.effects.saddle_mesh)
+
+    @property
+    def model_name(self) -> str:
+        """The model's name ("paper" for the paper's own)."""
+        if self.model is None:
+            return "paper"
+        from shellbuckle.models import load
+
+        return load(self.model).name
+
+    @property
+    def paper_model(self) -> bool:
+        """True for the paper's model: the components that know only the paper (barrier fits, the axisymmetric
+        and 3D shell energies) then apply; for any other model their answers are flagged paper_component."""
+        return self.model_name == "paper"
 
     @property
     def tbar(self) -> float:
@@ -461,7 +598,8 @@ class Scene:
         """Scene pressures as p/p_c(0)."""
         c = self.conditions
         if c.pressures:
-            return tuple(p / self.shell.pc0 for p in c.pressures)
+            pc0 = self.shell.pc0
+            return tuple(_safe(lambda p=p: p / pc0) for p in c.pressures)
         return tuple(float(x) for x in c.p_ratios)
 
     @property
@@ -540,7 +678,7 @@ class Scene:
         if len(time_keys) > 1:
             raise SceneError(f"conditions: give one of ln_time_ratio, time_ratio, t_exp (+ tau), not {time_keys}")
         if "tau" in co:
-            kw["tau"] = q("tau", co["tau"])
+            kw["tau"] = _positive("tau", q("tau", co["tau"]), "s")
         if "ln_time_ratio" in co:
             kw["ln_time_ratio"] = _dimensionless("ln_time_ratio")(co["ln_time_ratio"])
         elif "time_ratio" in co:
@@ -554,7 +692,7 @@ class Scene:
             t_exp = _positive("t_exp", q("t_exp", co["t_exp"]), "s")
             if t_exp < kw["tau"]:
                 raise SceneError(f"t_exp = {co['t_exp']!r} must be at least tau = {co['tau']!r}")
-            kw["ln_time_ratio"] = math.log(t_exp / kw["tau"])
+            kw["ln_time_ratio"] = _safe(lambda: math.log(t_exp / kw["tau"]))
         else:
             assumptions.append("ln(t_exp/tau) = 1 (not given; the paper's F_B = kB T)")
         conditions = Conditions(**kw)
@@ -596,6 +734,9 @@ class Scene:
                 d = tomllib.load(fh)
         except tomllib.TOMLDecodeError as exc:
             raise SceneError(f"{path}: not valid TOML: {exc}") from None
+        except RecursionError:  # tomllib parses nested arrays and inline tables recursively
+            raise SceneError(f"{path}: arrays or tables nested deeper than the TOML reader can follow "
+                             "(a scene nests at most 3 levels: [conditions] pressure = {start = ...})") from None
         try:
             return cls.from_dict(d, bare_numbers="error", source=str(path), name=path.stem)
         except SceneError as exc:
@@ -645,14 +786,18 @@ def _values(name: str, v, conv) -> tuple:
 
 @dataclass
 class Cost:
-    """What a scene cost: flows integrated and their RHS evaluations, barrier evaluations, wall time."""
+    """What a scene cost: flows integrated and their RHS evaluations, barrier evaluations, wall time.
+
+    flows and rhs_evaluations are read off the records (their ``flows`` and ``nfev``), not counted by
+    wrapping the integrator: they are what each answer reports it cost."""
 
     flows: int = 0
     rhs_evaluations: int = 0
     barrier_evaluations: int = 0  # F_B of a fit model at a scene pressure
     activation_solves: int = 0  # F_B(p)/kT = ln(t_exp/tau) solved for p with a fit model
     simulated_barriers: int = 0  # axisym.barrier calls (0.1-15 s each)
-    saddle_barriers: int = 0  # 3D index-1 saddle searches of activation "saddle" (3-15 s each at 1442 vertices)
+    saddle_barriers: int = 0  # 3D saddle barriers: a barrier row (the `barrier --method saddle` record, two
+    # meshes) or one evaluation of the activation "saddle" p_c (one mesh)
     saddle_seconds: float = 0.0  # their wall time
     simulated_steps: int = 0  # Langevin steps of effects.simulation (about 1-2 ms each at 642-1002 vertices)
     seconds: float = 0.0
@@ -661,10 +806,12 @@ class Cost:
 
 @dataclass
 class CriticalPressureEntry:
-    """p_c under one effect: pc_ratio = p_c(T)/p_c(0); pc_Pa in Pa; q* = x q_el, l* = pi/q* (m)."""
+    """p_c under one effect: pc_ratio = p_c(T)/p_c(0); pc_Pa in Pa; q* = x q_el, l* = pi/q* (m).
 
-    effect: str  # renormalization | activation | combination
-    criterion: str  # dr | kn | kappa | activation-<model> | combined-dr | combined-kn
+    The numbers, flags, converged and trusted are those of the record (api.pc_record, validity.pc)."""
+
+    effect: str  # renormalization | activation | combination | simulation
+    criterion: str  # dr | kn | kappa | activation-<model> | combined-dr | combined-kn | simulation-thermal
     barrier_model: str | None
     pc_ratio: float | None
     pc_Pa: float | None
@@ -675,8 +822,10 @@ class CriticalPressureEntry:
     l_star_over_R0: float | None = None
     boundary: bool | None = None
     flags: list = field(default_factory=list)
+    converged: bool = False
+    trusted: bool = False
     note: str = ""
-    flows: int = 0
+    flows: int = 0  # flows of this row (a combined row: beyond those of the scene's RG row it reuses)
     rhs_evaluations: int = 0
     seconds: float = 0.0
 
@@ -695,9 +844,12 @@ class BarrierEntry:
     kramers_time_ratio: float | None  # t_B/tau; None on overflow (see ln_...)
     kramers_time_s: float | None  # tau e^(F_B/kT), with the scene's tau
     buckles_within_t_exp: bool | None  # t_B <= t_exp
-    error_estimate_over_YR0sq: float | None = None  # simulate only (Richardson)
+    error_estimate_over_YR0sq: float | None = None  # simulate and saddle (Richardson)
     note: str = ""
     seconds: float = 0.0
+    flags: list = field(default_factory=list)
+    converged: bool = False
+    trusted: bool = False
 
 
 @dataclass
@@ -706,7 +858,7 @@ class FlowEntry:
 
     p_ratio: float
     pressure_Pa: float | None
-    status: str  # end: reached pi/R0; stopped/singular: D_R reached 0 (buckled)
+    status: str  # end: reached pi/R0; stopped/singular: D_R reached 0 (buckled); max_steps/failed: not converged
     buckled: bool
     q_end_over_q_el: float
     kappa_R_over_kappa: float  # at the end of the flow
@@ -720,6 +872,9 @@ class FlowEntry:
     P: list = field(default_factory=list)  # p_R/p_c(0)
     y: list = field(default_factory=list)  # Y_R/Y
     d: list = field(default_factory=list)  # D_R R0^2/Y
+    flags: list = field(default_factory=list)
+    converged: bool = False
+    trusted: bool = False
 
 
 @dataclass
@@ -745,6 +900,31 @@ class SceneResult:
     def table(self) -> str:
         return format_table(self)
 
+    def rows(self) -> list:
+        """(label, entry) of every answer: critical pressures, barriers, flows."""
+        out = [(f"pc {e.criterion}", e) for e in self.critical_pressures]
+        out += [(f"barrier {b.model} at p/p_c(0) = {b.p_ratio:.4g}", b) for b in self.barriers]
+        out += [(f"flow at p/p_c(0) = {f.p_ratio:.4g}", f) for f in self.flows]
+        return out
+
+    def untrusted(self) -> list:
+        """[(label, untrusted flags)] of the rows that are not trusted."""
+        return [(lbl, validity.untrusted(e.flags)) for lbl, e in self.rows() if not e.trusted]
+
+    def exit_code(self, best_effort: bool = False) -> int:
+        """validity.exit_code_of over the rows (a numerical failure, 3, before outside validity, 5)."""
+        codes = [validity.exit_code_of(e.flags, best_effort, _answered(e)) for _, e in self.rows()]
+        codes = [c for c in codes if c]
+        return min(codes) if codes else errors.EXIT_OK
+
+
+def _answered(e) -> bool:
+    if isinstance(e, CriticalPressureEntry):
+        return e.pc_ratio is not None
+    if isinstance(e, BarrierEntry):
+        return e.F_B_over_YR0sq is not None
+    return True
+
 
 _finite = json_safe
 
@@ -753,28 +933,9 @@ _finite = json_safe
 
 
 @contextlib.contextmanager
-def _count_flows(cost: Cost):
-    """Count every flow (and its RHS evaluations) through shellbuckle.rg.flow.run while computing a scene."""
-    inner = _flow.run
-
-    def counting_run(*args, **kwargs):
-        summ, traj = inner(*args, **kwargs)
-        cost.flows += 1
-        cost.rhs_evaluations += summ.nfev
-        return summ, traj
-
-    _flow.run = counting_run
-    try:
-        yield
-    finally:
-        _flow.run = inner
-
-
-@contextlib.contextmanager
-def _delta(cost: Cost, entry):
-    f0, n0, t0 = cost.flows, cost.rhs_evaluations, time.perf_counter()
+def _timed(entry):
+    t0 = time.perf_counter()
     yield
-    entry.flows, entry.rhs_evaluations = cost.flows - f0, cost.rhs_evaluations - n0
     entry.seconds = time.perf_counter() - t0
 
 
@@ -794,6 +955,49 @@ def _pc_Pa(scene, x):
     return None if x is None or not scene.shell.physical else x * scene.shell.pc0
 
 
+_ROW_ERRORS = (RuntimeError, ValueError, ArithmeticError)  # numpy's LinAlgError is a ValueError
+
+
+def _computed(fn, criterion: str, scene: Scene) -> dict:
+    """fn() -> a record; a numerical failure becomes a record without an answer (validity.pc: no_answer).
+    Bad input (InputError) is not a row's failure: it propagates (exit 2)."""
+    try:
+        return fn()
+    except InputError:
+        raise
+    except _ROW_ERRORS as exc:
+        return {"tbar": scene.tbar, "gamma": scene.gamma, "criterion": criterion, "pc_ratio": None,
+                "q_star_over_q_el": None, "l_star_over_l_el": None, "l_star_over_R0": None, "boundary": None,
+                "converged": False, "note": f"failed: {exc}"}
+
+
+def _from_record(e: CriticalPressureEntry, rec: dict, scene: Scene, shared: dict | None = None) -> None:
+    """Copy a critical-pressure record into a scene row (the record's own numbers, flags and validity)."""
+    rec = validity.pc(rec, scene.accuracy.cutoff_factor) if "trusted" not in rec else rec
+    e.pc_ratio, e.boundary = rec["pc_ratio"], rec.get("boundary")
+    e.flags, e.converged, e.trusted = list(rec["flags"]), rec["converged"], rec["trusted"]
+    e.note = rec.get("note") or ""
+    e.flows = int(rec.get("flows") or 0) - int((shared or {}).get("flows") or 0)
+    e.rhs_evaluations = int(rec.get("nfev") or 0) - int((shared or {}).get("nfev") or 0)
+    _fill_lengths(e, scene, rec.get("q_star_over_q_el"))
+    e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
+
+
+def _pc_record(scene: Scene, criterion: str, **kw) -> dict:
+    """api.pc_record of the scene's shell, conditions, accuracy and model (the record `shellbuckle pc` prints)."""
+    from shellbuckle.api import pc_record
+
+    return pc_record(criterion, scene.tbar, scene.gamma, nu=scene.shell.nu,
+                     ln_time_ratio=scene.conditions.ln_time_ratio, accuracy=scene.accuracy,
+                     model=scene.model, model_params=scene.model_params or None, **kw)
+
+
+def scene_trajectory(scene: Scene, p_ratio: float):
+    """The renormalized flow of the scene's model at p/p_c(0) = p_ratio (what the flow rows and the flow
+    figure show): rg.flow.renormalized_flow with the scene's kernels and accuracy."""
+    return _flow.renormalized_flow(scene.tbar, scene.gamma, p_ratio, scene.accuracy, kernels=scene.kernels())
+
+
 def _simulated_barrier_over_YR0sq(scene: Scene, x: float, cost: Cost):
     from shellbuckle.barrier import axisym
 
@@ -802,8 +1006,8 @@ def _simulated_barrier_over_YR0sq(scene: Scene, x: float, cost: Cost):
 
 
 def _saddle_barrier_over_YR0sq(scene: Scene, x: float, cost: Cost) -> dict:
-    """F_B = E(index-1 saddle) - E(compressed sphere) on the scene's 3D mesh (shellbuckle.shell3d.study);
-    RuntimeError unless the search converged to exactly one negative eigenvalue."""
+    """F_B = E(index-1 saddle) - E(compressed sphere) on the scene's 3D mesh (shellbuckle.shell3d.study), one
+    evaluation of the activation "saddle" p_c; RuntimeError unless resolved and exactly one negative eigenvalue."""
     from shellbuckle.shell3d.mesh import frequency_for
     from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices, saddle_barrier
 
@@ -813,8 +1017,8 @@ def _saddle_barrier_over_YR0sq(scene: Scene, x: float, cost: Cost) -> dict:
     t0 = time.perf_counter()
     cost.saddle_barriers += 1
     try:
-        r = saddle_barrier(scene.gamma, min(scene.shell.nu, 0.5), x, ef.saddle_mesh,
-                           frequency_for(ef.saddle_mesh, ef.saddle_vertices))
+        r = saddle_barrier(scene.gamma, scene.shell.nu, x, ef.saddle_mesh,
+                           frequency_for(ef.saddle_mesh, scene.saddle_vertices))
     finally:
         cost.saddle_seconds += time.perf_counter() - t0
     if not r["resolved"]:
@@ -844,7 +1048,7 @@ def _simulated_activation_pc(scene: Scene, cost: Cost, saddle: bool = False) -> 
             return _saddle_barrier_over_YR0sq(scene, x, cost)["F_B_over_YR2"] * to_kT - L
         return _simulated_barrier_over_YR0sq(scene, x, cost).F_B_over_YR2 * to_kT - L
 
-    x = activation_pc(T, min(scene.shell.nu, 0.5), L, "num", gamma=g).pc_ratio
+    x = activation_pc(T, min(scene.shell.nu, 0.5), L, "num", gamma=g).pc_ratio  # a start only
     x = min(max(x, 0.02), 0.97)
     hx = h(x)
     lo = hi = None
@@ -860,31 +1064,111 @@ def _simulated_activation_pc(scene: Scene, cost: Cost, saddle: bool = False) -> 
         return None, ["no_bracket"], f"simulated F_B/kT - ln(t_exp/tau) keeps its sign down/up to p/p_c(0) = {x:.4g}"
     if saddle:
         root = brentq(h, lo, hi, xtol=1e-3, rtol=1e-4, maxiter=40)
-        ef = scene.effects
-        return float(root), [], (f"3D saddle barrier ({ef.saddle_mesh}, ~{ef.saddle_vertices} vertices, mesh error "
-                                 "of F_B several % on coarse meshes: docs/shapes.md), p/p_c(0) to 1e-3")
+        return float(root), [], (f"3D saddle barrier ({scene.effects.saddle_mesh}, ~{scene.saddle_vertices} "
+                                 "vertices, mesh error of F_B several % on coarse meshes: docs/shapes.md), "
+                                 "p/p_c(0) to 1e-3")
     root = brentq(h, lo, hi, xtol=1e-4, rtol=1e-6, maxiter=40)
     return float(root), [], "simulated barrier (axisym), p/p_c(0) to 1e-4"
 
 
-def _validity_flags(rec: dict, acc) -> list:
-    """validity.pc's flags of a record, without "boundary" (the table shows it by itself)."""
-    return [f for f in validity.pc(dict(rec), acc.cutoff_factor)["flags"] if f != "boundary"]
+PAPER_COMPONENT_NOTE = ("the paper's {what} (model-independent) used for the model {model!r}: flagged "
+                        "paper_component, not trusted")
 
 
-_SIM_ERRORS = (RuntimeError, ValueError, ArithmeticError)  # numpy's LinAlgError is a ValueError
+def _paper_component(scene: Scene, rec: dict, what: str) -> dict:
+    """A component that knows only the paper produced ``rec`` for another model: flag it (validity.FLAGS)."""
+    if not scene.paper_model:
+        rec["flags"] = sorted(set(rec.get("flags") or ()) | {"paper_component"})
+        note = PAPER_COMPONENT_NOTE.format(what=what, model=scene.model_name)
+        rec["note"] = "; ".join(n for n in (rec.get("note") or "", note) if n)
+    return rec
+
+
+def _barrier_record(scene: Scene, model: str, x: float, cost: Cost) -> dict:
+    """The barrier record at p/p_c(0) = x, built as `barrier` builds it: api.barrier for the fits and the
+    axisymmetric simulation, shell3d.study.cli_record (`barrier --method saddle`) for the 3D saddle; then
+    validity.barrier.  F_B_over_kT = F_B/(Y R0^2) * Y R0^2/kT."""
+    from shellbuckle import api
+
+    ef = scene.effects
+    if model == "saddle":
+        from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, cli_record, min_resolved_vertices
+
+        t0 = time.perf_counter()
+        cost.saddle_barriers += 1
+        try:
+            rec = dict(cli_record("saddle", scene.gamma, scene.shell.nu, x, ef.saddle_mesh, scene.saddle_vertices))
+        finally:
+            cost.saddle_seconds += time.perf_counter() - t0
+        flags = set(rec.get("flags") or ())
+        if rec.get("is_saddle") is False or rec.get("n_negative") not in (None, 1):
+            flags.add("not_a_saddle")  # the record says so; validity.barrier alone would not know
+        rec["flags"] = sorted(flags)
+        rec["note"] = (f"3D saddle, {rec['n_vertices']} vertices, {rec['n_dimples']} dimple(s), "
+                       f"{_num(rec['ratio_to_axisym'])} x axisym")
+        if rec.get("resolved") is False:
+            rec["note"] += (f"; under-resolved: {rec['edges_per_elastic_length']:.2f} edges per elastic length < "
+                            f"{MIN_EDGES_PER_ELASTIC_LENGTH}: effects.saddle_vertices >= "
+                            f"{min_resolved_vertices(scene.gamma, ef.saddle_mesh)}")
+        what = "3D shell energy"
+    else:
+        if model == "simulate":
+            cost.simulated_barriers += 1
+        else:
+            cost.barrier_evaluations += 1
+        b = api.barrier(x, scene.gamma, scene.shell.nu, model, tbar=scene.tbar,
+                        exponent=ef.exponent(model) if model in FIT_MODELS else None)
+        rec = {"F_B_over_YR2": b.F_B_over_YR0sq, "error_estimate": b.error_estimate,
+               "flags": list(getattr(b, "flags", None) or ()), "converged": getattr(b, "converged", True),
+               "note": "simulated barrier (axisym)" if model == "simulate" else ""}
+        what = "axisymmetric shell energy" if model == "simulate" else "barrier fit"
+    _paper_component(scene, rec, what)
+    return validity.barrier(rec)
+
+
+def _barrier_entry(scene: Scene, model: str, x: float, cost: Cost) -> BarrierEntry:
+    co, t0 = scene.conditions, time.perf_counter()
+    kT = K_B * co.temperature if co.temperature is not None else None
+    try:
+        rec = _barrier_record(scene, model, x, cost)
+    except InputError:
+        raise
+    except _ROW_ERRORS as exc:
+        rec = validity.barrier({"F_B_over_YR2": None, "converged": False, "note": f"failed: {exc}"})
+    fy = rec["F_B_over_YR2"]
+    fkT = None if fy is None else _safe(lambda: fy * _cl.YR2_over_kT(scene.gamma, scene.tbar))
+    if fkT is not None and not math.isfinite(fkT):
+        fkT = None
+    t_ratio = None if fkT is None else (math.exp(fkT) if fkT < 700.0 else math.inf)
+    return BarrierEntry(
+        model, x, _pc_Pa(scene, x), fy, fkT, fkT * kT if (kT and fkT is not None) else None, fkT, t_ratio,
+        co.tau * t_ratio if (co.tau is not None and t_ratio is not None) else None,
+        (fkT <= co.ln_time_ratio) if fkT is not None else None, rec.get("error_estimate"), rec.get("note") or "",
+        time.perf_counter() - t0, list(rec["flags"]), rec["converged"], rec["trusted"],
+    )
+
+
+def _flow_entry(scene: Scene, x: float) -> FlowEntry:
+    tr = scene_trajectory(scene, x)
+    sm = tr.summary
+    step = max(1, math.ceil(len(tr.x) / FLOW_POINTS))
+    idx = list(range(0, len(tr.x), step))
+    if idx and idx[-1] != len(tr.x) - 1:
+        idx.append(len(tr.x) - 1)
+    keys = ("x_end", "k_end", "y_end", "P_end", "min_r", "x_min_r")
+    rec = validity.flow({"status": sm.status, "value_keys": keys, **{k: getattr(sm, k) for k in keys}})
+    return FlowEntry(
+        x, _pc_Pa(scene, x), sm.status, sm.status in ("stopped", "singular"), rec["x_end"], rec["k_end"],
+        rec["y_end"], rec["P_end"], rec["min_r"], rec["x_min_r"], sm.nfev,
+        *([float(getattr(tr, a)[i]) for i in idx] for a in ("x", "k", "P", "y", "d")),
+        flags=list(rec["flags"]), converged=rec["converged"], trusted=rec["trusted"],
+    )
 
 
 def run_scene(scene: Scene) -> SceneResult:
     """Compute what the scene asks for (and nothing else)."""
-    from shellbuckle.barrier.activation import activation_pc
-    from shellbuckle.barrier.combined import combined_pc
-    from shellbuckle.barrier.fits import barrier as fit_barrier
-    from shellbuckle.barrier.fits import barrier_over_kT
-    from shellbuckle.rg import criteria
-
     t_start = time.perf_counter()
-    sh, co, ef, acc = scene.shell, scene.conditions, scene.effects, scene.accuracy
+    sh, co, ef = scene.shell, scene.conditions, scene.effects
     gamma, tbar, L = scene.gamma, scene.tbar, co.ln_time_ratio
     kT = K_B * co.temperature if co.temperature is not None else None
     warn_list = scene.check()
@@ -899,135 +1183,88 @@ def run_scene(scene: Scene) -> SceneResult:
         "ln_time_ratio": L, "tau_s": co.tau,
         "pressures_Pa": list(co.pressures) if co.pressures else ([x * sh.pc0 for x in co.p_ratios] if sh.physical else None),
         "p_ratios": list(scene.p_ratios),
-        "model": scene.model or "paper", "model_params": dict(scene.model_params),
+        "model": scene.model_name, "model_params": dict(scene.model_params),
     }
-    kern = scene.kernels()
     res = SceneResult(
         name=scene.name, description=scene.description, source=scene.source, outputs=list(scene.outputs),
         parameters=params, assumptions=list(scene.assumptions),
     )
     cost = res.cost
-    with warnings.catch_warnings(record=True) as caught, _count_flows(cost):
+    with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        rg = {}
+        rg = {}  # the scene's RG records, reused by its combined criteria
         if scene.wants_pc:
             for crit in ef.renormalization:
                 e = CriticalPressureEntry("renormalization", crit, None, None, None)
-                with _delta(cost, e):
-                    try:
-                        r = criteria.critical_pressure(tbar, gamma, crit, acc, kernels=kern)
-                        rg[crit] = r
-                        e.pc_ratio, e.boundary, e.note = r.pc_ratio, r.boundary, r.note
-                        _fill_lengths(e, scene, r.q_star_over_q_el)
-                        e.flags = _validity_flags(r.as_dict(), acc)
-                    except RuntimeError as exc:
-                        e.note = f"failed: {exc}"
-                e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
+                with _timed(e):
+                    rec = _computed(lambda: _pc_record(scene, crit), crit, scene)
+                    _from_record(e, rec, scene)
+                if rec.get("pc_ratio") is not None:
+                    rg[crit] = rec
                 cost.computed.append(f"pc:{crit}")
                 res.critical_pressures.append(e)
             for model in ef.activation:
                 e = CriticalPressureEntry("activation", f"activation-{model}", model, None, None)
-                with _delta(cost, e):
-                    try:
-                        if model in ("simulate", "saddle"):
-                            e.pc_ratio, e.flags, e.note = _simulated_activation_pc(scene, cost, model == "saddle")
-                        else:
-                            cost.activation_solves += 1
-                            r = activation_pc(tbar, sh.nu, L, model, gamma=gamma, exponent=ef.exponent(model))
-                            e.pc_ratio = r.pc_ratio if math.isfinite(r.pc_ratio) else None
-                            e.flags = list(r.flags)
-                    except _SIM_ERRORS as exc:
-                        e.note = f"failed: {exc}"
-                if e.pc_ratio is None and "no_answer" not in e.flags:
-                    e.flags.append("no_answer")
-                e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
+                with _timed(e):
+                    if model in ("simulate", "saddle"):  # scene-only: no `pc` criterion of its own
+
+                        def sim(model=model):
+                            root, flags, note = _simulated_activation_pc(scene, cost, model == "saddle")
+                            rec = {"tbar": tbar, "gamma": gamma, "criterion": f"activation-{model}",
+                                   "pc_ratio": root, "q_star_over_q_el": None, "l_star_over_l_el": None,
+                                   "l_star_over_R0": None, "boundary": None, "flags": flags, "note": note}
+                            what = "3D shell energy" if model == "saddle" else "axisymmetric shell energy"
+                            return _paper_component(scene, rec, what)
+
+                        rec = _computed(sim, f"activation-{model}", scene)
+                    else:
+                        cost.activation_solves += 1
+                        rec = _computed(lambda model=model: _pc_record(
+                            scene, "activation", barrier_model=model, exponent=ef.exponent(model)),
+                            "activation", scene)
+                    _from_record(e, rec, scene)
                 cost.computed.append(f"pc:activation-{model}")
                 res.critical_pressures.append(e)
             for cc in ef.combination:
                 base = cc.split("-", 1)[1]
                 e = CriticalPressureEntry("combination", cc, ef.combination_barrier, None, None)
-                with _delta(cost, e):
-                    try:
-                        if base not in rg:  # q* of the combined criterion comes from this RG criterion
-                            rg[base] = criteria.critical_pressure(tbar, gamma, base, acc, kernels=kern,
-                                                                  check_interval=False)
-                            cost.computed.append(f"pc:{base} (for {cc})")
-                        r = combined_pc(
-                            tbar, gamma, base, sh.nu, L, acc, ef.combination_barrier, ef.combination_tbar_mode,
-                            1, ef.exponent(ef.combination_barrier), rg_result=rg[base], kernels=kern,
-                        )
-                        e.pc_ratio, e.boundary, e.note = r.pc_ratio, r.boundary, r.note
-                        e.flags = _validity_flags(dataclasses.asdict(r), acc)
-                        _fill_lengths(e, scene, r.q_star_over_q_el)
-                    except RuntimeError as exc:
-                        e.note = f"failed: {exc}"
-                e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
-                cost.computed.append(f"pc:{cc}")
+                shared = rg.get(base)  # the scene's own RG record of the same criterion: not computed twice
+                opts = {"tbar_mode": ef.combination_tbar_mode, "exponent": ef.exponent(ef.combination_barrier)}
+                if shared is not None:
+                    opts["rg_result"] = types.SimpleNamespace(**shared)
+                with _timed(e):
+                    rec = _computed(lambda cc=cc, opts=opts: _pc_record(
+                        scene, cc, barrier_model=ef.combination_barrier, **opts), cc, scene)
+                    _from_record(e, rec, scene, shared if rec.get("flows") else None)
+                cost.computed.append(f"pc:{cc}" + (f" (q* of pc:{base})" if shared is not None else ""))
                 res.critical_pressures.append(e)
             for sim in ef.simulation:
-                e = CriticalPressureEntry("simulation", sim, None, None, None)
-                with _delta(cost, e):
-                    try:
-                        from shellbuckle.simulate.scene import thermal_pc
-
-                        r = thermal_pc(gamma, tbar, sh.nu)
-                        cost.simulated_steps += r["steps"]
-                        e.pc_ratio, e.note = r["pc_ratio"], r["note"]
-                    except ValueError as exc:
-                        e.note = f"failed: {exc}"
-                e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
+                e = CriticalPressureEntry("simulation", f"simulation-{sim}", None, None, None)
+                with _timed(e):
+                    rec = _computed(lambda: _pc_record(scene, "simulation"), "simulation", scene)
+                    cost.simulated_steps += int(rec.get("steps") or 0)
+                    if rec.get("pc_ratio") is not None:
+                        _paper_component(scene, rec, "thermal simulation of the shell")
+                        rec.pop("trusted", None)
+                    _from_record(e, rec, scene)
                 cost.computed.append(f"pc:simulation-{sim}")
                 res.critical_pressures.append(e)
+            for e in res.critical_pressures:
+                cost.flows += e.flows
+                cost.rhs_evaluations += e.rhs_evaluations
 
         if "barrier" in scene.outputs or "kramers_time" in scene.outputs:
             for model in ef.activation:
                 for x in scene.p_ratios:
-                    t0 = time.perf_counter()
-                    note, err = "", None
-                    try:
-                        if model == "simulate":
-                            b = _simulated_barrier_over_YR0sq(scene, x, cost)
-                            fy, err = b.F_B_over_YR2, b.error_estimate
-                            fkT = fy * _cl.YR2_over_kT(gamma, tbar)
-                        elif model == "saddle":
-                            b = _saddle_barrier_over_YR0sq(scene, x, cost)
-                            fy = b["F_B_over_YR2"]
-                            fkT = fy * _cl.YR2_over_kT(gamma, tbar)
-                            note = (f"3D saddle, {b['n_vertices']} vertices, {b['n_dimples']} dimple(s), "
-                                    f"{b['ratio_to_axisym']:.4f} x axisym")
-                        else:
-                            cost.barrier_evaluations += 1
-                            alpha = ef.exponent(model)
-                            fy = float(fit_barrier(x, gamma, sh.nu, model, exponent=alpha))
-                            fkT = float(barrier_over_kT(x, tbar, sh.nu, model, exponent=alpha, gamma=gamma))
-                    except _SIM_ERRORS as exc:
-                        fy = fkT = None
-                        note = f"failed: {exc}"
-                    if fkT is not None:
-                        t_ratio = math.exp(fkT) if fkT < 700.0 else math.inf
-                        res.barriers.append(BarrierEntry(
-                            model, x, _pc_Pa(scene, x), fy, fkT, fkT * kT if kT else None, fkT, t_ratio,
-                            co.tau * t_ratio if co.tau is not None else None, fkT <= L, err, note,
-                            time.perf_counter() - t0,
-                        ))
-                    else:
-                        res.barriers.append(BarrierEntry(model, x, _pc_Pa(scene, x), None, None, None, None, None,
-                                                         None, None, None, note, time.perf_counter() - t0))
+                    res.barriers.append(_barrier_entry(scene, model, x, cost))
                     cost.computed.append(f"barrier:{model}@p/p_c(0)={x:.6g}")
 
         if "flow" in scene.outputs:
             for x in scene.p_ratios:
-                tr = _flow.renormalized_flow(tbar, gamma, x, acc, kernels=kern)
-                sm = tr.summary
-                step = max(1, math.ceil(len(tr.x) / FLOW_POINTS))
-                idx = list(range(0, len(tr.x), step))
-                if idx and idx[-1] != len(tr.x) - 1:
-                    idx.append(len(tr.x) - 1)
-                res.flows.append(FlowEntry(
-                    x, _pc_Pa(scene, x), sm.status, sm.status in ("stopped", "singular"), sm.x_end, sm.k_end,
-                    sm.y_end, sm.P_end, sm.min_r, sm.x_min_r, sm.nfev,
-                    *([float(getattr(tr, a)[i]) for i in idx] for a in ("x", "k", "P", "y", "d")),
-                ))
+                f = _flow_entry(scene, x)
+                res.flows.append(f)
+                cost.flows += 1
+                cost.rhs_evaluations += f.rhs_evaluations
                 cost.computed.append(f"flow@p/p_c(0)={x:.6g}")
     for w in caught:
         msg = str(w.message)
@@ -1124,10 +1361,7 @@ def format_table(res: SceneResult) -> str:
                 r += [_g(e.q_star_over_q_el), _g(e.q_star_per_m)]
             if "l_star" in wants:
                 r += [_g(e.l_star_over_l_el), _g(e.l_star_m), _g(e.l_star_over_R0)]
-            bad = [f for f in e.flags if f in validity.UNTRUSTED_FLAGS]
-            r += [str(e.flows), f"{e.seconds:.2f}",
-                  ", ".join(filter(None, ["NOT TRUSTED" if bad else "", ", ".join(e.flags), e.note,
-                                          "boundary q* = pi/R0" if e.boundary else ""]))]
+            r += [str(e.flows), f"{e.seconds:.2f}", _flags_note(e)]
             rows.append(r)
         out += _columns(cols, rows)
     if res.barriers:
@@ -1146,26 +1380,46 @@ def format_table(res: SceneResult) -> str:
                 tr = _g(b.kramers_time_ratio) if b.kramers_time_ratio not in (None, math.inf) else (
                     f"e^{b.ln_kramers_time_ratio:.4g}" if b.ln_kramers_time_ratio is not None else "-")
                 r += [tr, _g(b.kramers_time_s), _g(b.buckles_within_t_exp)]
-            if b.note:
-                r.append(b.note)
+            cols_b = cols + ["flags/note"]
+            r.append(_flags_note(b))
             rows.append(r)
-        out += _columns(cols, rows)
+        out += _columns(cols_b, rows)
     if res.flows:
         out.append("   renormalized flow at the scene pressure(s) (values at the end of the flow)")
-        cols = ["p/p_c(0)", "status", "buckled", "q_end/q_el", "kappa_R/kappa", "Y_R/Y", "p_R/p_c(0)", "min D_R/m"]
+        cols = ["p/p_c(0)", "status", "buckled", "q_end/q_el", "kappa_R/kappa", "Y_R/Y", "p_R/p_c(0)", "min D_R/m",
+                "flags"]
         rows = [[_g(f.p_ratio), f.status, _g(f.buckled), _g(f.q_end_over_q_el), _g(f.kappa_R_over_kappa),
-                 _g(f.Y_R_over_Y), _g(f.p_R_over_pc0), _g(f.min_DR_margin)] for f in res.flows]
+                 _g(f.Y_R_over_Y), _g(f.p_R_over_pc0), _g(f.min_DR_margin), _flags_note(f)] for f in res.flows]
         out += _columns(cols, rows)
     c = res.cost
     out.append(f"   cost            {c.flows} flows, {c.rhs_evaluations} RHS evaluations, {c.barrier_evaluations} barrier "
                f"evaluations, {c.activation_solves} activation solves, {c.simulated_barriers} simulated barriers, "
                f"{c.saddle_barriers} saddle searches ({c.saddle_seconds:.1f} s), "
                f"{c.simulated_steps} simulated steps, {c.seconds:.2f} s")
+    bad = res.untrusted()
+    if bad:
+        out.append("   validity        NOT TRUSTED: " + "; ".join(f"{lbl} ({', '.join(f)})" for lbl, f in bad))
+        seen = sorted({f for _, fl in bad for f in fl})
+        for f in seen:
+            doc = validity.FLAGS[f].doc
+            if f == "paper_component":
+                doc += f" (here: the model {p['model']!r})"
+            out.append(f"     {f}: {doc}")
+    else:
+        out.append("   validity        every answer is trusted (no untrusted flag)")
     for a in res.assumptions:
         out.append(f"   assumption      {a}")
     for w in res.warnings:
         out.append(f"   warning         {w}")
     return "\n".join(out)
+
+
+def _flags_note(e) -> str:
+    """The flags/note cell: NOT TRUSTED first (with the untrusted flags), then the informative ones, the note."""
+    bad = validity.untrusted(e.flags)
+    info = [f for f in e.flags if f not in bad]
+    return ", ".join(filter(None, [f"NOT TRUSTED ({', '.join(bad)})" if bad else "", ", ".join(info),
+                                   getattr(e, "note", "")]))
 
 
 def _columns(cols, rows, indent="     "):
@@ -1205,14 +1459,19 @@ def cmd_run(a) -> int:
 
         for f in write_scene_figures(scenes, results, a.plot, a.format):
             print(f"wrote {f}", file=sys.stderr)
-    # a critical pressure that did not converge: the numerical-failure code, unless --best-effort
-    failed = [f"{r.name}: {e.criterion}" for r in results for e in r.critical_pressures
-              if "not_converged" in e.flags or e.note.startswith("failed")]
-    if failed:
-        print(f"shellbuckle run: not converged: {'; '.join(failed)}"
-              + ("" if getattr(a, "best_effort", False) else " (--best-effort to accept)"), file=sys.stderr)
-        return errors.EXIT_OK if getattr(a, "best_effort", False) else errors.EXIT_NUMERICAL
-    return 0
+    # the exit code of the rows' flags (validity.exit_code_of): 3 before 5, --best-effort 0 for answers given
+    best = bool(getattr(a, "best_effort", False))
+    code = min([c for c in (r.exit_code(best) for r in results) if c] or [errors.EXIT_OK])
+    kinds = {errors.EXIT_NUMERICAL: "not converged or no answer", errors.EXIT_OUTSIDE_VALIDITY: "outside validity"}
+    for k, what in kinds.items():
+        rows = [f"{r.name}: {lbl} ({', '.join(f)})" for r in results for lbl, f in r.untrusted()
+                if validity.exit_code_of(f) == k]
+        if rows:
+            print(f"shellbuckle run: {what}: {'; '.join(rows)}", file=sys.stderr)
+    if any(r.untrusted() for r in results):
+        print(f"shellbuckle run: answers not trusted; exit {code}"
+              + ("" if best else ", --best-effort to accept them") + " (docs/errors.md)", file=sys.stderr)
+    return code
 
 
 def add_cli(subparsers) -> None:
