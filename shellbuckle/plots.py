@@ -97,11 +97,15 @@ def _no_minor_labels(*axes):
         ax.xaxis.set_minor_formatter(NullFormatter())
 
 
-def bare_kernel(x, p_ratio: float):
-    """Bare D(q)/(Y/R0^2) at x = q/q_el (kappa_R = kappa, Y_R = Y, p_R = p): Eq. eq:DRq without renormalization."""
-    from generated import rg_flow
+def bare_kernel(x, p_ratio: float, kernels=None):
+    """Bare D(q)/(Y/R0^2) at x = q/q_el (kappa_R = kappa, Y_R = Y, p_R = p): Eq. eq:DRq without renormalization.
 
-    return [rg_flow.reduced_kernel(1.0, p_ratio, 1.0, float(v)) for v in x]
+    kernels: a model's bound kernels (shellbuckle.models; its own kernel, e.g. with the tension term);
+    default the paper's generated/rg_flow.py."""
+    if kernels is None:
+        from generated import rg_flow as kernels
+
+    return [kernels.reduced_kernel(1.0, p_ratio, 1.0, float(v)) for v in x]
 
 
 def _lengths(tbar: float) -> dict:
@@ -114,11 +118,12 @@ def _lengths(tbar: float) -> dict:
 
 
 def flow_figure(trajectories, tbar: float, gamma: float, l_star: dict | None = None, name: str = "flow",
-                nu: float | None = None, extra: str = ""):
+                nu: float | None = None, extra: str = "", kernels=None):
     """Two panels: (a) kappa_R/kappa, Y_R/Y, p_R/p_c(0) over l/l_el = q_el/q; (b) D_R(q) bare and renormalized.
 
     trajectories: a Trajectory (shellbuckle.flow) or a list of them (one per pressure);
-    l_star: {label: l*/l_el} marked as vertical lines (e.g. one per criterion).
+    l_star: {label: l*/l_el} marked as vertical lines (e.g. one per criterion);
+    kernels: the model the trajectories were computed with (its bare kernel is drawn in (b); default the paper's).
     """
     import numpy as np
 
@@ -145,7 +150,7 @@ def flow_figure(trajectories, tbar: float, gamma: float, l_star: dict | None = N
         keep = x <= xmax  # far above q_el and q_th D_R = kappa q^4 dwarfs the rest: not shown
         x, d = x[keep], np.asarray(tr.d)[keep]
         a2.plot(x, d, color="C3", ls=ls, label=r"$D_R$ renormalized" + tag)
-        a2.plot(x, bare_kernel(x, p), color="0.5", ls=ls, lw=1.0, label=r"$D$ bare" + tag)
+        a2.plot(x, bare_kernel(x, p, kernels), color="0.5", ls=ls, lw=1.0, label=r"$D$ bare" + tag)
         dmin = min(dmin, float(np.min(d)) if d.size else dmin)
         kmin = min(kmin, float(np.min(tr.k)), float(np.min(tr.y)), float(np.min(tr.P)))
         kmax = max(kmax, float(np.max(tr.k)), float(np.max(tr.y)), float(np.max(tr.P)))
@@ -274,6 +279,9 @@ def barrier_figure(res):
 def _scene_extra(scene, res) -> str:
     p = res.parameters
     bits = []
+    if p.get("model", "paper") != "paper":
+        mp = ", ".join(f"{k} = {v:.4g}" for k, v in sorted(p.get("model_params", {}).items()))
+        bits.append(f"model {p['model']}" + (f" ({mp})" if mp else ""))
     if p.get("R0_m"):
         bits.append(f"R0 = {p['R0_m']:.3g} m")
     if p.get("temperature_K"):
@@ -284,8 +292,11 @@ def _scene_extra(scene, res) -> str:
 
 
 def scene_flows(scene, res, max_pressures: int = 3):
-    """Flows to show for a scene: at its pressures, else at p = 0 and just below the first RG p_c."""
-    from shellbuckle.rg.flow import renormalized_flow
+    """Flows to show for a scene: at its pressures, else at p = 0 and just below the first RG p_c.
+
+    Each is shellbuckle.scenes.scene_trajectory: the scene's model, kernels and accuracy, the same flow as
+    the scene's flow rows (whose thinned points lie on it)."""
+    from shellbuckle.scenes import scene_trajectory
 
     ps = list(scene.p_ratios)[:max_pressures]
     if not ps:
@@ -293,7 +304,7 @@ def scene_flows(scene, res, max_pressures: int = 3):
         rg = [e for e in res.critical_pressures if e.effect == "renormalization" and e.pc_ratio is not None]
         if rg:
             ps.append(rg[0].pc_ratio * (1 - 1e-3))
-    return [renormalized_flow(scene.tbar, scene.gamma, p, scene.accuracy) for p in ps]
+    return [scene_trajectory(scene, p) for p in ps]
 
 
 def scene_figures(scene, res) -> dict:
@@ -303,7 +314,8 @@ def scene_figures(scene, res) -> dict:
     name, tbar, gamma, nu = res.name, scene.tbar, scene.gamma, scene.shell.nu
     extra = _scene_extra(scene, res)
     l_star = {e.criterion: e.l_star_over_l_el for e in res.critical_pressures if e.l_star_over_l_el is not None}
-    figs = {"flow": flow_figure(scene_flows(scene, res), tbar, gamma, l_star, name=name, nu=nu, extra=extra)}
+    figs = {"flow": flow_figure(scene_flows(scene, res), tbar, gamma, l_star, name=name, nu=nu, extra=extra,
+                                kernels=scene.kernels())}
     models = [m for m in scene.effects.activation if m in FIT_MODELS] or list(FIT_MODELS)
     apc = {e.barrier_model: e.pc_ratio for e in res.critical_pressures if e.effect == "activation"}
     shown = [v for v in list(apc.values()) + list(scene.p_ratios) if v is not None and math.isfinite(v)]
@@ -314,6 +326,9 @@ def scene_figures(scene, res) -> dict:
            for b in res.barriers if b.model == "simulate" and b.F_B_over_kT]
     asked = [m for m in scene.effects.activation if m in FIT_MODELS]
     note = "" if asked else "fit models not asked for by the scene, shown for comparison"
+    if not scene.paper_model:  # the fits know only the paper's shell: say so on the figure (flag paper_component)
+        note = "; ".join(filter(None, [note, f"the paper's barrier fits, not the model {scene.model_name!r} "
+                                             "(paper_component: not trusted)"]))
     figs["barrier"] = barrier_landscape_figure(
         curves, tbar, gamma, scene.p_ratios, apc, scene.conditions.ln_time_ratio, sim, name=name, nu=nu,
         pc0_Pa=res.parameters.get("pc0_Pa"), extra="; ".join(filter(None, [extra, note])),

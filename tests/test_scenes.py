@@ -152,7 +152,7 @@ def test_pressure_ranges():
         ({"effects": {"activation": "nmu"}}, ["nmu", "num, app, pogorelov, simulate"]),
         ({"colour": "red"}, ["colour", "valid keys", "shell"]),
         ({"outputs": ["pc", "barrier"]}, ["barrier", "effects.activation"]),
-        ({"conditions": {"ln_time_ratio": -1.0}}, ["ln_time_ratio = -1.0", "[0, inf)"]),
+        ({"conditions": {"ln_time_ratio": -1.0}}, ["ln_time_ratio = -1.0", "[0, 10000]"]),
         ({"conditions": {"time_ratio": 0.5, "ln_time_ratio": None}}, ["time_ratio = 0.5", "[1, inf)"]),
         ({"accuracy": {"rtol": 1.0}}, ["accuracy.rtol", "allowed range"]),
         ({"shell": {"gamma": 50.0, "kappa": None}}, ["shell"]),
@@ -179,7 +179,7 @@ def test_dimensionless_scene_rules():
         sc.Scene.from_dict({**base, "conditions": {"tbar": 3.0, "pressure": 10.0}})
     with pytest.raises(sc.SceneError, match="tbar"):
         sc.Scene.from_dict({**base, "conditions": {"temperature": 300.0}})
-    with pytest.raises(sc.SceneError, match=r"gamma = 50 outside the allowed range"):
+    with pytest.raises(sc.SceneError, match=r"gamma = 50.0 is outside the allowed range \(97.4091, 1e\+16\]"):
         sc.Scene.from_dict({**base, "shell": {"gamma": 50.0}, "conditions": {"tbar": 3.0}})
 
 

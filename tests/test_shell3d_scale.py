@@ -91,10 +91,9 @@ def test_under_resolved_saddle_is_marked_and_refused_by_the_scene():
     se = ShellEnergy(icosphere(4), 1e5)
     assert study.edges_per_elastic_length(se) == pytest.approx(1e5**-0.25 / se.edge_length())
     assert study.edges_per_elastic_length(se) < study.MIN_EDGES_PER_ELASTIC_LENGTH
-    s = sc.Scene.from_dict({"shell": {"gamma": 1e5}, "conditions": {"tbar": 1.0, "p_ratio": 0.5},
+    with pytest.raises(sc.SceneError, match="saddle_vertices = 162 is under-resolved.*saddle_vertices >= 10892"):
+        sc.Scene.from_dict({"shell": {"gamma": 1e5}, "conditions": {"tbar": 1.0, "p_ratio": 0.5},
                             "effects": {"activation": ["saddle"], "saddle_vertices": 162}, "outputs": ["barrier"]})
-    b = s.run().barriers[0]
-    assert b.F_B_over_YR0sq is None and "saddle_vertices >= 10892" in b.note
 
 
 def _saddle_scene(outputs, **effects):
@@ -105,7 +104,8 @@ def _saddle_scene(outputs, **effects):
 
 def test_scene_effect_saddle_barrier_is_the_3d_saddle_with_its_cost(monkeypatch):
     s = _saddle_scene(["barrier", "kramers_time"])
-    assert sc.Effects().saddle_vertices == 1442 and sc.Effects().saddle_mesh == "ico"
+    assert sc.Effects().saddle_vertices is None and sc.Effects().saddle_mesh == "ico"  # None: the resolved count
+    assert s.saddle_vertices == study.min_resolved_vertices(100.0) == 362
     records, original = [], study.saddle_barrier
 
     def recorded(*args, **kw):
@@ -115,14 +115,14 @@ def test_scene_effect_saddle_barrier_is_the_3d_saddle_with_its_cost(monkeypatch)
     monkeypatch.setattr(study, "saddle_barrier", recorded)
     res = s.run()
     (b,) = res.barriers
-    ((args, ref),) = records
+    (args, ref), _coarse = records  # the `barrier --method saddle` record: a fine and a coarse mesh
     assert args == (100.0, s.shell.nu, 0.6, "ico", 6)
     assert ref["is_saddle"] and ref["resolved"] and ref["n_vertices"] == 362
     assert b.F_B_over_YR0sq == pytest.approx(ref["F_B_over_YR2"], rel=1e-9)
     assert b.F_B_over_kT == pytest.approx(ref["F_B_over_YR2"] * 100.0**1.5 / 1.0, rel=1e-12)
     assert "362 vertices" in b.note and "dimple" in b.note
-    assert res.cost.saddle_barriers == 1 and res.cost.saddle_seconds > 0
-    assert "1 saddle searches" in sc.format_table(res)
+    assert res.cost.saddle_barriers == len(records) and res.cost.saddle_seconds > 0
+    assert f"{len(records)} saddle searches" in sc.format_table(res)
     with pytest.raises(sc.SceneError, match=r"effects.saddle_vertices = 30 outside the allowed range"):
         _saddle_scene(["barrier"], saddle_vertices=30)
     with pytest.raises(sc.SceneError, match=r"effects.saddle_mesh = 'hex'"):

@@ -400,7 +400,7 @@ class Conditions:
         L = self.ln_time_ratio
         if not _is_number(L):
             raise SceneError(f"ln_time_ratio = {L!r} must be a number in {RANGES['ln_time_ratio'].text()}")
-        _check("ln_time_ratio", L, "ln_time_ratio (= ln(t_exp/tau))")
+        _check("ln_time_ratio", L)
         if self.tau is not None:
             _positive("tau", self.tau, "s")
 
@@ -536,18 +536,22 @@ class Scene:
         if "saddle" in e.activation:
             if s.nu > 0.5:
                 raise SceneError(f"nu = {s.nu:.6g}: activation \"saddle\" (the 3D shell energy) takes nu in (-1, 0.5]")
-            if e.saddle_vertices is None:
-                from shellbuckle.shell3d.study import min_resolved_vertices
+            from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices
 
-                n = min_resolved_vertices(self.gamma, e.saddle_mesh)
-                sv = RANGES["shape_vertices"]
-                if not sv.contains(n):
-                    raise SceneError(
-                        f"activation \"saddle\" at gamma = {self.gamma:.4g} needs a {e.saddle_mesh} mesh of >= {n} "
-                        f"vertices (1.5 edges per elastic length), outside the allowed range {sv.text()} of "
-                        "effects.saddle_vertices; a smaller explicit saddle_vertices gives an under-resolved "
-                        "(untrusted) answer"
-                    )
+            n = min_resolved_vertices(self.gamma, e.saddle_mesh)  # an under-resolved F_B is wrong by ~x19
+            sv = RANGES["shape_vertices"]
+            if e.saddle_vertices is None and not sv.contains(n):
+                raise SceneError(
+                    f"activation \"saddle\" at gamma = {self.gamma:.4g} needs a {e.saddle_mesh} mesh of >= {n} "
+                    f"vertices ({MIN_EDGES_PER_ELASTIC_LENGTH} edges per elastic length), outside the allowed range "
+                    f"{sv.text()} of effects.saddle_vertices"
+                )
+            if e.saddle_vertices is not None and e.saddle_vertices < n:
+                raise SceneError(
+                    f"effects.saddle_vertices = {e.saddle_vertices} is under-resolved at gamma = {self.gamma:.4g} "
+                    f"(the 3D saddle needs {MIN_EDGES_PER_ELASTIC_LENGTH} edges per elastic length gamma^(-1/4)): "
+                    f"effects.saddle_vertices >= {n}, or leave it out (the default is the resolved count)"
+                )
             if wants_barrier:
                 for x in self.p_ratios:
                     if not RANGES["shape_p_ratio"].contains(x):
@@ -796,8 +800,8 @@ class Cost:
     barrier_evaluations: int = 0  # F_B of a fit model at a scene pressure
     activation_solves: int = 0  # F_B(p)/kT = ln(t_exp/tau) solved for p with a fit model
     simulated_barriers: int = 0  # axisym.barrier calls (0.1-15 s each)
-    saddle_barriers: int = 0  # 3D saddle barriers: a barrier row (the `barrier --method saddle` record, two
-    # meshes) or one evaluation of the activation "saddle" p_c (one mesh)
+    saddle_barriers: int = 0  # 3D saddle searches: those of a barrier row (the `barrier --method saddle` record
+    # searches a mesh sequence) and one per evaluation of the activation "saddle" p_c (one mesh)
     saddle_seconds: float = 0.0  # their wall time
     simulated_steps: int = 0  # Langevin steps of effects.simulation (about 1-2 ms each at 642-1002 vertices)
     seconds: float = 0.0
@@ -1095,11 +1099,11 @@ def _barrier_record(scene: Scene, model: str, x: float, cost: Cost) -> dict:
         from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, cli_record, min_resolved_vertices
 
         t0 = time.perf_counter()
-        cost.saddle_barriers += 1
         try:
             rec = dict(cli_record("saddle", scene.gamma, scene.shell.nu, x, ef.saddle_mesh, scene.saddle_vertices))
         finally:
             cost.saddle_seconds += time.perf_counter() - t0
+        cost.saddle_barriers += 2 if rec.get("n_vertices_coarse") else 1  # a fine and a coarse mesh
         flags = set(rec.get("flags") or ())
         if rec.get("is_saddle") is False or rec.get("n_negative") not in (None, 1):
             flags.add("not_a_saddle")  # the record says so; validity.barrier alone would not know
