@@ -227,3 +227,25 @@ def test_decimal_comma_is_refused_also_from_python():
     with pytest.raises(sc.SceneError, match="comma"):
         sc.quantity("R0", "3,9 um")
     assert sc.quantity("R0", "3.9 um") == pytest.approx(3.9e-6)
+
+
+def test_scene_cost_is_every_flow_integrated(monkeypatch):
+    """The cost is read off the records (no wrapper in the runner); here a test-only counter at
+    rg.flow.run checks that the records' flows/nfev miss none (the kappa criterion's own D_R bracket, the
+    combined criterion's flows, the flow output)."""
+    from shellbuckle.rg import flow as _flow
+
+    seen = {"flows": 0, "nfev": 0}
+    inner = _flow.run
+
+    def counting(*a, **k):
+        summ, traj = inner(*a, **k)
+        seen["flows"] += 1
+        seen["nfev"] += summ.nfev
+        return summ, traj
+
+    monkeypatch.setattr(_flow, "run", counting)
+    s = _scene(shell={"gamma": 1e9}, conditions={"tbar": 1.4e4, "p_ratio": 0.4}, outputs=["pc", "flow"],
+               effects={"renormalization": ["dr", "kn", "kappa"], "combination": ["combined-dr"]})
+    res = s.run()
+    assert res.cost.flows == seen["flows"] and res.cost.rhs_evaluations == seen["nfev"] > 0

@@ -487,6 +487,7 @@ def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tupl
 
         thr = replace(accuracy, dr_method="threshold", dr_extrapolate=False)
         dr = critical_pressure(tbar, gamma, "dr", thr, kernels, check_interval=False)
+        f.flows, f.nfev = f.flows + dr.flows, f.nfev + dr.nfev  # part of this answer's cost
     p_dr = dr.pc_threshold if dr.pc_threshold is not None else dr.pc_ratio
     if p_dr is None:
         raise BracketError("no D_R critical pressure to bound the kappa_R = 0 search")
