@@ -4,6 +4,7 @@ validity, and hostile scene inputs are refused through the one range table (exit
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import warnings
 
@@ -249,3 +250,17 @@ def test_scene_cost_is_every_flow_integrated(monkeypatch):
                effects={"renormalization": ["dr", "kn", "kappa"], "combination": ["combined-dr"]})
     res = s.run()
     assert res.cost.flows == seen["flows"] and res.cost.rhs_evaluations == seen["nfev"] > 0
+
+
+def test_flow_rows_carry_validity():
+    """A flow that hit max_steps is not converged (validity.flow), the row untrusted, the scene's exit code 3."""
+    s = sc.Scene.from_dict({"shell": {"gamma": 1e8}, "conditions": {"tbar": 1.0, "p_ratio": [0.5]},
+                            "effects": {"renormalization": ["kn"]}, "outputs": ["flow"],
+                            "accuracy": {"max_steps": 10}})
+    (f,) = s.run().flows
+    assert f.status == "max_steps" and f.flags == ["not_converged"] and not f.trusted and not f.converged
+    res = sc.Scene.from_dict({"shell": {"gamma": 1e8}, "conditions": {"tbar": 1.0, "p_ratio": [0.5]},
+                              "effects": {"renormalization": ["kn"]}, "outputs": ["flow"]}).run()
+    (g,) = res.flows
+    assert g.status == "end" and g.trusted and g.flags == [] and res.exit_code() == 0
+    assert dataclasses.replace(res, flows=[f]).exit_code() == 3
