@@ -528,8 +528,8 @@ class Scene:
             )
         if wants_barrier:
             for x in self.p_ratios:
-                if x < 0.0:
-                    raise SceneError(f"p_ratio = {x!r}: a barrier needs p/p_c(0) in [0, inf)")
+                if not x > 0.0:  # at p = 0 there is no barrier to cross (F_B infinite)
+                    raise SceneError(f"p_ratio = {x!r}: a barrier needs p/p_c(0) in (0, +oo)")
                 if "simulate" in e.activation and not RANGES["barrier_p_ratio"].contains(x):
                     raise SceneError(f"p_ratio = {x!r}: the simulated barrier needs p/p_c(0) in "
                                      f"{RANGES['barrier_p_ratio'].text()}")
@@ -1104,10 +1104,8 @@ def _barrier_record(scene: Scene, model: str, x: float, cost: Cost) -> dict:
         finally:
             cost.saddle_seconds += time.perf_counter() - t0
         cost.saddle_barriers += 2 if rec.get("n_vertices_coarse") else 1  # a fine and a coarse mesh
-        flags = set(rec.get("flags") or ())
-        if rec.get("is_saddle") is False or rec.get("n_negative") not in (None, 1):
-            flags.add("not_a_saddle")  # the record says so; validity.barrier alone would not know
-        rec["flags"] = sorted(flags)
+        if not _validated(rec) and (rec.get("is_saddle") is False or rec.get("n_negative") not in (None, 1)):
+            rec["flags"] = sorted(set(rec.get("flags") or ()) | {"not_a_saddle"})  # validity.barrier cannot see it
         rec["note"] = (f"3D saddle, {rec['n_vertices']} vertices, {rec['n_dimples']} dimple(s), "
                        f"{_num(rec['ratio_to_axisym'])} x axisym")
         if rec.get("resolved") is False:
@@ -1125,9 +1123,18 @@ def _barrier_record(scene: Scene, model: str, x: float, cost: Cost) -> dict:
         rec = {"F_B_over_YR2": b.F_B_over_YR0sq, "error_estimate": b.error_estimate,
                "flags": list(getattr(b, "flags", None) or ()), "converged": getattr(b, "converged", True),
                "note": "simulated barrier (axisym)" if model == "simulate" else ""}
+        if hasattr(b, "trusted"):
+            rec["trusted"] = b.trusted
         what = "axisymmetric shell energy" if model == "simulate" else "barrier fit"
+    if _validated(rec) and scene.paper_model:
+        return rec  # the builder's record as it is: its flags, its validity
     _paper_component(scene, rec, what)
     return validity.barrier(rec)
+
+
+def _validated(rec: dict) -> bool:
+    """The record went through shellbuckle.validity already (its builder called it)."""
+    return "flags" in rec and "trusted" in rec and "converged" in rec
 
 
 def _barrier_entry(scene: Scene, model: str, x: float, cost: Cost) -> BarrierEntry:
