@@ -112,7 +112,7 @@ def combined_pc(
     def g(p):
         flows["n"] += 1
         sm = _state_at(tbar, gamma, p, x_star, accuracy, kernels)
-        flows["nfev"] += sm.nfev
+        flows["nfev"] += getattr(sm, "nfev", 0)  # (a state at the cutoff integrates nothing)
         if sm.status != "end":
             return 1.0  # buckled by renormalization before q*: the criterion is surely met
         if sm.k_end <= 0.0:
@@ -141,7 +141,7 @@ def combined_pc(
     root = brentq(g, grid[first - 1], grid[first], xtol=accuracy.p_tol, maxiter=200)
     sm = _state_at(tbar, gamma, root, x_star, accuracy, kernels)
     flows["n"] += 1
-    flows["nfev"] += sm.nfev
+    flows["nfev"] += getattr(sm, "nfev", 0)
     t_eff = _tbar_eff(tbar, tbar_mode, sm)
     return CombinedResult(
         pc_ratio=float(root), q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
