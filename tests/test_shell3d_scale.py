@@ -115,7 +115,7 @@ def test_scene_effect_saddle_barrier_is_the_3d_saddle_with_its_cost(monkeypatch)
     monkeypatch.setattr(study, "saddle_barrier", recorded)
     res = s.run()
     (b,) = res.barriers
-    (args, ref), _coarse = records  # the `barrier --method saddle` record: a fine and a coarse mesh
+    args, ref = records[0]  # the `barrier --method saddle` record: the answer's mesh first, then coarser ones
     assert args == (100.0, s.shell.nu, 0.6, "ico", 6)
     assert ref["is_saddle"] and ref["resolved"] and ref["n_vertices"] == 362
     assert b.F_B_over_YR0sq == pytest.approx(ref["F_B_over_YR2"], rel=1e-9)

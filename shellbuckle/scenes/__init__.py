@@ -1103,11 +1103,13 @@ def _barrier_record(scene: Scene, model: str, x: float, cost: Cost) -> dict:
             rec = dict(cli_record("saddle", scene.gamma, scene.shell.nu, x, ef.saddle_mesh, scene.saddle_vertices))
         finally:
             cost.saddle_seconds += time.perf_counter() - t0
-        cost.saddle_barriers += 2 if rec.get("n_vertices_coarse") else 1  # a fine and a coarse mesh
+        seq = rec.get("sequence")  # the record's mesh sequence (or a fine and a coarse mesh)
+        cost.saddle_barriers += len(seq) if seq else (2 if rec.get("n_vertices_coarse") else 1)
         if not _validated(rec) and (rec.get("is_saddle") is False or rec.get("n_negative") not in (None, 1)):
             rec["flags"] = sorted(set(rec.get("flags") or ()) | {"not_a_saddle"})  # validity.barrier cannot see it
-        rec["note"] = (f"3D saddle, {rec['n_vertices']} vertices, {rec['n_dimples']} dimple(s), "
-                       f"{_num(rec['ratio_to_axisym'])} x axisym")
+        ratio = rec.get("ratio_to_axisym")
+        rec["note"] = (f"3D saddle, {rec.get('n_vertices')} vertices, {rec.get('n_dimples', '?')} dimple(s), "
+                       + (f"{ratio:.4f} x axisym" if isinstance(ratio, float) and math.isfinite(ratio) else "no F_B"))
         if rec.get("resolved") is False:
             rec["note"] += (f"; under-resolved: {rec['edges_per_elastic_length']:.2f} edges per elastic length < "
                             f"{MIN_EDGES_PER_ELASTIC_LENGTH}: effects.saddle_vertices >= "
