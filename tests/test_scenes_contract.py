@@ -264,3 +264,18 @@ def test_flow_rows_carry_validity():
     (g,) = res.flows
     assert g.status == "end" and g.trusted and g.flags == [] and res.exit_code() == 0
     assert dataclasses.replace(res, flows=[f]).exit_code() == 3
+
+
+@pytest.mark.parametrize("exc, flags, note, code", [
+    (sc.InputError("gamma = 1e8: the method allows gamma <= 1.9e5"), ["no_answer", "outside_validity"], "refused:", 3),
+    (RuntimeError("no bracket"), ["no_answer", "not_converged"], "failed:", 3),
+])
+def test_a_row_whose_builder_raises_has_no_answer_and_says_why(monkeypatch, exc, flags, note, code):
+    def raising(scene, criterion, **kw):
+        raise exc
+
+    monkeypatch.setattr(sc, "_pc_record", raising)
+    res = _scene(shell={"gamma": 1e6}, conditions={"tbar": 1.0}, effects={"renormalization": ["kn"]}).run()
+    (e,) = res.critical_pressures
+    assert e.pc_ratio is None and e.flags == flags and not e.trusted and e.note.startswith(note)
+    assert str(exc) in e.note and res.exit_code() == code and res.exit_code(best_effort=True) == code

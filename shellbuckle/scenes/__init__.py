@@ -962,17 +962,23 @@ def _pc_Pa(scene, x):
 _ROW_ERRORS = (RuntimeError, ValueError, ArithmeticError)  # numpy's LinAlgError is a ValueError
 
 
+def _failure(exc: Exception) -> dict:
+    """The validity keys of a row whose builder raised: a method that refuses the scene's inputs (InputError,
+    e.g. the thermal simulation above its gamma) is outside validity, anything else a numerical failure;
+    either way the row has no answer (validity: no_answer) and the note says why."""
+    if isinstance(exc, InputError):
+        return {"flags": ["outside_validity"], "converged": True, "note": f"refused: {exc}"}
+    return {"flags": [], "converged": False, "note": f"failed: {exc}"}
+
+
 def _computed(fn, criterion: str, scene: Scene) -> dict:
-    """fn() -> a record; a numerical failure becomes a record without an answer (validity.pc: no_answer).
-    Bad input (InputError) is not a row's failure: it propagates (exit 2)."""
+    """fn() -> a record; a builder that raises gives a record without an answer (see _failure)."""
     try:
         return fn()
-    except InputError:
-        raise
-    except _ROW_ERRORS as exc:
+    except _ROW_ERRORS as exc:  # InputError is a ValueError
         return {"tbar": scene.tbar, "gamma": scene.gamma, "criterion": criterion, "pc_ratio": None,
                 "q_star_over_q_el": None, "l_star_over_l_el": None, "l_star_over_R0": None, "boundary": None,
-                "converged": False, "note": f"failed: {exc}"}
+                **_failure(exc)}
 
 
 def _from_record(e: CriticalPressureEntry, rec: dict, scene: Scene, shared: dict | None = None) -> None:
@@ -1144,10 +1150,8 @@ def _barrier_entry(scene: Scene, model: str, x: float, cost: Cost) -> BarrierEnt
     kT = K_B * co.temperature if co.temperature is not None else None
     try:
         rec = _barrier_record(scene, model, x, cost)
-    except InputError:
-        raise
     except _ROW_ERRORS as exc:
-        rec = validity.barrier({"F_B_over_YR2": None, "converged": False, "note": f"failed: {exc}"})
+        rec = validity.barrier({"F_B_over_YR2": None, **_failure(exc)})
     fy = rec["F_B_over_YR2"]
     fkT = None if fy is None else _safe(lambda: fy * _cl.YR2_over_kT(scene.gamma, scene.tbar))
     if fkT is not None and not math.isfinite(fkT):
