@@ -37,7 +37,8 @@ _FLAGS = (
          set_by="validity.pc / validity.barrier (null or non-finite value); rg criteria (kappa_R never 0 below the D_R p_c); simulate (no collapse in any ramp)"),
     Flag("not_converged", EXIT_NUMERICAL, "an iteration stopped before its tolerance (a flow hit max_steps, "
                                           "Newton or a saddle search did not converge)",
-         set_by="rg.criteria (a flow hit max_steps, a bracket search failed); shell3d saddle/mesh searches; simulate"),
+         set_by="rg.criteria (a flow hit max_steps, a bracket search failed); validity.flow (a flow row that did not "
+                "reach its end); shell3d saddle/mesh searches; simulate; scenes (a row whose builder failed)"),
     Flag("no_bracket", EXIT_NUMERICAL, "a root could not be bracketed",
          set_by="rg.criteria"),
     Flag("root_uncertified", EXIT_NUMERICAL, "the margin scan could not certify that the root is the smallest "
@@ -46,14 +47,14 @@ _FLAGS = (
     Flag("not_a_saddle", EXIT_NUMERICAL, "the 3D stationary point does not have exactly one negative eigenvalue",
          set_by="shell3d.study (barrier --method saddle)"),
     Flag("nonfinite", EXIT_NUMERICAL, "a reported number is NaN or infinite",
-         set_by="api.barrier (F_B/kT beyond the float range); simulate (a non-finite enthalpy)"),
+         set_by="api.barrier (F_B/kT beyond the float range); validity.flow; simulate (a non-finite enthalpy)"),
     # ---- untrusted: outside the validity of the answer (exit 5)
     Flag("cutoff", EXIT_OUTSIDE_VALIDITY, "q* at the ultraviolet cutoff Lambda: depends on the arbitrary cutoff_factor",
          set_by="validity.pc (q* at Lambda = cutoff_factor max(q_el, q_th))"),
     Flag("outside_validity", EXIT_OUTSIDE_VALIDITY, "an input lies outside the range where the method or fit "
                                                     "applies (an activation fit's nu or p range, gamma below the "
                                                     "shallow-shell limit pi^4)",
-         set_by="api.pc_record and api.barrier (gamma < 1e3, every criterion but simulation); barrier.activation and combined (nu outside 0.05-0.5 for num/app, Pogorelov p/p_c >= 0.8)"),
+         set_by="api.pc_record and api.barrier (gamma < 1e3, every criterion but simulation); barrier.activation and combined (nu outside 0.05-0.5 for num/app, Pogorelov p/p_c >= 0.8); scenes (a row whose builder refused its input)"),
     Flag("below_unbuckling_pressure", EXIT_OUTSIDE_VALIDITY, "the pressure lies below the unbuckling pressure of "
                                                              "the barrier fit",
          set_by="barrier.activation (Pogorelov)"),
@@ -67,7 +68,8 @@ _FLAGS = (
     Flag("paper_component", EXIT_OUTSIDE_VALIDITY, "a component that knows only the paper's model (its barrier "
                                                    "fits, its shell energies) produced part of an answer for "
                                                    "another model",
-         set_by="api.pc_record (activation, combined of a non-paper model); scenes (activation/combined rows of a non-paper model)"),
+         set_by="api.pc_record (activation, combined of a non-paper model); scenes (barrier, simulate/saddle activation and simulation "
+                "rows of a non-paper model)"),
     Flag("branch_incomplete", EXIT_OUTSIDE_VALIDITY, "a constrained-minimum branch ended before its energy maximum",
          set_by="shell3d.study (barrier --method mesh)"),
     Flag("collapsed", EXIT_OUTSIDE_VALIDITY, "the simulated shell crumpled (degenerate triangles), not buckled",
@@ -161,6 +163,23 @@ def simulation(rec: dict) -> dict:
         flags.add("not_converged")
     if rec.get("resolved") is False:
         flags.add("under_resolved")
+    return _finish(rec, flags, conv)
+
+
+def flow(rec: dict) -> dict:
+    """Add ``converged``, ``flags`` and ``trusted`` to a renormalized-flow record (a scene's flow row).
+
+    ``status`` max_steps or failed (the integrator gave up) adds not_converged; a reported end value
+    (``value_keys``) that is not finite adds nonfinite and is set to None."""
+    flags = set(rec.get("flags") or ())
+    conv = rec.get("status") not in ("max_steps", "failed")
+    if not conv:
+        flags.add("not_converged")
+    for k in rec.get("value_keys", ()):
+        if not _finite(rec.get(k)):
+            flags.add("nonfinite")
+            rec[k] = None
+    rec.pop("value_keys", None)
     return _finish(rec, flags, conv)
 
 

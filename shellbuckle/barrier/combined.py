@@ -53,6 +53,7 @@ class CombinedResult(PcContract):
     note: str = ""
     flags: list = field(default_factory=list)
     converged: bool = True
+    nfev: int = 0  # RHS evaluations of the flows (with those of the renormalization-only p_c it starts from)
 
 
 def _tbar_eff(tbar, mode, sm):
@@ -111,7 +112,7 @@ def combined_pc(
                               flags=sorted(rg_flags), **base)
     x_star = rg.q_star_over_q_el
     L = ln_time_ratio / dimples
-    flows = {"n": 0}
+    flows = {"n": 0, "nfev": getattr(rg, "nfev", 0)}
     flags: set[str] = set(rg_flags)
 
     def x_target(t_eff):
@@ -122,6 +123,7 @@ def combined_pc(
     def g(p):
         flows["n"] += 1
         sm = _state_at(tbar, gamma, p, x_star, accuracy, kernels)
+        flows["nfev"] += getattr(sm, "nfev", 0)  # (a state at the cutoff integrates nothing)
         if sm.status != "end":
             return 1.0  # buckled by renormalization before q*: the criterion is surely met
         if sm.k_end <= 0.0:
@@ -134,7 +136,8 @@ def combined_pc(
         return CombinedResult(pc_ratio=rg.pc_ratio, q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
                               l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary,
                               rg_pc_ratio=rg.pc_ratio, activation_pc_ratio=None, x_R_at_pc=None, tbar_R_at_pc=None,
-                              flows=flows["n"], seconds=time.perf_counter() - t0, flags=sorted(flags),
+                              flows=flows["n"] + rg.flows, nfev=flows["nfev"], seconds=time.perf_counter() - t0,
+                              flags=sorted(flags),
                               note="activation does not lower p_c below the renormalization-only value", **base)
     # scan downwards for a pressure where the criterion is not met, then the smallest root above it
     lo, width = hi, 0.05
@@ -149,13 +152,16 @@ def combined_pc(
     first = next(i for i, v in enumerate(vals) if v >= 0.0)
     root = brentq(g, grid[first - 1], grid[first], xtol=accuracy.p_tol, maxiter=200)
     sm = _state_at(tbar, gamma, root, x_star, accuracy, kernels)
+    flows["n"] += 1
+    flows["nfev"] += getattr(sm, "nfev", 0)
     t_eff = _tbar_eff(tbar, tbar_mode, sm)
     return CombinedResult(
         pc_ratio=float(root), q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
         l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary, rg_pc_ratio=rg.pc_ratio,
         activation_pc_ratio=x_target(t_eff), tbar_R_at_pc=t_eff,
         x_R_at_pc=kn_ratio(sm.k_end, sm.P_end, sm.y_end) if sm.k_end > 0 else None,
-        flows=flows["n"] + rg.flows, seconds=time.perf_counter() - t0, flags=sorted(flags), **base,
+        flows=flows["n"] + rg.flows, nfev=flows["nfev"], seconds=time.perf_counter() - t0, flags=sorted(flags),
+        **base,
     )
 
 
