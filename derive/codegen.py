@@ -226,7 +226,35 @@ def render(module: GeneratedModule) -> str:
         input_hash=h.hexdigest(),
         **module.context,
     )
+    if module.filename.endswith(".py"):
+        missing = undefined_names(text)
+        if missing:  # a kernel calls a function the module does not define (a spec left out)
+            raise RuntimeError(f"generated {module.filename} ({module.template}): undefined names "
+                               f"{', '.join(missing)} (add their specs to {module.derivation})")
     return text
+
+
+def undefined_names(text: str) -> list[str]:
+    """Names a module's functions read as globals that it neither defines, imports nor gets from
+    builtins (numba would raise a TypingError at the first call; Python a NameError)."""
+    import builtins
+    import symtable
+
+    top = symtable.symtable(text, "<generated>", "exec")
+    defined = {sym.get_name() for sym in top.get_symbols() if sym.is_assigned() or sym.is_imported()}
+    defined |= set(dir(builtins)) | {"__file__", "__name__", "__doc__"}
+    missing = {sym.get_name() for sym in top.get_symbols() if sym.is_referenced() and not sym.is_assigned()
+               and not sym.is_imported()} - defined
+
+    def walk(table):
+        for child in table.get_children():
+            for sym in child.get_symbols():
+                if sym.is_global() and sym.is_referenced() and sym.get_name() not in defined:
+                    missing.add(sym.get_name())
+            walk(child)
+
+    walk(top)
+    return sorted(missing)
 
 
 def write_if_changed(path: Path, text: str) -> bool:

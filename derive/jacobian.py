@@ -80,10 +80,15 @@ def jacobian_specs(model, rg_specs=None):
         "(the bare pressure enters only through P(Lambda) = p: S(0) = (0, 0, 1, 0)).",
         reg.equation,
     )
-    return [reg, specs["margins"], specs["margin_slopes"], jac, var]
+    # kernels the margins call (the double zero of a kernel of degree > 2 in q^2: derive.rg.newton_specs)
+    helpers = [specs[n] for n in _HELPERS if n in specs]
+    return helpers + [reg, specs["margins"], specs["margin_slopes"], jac, var]
 
 
-_AS_IN_RG_FLOW = ("regularized_rhs", "margins", "margin_slopes")
+_HELPERS = ("double_zero_newton_step", "double_zero_u")
+
+
+_AS_IN_RG_FLOW = ("regularized_rhs", "margins", "margin_slopes", "double_zero_newton_step", "double_zero_u")
 
 
 def _rows(d):
