@@ -31,7 +31,7 @@ import numpy as np
 from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.contract import PcContract
 from shellbuckle.rg.flow import Accuracy
-from shellbuckle.rg.roots import brentq  # scipy's algorithm without importing scipy.optimize (~1 s)
+from shellbuckle.rg.roots import NoSignChange, brentq  # scipy's algorithm without importing scipy.optimize (~1 s)
 
 CRITERIA = ("dr", "kn", "kappa")
 _KN_STOP = 0.05  # stop a flow once its margin is this far past the criterion
@@ -179,6 +179,7 @@ class CriticalPressure(PcContract):
     converged: bool = True
     note: str = ""
     accuracy: dict = field(default_factory=dict)
+    flags: list = field(default_factory=list)  # validity flags this computation knows (shellbuckle.validity)
 
     def as_dict(self):
         return asdict(self)
@@ -201,7 +202,10 @@ class _Counter:
         self.loose_flows = 0  # flows run at scan_rtol
         self.fallbacks = 0  # loose margins within their error bound, re-run at rtol
         self.loose_acc = None
-        if loose and accuracy.scan_rtol > accuracy.rtol:
+        self.loose_default = loose  # loose flows for every sign (kn); else only for the certifying scan
+        self.cert_cache: dict[float, Margin] = {}  # the certifying scan's loose flows (kept apart: the
+        # touching limit picks its seed among loose_cache)
+        if accuracy.scan_rtol > accuracy.rtol:
             r = accuracy.scan_rtol
             self.loose_acc = _LOOSE_ACC.get(accuracy)
             if self.loose_acc is None:  # (validated once per Accuracy)
@@ -234,16 +238,18 @@ class _Counter:
     def value(self, p: float) -> float:
         return self(p).value
 
-    def sign(self, p: float, about: float = 0.0, probe: bool = False) -> Margin | None:
+    def sign(self, p: float, about: float = 0.0, probe: bool = False, cert: bool = False) -> Margin | None:
         """probe: None instead of the full-tolerance flow where the loose one is not
         trusted (e.g. a slow collapse just above p_c that does not end within
-        _LOOSE_STEPS steps)."""
+        _LOOSE_STEPS steps).  cert: for the certifying scan (loose flows for every criterion,
+        cached apart)."""
         p = float(p)
-        if self.loose_acc is None or p in self.cache:
+        if self.loose_acc is None or p in self.cache or not (self.loose_default or cert):
             return self(p)
-        m = self.loose_cache.get(p)
+        cache = self.cert_cache if cert and not self.loose_default else self.loose_cache
+        m = cache.get(p)
         if m is None:
-            m = self.loose_cache[p] = self._run(p, self.probe_acc if probe else self.loose_acc)
+            m = cache[p] = self._run(p, self.probe_acc if probe else self.loose_acc)
             self.loose_flows += 1
         # near D_R ~ 0 (threshold stop, singular flow, a deep dip of D_R/m) a loose flow's
         # error is not bounded by its tolerance (it can step across the dip): not trusted
@@ -539,6 +545,189 @@ def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interv
     return fine
 
 
+# ----------------------------------------------------------------------------------
+# The smallest root, certified; the windows above it; the T = 0 answer (docs/numerics.md,
+# "Certified smallest root")
+# ----------------------------------------------------------------------------------
+
+CERT_SPACING = 0.02  # first grid of the certifying scan, in p_c(0) (refined where the margin could dip)
+CERT_MIN_WIDTH = 1e-6  # cells are not refined below this: a window narrower than it can be missed
+CERT_SAFETY = 2.0  # the margin's Lipschitz constant is taken as this times the largest secant slope seen
+CERT_MAX_FLOWS = 600  # a scan that needs more flows does not certify (root_uncertified)
+WINDOW_SPACING = 0.01  # grid of the scan above the root for windows, to the ceiling (see _ceiling)
+
+
+@dataclass
+class Certificate:
+    """What the certifying scan of [p0, p1) found: a buckled cell below p1, or none."""
+
+    cell: tuple | None = None  # (lo, hi): margin > 0 at lo, <= 0 at hi, every cell below certified
+    uncertified: list = field(default_factory=list)  # reasons
+    flows: int = 0
+    samples: list = field(default_factory=list)  # (p, margin) in increasing p
+
+
+def _certify_below(f: "_Counter", p0: float, p1: float) -> Certificate:
+    """Certify that the margin stays > 0 on [p0, p1], or find the first cell where it does not.
+
+    Upwards from p0 on a grid of CERT_SPACING; a cell with both margins > 0 is accepted if
+    (m_a + m_b)/2 > L w/2, L = CERT_SAFETY x the largest secant slope of the accepted cells so far
+    and this one (a margin with Lipschitz constant L cannot reach 0 inside), else halved, down to
+    CERT_MIN_WIDTH.  A cell still not accepted at that width is uncertified unless it ends at p1 (the
+    approach to the root already found there).  Non-finite margins and flows that failed or hit
+    max_steps make the scan uncertified."""
+    out = Certificate()
+    flows0 = f.flows
+    if not p1 > p0:
+        return out
+    n = max(1, int(math.ceil((p1 - p0) / CERT_SPACING)))
+    todo = [float(p) for p in np.linspace(p0, p1, n + 1)[1:]][::-1]  # a stack: next point last
+
+    def val(p):
+        m = f.sign(p, cert=True)
+        if m.summary.status in ("max_steps", "failed") or not math.isfinite(m.value):
+            out.uncertified.append(f"flow at p = {p:.8g} {m.summary.status} (margin {m.value!r})")
+        return m.value
+
+    a, va = float(p0), val(p0)
+    out.samples.append((a, va))
+    if not va > 0.0:
+        out.uncertified.append(f"the margin at the scan's lower end p = {a:.6g} is {va:.3g} (buckled): "
+                               "the smallest root may lie below it")
+        return out
+    L = 0.0
+    while todo:
+        if f.flows - flows0 > CERT_MAX_FLOWS:
+            out.uncertified.append(f"more than {CERT_MAX_FLOWS} flows to certify [{p0:.6g}, {p1:.6g}]")
+            break
+        b = todo.pop()
+        vb = val(b)
+        if not vb > 0.0:
+            out.cell = (a, b)
+            out.samples.append((b, vb))
+            break
+        w = b - a
+        slope = abs(vb - va) / w
+        if 0.5 * (va + vb) <= 0.5 * CERT_SAFETY * max(L, slope) * w:
+            if w > 2 * CERT_MIN_WIDTH:
+                todo.extend((b, 0.5 * (a + b)))
+                continue
+            if b < p1:
+                out.uncertified.append(f"the margin could dip to 0 in [{a:.10f}, {b:.10f}] (values {va:.2e}, "
+                                       f"{vb:.2e}, Lipschitz estimate {CERT_SAFETY * max(L, slope):.2e})")
+        L = max(L, slope)
+        a, va = b, vb
+        out.samples.append((b, vb))
+    out.flows = f.flows - flows0
+    return out
+
+
+def _classical(kernels) -> float:
+    """p_c/p_c(0) at T = 0 of the kernels' model (the double zero of its bare kernel; 1 for the paper)."""
+    model = getattr(kernels, "model", None)
+    if kernels is None or model is None:
+        return 1.0
+    return float(model.classical_pc_ratio(dict(zip(model.parameters, kernels.params))))
+
+
+def _ceiling(kernels, root: float) -> float:
+    """Upper end of the scan for windows above the root: the classical p_c (beyond it KN fires at the
+    cutoff already, at the start of every flow: buckled), at least WINDOW_SPACING above the root."""
+    return max(_classical(kernels), root) + WINDOW_SPACING
+
+
+def _windows_above(f: "_Counter", start: float, stop: float, known, xtol: float) -> list:
+    """Non-buckling intervals in (start, stop] from a grid of WINDOW_SPACING (with the margins already
+    known there), their ends refined by Brent to xtol; a window still open at stop ends at stop."""
+    n = max(1, int(math.ceil((stop - start) / WINDOW_SPACING)))
+    pts = {float(p) for p in np.linspace(start, stop, n + 1)[1:]}
+    pts |= {float(p) for p, v in known if start < p <= stop and math.isfinite(v)}
+    pts = sorted(pts)
+    vals = [f.sign(p, cert=True).value for p in pts]
+    out, lo = [], None
+
+    def edge(a, b):
+        return float(brentq(lambda p: f.sign(p, cert=True).value if p in (a, b) else f.value(p), a, b,
+                            xtol=xtol, maxiter=200))
+
+    for i in range(1, len(pts)):
+        a, b, va, vb = pts[i - 1], pts[i], vals[i - 1], vals[i]
+        if va <= 0.0 < vb:
+            lo = edge(a, b)
+        elif va > 0.0 >= vb and lo is not None:
+            out.append((lo, edge(a, b)))
+            lo = None
+    if lo is not None:
+        out.append((lo, float(pts[-1])))
+    return out
+
+
+def _x_double_zero(kernels, gamma: float, cutoff_factor: float) -> tuple[float, float, float]:
+    """(x, p_min, x_boundary): min over pi/R0 <= q <= Lambda of A(x)/(2 x^2), A = D_R + 2 P x^2 of the
+    bare kernel (k = y = 1): at T = 0 the D_R criterion fires first there.  A dense grid in ln x, then
+    golden section around its best point."""
+    g = kernels or _flow.default_kernels()
+    xb, xm = _flow.boundary_x(gamma), _flow.cutoff_x(0.0, cutoff_factor)
+
+    def pstar(ls):
+        x = math.exp(ls)
+        return float(g.reduced_kernel(1.0, 0.0, 1.0, x)) / (2.0 * x * x)
+
+    grid = np.linspace(math.log(xb), math.log(xm), 4001)
+    vals = [pstar(v) for v in grid]
+    i = int(np.argmin(vals))
+    a, b = grid[max(i - 1, 0)], grid[min(i + 1, grid.size - 1)]
+    gr = 0.6180339887498949
+    c, d = b - gr * (b - a), a + gr * (b - a)
+    fc, fd = pstar(c), pstar(d)
+    for _ in range(80):
+        if fc < fd:
+            b, d, fd = d, c, fc
+            c = b - gr * (b - a)
+            fc = pstar(c)
+        else:
+            a, c, fc = c, d, fd
+            d = a + gr * (b - a)
+            fd = pstar(d)
+    ls, pm = (c, fc) if fc < fd else (d, fd)
+    for end in (grid[0], grid[-1]):
+        if pstar(end) <= pm:
+            ls, pm = end, pstar(end)
+    return math.exp(ls), pm, xb
+
+
+def _zero_temperature(gamma: float, criterion: str, accuracy: Accuracy, kernels) -> "CriticalPressure":
+    """Tbar = 0: nothing renormalizes (k = y = 1, P = p along the flow), D_R is the bare kernel and
+    every criterion is closed-form.  dr and kn: the classical double zero of the model's kernel
+    (model.classical_pc_ratio; 1 for the paper), exactly, if it lies inside pi/R0 <= q* <= Lambda (else
+    for dr the minimum of p*(q) over that range, at its end); kappa: kappa_R = kappa > 0, never met."""
+    t0 = time.perf_counter()
+    x, p_min, xb = _x_double_zero(kernels, gamma, accuracy.cutoff_factor)
+    classical = _classical(kernels)
+    inside = abs(math.log(x / xb)) > 1e-6 and abs(math.log(x / _flow.cutoff_x(0.0, accuracy.cutoff_factor))) > 1e-6
+    note = "Tbar = 0: no fluctuations, the bare kernel: "
+    flags = []
+    if criterion == "kappa":
+        pc, err, x_star = None, None, math.nan
+        note += "kappa_R = kappa > 0 on every flow, the criterion is never met"
+    elif criterion == "kn" or inside:
+        pc, err, x_star = classical, 0.0, x
+        note += "the classical double zero of the kernel"
+        if abs(p_min - classical) > 1e-9 * max(1.0, abs(classical)) and inside:
+            flags.append("root_uncertified")  # the formula and the kernel disagree: a derivation bug
+            note += f" (the kernel's minimum {p_min!r} differs from the classical formula {classical!r})"
+    else:
+        pc, err, x_star = p_min, 4 * np.finfo(float).eps * abs(p_min), x
+        note += "the double zero lies outside pi/R0 <= q <= Lambda: the smallest p*(q) on that range"
+    return CriticalPressure(
+        tbar=0.0, gamma=float(gamma), criterion=criterion, pc_ratio=pc,
+        q_star_over_q_el=float(x_star), l_star_over_l_el=float(1.0 / x_star),
+        l_star_over_R0=float(xb / x_star), boundary=bool(abs(math.log(x_star / xb)) < 1e-6) if pc is not None else None,
+        pc_error_estimate=err, method="classical (Tbar = 0)", seconds=time.perf_counter() - t0,
+        converged=pc is not None, note=note, flags=flags, accuracy=_accuracy_dict(accuracy),
+    )
+
+
 def _stiff_twin(kernels):
     """(stiff kernels for touching_limit, available?): None means the paper's generated/rg_stiff.py."""
     if kernels is None:
@@ -572,6 +761,35 @@ def critical_pressure(
     a scan of every second grid point with a cubic Hermite dip test, and safeguarded
     Newton for the root (docs/numerics.md); False: value-only scan and Brent.
     """
+    if criterion not in CRITERIA:
+        raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
+    _flow.check_inputs(tbar, gamma)
+    if tbar == 0.0:
+        return _zero_temperature(gamma, criterion, accuracy, kernels)
+    t0 = time.perf_counter()
+    try:
+        return _critical_pressure(tbar, gamma, criterion, accuracy, kernels, bracket, hint, check_interval,
+                                  dr_result, newton)
+    except (NoSignChange, BracketError) as exc:  # the scan lost its bracket: a numerical failure, flagged
+        return CriticalPressure(
+            tbar, gamma, criterion, None, None, None, None, None, seconds=time.perf_counter() - t0,
+            converged=False, note=f"root finding failed: {exc}", flags=["no_bracket"],
+            accuracy=_accuracy_dict(accuracy),
+        )
+
+
+def _critical_pressure(
+    tbar: float,
+    gamma: float,
+    criterion: str = "dr",
+    accuracy: Accuracy = Accuracy(),
+    kernels: ModuleType | None = None,
+    bracket: tuple[float, float] | None = None,
+    hint: float | None = None,
+    check_interval: bool = True,
+    dr_result: "CriticalPressure | None" = None,
+    newton: bool = True,
+) -> CriticalPressure:
     if criterion not in CRITERIA:
         raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
     _flow.check_inputs(tbar, gamma)
@@ -617,7 +835,18 @@ def critical_pressure(
                 lo, hi = grid[a], float(res.x)
                 note = "window found inside a dip of the margin"
                 break
-    root = _rtsafe(f, lo, hi, accuracy.p_tol) if use_newton else None
+    # certify that no buckled pressure lies below the root's cell (from p = 0, or the bracket's
+    # lower end if that is negative): the bracket and the coarse scan only sampled [p_lo, p_hi]
+    cert = _certify_below(f, min(0.0, float(grid[0])), float(lo))
+    flags = set()
+    if cert.uncertified:
+        flags.add("root_uncertified")
+        note = "; ".join(n for n in (note, "smallest root not certified: " + "; ".join(cert.uncertified[:3])) if n)
+    if cert.cell is not None:
+        lo, hi = cert.cell
+        note = "; ".join(n for n in (note, f"buckling below the first scan's root found by the certifying scan "
+                                     f"(p = {hi:.6f} buckles)") if n)
+    root = _rtsafe(f, lo, hi, accuracy.p_tol) if use_newton and cert.cell is None else None
     if root is None:  # the ends' signs are known (loose flows will do there), the iterates at rtol
         ends = {float(lo), float(hi)}
         root = brentq(lambda p: f.sval(p) if p in ends else f.value(p), lo, hi, xtol=accuracy.p_tol,
@@ -644,23 +873,13 @@ def critical_pressure(
             x_star = m_below.x_star
     xb = _flow.boundary_x(gamma)
     boundary = abs(math.log(x_star / xb)) < 1e-6
-    # scan above the root: does buckling stop again (non-interval set)?
-    if check_interval:  # (every stride-th point: windows above to stride grid spacings)
-        for i in sorted(set(range(first + stride, grid.size, stride)) | {grid.size - 1}):
-            if i > first:
-                vals[i] = f.sval(grid[i])
-    fine_end = root + (accuracy.window_width if accuracy.window_points > 0 else 0.0)
-    above = [(p, v) for p, v in zip(grid, vals) if p > fine_end and np.isfinite(v)]
-    windows, start = [], None
-    for p, v in above:
-        if v > 0.0 and start is None:
-            start = p
-        if v <= 0.0 and start is not None:
-            windows.append((start, p))
-            start = None
-    if start is not None:
-        windows.append((start, float(grid[-1])))
-    windows = gaps + windows
+    # scan above the root to the ceiling: does buckling stop again (non-interval set)?
+    windows = list(gaps)
+    if check_interval:
+        fine_end = root + (accuracy.window_width if accuracy.window_points > 0 and jumped else 0.0)
+        known = [(p, v) for p, v in zip(grid, vals) if np.isfinite(v)] + cert.samples
+        windows = _merge(gaps + _windows_above(f, fine_end, _ceiling(kernels, root), known, 1e-6),
+                         10 * accuracy.p_tol)
     if criterion == "kappa" and m_at.note == "dr_first":
         note = (note + "; " if note else "") + "D_R reaches 0 before kappa_R does"
     converged = not f.failed
@@ -758,4 +977,5 @@ def critical_pressure(
         converged=converged,
         note="; ".join(n for n in (note, f"{len(f.failed)} flows hit max_steps" if f.failed else "") if n),
         accuracy=_accuracy_dict(accuracy),
+        flags=sorted(flags),
     )

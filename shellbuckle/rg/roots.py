@@ -12,8 +12,14 @@ import math
 _EPS = 2.220446049250313e-16
 
 
+class NoSignChange(ArithmeticError):
+    """f(a) and f(b) have the same sign: the bracket of a root was lost (a numerical failure of the
+    caller's scan, not bad input: an ArithmeticError, exit 3)."""
+
+
 def brentq(f, a: float, b: float, xtol: float = 2e-12, rtol: float = 4 * _EPS, maxiter: int = 100) -> float:
-    """Root of f in [a, b] (f(a), f(b) of opposite sign), as scipy.optimize.brentq."""
+    """Root of f in [a, b] (f(a), f(b) of opposite sign), as scipy.optimize.brentq (which raises
+    ValueError where this raises NoSignChange)."""
     if xtol <= 0:
         raise ValueError(f"xtol = {xtol!r}: must be > 0")
     if rtol < 4 * _EPS:
@@ -26,7 +32,8 @@ def brentq(f, a: float, b: float, xtol: float = 2e-12, rtol: float = 4 * _EPS, m
     if fcur == 0.0:
         return xcur
     if math.copysign(1.0, fpre) == math.copysign(1.0, fcur):
-        raise ValueError(f"f(a) = {fpre:g} and f(b) = {fcur:g} must have different signs")
+        raise NoSignChange(f"brentq on [{xpre!r}, {xcur!r}]: f(a) = {fpre:g} and f(b) = {fcur:g} have the same "
+                           "sign (no bracket)")
     for _ in range(maxiter):
         if fpre != 0.0 and fcur != 0.0 and math.copysign(1.0, fpre) != math.copysign(1.0, fcur):
             xblk, fblk = xpre, fpre
