@@ -554,7 +554,8 @@ CERT_SPACING = 0.02  # first grid of the certifying scan, in p_c(0) (refined whe
 CERT_MIN_WIDTH = 1e-6  # cells are not refined below this: a window narrower than it can be missed
 CERT_SAFETY = 2.0  # the margin's Lipschitz constant is taken as this times the largest secant slope seen
 CERT_MAX_FLOWS = 600  # a scan that needs more flows does not certify (root_uncertified)
-WINDOW_SPACING = 0.01  # grid of the scan above the root for windows, to the ceiling (see _ceiling)
+WINDOW_SPACING = 0.0025  # grid of the scan above the root for windows, to the ceiling (see _ceiling): a
+# window narrower than it can be missed (paper-asymmetric, Tbar = 2: gaps of 0.0045 and 0.0085)
 
 
 @dataclass
@@ -770,7 +771,8 @@ def critical_pressure(
     try:
         return _critical_pressure(tbar, gamma, criterion, accuracy, kernels, bracket, hint, check_interval,
                                   dr_result, newton)
-    except (NoSignChange, BracketError) as exc:  # the scan lost its bracket: a numerical failure, flagged
+    except NoSignChange as exc:  # the scan lost its bracket: a numerical failure, flagged (a bracket the
+        # caller passed that encloses no sign change stays a BracketError)
         return CriticalPressure(
             tbar, gamma, criterion, None, None, None, None, None, seconds=time.perf_counter() - t0,
             converged=False, note=f"root finding failed: {exc}", flags=["no_bracket"],
