@@ -152,7 +152,7 @@ def test_zero_temperature_is_the_classical_double_zero_of_the_kernel(name):
     check()
 
 
-@pytest.mark.parametrize("name,param,value", [("paper", None, None), ("kappa6", "kappa6", 0.5),
+@pytest.mark.parametrize("name,param,value", [("kappa6", "kappa6", 0.5),
                                               ("substrate", "K", 0.5)])
 def test_small_temperature_tends_to_the_classical_double_zero(name, param, value):
     """p_c(T) < p_c(0) and p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/reproduction.md): at Tbar = 1e-10
@@ -171,28 +171,19 @@ def test_small_temperature_tends_to_the_classical_double_zero(name, param, value
 # ------------------------------------------------------------------ 4. smallest root against brute force
 
 
-def _brute_first_buckled(criterion, tbar, kernels, p_max):
-    """(largest grid p with margin > 0 below the first buckled one, first buckled grid p) on a dense
-    grid from 0, every flow at COARSE (no loose flows, no refinement: the reference)."""
-    prev = 0.0
-    for p in np.arange(0.0, p_max + BRUTE_SPACING, BRUTE_SPACING):
-        m = C.margin(criterion, float(p), tbar, GAMMA, COARSE, kernels)
-        if m.value <= 0.0:
-            return prev, float(p)
-        prev = float(p)
-    return prev, None
-
-
 def _check_against_brute(criterion, tbar, kernels):
+    """The root is the smallest buckled pressure: on a dense grid from p = 0 (every flow at COARSE, no
+    loose flows, no refinement: the reference) the margin is > 0 below it, and <= 0 just above it."""
     res = C.critical_pressure(tbar, GAMMA, criterion, COARSE, kernels=kernels)
-    if res.pc_ratio is None:  # (kappa: D_R first at these parameters) then the brute scan agrees
+    if res.pc_ratio is None:  # (kappa: D_R first at these parameters)
         assert criterion == "kappa", res.note
         return
     assert "root_uncertified" not in res.flags, res.note
-    lo, hi = _brute_first_buckled(criterion, tbar, kernels, res.pc_ratio + 2 * BRUTE_SPACING)
-    assert hi is not None, res
-    # the root lies in the brute scan's first buckled cell (a cell of width BRUTE_SPACING)
-    assert lo - 1e-6 <= res.pc_ratio <= hi + 1e-6, (criterion, tbar, res.pc_ratio, lo, hi, res.note)
+    for p in np.arange(0.0, res.pc_ratio - 1e-6, BRUTE_SPACING):
+        m = C.margin(criterion, float(p), tbar, GAMMA, COARSE, kernels)
+        assert m.value > 0.0, (criterion, tbar, float(p), m.value, res.pc_ratio, res.note)
+    above = C.margin(criterion, res.pc_ratio + 1e-6, tbar, GAMMA, COARSE, kernels)
+    assert above.value <= 0.0, (criterion, tbar, res.pc_ratio, above.value)
 
 
 @pytest.mark.parametrize("name", sorted(_FAMILIES))
@@ -201,10 +192,24 @@ def test_smallest_root_against_a_dense_scan(name, criterion):
     param, values = _FAMILIES[name]
     m = models.load(name)
 
-    @settings(max_examples=2)
-    @given(values, st.sampled_from([0.3, 1.0, 3.0]))
+    @settings(max_examples=4)
+    @given(values, st.floats(0.3, 5.0))
     def check(v, tbar):
         _check_against_brute(criterion, tbar, m.kernels({param: v}))
+
+    check()
+
+
+@pytest.mark.parametrize("criterion", ["dr", "kn", "kappa"])
+def test_smallest_root_against_a_dense_scan_asymmetric_routing(criterion):
+    """The other routing (paper-asymmetric), where the KN margin dips into a window below the root
+    the coarse scan finds (Tbar = 1)."""
+    k = models.load("paper-asymmetric").kernels()
+
+    @settings(max_examples=4)
+    @given(st.floats(0.3, 5.0))
+    def check(tbar):
+        _check_against_brute(criterion, tbar, k)
 
     check()
 

@@ -639,12 +639,19 @@ def _ceiling(kernels, root: float) -> float:
 
 def _windows_above(f: "_Counter", start: float, stop: float, known, xtol: float) -> list:
     """Non-buckling intervals in (start, stop] from a grid of WINDOW_SPACING (with the margins already
-    known there), their ends refined by Brent to xtol; a window still open at stop ends at stop."""
+    known there), their ends refined by Brent to xtol; a window still open at stop ends at stop.  For
+    kappa the scan ends at the first flow on which D_R reaches 0 before kappa_R does."""
     n = max(1, int(math.ceil((stop - start) / WINDOW_SPACING)))
     pts = {float(p) for p in np.linspace(start, stop, n + 1)[1:]}
     pts |= {float(p) for p, v in known if start < p <= stop and math.isfinite(v)}
     pts = sorted(pts)
-    vals = [f.sign(p, cert=True).value for p in pts]
+    vals = []
+    for p in pts:
+        m = f.sign(p, cert=True)
+        if m.note == "dr_first":  # (kappa) D_R reaches 0 first from here on: the criterion is moot above
+            pts = pts[:len(vals)]
+            break
+        vals.append(m.value)
     out, lo = [], None
 
     def edge(a, b):
