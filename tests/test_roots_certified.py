@@ -37,7 +37,8 @@ BRUTE_SPACING = 0.005  # the brute-force scan of the margin over p
 
 
 def _generated_files():
-    return sorted((ROOT / "generated").glob("*.py")) + sorted((ROOT / "generated" / "models").glob("*/*.py"))
+    return (sorted((ROOT / "generated").glob("*.py")) + sorted((ROOT / "generated" / "models").glob("*/*.py"))
+            + sorted((ROOT / "tests" / "data" / "models").glob("*/*.py")))
 
 
 @pytest.mark.parametrize("path", _generated_files(), ids=lambda p: str(p.relative_to(ROOT)))
@@ -123,10 +124,15 @@ def test_zero_temperature_paper_is_exactly_one(criterion):
     assert kap.pc_ratio is None and not kap.converged
 
 
+# model (a built-in name, or a folder under tests/data/models), its parameter, the values to draw.
+# q8 (D += kappa_8 q^8, degree 4 in q^2) was generated once by
+# `python -m derive --model tests/data/models/q8.py --out tests/data/models/q8`.
+Q8 = str(ROOT / "tests" / "data" / "models" / "q8")
 _FAMILIES = {
-    "tension": ("tension", st.floats(-0.8, 5.0)),
-    "substrate": ("K", st.floats(0.0, 5.0)),
-    "kappa6": ("kappa6", st.floats(0.0, 2.0)),
+    "tension": ("tension", "tension", st.floats(-0.8, 5.0)),
+    "substrate": ("substrate", "K", st.floats(0.0, 5.0)),
+    "kappa6": ("kappa6", "kappa6", st.floats(0.0, 2.0)),
+    "q8": (Q8, "kappa8", st.floats(0.0, 2.0)),
 }
 
 
@@ -134,8 +140,8 @@ _FAMILIES = {
 def test_zero_temperature_is_the_classical_double_zero_of_the_kernel(name):
     """Tbar = 0: the model's classical double zero exactly, for dr and kn, and it is the minimum of
     p*(q) = A(q)/(2 q^2) of the compiled kernel (kappa6 gave 1.060156 against 1.045798)."""
-    param, values = _FAMILIES[name]
-    m = models.load(name)
+    model, param, values = _FAMILIES[name]
+    m = models.load(model)
 
     @settings(max_examples=6)
     @given(values)
@@ -189,8 +195,8 @@ def _check_against_brute(criterion, tbar, kernels):
 @pytest.mark.parametrize("name", sorted(_FAMILIES))
 @pytest.mark.parametrize("criterion", ["dr", "kn", "kappa"])
 def test_smallest_root_against_a_dense_scan(name, criterion):
-    param, values = _FAMILIES[name]
-    m = models.load(name)
+    model, param, values = _FAMILIES[name]
+    m = models.load(model)
 
     @settings(max_examples=4)
     @given(values, st.floats(0.3, 5.0))
