@@ -551,11 +551,13 @@ def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interv
 # ----------------------------------------------------------------------------------
 
 CERT_SPACING = 0.02  # first grid of the certifying scan, in p_c(0) (refined where the margin could dip)
+CERT_POINTS = 50  # at most this many cells in the first grid (wider cells over a long range)
 CERT_MIN_WIDTH = 1e-6  # cells are not refined below this: a window narrower than it can be missed
 CERT_SAFETY = 2.0  # the margin's Lipschitz constant is taken as this times the largest secant slope seen
 CERT_MAX_FLOWS = 600  # a scan that needs more flows does not certify (root_uncertified)
 WINDOW_SPACING = 0.0025  # grid of the scan above the root for windows, to the ceiling (see _ceiling): a
-# window narrower than it can be missed (paper-asymmetric, Tbar = 2: gaps of 0.0045 and 0.0085)
+# window narrower than it can be missed (paper-asymmetric, Tbar = 2: gaps of 0.0039 and 0.0130)
+WINDOW_POINTS = 100  # at most this many points (a coarser grid over a long range)
 
 
 @dataclass
@@ -581,7 +583,7 @@ def _certify_below(f: "_Counter", p0: float, p1: float) -> Certificate:
     flows0 = f.flows
     if not p1 > p0:
         return out
-    n = max(1, int(math.ceil((p1 - p0) / CERT_SPACING)))
+    n = max(1, min(CERT_POINTS, int(math.ceil((p1 - p0) / CERT_SPACING))))
     todo = [float(p) for p in np.linspace(p0, p1, n + 1)[1:]][::-1]  # a stack: next point last
 
     def val(p):
@@ -641,7 +643,7 @@ def _windows_above(f: "_Counter", start: float, stop: float, known, xtol: float)
     """Non-buckling intervals in (start, stop] from a grid of WINDOW_SPACING (with the margins already
     known there), their ends refined by Brent to xtol; a window still open at stop ends at stop.  For
     kappa the scan ends at the first flow on which D_R reaches 0 before kappa_R does."""
-    n = max(1, int(math.ceil((stop - start) / WINDOW_SPACING)))
+    n = max(1, min(WINDOW_POINTS, int(math.ceil((stop - start) / WINDOW_SPACING))))
     pts = {float(p) for p in np.linspace(start, stop, n + 1)[1:]}
     pts |= {float(p) for p, v in known if start < p <= stop and math.isfinite(v)}
     pts = sorted(pts)
