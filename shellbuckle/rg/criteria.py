@@ -406,6 +406,15 @@ def _rtsafe(f: _Counter, lo: float, hi: float, xtol: float, maxiter: int = 100) 
     return float(x)
 
 
+def _brent_between(f: _Counter, a: float, b: float, xtol: float) -> float:
+    """Brent between two pressures whose signs came from f.sval (loose where trusted): the ends keep
+    those signs, the iterates run at rtol (a full-tolerance margin at an end can differ in sign from
+    the trusted loose one by its error near D_R ~ 0; kappa6 = 1 at Tbar = 1e-8 lost its bracket so)."""
+    ends = {float(a), float(b)}
+    return float(brentq(lambda p: f.sval(p) if p in ends else f.value(p), a, b, xtol=xtol,
+                        rtol=4 * np.finfo(float).eps, maxiter=200))
+
+
 def _gaps(f: _Counter, grid, acc: Accuracy):
     """Non-buckling intervals (edges to p_tol) between consecutive grid points."""
     out, start = [], None
@@ -413,9 +422,9 @@ def _gaps(f: _Counter, grid, acc: Accuracy):
     for i in range(1, len(grid)):
         a, b, va, vb = grid[i - 1], grid[i], vals[i - 1], vals[i]
         if va <= 0.0 < vb:
-            start = brentq(f.value, a, b, xtol=acc.p_tol, maxiter=200)
+            start = _brent_between(f, a, b, acc.p_tol)
         elif va > 0.0 >= vb and start is not None:
-            out.append((float(start), float(brentq(f.value, a, b, xtol=acc.p_tol, maxiter=200))))
+            out.append((float(start), _brent_between(f, a, b, acc.p_tol)))
             start = None
     if start is not None:
         out.append((float(start), float(grid[-1])))
@@ -466,7 +475,7 @@ def _window_check(f: _Counter, root: float, acc: Accuracy):
                 return root, [], f"buckling also at p = {lo:.6f} below the scan: result may not be the smallest root"
         else:
             lo = grid[i - 1]
-        root_new = brentq(f.value, lo, grid[i], xtol=acc.p_tol, rtol=4 * np.finfo(float).eps, maxiter=200)
+        root_new = _brent_between(f, lo, grid[i], acc.p_tol)
         gaps = _gaps(f, [root_new] + list(grid[i:]) + [root], acc)
         root, note = root_new, "buckling window below the first root found by the fine scan"
     else:
@@ -477,13 +486,15 @@ def _window_check(f: _Counter, root: float, acc: Accuracy):
 
 
 def _merge(intervals, tol):
+    """Intervals closer than tol joined; what is then narrower than tol dropped (not resolved: two
+    Brent edges at one pressure, where a loose and a full-tolerance margin differ in sign)."""
     out = []
     for a, b in sorted(intervals):
         if out and a <= out[-1][1] + tol:
             out[-1] = (out[-1][0], max(out[-1][1], b))
         else:
             out.append((a, b))
-    return out
+    return [(a, b) for a, b in out if b - a > tol]
 
 
 def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tuple[float, float]:
@@ -625,18 +636,24 @@ def _certify_below(f: "_Counter", p0: float, p1: float) -> Certificate:
     return out
 
 
-def _classical(kernels) -> float:
-    """p_c/p_c(0) at T = 0 of the kernels' model (the double zero of its bare kernel; 1 for the paper)."""
+def _classical(kernels) -> float | None:
+    """p_c/p_c(0) at T = 0 of the kernels' model (the double zero of its bare kernel; 1 for the paper);
+    None for a bare module of another model (its parameters are not known here)."""
     model = getattr(kernels, "model", None)
-    if kernels is None or model is None:
+    if kernels is None or (model is None and getattr(kernels, "MODEL_NAME", "paper") == "paper"):
         return 1.0
+    if model is None:
+        return None
     return float(model.classical_pc_ratio(dict(zip(model.parameters, kernels.params))))
 
 
 def _ceiling(kernels, root: float) -> float:
     """Upper end of the scan for windows above the root: the classical p_c (beyond it KN fires at the
     cutoff already, at the start of every flow: buckled), at least WINDOW_SPACING above the root."""
-    return max(_classical(kernels), root) + WINDOW_SPACING
+    classical = _classical(kernels)
+    if classical is None:
+        classical = _x_double_zero(kernels, 1e8, 100.0)[1]  # (the bare kernel's double zero: gamma-free)
+    return max(classical, root) + WINDOW_SPACING
 
 
 def _windows_above(f: "_Counter", start: float, stop: float, known, xtol: float) -> list:
@@ -714,6 +731,8 @@ def _zero_temperature(gamma: float, criterion: str, accuracy: Accuracy, kernels)
     t0 = time.perf_counter()
     x, p_min, xb = _x_double_zero(kernels, gamma, accuracy.cutoff_factor)
     classical = _classical(kernels)
+    if classical is None:  # a bare module of another model: the compiled kernel's own minimum
+        classical = p_min
     inside = abs(math.log(x / xb)) > 1e-6 and abs(math.log(x / _flow.cutoff_x(0.0, accuracy.cutoff_factor))) > 1e-6
     note = "Tbar = 0: no fluctuations, the bare kernel: "
     flags = []
