@@ -212,16 +212,26 @@ def test_files_that_are_directories_or_cannot_be_written(capsys, tmp_path):
 
 
 def test_pc_at_the_cutoff_is_flagged_in_json_and_text_and_exits_5(capsys):
-    # Tbar = 0, KN: q* sits at the cutoff Lambda = 100 q_el, and p_c = 0.99868 is an artefact of it (1 exactly
-    # without fluctuations): outside validity
-    code, out, _ = run(capsys, "pc", "--tbar", "0", "--criterion", "kn", "--json", "--p-tol", "1e-6")
+    # Tbar = 1e4, gamma = 1e3, KN: q* sits at the cutoff Lambda = 100 max(q_el, q_th), so p_c depends on that
+    # arbitrary choice: outside validity.  (Tbar = 0 was the example before issue 20; it is now answered in
+    # closed form, the classical double zero, q* = q_el: tests/test_roots_certified.py.)
+    argv = ("pc", "--tbar", "1e4", "--gamma", "1e3", "--criterion", "kn", "--p-tol", "1e-6")
+    code, out, _ = run(capsys, *argv, "--json")
     rec = json.loads(out)
     assert code == 5 and "cutoff" in rec["flags"] and rec["trusted"] is False and rec["converged"] is True
-    assert abs(rec["q_star_over_q_el"] - 100.0) < 1e-9
-    code, out, _ = run(capsys, "pc", "--tbar", "0", "--criterion", "kn", "--p-tol", "1e-6")
+    from shellbuckle.rg.flow import cutoff_x
+
+    assert abs(rec["q_star_over_q_el"] / cutoff_x(1e4, 100.0) - 1.0) < 1e-9
+    code, out, _ = run(capsys, *argv)
     assert code == 5 and "NOT TRUSTED" in out and "cutoff" in out
-    code, out, _ = run(capsys, "--best-effort", "pc", "--tbar", "0", "--criterion", "kn", "--p-tol", "1e-6")
+    code, out, _ = run(capsys, "--best-effort", *argv)
     assert code == 0 and "NOT TRUSTED" in out
+
+
+def test_pc_at_zero_temperature_is_the_classical_value_and_trusted(capsys):
+    code, out, _ = run(capsys, "pc", "--tbar", "0", "--criterion", "kn", "--json")
+    rec = json.loads(out)
+    assert code == 0 and rec["pc_ratio"] == 1.0 and rec["trusted"] and "cutoff" not in rec["flags"]
 
 
 def test_pc_outside_the_fit_range_is_flagged_in_text(capsys):
@@ -251,7 +261,7 @@ def test_boundary_is_a_flag_but_trusted(capsys):
 
 
 def test_sweep_status_ok_only_for_trusted_rows(tmp_path):
-    spec = {"axes": {"criterion": "kn", "tbar": [0.0, 1.0], "gamma": [1e8]},
+    spec = {"axes": {"criterion": "kn", "tbar": [1e4, 1.0], "gamma": [1e3]},
             "accuracy": {"rtol": 1e-8, "atol": 1e-10, "p_tol": 1e-6}}
     out = tmp_path / "o.csv"
     rep = sweep.run_sweep(spec, out, workers=1, progress=False, stream=io.StringIO())

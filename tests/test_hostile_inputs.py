@@ -143,13 +143,19 @@ def test_gamma_below_the_papers_1e3_is_outside_validity(criterion):
     assert "outside_validity" not in pc_record(criterion, 1.0, 1e3, accuracy=LOOSE)["flags"]
 
 
-def test_combined_kn_at_tbar_0_is_an_answer_flagged_at_the_cutoff():
+def test_combined_kn_at_tbar_0_is_an_answer():
     """pc --tbar 0 --criterion combined-kn exited 2 with "x_end = 100.00000000000004 outside ...": KN's
-    q* sits at the cutoff at Tbar = 0, where the state is the bare one.  Now: the combined answer
-    (bare KN ratio p = the activation p_c at T = 0, the zero x0 of the fit), flagged cutoff like kn's."""
+    q* sat at the cutoff at Tbar = 0.  Now Tbar = 0 is answered in closed form (q* = q_el, the bare state):
+    the combined answer is the activation p_c at T = 0, the zero x0 of the fit, trusted."""
     rec = pc_record("combined-kn", 0.0, 1e8, accuracy=LOOSE)
     x0 = pc_record("activation", 0.0, 1e8)["pc_ratio"]
     assert rec["pc_ratio"] == pytest.approx(x0, abs=1e-7)
+    assert rec["trusted"] and validity.exit_code_of(rec["flags"]) == errors.EXIT_OK
+
+
+def test_combined_kn_at_the_cutoff_is_flagged():
+    """q* at the cutoff (Tbar = 1e4, gamma = 1e3): the state there is the bare one; flagged cutoff like kn's."""
+    rec = pc_record("combined-kn", 1e4, 1e3, accuracy=LOOSE)
     assert "cutoff" in rec["flags"] and not rec["trusted"]
     assert validity.exit_code_of(rec["flags"]) == errors.EXIT_OUTSIDE_VALIDITY
 
