@@ -554,41 +554,93 @@ def add_cli(subparsers):
     sp.add_argument("--plot", metavar="FILE", default=None, help="write F(zeta) and the barrier shape")
     sp.add_argument("--method", choices=["axisym", "mesh", "saddle"], default="axisym",
                     help="axisym: meridian solver; mesh: 3D pole-distance-constrained minima; saddle: 3D transition "
-                         "state (shellbuckle.shell3d)")
+                         "state (shellbuckle.shell3d); 3D answers also run two coarser meshes for the error estimate")
     sp.add_argument("--mesh", choices=["ico", "cube"], default="ico", help="3D mesh: icosahedral or refined cube")
     from ..shell3d import ranges  # noqa: F401  (registers shape_vertices)
 
-    errors.add_argument(sp, "--vertices", "shape_vertices", default=1442,
-                        help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2)")
+    errors.add_argument(sp, "--vertices", "shape_vertices", default=None,
+                        help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2); default the smallest resolved "
+                             "mesh, 1.5 edges per elastic length gamma^(-1/4) (10892 at gamma 1e5); fewer are flagged "
+                             "under_resolved")
     sp.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
     sp.set_defaults(func=_cli_barrier)
     return sp
 
 
-def _cli_barrier(args) -> int:
-    if getattr(args, "method", "axisym") != "axisym":
-        from ..shell3d.study import cli_record
+def _print_json(rec: dict) -> None:
+    from shellbuckle.errors import json_safe
 
-        rec = cli_record(args.method, args.gamma, args.nu, args.p_ratio, args.mesh, args.vertices)
+    print(json.dumps(json_safe(rec), indent=2, allow_nan=False))
+
+
+def _num(v, fmt: str) -> str:
+    return "null" if v is None else format(v, fmt)
+
+
+def _report_untrusted(rec: dict, code: int, best_effort: bool) -> None:
+    import sys
+
+    from shellbuckle import validity
+
+    bad = validity.untrusted(rec["flags"])
+    if bad:
+        print(f"validity         NOT TRUSTED ({', '.join(bad)}): exit code {code}"
+              + ("" if best_effort else "; --best-effort to accept it"))
+    if code:
+        print(f"shellbuckle barrier: the answer is not trusted ({', '.join(bad)}); exit {code}, --best-effort to "
+              "accept it (docs/errors.md)", file=sys.stderr)
+
+
+def _cli_barrier(args) -> int:
+    from shellbuckle import validity
+
+    best_effort = bool(getattr(args, "best_effort", False))
+    if getattr(args, "method", "axisym") != "axisym":
+        from ..shell3d.study import barrier_record
+
+        rec = barrier_record(args.method, args.gamma, args.nu, args.p_ratio, args.mesh, args.vertices)
+        code = validity.exit_code_of(rec["flags"], best_effort, rec["F_B_over_YR2"] is not None)
         if args.json:
-            print(json.dumps(rec, indent=2))
+            _print_json(rec)
         else:
-            print(f"F_B/(Y R0^2) = {rec['F_B_over_YR2']:.6e} +- {rec['error_estimate']:.1e}  ({rec['method']}, "
-                  f"{rec['mesh']} mesh, {rec['n_vertices']} vertices, {rec['n_dimples']} dimple(s), "
-                  f"{rec['n_negative']} negative eigenvalue(s))")
-        return 0
+            F, err = rec["F_B_over_YR2"], rec["error_estimate"]
+            shown = _num(F, ".6e") + ("" if err is None else f" +- {err:.1e}")
+            print(f"F_B/(Y R0^2)     {shown}   ({rec['method']}, {rec['mesh']} mesh, {rec['n_vertices']} vertices, "
+                  f"{rec['n_dimples']} dimple(s), {rec['n_negative']} negative eigenvalue(s))")
+            print(f"axisymmetric     {rec['F_B_axisym']:.6e} +- {rec['F_B_axisym_error']:.1e}   ratio "
+                  f"{_num(rec['ratio_to_axisym'], '.4f')}")
+            print(f"resolution       {rec['edges_per_elastic_length']:.2f} edges per elastic length "
+                  f"({'resolved' if rec['resolved'] else 'UNDER-RESOLVED'}; needs >= 1.5)")
+            seq = ", ".join(f"{s['n_vertices']} V: {_num(s['F_B_over_YR2'], '.6e')}"
+                            + ("" if s["accepted"] else " (not accepted)") for s in rec["sequence"])
+            print(f"mesh sequence    {seq}")
+            print(f"observed order   {_num(rec['observed_order'], '.3f')} "
+                  f"({'confirms' if rec['order_confirmed'] else 'does not confirm'} the expected 2)")
+            if rec["F_B_richardson"] is not None:
+                print(f"Richardson limit {rec['F_B_richardson']:.6e} +- {rec['F_B_richardson_error']:.1e}")
+            print(f"converged        {rec['converged']}")
+            print(f"flags            {', '.join(rec['flags']) or '-'}")
+            print(f"seconds          {rec['seconds']:.1f}")
+        _report_untrusted(rec, code, best_effort)
+        return code
     res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes)
     if args.plot:
         _plot(res, args.plot, getattr(args, "format", None))
+    rec = validity.barrier({**res.to_json(), "method": "axisym", "mesh": "meridian", "n_vertices": res.n_elements + 1,
+                            "n_dimples": 1, "n_negative": None})
+    code = validity.exit_code_of(rec["flags"], best_effort, rec["F_B_over_YR2"] is not None)
     if args.json:
-        print(json.dumps({**res.to_json(), "method": "axisym", "mesh": "meridian", "n_vertices": res.n_elements + 1,
-                          "n_dimples": 1, "n_negative": None}, indent=2))
+        _print_json(rec)
     else:
-        print(f"F_B/(Y R0^2) = {res.F_B_over_YR2:.6e} +- {res.error_estimate:.1e}   "
-              f"(F_B gamma^1.5 = {res.F_B_over_YR2 * res.gamma**1.5:.5f})")
+        err = rec.get("error_estimate")
+        print(f"F_B/(Y R0^2) = {_num(rec['F_B_over_YR2'], '.6e')} +- {_num(err, '.1e')}   "
+              f"(F_B gamma^1.5 = {_num(None if rec['F_B_over_YR2'] is None else rec['F_B_over_YR2'] * res.gamma**1.5, '.5f')})")
         print(f"zeta_B/R0    = {res.zeta_B_over_R0:.6e}")
         print(f"{res.n_elements} elements, {res.newton_iterations} Newton iterations, {res.seconds:.2f} s")
-    return 0
+        if rec["flags"]:
+            print(f"flags        = {', '.join(rec['flags'])}")
+        _report_untrusted(rec, code, best_effort)
+    return code
 
 
 def main(argv=None) -> int:

@@ -310,6 +310,13 @@ class PardisoLDL:
             self._s._call_pardiso(sps.csr_matrix((0, 0)), np.zeros(0))
 
 
+def arpack_start(n: int) -> np.ndarray:
+    """A fixed ARPACK start vector (cos of the golden angle times the index): scipy >= 1.16 draws eigsh's start
+    from the operating system's entropy when none is given, so two runs of one search differed (in the 11th digit
+    of a saddle's F_B)."""
+    return np.cos(2.399963229728653 * np.arange(n) + 0.5)
+
+
 def lowest_eigenpairs(A: sps.spmatrix, k: int = 2, scale: float | None = None, sigma: float | None = None,
                       system: BoundReducedHessian | None = None):
     """The k smallest eigenvalues (ascending) and eigenvectors of symmetric sparse A.
@@ -332,7 +339,7 @@ def lowest_eigenpairs(A: sps.spmatrix, k: int = 2, scale: float | None = None, s
     else:
         raise RuntimeError(f"no Cholesky-able shift found down to sigma = {sigma:.3e}")
     op = spla.LinearOperator((n, n), matvec=F.solve, dtype=float)
-    vals, vecs = spla.eigsh(A, k=k, sigma=sigma, which="LM", OPinv=op, tol=1e-10)
+    vals, vecs = spla.eigsh(A, k=k, sigma=sigma, which="LM", OPinv=op, tol=1e-10, v0=arpack_start(n))
     order = np.argsort(vals)
     lowest_eigenpairs.factor = F  # the Cholesky factor of A - sigma I, reused as a preconditioner
     return vals[order], vecs[:, order], sigma

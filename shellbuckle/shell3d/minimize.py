@@ -43,10 +43,13 @@ def rotation_to_pole(v: np.ndarray) -> np.ndarray:
 
 
 def regular_pole_vertex(mesh: Mesh) -> int:
-    """The vertex farthest from every disclination (a regular, sixfold vertex)."""
+    """The vertex farthest from every disclination (a regular, sixfold vertex); of the symmetry-equivalent
+    vertices that tie (20 to 60 on the icosahedral mesh, equal to 1e-16) the one of smallest index.  argmin alone
+    picked among them by the last bit of a BLAS product, i.e. by the machine (docs/shapes.md, "A suite that
+    passes on any machine")."""
     d = mesh.vertices[mesh.disclinations()]
     dist = (mesh.vertices @ d.T).max(axis=1)  # cos of the angle to the nearest disclination
-    return int(np.argmin(dist))
+    return int(np.flatnonzero(dist <= dist.min() + 1e-9)[0])
 
 
 def oriented(mesh: Mesh, pole: str | int = "regular") -> Mesh:
@@ -84,7 +87,8 @@ def gauge_of(mesh: Mesh) -> Gauge:
     s = int(np.argmin(v[:, 2]))
     if np.linalg.norm(v[n] + v[s]) > 1e-9 or abs(v[n, 2] - 1) > 1e-9:
         raise ValueError("mesh must be oriented with a vertex at the north pole and its antipode (see oriented())")
-    e = int(np.argmax(v[:, 0] - 10 * np.abs(v[:, 2])))
+    key = v[:, 0] - 10 * np.abs(v[:, 2])
+    e = int(np.flatnonzero(key >= key.max() - 1e-9)[0])  # ties (none on the meshes used) by index, not by rounding
     return Gauge(n, s, e)
 
 

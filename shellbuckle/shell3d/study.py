@@ -33,7 +33,9 @@ def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular", grading: float =
     ga = mn.gauge_of(m)
     sph = mn.compressed_sphere(se, ga)
     if not (sph.converged and sph.second_order):
-        raise RuntimeError(f"compressed sphere failed at gamma={gamma}, p/p_c={p_ratio} on {kind} n={frequency}")
+        from shellbuckle.errors import NumericalError
+
+        raise NumericalError(f"compressed sphere failed at gamma={gamma}, p/p_c={p_ratio} on {kind} n={frequency}")
     return se, ga, sph
 
 
@@ -100,7 +102,8 @@ def edges_per_elastic_length(se: ShellEnergy) -> float:
 
 def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
                         pole="regular", steps: int = 60) -> dict:
-    """The pole-distance-constrained barrier (Sec. III.E), with the branch's stability recorded."""
+    """The pole-distance-constrained barrier (Sec. III.E), with the branch's stability recorded (F_B None when
+    not even the first step has a stable constrained minimum; converged says whether one had)."""
     t0 = time.perf_counter()
     se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole)
     zest = min(mn.pogorelov_zeta(gamma, p_ratio), 1.0)
@@ -123,42 +126,178 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
             complete = True
             break
         prev_force = force
+    epl = edges_per_elastic_length(se)
     return {
         "gamma": gamma, "nu": nu, "p_ratio": p_ratio, "method": "mesh", "mesh": kind, "frequency": frequency,
-        "n_vertices": se.n_vertices, "F_B_over_YR2": best[1], "zeta_B_over_R0": best[0],
+        "n_vertices": se.n_vertices, "F_B_over_YR2": best[1] if points else None, "zeta_B_over_R0": best[0],
         "branch_complete": complete, "zeta_last_stable": points[-1][0] if points else 0.0,
-        "curve": points, "seconds": time.perf_counter() - t0, "error_estimate": math.nan,
+        "converged": bool(points), "edges_per_elastic_length": epl, "resolved": epl >= MIN_EDGES_PER_ELASTIC_LENGTH,
+        "curve": points, "seconds": time.perf_counter() - t0,
     }
 
 
-# observed convergence order of the 3D barrier in the mesh spacing (docs/shapes.md)
-OBSERVED_ORDER = 2.0
+# The error estimate of a 3D barrier (docs/shapes.md, "Error estimate of `barrier --method mesh|saddle`"): the
+# answer's mesh (frequency n) and two coarser ones (frequencies round(0.8 n), round(0.64 n)) give the observed
+# order p of F(h) = F_0 + C h^p (h the mean rest edge); within EXPECTED_ORDER +- ORDER_TOLERANCE it confirms the
+# asymptotic range (the bending discretisation is second order: 1.76-2.05 observed, docs/shapes.md), and only
+# then is an error estimate given.
+SEQUENCE_RATIOS = (0.8, 0.64)
+EXPECTED_ORDER = 2.0
+ORDER_TOLERANCE = 0.5
+OBSERVED_ORDER = EXPECTED_ORDER  # (the name of earlier versions)
 
 
-def cli_record(method: str, gamma: float, nu: float, p_ratio: float, kind: str, n_vertices: int) -> dict:
-    """`barrier --method mesh|saddle` record: the keys of the axisymmetric record plus method, mesh,
-    n_vertices, n_dimples, n_negative.  error_estimate is the Richardson estimate from a second mesh
-    of 3/4 the frequency with the observed order OBSERVED_ORDER."""
+def observed_order(h, F) -> float | None:
+    """The order p of F(h) = F_0 + C h^p through three points (h ascending: finest first), or None when the
+    differences change sign (oscillation: no order) or no p in [0.05, 20] fits."""
+    from scipy.optimize import brentq
+
+    (h1, h2, h3), (F1, F2, F3) = h, F
+    if not (0 < h1 < h2 < h3) or not all(math.isfinite(f) for f in F):
+        return None
+    d21, d32 = F2 - F1, F3 - F2
+    if d21 == 0 or d32 / d21 <= 0:
+        return None
+    rho = d32 / d21
+
+    def f(p):
+        return (h3**p - h2**p) / (h2**p - h1**p) - rho
+
+    lo, hi = 0.05, 20.0
+    if f(lo) * f(hi) > 0:
+        return None
+    return float(brentq(f, lo, hi, xtol=1e-10))
+
+
+def _limit(h_fine, F_fine, h_coarse, F_coarse, p):
+    return F_fine + (F_fine - F_coarse) / ((h_coarse / h_fine) ** p - 1.0)
+
+
+def sequence_estimate(h, F) -> dict:
+    """Observed order and (where it confirms the asymptotic range) the error estimate of F[0] from three meshes
+    (h ascending).  The limit is second-order Richardson on the two finest meshes; its error is the larger of
+    |limit(p_obs) - limit(2)| and |limit(2; two finest) - limit(2; two coarsest)| (the three-mesh rule of
+    docs/shapes.md); the error estimate of F[0] is |F[0] - limit| plus that error."""
+    p = observed_order(h, F)
+    out = {"observed_order": p, "order_confirmed": p is not None and abs(p - EXPECTED_ORDER) <= ORDER_TOLERANCE,
+           "error_estimate": None, "F_B_richardson": None, "F_B_richardson_error": None}
+    if out["order_confirmed"]:
+        L2 = _limit(h[0], F[0], h[1], F[1], EXPECTED_ORDER)
+        Lp = _limit(h[0], F[0], h[1], F[1], p)
+        Lc = _limit(h[1], F[1], h[2], F[2], EXPECTED_ORDER)
+        err = max(abs(Lp - L2), abs(L2 - Lc))
+        out.update(error_estimate=abs(F[0] - L2) + err, F_B_richardson=L2, F_B_richardson_error=err)
+    return out
+
+
+def mesh_sequence(kind: str, frequency: int) -> list[int]:
+    """The frequencies of the sequence: the answer's and round(0.8 n), round(0.64 n) (distinct, >= 2)."""
+    out = [frequency]
+    for r in SEQUENCE_RATIOS:
+        f = max(2, round(r * frequency))
+        if f < out[-1]:
+            out.append(f)
+    return out
+
+
+def default_vertices(gamma: float, kind: str = "ico") -> int:
+    """The resolved default mesh: min_resolved_vertices, or InputError when it exceeds the allowed range."""
+    from shellbuckle import errors
+
+    from . import ranges  # noqa: F401  (registers shape_vertices)
+
+    need = min_resolved_vertices(gamma, kind)
+    r = errors.RANGES["shape_vertices"]
+    if not r.contains(need):
+        raise errors.InputError(
+            f"gamma = {gamma:g}: a resolved {kind} mesh ({MIN_EDGES_PER_ELASTIC_LENGTH} edges per elastic length "
+            f"gamma^(-1/4)) needs vertices >= {need}, outside the allowed range {r.text()}; give --vertices "
+            f"(an answer below {need} vertices is flagged under_resolved)")
+    return need
+
+
+def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit):
+    runs = []
+    for f in freqs:
+        if method == "saddle":
+            r = saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax, trust=trust, maxit=maxit)
+            r["accepted"] = bool(r["is_saddle"] and r["F_B_over_YR2"] > 0)
+        else:
+            r = constrained_barrier(gamma, nu, p_ratio, kind, f)
+            r.pop("curve")
+            r["accepted"] = bool(r["branch_complete"] and r["F_B_over_YR2"] is not None and r["F_B_over_YR2"] > 0)
+        runs.append(r)
+        if not runs[0]["accepted"]:
+            break  # no answer on the answer's mesh: the coarser meshes cannot give it an estimate
+    return runs
+
+
+def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: str = "ico",
+                   n_vertices: int | None = None, trust: bool = True, maxit: int = 80) -> dict:
+    """The record of `barrier --method mesh|saddle` (also for scenes and the API), through validity.barrier.
+
+    The answer is F_B on the mesh of about ``n_vertices`` vertices (default: the smallest resolved one,
+    default_vertices; InputError if that is outside the allowed range).  Keys: those of the axisymmetric
+    record (F_B_over_YR2, zeta_B_over_R0, error_estimate, F_B_richardson) plus method, mesh, n_vertices,
+    edges_per_elastic_length, resolved, n_dimples, n_negative, the sequence (``sequence``: frequency,
+    n_vertices, edges, F_B, accepted for each mesh), observed_order, order_confirmed, F_B_richardson_error,
+    F_B_axisym and ratio_to_axisym; converged, flags, trusted from shellbuckle.validity.barrier.
+
+    Flags: saddle: not_a_saddle and no_answer (F_B null; the last iterate's value as F_B_last_iterate) unless the
+    search ends at an index-1 saddle with F_B > 0; mesh: branch_incomplete when the constrained branch loses
+    stability before its force-free point (F_B is then a lower bound of the constrained maximum), no_answer when no
+    step is stable; under_resolved below MIN_EDGES_PER_ELASTIC_LENGTH; order_unconfirmed (error_estimate and
+    F_B_richardson null) when the sequence does not give an order within EXPECTED_ORDER +- ORDER_TOLERANCE."""
+    from shellbuckle import errors, validity
+
+    from . import ranges  # noqa: F401
     from .mesh import frequency_for
 
     if method not in ("mesh", "saddle"):
-        raise ValueError(f"method = {method!r} must be 'mesh' or 'saddle'")
-    if not 40 <= n_vertices <= 20000:
-        raise ValueError(f"vertices = {n_vertices} must lie in [40, 20000]")
-    n = frequency_for(kind, n_vertices)
-    nc = max(3, round(0.75 * n))
+        raise errors.InputError(f"method = {method!r} must be 'mesh' or 'saddle'")
+    if kind not in MESHES:
+        raise errors.InputError(f"mesh = {kind!r} must be one of {sorted(MESHES)}")
+    gamma = errors.check("barrier_gamma", gamma, "gamma")
+    nu = errors.check("nu", nu)
+    p_ratio = errors.check("shape_p_ratio", p_ratio, "p_ratio")
+    n_vertices = default_vertices(gamma, kind) if n_vertices is None else errors.check(
+        "shape_vertices", n_vertices, "vertices")
+    t0 = time.perf_counter()
     ax = axisym_barrier(gamma, nu, p_ratio)
-    if method == "saddle":
-        fine, coarse = (saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax) for f in (n, nc))
-        ok = fine["is_saddle"] and coarse["is_saddle"]
-    else:
-        fine, coarse = (constrained_barrier(gamma, nu, p_ratio, kind, f) for f in (n, nc))
-        fine.pop("curve")
-        ok = fine["branch_complete"] and coarse["branch_complete"]
-        fine.update(n_dimples=1, n_negative=0)
-    q = (n / nc) ** OBSERVED_ORDER - 1
-    err = abs(fine["F_B_over_YR2"] - coarse["F_B_over_YR2"]) / q if ok else math.nan
-    rich = fine["F_B_over_YR2"] + (fine["F_B_over_YR2"] - coarse["F_B_over_YR2"]) / q if ok else math.nan
-    fine.update(error_estimate=err, F_B_richardson=rich, F_B_coarse=coarse["F_B_over_YR2"],
-                n_vertices_coarse=coarse["n_vertices"], F_B_axisym=ax.F_B_over_YR2, trusted=bool(ok))
-    return fine
+    freqs = mesh_sequence(kind, frequency_for(kind, n_vertices))
+    runs = _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit)
+    rec = dict(runs[0])
+    rec.pop("accepted")
+    flags = set()
+    if method == "mesh":
+        rec.update(n_dimples=1, n_negative=0)
+        if rec["F_B_over_YR2"] is None:
+            flags.add("no_answer")
+        elif not rec["branch_complete"]:
+            flags.add("branch_incomplete")
+    elif not runs[0]["accepted"]:
+        flags |= {"not_a_saddle", "no_answer"}
+        rec["F_B_last_iterate"] = rec["F_B_over_YR2"]
+        rec["F_B_over_YR2"] = None
+    seq = [{"frequency": r["frequency"], "n_vertices": r["n_vertices"],
+            "edges_per_elastic_length": r["edges_per_elastic_length"], "F_B_over_YR2": r["F_B_over_YR2"],
+            "accepted": r["accepted"], "seconds": r["seconds"]} for r in runs]
+    est = {"observed_order": None, "order_confirmed": False, "error_estimate": None, "F_B_richardson": None,
+           "F_B_richardson_error": None}
+    if len(runs) == 3 and all(r["accepted"] for r in runs):
+        est = sequence_estimate([1.0 / r["edges_per_elastic_length"] for r in runs],
+                                [r["F_B_over_YR2"] for r in runs])
+    if rec["F_B_over_YR2"] is not None and not est["order_confirmed"]:
+        flags.add("order_unconfirmed")
+    F = rec["F_B_over_YR2"]
+    rec.update(est, sequence=seq, F_B_axisym=ax.F_B_over_YR2, F_B_axisym_error=ax.error_estimate,
+               ratio_to_axisym=None if F is None else F / ax.F_B_over_YR2, seconds=time.perf_counter() - t0,
+               flags=sorted(flags))
+    rec.pop("trusted", None)
+    return validity.barrier(rec)
+
+
+def cli_record(method: str, gamma: float, nu: float, p_ratio: float, kind: str = "ico",
+               n_vertices: int | None = None, **kw) -> dict:
+    """The `barrier --method mesh|saddle` record (barrier_record)."""
+    return barrier_record(method, gamma, nu, p_ratio, kind, n_vertices, **kw)
