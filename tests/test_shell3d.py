@@ -269,11 +269,14 @@ def test_barrier_cli_saddle_json_keys(capsys):
 
     from shellbuckle.cli import main
 
+    # 162 vertices at gamma = 100 are under-resolved (1.06 edges per elastic length): exit 5 unless --best-effort
     assert main(["barrier", "--gamma", "100", "--p-ratio", "0.6", "--method", "saddle", "--vertices", "162",
-                 "--json"]) == 0
+                 "--json", "--best-effort"]) == 0
     rec = json.loads(capsys.readouterr().out)
     for key in ("F_B_over_YR2", "zeta_B_over_R0", "error_estimate", "method", "mesh", "n_vertices", "n_dimples",
-                "n_negative", "gamma", "nu", "p_ratio"):
+                "n_negative", "gamma", "nu", "p_ratio", "resolved", "edges_per_elastic_length", "observed_order",
+                "sequence", "converged", "flags", "trusted"):
         assert key in rec
     assert rec["method"] == "saddle" and rec["n_vertices"] == 162 and rec["n_negative"] == 1
-    assert rec["error_estimate"] > 0 and rec["F_B_over_YR2"] > 0
+    assert rec["F_B_over_YR2"] > 0 and rec["resolved"] is False and "under_resolved" in rec["flags"]
+    assert rec["trusted"] is False and (rec["error_estimate"] is None) == ("order_unconfirmed" in rec["flags"])

@@ -207,23 +207,28 @@ def test_saddle_by_pressure_continuation_starts_from_the_given_state():
         saddle_barrier(300.0, 0.3, 0.7, "ico", 6, start=a["x"][:-3])
 
 
-def test_trust_region_saddle_search_stays_in_the_index_1_region_where_the_plain_one_collapses():
-    """gamma = 1e4, p/p_c = 0.95 on 1002 vertices (under-resolved, 0.83 edges per elastic length: a test of the
-    search, not of the barrier).  The plain eigenvector-following search reaches |g| ~ 4e-7 with a near-zero
-    second eigenvalue, takes a step as long as the cap (0.3 edges) along it and ends in the collapsed shell,
-    the failure of gamma = 1e5 at 0.85/0.95 (docs/shapes.md).  The trust region (newton_stationary(trust=True))
-    rejects such steps and converges to an index-1 saddle with F_B > 0."""
+def test_saddle_searches_near_p_c_are_accepted_only_at_a_dense_checked_index_1_saddle():
+    """gamma = 1e4, p/p_c = 0.95 on 1002 vertices (0.83 edges per elastic length: a test of the search, not of
+    the barrier).  Where the plain and the trust-region searches go from the axisymmetric start is chaotic and
+    machine-dependent (issue 20 item 7): the test that stood here asserted that the plain search jumps at the cap
+    near the saddle and the trust region converges.  On an AMD EPYC the wrapped start already has three negative
+    eigenvalues (-7.09e-4, -6.46e-4, -1.8e-5), the trust region never switches on (lambda_2 < -0.01 |lambda_1|)
+    and both searches end with 4 negative eigenvalues from each of the 60 symmetry-equivalent pole vertices
+    (plain: final F from -1.8e-6 to +4.1e-8, largest step 0.03-0.08 edges; docs/hard-cases.md).  What holds on any
+    machine: a result is accepted (is_saddle) exactly when it converged and an independent dense decomposition
+    finds one negative eigenvalue, and an accepted one has F_B > 0.  (That the trust-region search ends at an
+    index-1 saddle within the stated error of the axisymmetric barrier is tested on a resolved sequence:
+    tests/test_shell3d_contract.py.)"""
     from shellbuckle.shell3d import saddle as sd
 
     g, pr = 1e4, 0.95
     ax, se, ga, sph, x0 = _axisym_saddle_case(g, pr, 10)
-    plain_trace, trust_trace = [], []
-    plain = sd.newton_stationary(se, x0, ga, maxit=15, trace=plain_trace)
-    assert not plain.is_saddle and plain.n_negative >= 2 and plain.energy < sph.energy  # collapsed
-    jump = [t for t in plain_trace if t["step_edges"] > 0.29]
-    assert jump and jump[0]["gnorm"] < 1e-6 and abs(jump[0]["lam2"]) < 1e-3 * abs(jump[0]["lam1"])
-    r = sd.newton_stationary(se, x0, ga, maxit=25, trust=True, trace=trust_trace)
-    assert r.is_saddle and r.n_negative == 1 and r.gnorm < 1e-10 / g
-    assert sum(t["rejected"] for t in trust_trace) > 0  # the trust region acted
-    assert max(t["step_edges"] for t in trust_trace) < 0.29
-    assert 0 < r.energy - sph.energy < ax.F_B_over_YR2  # (7 shallow dimples here: the mesh is too coarse)
+    free = np.setdiff1d(np.arange(x0.size), ga.fixed(False))
+    for trust, maxit in ((False, 15), (True, 25)):
+        r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust)
+        lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
+        assert not r.converged or r.gnorm < 1e-10 / g
+        assert r.is_saddle == (r.converged and int((lam < 0).sum()) == 1)
+        assert r.n_negative == min(int((lam < 0).sum()), len(r.eigenvalues))  # the sparse index is the dense one
+        if r.is_saddle:
+            assert r.energy - sph.energy > 0

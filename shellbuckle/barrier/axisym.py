@@ -577,13 +577,14 @@ def _num(v, fmt: str) -> str:
     return "null" if v is None else format(v, fmt)
 
 
-def _report_untrusted(rec: dict, code: int, best_effort: bool) -> None:
+def _report_untrusted(rec: dict, code: int, best_effort: bool, text: bool) -> None:
+    """The untrusted flags: a line of the text output, and (exit code != 0) one on stderr."""
     import sys
 
     from shellbuckle import validity
 
     bad = validity.untrusted(rec["flags"])
-    if bad:
+    if bad and text:
         print(f"validity         NOT TRUSTED ({', '.join(bad)}): exit code {code}"
               + ("" if best_effort else "; --best-effort to accept it"))
     if code:
@@ -621,7 +622,7 @@ def _cli_barrier(args) -> int:
             print(f"converged        {rec['converged']}")
             print(f"flags            {', '.join(rec['flags']) or '-'}")
             print(f"seconds          {rec['seconds']:.1f}")
-        _report_untrusted(rec, code, best_effort)
+        _report_untrusted(rec, code, best_effort, not args.json)
         return code
     res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes)
     if args.plot:
@@ -632,14 +633,14 @@ def _cli_barrier(args) -> int:
     if args.json:
         _print_json(rec)
     else:
-        err = rec.get("error_estimate")
-        print(f"F_B/(Y R0^2) = {_num(rec['F_B_over_YR2'], '.6e')} +- {_num(err, '.1e')}   "
-              f"(F_B gamma^1.5 = {_num(None if rec['F_B_over_YR2'] is None else rec['F_B_over_YR2'] * res.gamma**1.5, '.5f')})")
+        F, err = rec["F_B_over_YR2"], rec.get("error_estimate")
+        print(f"F_B/(Y R0^2) = {_num(F, '.6e')} +- {_num(err, '.1e')}   "
+              f"(F_B gamma^1.5 = {_num(None if F is None else F * res.gamma**1.5, '.5f')})")
         print(f"zeta_B/R0    = {res.zeta_B_over_R0:.6e}")
         print(f"{res.n_elements} elements, {res.newton_iterations} Newton iterations, {res.seconds:.2f} s")
         if rec["flags"]:
             print(f"flags        = {', '.join(rec['flags'])}")
-        _report_untrusted(rec, code, best_effort)
+    _report_untrusted(rec, code, best_effort, not args.json)
     return code
 
 

@@ -268,6 +268,7 @@ def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: s
     runs = _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit)
     rec = dict(runs[0])
     rec.pop("accepted")
+    rec.pop("x", None)  # a state kept by a caller (keep_state) is no part of the record
     flags = set()
     if method == "mesh":
         rec.update(n_dimples=1, n_negative=0)
