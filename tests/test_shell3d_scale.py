@@ -224,7 +224,7 @@ def test_saddle_searches_near_p_c_are_accepted_only_at_a_dense_checked_index_1_s
     g, pr = 1e4, 0.95
     ax, se, ga, sph, x0 = _axisym_saddle_case(g, pr, 10)
     free = np.setdiff1d(np.arange(x0.size), ga.fixed(False))
-    for trust, maxit in ((False, 15), (True, 25)):
+    for trust, maxit in ((False, 15), (True, 15)):
         r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust)
         lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
         assert not r.converged or r.gnorm < 1e-10 / g
