@@ -136,7 +136,7 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
     }
 
 
-# The error estimate of a 3D barrier (docs/shapes.md, "Error estimate of `barrier --method mesh|saddle`"): the
+# The error estimate of a 3D barrier (docs/shapes.md, "`barrier --method mesh|saddle`: resolution, ..."): the
 # answer's mesh (frequency n) and two coarser ones (frequencies round(0.8 n), round(0.64 n)) give the observed
 # order p of F(h) = F_0 + C h^p (h the mean rest edge); within EXPECTED_ORDER +- ORDER_TOLERANCE it confirms the
 # asymptotic range (the bending discretisation is second order: 1.76-2.05 observed, docs/shapes.md), and only
