@@ -1,6 +1,7 @@
 """Issue 20 items 1 and 7: 3D barrier records whose `trusted` means right (validity.barrier, resolution, the
 observed order of a three-mesh sequence, collapsed saddles), and properties of the saddle search that hold on
-any machine (docs/shapes.md, "Error estimate of `barrier --method mesh|saddle`"; docs/hard-cases.md)."""
+any machine (docs/shapes.md, "`barrier --method mesh|saddle`: resolution, error estimate and validity";
+docs/hard-cases.md)."""
 
 from __future__ import annotations
 
