@@ -125,6 +125,8 @@ def test_collapsed_saddle_search_is_no_answer_and_exit_3(monkeypatch, capsys):
     seen = []
 
     def plain(*a, **kw):
+        if seen:  # the record's second (trust-region) search: the same plain one again, deterministic; skip it
+            return dict(seen[0])
         kw.update(trust=False, maxit=15, keep_state=True)
         r = original(*a, **kw)
         seen.append(r)

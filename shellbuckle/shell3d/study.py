@@ -220,7 +220,14 @@ def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit):
     runs = []
     for f in freqs:
         if method == "saddle":
-            r = saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax, trust=trust, maxit=maxit)
+            # the plain search first (every landed record), the trust region where it does not end at an index-1
+            # saddle: either answer passes the same index check (gamma 1e5, 0.6, 1442 V: plain converges, the trust
+            # region collapses; 0.85 on 11.6k V the reverse, docs/shapes.md)
+            r = saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax, maxit=maxit)
+            if trust and not (r["is_saddle"] and r["F_B_over_YR2"] > 0):
+                plain_seconds = r["seconds"]
+                r = saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax, trust=True, maxit=maxit)
+                r["seconds"] += plain_seconds
             r["accepted"] = bool(r["is_saddle"] and r["F_B_over_YR2"] > 0)
         else:
             r = constrained_barrier(gamma, nu, p_ratio, kind, f)
@@ -235,6 +242,8 @@ def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit):
 def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: str = "ico",
                    n_vertices: int | None = None, trust: bool = True, maxit: int = 80) -> dict:
     """The record of `barrier --method mesh|saddle` (also for scenes and the API), through validity.barrier.
+    ``trust``: where the plain saddle search does not end at an index-1 saddle, the trust-region search is run
+    from the same start (the record's ``trust`` says which search gave it).
 
     The answer is F_B on the mesh of about ``n_vertices`` vertices (default: the smallest resolved one,
     default_vertices; InputError if that is outside the allowed range).  Keys: those of the axisymmetric
