@@ -597,8 +597,12 @@ def _cli_barrier(args) -> int:
 
     best_effort = bool(getattr(args, "best_effort", False))
     if getattr(args, "method", "axisym") != "axisym":
+        from shellbuckle.errors import InputError
+
         from ..shell3d.study import barrier_record
 
+        if args.plot:
+            raise InputError(f"--plot = {args.plot!r}: the figure is drawn for --method axisym only, not {args.method}")
         rec = barrier_record(args.method, args.gamma, args.nu, args.p_ratio, args.mesh, args.vertices)
         code = validity.exit_code_of(rec["flags"], best_effort, rec["F_B_over_YR2"] is not None)
         if args.json:
