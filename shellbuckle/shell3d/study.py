@@ -221,8 +221,8 @@ def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit):
     for f in freqs:
         if method == "saddle":
             # the plain search first (every landed record), the trust region where it does not end at an index-1
-            # saddle: either answer passes the same index check (gamma 1e5, 0.6, 1442 V: plain converges, the trust
-            # region collapses; 0.85 on 11.6k V the reverse, docs/shapes.md)
+            # saddle: either answer passes the same index check (gamma 1e5, 0.85 on 11.6k V: the plain search
+            # collapses, the trust region converges; gamma 100, 642 V: the same saddle, the plain one 2x faster)
             r = saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax, maxit=maxit)
             if trust and not (r["is_saddle"] and r["F_B_over_YR2"] > 0):
                 plain_seconds = r["seconds"]
