@@ -152,8 +152,11 @@ def test_collapsed_saddle_search_is_no_answer_and_exit_3(monkeypatch, capsys):
 
     se = ShellEnergy(m, 1e4, 0.3, 0.95 * critical_pressure(1e4))
     free = np.setdiff1d(np.arange(r["x"].size), ga.fixed(False))
-    lam = np.linalg.eigvalsh(se.hessian(r["x"])[free][:, free].toarray())
-    assert r["is_saddle"] == (r["converged"] and int((lam < 0).sum()) == 1)
+    from test_shell3d_scale import dense_negative_count  # tests/ is on sys.path (conftest.py)
+
+    neg = dense_negative_count(se.hessian(r["x"])[free][:, free].toarray())
+    assert not r["is_saddle"] and (not r["converged"] or neg != 1)
+    assert r["n_negative"] == min(neg, len(r["eigenvalues"]))
 
 
 def test_axisym_barrier_command_goes_through_the_validity_contract(capsys):

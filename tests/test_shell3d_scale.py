@@ -18,6 +18,16 @@ from shellbuckle.shell3d.grading import graded
 from shellbuckle.shell3d.mesh import cubesphere, icosphere
 
 
+def dense_negative_count(H: np.ndarray) -> int:
+    """The number of negative eigenvalues of the dense symmetric H by Sylvester's law of inertia: the Bunch-Kaufman
+    LDL^T of LAPACK (independent of the sparse Cholesky and ARPACK of the search; 4x faster than eigvalsh), D
+    block-diagonal with 1x1 and 2x2 blocks, i.e. symmetric tridiagonal."""
+    from scipy.linalg import eigvalsh_tridiagonal, ldl
+
+    _, D, _ = ldl(H)
+    return int((eigvalsh_tridiagonal(np.diag(D).copy(), np.diag(D, 1).copy()) < 0).sum())
+
+
 def _random_state(se, seed=0, amp=2e-3):
     rng = np.random.default_rng(seed)
     return se.x0 * 0.99 + amp * rng.standard_normal(se.x0.size)
@@ -226,9 +236,9 @@ def test_saddle_searches_near_p_c_are_accepted_only_at_a_dense_checked_index_1_s
     free = np.setdiff1d(np.arange(x0.size), ga.fixed(False))
     for trust, maxit in ((False, 15), (True, 15)):
         r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust)
-        lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
+        neg = dense_negative_count(se.hessian(r.x)[free][:, free].toarray())
         assert not r.converged or r.gnorm < 1e-10 / g
-        assert r.is_saddle == (r.converged and int((lam < 0).sum()) == 1)
-        assert r.n_negative == min(int((lam < 0).sum()), len(r.eigenvalues))  # the sparse index is the dense one
+        assert r.is_saddle == (r.converged and neg == 1)
+        assert r.n_negative == min(neg, len(r.eigenvalues))  # the sparse index is the dense one
         if r.is_saddle:
             assert r.energy - sph.energy > 0
