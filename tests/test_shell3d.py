@@ -189,21 +189,34 @@ def test_indented_minimum_passes_second_order_check_and_failure_is_flagged():
 
 def test_saddle_has_exactly_one_negative_eigenvalue_dense_check():
     """Eigenvector following from the axisymmetric barrier shape (coarse axisymmetric run) on a
-    162-vertex mesh; the index is re-checked by a dense eigendecomposition of the reduced Hessian."""
+    162-vertex mesh; the index is re-checked by a dense eigendecomposition of the reduced Hessian.
+    Whether this coarse start reaches the saddle depends on the gauge: of the 30 symmetry-equivalent pole
+    vertices (which one argmin picked depended on rounding, docs/shapes.md) 16 reach an index-1 saddle in 40
+    iterations on an AMD EPYC.  So the poles are tried in index order until one does; every search, accepted
+    or not, must agree with the dense check."""
     from shellbuckle.barrier.axisym import barrier
     from shellbuckle.shell3d import saddle as sd
 
     g, pr = 100.0, 0.6
     ax = barrier(g, 0.3, pr, n_nodes=100, refine=False)
-    m = mn.oriented(icosphere(4))
-    se = ShellEnergy(m, g, 0.3, pr * critical_pressure(g))
-    ga = mn.gauge_of(m)
-    sph = mn.compressed_sphere(se, ga)
-    x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
-    r = sd.newton_stationary(se, x0, ga, maxit=40)
+    base = icosphere(4)
+    d = base.vertices[base.disclinations()]
+    dist = (base.vertices @ d.T).max(axis=1)
+    poles = np.flatnonzero(dist <= dist.min() + 1e-9)
+    assert poles[0] == mn.regular_pole_vertex(base)
+    for pole in poles:
+        m = mn.oriented(base, int(pole))
+        se = ShellEnergy(m, g, 0.3, pr * critical_pressure(g))
+        ga = mn.gauge_of(m)
+        sph = mn.compressed_sphere(se, ga)
+        x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+        r = sd.newton_stationary(se, x0, ga, maxit=40)
+        free = np.setdiff1d(np.arange(r.x.size), ga.fixed(False))
+        lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
+        assert r.is_saddle == (r.converged and (lam < 0).sum() == 1)
+        if r.is_saddle:
+            break
     assert r.converged and r.is_saddle
-    free = np.setdiff1d(np.arange(r.x.size), ga.fixed(False))
-    lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
     assert (lam < 0).sum() == 1
     assert lam[0] == pytest.approx(r.eigenvalues[0], rel=1e-6)
     # every gradient component vanishes, the six gauge pins included (they carry no reaction)
