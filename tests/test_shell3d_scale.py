@@ -226,15 +226,19 @@ def test_saddle_searches_near_p_c_are_accepted_only_at_a_dense_checked_index_1_s
     and both searches end with 4 negative eigenvalues from each of the 60 symmetry-equivalent pole vertices
     (plain: final F from -1.8e-6 to +4.1e-8, largest step 0.03-0.08 edges; docs/hard-cases.md).  What holds on any
     machine: a result is accepted (is_saddle) exactly when it converged and an independent dense decomposition
-    finds one negative eigenvalue, and an accepted one has F_B > 0.  (That the trust-region search ends at an
-    index-1 saddle within the stated error of the axisymmetric barrier is tested on a resolved sequence:
-    tests/test_shell3d_contract.py.)"""
+    finds one negative eigenvalue, and an accepted one has F_B > 0.  What differed between the machines was the
+    start: which pole of the axisymmetric barrier shape snaps is decided by rounding (BLAS kernels differ), and
+    from the start with the dimple at S the search collapses (both searches, all 60 pole choices), from the one
+    with the dimple at N the trust region converges.  The start now has its dimple at N everywhere
+    (saddle.dimple_at_north), and from it the trust region ends at an index-1 saddle.  (That it ends within the
+    stated error of the axisymmetric barrier is tested on a resolved sequence: tests/test_shell3d_contract.py.)"""
     from shellbuckle.shell3d import saddle as sd
 
     g, pr = 1e4, 0.95
     ax, se, ga, sph, x0 = _axisym_saddle_case(g, pr, 10)
     free = np.setdiff1d(np.arange(x0.size), ga.fixed(False))
-    for trust, maxit in ((False, 15), (True, 15)):
+    results = {}
+    for trust, maxit in ((False, 15), (True, 25)):
         r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust)
         neg = dense_negative_count(se.hessian(r.x)[free][:, free].toarray())
         assert not r.converged or r.gnorm < 1e-10 / g
@@ -242,3 +246,8 @@ def test_saddle_searches_near_p_c_are_accepted_only_at_a_dense_checked_index_1_s
         assert r.n_negative == min(neg, len(r.eigenvalues))  # the sparse index is the dense one
         if r.is_saddle:
             assert r.energy - sph.energy > 0
+        results[trust] = r
+    # with the start's dimple at N on every machine (saddle.dimple_at_north) the trust region reaches the saddle:
+    # an index-1 saddle below the axisymmetric barrier (7 shallow dimples here: the mesh is too coarse)
+    r = results[True]
+    assert r.is_saddle and 0 < r.energy - sph.energy < ax.F_B_over_YR2
