@@ -37,7 +37,9 @@ def case():
     se = ShellEnergy(m, g, 0.3, pr * critical_pressure(g))
     ga = mn.gauge_of(m)
     sph = mn.compressed_sphere(se, ga)
-    xa = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+    # the dimple at S, the pole the constraint tests were written with (the start's pole used to be decided by
+    # rounding: saddle.dimple_at_north)
+    xa = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier), dimple="south")
     vB = cs.variance(xa)
     pts = shapes.variance_curve(se, ga, sph, vB * np.array([0.25, 0.5, 0.75, 1.0, 1.25]),
                                 x_start=sph.x + 0.25 * (xa - sph.x))

@@ -28,27 +28,30 @@ from .linalg import lowest_eigenpairs
 from .minimize import Gauge
 
 
-def dimple_at_north(s0, r, z):
+def dimple_at_north(s0, r, z, pole: str = "north"):
     """The axisymmetric shape (s0, r, z) with its dimple on the north half (s0 < L/2), mirrored through the
     equator if it lies on the south half.  Which pole of the axisymmetric barrier shape snaps is decided by
     rounding (the N/S symmetry breaking of shellbuckle.barrier.axisym): OpenBLAS's Haswell and Prescott kernels
     put it at opposite poles at gamma 300, 0.97, at 1e3, 0.5 and at 1e5, 0.6 (docs/shapes.md, "A suite that
     passes on any machine"); the gauge of the 3D search (S pinned, N on the axis) is not mirror-symmetric, so
-    the search from the two starts differs.  The dimple goes to N, away from the pinned vertex S."""
+    the search from the two starts differs.  The dimple goes to N, away from the pinned vertex S (``pole`` =
+    "south": to S instead)."""
+    if pole not in ("north", "south"):
+        raise ValueError(f"pole = {pole!r} must be 'north' or 'south'")
     s0, r, z = (np.asarray(a, float) for a in (s0, r, z))
     X = np.column_stack([r, np.zeros_like(r), z])
     c, R = fit_sphere(X)
     depth = R - np.linalg.norm(X - c, axis=1)
     L = s0[-1]
-    if s0[int(np.argmax(depth))] <= 0.5 * L:
+    if (s0[int(np.argmax(depth))] <= 0.5 * L) == (pole == "north"):
         return s0, r, z
     return L - s0[::-1], r[::-1].copy(), -z[::-1]
 
 
-def axisym_start(se: ShellEnergy, s0, r, z) -> np.ndarray:
-    """Wrap an axisymmetric shape (r(s0), z(s0), s0 = 0 at the north pole) onto the mesh, its dimple at the north
-    pole (dimple_at_north)."""
-    s0, r, z = dimple_at_north(s0, r, z)
+def axisym_start(se: ShellEnergy, s0, r, z, dimple: str = "north") -> np.ndarray:
+    """Wrap an axisymmetric shape (r(s0), z(s0), s0 = 0 at the north pole) onto the mesh, its dimple at the
+    ``dimple`` pole (dimple_at_north)."""
+    s0, r, z = dimple_at_north(s0, r, z, dimple)
     v = se.mesh.vertices
     s = np.arccos(np.clip(v[:, 2], -1, 1))
     phi = np.arctan2(v[:, 1], v[:, 0])
