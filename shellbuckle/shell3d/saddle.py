@@ -45,7 +45,7 @@ def dimple_at_north(s0, r, z, pole: str = "north"):
     L = s0[-1]
     if (s0[int(np.argmax(depth))] <= 0.5 * L) == (pole == "north"):
         return s0, r, z
-    return L - s0[::-1], r[::-1].copy(), -z[::-1]
+    return L - s0[::-1], r[::-1].copy(), z[0] + z[-1] - z[::-1]  # both pole heights kept (S stays where it was)
 
 
 def axisym_start(se: ShellEnergy, s0, r, z, dimple: str = "north") -> np.ndarray:
