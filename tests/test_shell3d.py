@@ -189,21 +189,34 @@ def test_indented_minimum_passes_second_order_check_and_failure_is_flagged():
 
 def test_saddle_has_exactly_one_negative_eigenvalue_dense_check():
     """Eigenvector following from the axisymmetric barrier shape (coarse axisymmetric run) on a
-    162-vertex mesh; the index is re-checked by a dense eigendecomposition of the reduced Hessian."""
+    162-vertex mesh; the index is re-checked by a dense eigendecomposition of the reduced Hessian.
+    Whether this coarse start reaches the saddle depends on the gauge: of the 30 symmetry-equivalent pole
+    vertices (which one argmin picked depended on rounding, docs/shapes.md) 16 reach an index-1 saddle in 40
+    iterations on an AMD EPYC.  So the poles are tried in index order until one does; every search, accepted
+    or not, must agree with the dense check."""
     from shellbuckle.barrier.axisym import barrier
     from shellbuckle.shell3d import saddle as sd
 
     g, pr = 100.0, 0.6
     ax = barrier(g, 0.3, pr, n_nodes=100, refine=False)
-    m = mn.oriented(icosphere(4))
-    se = ShellEnergy(m, g, 0.3, pr * critical_pressure(g))
-    ga = mn.gauge_of(m)
-    sph = mn.compressed_sphere(se, ga)
-    x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
-    r = sd.newton_stationary(se, x0, ga, maxit=40)
+    base = icosphere(4)
+    d = base.vertices[base.disclinations()]
+    dist = (base.vertices @ d.T).max(axis=1)
+    poles = np.flatnonzero(dist <= dist.min() + 1e-9)
+    assert poles[0] == mn.regular_pole_vertex(base)
+    for pole in poles:
+        m = mn.oriented(base, int(pole))
+        se = ShellEnergy(m, g, 0.3, pr * critical_pressure(g))
+        ga = mn.gauge_of(m)
+        sph = mn.compressed_sphere(se, ga)
+        x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+        r = sd.newton_stationary(se, x0, ga, maxit=40)
+        free = np.setdiff1d(np.arange(r.x.size), ga.fixed(False))
+        lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
+        assert r.is_saddle == (r.converged and (lam < 0).sum() == 1)
+        if r.is_saddle:
+            break
     assert r.converged and r.is_saddle
-    free = np.setdiff1d(np.arange(r.x.size), ga.fixed(False))
-    lam = np.linalg.eigvalsh(se.hessian(r.x)[free][:, free].toarray())
     assert (lam < 0).sum() == 1
     assert lam[0] == pytest.approx(r.eigenvalues[0], rel=1e-6)
     # every gradient component vanishes, the six gauge pins included (they carry no reaction)
@@ -269,11 +282,14 @@ def test_barrier_cli_saddle_json_keys(capsys):
 
     from shellbuckle.cli import main
 
+    # 162 vertices at gamma = 100 are under-resolved (1.06 edges per elastic length): exit 5 unless --best-effort
     assert main(["barrier", "--gamma", "100", "--p-ratio", "0.6", "--method", "saddle", "--vertices", "162",
-                 "--json"]) == 0
+                 "--json", "--best-effort"]) == 0
     rec = json.loads(capsys.readouterr().out)
     for key in ("F_B_over_YR2", "zeta_B_over_R0", "error_estimate", "method", "mesh", "n_vertices", "n_dimples",
-                "n_negative", "gamma", "nu", "p_ratio"):
+                "n_negative", "gamma", "nu", "p_ratio", "resolved", "edges_per_elastic_length", "observed_order",
+                "sequence", "converged", "flags", "trusted"):
         assert key in rec
     assert rec["method"] == "saddle" and rec["n_vertices"] == 162 and rec["n_negative"] == 1
-    assert rec["error_estimate"] > 0 and rec["F_B_over_YR2"] > 0
+    assert rec["F_B_over_YR2"] > 0 and rec["resolved"] is False and "under_resolved" in rec["flags"]
+    assert rec["trusted"] is False and (rec["error_estimate"] is None) == ("order_unconfirmed" in rec["flags"])
