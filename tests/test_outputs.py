@@ -346,3 +346,26 @@ def test_pc_curve_interleaved_chunks_keep_tbar_order_and_values():
     assert [(r["tbar"], r["criterion"]) for r in par] == order
     for a, b in zip(serial, par):
         assert abs(a["pc_ratio"] - b["pc_ratio"]) < 10 * acc.p_tol, (a, b)
+
+
+def test_figure_data_are_the_records_of_the_same_inputs():
+    """Issue 20: a figure's numbers and flags are those of `shellbuckle pc` for the same inputs (one path)."""
+    from shellbuckle.api import pc_record
+    from shellbuckle.figures import fbarr_curve, pc_curve
+    from shellbuckle.rg.flow import Accuracy
+
+    acc = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
+    for row in pc_curve([0.01, 100.0], 1e8, ("dr", "kn", "kappa"), acc, processes=1):
+        rec = pc_record(row["criterion"], row["tbar"], 1e8, accuracy=acc)
+        # the curve starts each bracket from its neighbour's p_c (a hint): both roots lie within p_tol of
+        # the root, so they agree to 2 p_tol, not bit for bit
+        if rec["pc_ratio"] is None:
+            assert row["pc_ratio"] is None
+        else:
+            assert abs(row["pc_ratio"] - rec["pc_ratio"]) <= 2 * acc.p_tol
+        assert row["flags"] == rec["flags"]
+        assert row["trusted"] == rec["trusted"]
+    (row,) = fbarr_curve([1.0], 1e8, accuracy=acc)
+    assert row["renormalization_dr"] == pc_record("dr", 1.0, 1e8, accuracy=acc)["pc_ratio"]
+    assert row["activation"] == pc_record("activation", 1.0, 1e8)["pc_ratio"]
+    assert row["untrusted"] == ""
