@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from .codegen import GeneratedModule, diff, render, write_if_changed
+from .codegen import GeneratedModule, diff, exp_in_s, render, write_if_changed
 from .model import ShellModel, paper_model
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -28,18 +28,6 @@ def dop853_tableau() -> dict:
         "D": [row(c.D[r]) for r in range(c.D.shape[0])],
         "n_stages": n,
     }
-
-
-def exp_in_s(specs, max_mul_power: int = 8):
-    """The flow kernels print exp(c s) as powers of one exp (codegen.one_exp; ~25 % of a
-    flow's time was in the six exps of its right-hand side); rg_flow also integer powers up
-    to 16 by multiplication (a pow() call for t^12 was another ~15 %; docs/numerics.md).
-    rg_stiff prints its copy of the right-hand side and margins the same way, its Jacobian
-    keeps pow() (derive/jacobian.py)."""
-    from dataclasses import replace
-
-    return [replace(x, exp_var="s" if any(str(a) == "s" for a in x.args) else "", max_mul_power=max_mul_power)
-            for x in specs]
 
 
 def rg_module(model: ShellModel, filename: str = "rg_flow.py", specs=None) -> GeneratedModule:

@@ -278,3 +278,15 @@ def diff(path: Path, text: str) -> str:
 
 def render_all(modules: Sequence[GeneratedModule]) -> dict[str, str]:
     return {m.filename: render(m) for m in modules}
+
+
+def exp_in_s(specs, max_mul_power: int = 8):
+    """The flow kernels print exp(c s) as powers of one exp (codegen.one_exp; ~25 % of a
+    flow's time was in the six exps of its right-hand side); rg_flow also integer powers up
+    to 16 by multiplication (a pow() call for t^12 was another ~15 %; docs/numerics.md).
+    rg_stiff prints its copy of the right-hand side and margins the same way, its Jacobian
+    keeps pow() (derive/jacobian.py)."""
+    from dataclasses import replace
+
+    return [replace(x, exp_var="s" if any(str(a) == "s" for a in x.args) else "", max_mul_power=max_mul_power)
+            for x in specs]

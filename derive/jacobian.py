@@ -97,8 +97,7 @@ def _rows(d):
 
 def stiff_module(model, filename="rg_stiff.py", rg_specs=None):
     """The GeneratedModule rg_stiff.py of a model (its parameters as trailing arguments)."""
-    from .build import exp_in_s
-    from .codegen import GeneratedModule
+    from .codegen import GeneratedModule, exp_in_s
 
     return GeneratedModule(
         filename=filename,
