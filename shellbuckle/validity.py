@@ -83,6 +83,10 @@ _FLAGS = (
          set_by="barrier.activation (num fit)"),
     Flag("in_jump", None, "F_B/kT steps across ln(t_exp/tau) at a downward jump of the literal num fit: p_c is the breakpoint",
          set_by="barrier.activation (num fit)"),
+    Flag("q_star_bracket_dependent", None, "q* of the D_R blow-up depends on how close the root's bracket came to "
+                                           "p_c (x ~ dp^0.02, docs/numerics.md): a combined-dr p_c carries the "
+                                           "change over two decades of p_tol as pc_error_estimate",
+         set_by="barrier.combined (combined-dr)"),
     Flag("touching", None, "D_R touches zero instead of crossing it (Tbar below ~0.0104): p_c is the "
                            "threshold -> 0 limit",
          set_by="rg.criteria (D_R limit method)"),

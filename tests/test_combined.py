@@ -60,3 +60,20 @@ def test_bad_readings_are_rejected():
         combined_pc(1.0, 1e8, "dr", tbar_mode="hot")
     with pytest.raises(ValueError, match="criterion"):
         combined_pc(1.0, 1e8, "kappa")
+
+
+def test_combined_dr_error_estimate_covers_the_q_star_drift():
+    """Issue 20: the blow-up q* of D_R is set by the root's bracket (x ~ dp^0.02), so combined-dr moves with
+    p_tol; its pc_error_estimate (the change over two decades of p_tol) must cover the move to a bracket
+    100x tighter, and the record says why (q_star_bracket_dependent, informative)."""
+    from shellbuckle.api import pc_record
+    from shellbuckle.rg.flow import Accuracy
+
+    rec = pc_record("combined-dr", 10.0, 1e8, accuracy=Accuracy(p_tol=1e-8))
+    tight = pc_record("combined-dr", 10.0, 1e8, accuracy=Accuracy(p_tol=1e-10))
+    assert "q_star_bracket_dependent" in rec["flags"] and rec["trusted"]
+    assert rec["pc_error_estimate"] > 1e-4  # far above p_tol: the estimate is not the root tolerance
+    assert abs(rec["pc_ratio"] - tight["pc_ratio"]) <= rec["pc_error_estimate"]
+    # in the touching regime q* is well defined: no flag, and the estimate is the root tolerance's order
+    low = pc_record("combined-dr", 0.01, 1e8, accuracy=Accuracy(p_tol=1e-8))
+    assert "q_star_bracket_dependent" not in low["flags"] and low["pc_error_estimate"] < 1e-6

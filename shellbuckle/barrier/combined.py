@@ -54,6 +54,8 @@ class CombinedResult(PcContract):
     flags: list = field(default_factory=list)
     converged: bool = True
     nfev: int = 0  # RHS evaluations of the flows (with those of the renormalization-only p_c it starts from)
+    pc_error_estimate: float | None = None  # combined-dr: the change of p_c with q* over two decades of p_tol
+    q_star_loose: float | None = None  # combined-dr: q*/q_el of the D_R root at 100 p_tol (the estimate's q*)
 
 
 def _tbar_eff(tbar, mode, sm):
@@ -139,18 +141,33 @@ def combined_pc(
                               flows=flows["n"] + rg.flows, nfev=flows["nfev"], seconds=time.perf_counter() - t0,
                               flags=sorted(flags),
                               note="activation does not lower p_c below the renormalization-only value", **base)
-    # scan downwards for a pressure where the criterion is not met, then the smallest root above it
-    lo, width = hi, 0.05
-    for n in range(40):
-        lo = hi - width * 2**n
-        if g(lo) < 0.0:
-            break
-    else:
-        raise RuntimeError(f"combined criterion met at every pressure down to p/p_c(0) = {lo:g}")
-    grid = np.linspace(lo, hi, accuracy.scan_points)
-    vals = [g(p) for p in grid]
-    first = next(i for i, v in enumerate(vals) if v >= 0.0)
-    root = brentq(g, grid[first - 1], grid[first], xtol=accuracy.p_tol, maxiter=200)
+    root = _smallest_root(g, hi, accuracy)
+    est, x_loose = None, None
+    if criterion == "dr":
+        # q* of the D_R blow-up is where the flow at the bracket's upper end p_c + dp blows up, and it drifts
+        # as dp^0.02 (docs/numerics.md, "q* of the D_R criterion in the blow-up regime"): the combined p_c
+        # depends on how close that bracket came.  Its estimate: the same root with q* from a bracket 100x
+        # wider (two decades of p_tol), which is about the drift per two decades.
+        from dataclasses import replace as _replace
+
+        loose = critical_pressure(tbar, gamma, criterion, _replace(accuracy, p_tol=100 * accuracy.p_tol),
+                                  kernels=kernels, check_interval=False)
+        flows["n"] += loose.flows
+        flows["nfev"] += getattr(loose, "nfev", 0)
+        x_loose = loose.q_star_over_q_el
+        if x_loose is not None and loose.pc_ratio is not None:
+            x_fine = x_star
+            x_star = x_loose
+            try:
+                root_loose = _smallest_root(g, loose.pc_ratio - 10 * accuracy.p_tol, accuracy)
+            finally:
+                x_star = x_fine
+            if root_loose is not None and root is not None:
+                est = max(abs(root_loose - root), accuracy.p_tol)
+                if abs(x_loose - x_fine) > 1e-6 * x_fine:
+                    flags.add("q_star_bracket_dependent")
+    if root is None:
+        raise RuntimeError("combined criterion: no pressure below the renormalization-only p_c where it is not met")
     sm = _state_at(tbar, gamma, root, x_star, accuracy, kernels)
     flows["n"] += 1
     flows["nfev"] += getattr(sm, "nfev", 0)
@@ -161,8 +178,27 @@ def combined_pc(
         activation_pc_ratio=x_target(t_eff), tbar_R_at_pc=t_eff,
         x_R_at_pc=kn_ratio(sm.k_end, sm.P_end, sm.y_end) if sm.k_end > 0 else None,
         flows=flows["n"] + rg.flows, nfev=flows["nfev"], seconds=time.perf_counter() - t0, flags=sorted(flags),
+        pc_error_estimate=est if est is not None else accuracy.p_tol, q_star_loose=x_loose,
         **base,
     )
+
+
+def _smallest_root(g, hi, accuracy):
+    """The smallest root of g below hi (g(hi) >= 0): scan downwards for a pressure where the criterion is
+    not met, then Brent on the first cell of a grid above it."""
+    if g(hi) < 0.0:
+        return None
+    lo, width = hi, 0.05
+    for n in range(40):
+        lo = hi - width * 2**n
+        if g(lo) < 0.0:
+            break
+    else:
+        raise RuntimeError(f"combined criterion met at every pressure down to p/p_c(0) = {lo:g}")
+    grid = np.linspace(lo, hi, accuracy.scan_points)
+    vals = [g(p) for p in grid]
+    first = next(i for i, v in enumerate(vals) if v >= 0.0)
+    return brentq(g, grid[first - 1], grid[first], xtol=accuracy.p_tol, maxiter=200)
 
 
 def combined_pc_record(tbar, gamma, criterion, nu=1.0 / 3.0, ln_time_ratio=1.0, accuracy=None,
