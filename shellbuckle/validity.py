@@ -87,9 +87,6 @@ _FLAGS = (
                                            "p_c (x ~ dp^0.02, docs/numerics.md): a combined-dr p_c carries the "
                                            "change over two decades of p_tol as pc_error_estimate",
          set_by="barrier.combined (combined-dr)"),
-    Flag("touching", None, "D_R touches zero instead of crossing it (Tbar below ~0.0104): p_c is the "
-                           "threshold -> 0 limit",
-         set_by="rg.criteria (D_R limit method)"),
 )
 
 FLAGS: dict[str, Flag] = {f.name: f for f in _FLAGS}

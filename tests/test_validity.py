@@ -40,5 +40,5 @@ def test_under_resolved_barrier_is_untrusted_and_exits_5():
 
 def test_numerical_failure_outranks_outside_validity():
     assert validity.exit_code_of(["under_resolved", "not_a_saddle"]) == 3
-    assert validity.exit_code_of(["boundary", "non_interval", "touching"]) == 0
+    assert validity.exit_code_of(["boundary", "non_interval", "q_star_bracket_dependent"]) == 0
     assert validity.status_of({"flags": ["boundary", "paper_component"]}) == "untrusted: paper_component"
