@@ -34,7 +34,8 @@ class Flag:
 _FLAGS = (
     # ---- untrusted: a numerical failure (exit 3)
     Flag("no_answer", EXIT_NUMERICAL, "no value was found (no root, no barrier); the value is null",
-         set_by="validity.pc / validity.barrier (null or non-finite value); rg criteria (kappa_R never 0 below the D_R p_c); simulate (no collapse in any ramp)"),
+         set_by="validity.pc / validity.barrier (null or non-finite value); rg criteria (kappa_R never 0 below the D_R "
+                 "p_c); simulate (no collapse in any ramp)"),
     Flag("not_converged", EXIT_NUMERICAL, "an iteration stopped before its tolerance (a flow hit max_steps, "
                                           "Newton or a saddle search did not converge)",
          set_by="rg.criteria (a flow hit max_steps, a bracket search failed); validity.flow (a flow row that did not "
@@ -54,7 +55,9 @@ _FLAGS = (
     Flag("outside_validity", EXIT_OUTSIDE_VALIDITY, "an input lies outside the range where the method or fit "
                                                     "applies (an activation fit's nu or p range, gamma below the "
                                                     "shallow-shell limit pi^4)",
-         set_by="api.pc_record and api.barrier (gamma < 1e3, every criterion but simulation); barrier.activation and combined (nu outside 0.05-0.5 for num/app, Pogorelov p/p_c >= 0.8); scenes (a row whose builder refused its input)"),
+         set_by="api.pc_record and api.barrier (gamma < 1e3, every criterion but simulation); barrier.activation and "
+                 "combined (nu outside 0.05-0.5 for num/app, Pogorelov p/p_c >= 0.8); scenes (a row whose builder "
+                 "refused its input)"),
     Flag("below_unbuckling_pressure", EXIT_OUTSIDE_VALIDITY, "the pressure lies below the unbuckling pressure of "
                                                              "the barrier fit",
          set_by="barrier.activation (Pogorelov)"),
@@ -68,8 +71,8 @@ _FLAGS = (
     Flag("paper_component", EXIT_OUTSIDE_VALIDITY, "a component that knows only the paper's model (its barrier "
                                                    "fits, its shell energies) produced part of an answer for "
                                                    "another model",
-         set_by="api.pc_record (activation, combined of a non-paper model); scenes (barrier, simulate/saddle activation and simulation "
-                "rows of a non-paper model)"),
+         set_by="api.pc_record (activation, combined of a non-paper model); scenes (barrier, simulate/saddle "
+                "activation and simulation rows of a non-paper model)"),
     Flag("branch_incomplete", EXIT_OUTSIDE_VALIDITY, "a constrained-minimum branch ended before its energy maximum",
          set_by="shell3d.study (barrier --method mesh)"),
     Flag("collapsed", EXIT_OUTSIDE_VALIDITY, "the simulated shell crumpled (degenerate triangles), not buckled",
@@ -81,7 +84,8 @@ _FLAGS = (
          set_by="rg.criteria (windows of buckled pressures above p_c)"),
     Flag("jump_ambiguous", None, "the barrier fit jumps at a breakpoint; the smallest root is returned",
          set_by="barrier.activation (num fit)"),
-    Flag("in_jump", None, "F_B/kT steps across ln(t_exp/tau) at a downward jump of the literal num fit: p_c is the breakpoint",
+    Flag("in_jump", None, "F_B/kT steps across ln(t_exp/tau) at a downward jump of the literal num fit: p_c is the "
+          "breakpoint",
          set_by="barrier.activation (num fit)"),
     Flag("q_star_bracket_dependent", None, "q* of the D_R blow-up depends on how close the root's bracket came to "
                                            "p_c (x ~ dp^0.02, docs/numerics.md): a combined-dr p_c carries the "
