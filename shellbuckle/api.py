@@ -33,6 +33,16 @@ GAMMA_PAPER_MIN = 1e3  # the paper's shells (and its barrier fits) have gamma >=
 PAPER_MODEL = "paper"
 
 
+def regime_flags(gamma: float) -> tuple[set, list]:
+    """(flags, notes) of an answer at this gamma from the paper's theory or fits: outside_validity below
+    gamma = 1e3 (the one place this rule lives; api.pc_record and the scene-only activation rows use it)."""
+    if gamma < GAMMA_PAPER_MIN:
+        return {"outside_validity"}, [f"gamma = {gamma:.6g} < 1e3: outside the shallow-shell, universal regime of "
+                                      "the paper (results depend on gamma, not on Tbar alone; l_el is not small "
+                                      "against R0)"]
+    return set(), []
+
+
 def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model, model, model_params, options):
     """(result object, record) of one point: the one path of pc_record and critical_pressure."""
     from shellbuckle import errors
@@ -84,10 +94,10 @@ def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model,
         flags.add("paper_component")  # the barrier fits are the paper's bare shell's (Eqs. bcT1-bcT2)
         notes.append(f"the activation part uses the paper's barrier fits (bare shell, Eqs. bcT1-bcT2): the model "
                      f"{model_keys['model']!r} does not enter it (paper_component)")
-    if criterion not in SIMULATION_CRITERIA and gamma < GAMMA_PAPER_MIN:
-        flags.add("outside_validity")
-        notes.append(f"gamma = {gamma:.6g} < 1e3: outside the shallow-shell, universal regime of the paper (results "
-                     "depend on gamma, not on Tbar alone; l_el is not small against R0)")
+    if criterion not in SIMULATION_CRITERIA:
+        f, n = regime_flags(gamma)
+        flags |= f
+        notes += n
     if flags:
         rec["flags"] = sorted(set(rec.get("flags") or ()) | flags)
     if notes:

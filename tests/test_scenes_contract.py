@@ -102,6 +102,18 @@ def test_small_gamma_is_flagged_as_pc_flags_it_not_by_the_scene():
         _same(_row(res, crit if crit == "kn" else "activation-num"), rec)
 
 
+def test_small_gamma_flags_the_scene_only_activation_rows_too(monkeypatch):
+    """The simulate/saddle activation rows are computed in the scene, not by pc_record: they get the same gamma
+    rule (api.regime_flags), so gamma = 500 is outside_validity there as well."""
+    monkeypatch.setattr(sc, "_simulated_activation_pc", lambda scene, cost, saddle=False: (0.9, [], "stub root"))
+    s = _scene(shell={"gamma": 500.0}, conditions={"tbar": 2.0}, effects={"activation": ["simulate"]})
+    e = _row(_run(s), "activation-simulate")
+    assert e.pc_ratio == 0.9 and "outside_validity" in e.flags and e.trusted is False
+    s = _scene(shell={"gamma": 1e4}, conditions={"tbar": 2.0}, effects={"activation": ["simulate"]})
+    e = _row(_run(s), "activation-simulate")
+    assert "outside_validity" not in e.flags and e.trusted is True
+
+
 # ----------------------------------------------------------------------------- a model the fits do not know
 
 

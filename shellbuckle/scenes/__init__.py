@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from generated import classical as _cl
-from shellbuckle import errors, validity
+from shellbuckle import api, errors, validity
 from shellbuckle.errors import RANGES, InputError, json_safe
 from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.flow import Accuracy
@@ -61,7 +61,7 @@ except ImportError:  # Python 3.10
 
 K_B = 1.380649e-23  # J/K, exact since the 2019 SI redefinition
 GAMMA_MIN = math.pi**4  # l_el = pi R0 gamma^(-1/4) < R0 (flow.check_inputs)
-GAMMA_UNIVERSAL = 1e3  # below: outside the shallow-shell, universal (Tbar-only) regime
+
 
 RG_CRITERIA = ("dr", "kn", "kappa")
 BARRIER_MODELS = ("num", "app", "pogorelov", "simulate", "saddle")
@@ -614,7 +614,7 @@ class Scene:
         """Warnings: the scene is computed, but outside where the models are meant to hold."""
         out = []
         g = self.gamma
-        if g < GAMMA_UNIVERSAL:
+        if g < api.GAMMA_PAPER_MIN:
             out.append(
                 f"gamma = {g:.4g} < 1e3: outside the shallow-shell, universal regime (results depend on gamma, "
                 "not on Tbar alone; l_el is not small against R0)"
@@ -1227,9 +1227,11 @@ def run_scene(scene: Scene) -> SceneResult:
 
                         def sim(model=model):
                             root, flags, note = _simulated_activation_pc(scene, cost, model == "saddle")
+                            rf, rn = api.regime_flags(gamma)  # the same gamma rule as pc_record's
                             rec = {"tbar": tbar, "gamma": gamma, "criterion": f"activation-{model}",
                                    "pc_ratio": root, "q_star_over_q_el": None, "l_star_over_l_el": None,
-                                   "l_star_over_R0": None, "boundary": None, "flags": flags, "note": note}
+                                   "l_star_over_R0": None, "boundary": None, "flags": sorted(set(flags) | rf),
+                                   "note": "; ".join(x for x in [note] + rn if x)}
                             what = "3D shell energy" if model == "saddle" else "axisymmetric shell energy"
                             return _paper_component(scene, rec, what)
 
