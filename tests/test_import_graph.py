@@ -12,11 +12,11 @@ from collections import defaultdict
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGES = ("shellbuckle", "derive")
 
-# strongly connected components left (issue 21: the command layer breaks the first; a split of
-# sweep/__init__.py into spec/rows/journal/backends breaks the second)
+# strongly connected components left (issue 21: a split of sweep/__init__.py into spec/rows/journal/backends
+# breaks it).  Broken so far: the 7-module cycle api/barrier.axisym/plots/scenes/shell3d.* (the `barrier`
+# command moved to shellbuckle/cli/barrier.py, the scene figures to shellbuckle/scenes/figures.py),
+# derive.build/derive.jacobian, errors/rg.flow.
 KNOWN_CYCLES = [
-    {"shellbuckle.api", "shellbuckle.barrier.axisym", "shellbuckle.plots", "shellbuckle.scenes",
-     "shellbuckle.shell3d.minimize", "shellbuckle.shell3d.saddle", "shellbuckle.shell3d.study"},
     {"shellbuckle.sweep", "shellbuckle.sweep.dataset"},
 ]
 

@@ -176,6 +176,7 @@ def test_cli_flow_and_run_write_figures(tmp_path):
 
 def test_scene_barrier_figure_marks_pressures_and_activation_pc():
     from shellbuckle.scenes import Scene, run_scene
+    from shellbuckle.scenes.figures import scene_figures
 
     scene = Scene.from_dict({
         "name": "capsule", "outputs": ["pc", "barrier"], "shell": {"gamma": 1e8},
@@ -183,7 +184,7 @@ def test_scene_barrier_figure_marks_pressures_and_activation_pc():
         "effects": {"activation": ["num", "pogorelov"]},
     })
     res = run_scene(scene)
-    fig = plots.scene_figures(scene, res)["barrier"]
+    fig = scene_figures(scene, res)["barrier"]
     (ax,) = fig.axes
     vlines = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == 2 and ln.get_xdata()[0] == ln.get_xdata()[1]]
     xs = [float(ln.get_xdata()[0]) for ln in vlines]
@@ -207,7 +208,9 @@ def test_axisym_barrier_figure(tmp_path):
     F = a1.get_lines()[0].get_ydata()
     assert max(F) == pytest.approx(res.F_B_over_YR2 * 1e6, rel=1e-9)  # the barrier is the maximum of F(zeta)
     assert a2.get_aspect() == 1.0
-    p = axisym._plot(res, str(tmp_path / "b.svg"))
+    from shellbuckle.cli import barrier as barrier_cli
+
+    p = barrier_cli._plot(res, str(tmp_path / "b.svg"))
     assert b"<svg" in Path(p).read_bytes()[:400]
 
 

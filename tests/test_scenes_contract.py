@@ -155,13 +155,13 @@ def test_tension_scene_flags_the_paper_components_and_says_so(tmp_path, capsys):
 
 def test_tension_scene_figures_draw_the_tension_models_flow():
     pytest.importorskip("matplotlib")
-    from shellbuckle import plots
     from shellbuckle.rg.flow import renormalized_flow
+    from shellbuckle.scenes.figures import scene_figures
 
     s = _tension_scene(["pc", "l_star", "flow"], {"renormalization": ["kn"]})
     res = s.run()
     (f,) = res.flows
-    fig = plots.scene_figures(s, res)["flow"]
+    fig = scene_figures(s, res)["flow"]
     a1, a2 = fig.axes
     kline = next(ln for ln in a1.get_lines() if ln.get_label().startswith(r"$\kappa_R"))
     ell, k = np.asarray(kline.get_xdata()), np.asarray(kline.get_ydata())
@@ -182,7 +182,7 @@ def test_tension_scene_figures_draw_the_tension_models_flow():
     assert lines and float(lines[0].get_xdata()[0]) == pytest.approx(kn.l_star_over_l_el, rel=1e-12)
     assert "model tension (tension = 2)" in fig._shellbuckle_caption
     assert f.trusted and f.flags == [] and f.converged
-    bfig = plots.scene_figures(_tension_scene(["pc"], {"activation": ["num"]}), res)["barrier"]
+    bfig = scene_figures(_tension_scene(["pc"], {"activation": ["num"]}), res)["barrier"]
     assert "paper_component" in bfig._shellbuckle_caption
 
 

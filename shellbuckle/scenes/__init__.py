@@ -66,7 +66,7 @@ GAMMA_MIN = math.pi**4  # l_el = pi R0 gamma^(-1/4) < R0 (flow.check_inputs)
 RG_CRITERIA = ("dr", "kn", "kappa")
 BARRIER_MODELS = ("num", "app", "pogorelov", "simulate", "saddle")
 SADDLE_MESHES = ("ico", "cube")  # effects.saddle_mesh (shellbuckle.shell3d.mesh)
-FIT_MODELS = ("num", "app", "pogorelov")
+from shellbuckle.barrier.fits import MODELS as FIT_MODELS  # noqa: E402  (the names, defined once)
 COMBINED_CRITERIA = ("combined-dr", "combined-kn")
 OUTPUTS = ("pc", "q_star", "l_star", "barrier", "kramers_time", "flow")
 DEFAULT_OUTPUTS = ("pc", "q_star", "l_star")
@@ -472,6 +472,10 @@ class Scene:
     source: str | None = None
     model: str | None = None  # built-in model name or generated model folder (docs/models.md); None: paper
     model_params: dict = field(default_factory=dict)
+
+    def trajectory(self, p_ratio: float):
+        """The renormalized flow of this scene at p/p_c(0) = p_ratio (scene_trajectory; drawn by the figures)."""
+        return scene_trajectory(self, p_ratio)
 
     def kernels(self):
         """The model's bound kernels for the RG criteria (None: the paper's generated/rg_flow.py)."""
@@ -1474,7 +1478,7 @@ def cmd_run(a) -> int:
     else:
         print("\n\n".join(r.table() for r in results))
     if getattr(a, "plot", None):
-        from shellbuckle.plots import write_scene_figures
+        from shellbuckle.scenes.figures import write_scene_figures
 
         for f in write_scene_figures(scenes, results, a.plot, a.format):
             print(f"wrote {f}", file=sys.stderr)

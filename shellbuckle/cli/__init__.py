@@ -16,7 +16,7 @@ import json
 import math
 import sys
 
-from . import __version__, errors, validity
+from shellbuckle import __version__, errors, validity
 
 
 def _accuracy_args(p):
@@ -193,7 +193,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("accuracy", "rg.accuracy"),
         ("bench", "bench"),
         ("run", "scenes"),
-        ("barrier", "barrier.axisym"),
+        ("barrier", "cli.barrier"),
         ("shapes", "shell3d.shapes"),
         ("sweep", "sweep"),
         ("models", "models"),

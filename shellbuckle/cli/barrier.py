@@ -1,0 +1,135 @@
+"""The `barrier` command: single-dimple energy barrier F_B, axisymmetric (shellbuckle.barrier.axisym) or 3D
+(shellbuckle.shell3d.study: constrained minima or the index-1 saddle); every record through validity.barrier."""
+
+from __future__ import annotations
+
+import json
+
+from shellbuckle.barrier.axisym import BarrierResult, barrier
+
+def _plot(res: BarrierResult, path: str, fmt: str | None = None):
+    from shellbuckle.plots import barrier_figure, save
+
+    return save(barrier_figure(res), path, fmt)
+
+
+def add_cli(subparsers):
+    """Add the ``barrier`` subcommand to an argparse subparsers object."""
+    sp = subparsers.add_parser("barrier", help="single-dimple energy barrier F_B of the axisymmetric shell")
+    from shellbuckle import errors
+
+    errors.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
+    errors.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
+    errors.add_argument(sp, "--p-ratio", "barrier_p_ratio", required=True,
+                        help="p/p_c with p_c = 4 sqrt(Y kappa)/R0^2")
+    errors.add_argument(sp, "--nodes", "barrier_nodes", default=None,
+                        help="elements of the coarse mesh (fine: twice; default ~14 per elastic length)")
+    sp.add_argument("--json", action="store_true", help="print JSON")
+    sp.add_argument("--plot", metavar="FILE", default=None, help="write F(zeta) and the barrier shape")
+    sp.add_argument("--method", choices=["axisym", "mesh", "saddle"], default="axisym",
+                    help="axisym: meridian solver; mesh: 3D pole-distance-constrained minima; saddle: 3D transition "
+                         "state (shellbuckle.shell3d); 3D answers also run two coarser meshes for the error estimate")
+    sp.add_argument("--mesh", choices=["ico", "cube"], default="ico", help="3D mesh: icosahedral or refined cube")
+    from shellbuckle.shell3d import ranges  # noqa: F401  (registers shape_vertices)
+
+    errors.add_argument(sp, "--vertices", "shape_vertices", default=None,
+                        help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2); default the smallest resolved "
+                             "mesh, 1.5 edges per elastic length gamma^(-1/4) (10892 at gamma 1e5); fewer are flagged "
+                             "under_resolved")
+    sp.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
+    sp.set_defaults(func=_cli_barrier)
+    return sp
+
+
+def _print_json(rec: dict) -> None:
+    from shellbuckle.errors import json_safe
+
+    print(json.dumps(json_safe(rec), indent=2, allow_nan=False))
+
+
+def _num(v, fmt: str) -> str:
+    return "null" if v is None else format(v, fmt)
+
+
+def _report_untrusted(rec: dict, code: int, best_effort: bool, text: bool) -> None:
+    """The untrusted flags: a line of the text output, and (exit code != 0) one on stderr."""
+    import sys
+
+    from shellbuckle import validity
+
+    bad = validity.untrusted(rec["flags"])
+    if bad and text:
+        print(f"validity         NOT TRUSTED ({', '.join(bad)}): exit code {code}"
+              + ("" if best_effort else "; --best-effort to accept it"))
+    if code:
+        print(f"shellbuckle barrier: the answer is not trusted ({', '.join(bad)}); exit {code}, --best-effort to "
+              "accept it (docs/errors.md)", file=sys.stderr)
+
+
+def _cli_barrier(args) -> int:
+    from shellbuckle import validity
+
+    best_effort = bool(getattr(args, "best_effort", False))
+    if getattr(args, "method", "axisym") != "axisym":
+        from shellbuckle.errors import InputError
+
+        from shellbuckle.shell3d.study import barrier_record
+
+        if args.plot:
+            raise InputError(f"--plot = {args.plot!r}: the figure is drawn for --method axisym only, not {args.method}")
+        rec = barrier_record(args.method, args.gamma, args.nu, args.p_ratio, args.mesh, args.vertices)
+        code = validity.exit_code_of(rec["flags"], best_effort, rec["F_B_over_YR2"] is not None)
+        if args.json:
+            _print_json(rec)
+        else:
+            F, err = rec["F_B_over_YR2"], rec["error_estimate"]
+            shown = _num(F, ".6e") + ("" if err is None else f" +- {err:.1e}")
+            print(f"F_B/(Y R0^2)     {shown}   ({rec['method']}, {rec['mesh']} mesh, {rec['n_vertices']} vertices, "
+                  f"{rec['n_dimples']} dimple(s), {rec['n_negative']} negative eigenvalue(s))")
+            print(f"axisymmetric     {rec['F_B_axisym']:.6e} +- {rec['F_B_axisym_error']:.1e}   ratio "
+                  f"{_num(rec['ratio_to_axisym'], '.4f')}")
+            print(f"resolution       {rec['edges_per_elastic_length']:.2f} edges per elastic length "
+                  f"({'resolved' if rec['resolved'] else 'UNDER-RESOLVED'}; needs >= 1.5)")
+            seq = ", ".join(f"{s['n_vertices']} V: {_num(s['F_B_over_YR2'], '.6e')}"
+                            + ("" if s["accepted"] else " (not accepted)") for s in rec["sequence"])
+            print(f"mesh sequence    {seq}")
+            print(f"observed order   {_num(rec['observed_order'], '.3f')} "
+                  f"({'confirms' if rec['order_confirmed'] else 'does not confirm'} the expected 2)")
+            if rec["F_B_richardson"] is not None:
+                print(f"Richardson limit {rec['F_B_richardson']:.6e} +- {rec['F_B_richardson_error']:.1e}")
+            print(f"converged        {rec['converged']}")
+            print(f"flags            {', '.join(rec['flags']) or '-'}")
+            print(f"seconds          {rec['seconds']:.1f}")
+        _report_untrusted(rec, code, best_effort, not args.json)
+        return code
+    res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes)
+    if args.plot:
+        _plot(res, args.plot, getattr(args, "format", None))
+    rec = validity.barrier({**res.to_json(), "method": "axisym", "mesh": "meridian", "n_vertices": res.n_elements + 1,
+                            "n_dimples": 1, "n_negative": None})
+    code = validity.exit_code_of(rec["flags"], best_effort, rec["F_B_over_YR2"] is not None)
+    if args.json:
+        _print_json(rec)
+    else:
+        F, err = rec["F_B_over_YR2"], rec.get("error_estimate")
+        print(f"F_B/(Y R0^2) = {_num(F, '.6e')} +- {_num(err, '.1e')}   "
+              f"(F_B gamma^1.5 = {_num(None if F is None else F * res.gamma**1.5, '.5f')})")
+        print(f"zeta_B/R0    = {res.zeta_B_over_R0:.6e}")
+        print(f"{res.n_elements} elements, {res.newton_iterations} Newton iterations, {res.seconds:.2f} s")
+        if rec["flags"]:
+            print(f"flags        = {', '.join(rec['flags'])}")
+    _report_untrusted(rec, code, best_effort, not args.json)
+    return code
+
+
+def main(argv=None) -> int:
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="python -m shellbuckle.cli.barrier")
+    add_cli(ap.add_subparsers(dest="cmd", required=True))
+    a = ap.parse_args(argv)
+    return a.func(a)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
