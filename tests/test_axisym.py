@@ -158,8 +158,10 @@ def test_barrier_vanishes_towards_pc():
 
 
 def test_cli_json(capsys):
+    from shellbuckle.cli import barrier as barrier_cli
+
     ap = argparse.ArgumentParser()
-    A.add_cli(ap.add_subparsers(dest="cmd"))
+    barrier_cli.add_cli(ap.add_subparsers(dest="cmd"))
     a = ap.parse_args(["barrier", "--gamma", "1e3", "--nu", "0.3", "--p-ratio", "0.7", "--nodes", "100", "--json"])
     assert a.func(a) == 0
     d = json.loads(capsys.readouterr().out)
