@@ -6,7 +6,6 @@ cycle that is broken must be removed from the list (the test says so), a new one
 
 import ast
 import os
-import sys
 from collections import defaultdict
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -63,8 +62,8 @@ def graph(mods: dict) -> dict:
 
 
 def cycles(g: dict, nodes) -> list:
-    """Strongly connected components with more than one module (Tarjan)."""
-    sys.setrecursionlimit(max(10000, sys.getrecursionlimit()))
+    """Strongly connected components with more than one module (Tarjan; the depth of the recursion is at most the
+    number of modules, ~150, so the interpreter's limit is not touched)."""
     index, low, stack, on, out, counter = {}, {}, [], set(), [], [0]
 
     def visit(v):

@@ -72,6 +72,26 @@ class OutputMismatch(SweepError):
 MAX_GRID_POINTS = errors.RANGES["grid_points"].hi
 
 
+MAX_SPEC_DEPTH = 32  # tables and lists inside a sweep spec (a real one has 3: spec, axes, a list of values)
+
+
+def _nesting_exceeds(obj, limit: int) -> bool:
+    """True if dicts/lists/tuples inside obj nest deeper than limit (iterative: no recursion to overflow)."""
+    stack = [(obj, 0)]
+    while stack:
+        v, depth = stack.pop()
+        if isinstance(v, dict):
+            children = v.values()
+        elif isinstance(v, (list, tuple)):
+            children = v
+        else:
+            continue
+        if depth + 1 > limit:
+            return True
+        stack.extend((c, depth + 1) for c in children)
+    return False
+
+
 def _is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
@@ -168,6 +188,9 @@ class SweepSpec:
 
     @classmethod
     def from_dict(cls, d: dict) -> SweepSpec:
+        if _nesting_exceeds(d, MAX_SPEC_DEPTH):  # checked explicitly: a RecursionError depends on the stack
+            raise SpecError(f"spec: a value is nested too deeply to be part of a sweep spec (more than "
+                            f"{MAX_SPEC_DEPTH} levels of tables and lists; a spec has at most a few, docs/sweeps.md)")
         try:
             return cls._from_dict(d)
         except RecursionError:  # a value nested thousands deep (its repr, its checks)
