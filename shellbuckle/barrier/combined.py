@@ -141,7 +141,7 @@ def combined_pc(
                               flows=flows["n"] + rg.flows, nfev=flows["nfev"], seconds=time.perf_counter() - t0,
                               flags=sorted(flags),
                               note="activation does not lower p_c below the renormalization-only value", **base)
-    root = _smallest_root(g, hi, accuracy)
+    root = _smallest_root(g, hi, accuracy, hi_checked=True)  # g(hi) >= 0 was just evaluated
     est, x_loose = None, None
     if criterion == "dr":
         # q* of the D_R blow-up is where the flow at the bracket's upper end p_c + dp blows up, and it drifts
@@ -183,10 +183,10 @@ def combined_pc(
     )
 
 
-def _smallest_root(g, hi, accuracy):
-    """The smallest root of g below hi (g(hi) >= 0): scan downwards for a pressure where the criterion is
-    not met, then Brent on the first cell of a grid above it."""
-    if g(hi) < 0.0:
+def _smallest_root(g, hi, accuracy, hi_checked: bool = False):
+    """The smallest root of g below hi (None if g(hi) < 0): scan downwards for a pressure where the criterion
+    is not met, then Brent on the first cell of a grid above it."""
+    if not hi_checked and g(hi) < 0.0:
         return None
     lo, width = hi, 0.05
     for n in range(40):

@@ -32,6 +32,7 @@ import math
 
 import numpy as np
 
+from generated import classical as _cl
 from shellbuckle import errors
 from shellbuckle import validity as _validity  # the one table of flags
 
@@ -41,8 +42,8 @@ MAX_FOLD_COS = math.cos(math.radians(150.0))
 
 
 def l_el(gamma: float, R0: float = 1.0) -> float:
-    """The elastic length pi R0 gamma^(-1/4) (Eq. eq:lel)."""
-    return math.pi * R0 * gamma**-0.25
+    """The elastic length pi R0 gamma^(-1/4) (Eq. eq:lel; generated.classical.boundary_x is l_el/R0)."""
+    return R0 * _cl.boundary_x(gamma)
 
 
 def resolution(system) -> dict:

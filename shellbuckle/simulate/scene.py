@@ -36,13 +36,14 @@ def scene_vertices(gamma: float) -> int | None:
 def thermal_pc(gamma: float, tbar: float, nu: float) -> dict:
     """Simulated collapse pressure of a scene: pc_ratio (over the mesh's p_c(0)), error, cost, note."""
     from shellbuckle.errors import InputError
+    from shellbuckle.simulate.checks import l_el
     from shellbuckle.simulate.collapse import compression_slope, ramp_collapse
     from shellbuckle.simulate.langevin import Integrator
     from shellbuckle.simulate.study import DT, FRICTION, _system, mesh_pc0_cached
 
     n = scene_vertices(gamma)
     if n is None:
-        raise InputError(f"gamma = {gamma:.4g}: l_el/R0 = {math.pi * gamma**-0.25:.3g} needs more than "
+        raise InputError(f"gamma = {gamma:.4g}: l_el/R0 = {l_el(gamma):.3g} needs more than "
                          f"{MAX_SCENE_VERTICES} vertices for 2 edges per l_el; the simulation allows gamma <= ~1.9e5")
     if not (-1.0 < nu <= 0.5):
         raise InputError(f"nu = {nu!r}: the triangulated shell allows nu in (-1, 0.5]")
