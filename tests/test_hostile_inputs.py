@@ -211,3 +211,18 @@ def test_barrier_results_carry_their_validity():
     assert "outside_validity" in sb.barrier(0.9, 1e8, model="pogorelov").flags
     assert "outside_validity" in sb.barrier(0.5, 500.0).flags
     assert sb.barrier(0.5, 1e8, nu=FIT_NU_MAX).trusted
+
+
+def test_a_study_accuracy_beyond_the_honoured_ranges_survives_internal_copies():
+    """`shellbuckle accuracy` (rtol 1e-4) failed with "accuracy.rtol = 0.0001 is outside the allowed range": the
+    kappa criterion copies its accuracy (dataclasses.replace) for the threshold D_R bracket, and the copy lost
+    beyond_honoured.  Accuracy.replace keeps it; an ordinary Accuracy still refuses the loose value."""
+    from shellbuckle.rg.criteria import critical_pressure
+    from shellbuckle.rg.flow import Accuracy
+
+    loose = Accuracy.beyond_honoured(rtol=1e-4, atol=1e-6, p_tol=1e-8)
+    res = critical_pressure(1.0, 1e8, "kappa", loose)
+    assert res.pc_ratio is not None and abs(res.pc_ratio - 0.73677) < 1e-3
+    assert loose.replace(p_tol=1e-6).rtol == 1e-4
+    with pytest.raises(errors.InputError, match="accuracy.rtol"):
+        Accuracy().replace(rtol=1e-4)

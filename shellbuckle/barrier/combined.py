@@ -148,9 +148,7 @@ def combined_pc(
         # as dp^0.02 (docs/numerics.md, "q* of the D_R criterion in the blow-up regime"): the combined p_c
         # depends on how close that bracket came.  Its estimate: the same root with q* from a bracket 100x
         # wider (two decades of p_tol), which is about the drift per two decades.
-        from dataclasses import replace as _replace
-
-        loose = critical_pressure(tbar, gamma, criterion, _replace(accuracy, p_tol=100 * accuracy.p_tol),
+        loose = critical_pressure(tbar, gamma, criterion, accuracy.replace(p_tol=100 * accuracy.p_tol),
                                   kernels=kernels, check_interval=False)
         flows["n"] += loose.flows
         flows["nfev"] += getattr(loose, "nfev", 0)

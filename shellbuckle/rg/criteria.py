@@ -499,9 +499,7 @@ def _merge(intervals, tol):
 def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tuple[float, float]:
     """kappa_R = 0 must happen before D_R = 0: search below the D_R critical pressure."""
     if dr is None:
-        from dataclasses import replace
-
-        thr = replace(accuracy, dr_method="threshold", dr_extrapolate=False)
+        thr = accuracy.replace(dr_method="threshold", dr_extrapolate=False)
         dr = critical_pressure(tbar, gamma, "dr", thr, kernels, check_interval=False)
         f.flows, f.nfev = f.flows + dr.flows, f.nfev + dr.nfev  # part of this answer's cost
     p_dr = dr.pc_threshold if dr.pc_threshold is not None else dr.pc_ratio
@@ -528,13 +526,11 @@ def _kappa_bracket(f: _Counter, tbar, gamma, accuracy, kernels, dr=None) -> tupl
 
 def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interval):
     """p_c(t -> 0) from t = dr_threshold and t/10, with p_c(t) = p_c - A t^(1/2)."""
-    from dataclasses import replace
-
-    base = replace(accuracy, dr_extrapolate=False, dr_method="threshold")
+    base = accuracy.replace(dr_extrapolate=False, dr_method="threshold")
     coarse = critical_pressure(tbar, gamma, "dr", base, kernels, bracket, hint, check_interval)
     if coarse.pc_ratio is None:
         return coarse
-    fine_acc = replace(base, dr_threshold=accuracy.dr_threshold / 10)
+    fine_acc = base.replace(dr_threshold=accuracy.dr_threshold / 10)
     fine = critical_pressure(tbar, gamma, "dr", fine_acc, kernels, None, coarse.pc_ratio, check_interval)
     if fine.pc_ratio is None:
         return coarse

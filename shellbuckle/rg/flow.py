@@ -142,6 +142,16 @@ class Accuracy:
                 v = r.check(v, where)
                 v = int(v) if r.integer else float(v)
             object.__setattr__(self, f.name, v)
+        object.__setattr__(self, "_beyond_honoured", bool(beyond))  # not a field: records and sweeps unchanged
+
+    def replace(self, **changes) -> Accuracy:
+        """dataclasses.replace that keeps an Accuracy made by beyond_honoured beyond the honoured ranges (the
+        internal copies of a loose study accuracy, e.g. the threshold D_R bracket of the kappa criterion)."""
+        from dataclasses import replace
+
+        if getattr(self, "_beyond_honoured", False):
+            return Accuracy.beyond_honoured(self, **changes)
+        return replace(self, **changes)
 
 
 _BEYOND_HONOURED = contextvars.ContextVar("beyond_honoured", default=False)  # inside Accuracy.beyond_honoured only
