@@ -12,10 +12,13 @@ from dataclasses import dataclass, field
 
 from shellbuckle.rg.flow import Accuracy
 
-RG_CRITERIA = ("dr", "kn", "kappa")
-ACTIVATION_CRITERIA = ("activation", "combined-dr", "combined-kn")
-SIMULATION_CRITERIA = ("simulation",)  # shellbuckle.simulate.scene.thermal_pc (minutes per point)
-ALL_CRITERIA = RG_CRITERIA + ACTIVATION_CRITERIA + SIMULATION_CRITERIA
+from shellbuckle.params import (  # noqa: F401 - the names are defined once, in params; api re-exports them
+    ACTIVATION_CRITERIA,
+    ALL_CRITERIA,
+    BARRIER_MODELS,
+    RG_CRITERIA,
+    SIMULATION_CRITERIA,
+)
 
 
 def _contract_keys():
@@ -46,9 +49,10 @@ def regime_flags(gamma: float) -> tuple[set, list]:
 def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model, model, model_params, options):
     """(result object, record) of one point: the one path of pc_record and critical_pressure."""
     from shellbuckle import errors
+    from shellbuckle import params
 
-    tbar, gamma = errors.check("tbar", tbar), errors.check("gamma", gamma)
-    nu, ln_time_ratio = errors.check("nu", nu), errors.check("ln_time_ratio", ln_time_ratio)
+    tbar, gamma = params.check("tbar", tbar), params.check("gamma", gamma)
+    nu, ln_time_ratio = params.check("nu", nu), params.check("ln_time_ratio", ln_time_ratio)
     if accuracy is not None and not isinstance(accuracy, Accuracy):
         raise errors.InputError(f"accuracy = {accuracy!r}: must be a shellbuckle.Accuracy (or None for the default)")
     accuracy = accuracy or Accuracy()
@@ -132,7 +136,7 @@ def pc_record(
 
     ``model``: a built-in model name or a generated model folder (default: the paper's);
     ``model_params``: its parameters (defaults otherwise).  Both are recorded.
-    Inputs are checked against shellbuckle.errors.RANGES (InputError names the field);
+    Inputs are checked against shellbuckle.params.RANGES (InputError names the field);
     the record carries its validity: converged, flags, trusted (validity.pc), with
     ``outside_validity`` for gamma < 1e3 and ``paper_component`` for an activation or
     combined answer of another model (the barrier fits are the paper's)."""
@@ -169,7 +173,7 @@ def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", ac
     p_c(0) = 4 sqrt(kappa Y)/R0^2) and the validity of the answer, the same as pc_record's:
     ``converged``, ``flags`` (sorted) and ``trusted`` (shellbuckle.validity).  The RG and combined
     results also carry q_star_over_q_el, l_star_over_l_el, l_star_over_R0 and boundary.  Inputs are
-    checked against shellbuckle.errors.RANGES (InputError names the field and the allowed range).
+    checked against shellbuckle.params.RANGES (InputError names the field and the allowed range).
     """
     res, rec, accuracy = _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model, model,
                                   model_params, options)
@@ -190,14 +194,11 @@ def flow(tbar: float, gamma: float, p_ratio: float, accuracy: Accuracy | None = 
     from the cutoff Lambda down to q = pi/R0, or to where D_R reaches the buckling
     threshold (stop_at_buckling).  Plot it with :func:`shellbuckle.plots.flow_figure`.
     """
-    from shellbuckle import errors
+    from shellbuckle import params
     from shellbuckle.rg.flow import renormalized_flow
 
-    tbar, gamma, p_ratio = errors.check("tbar", tbar), errors.check("gamma", gamma), errors.check("p_ratio", p_ratio)
+    tbar, gamma, p_ratio = params.check("tbar", tbar), params.check("gamma", gamma), params.check("p_ratio", p_ratio)
     return renormalized_flow(tbar, gamma, p_ratio, accuracy or Accuracy(), stop_at_buckling=stop_at_buckling)
-
-
-BARRIER_MODELS = ("num", "app", "pogorelov", "simulate")
 
 
 @dataclass(frozen=True)
@@ -235,20 +236,21 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
     import math
 
     from shellbuckle import errors, validity
+    from shellbuckle import params
 
     if model not in BARRIER_MODELS:
         raise errors.InputError(f"model = {model!r}: must be one of {', '.join(BARRIER_MODELS)}")
-    nu = errors.check("nu", nu)
+    nu = params.check("nu", nu)
     if tbar is not None:
-        tbar = errors.check("tbar", tbar)
+        tbar = params.check("tbar", tbar)
         if tbar == 0.0:
             raise errors.InputError("tbar = 0.0: F_B/kT is infinite at T = 0; give tbar > 0, or leave it out for "
                                     "F_B/(Y R0^2) alone")
     detail = err = None
     rec: dict = {"flags": set()}
     if model == "simulate":
-        p_ratio = errors.check("barrier_p_ratio", p_ratio, "p_ratio")
-        gamma = errors.check("barrier_gamma", gamma, "gamma")
+        p_ratio = params.check("barrier_p_ratio", p_ratio, "p_ratio")
+        gamma = params.check("barrier_gamma", gamma, "gamma")
         from shellbuckle.barrier import axisym
 
         detail = axisym.barrier(gamma, nu, p_ratio)
@@ -261,8 +263,8 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
         from shellbuckle.barrier.fits import FIT_NU_MAX, FIT_NU_MIN, POG_MAX_P_RATIO
         from shellbuckle.barrier.fits import barrier as fit_barrier
 
-        p_ratio = errors.check("fit_p_ratio", p_ratio, "p_ratio")
-        gamma = errors.check("gamma", gamma)
+        p_ratio = params.check("fit_p_ratio", p_ratio, "p_ratio")
+        gamma = params.check("gamma", gamma)
         fy = float(fit_barrier(p_ratio, gamma, nu, model, exponent=exponent))
         if model != "pogorelov" and not FIT_NU_MIN <= nu <= FIT_NU_MAX:
             rec["flags"].add("outside_validity")  # the fits were simulated for 0.05 <= nu <= 0.5

@@ -112,13 +112,13 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
     from scipy.optimize import brentq
 
     from generated import rg_stiff
-    from shellbuckle import errors
+    from shellbuckle import params
     from shellbuckle.figures import pc_curve
     from shellbuckle.rg import flow
     from shellbuckle.rg.criteria import critical_pressure
 
-    curve_points = errors.check("points", curve_points)
-    processes = errors.check("processes", processes)
+    curve_points = params.check("points", curve_points)
+    processes = params.check("processes", processes)
 
     acc = Accuracy(rtol=1e-10, atol=1e-12)
     tbar, gamma, p = 1.0, 1e8, 0.5
@@ -232,10 +232,10 @@ def _fmt(t):
 
 def add_cli(sub):
     p = sub.add_parser("bench", help="speed against the lambdify + solve_ivp baseline (ratios)")
-    from shellbuckle import errors
+    from shellbuckle.cli import options
 
-    errors.add_argument(p, "--points", default=200, help="Tbar values of the Fig. pcs curve")
-    errors.add_argument(p, "--processes", default=2, help="worker processes")
+    options.add_argument(p, "--points", default=200, help="Tbar values of the Fig. pcs curve")
+    options.add_argument(p, "--processes", default=2, help="worker processes")
     p.add_argument("--json", action="store_true", help="print the cases as JSON (ours, baseline, ratio, target)")
     p.add_argument("--no-startup", action="store_true", help="skip the whole-process start-up cases")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")

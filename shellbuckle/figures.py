@@ -17,6 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from shellbuckle import errors, validity
+from shellbuckle import formats
+from shellbuckle.cli import options
+from shellbuckle import params
 from shellbuckle.api import pc_point
 from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy, boundary_x, renormalized_flow
@@ -51,11 +54,11 @@ def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy
 
     progress: a shellbuckle.progress.Progress, advanced by one per critical pressure as chunks finish."""
     tbars = np.asarray(tbars, dtype=float)
-    gamma = errors.check("gamma", gamma)
+    gamma = params.check("gamma", gamma)
     for t in tbars:
-        errors.check("tbar", float(t))
+        params.check("tbar", float(t))
     if processes is not None:
-        processes = errors.check("processes", processes)
+        processes = params.check("processes", processes)
     crit = list(criteria)
     if "kappa" in crit and "dr" in crit:  # kappa reuses the D_R result as its upper bracket
         crit = ["dr"] + [c for c in crit if c != "dr"]
@@ -142,7 +145,7 @@ def _write_csv(path: Path, rows, fields=None):
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
         for r in rows:
-            w.writerow({k: errors.csv_cell(v) for k, v in r.items() if k in fields})
+            w.writerow({k: formats.csv_cell(v) for k, v in r.items() if k in fields})
 
 
 def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accuracy=Accuracy(p_tol=1e-8),
@@ -153,7 +156,7 @@ def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accur
     from shellbuckle.progress import Progress
 
     out = Path(out)
-    points = errors.check("points", points)
+    points = params.check("points", points)
     if out.exists() and not out.is_dir():
         raise errors.InputError(f"--out {out}: is a file; give a directory for the CSV and PNG files")
     out.mkdir(parents=True, exist_ok=True)
@@ -310,12 +313,11 @@ def cmd_curve(a) -> int:
 def add_cli(sub):
     p = sub.add_parser("curve", help="data and plots of Figs. pcs, non-universal, lengthscale, pTJump")
     p.add_argument("--out", default="curves", help="output folder (default: curves/)")
-    from shellbuckle import errors
 
-    errors.add_argument(p, "--points", default=200, help="Tbar values of Fig. pcs (1e-4..1e4)")
-    errors.add_argument(p, "--processes", default=None, help="worker processes (default: 2 or the CPU count)")
-    errors.add_argument(p, "--p-tol", default=1e-8, help="tolerance of p_c/p_c(0)")
-    errors.add_argument(p, "--rtol", default=1e-10, help="DOP853 relative tolerance")
+    options.add_argument(p, "--points", default=200, help="Tbar values of Fig. pcs (1e-4..1e4)")
+    options.add_argument(p, "--processes", default=None, help="worker processes (default: 2 or the CPU count)")
+    options.add_argument(p, "--p-tol", default=1e-8, help="tolerance of p_c/p_c(0)")
+    options.add_argument(p, "--rtol", default=1e-10, help="DOP853 relative tolerance")
     p.add_argument("--no-plot", action="store_true")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=cmd_curve)

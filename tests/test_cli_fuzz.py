@@ -5,7 +5,7 @@ with finite, huge, tiny, negative, NaN, infinite and string values.  Asserted: t
 or a documented one (shellbuckle.errors.EXIT_CODES), no traceback, no nan or inf printed as a number.
 
 The options and their allowed ranges are read from the parser itself (every ranged option's type
-carries its errors.Range).  To stay cheap, only `pc` and `flow` (with loose tolerances) and
+carries its params.Range).  To stay cheap, only `pc` and `flow` (with loose tolerances) and
 `ranges` may get all-valid vectors; every other subcommand gets at least one invalid value, so
 that its validation path runs but no long work.  Profiles (tests/conftest.py): "ci" (default,
 fixed seed, few examples) and `pytest --hypothesis-profile=long`.
@@ -22,6 +22,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from shellbuckle import cli, errors
+from shellbuckle import params
 
 NUMBER_WORD = re.compile(r"(?<![A-Za-z_])[-+]?(nan|inf|infinity)(?![A-Za-z_])", re.IGNORECASE)
 CHEAP = {"pc", "flow", "ranges"}
@@ -60,7 +61,7 @@ def _range(action):
     return getattr(action.type, "range", None)
 
 
-def _rejected(r: errors.Range, s: str) -> bool:
+def _rejected(r: params.Range, s: str) -> bool:
     try:
         r.argtype("--x")(s)
     except argparse.ArgumentTypeError:
@@ -68,7 +69,7 @@ def _rejected(r: errors.Range, s: str) -> bool:
     return False
 
 
-def _invalid(r: errors.Range):
+def _invalid(r: params.Range):
     """Values the range rejects (the hostile strings, beyond the ends, the open ends, fractions)."""
     out = list(HOSTILE)
     if r.lo is not None:
@@ -84,7 +85,7 @@ def _invalid(r: errors.Range):
     return st.sampled_from([x for x in out if _rejected(r, x)])
 
 
-def _valid(r: errors.Range, cheap: bool):
+def _valid(r: params.Range, cheap: bool):
     if cheap and r.name in CHEAP_VALID:
         return st.sampled_from(CHEAP_VALID[r.name])
     lo = -1e300 if r.lo is None else r.lo
@@ -199,13 +200,13 @@ def test_random_sweep_specs_are_valid_or_named_input_errors(d):
         assert isinstance(exc, errors.InputError) and str(exc)
         return
     n = math.prod(len(v) for v in spec.axes.values())
-    assert 1 <= n <= errors.RANGES["grid_points"].hi
+    assert 1 <= n <= params.RANGES["grid_points"].hi
     for k in ("tbar", "gamma", "nu", "ln_time_ratio"):
-        assert all(errors.RANGES[k].contains(v) for v in spec.axes[k])
+        assert all(params.RANGES[k].contains(v) for v in spec.axes[k])
         assert len(set(spec.axes[k])) == len(spec.axes[k])  # no point twice (issue 20: "1 rows for 2 points")
     a = spec.accuracy
     for f in ("rtol", "p_tol", "max_steps", "scan_points"):
-        assert type(getattr(a, f)) is (int if errors.RANGES[f].integer else float)  # typed, not "1e-8"
+        assert type(getattr(a, f)) is (int if params.RANGES[f].integer else float)  # typed, not "1e-8"
 
 
 # ----------------------------------------------------------------------------- issue 20, item 8: the command line
@@ -295,7 +296,7 @@ def test_text_output_prints_paper_component(capsys):
 
 
 def test_a_later_plain_int_option_is_bounded_too(capsys, monkeypatch):
-    """An add_cli subcommand's plain type=int option outside the table gets errors.bounded_int."""
+    """An add_cli subcommand's plain type=int option outside the table gets options.bounded_int."""
     def add_cli(sub):
         p = sub.add_parser("count")
         p.add_argument("--copies", type=int, default=1)

@@ -12,7 +12,10 @@ import re
 import pytest
 
 from shellbuckle import cli, errors, sweep, validity
-from shellbuckle.errors import RANGES, InputError, Range
+from shellbuckle import formats
+from shellbuckle import params
+from shellbuckle.errors import InputError
+from shellbuckle.params import RANGES, Range
 
 NUMBER_WORD = re.compile(r"(?<![A-Za-z_])[-+]?(nan|inf|infinity)(?![A-Za-z_])", re.IGNORECASE)
 
@@ -43,9 +46,9 @@ def test_range_text_check_and_messages():
 
 
 def test_register_refuses_a_second_different_range_of_one_name():
-    errors.register(RANGES["tbar"])  # the same: fine
+    params.register(RANGES["tbar"])  # the same: fine
     with pytest.raises(ValueError, match="registered twice"):
-        errors.register(Range("tbar", 0.0, 1.0))
+        params.register(Range("tbar", 0.0, 1.0))
 
 
 def test_accuracy_and_api_read_the_table():
@@ -275,9 +278,9 @@ def test_no_nan_or_inf_in_a_flow_csv_or_scene_table(capsys, tmp_path):
     from shellbuckle.scenes import _g
 
     assert _g(float("-inf")) == "n/a" and _g(float("nan")) == "n/a"
-    assert errors.csv_cell(float("nan")) == "" and errors.csv_cell(float("-inf")) == ""
-    assert errors.csv_cell(0.5) == "0.5" and errors.csv_cell([0.5, float("nan")]) == "[0.5, null]"
-    assert errors.json_safe({"a": [1.0, float("inf")], "b": float("nan")}) == {"a": [1.0, None], "b": None}
+    assert formats.csv_cell(float("nan")) == "" and formats.csv_cell(float("-inf")) == ""
+    assert formats.csv_cell(0.5) == "0.5" and formats.csv_cell([0.5, float("nan")]) == "[0.5, null]"
+    assert formats.json_safe({"a": [1.0, float("inf")], "b": float("nan")}) == {"a": [1.0, None], "b": None}
     code, out, _ = run(capsys, "flow", "--tbar", "1", "--p-ratio", "0.9", "--through", "--rtol", "1e-6")
     assert code in (0, 3) and not NUMBER_WORD.search(out)
 

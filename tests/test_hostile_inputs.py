@@ -14,6 +14,7 @@ from hypothesis import strategies as st
 
 import shellbuckle as sb
 from shellbuckle import errors, validity
+from shellbuckle import params
 from shellbuckle.api import pc_record
 from shellbuckle.barrier.fits import FIT_NU_MAX, FIT_NU_MIN
 from shellbuckle.errors import InputError
@@ -33,14 +34,14 @@ def test_accuracy_the_method_cannot_honour_is_refused_naming_field_and_range(fie
     with pytest.raises(InputError) as exc:
         Accuracy(**{field: value})
     msg = str(exc.value)
-    assert f"accuracy.{field}" in msg and errors.RANGES[field].text() in msg
+    assert f"accuracy.{field}" in msg and params.RANGES[field].text() in msg
 
 
 def test_the_loosest_allowed_tolerances_keep_pc_within_2e_7():
     """The ends of the table's rtol/atol ranges are honoured: p_c within 2e-7 of the default's
     (measured: 1.5e-7 kn, 4.8e-8 dr at rtol 1e-6; 6e-9 at atol 1e-8; Tbar = 1)."""
     ref = sb.critical_pressure(1.0, 1e8, "dr").pc_ratio
-    for kw in ({"rtol": errors.RANGES["rtol"].hi}, {"atol": errors.RANGES["atol"].hi}):
+    for kw in ({"rtol": params.RANGES["rtol"].hi}, {"atol": params.RANGES["atol"].hi}):
         r = sb.critical_pressure(1.0, 1e8, "dr", Accuracy(**kw))
         assert r.trusted and abs(r.pc_ratio - ref) < 2e-7
 
@@ -49,8 +50,8 @@ def test_the_smallest_allowed_cutoff_keeps_pc_within_1p5e_4_of_the_infinite_cuto
     """p_c(Lambda) - p_c(Lambda -> oo) falls as cutoff_factor^-2 (measured: -1.3e-4 at 30, -1.15e-5 at 100,
     Tbar = 10); factor 10, allowed before, gave -1.2e-3."""
     pc = {f: sb.critical_pressure(10.0, 1e8, "dr", Accuracy(cutoff_factor=f)).pc_ratio
-          for f in (errors.RANGES["cutoff_factor"].lo, 100.0, 1e4)}
-    lo = errors.RANGES["cutoff_factor"].lo
+          for f in (params.RANGES["cutoff_factor"].lo, 100.0, 1e4)}
+    lo = params.RANGES["cutoff_factor"].lo
     assert abs(pc[lo] - pc[1e4]) < 1.5e-4
     assert 0.7 * (100.0 / lo) ** 2 < (pc[lo] - pc[1e4]) / (pc[100.0] - pc[1e4]) < 1.3 * (100.0 / lo) ** 2
 
@@ -92,7 +93,7 @@ def test_accuracy_stores_a_number_of_its_type_inside_the_table_or_refuses(name, 
         assert f"accuracy.{name}" in str(exc)
         return
     v = getattr(a, name)
-    r = errors.RANGES[name]
+    r = params.RANGES[name]
     assert type(v) is type(FIELDS[name].default) and r.contains(v) and v == value
 
 

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from shellbuckle import errors
+from shellbuckle import params
 from shellbuckle.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -122,7 +123,7 @@ def test_the_documented_maximum_seed_is_accepted_exactly():
     top = 2**63 - 1
     a = build_parser("simulate").parse_args(["simulate", "--tbar", "1", "--out", "x.h5", "--seed", str(top)])
     assert a.seed == top and isinstance(a.seed, int)
-    r = errors.RANGES["seed"]
+    r = params.RANGES["seed"]
     assert r.check(top) == top and r.check(np.int64(top)) == top
     assert r.check(2**62 + 1) == 2**62 + 1  # not rounded through a float (2**62 + 1 -> 2**62 was another run)
     with pytest.raises(errors.InputError, match="seed"):

@@ -493,12 +493,12 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
     :func:`default_elements`) and, with refine=True, on 2 n_nodes.  F_B is the fine value;
     error_estimate = |F_2n - F_n|/3 is the Richardson estimate of its error (the scheme is
     second order, checked in docs/barrier.md) and F_B_richardson the extrapolation."""
-    from shellbuckle import errors
+    from shellbuckle import params
 
-    gamma = errors.check("barrier_gamma", gamma, "gamma")
-    nu = errors.check("nu", nu)
-    p_ratio = errors.check("barrier_p_ratio", p_ratio, "p_ratio")
-    n_nodes = errors.check("barrier_nodes", n_nodes or default_elements(gamma), "n_nodes")
+    gamma = params.check("barrier_gamma", gamma, "gamma")
+    nu = params.check("nu", nu)
+    p_ratio = params.check("barrier_p_ratio", p_ratio, "p_ratio")
+    n_nodes = params.check("barrier_nodes", n_nodes or default_elements(gamma), "n_nodes")
     t0 = time.perf_counter()
     p = p_ratio * critical_pressure(gamma)
     zest = min(zeta_estimate or pogorelov_zeta_estimate(gamma, p_ratio), 1.0)

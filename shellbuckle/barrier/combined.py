@@ -19,7 +19,6 @@ docs/reproduction.md):
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import asdict, dataclass, field
 from types import SimpleNamespace

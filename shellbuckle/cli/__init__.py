@@ -17,15 +17,19 @@ import math
 import sys
 
 from shellbuckle import __version__, errors, validity
+from shellbuckle.cli import boundary
+from shellbuckle import formats
+from shellbuckle.cli import options
+from shellbuckle import params
 
 
 def _accuracy_args(p):
     g = p.add_argument_group("accuracy")
-    errors.add_argument(g, "--rtol", default=1e-10, help="DOP853 relative tolerance")
-    errors.add_argument(g, "--atol", default=1e-12, help="DOP853 absolute tolerance")
-    errors.add_argument(g, "--dr-threshold", default=1e-3, help="D_R/m at which the D_R criterion fires")
-    errors.add_argument(g, "--p-tol", default=1e-10, help="tolerance of p_c/p_c(0)")
-    errors.add_argument(g, "--cutoff-factor", default=100.0, help="Lambda = factor * max(q_el, q_th)")
+    options.add_argument(g, "--rtol", default=1e-10, help="DOP853 relative tolerance")
+    options.add_argument(g, "--atol", default=1e-12, help="DOP853 absolute tolerance")
+    options.add_argument(g, "--dr-threshold", default=1e-3, help="D_R/m at which the D_R criterion fires")
+    options.add_argument(g, "--p-tol", default=1e-10, help="tolerance of p_c/p_c(0)")
+    options.add_argument(g, "--cutoff-factor", default=100.0, help="Lambda = factor * max(q_el, q_th)")
     g.add_argument("--dr-extrapolate", action="store_true",
                    help="D_R criterion: extrapolate the threshold to 0 (thresholds t and t/10)")
     g.add_argument("--dr-method", choices=("limit", "threshold", "extrapolate"), default="limit",
@@ -49,7 +53,7 @@ def _num(v, fmt):
 
 
 def print_json(obj, **kw) -> None:
-    print(json.dumps(errors.json_safe(obj), allow_nan=False, **kw))
+    print(json.dumps(formats.json_safe(obj), allow_nan=False, **kw))
 
 
 def cmd_pc(a) -> int:
@@ -82,7 +86,7 @@ def cmd_pc(a) -> int:
             if key in rec and rec[key] not in ("", None, []):
                 v = rec[key]
                 fmt = ".10g" if key == "pc_threshold" else ".3g"
-                print(f"{key:<16s} {_num(v, fmt) if isinstance(v, float) else errors.json_safe(v)}")
+                print(f"{key:<16s} {_num(v, fmt) if isinstance(v, float) else formats.json_safe(v)}")
         if bad:
             print(f"validity         NOT TRUSTED ({', '.join(bad)}): exit code {code}"
                   + ("" if a.best_effort else "; --best-effort to accept it"))
@@ -99,7 +103,7 @@ def cmd_flow(a) -> int:
     tr = renormalized_flow(a.tbar, a.gamma, a.p_ratio, _accuracy(a), stop_at_buckling=not a.through)
     rows = list(zip(tr.x, tr.k, tr.P, tr.y, tr.d))
     header = "q_over_q_el,kappa_R_over_kappa,p_R_over_p_c,Y_R_over_Y,D_R_over_Y_R0m2"
-    lines = [header] + [",".join(errors.csv_cell(float(v)) for v in r) for r in rows]
+    lines = [header] + [",".join(formats.csv_cell(float(v)) for v in r) for r in rows]
     empty = sum(1 for r in rows if not all(math.isfinite(float(v)) for v in r))
     st = tr.summary.status
     if a.csv:
@@ -126,14 +130,14 @@ def cmd_flow(a) -> int:
 
 def cmd_ranges(a) -> int:
     """The table of allowed parameter ranges and the exit codes."""
-    print(errors.ranges_table())
+    print(params.ranges_table())
     print()
     for code, what in sorted(errors.EXIT_CODES.items()):
         print(f"exit {code:<4d} {what}")
     return 0
 
 
-GLOBAL_FLAGS = errors.GLOBAL_FLAGS
+GLOBAL_FLAGS = options.GLOBAL_FLAGS
 
 
 def _sub(name, module):
@@ -148,7 +152,7 @@ def _sub(name, module):
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The parser; with ``command`` (a subcommand name) only the modules that command
     needs are imported (start-up: `pc --criterion activation` must not load numba)."""
-    ap = errors.OneLineParser(
+    ap = options.OneLineParser(
         prog="shellbuckle", description="Buckling of thermally fluctuating spherical shells",
         epilog="exit codes: " + "; ".join(f"{c} {w.split(':')[0]}" for c, w in sorted(errors.EXIT_CODES.items()))
         + " (docs/errors.md; `shellbuckle ranges` lists every parameter's allowed range)",
@@ -159,14 +163,14 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     sub = ap.add_subparsers(dest="command", required=True)
 
     p = sub.add_parser("pc", help="critical pressure p_c(T)/p_c(0) under a criterion")
-    errors.add_argument(p, "--tbar", required=True, help="Tbar = kB T sqrt(gamma)/kappa")
-    errors.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
+    options.add_argument(p, "--tbar", required=True, help="Tbar = kB T sqrt(gamma)/kappa")
+    options.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
     p.add_argument(
         "--criterion", default="dr",
         choices=["dr", "kn", "kappa", "activation", "combined-dr", "combined-kn", "simulation"],
     )
-    errors.add_argument(p, "--nu", default=1.0 / 3.0, help="Poisson ratio (activation)")
-    errors.add_argument(p, "--ln-time-ratio", default=1.0, help="ln(t_exp/tau)")
+    options.add_argument(p, "--nu", default=1.0 / 3.0, help="Poisson ratio (activation)")
+    options.add_argument(p, "--ln-time-ratio", default=1.0, help="ln(t_exp/tau)")
     p.add_argument("--barrier-model", default="num", choices=["num", "app", "pogorelov"])
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--model", default=None, help="built-in model name or generated model folder (default paper)")
@@ -175,9 +179,9 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_pc)
 
     p = sub.add_parser("flow", help="one renormalized flow kappa_R, p_R, Y_R, D_R over q (CSV)")
-    errors.add_argument(p, "--tbar", required=True, help="Tbar = kB T sqrt(gamma)/kappa")
-    errors.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
-    errors.add_argument(p, "--p-ratio", required=True, help="bare p/p_c(0)")
+    options.add_argument(p, "--tbar", required=True, help="Tbar = kB T sqrt(gamma)/kappa")
+    options.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
+    options.add_argument(p, "--p-ratio", required=True, help="bare p/p_c(0)")
     p.add_argument("--csv", help="write CSV here (default: stdout)")
     p.add_argument("--through", action="store_true", help="do not stop where D_R reaches the threshold")
     p.add_argument("--plot", metavar="FILE", help="write a figure (PNG, or SVG by suffix or --format; shellbuckle[plot])")
@@ -207,7 +211,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         if add is not None:
             add(sub)
     for p in sub.choices.values():  # the one table of ranges, also for options declared as plain float/int
-        errors.apply_table(p)
+        options.apply_table(p)
     return ap
 
 
@@ -219,7 +223,7 @@ def _check_parsed(ap, a) -> None:
     output files of OUTPUT_FILES before any work."""
     for dest in OUTPUT_FILES.get(a.command, ()):
         if getattr(a, dest, None):
-            errors.check_output_file(getattr(a, dest), "--" + dest)
+            formats.check_output_file(getattr(a, dest), "--" + dest)
     sub = next(x for x in ap._actions if isinstance(x, argparse._SubParsersAction)).choices.get(a.command)
     for act in sub._actions if sub is not None else ():
         r = getattr(act.type, "range", None)
@@ -234,7 +238,7 @@ def main(argv=None) -> int:
 
     Catches everything for every subcommand, also those registered through add_cli."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    argv, debug, best_effort = errors.split_global_flags(argv)
+    argv, debug, best_effort = options.split_global_flags(argv)
     command = next((x for x in argv if not x.startswith("-")), "")
 
     def run():
@@ -244,7 +248,7 @@ def main(argv=None) -> int:
         _check_parsed(ap, a)
         return a.func(a)
 
-    return errors.run_boundary(command, run, debug)
+    return boundary.run_boundary(command, run, debug)
 
 
 if __name__ == "__main__":

@@ -16,13 +16,13 @@ def _plot(res: BarrierResult, path: str, fmt: str | None = None):
 def add_cli(subparsers):
     """Add the ``barrier`` subcommand to an argparse subparsers object."""
     sp = subparsers.add_parser("barrier", help="single-dimple energy barrier F_B of the axisymmetric shell")
-    from shellbuckle import errors
+    from shellbuckle.cli import options
 
-    errors.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
-    errors.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
-    errors.add_argument(sp, "--p-ratio", "barrier_p_ratio", required=True,
+    options.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
+    options.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
+    options.add_argument(sp, "--p-ratio", "barrier_p_ratio", required=True,
                         help="p/p_c with p_c = 4 sqrt(Y kappa)/R0^2")
-    errors.add_argument(sp, "--nodes", "barrier_nodes", default=None,
+    options.add_argument(sp, "--nodes", "barrier_nodes", default=None,
                         help="elements of the coarse mesh (fine: twice; default ~14 per elastic length)")
     sp.add_argument("--json", action="store_true", help="print JSON")
     sp.add_argument("--plot", metavar="FILE", default=None, help="write F(zeta) and the barrier shape")
@@ -32,7 +32,7 @@ def add_cli(subparsers):
     sp.add_argument("--mesh", choices=["ico", "cube"], default="ico", help="3D mesh: icosahedral or refined cube")
     from shellbuckle.shell3d import ranges  # noqa: F401  (registers shape_vertices)
 
-    errors.add_argument(sp, "--vertices", "shape_vertices", default=None,
+    options.add_argument(sp, "--vertices", "shape_vertices", default=None,
                         help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2); default the smallest resolved "
                              "mesh, 1.5 edges per elastic length gamma^(-1/4) (10892 at gamma 1e5); fewer are flagged "
                              "under_resolved")
@@ -42,7 +42,7 @@ def add_cli(subparsers):
 
 
 def _print_json(rec: dict) -> None:
-    from shellbuckle.errors import json_safe
+    from shellbuckle.formats import json_safe
 
     print(json.dumps(json_safe(rec), indent=2, allow_nan=False))
 

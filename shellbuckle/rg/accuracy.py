@@ -180,10 +180,10 @@ def cmd_accuracy(a) -> int:
 
 def add_cli(sub):
     p = sub.add_parser("accuracy", help="work-precision table: error against time and RHS evaluations")
-    from shellbuckle import errors
+    from shellbuckle.cli import options
 
-    errors.add_argument(p, "--tbar", default=1.0, help="Tbar = kB T sqrt(gamma)/kappa")
-    errors.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
+    options.add_argument(p, "--tbar", default=1.0, help="Tbar = kB T sqrt(gamma)/kappa")
+    options.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
     p.add_argument("--plot", help="write a work-precision PNG here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     p.set_defaults(func=cmd_accuracy)

@@ -33,7 +33,7 @@ from shellbuckle.rg.contract import PcContract
 from shellbuckle.rg.flow import Accuracy
 from shellbuckle.rg.roots import NoSignChange, brentq  # scipy's algorithm without importing scipy.optimize (~1 s)
 
-CRITERIA = ("dr", "kn", "kappa")
+from shellbuckle.params import RG_CRITERIA as CRITERIA
 _KN_STOP = 0.05  # stop a flow once its margin is this far past the criterion
 
 

@@ -117,9 +117,10 @@ class Accuracy:
             _BEYOND_HONOURED.reset(token)
 
     def __post_init__(self):
-        # every field typed and ranged through the one table (shellbuckle.errors.RANGES): a value is
+        # every field typed and ranged through the one table (shellbuckle.params.RANGES): a value is
         # coerced only where that is exact (16.0 -> 16 for an integer field), otherwise refused
-        from shellbuckle.errors import RANGES, InputError, shown_value
+        from shellbuckle.errors import InputError
+        from shellbuckle.params import RANGES, shown_value
 
         beyond = _BEYOND_HONOURED.get()
         for f in fields(self):

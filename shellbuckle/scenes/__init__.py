@@ -25,7 +25,7 @@ every barrier the record of the builder `barrier` uses (:func:`shellbuckle.api.b
 for the fits and the axisymmetric simulation, ``shell3d.study.cli_record`` for the 3D
 saddle), and their ``converged``/``flags``/``trusted`` come from shellbuckle.validity.
 Flows and RHS evaluations are read off those records (``flows``, ``nfev``).
-Inputs are checked through the one range table (shellbuckle.errors.RANGES).
+Inputs are checked through the one range table (shellbuckle.params.RANGES).
 
 Quantities in TOML files carry units ("0.1 GPa", "1 nm", "10 um", "300 K",
 "1 kPa"), parsed by pint (the optional extra ``units``).  Python callers may also
@@ -50,7 +50,11 @@ from pathlib import Path
 
 from generated import classical as _cl
 from shellbuckle import api, errors, validity
-from shellbuckle.errors import RANGES, InputError, json_safe
+from shellbuckle.cli import boundary
+from shellbuckle.cli import options
+from shellbuckle.errors import InputError
+from shellbuckle.params import RANGES
+from shellbuckle.formats import json_safe
 from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.flow import Accuracy
 
@@ -179,7 +183,7 @@ def quantity(name: str, value, bare_numbers: str = "si") -> float:
 
 
 def _check(name: str, value, where: str | None = None):
-    """``value`` checked against the one range table (errors.RANGES[name]); SceneError names ``where``."""
+    """``value`` checked against the one range table (params.RANGES[name]); SceneError names ``where``."""
     try:
         return RANGES[name].check(value, where or name)
     except InputError as exc:
@@ -1460,7 +1464,7 @@ def _columns(cols, rows, indent="     "):
 
 
 def cmd_run(a) -> int:
-    """Errors propagate to the boundary (shellbuckle.cli.main, errors.run_boundary): one line, exit 2/3/4."""
+    """Errors propagate to the boundary (shellbuckle.cli.main, boundary.run_boundary): one line, exit 2/3/4."""
     scenes = [load_scene(p) for p in a.scenes] if a.scenes else default_scenes()
     results = []
     for sc in scenes:
@@ -1510,12 +1514,12 @@ def add_cli(subparsers) -> None:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="python -m shellbuckle.scenes")
     add_cli(ap.add_subparsers(dest="command", required=True))
-    argv, debug, best_effort = errors.split_global_flags(list(sys.argv[1:] if argv is None else argv))
+    argv, debug, best_effort = options.split_global_flags(list(sys.argv[1:] if argv is None else argv))
 
     def run():
         a = ap.parse_args(["run"] + argv)
         a.best_effort = best_effort
         return a.func(a)
 
-    return errors.run_boundary("run", run, debug)
+    return boundary.run_boundary("run", run, debug)
 

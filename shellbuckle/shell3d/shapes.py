@@ -171,27 +171,27 @@ def depth_map_png(se: ShellEnergy, states, labels, path: str):
 
 def add_cli(subparsers):
     sp = subparsers.add_parser("shapes", help="3D enthalpy curves F(zeta) forward/reverse (CSV) and shapes (PNG)")
-    from shellbuckle import errors
+    from shellbuckle.cli import options
 
     from . import ranges  # noqa: F401  (registers the shape_* ranges)
 
-    errors.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
-    errors.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
-    errors.add_argument(sp, "--p-ratio", "shape_p_ratio", required=True, help="p/p_c with p_c = 4 gamma^(-1/2) Y/R0")
+    options.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
+    options.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
+    options.add_argument(sp, "--p-ratio", "shape_p_ratio", required=True, help="p/p_c with p_c = 4 gamma^(-1/2) Y/R0")
     sp.add_argument("--mesh", choices=sorted(set(MESHES) - {"icosahedral"}), default="ico")
-    errors.add_argument(sp, "--vertices", "shape_vertices", default=1442, help="about this many vertices")
+    options.add_argument(sp, "--vertices", "shape_vertices", default=1442, help="about this many vertices")
     sp.add_argument("--pole", choices=["regular", "disclination"], default="regular",
                     help="put the constrained pole on a regular vertex or on a disclination")
-    errors.add_argument(sp, "--zeta-max", "shape_zeta_max", default=None,
+    options.add_argument(sp, "--zeta-max", "shape_zeta_max", default=None,
                         help="largest indentation (R0); default 3x Pogorelov")
-    errors.add_argument(sp, "--steps", "shape_steps", default=30)
+    options.add_argument(sp, "--steps", "shape_steps", default=30)
     sp.add_argument("--no-reverse", action="store_true", help="forward sweep only")
     sp.add_argument("--constraint", choices=["z", "dr2", "both"], default="z",
                     help="z: pole distance (S fixed); dr2: the variance Delta R^2 about the centroid, z free, "
                          "from the compressed sphere; both: Delta R^2 at the fixed pole indentation --zeta")
-    errors.add_argument(sp, "--dr2-max", "shape_dr2_max", default=None,
+    options.add_argument(sp, "--dr2-max", "shape_dr2_max", default=None,
                         help="dr2: largest Delta R^2 (R0^2); default 2 x that of the axisymmetric barrier shape")
-    errors.add_argument(sp, "--zeta", "shape_zeta_max", default=None,
+    options.add_argument(sp, "--zeta", "shape_zeta_max", default=None,
                         help="both: the fixed pole indentation (R0); default the axisymmetric zeta_B")
     sp.add_argument("--csv", default=None, help="write the curves here (default: stdout)")
     sp.add_argument("--png", default=None, help="write depth maps and 3D views of selected states here")

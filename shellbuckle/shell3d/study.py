@@ -203,11 +203,12 @@ def mesh_sequence(kind: str, frequency: int) -> list[int]:
 def default_vertices(gamma: float, kind: str = "ico") -> int:
     """The resolved default mesh: min_resolved_vertices, or InputError when it exceeds the allowed range."""
     from shellbuckle import errors
+    from shellbuckle import params
 
     from . import ranges  # noqa: F401  (registers shape_vertices)
 
     need = min_resolved_vertices(gamma, kind)
-    r = errors.RANGES["shape_vertices"]
+    r = params.RANGES["shape_vertices"]
     if not r.contains(need):
         raise errors.InputError(
             f"gamma = {gamma:g}: a resolved {kind} mesh ({MIN_EDGES_PER_ELASTIC_LENGTH} edges per elastic length "
@@ -258,6 +259,7 @@ def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: s
     step is stable; under_resolved below MIN_EDGES_PER_ELASTIC_LENGTH; order_unconfirmed (error_estimate and
     F_B_richardson null) when the sequence does not give an order within EXPECTED_ORDER +- ORDER_TOLERANCE."""
     from shellbuckle import errors, validity
+    from shellbuckle import params
 
     from . import ranges  # noqa: F401
     from .mesh import frequency_for
@@ -266,10 +268,10 @@ def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: s
         raise errors.InputError(f"method = {method!r} must be 'mesh' or 'saddle'")
     if kind not in MESHES:
         raise errors.InputError(f"mesh = {kind!r} must be one of {sorted(MESHES)}")
-    gamma = errors.check("barrier_gamma", gamma, "gamma")
-    nu = errors.check("nu", nu)
-    p_ratio = errors.check("shape_p_ratio", p_ratio, "p_ratio")
-    n_vertices = default_vertices(gamma, kind) if n_vertices is None else errors.check(
+    gamma = params.check("barrier_gamma", gamma, "gamma")
+    nu = params.check("nu", nu)
+    p_ratio = params.check("shape_p_ratio", p_ratio, "p_ratio")
+    n_vertices = default_vertices(gamma, kind) if n_vertices is None else params.check(
         "shape_vertices", n_vertices, "vertices")
     t0 = time.perf_counter()
     ax = axisym_barrier(gamma, nu, p_ratio)

@@ -34,6 +34,7 @@ import numpy as np
 
 from generated import classical as _cl
 from shellbuckle import errors
+from shellbuckle import formats
 from shellbuckle import validity as _validity  # the one table of flags
 
 MIN_EDGES_PER_L_EL = 2.0
@@ -180,5 +181,5 @@ def record(rec: dict) -> dict:
     if rec.get("crumpled"):
         flags.add("collapsed")
     rec["flags"] = sorted(flags)
-    rec = errors.json_safe(rec)
+    rec = formats.json_safe(rec)
     return _validity.simulation(rec)

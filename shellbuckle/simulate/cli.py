@@ -21,28 +21,31 @@ from __future__ import annotations
 import json
 
 from shellbuckle import errors
+from shellbuckle import formats
+from shellbuckle.cli import options
+from shellbuckle import params
 
-errors.register(
-    errors.Range("sim_gamma", errors.GAMMA_MIN, 1e8, lo_open=True, doc="gamma of the simulated shell (the mesh must "
+params.register(
+    params.Range("sim_gamma", params.GAMMA_MIN, 1e8, lo_open=True, doc="gamma of the simulated shell (the mesh must "
                  "resolve l_el = pi R0 gamma^-1/4)"),
-    errors.Range("sim_nu", -1.0, 0.5, lo_open=True, doc="Poisson ratio of the triangulated shell"),
-    errors.Range("sim_vertices", 12, 20_000, integer=True, doc="vertices of the simulated mesh"),
-    errors.Range("sim_steps", 1, 10**10, integer=True, doc="Langevin steps"),
-    errors.Range("sample_every", 1, 10**8, integer=True, doc="steps between samples"),
-    errors.Range("sim_dt", 1e-6, 2.0, doc="BAOAB time step (units R0 sqrt(m/Y))"),
-    errors.Range("friction", 0.0, 1e3, doc="Langevin friction rate"),
-    errors.Range("p_rate", -10.0, 10.0, doc="ramp rate d(p/p_c(0))/dt"),
-    errors.Range("seed", 0, 2**63 - 1, integer=True, doc="random seed"),
-    errors.Range("l_max", 2, 60, integer=True, doc="largest spherical-harmonic degree recorded"),
-    errors.Range("burn_in", 0, 10**9, integer=True, doc="samples dropped before the spectrum"),
-    errors.Range("equilibration_steps", 1, 10**8, integer=True, doc="Langevin steps at the starting pressure "
+    params.Range("sim_nu", -1.0, 0.5, lo_open=True, doc="Poisson ratio of the triangulated shell"),
+    params.Range("sim_vertices", 12, 20_000, integer=True, doc="vertices of the simulated mesh"),
+    params.Range("sim_steps", 1, 10**10, integer=True, doc="Langevin steps"),
+    params.Range("sample_every", 1, 10**8, integer=True, doc="steps between samples"),
+    params.Range("sim_dt", 1e-6, 2.0, doc="BAOAB time step (units R0 sqrt(m/Y))"),
+    params.Range("friction", 0.0, 1e3, doc="Langevin friction rate"),
+    params.Range("p_rate", -10.0, 10.0, doc="ramp rate d(p/p_c(0))/dt"),
+    params.Range("seed", 0, 2**63 - 1, integer=True, doc="random seed"),
+    params.Range("l_max", 2, 60, integer=True, doc="largest spherical-harmonic degree recorded"),
+    params.Range("burn_in", 0, 10**9, integer=True, doc="samples dropped before the spectrum"),
+    params.Range("equilibration_steps", 1, 10**8, integer=True, doc="Langevin steps at the starting pressure "
                  "before a --stop-on-collapse run (its thermal reference volume)"),
 )
 
 
 def add_cli(subparsers) -> None:
     p = subparsers.add_parser("simulate", help="Langevin simulation of the triangulated shell (HDF5 output)")
-    ea = errors.add_argument
+    ea = options.add_argument
     ea(p, "--gamma", "sim_gamma", "Foeppl-von Karman number Y R0^2/kappa", default=1e3)
     ea(p, "--tbar", "tbar", "Tbar = kB T sqrt(gamma)/kappa", required=True)
     ea(p, "--nu", "sim_nu", "Poisson ratio", default=1.0 / 3.0)
@@ -84,7 +87,7 @@ def _vertices(a) -> int:
     need = resolved_vertices(a.gamma, a.mesh)
     if need <= DEFAULT_VERTICES:
         return DEFAULT_VERTICES
-    hi = errors.RANGES["sim_vertices"].hi
+    hi = params.RANGES["sim_vertices"].hi
     if need > hi:
         raise errors.InputError(f"--gamma = {a.gamma:g}: a resolved {a.mesh} mesh ({MIN_EDGES_PER_L_EL:g} edges per "
                                 f"l_el = pi R0 gamma^-1/4) needs {need} vertices, above the allowed {hi:g}; give "
@@ -117,7 +120,7 @@ def cmd_simulate(a) -> int:
     from shellbuckle.simulate.run import sample
     from shellbuckle.simulate.spectrum import Projector, minimize_enthalpy
 
-    errors.check_output_file(a.out, "--out")
+    formats.check_output_file(a.out, "--out")
     sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices)
     it = Integrator(dt=a.dt, kT=sy.kT_of_tbar(a.tbar), friction=a.friction)
     p0 = a.p_ratio * sy.pc0
@@ -173,7 +176,7 @@ def cmd_simulate(a) -> int:
     spec = sio.write_run(a.out, sy, it, tr, proj, burn_in=a.burn_in, harmonic=harmonic,
                          settings={k: v for k, v in vars(a).items() if k != "func"}, record=rec)
     rec["D_over_harmonic_l2_to_l5"] = spec.get("D_over_harmonic_l2_to_l5")
-    print(json.dumps(errors.json_safe(rec), allow_nan=False, sort_keys=True))
+    print(json.dumps(formats.json_safe(rec), allow_nan=False, sort_keys=True))
     code = validity.exit_code_of(rec["flags"], getattr(a, "best_effort", False), answered=True)
     bad = validity.untrusted(rec["flags"])
     if bad:

@@ -32,7 +32,7 @@ def write_run(path, system, integrator, tr, proj, burn_in: int = 0, harmonic=Non
         h.attrs["meta"] = json.dumps(tr.meta, sort_keys=True, default=str)
         h.attrs["stopped"] = tr.stopped
         if record is not None:
-            from shellbuckle.errors import json_safe
+            from shellbuckle.formats import json_safe
 
             h.attrs["record"] = json.dumps(json_safe(record), sort_keys=True, allow_nan=False, default=str)
         h.attrs["kT"] = integrator.kT

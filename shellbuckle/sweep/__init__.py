@@ -33,6 +33,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from shellbuckle import errors, validity
+from shellbuckle.cli import boundary
+from shellbuckle import logs
+from shellbuckle.cli import options
+from shellbuckle import params
 from shellbuckle.api import ALL_CRITERIA, CONTRACT_KEYS
 from shellbuckle.errors import InputError, ResourceError
 from shellbuckle.progress import Progress, format_duration
@@ -69,7 +73,7 @@ class OutputMismatch(SweepError):
     kind = InputError.kind
 
 
-MAX_GRID_POINTS = errors.RANGES["grid_points"].hi
+MAX_GRID_POINTS = params.RANGES["grid_points"].hi
 
 
 MAX_SPEC_DEPTH = 32  # tables and lists inside a sweep spec (a real one has 3: spec, axes, a list of values)
@@ -218,7 +222,7 @@ class SweepSpec:
         for k in AXES[1:]:  # every value against the one table of ranges, before any work
             for v in axes[k]:
                 try:
-                    errors.check(k, v, f"axes.{k}")
+                    params.check(k, v, f"axes.{k}")
                 except InputError as exc:
                     raise SpecError(str(exc)) from None
         size = math.prod(len(v) for v in axes.values())
@@ -246,10 +250,10 @@ class SweepSpec:
         from shellbuckle.models import checked
 
         try:
-            model, params = checked(d.get("model"), d.get("model_params", {}))
+            model, mparams = checked(d.get("model"), d.get("model_params", {}))
         except ValueError as exc:
             raise SpecError(str(exc)) from None
-        return cls(axes=axes, accuracy=accuracy, barrier_model=bm, title=title, model=model, model_params=params)
+        return cls(axes=axes, accuracy=accuracy, barrier_model=bm, title=title, model=model, model_params=mparams)
 
     @classmethod
     def from_toml(cls, path) -> SweepSpec:
@@ -869,7 +873,7 @@ class _Dask:
             ) from None
         self._own = not isinstance(scheduler, Client)
         if self._own:
-            errors.quiet_library_logging()  # a lost scheduler: one line from the boundary, not Dask's tracebacks
+            logs.quiet_library_logging()  # a lost scheduler: one line from the boundary, not Dask's tracebacks
         self.client = Client(scheduler) if self._own else scheduler
         self.workers = max(1, sum(self.client.nthreads().values()))
 
@@ -1027,9 +1031,9 @@ def run_sweep(
     t_start = time.perf_counter()
     # every option is checked before anything is written (a corrected rerun must not meet "exists")
     if workers is not None:
-        workers = errors.check("workers", workers)
+        workers = params.check("workers", workers)
     if chunk is not None:
-        chunk = errors.check("chunk", chunk)
+        chunk = params.check("chunk", chunk)
     _check_scheduler(scheduler)
     spec = load_spec(spec)
     # the output is its real file: the lock, the journal and the atomic rewrite all go through the
@@ -1174,14 +1178,14 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("spec", help="sweep spec (TOML, see docs/sweeps.md)")
     p.add_argument("--out", required=True, help="results file: CSV, or Parquet if it ends in .parquet (needs pyarrow)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted sweep into the same --out")
-    errors.add_argument(p, "--workers", default=None, help="processes on this machine (default: all cores)")
+    options.add_argument(p, "--workers", default=None, help="processes on this machine (default: all cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler tcp://HOST:PORT (needs shellbuckle[dask])")
-    errors.add_argument(p, "--chunk", default=None, help="points per task (default: from a calibration)")
+    options.add_argument(p, "--chunk", default=None, help="points per task (default: from a calibration)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
 def cmd_sweep(a) -> int:
-    """Errors propagate to the boundary (shellbuckle.cli.main or main below: errors.report)."""
+    """Errors propagate to the boundary (shellbuckle.cli.main or main below: boundary.report)."""
     rep = run_sweep(
         a.spec,
         a.out,
@@ -1203,9 +1207,9 @@ def add_cli(subparsers) -> None:
 
 
 def main(argv=None) -> int:
-    ap = errors.OneLineParser(prog="python -m shellbuckle.sweep", description=__doc__.split("\n")[0])
+    ap = options.OneLineParser(prog="python -m shellbuckle.sweep", description=__doc__.split("\n")[0])
     _add_arguments(ap)
-    errors.apply_table(ap)
-    argv, debug, _ = errors.split_global_flags(list(sys.argv[1:] if argv is None else argv))
-    return errors.run_boundary("sweep", lambda: cmd_sweep(ap.parse_args(argv)), debug)
+    options.apply_table(ap)
+    argv, debug, _ = options.split_global_flags(list(sys.argv[1:] if argv is None else argv))
+    return boundary.run_boundary("sweep", lambda: cmd_sweep(ap.parse_args(argv)), debug)
 
