@@ -194,3 +194,55 @@ ALL_CRITERIA = RG_CRITERIA + ACTIVATION_CRITERIA + SIMULATION_CRITERIA
 FIT_MODELS = ("num", "app", "pogorelov")
 BARRIER_MODELS = FIT_MODELS + ("simulate",)
 SCENE_BARRIER_MODELS = BARRIER_MODELS + ("saddle",)
+
+
+# --------------------------------------------------------------------------- the one spec parser of values
+RANGE_KEYS = ("start", "stop", "num", "log")
+
+
+def _number(where: str, v, error) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise error(f"{where} = {shown_value(v)}: must be a finite number")
+    return float(v)
+
+
+def range_values(where: str, value, conv=None, error=InputError, max_points: int | None = None) -> tuple:
+    """The values of a scene or sweep entry: one value, a list of values, or a range table
+    ``{start, stop, num, log}`` (num points, linear or geometric, the end points exact).
+
+    conv(where, v) -> float converts one value (default: a finite plain number); error is the InputError
+    subclass raised, naming ``where``.  Scenes and sweeps both read their values through this function."""
+    conv = conv or (lambda w, v: _number(w, v, error))
+    if isinstance(value, dict):
+        unknown = sorted(set(value) - set(RANGE_KEYS))
+        if unknown:
+            raise error(f"{where}: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(RANGE_KEYS)}")
+        for k in ("start", "stop", "num"):
+            if k not in value:
+                raise error(f"{where}: missing key {k!r} (a range needs start, stop, num and optionally log)")
+        start, stop = conv(f"{where}.start", value["start"]), conv(f"{where}.stop", value["stop"])
+        num, log = value["num"], value.get("log", False)
+        limit = max_points if max_points is not None else int(RANGES["grid_points"].hi)
+        if not (isinstance(num, int) and not isinstance(num, bool) and 1 <= num):
+            raise error(f"{where}.num = {shown_value(num)}: must be an integer >= 1")
+        if num > limit:  # checked before anything is allocated
+            raise error(f"{where}.num = {num!r}: at most {limit:g} points")
+        if not isinstance(log, bool):
+            raise error(f"{where}.log = {shown_value(log)}: must be true or false")
+        if log and not (start > 0 and stop > 0):
+            raise error(f"{where}: log = true needs start > 0 and stop > 0, got start = {value['start']!r}, "
+                        f"stop = {value['stop']!r}")
+        if num == 1:
+            return (start,)
+        if log:  # geometric spacing computed in plain floats, so that the grid is the same everywhere
+            r = math.log(stop / start)
+            vals = [start * math.exp(r * i / (num - 1)) for i in range(num)]
+        else:
+            vals = [start + (stop - start) * i / (num - 1) for i in range(num)]
+        vals[0], vals[-1] = start, stop
+        return tuple(float(v) for v in vals)
+    if isinstance(value, list):
+        if not value:
+            raise error(f"{where} = []: needs at least one value")
+        return tuple(conv(f"{where}[{i}]", v) for i, v in enumerate(value))
+    return (conv(where, value),)

@@ -116,6 +116,24 @@ class Accuracy:
         finally:
             _BEYOND_HONOURED.reset(token)
 
+    @classmethod
+    def from_table(cls, table, where: str = "accuracy", error=None) -> Accuracy:
+        """An Accuracy from a scene's or sweep's ``[accuracy]`` table: unknown keys and bad values are refused
+        as ``error`` (an InputError subclass) naming the key; the one parser of accuracy tables."""
+        from shellbuckle.errors import InputError
+
+        error = error or InputError
+        names = tuple(f.name for f in fields(cls))
+        if not isinstance(table, dict):
+            raise error(f"{where} = {table!r}: must be a table with keys from {', '.join(names)}")
+        unknown = sorted(set(table) - set(names))
+        if unknown:
+            raise error(f"{where}: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(names)}")
+        try:  # every field typed and ranged (coerced only where exact, else refused, naming the field)
+            return cls(**table)
+        except (TypeError, ValueError) as exc:
+            raise error(f"{where}: {exc}") from None
+
     def __post_init__(self):
         # every field typed and ranged through the one table (shellbuckle.params.RANGES): a value is
         # coerced only where that is exact (16.0 -> 16 for an integer field), otherwise refused

@@ -49,7 +49,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from generated import classical as _cl
-from shellbuckle import api, errors, validity
+from shellbuckle import api, errors, params, validity
 from shellbuckle.cli import boundary
 from shellbuckle.cli import options
 from shellbuckle.errors import InputError
@@ -88,7 +88,7 @@ EFFECT_KEYS = (
     "barrier_exponent", "simulation", "saddle_vertices", "saddle_mesh",
 )
 SIMULATIONS = ("thermal",)  # shellbuckle.simulate.scene: simulated pressure ramps (minutes per scene)
-RANGE_KEYS = ("start", "stop", "num", "log")
+from shellbuckle.params import RANGE_KEYS  # noqa: E402, F401
 ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
 
 # field -> (pint dimensionality, SI unit written out, example)
@@ -713,12 +713,7 @@ class Scene:
         _unknown(ef, EFFECT_KEYS, "effects")
         effects = Effects(**ef)
 
-        acc_in = d.get("accuracy", {})
-        _unknown(acc_in, ACCURACY_FIELDS, "accuracy")
-        try:
-            accuracy = Accuracy(**acc_in)
-        except (TypeError, ValueError) as exc:
-            raise SceneError(f"accuracy: {exc}") from None
+        accuracy = Accuracy.from_table(d.get("accuracy", {}), "accuracy", SceneError)
 
         nm = d.get("name", name)
         desc = d.get("description", "")
@@ -768,29 +763,8 @@ def _dimensionless(name):
 
 
 def _values(name: str, v, conv) -> tuple:
-    """One value, a list of values, or a range table {start, stop, num, log}."""
-    if isinstance(v, dict):
-        _unknown(v, RANGE_KEYS, name)
-        for k in ("start", "stop", "num"):
-            if k not in v:
-                raise SceneError(f"{name}: a range needs start, stop and num (and optionally log)")
-        a, b, n, log = conv(v["start"]), conv(v["stop"]), v["num"], v.get("log", False)
-        if not (isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 10_000):
-            raise SceneError(f"{name}.num = {n!r} outside the allowed range 1..10000")
-        if not isinstance(log, bool):
-            raise SceneError(f"{name}.log = {log!r} must be true or false")
-        if log and not (a > 0.0 and b > 0.0):
-            raise SceneError(f"{name}: a log range needs start and stop > 0, got {v['start']!r}, {v['stop']!r}")
-        if n == 1:
-            return (a,)
-        if log:
-            return tuple(a * (b / a) ** (i / (n - 1)) for i in range(n))
-        return tuple(a + (b - a) * i / (n - 1) for i in range(n))
-    if isinstance(v, list):
-        if not v:
-            raise SceneError(f"{name} = []: give at least one value")
-        return tuple(conv(x) for x in v)
-    return (conv(v),)
+    """One value, a list of values, or a range table {start, stop, num, log} (params.range_values)."""
+    return params.range_values(name, v, conv=lambda _where, x: conv(x), error=SceneError, max_points=10_000)
 
 
 # ----------------------------------------------------------------------------- results
@@ -1199,7 +1173,7 @@ def run_scene(scene: Scene) -> SceneResult:
     warn_list = scene.check()
     for w in warn_list:
         warnings.warn(w, SceneWarning, stacklevel=2)
-    params = {
+    parameters = {
         "nu": sh.nu, "gamma": gamma, "tbar": tbar, "E_Pa": sh.E, "h_m": sh.h,
         "kappa_J": sh.kappa, "Y_N_per_m": sh.Y, "R0_m": sh.R0,
         "temperature_K": co.temperature, "kT_J": kT, "kappa_over_kT": sh.kappa / kT if kT else None,
@@ -1212,7 +1186,7 @@ def run_scene(scene: Scene) -> SceneResult:
     }
     res = SceneResult(
         name=scene.name, description=scene.description, source=scene.source, outputs=list(scene.outputs),
-        parameters=params, assumptions=list(scene.assumptions),
+        parameters=parameters, assumptions=list(scene.assumptions),
     )
     cost = res.cost
     with warnings.catch_warnings(record=True) as caught:

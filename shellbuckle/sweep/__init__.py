@@ -53,7 +53,7 @@ AXES = ("criterion", "tbar", "gamma", "nu", "ln_time_ratio")
 REQUIRED_AXES = ("criterion", "tbar", "gamma")
 AXIS_DEFAULTS = {"nu": (1.0 / 3.0,), "ln_time_ratio": (1.0,)}
 TOP_KEYS = ("title", "barrier_model", "axes", "accuracy", "model", "model_params")
-RANGE_KEYS = ("start", "stop", "num", "log")
+from shellbuckle.params import RANGE_KEYS  # noqa: E402, F401
 BARRIER_MODELS = ("num", "app", "pogorelov")
 ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
 
@@ -110,44 +110,8 @@ def _axis_values(name: str, value) -> tuple:
             if v not in ALL_CRITERIA:
                 raise SpecError(f"{where}: {v!r} is not a criterion; allowed: {', '.join(ALL_CRITERIA)}")
         return tuple(vals)
-    if _is_number(value):
-        value = [value]
-    if isinstance(value, list):
-        if not value:
-            raise SpecError(f"{where} = []: needs at least one value")
-        for v in value:
-            if not (_is_number(v) and math.isfinite(v)):
-                raise SpecError(f"{where}: {v!r} is not a finite number")
-        return tuple(float(v) for v in value)
-    if isinstance(value, dict):
-        unknown = sorted(set(value) - set(RANGE_KEYS))
-        if unknown:
-            raise SpecError(f"{where}: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(RANGE_KEYS)}")
-        for k in ("start", "stop", "num"):
-            if k not in value:
-                raise SpecError(f"{where}: missing key {k!r} (a range needs start, stop, num and optionally log)")
-        start, stop, num, log = value["start"], value["stop"], value["num"], value.get("log", False)
-        for k, v in (("start", start), ("stop", stop)):
-            if not (_is_number(v) and math.isfinite(v)):
-                raise SpecError(f"{where}.{k} = {v!r}: must be a finite number")
-        if not (isinstance(num, int) and not isinstance(num, bool) and num >= 1):
-            raise SpecError(f"{where}.num = {num!r}: must be an integer >= 1")
-        if num > MAX_GRID_POINTS:  # checked before anything is allocated
-            raise SpecError(f"{where}.num = {num!r}: a sweep grid has at most {MAX_GRID_POINTS:g} points")
-        if not isinstance(log, bool):
-            raise SpecError(f"{where}.log = {log!r}: must be true or false")
-        if log and not (start > 0 and stop > 0):
-            raise SpecError(f"{where}: log = true needs start > 0 and stop > 0, got start = {start!r}, stop = {stop!r}")
-        if num == 1:
-            return (float(start),)
-        if log:
-            # geometric spacing computed in plain floats, so that the grid is the same everywhere
-            r = math.log(stop / start)
-            vals = [start * math.exp(r * i / (num - 1)) for i in range(num)]
-        else:
-            vals = [start + (stop - start) * i / (num - 1) for i in range(num)]
-        vals[0], vals[-1] = float(start), float(stop)
-        return tuple(float(v) for v in vals)
+    if isinstance(value, (dict, list)) or _is_number(value):
+        return params.range_values(where, value, error=SpecError, max_points=MAX_GRID_POINTS)
     raise SpecError(f"{where} = {value!r}: must be a number, a list, or a table {{start, stop, num, log}}")
 
 
@@ -231,16 +195,7 @@ class SweepSpec:
                 f"axes: the grid has {size:,} points ({' x '.join(str(len(axes[k])) for k in AXES)}), more than the "
                 f"limit of {MAX_GRID_POINTS:,.0f}: split it into several sweeps"
             )
-        acc_in = d.get("accuracy", {})
-        if not isinstance(acc_in, dict):
-            raise SpecError(f"accuracy = {acc_in!r}: must be a table with keys from {', '.join(ACCURACY_FIELDS)}")
-        unknown = sorted(set(acc_in) - set(ACCURACY_FIELDS))
-        if unknown:
-            raise SpecError(f"accuracy: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(ACCURACY_FIELDS)}")
-        try:  # Accuracy types every field (coerced only where exact, else refused, naming the field)
-            accuracy = Accuracy(**acc_in)
-        except ValueError as exc:
-            raise SpecError(str(exc)) from None
+        accuracy = Accuracy.from_table(d.get("accuracy", {}), "accuracy", SpecError)
         bm = d.get("barrier_model", "num")
         if bm not in BARRIER_MODELS:
             raise SpecError(f"barrier_model = {bm!r}: allowed: {', '.join(BARRIER_MODELS)}")
