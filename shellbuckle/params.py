@@ -182,6 +182,15 @@ def ranges_table() -> str:
     return "\n".join(f"{n:<{w}s}  {r.text():<28s}  {r.doc}" for n, r in sorted(RANGES.items()))
 
 
+# --------------------------------------------------------------------------- the UV cutoff
+def cutoff_x(tbar: float, factor: float = 100.0) -> float:
+    """Lambda/q_el = factor * max(1, q_th/q_el): far above both q_el and q_th, so that results do not depend on
+    it (Accuracy.cutoff_factor is ``factor``; the validity contract flags a q* at this cutoff)."""
+    from generated import classical
+
+    return factor * max(1.0, classical.thermal_x(tbar))
+
+
 # --------------------------------------------------------------------------- names defined once
 # The criteria of a critical pressure (api.pc_record, `shellbuckle pc`, scenes, sweeps).
 RG_CRITERIA = ("dr", "kn", "kappa")  # one-loop renormalization only (shellbuckle.rg.criteria)

@@ -132,7 +132,7 @@ def pc(rec: dict, cutoff_factor: float = 100.0) -> dict:
     x = rec.get("q_star_over_q_el")
     tbar = rec.get("tbar")
     if _finite(x) and x > 0 and _finite(tbar):
-        from shellbuckle.rg.flow import cutoff_x
+        from shellbuckle.params import cutoff_x
 
         if abs(math.log(x / cutoff_x(tbar, cutoff_factor))) < 1e-6:
             flags.add("cutoff")

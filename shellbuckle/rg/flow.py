@@ -27,6 +27,7 @@ from types import ModuleType
 import numpy as np
 
 from generated import classical as _classical
+from shellbuckle import params as _params
 
 _DEFAULT_KERNELS: ModuleType | None = None
 
@@ -188,9 +189,7 @@ def thermal_x(tbar: float) -> float:
     return _classical.thermal_x(tbar)
 
 
-def cutoff_x(tbar: float, factor: float = 100.0) -> float:
-    """Lambda/q_el: far above both q_el and q_th, so that results do not depend on it."""
-    return factor * max(1.0, thermal_x(tbar))
+cutoff_x = _params.cutoff_x  # defined once, beside the accuracy ranges (the validity contract reads it too)
 
 
 def boundary_x(gamma: float) -> float:
