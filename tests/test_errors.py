@@ -275,7 +275,7 @@ def test_sweep_status_ok_only_for_trusted_rows(tmp_path):
 
 
 def test_no_nan_or_inf_in_a_flow_csv_or_scene_table(capsys, tmp_path):
-    from shellbuckle.scenes import _g
+    from shellbuckle.scenes.report import _g
 
     assert _g(float("-inf")) == "n/a" and _g(float("nan")) == "n/a"
     assert formats.csv_cell(float("nan")) == "" and formats.csv_cell(float("-inf")) == ""

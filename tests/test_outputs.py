@@ -273,7 +273,7 @@ def test_import_is_cheap_and_api_is_lazy():
             "assert 'critical_pressure' in dir(sb); sb.Scene; assert 'numba' in sys.modules or True; "
             "print(sb.critical_pressure.__module__, sb.Scene.__module__)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.split() == ["shellbuckle.api", "shellbuckle.scenes"]
+    assert out.split() == ["shellbuckle.api", "shellbuckle.scenes.spec"]
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         sb.nope  # noqa: B018
 

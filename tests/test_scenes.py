@@ -13,6 +13,7 @@ from shellbuckle import cli
 from shellbuckle.rg import criteria
 from shellbuckle.rg import flow as _flow
 from shellbuckle import scenes as sc
+from shellbuckle.scenes import units
 from shellbuckle.api import pc_record
 from shellbuckle.rg.flow import Accuracy
 
@@ -324,7 +325,7 @@ def test_cli_default_scenes_table(capsys, monkeypatch):
 def test_without_pint_units_fail_clearly_and_si_numbers_still_work(monkeypatch):
     import sys
 
-    monkeypatch.setattr(sc, "_UREG", None)
+    monkeypatch.setattr(units, "_UREG", None)
     monkeypatch.setitem(sys.modules, "pint", None)  # import pint -> ImportError
     with pytest.raises(sc.SceneError, match=r"need pint: pip install 'shellbuckle\[units\]'"):
         sc.quantity("R0", "10 um")

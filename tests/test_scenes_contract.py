@@ -13,8 +13,9 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from shellbuckle import api, cli, validity
+from shellbuckle import api, cli, errors, validity
 from shellbuckle import scenes as sc
+from shellbuckle.scenes import run as scene_run
 from shellbuckle.rg.flow import Accuracy
 
 LOOSE = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
@@ -105,7 +106,7 @@ def test_small_gamma_is_flagged_as_pc_flags_it_not_by_the_scene():
 def test_small_gamma_flags_the_scene_only_activation_rows_too(monkeypatch):
     """The simulate/saddle activation rows are computed in the scene, not by pc_record: they get the same gamma
     rule (api.regime_flags), so gamma = 500 is outside_validity there as well."""
-    monkeypatch.setattr(sc, "_simulated_activation_pc", lambda scene, cost, saddle=False: (0.9, [], "stub root"))
+    monkeypatch.setattr(scene_run, "_simulated_activation_pc", lambda scene, cost, saddle=False: (0.9, [], "stub root"))
     s = _scene(shell={"gamma": 500.0}, conditions={"tbar": 2.0}, effects={"activation": ["simulate"]})
     e = _row(_run(s), "activation-simulate")
     assert e.pc_ratio == 0.9 and "outside_validity" in e.flags and e.trusted is False
@@ -279,14 +280,14 @@ def test_flow_rows_carry_validity():
 
 
 @pytest.mark.parametrize("exc, flags, note, code", [
-    (sc.InputError("gamma = 1e8: the method allows gamma <= 1.9e5"), ["no_answer", "outside_validity"], "refused:", 3),
+    (errors.InputError("gamma = 1e8: the method allows gamma <= 1.9e5"), ["no_answer", "outside_validity"], "refused:", 3),
     (RuntimeError("no bracket"), ["no_answer", "not_converged"], "failed:", 3),
 ])
 def test_a_row_whose_builder_raises_has_no_answer_and_says_why(monkeypatch, exc, flags, note, code):
     def raising(scene, criterion, **kw):
         raise exc
 
-    monkeypatch.setattr(sc, "_pc_record", raising)
+    monkeypatch.setattr(scene_run, "_pc_record", raising)
     res = _scene(shell={"gamma": 1e6}, conditions={"tbar": 1.0}, effects={"renormalization": ["kn"]}).run()
     (e,) = res.critical_pressures
     assert e.pc_ratio is None and e.flags == flags and not e.trusted and e.note.startswith(note)

@@ -196,7 +196,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("curve", "figures"),
         ("accuracy", "rg.accuracy"),
         ("bench", "bench"),
-        ("run", "scenes"),
+        ("run", "cli.scenes"),
         ("barrier", "cli.barrier"),
         ("shapes", "shell3d.shapes"),
         ("sweep", "sweep"),

@@ -1,7 +1,7 @@
-"""python -m shellbuckle.scenes"""
+"""python -m shellbuckle.scenes: the `shellbuckle run` command (shellbuckle.cli.scenes)."""
 
 import sys
 
-from shellbuckle.scenes import main
+from shellbuckle.cli.scenes import main
 
 sys.exit(main())
