@@ -346,8 +346,9 @@ DEFAULT_SCENES = ("polymer_capsule", "red_blood_cell", "red_blood_cell_flicker",
 
 
 def default_scene_paths() -> list:
-    """The built-in scenes (shellbuckle/scenes/*.toml): the paper's three examples first, then any others by name."""
-    root = importlib.resources.files("shellbuckle").joinpath("scenes")
+    """The built-in scenes (shellbuckle/scenes/data/*.toml): the paper's three examples first, then any others by
+    name."""
+    root = importlib.resources.files("shellbuckle.scenes").joinpath("data")
     paths = [p for p in root.iterdir() if p.name.endswith(".toml")]
     rank = {n: i for i, n in enumerate(DEFAULT_SCENES)}
     return sorted(paths, key=lambda p: (rank.get(p.name[:-5], len(rank)), p.name))
