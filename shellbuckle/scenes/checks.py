@@ -24,7 +24,7 @@ def _is_number(v) -> bool:
 def _check(name: str, value, where: str | None = None):
     """``value`` checked against the one range table (params.RANGES[name]); SceneError names ``where``."""
     try:
-        return RANGES[name].check(value, where or name)
+        return params.check(name, value, where or name)
     except InputError as exc:
         raise SceneError(str(exc)) from None
 

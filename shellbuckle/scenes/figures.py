@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from shellbuckle.barrier.fits import MODELS as FIT_MODELS
+from shellbuckle.params import FIT_MODELS
 from shellbuckle.plots import barrier_landscape_figure, fit_barrier_curves, flow_figure, save
 
 def _scene_extra(scene, res) -> str:

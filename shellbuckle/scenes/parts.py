@@ -6,15 +6,11 @@ import math
 from dataclasses import dataclass
 
 from generated import classical as _cl
-from shellbuckle.params import RANGES
+from shellbuckle.params import COMBINED_CRITERIA, FIT_MODELS, RANGES, RG_CRITERIA, SCENE_BARRIER_MODELS
 from shellbuckle.scenes.checks import SceneError, _check, _check_nu, _is_number, _names, _num, _positive, _pow10, _safe
 from shellbuckle.scenes.units import K_B
 
-RG_CRITERIA = ("dr", "kn", "kappa")
-BARRIER_MODELS = ("num", "app", "pogorelov", "simulate", "saddle")
 SADDLE_MESHES = ("ico", "cube")  # effects.saddle_mesh (shellbuckle.shell3d.mesh)
-from shellbuckle.barrier.fits import MODELS as FIT_MODELS  # noqa: E402  (the names, defined once)
-COMBINED_CRITERIA = ("combined-dr", "combined-kn")
 EXPONENTS = (1.5, 1.52)
 TBAR_MODES = ("bare", "renormalized")
 SHELL_FORMS = ("E, h, R0 [, nu]", "kappa, Y, R0 [, nu]", "gamma [, nu]")
@@ -199,7 +195,7 @@ class Effects:
             raise SceneError(f"effects.saddle_vertices = {self.saddle_vertices!r} outside the allowed range {sv.text()}")
         object.__setattr__(self, "simulation", _names(self.simulation, "effects.simulation", SIMULATIONS))
         object.__setattr__(self, "renormalization", _names(self.renormalization, "effects.renormalization", RG_CRITERIA))
-        object.__setattr__(self, "activation", _names(self.activation, "effects.activation", BARRIER_MODELS))
+        object.__setattr__(self, "activation", _names(self.activation, "effects.activation", SCENE_BARRIER_MODELS))
         object.__setattr__(self, "combination", _names(self.combination, "effects.combination", COMBINED_CRITERIA))
         if self.combination_barrier not in FIT_MODELS:
             raise SceneError(

@@ -10,7 +10,7 @@ from shellbuckle import validity
 from shellbuckle.errors import InputError
 from shellbuckle.params import RANGES
 from shellbuckle.rg import flow as _flow
-from shellbuckle.scenes.parts import FIT_MODELS
+from shellbuckle.params import FIT_MODELS
 from shellbuckle.scenes.results import Cost
 
 

@@ -3,17 +3,16 @@ TOML file; the built-in scenes."""
 
 from __future__ import annotations
 
-import dataclasses
 import importlib.resources
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from shellbuckle import api
-from shellbuckle.params import RANGES
+from shellbuckle.params import COMBINED_CRITERIA, RANGES, RG_CRITERIA, SCENE_BARRIER_MODELS
 from shellbuckle.rg.flow import Accuracy
 from shellbuckle.scenes.checks import SceneError, _dimensionless, _is_number, _names, _num, _positive, _safe, _values
-from shellbuckle.scenes.parts import BARRIER_MODELS, COMBINED_CRITERIA, RG_CRITERIA, SHELL_FORMS, Conditions, Effects, Shell
+from shellbuckle.scenes.parts import SHELL_FORMS, Conditions, Effects, Shell
 from shellbuckle.scenes.records import scene_trajectory
 from shellbuckle.scenes.results import SceneResult
 from shellbuckle.scenes.run import run_scene
@@ -34,7 +33,6 @@ EFFECT_KEYS = (
     "renormalization", "activation", "combination", "combination_barrier", "combination_tbar_mode",
     "barrier_exponent", "simulation", "saddle_vertices", "saddle_mesh",
 )
-ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
 
 
 def _unknown(table: dict, valid: tuple, where: str) -> None:
@@ -108,14 +106,14 @@ class Scene:
         if self.wants_pc and not e.any:
             raise SceneError(
                 "effects: none asked for, so there is no critical pressure to compute; set effects.renormalization "
-                f"({'|'.join(RG_CRITERIA)}), effects.activation ({'|'.join(BARRIER_MODELS)}) or effects.combination "
+                f"({'|'.join(RG_CRITERIA)}), effects.activation ({'|'.join(SCENE_BARRIER_MODELS)}) or effects.combination "
                 f"({'|'.join(COMBINED_CRITERIA)})"
             )
         wants_barrier = "barrier" in o or "kramers_time" in o
         if wants_barrier and not e.activation:
             raise SceneError(
                 f"outputs = {list(o)!r} asks for a barrier but effects.activation names no barrier model "
-                f"({', '.join(BARRIER_MODELS)})"
+                f"({', '.join(SCENE_BARRIER_MODELS)})"
             )
         if (wants_barrier or "flow" in o) and not self.p_ratios:
             raise SceneError(
