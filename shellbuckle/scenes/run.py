@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import time
 import types
@@ -10,12 +11,12 @@ import warnings
 
 from generated import classical as _cl
 from shellbuckle import api, validity
+from shellbuckle.rg import flow as _flow
 from shellbuckle.scenes.checks import SceneWarning, _safe
 from shellbuckle.scenes.records import (
     _ROW_ERRORS, _barrier_record, _computed, _failure, _paper_component, _pc_record, _simulated_activation_pc,
     scene_trajectory,
 )
-from shellbuckle.rg import flow as _flow
 from shellbuckle.scenes.results import BarrierEntry, Cost, CriticalPressureEntry, FlowEntry, SceneResult
 from shellbuckle.scenes.units import K_B
 
@@ -57,7 +58,6 @@ def _from_record(e: CriticalPressureEntry, rec: dict, scene, shared: dict | None
     e.pc_Pa = _pc_Pa(scene, e.pc_ratio)
 
 
-
 def _barrier_entry(scene, model: str, x: float, cost: Cost) -> BarrierEntry:
     co, t0 = scene.conditions, time.perf_counter()
     kT = K_B * co.temperature if co.temperature is not None else None
@@ -95,115 +95,172 @@ def _flow_entry(scene, x: float) -> FlowEntry:
     )
 
 
-def run_scene(scene) -> SceneResult:
-    """Compute what the scene asks for (and nothing else)."""
-    t_start = time.perf_counter()
-    sh, co, ef = scene.shell, scene.conditions, scene.effects
-    gamma, tbar, L = scene.gamma, scene.tbar, co.ln_time_ratio
+# ----------------------------------------------------------------------------- the rows
+# A critical-pressure row's builder: (scene, cost, rg, name) -> (record, shared, label); ``rg`` holds the scene's
+# renormalization-only records (reused by its combined rows), ``shared`` the record whose flows a row reuses.
+
+
+def _rg_row(scene, cost, rg, crit):
+    """A renormalization-only criterion (dr | kn | kappa): api.pc_record, kept for the scene's combined rows."""
+    rec = _computed(lambda: _pc_record(scene, crit), crit, scene)
+    if rec.get("pc_ratio") is not None:
+        rg[crit] = rec
+    return rec, None, f"pc:{crit}"
+
+
+def _scene_only_activation(scene, cost, model) -> dict:
+    """The record of activation "simulate" or "saddle" (no `pc` criterion of their own): the root of
+    records._simulated_activation_pc, with the gamma rule of api.pc_record (api.regime_flags)."""
+    root, flags, note = _simulated_activation_pc(scene, cost, model == "saddle")
+    rf, rn = api.regime_flags(scene.gamma)  # the same gamma rule as pc_record's
+    rec = {"tbar": scene.tbar, "gamma": scene.gamma, "criterion": f"activation-{model}",
+           "pc_ratio": root, "q_star_over_q_el": None, "l_star_over_l_el": None,
+           "l_star_over_R0": None, "boundary": None, "flags": sorted(set(flags) | rf),
+           "note": "; ".join(x for x in [note] + rn if x)}
+    what = "3D shell energy" if model == "saddle" else "axisymmetric shell energy"
+    return _paper_component(scene, rec, what)
+
+
+def _activation_row(scene, cost, rg, model):
+    """Thermal activation with one barrier model: api.pc_record for the fits, the scene-only root otherwise."""
+    if model in ("simulate", "saddle"):
+        rec = _computed(lambda: _scene_only_activation(scene, cost, model), f"activation-{model}", scene)
+    else:
+        cost.activation_solves += 1
+        rec = _computed(lambda: _pc_record(scene, "activation", barrier_model=model,
+                                           exponent=scene.effects.exponent(model)), "activation", scene)
+    return rec, None, f"pc:activation-{model}"
+
+
+def _combined_row(scene, cost, rg, cc):
+    """A combined criterion: api.pc_record with the scene's own RG record of the same criterion (not computed
+    twice); the row's flows are those beyond the shared record's."""
+    ef = scene.effects
+    base = cc.split("-", 1)[1]
+    shared = rg.get(base)
+    opts = {"tbar_mode": ef.combination_tbar_mode, "exponent": ef.exponent(ef.combination_barrier)}
+    if shared is not None:
+        opts["rg_result"] = types.SimpleNamespace(**shared)
+    rec = _computed(lambda: _pc_record(scene, cc, barrier_model=ef.combination_barrier, **opts), cc, scene)
+    label = f"pc:{cc}" + (f" (q* of pc:{base})" if shared is not None else "")
+    return rec, (shared if rec.get("flows") else None), label
+
+
+def _simulation_row(scene, cost, rg, sim):
+    """The thermal simulation (api.pc_record "simulation"): the paper's shell energy, flagged for another model."""
+    rec = _computed(lambda: _pc_record(scene, "simulation"), "simulation", scene)
+    cost.simulated_steps += int(rec.get("steps") or 0)
+    if rec.get("pc_ratio") is not None:
+        _paper_component(scene, rec, "thermal simulation of the shell")
+        rec.pop("trusted", None)
+    return rec, None, f"pc:simulation-{sim}"
+
+
+def _pc_rows(ef):
+    """(effect, criterion, barrier model, builder, name) of every critical-pressure row, in the table's order."""
+    yield from (("renormalization", c, None, _rg_row, c) for c in ef.renormalization)
+    yield from (("activation", f"activation-{m}", m, _activation_row, m) for m in ef.activation)
+    yield from (("combination", c, ef.combination_barrier, _combined_row, c) for c in ef.combination)
+    yield from (("simulation", f"simulation-{s}", None, _simulation_row, s) for s in ef.simulation)
+
+
+def _pc_entry(scene, cost, rg, e: CriticalPressureEntry, build, name):
+    with _timed(e):
+        rec, shared, label = build(scene, cost, rg, name)
+        _from_record(e, rec, scene, shared)
+    return e, label
+
+
+def _barrier_row(scene, model: str, x: float, cost: Cost):
+    return _barrier_entry(scene, model, x, cost), f"barrier:{model}@p/p_c(0)={x:.6g}"
+
+
+def _flow_row(scene, x: float):
+    return _flow_entry(scene, x), f"flow@p/p_c(0)={x:.6g}"
+
+
+def _rows(scene, cost):
+    """(the SceneResult list it goes into, build() -> (entry, cost label)) of every row the scene asks for, in the
+    order of its table: critical pressures (outputs pc, q_star, l_star), barriers (barrier, kramers_time) of each
+    activation model at each scene pressure, flows (flow) at each scene pressure.  Built one after the other: a
+    combined row sees the RG rows before it."""
+    ef, rg = scene.effects, {}  # rg: the scene's RG records, reused by its combined criteria
+    if scene.wants_pc:
+        for effect, criterion, model, build, name in _pc_rows(ef):
+            e = CriticalPressureEntry(effect, criterion, model, None, None)
+            yield "critical_pressures", functools.partial(_pc_entry, scene, cost, rg, e, build, name)
+    if "barrier" in scene.outputs or "kramers_time" in scene.outputs:
+        for model in ef.activation:
+            for x in scene.p_ratios:
+                yield "barriers", functools.partial(_barrier_row, scene, model, x, cost)
+    if "flow" in scene.outputs:
+        for x in scene.p_ratios:
+            yield "flows", functools.partial(_flow_row, scene, x)
+
+
+def _cost_of(entry) -> tuple[int, int]:
+    """(flows, RHS evaluations) a row reports: a critical pressure its record's, a flow row one flow."""
+    if isinstance(entry, CriticalPressureEntry):
+        return entry.flows, entry.rhs_evaluations
+    if isinstance(entry, FlowEntry):
+        return 1, entry.rhs_evaluations
+    return 0, 0
+
+
+# ----------------------------------------------------------------------------- the scene
+
+
+def _parameters(scene) -> dict:
+    """The scene's derived parameters (SceneResult.parameters): SI values where the shell is physical, else None."""
+    sh, co, gamma = scene.shell, scene.conditions, scene.gamma
     kT = K_B * co.temperature if co.temperature is not None else None
-    warn_list = scene.check()
-    for w in warn_list:
-        warnings.warn(w, SceneWarning, stacklevel=2)
-    parameters = {
-        "nu": sh.nu, "gamma": gamma, "tbar": tbar, "E_Pa": sh.E, "h_m": sh.h,
+    return {
+        "nu": sh.nu, "gamma": gamma, "tbar": scene.tbar, "E_Pa": sh.E, "h_m": sh.h,
         "kappa_J": sh.kappa, "Y_N_per_m": sh.Y, "R0_m": sh.R0,
         "temperature_K": co.temperature, "kT_J": kT, "kappa_over_kT": sh.kappa / kT if kT else None,
         "tbar_scaling_kTR0_over_Eh4": sh.tbar_scaling(co.temperature) if co.temperature else None,
         "pc0_Pa": sh.pc0, "l_el_m": sh.l_el, "l_el_over_R0": _cl.boundary_x(gamma),
-        "ln_time_ratio": L, "tau_s": co.tau,
-        "pressures_Pa": list(co.pressures) if co.pressures else ([x * sh.pc0 for x in co.p_ratios] if sh.physical else None),
+        "ln_time_ratio": co.ln_time_ratio, "tau_s": co.tau,
+        "pressures_Pa": list(co.pressures) if co.pressures else (
+            [x * sh.pc0 for x in co.p_ratios] if sh.physical else None),
         "p_ratios": list(scene.p_ratios),
         "model": scene.model_name, "model_params": dict(scene.model_params),
     }
+
+
+def _merged_warnings(said: list, caught) -> list:
+    """The scene's own warnings (Scene.check) first, then those its computation raised, each once."""
+    out = []
+    for w in caught:
+        msg = str(w.message)
+        if "barrier fit is for nu" in msg and any("barrier fit" in m for m in said):
+            continue  # already said by Scene.check
+        if msg not in out:
+            out.append(msg)
+    return said + [m for m in out if m not in said]
+
+
+def run_scene(scene) -> SceneResult:
+    """Compute what the scene asks for (and nothing else): one loop over its rows (_rows); the cost is what each
+    row's record reports."""
+    t_start = time.perf_counter()
+    warn_list = scene.check()
+    for w in warn_list:
+        warnings.warn(w, SceneWarning, stacklevel=2)
     res = SceneResult(
         name=scene.name, description=scene.description, source=scene.source, outputs=list(scene.outputs),
-        parameters=parameters, assumptions=list(scene.assumptions),
+        parameters=_parameters(scene), assumptions=list(scene.assumptions),
     )
     cost = res.cost
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        rg = {}  # the scene's RG records, reused by its combined criteria
-        if scene.wants_pc:
-            for crit in ef.renormalization:
-                e = CriticalPressureEntry("renormalization", crit, None, None, None)
-                with _timed(e):
-                    rec = _computed(lambda: _pc_record(scene, crit), crit, scene)
-                    _from_record(e, rec, scene)
-                if rec.get("pc_ratio") is not None:
-                    rg[crit] = rec
-                cost.computed.append(f"pc:{crit}")
-                res.critical_pressures.append(e)
-            for model in ef.activation:
-                e = CriticalPressureEntry("activation", f"activation-{model}", model, None, None)
-                with _timed(e):
-                    if model in ("simulate", "saddle"):  # scene-only: no `pc` criterion of its own
-
-                        def sim(model=model):
-                            root, flags, note = _simulated_activation_pc(scene, cost, model == "saddle")
-                            rf, rn = api.regime_flags(gamma)  # the same gamma rule as pc_record's
-                            rec = {"tbar": tbar, "gamma": gamma, "criterion": f"activation-{model}",
-                                   "pc_ratio": root, "q_star_over_q_el": None, "l_star_over_l_el": None,
-                                   "l_star_over_R0": None, "boundary": None, "flags": sorted(set(flags) | rf),
-                                   "note": "; ".join(x for x in [note] + rn if x)}
-                            what = "3D shell energy" if model == "saddle" else "axisymmetric shell energy"
-                            return _paper_component(scene, rec, what)
-
-                        rec = _computed(sim, f"activation-{model}", scene)
-                    else:
-                        cost.activation_solves += 1
-                        rec = _computed(lambda model=model: _pc_record(
-                            scene, "activation", barrier_model=model, exponent=ef.exponent(model)),
-                            "activation", scene)
-                    _from_record(e, rec, scene)
-                cost.computed.append(f"pc:activation-{model}")
-                res.critical_pressures.append(e)
-            for cc in ef.combination:
-                base = cc.split("-", 1)[1]
-                e = CriticalPressureEntry("combination", cc, ef.combination_barrier, None, None)
-                shared = rg.get(base)  # the scene's own RG record of the same criterion: not computed twice
-                opts = {"tbar_mode": ef.combination_tbar_mode, "exponent": ef.exponent(ef.combination_barrier)}
-                if shared is not None:
-                    opts["rg_result"] = types.SimpleNamespace(**shared)
-                with _timed(e):
-                    rec = _computed(lambda cc=cc, opts=opts: _pc_record(
-                        scene, cc, barrier_model=ef.combination_barrier, **opts), cc, scene)
-                    _from_record(e, rec, scene, shared if rec.get("flows") else None)
-                cost.computed.append(f"pc:{cc}" + (f" (q* of pc:{base})" if shared is not None else ""))
-                res.critical_pressures.append(e)
-            for sim in ef.simulation:
-                e = CriticalPressureEntry("simulation", f"simulation-{sim}", None, None, None)
-                with _timed(e):
-                    rec = _computed(lambda: _pc_record(scene, "simulation"), "simulation", scene)
-                    cost.simulated_steps += int(rec.get("steps") or 0)
-                    if rec.get("pc_ratio") is not None:
-                        _paper_component(scene, rec, "thermal simulation of the shell")
-                        rec.pop("trusted", None)
-                    _from_record(e, rec, scene)
-                cost.computed.append(f"pc:simulation-{sim}")
-                res.critical_pressures.append(e)
-            for e in res.critical_pressures:
-                cost.flows += e.flows
-                cost.rhs_evaluations += e.rhs_evaluations
-
-        if "barrier" in scene.outputs or "kramers_time" in scene.outputs:
-            for model in ef.activation:
-                for x in scene.p_ratios:
-                    res.barriers.append(_barrier_entry(scene, model, x, cost))
-                    cost.computed.append(f"barrier:{model}@p/p_c(0)={x:.6g}")
-
-        if "flow" in scene.outputs:
-            for x in scene.p_ratios:
-                f = _flow_entry(scene, x)
-                res.flows.append(f)
-                cost.flows += 1
-                cost.rhs_evaluations += f.rhs_evaluations
-                cost.computed.append(f"flow@p/p_c(0)={x:.6g}")
-    for w in caught:
-        msg = str(w.message)
-        if "barrier fit is for nu" in msg and any("barrier fit" in m for m in warn_list):
-            continue  # already said by Scene.check
-        if msg not in res.warnings:
-            res.warnings.append(msg)
-    res.warnings = warn_list + [m for m in res.warnings if m not in warn_list]
+        for into, build in _rows(scene, cost):
+            entry, label = build()
+            getattr(res, into).append(entry)
+            cost.computed.append(label)
+            flows, rhs = _cost_of(entry)
+            cost.flows += flows
+            cost.rhs_evaluations += rhs
+    res.warnings = _merged_warnings(warn_list, caught)
     cost.seconds = time.perf_counter() - t_start
     return res
