@@ -138,45 +138,57 @@ def _paper_component(scene, rec: dict, what: str) -> dict:
     return rec
 
 
-def _barrier_record(scene, model: str, x: float, cost: Cost) -> dict:
-    """The barrier record at p/p_c(0) = x, built as `barrier` builds it: api.barrier for the fits and the
-    axisymmetric simulation, shell3d.study.cli_record (`barrier --method saddle`) for the 3D saddle; then
-    validity.barrier.  F_B_over_kT = F_B/(Y R0^2) * Y R0^2/kT."""
-    from shellbuckle import api
+def _saddle_record(scene, x: float, cost: Cost) -> dict:
+    """The record of `barrier --method saddle` (shell3d.study.barrier_record) on the scene's 3D mesh, its cost
+    (searches, seconds) counted and a note that says the mesh and the ratio to the axisymmetric F_B."""
+    from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, barrier_record, min_resolved_vertices
 
     ef = scene.effects
-    if model == "saddle":
-        from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, cli_record, min_resolved_vertices
+    t0 = time.perf_counter()
+    try:
+        rec = dict(barrier_record("saddle", scene.gamma, scene.shell.nu, x, ef.saddle_mesh, scene.saddle_vertices))
+    finally:
+        cost.saddle_seconds += time.perf_counter() - t0
+    seq = rec.get("sequence")  # the record's mesh sequence (or a fine and a coarse mesh)
+    cost.saddle_barriers += len(seq) if seq else (2 if rec.get("n_vertices_coarse") else 1)
+    if not _validated(rec) and (rec.get("is_saddle") is False or rec.get("n_negative") not in (None, 1)):
+        rec["flags"] = sorted(set(rec.get("flags") or ()) | {"not_a_saddle"})  # validity.barrier cannot see it
+    ratio = rec.get("ratio_to_axisym")
+    rec["note"] = (f"3D saddle, {rec.get('n_vertices')} vertices, {rec.get('n_dimples', '?')} dimple(s), "
+                   + (f"{ratio:.4f} x axisym" if isinstance(ratio, float) and math.isfinite(ratio) else "no F_B"))
+    if rec.get("resolved") is False:
+        rec["note"] += (f"; under-resolved: {rec['edges_per_elastic_length']:.2f} edges per elastic length < "
+                        f"{MIN_EDGES_PER_ELASTIC_LENGTH}: effects.saddle_vertices >= "
+                        f"{min_resolved_vertices(scene.gamma, ef.saddle_mesh)}")
+    return rec
 
-        t0 = time.perf_counter()
-        try:
-            rec = dict(cli_record("saddle", scene.gamma, scene.shell.nu, x, ef.saddle_mesh, scene.saddle_vertices))
-        finally:
-            cost.saddle_seconds += time.perf_counter() - t0
-        seq = rec.get("sequence")  # the record's mesh sequence (or a fine and a coarse mesh)
-        cost.saddle_barriers += len(seq) if seq else (2 if rec.get("n_vertices_coarse") else 1)
-        if not _validated(rec) and (rec.get("is_saddle") is False or rec.get("n_negative") not in (None, 1)):
-            rec["flags"] = sorted(set(rec.get("flags") or ()) | {"not_a_saddle"})  # validity.barrier cannot see it
-        ratio = rec.get("ratio_to_axisym")
-        rec["note"] = (f"3D saddle, {rec.get('n_vertices')} vertices, {rec.get('n_dimples', '?')} dimple(s), "
-                       + (f"{ratio:.4f} x axisym" if isinstance(ratio, float) and math.isfinite(ratio) else "no F_B"))
-        if rec.get("resolved") is False:
-            rec["note"] += (f"; under-resolved: {rec['edges_per_elastic_length']:.2f} edges per elastic length < "
-                            f"{MIN_EDGES_PER_ELASTIC_LENGTH}: effects.saddle_vertices >= "
-                            f"{min_resolved_vertices(scene.gamma, ef.saddle_mesh)}")
-        what = "3D shell energy"
+
+def _api_barrier_record(scene, model: str, x: float, cost: Cost) -> dict:
+    """The record of api.barrier (a fit model, or "simulate": the axisymmetric shell), its evaluation counted."""
+    from shellbuckle import api
+
+    if model == "simulate":
+        cost.simulated_barriers += 1
     else:
-        if model == "simulate":
-            cost.simulated_barriers += 1
-        else:
-            cost.barrier_evaluations += 1
-        b = api.barrier(x, scene.gamma, scene.shell.nu, model, tbar=scene.tbar,
-                        exponent=ef.exponent(model) if model in FIT_MODELS else None)
-        rec = {"F_B_over_YR2": b.F_B_over_YR0sq, "error_estimate": b.error_estimate,
-               "flags": list(getattr(b, "flags", None) or ()), "converged": getattr(b, "converged", True),
-               "note": "simulated barrier (axisym)" if model == "simulate" else ""}
-        if hasattr(b, "trusted"):
-            rec["trusted"] = b.trusted
+        cost.barrier_evaluations += 1
+    b = api.barrier(x, scene.gamma, scene.shell.nu, model, tbar=scene.tbar,
+                    exponent=scene.effects.exponent(model) if model in FIT_MODELS else None)
+    rec = {"F_B_over_YR2": b.F_B_over_YR0sq, "error_estimate": b.error_estimate,
+           "flags": list(getattr(b, "flags", None) or ()), "converged": getattr(b, "converged", True),
+           "note": "simulated barrier (axisym)" if model == "simulate" else ""}
+    if hasattr(b, "trusted"):
+        rec["trusted"] = b.trusted
+    return rec
+
+
+def _barrier_record(scene, model: str, x: float, cost: Cost) -> dict:
+    """The barrier record at p/p_c(0) = x, built as `barrier` builds it: api.barrier for the fits and the
+    axisymmetric simulation, shell3d.study.barrier_record (`barrier --method saddle`) for the 3D saddle; then
+    validity.barrier.  F_B_over_kT = F_B/(Y R0^2) * Y R0^2/kT."""
+    if model == "saddle":
+        rec, what = _saddle_record(scene, x, cost), "3D shell energy"
+    else:
+        rec = _api_barrier_record(scene, model, x, cost)
         what = "axisymmetric shell energy" if model == "simulate" else "barrier fit"
     if _validated(rec) and scene.paper_model:
         return rec  # the builder's record as it is: its flags, its validity
