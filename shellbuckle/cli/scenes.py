@@ -7,10 +7,10 @@ import json
 import sys
 import warnings
 
-from shellbuckle import errors, validity
+from shellbuckle import errors
 from shellbuckle.cli import boundary, options
 from shellbuckle import scenes as _scenes
-from shellbuckle.scenes import SceneWarning, load_scene, run_scene
+from shellbuckle.scenes import SceneWarning, load_scene, report, run_scene
 
 
 def cmd_run(a) -> int:
@@ -39,15 +39,8 @@ def cmd_run(a) -> int:
     # the exit code of the rows' flags (validity.exit_code_of): 3 before 5, --best-effort 0 for answers given
     best = bool(getattr(a, "best_effort", False))
     code = min([c for c in (r.exit_code(best) for r in results) if c] or [errors.EXIT_OK])
-    kinds = {errors.EXIT_NUMERICAL: "not converged or no answer", errors.EXIT_OUTSIDE_VALIDITY: "outside validity"}
-    for k, what in kinds.items():
-        rows = [f"{r.name}: {lbl} ({', '.join(f)})" for r in results for lbl, f in r.untrusted()
-                if validity.exit_code_of(f) == k]
-        if rows:
-            print(f"shellbuckle run: {what}: {'; '.join(rows)}", file=sys.stderr)
-    if any(r.untrusted() for r in results):
-        print(f"shellbuckle run: answers not trusted; exit {code}"
-              + ("" if best else ", --best-effort to accept them") + " (docs/errors.md)", file=sys.stderr)
+    for line in report.run_messages(results, code, best):
+        print(line, file=sys.stderr)
     return code
 
 
