@@ -46,7 +46,6 @@ def _unknown(table: dict, valid: tuple, where: str) -> None:
         raise SceneError(f"{where}: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(valid)}{hint}")
 
 
-
 @dataclass(frozen=True)
 class Scene:
     """A shell under conditions, the effects to include and the outputs to compute (docs/scenes.md)."""
@@ -77,7 +76,20 @@ class Scene:
 
     def __post_init__(self):
         object.__setattr__(self, "outputs", _names(self.outputs, "outputs", OUTPUTS))
-        s, c, e, o = self.shell, self.conditions, self.effects, self.outputs
+        self._check_conditions()
+        self._check_outputs()
+        if "saddle" in self.effects.activation:
+            self._check_saddle()
+        e = self.effects
+        if e.barrier_exponent == 1.52 and "num" not in e.activation + (e.combination_barrier,):
+            raise SceneError("effects.barrier_exponent = 1.52 applies to the num barrier only, which is not used")
+        if not isinstance(self.accuracy, Accuracy):
+            raise SceneError(f"accuracy = {self.accuracy!r} must be a shellbuckle.rg.flow.Accuracy")
+
+    def _check_conditions(self):
+        """The conditions fit the shell: a temperature for a physical shell (Tbar in the table's range), tbar for a
+        dimensionless one, pressures in the range of p/p_c(0)."""
+        s, c = self.shell, self.conditions
         if not s.physical:
             if c.temperature is not None:
                 raise SceneError("conditions.temperature needs a physical shell (kappa); with gamma only give tbar")
@@ -101,15 +113,20 @@ class Scene:
                 shown = (f"pressure = {c.pressures[i]:.6g} Pa (p/p_c(0) = {_num(x)}, p_c(0) = {s.pc0:.4g} Pa)"
                          if c.pressures else f"p_ratio = {_num(x)}")
                 raise SceneError(f"conditions.{shown} is outside the allowed range {pr.text()} of p/p_c(0)")
+
+    def _check_outputs(self):
+        """Each output asked for has what it needs: effects for a critical pressure, a barrier model and pressures
+        for a barrier, pressures for a flow."""
+        e, o = self.effects, self.outputs
         if not o:
             raise SceneError(f"outputs = []: ask for at least one of {', '.join(OUTPUTS)}")
         if self.wants_pc and not e.any:
             raise SceneError(
                 "effects: none asked for, so there is no critical pressure to compute; set effects.renormalization "
-                f"({'|'.join(RG_CRITERIA)}), effects.activation ({'|'.join(SCENE_BARRIER_MODELS)}) or effects.combination "
-                f"({'|'.join(COMBINED_CRITERIA)})"
+                f"({'|'.join(RG_CRITERIA)}), effects.activation ({'|'.join(SCENE_BARRIER_MODELS)}) or "
+                f"effects.combination ({'|'.join(COMBINED_CRITERIA)})"
             )
-        wants_barrier = "barrier" in o or "kramers_time" in o
+        wants_barrier = self.wants_barrier
         if wants_barrier and not e.activation:
             raise SceneError(
                 f"outputs = {list(o)!r} asks for a barrier but effects.activation names no barrier model "
@@ -127,34 +144,34 @@ class Scene:
                 if "simulate" in e.activation and not RANGES["barrier_p_ratio"].contains(x):
                     raise SceneError(f"p_ratio = {x!r}: the simulated barrier needs p/p_c(0) in "
                                      f"{RANGES['barrier_p_ratio'].text()}")
-        if "saddle" in e.activation:
-            if s.nu > 0.5:
-                raise SceneError(f"nu = {s.nu:.6g}: activation \"saddle\" (the 3D shell energy) takes nu in (-1, 0.5]")
-            from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices
 
-            n = min_resolved_vertices(self.gamma, e.saddle_mesh)  # an under-resolved F_B is wrong by ~x19
-            sv = RANGES["shape_vertices"]
-            if e.saddle_vertices is None and not sv.contains(n):
-                raise SceneError(
-                    f"activation \"saddle\" at gamma = {self.gamma:.4g} needs a {e.saddle_mesh} mesh of >= {n} "
-                    f"vertices ({MIN_EDGES_PER_ELASTIC_LENGTH} edges per elastic length), outside the allowed range "
-                    f"{sv.text()} of effects.saddle_vertices"
-                )
-            if e.saddle_vertices is not None and e.saddle_vertices < n:
-                raise SceneError(
-                    f"effects.saddle_vertices = {e.saddle_vertices} is under-resolved at gamma = {self.gamma:.4g} "
-                    f"(the 3D saddle needs {MIN_EDGES_PER_ELASTIC_LENGTH} edges per elastic length gamma^(-1/4)): "
-                    f"effects.saddle_vertices >= {n}, or leave it out (the default is the resolved count)"
-                )
-            if wants_barrier:
-                for x in self.p_ratios:
-                    if not RANGES["shape_p_ratio"].contains(x):
-                        raise SceneError(f"p_ratio = {x!r}: the 3D saddle needs p/p_c(0) in "
-                                         f"{RANGES['shape_p_ratio'].text()}")
-        if e.barrier_exponent == 1.52 and "num" not in e.activation + (e.combination_barrier,):
-            raise SceneError("effects.barrier_exponent = 1.52 applies to the num barrier only, which is not used")
-        if not isinstance(self.accuracy, Accuracy):
-            raise SceneError(f"accuracy = {self.accuracy!r} must be a shellbuckle.rg.flow.Accuracy")
+    def _check_saddle(self):
+        """Activation "saddle" (the 3D shell energy): nu <= 0.5, a resolved mesh within the table's range of
+        vertices, pressures in the range of the 3D saddle."""
+        s, e = self.shell, self.effects
+        if s.nu > 0.5:
+            raise SceneError(f"nu = {s.nu:.6g}: activation \"saddle\" (the 3D shell energy) takes nu in (-1, 0.5]")
+        from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices
+
+        n = min_resolved_vertices(self.gamma, e.saddle_mesh)  # an under-resolved F_B is wrong by ~x19
+        sv = RANGES["shape_vertices"]
+        if e.saddle_vertices is None and not sv.contains(n):
+            raise SceneError(
+                f"activation \"saddle\" at gamma = {self.gamma:.4g} needs a {e.saddle_mesh} mesh of >= {n} "
+                f"vertices ({MIN_EDGES_PER_ELASTIC_LENGTH} edges per elastic length), outside the allowed range "
+                f"{sv.text()} of effects.saddle_vertices"
+            )
+        if e.saddle_vertices is not None and e.saddle_vertices < n:
+            raise SceneError(
+                f"effects.saddle_vertices = {e.saddle_vertices} is under-resolved at gamma = {self.gamma:.4g} "
+                f"(the 3D saddle needs {MIN_EDGES_PER_ELASTIC_LENGTH} edges per elastic length gamma^(-1/4)): "
+                f"effects.saddle_vertices >= {n}, or leave it out (the default is the resolved count)"
+            )
+        if self.wants_barrier:
+            for x in self.p_ratios:
+                if not RANGES["shape_p_ratio"].contains(x):
+                    raise SceneError(f"p_ratio = {x!r}: the 3D saddle needs p/p_c(0) in "
+                                     f"{RANGES['shape_p_ratio'].text()}")
 
     # derived ------------------------------------------------------------------
     @property
@@ -204,6 +221,10 @@ class Scene:
     def wants_pc(self) -> bool:
         return any(k in self.outputs for k in ("pc", "q_star", "l_star"))
 
+    @property
+    def wants_barrier(self) -> bool:
+        return "barrier" in self.outputs or "kramers_time" in self.outputs
+
     def check(self) -> list[str]:
         """Warnings: the scene is computed, but outside where the models are meant to hold."""
         out = []
@@ -238,62 +259,11 @@ class Scene:
         if sh is None:
             raise SceneError(f"scene: the table [shell] is required ({'; '.join(SHELL_FORMS)})")
         _unknown(sh, SHELL_KEYS, "shell")
-        given = set(sh) - {"nu"}
-        nu = sh.get("nu", 1.0 / 3.0)
         assumptions = list(d.get("assumptions", ()))
         if not isinstance(d.get("assumptions", []), list) or not all(isinstance(a, str) for a in assumptions):
             raise SceneError(f"assumptions = {d.get('assumptions')!r}: must be a list of strings")
-        if "nu" not in sh:
-            assumptions.append("nu = 1/3 (not given)")
-        if given == {"E", "h", "R0"}:
-            shell = Shell.from_material(q("E", sh["E"]), q("h", sh["h"]), q("R0", sh["R0"]), nu)
-        elif given == {"kappa", "Y", "R0"}:
-            shell = Shell.from_moduli(q("kappa", sh["kappa"]), q("Y", sh["Y"]), q("R0", sh["R0"]), nu)
-        elif given == {"gamma"}:
-            g = sh["gamma"]
-            if not _is_number(g):
-                raise SceneError(f"gamma = {g!r} must be a number (dimensionless)")
-            shell = Shell.dimensionless(float(g), nu)
-        else:
-            raise SceneError(
-                f"shell: keys {', '.join(sorted(sh))} do not describe a shell; give one of: {'; '.join(SHELL_FORMS)}"
-            )
-
-        co = d.get("conditions", {})
-        _unknown(co, CONDITION_KEYS, "conditions")
-        kw = {}
-        if "temperature" in co:
-            kw["temperature"] = q("temperature", co["temperature"])
-        if "tbar" in co:
-            if not _is_number(co["tbar"]):
-                raise SceneError(f"tbar = {co['tbar']!r} must be a number (dimensionless)")
-            kw["tbar"] = float(co["tbar"])
-        if "pressure" in co:
-            kw["pressures"] = _values("pressure", co["pressure"], lambda v: q("pressure", v))
-        if "p_ratio" in co:
-            kw["p_ratios"] = _values("p_ratio", co["p_ratio"], _dimensionless("p_ratio"))
-        time_keys = [k for k in ("ln_time_ratio", "time_ratio", "t_exp") if k in co]
-        if len(time_keys) > 1:
-            raise SceneError(f"conditions: give one of ln_time_ratio, time_ratio, t_exp (+ tau), not {time_keys}")
-        if "tau" in co:
-            kw["tau"] = _positive("tau", q("tau", co["tau"]), "s")
-        if "ln_time_ratio" in co:
-            kw["ln_time_ratio"] = _dimensionless("ln_time_ratio")(co["ln_time_ratio"])
-        elif "time_ratio" in co:
-            r = _dimensionless("time_ratio")(co["time_ratio"])
-            if not r >= 1.0:
-                raise SceneError(f"time_ratio = {r!r} outside the allowed range [1, inf) (t_exp/tau)")
-            kw["ln_time_ratio"] = math.log(r)
-        elif "t_exp" in co:
-            if "tau" not in co:
-                raise SceneError("conditions.t_exp needs conditions.tau (the microscopic time of Kramers' rate)")
-            t_exp = _positive("t_exp", q("t_exp", co["t_exp"]), "s")
-            if t_exp < kw["tau"]:
-                raise SceneError(f"t_exp = {co['t_exp']!r} must be at least tau = {co['tau']!r}")
-            kw["ln_time_ratio"] = _safe(lambda: math.log(t_exp / kw["tau"]))
-        else:
-            assumptions.append("ln(t_exp/tau) = 1 (not given; the paper's F_B = kB T)")
-        conditions = Conditions(**kw)
+        shell = _shell_of(sh, q, assumptions)
+        conditions = _conditions_of(d.get("conditions", {}), q, assumptions)
 
         ef = d.get("effects", {})
         _unknown(ef, EFFECT_KEYS, "effects")
@@ -340,7 +310,71 @@ class Scene:
 
 
 
-DEFAULT_SCENES = ("polymer_capsule", "red_blood_cell", "red_blood_cell_flicker", "gram_negative_bacterium")  # paper order
+def _shell_of(sh: dict, q, assumptions: list) -> Shell:
+    """The [shell] table in one of its forms (SHELL_FORMS); q(key, value) reads a quantity."""
+    given = set(sh) - {"nu"}
+    nu = sh.get("nu", 1.0 / 3.0)
+    if "nu" not in sh:
+        assumptions.append("nu = 1/3 (not given)")
+    if given == {"E", "h", "R0"}:
+        return Shell.from_material(q("E", sh["E"]), q("h", sh["h"]), q("R0", sh["R0"]), nu)
+    if given == {"kappa", "Y", "R0"}:
+        return Shell.from_moduli(q("kappa", sh["kappa"]), q("Y", sh["Y"]), q("R0", sh["R0"]), nu)
+    if given == {"gamma"}:
+        g = sh["gamma"]
+        if not _is_number(g):
+            raise SceneError(f"gamma = {g!r} must be a number (dimensionless)")
+        return Shell.dimensionless(float(g), nu)
+    raise SceneError(
+        f"shell: keys {', '.join(sorted(sh))} do not describe a shell; give one of: {'; '.join(SHELL_FORMS)}"
+    )
+
+
+def _conditions_of(co: dict, q, assumptions: list) -> Conditions:
+    """The [conditions] table: a temperature or tbar, pressures or p_ratio, and the time ratio (_ln_time_ratio)."""
+    _unknown(co, CONDITION_KEYS, "conditions")
+    kw = {}
+    if "temperature" in co:
+        kw["temperature"] = q("temperature", co["temperature"])
+    if "tbar" in co:
+        if not _is_number(co["tbar"]):
+            raise SceneError(f"tbar = {co['tbar']!r} must be a number (dimensionless)")
+        kw["tbar"] = float(co["tbar"])
+    if "pressure" in co:
+        kw["pressures"] = _values("pressure", co["pressure"], lambda v: q("pressure", v))
+    if "p_ratio" in co:
+        kw["p_ratios"] = _values("p_ratio", co["p_ratio"], _dimensionless("p_ratio"))
+    _ln_time_ratio(co, q, kw, assumptions)
+    return Conditions(**kw)
+
+
+def _ln_time_ratio(co: dict, q, kw: dict, assumptions: list) -> None:
+    """kw["tau"] and kw["ln_time_ratio"] from one of ln_time_ratio, time_ratio, t_exp (with tau); none: 1, assumed."""
+    time_keys = [k for k in ("ln_time_ratio", "time_ratio", "t_exp") if k in co]
+    if len(time_keys) > 1:
+        raise SceneError(f"conditions: give one of ln_time_ratio, time_ratio, t_exp (+ tau), not {time_keys}")
+    if "tau" in co:
+        kw["tau"] = _positive("tau", q("tau", co["tau"]), "s")
+    if "ln_time_ratio" in co:
+        kw["ln_time_ratio"] = _dimensionless("ln_time_ratio")(co["ln_time_ratio"])
+    elif "time_ratio" in co:
+        r = _dimensionless("time_ratio")(co["time_ratio"])
+        if not r >= 1.0:
+            raise SceneError(f"time_ratio = {r!r} outside the allowed range [1, inf) (t_exp/tau)")
+        kw["ln_time_ratio"] = math.log(r)
+    elif "t_exp" in co:
+        if "tau" not in co:
+            raise SceneError("conditions.t_exp needs conditions.tau (the microscopic time of Kramers' rate)")
+        t_exp = _positive("t_exp", q("t_exp", co["t_exp"]), "s")
+        if t_exp < kw["tau"]:
+            raise SceneError(f"t_exp = {co['t_exp']!r} must be at least tau = {co['tau']!r}")
+        kw["ln_time_ratio"] = _safe(lambda: math.log(t_exp / kw["tau"]))
+    else:
+        assumptions.append("ln(t_exp/tau) = 1 (not given; the paper's F_B = kB T)")
+
+
+# the paper's order
+DEFAULT_SCENES = ("polymer_capsule", "red_blood_cell", "red_blood_cell_flicker", "gram_negative_bacterium")
 
 
 def default_scene_paths() -> list:
