@@ -221,7 +221,11 @@ def test_one_criterion_computes_only_that_one(monkeypatch):
 
     def spy(tbar, gamma, criterion="dr", *a, **k):
         called.append(criterion)
+        acc = a[0] if a else k.get("accuracy")
+        p_tols.append(None if acc is None else acc.p_tol)
         return inner(tbar, gamma, criterion, *a, **k)
+
+    p_tols = []
 
     monkeypatch.setattr(criteria, "critical_pressure", spy)
     r = sc.Scene.from_dict(scene_dict()).run()
@@ -229,10 +233,12 @@ def test_one_criterion_computes_only_that_one(monkeypatch):
     e = r.critical_pressures[0]
     assert r.cost.flows == e.flows > 0 and r.cost.rhs_evaluations == e.rhs_evaluations > 0
     assert r.cost.computed == ["pc:dr"]
-    # the combined criterion reuses the dr result of the same scene
+    # the combined criterion reuses the dr result of the same scene: dr at the scene's accuracy once (the RG row);
+    # the one other dr root is combined-dr's q* drift estimate, a bracket 100x wider (barrier.combined)
     called.clear()
+    p_tols.clear()
     r = sc.Scene.from_dict(scene_dict(effects={"combination": ["combined-dr"]})).run()
-    assert called == ["dr"]
+    assert called == ["dr", "dr"] and p_tols == [LOOSE.p_tol, 100 * LOOSE.p_tol]
     assert r.cost.flows == sum(e.flows for e in r.critical_pressures)
 
 
