@@ -149,7 +149,7 @@ def test_scene_effect_saddle_pc_solves_the_activation_condition(monkeypatch):
         calls.append(x)
         return {"F_B_over_YR2": 0.02 * (1.0 - x) ** 1.5}
 
-    monkeypatch.setattr(sc, "_saddle_barrier_over_YR0sq", fake)
+    monkeypatch.setattr(sc.records, "_saddle_barrier_over_YR0sq", fake)
     res = _saddle_scene(["pc"]).run()
     (e,) = res.critical_pressures
     assert e.criterion == "activation-saddle"
