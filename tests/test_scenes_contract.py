@@ -280,7 +280,8 @@ def test_flow_rows_carry_validity():
 
 
 @pytest.mark.parametrize("exc, flags, note, code", [
-    (errors.InputError("gamma = 1e8: the method allows gamma <= 1.9e5"), ["no_answer", "outside_validity"], "refused:", 3),
+    (errors.InputError("gamma = 1e8: the method allows gamma <= 1.9e5"), ["no_answer", "outside_validity"], "refused:",
+     3),
     (RuntimeError("no bracket"), ["no_answer", "not_converged"], "failed:", 3),
 ])
 def test_a_row_whose_builder_raises_has_no_answer_and_says_why(monkeypatch, exc, flags, note, code):

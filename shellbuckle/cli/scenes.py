@@ -8,8 +8,8 @@ import sys
 import warnings
 
 from shellbuckle import errors
-from shellbuckle.cli import boundary, options
 from shellbuckle import scenes as _scenes
+from shellbuckle.cli import boundary, options
 from shellbuckle.scenes import SceneWarning, load_scene, report, run_scene
 
 
@@ -55,6 +55,7 @@ def add_cli(subparsers) -> None:
 
 
 def main(argv=None) -> int:
+    """`python -m shellbuckle.scenes [SCENE.toml ...]`: the run command through the same error boundary."""
     ap = argparse.ArgumentParser(prog="python -m shellbuckle.scenes")
     add_cli(ap.add_subparsers(dest="command", required=True))
     argv, debug, best_effort = options.split_global_flags(list(sys.argv[1:] if argv is None else argv))

@@ -79,7 +79,8 @@ def _names(value, field_name: str, allowed: tuple) -> tuple:
         raise SceneError(f"{field_name} = {value!r}: a name or a list of names from {', '.join(allowed)}")
     bad = [s for s in items if s not in allowed]
     if bad:
-        raise SceneError(f"{field_name} = {value!r}: {', '.join(map(repr, bad))} not allowed; allowed: {', '.join(allowed)}")
+        raise SceneError(f"{field_name} = {value!r}: {', '.join(map(repr, bad))} not allowed; "
+                         f"allowed: {', '.join(allowed)}")
     return tuple(dict.fromkeys(items))
 
 

@@ -148,7 +148,8 @@ class Conditions:
 
     def __post_init__(self):
         if (self.temperature is None) == (self.tbar is None):
-            raise SceneError("conditions: give exactly one of temperature (physical shell) or tbar (dimensionless shell)")
+            raise SceneError("conditions: give exactly one of temperature (physical shell) or tbar "
+                             "(dimensionless shell)")
         if self.temperature is not None:
             _positive("temperature", self.temperature, "K")
         if self.tbar is not None:
@@ -192,10 +193,11 @@ class Effects:
         if self.saddle_vertices is not None and not (
                 isinstance(self.saddle_vertices, int) and not isinstance(self.saddle_vertices, bool)
                 and sv.contains(self.saddle_vertices)):
-            raise SceneError(f"effects.saddle_vertices = {self.saddle_vertices!r} outside the allowed range {sv.text()}")
+            raise SceneError(f"effects.saddle_vertices = {self.saddle_vertices!r} outside the allowed range "
+                             f"{sv.text()}")
         object.__setattr__(self, "simulation", _names(self.simulation, "effects.simulation", SIMULATIONS))
-        object.__setattr__(self, "renormalization", _names(self.renormalization, "effects.renormalization", RG_CRITERIA))
-        object.__setattr__(self, "activation", _names(self.activation, "effects.activation", SCENE_BARRIER_MODELS))
+        for name, allowed in (("renormalization", RG_CRITERIA), ("activation", SCENE_BARRIER_MODELS)):
+            object.__setattr__(self, name, _names(getattr(self, name), f"effects.{name}", allowed))
         object.__setattr__(self, "combination", _names(self.combination, "effects.combination", COMBINED_CRITERIA))
         if self.combination_barrier not in FIT_MODELS:
             raise SceneError(
