@@ -346,3 +346,28 @@ def test_kramers_time_in_seconds_with_tau():
     b = s.run().barriers[0]
     assert b.kramers_time_s == pytest.approx(1e-6 * math.exp(b.F_B_over_kT), rel=1e-12)
     assert b.buckles_within_t_exp is (b.kramers_time_s <= 1.0)
+
+
+def test_the_scenes_package_neither_prints_nor_imports_the_command_layer():
+    """cli -> scenes: no module of shellbuckle.scenes (but the python -m shim) imports shellbuckle.cli, parses argv,
+    prints or defines a command; the built-in scenes are package data under scenes/data/."""
+    import ast
+    import pathlib
+
+    root = pathlib.Path(sc.__file__).parent
+    for path in sorted(root.glob("*.py")):
+        if path.name == "__main__.py":
+            continue
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                assert not (node.module or "").startswith("shellbuckle.cli"), path.name
+            if isinstance(node, ast.Import):
+                assert not any(a.name.startswith("shellbuckle.cli") for a in node.names), path.name
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                assert node.func.id != "print", f"{path.name}:{node.lineno} prints"
+            if isinstance(node, ast.FunctionDef):
+                assert node.name != "add_cli" and not node.name.startswith("cmd_"), path.name
+            assert not (isinstance(node, ast.Attribute) and node.attr == "argv"), path.name
+    assert [p.parent.name for p in sc.default_scene_paths()] == ["data"] * len(sc.DEFAULT_SCENES)
+    assert [p.name[:-5] for p in sc.default_scene_paths()] == list(sc.DEFAULT_SCENES)
