@@ -13,6 +13,7 @@ from shellbuckle import cli
 from shellbuckle.rg import criteria
 from shellbuckle.rg import flow as _flow
 from shellbuckle import scenes as sc
+from shellbuckle.scenes import units
 from shellbuckle.api import pc_record
 from shellbuckle.rg.flow import Accuracy
 
@@ -220,7 +221,11 @@ def test_one_criterion_computes_only_that_one(monkeypatch):
 
     def spy(tbar, gamma, criterion="dr", *a, **k):
         called.append(criterion)
+        acc = a[0] if a else k.get("accuracy")
+        p_tols.append(None if acc is None else acc.p_tol)
         return inner(tbar, gamma, criterion, *a, **k)
+
+    p_tols = []
 
     monkeypatch.setattr(criteria, "critical_pressure", spy)
     r = sc.Scene.from_dict(scene_dict()).run()
@@ -228,10 +233,12 @@ def test_one_criterion_computes_only_that_one(monkeypatch):
     e = r.critical_pressures[0]
     assert r.cost.flows == e.flows > 0 and r.cost.rhs_evaluations == e.rhs_evaluations > 0
     assert r.cost.computed == ["pc:dr"]
-    # the combined criterion reuses the dr result of the same scene
+    # the combined criterion reuses the dr result of the same scene: dr at the scene's accuracy once (the RG row);
+    # the one other dr root is combined-dr's q* drift estimate, a bracket 100x wider (barrier.combined)
     called.clear()
+    p_tols.clear()
     r = sc.Scene.from_dict(scene_dict(effects={"combination": ["combined-dr"]})).run()
-    assert called == ["dr"]
+    assert called == ["dr", "dr"] and p_tols == [LOOSE.p_tol, 100 * LOOSE.p_tol]
     assert r.cost.flows == sum(e.flows for e in r.critical_pressures)
 
 
@@ -324,7 +331,7 @@ def test_cli_default_scenes_table(capsys, monkeypatch):
 def test_without_pint_units_fail_clearly_and_si_numbers_still_work(monkeypatch):
     import sys
 
-    monkeypatch.setattr(sc, "_UREG", None)
+    monkeypatch.setattr(units, "_UREG", None)
     monkeypatch.setitem(sys.modules, "pint", None)  # import pint -> ImportError
     with pytest.raises(sc.SceneError, match=r"need pint: pip install 'shellbuckle\[units\]'"):
         sc.quantity("R0", "10 um")
@@ -339,3 +346,28 @@ def test_kramers_time_in_seconds_with_tau():
     b = s.run().barriers[0]
     assert b.kramers_time_s == pytest.approx(1e-6 * math.exp(b.F_B_over_kT), rel=1e-12)
     assert b.buckles_within_t_exp is (b.kramers_time_s <= 1.0)
+
+
+def test_the_scenes_package_neither_prints_nor_imports_the_command_layer():
+    """cli -> scenes: no module of shellbuckle.scenes (but the python -m shim) imports shellbuckle.cli, parses argv,
+    prints or defines a command; the built-in scenes are package data under scenes/data/."""
+    import ast
+    import pathlib
+
+    root = pathlib.Path(sc.__file__).parent
+    for path in sorted(root.glob("*.py")):
+        if path.name == "__main__.py":
+            continue
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                assert not (node.module or "").startswith("shellbuckle.cli"), path.name
+            if isinstance(node, ast.Import):
+                assert not any(a.name.startswith("shellbuckle.cli") for a in node.names), path.name
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                assert node.func.id != "print", f"{path.name}:{node.lineno} prints"
+            if isinstance(node, ast.FunctionDef):
+                assert node.name != "add_cli" and not node.name.startswith("cmd_"), path.name
+            assert not (isinstance(node, ast.Attribute) and node.attr == "argv"), path.name
+    assert [p.parent.name for p in sc.default_scene_paths()] == ["data"] * len(sc.DEFAULT_SCENES)
+    assert [p.name[:-5] for p in sc.default_scene_paths()] == list(sc.DEFAULT_SCENES)
