@@ -228,6 +228,10 @@ def test_one_criterion_computes_only_that_one(monkeypatch):
     p_tols = []
 
     monkeypatch.setattr(criteria, "critical_pressure", spy)
+    # barrier.combined binds the name at import: patch it there too, whichever test imported it first
+    from shellbuckle.barrier import combined
+
+    monkeypatch.setattr(combined, "critical_pressure", spy)
     r = sc.Scene.from_dict(scene_dict()).run()
     assert called == ["dr"]
     e = r.critical_pressures[0]
