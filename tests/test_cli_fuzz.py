@@ -257,9 +257,9 @@ def test_every_argparse_rejection_is_one_line_with_a_hint(argv, capsys):
 
 
 def test_sweep_module_entry_point_is_one_line_too(capsys):
-    from shellbuckle import sweep
+    from shellbuckle.cli import sweep as sweep_cli
 
-    assert sweep.main(["--chunk", HUGE]) == errors.EXIT_INPUT
+    assert sweep_cli.main(["--chunk", HUGE]) == errors.EXIT_INPUT
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1 and "--chunk" in err and "--help" in err
 

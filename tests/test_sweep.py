@@ -17,6 +17,7 @@ from pathlib import Path
 import pytest
 
 from shellbuckle import sweep
+from shellbuckle.cli import sweep as sweep_cli
 from shellbuckle.api import pc_record
 from shellbuckle.progress import Progress, format_duration
 from shellbuckle.rg.flow import Accuracy
@@ -308,7 +309,7 @@ def _start(argv: list, log: Path) -> int:
             os.dup2(fd, 1)
             os.dup2(fd, 2)
             sys.stdout = sys.stderr = open(fd, "w", buffering=1)  # noqa: SIM115 - past pytest's capture
-            code = sweep.main(argv)
+            code = sweep_cli.main(argv)
             sys.stderr.flush()
         finally:
             os._exit(code)
@@ -564,7 +565,7 @@ def test_add_cli_registers_sweep(tmp_path):
     import argparse
 
     ap = argparse.ArgumentParser()
-    sweep.add_cli(ap.add_subparsers(dest="command"))
+    sweep_cli.add_cli(ap.add_subparsers(dest="command"))
     a = ap.parse_args(
         [
             "sweep",
@@ -590,10 +591,10 @@ def test_add_cli_registers_sweep(tmp_path):
         "tcp://h:8786",
         True,
     )
-    assert a.func is sweep.cmd_sweep
+    assert a.func is sweep_cli.cmd_sweep
     bad = tmp_path / "bad.toml"
     bad.write_text('[axes]\ncriterion = "kn"\ntbar = [1.0]\ngamma = [1e8]\nsize = 3\n')
-    assert sweep.main([str(bad), "--out", str(tmp_path / "o.csv")]) == 2
+    assert sweep_cli.main([str(bad), "--out", str(tmp_path / "o.csv")]) == 2
 
 
 def test_progress_line():

@@ -199,7 +199,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("run", "scenes"),
         ("barrier", "cli.barrier"),
         ("shapes", "shell3d.shapes"),
-        ("sweep", "sweep"),
+        ("sweep", "cli.sweep"),
         ("models", "models"),
         ("simulate", "simulate.cli"),
     )

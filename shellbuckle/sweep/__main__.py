@@ -1,7 +1,7 @@
-"""python -m shellbuckle.sweep"""
+"""python -m shellbuckle.sweep: the `sweep` command (shellbuckle.cli.sweep)."""
 
 import sys
 
-from shellbuckle.sweep import main
+from shellbuckle.cli.sweep import main
 
 sys.exit(main())
