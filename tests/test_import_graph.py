@@ -11,13 +11,11 @@ from collections import defaultdict
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 PACKAGES = ("shellbuckle", "derive")
 
-# strongly connected components left (issue 21: a split of sweep/__init__.py into spec/rows/journal/backends
-# breaks it).  Broken so far: the 7-module cycle api/barrier.axisym/plots/scenes/shell3d.* (the `barrier`
-# command moved to shellbuckle/cli/barrier.py, the scene figures to shellbuckle/scenes/figures.py),
-# derive.build/derive.jacobian, errors/rg.flow.
-KNOWN_CYCLES = [
-    {"shellbuckle.sweep", "shellbuckle.sweep.dataset"},
-]
+# strongly connected components left: none.  Broken in issue 21: the 7-module cycle api/barrier.axisym/plots/
+# scenes/shell3d.* (the `barrier` command moved to shellbuckle/cli/barrier.py, the scene figures to
+# shellbuckle/scenes/figures.py), derive.build/derive.jacobian, errors/rg.flow, sweep/sweep.dataset (the package
+# split into spec/rows/journal/backends/driver; no part imports the package).
+KNOWN_CYCLES: list = []
 
 
 def modules() -> dict:

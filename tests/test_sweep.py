@@ -18,6 +18,8 @@ import pytest
 
 from shellbuckle import sweep
 from shellbuckle.cli import sweep as sweep_cli
+from shellbuckle.sweep import journal
+from shellbuckle.sweep import rows as row_format
 from shellbuckle.api import pc_record
 from shellbuckle.progress import Progress, format_duration
 from shellbuckle.rg.flow import Accuracy
@@ -167,11 +169,11 @@ def rec_trusted(*args):
 
 
 def test_crc_detects_torn_and_altered_lines():
-    line = sweep._seal('a,"b,c",1.5')
-    assert sweep._check_line(line) == 'a,"b,c",1.5'
-    assert sweep._check_line(line[:-1]) is None  # no newline: torn
-    assert sweep._check_line(line[:-4] + "\n") is None
-    assert sweep._check_line(line.replace("1.5", "1.6")) is None
+    line = row_format._seal('a,"b,c",1.5')
+    assert row_format._check_line(line) == 'a,"b,c",1.5'
+    assert row_format._check_line(line[:-1]) is None  # no newline: torn
+    assert row_format._check_line(line[:-4] + "\n") is None
+    assert row_format._check_line(line.replace("1.5", "1.6")) is None
 
 
 # ----------------------------------------------------------------------------- resume
@@ -399,7 +401,7 @@ def test_a_forked_worker_never_holds_the_lock(tmp_path):
         code = 1
         try:
             os.close(r)
-            lock = sweep._Lock(out).__enter__()  # noqa: F841 - kept open (a dropped one closes its file)
+            lock = journal._Lock(out).__enter__()  # noqa: F841 - kept open (a dropped one closes its file)
             if os.fork() == 0:  # its worker, which outlives it with a copy of every descriptor
                 time.sleep(2.0)
                 os._exit(0)
@@ -412,10 +414,10 @@ def test_a_forked_worker_never_holds_the_lock(tmp_path):
     os.close(r)
     os.waitpid(pid, 0)
     assert (tmp_path / ".o.csv.lock").exists()
-    with sweep._Lock(out):  # raises "another sweep is writing this output" if the orphan held it
+    with journal._Lock(out):  # raises "another sweep is writing this output" if the orphan held it
         pass
-    with sweep._Lock(out), pytest.raises(SweepError, match="another sweep"):
-        sweep._Lock(out).__enter__()  # and a second sweep in this process is refused
+    with journal._Lock(out), pytest.raises(SweepError, match="another sweep"):
+        journal._Lock(out).__enter__()  # and a second sweep in this process is refused
 
 
 # ----------------------------------------------------------------------------- hostile specs and outputs (issue 20)
@@ -473,7 +475,7 @@ def test_a_second_sweep_through_a_symlinked_name_is_refused(tmp_path):
         try:
             os.close(go)
             os.close(stop_w)
-            with sweep._Lock(out):
+            with journal._Lock(out):
                 os.write(held, b"x")
                 os.read(stop_r, 1)
             code = 0

@@ -29,7 +29,10 @@ import tempfile
 import time
 from pathlib import Path
 
-from shellbuckle import sweep
+from shellbuckle.sweep import backends
+from shellbuckle.sweep.driver import run_sweep
+from shellbuckle.sweep.rows import VOLATILE_COLUMNS
+from shellbuckle.sweep.spec import load_spec
 from shellbuckle.rg.flow import Accuracy
 
 _STALL_DS = Accuracy().stall_ds  # the flows below use the default stall guard
@@ -42,7 +45,7 @@ _FIRST_POINT = (
 
 def _rows(path):
     with open(path, newline="") as fh:
-        return [{k: v for k, v in r.items() if k not in sweep.VOLATILE_COLUMNS} for r in csv.DictReader(fh)]
+        return [{k: v for k, v in r.items() if k not in VOLATILE_COLUMNS} for r in csv.DictReader(fh)]
 
 
 def first_point_seconds(empty_cache: bool) -> float:
@@ -127,7 +130,7 @@ def main(argv=None) -> int:
     ap.add_argument("--compile-check", action="store_true", help="also time a first point with an empty numba cache")
     ap.add_argument("--prange", action="store_true", help="also compare numba prange threads with processes")
     a = ap.parse_args(argv)
-    workers = a.workers or sweep._default_workers()
+    workers = a.workers or backends._default_workers()
     spec = {
         "axes": {
             "criterion": a.criterion,
@@ -136,11 +139,11 @@ def main(argv=None) -> int:
         },
         "accuracy": {} if a.default_accuracy else {"rtol": 1e-8, "atol": 1e-10},
     }
-    n = len(sweep.load_spec(spec).points())
+    n = len(load_spec(spec).points())
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     print(f"bench_sweep: {n} points, criterion {a.criterion}, {workers} cores, load average {load:.2f}", flush=True)
     # load the kernels in this process first, as a long sweep would have done after its first point
-    warm = sweep.load_spec(spec).points()[0]
+    warm = load_spec(spec).points()[0]
     from shellbuckle.api import pc_record
     from shellbuckle.rg.flow import Accuracy
 
@@ -152,7 +155,7 @@ def main(argv=None) -> int:
 
         def run(name, **kw):
             out = d / f"{len(results)}.csv"
-            rep = sweep.run_sweep(spec, out, progress=False, stream=io.StringIO(), **kw)
+            rep = run_sweep(spec, out, progress=False, stream=io.StringIO(), **kw)
             results.append((name, rep, out))
             print(f"  {name:<28s} {rep.points_per_second:8.1f} points/s", flush=True)
             return rep

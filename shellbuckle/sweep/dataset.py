@@ -28,15 +28,9 @@ import math
 from pathlib import Path
 
 from shellbuckle.rg.flow import Accuracy
-from shellbuckle.sweep import (
-    _INT_COLUMNS,
-    _STR_COLUMNS,
-    AXES,
-    COLUMNS,
-    ResultsFile,
-    SweepError,
-    _typed_column,
-)
+from shellbuckle.sweep.journal import ResultsFile
+from shellbuckle.sweep.rows import _INT_COLUMNS, _STR_COLUMNS, COLUMNS, _typed_column
+from shellbuckle.sweep.spec import AXES, SweepError, load_spec
 
 DIMS = AXES  # criterion, tbar, gamma, nu, ln_time_ratio
 MISSING = "missing"
@@ -129,8 +123,6 @@ def to_dataset(rows: list[dict], source: str = "", spec=None):
     import xarray as xr
 
     if spec is not None:
-        from shellbuckle.sweep import load_spec
-
         coords = {d: list(v) for d, v in load_spec(spec).axes.items()}
         for r in rows:
             for d in DIMS:

@@ -266,13 +266,3 @@ def run_sweep(
     report.wall_seconds = time.perf_counter() - t_start
     report.parallel_seconds = par_wall
     return report
-
-
-def load(path, squeeze: bool = False, spec=None):
-    """A sweep output (CSV, Parquet, netCDF or an unfinished journal) as an xarray.Dataset indexed by the axes.
-
-    See :mod:`shellbuckle.sweep.dataset` (needs xarray: the extra ``data``).
-    """
-    from shellbuckle.sweep.dataset import load as _load
-
-    return _load(path, squeeze=squeeze, spec=spec)
