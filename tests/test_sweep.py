@@ -169,11 +169,11 @@ def rec_trusted(*args):
 
 
 def test_crc_detects_torn_and_altered_lines():
-    line = row_format._seal('a,"b,c",1.5')
-    assert row_format._check_line(line) == 'a,"b,c",1.5'
-    assert row_format._check_line(line[:-1]) is None  # no newline: torn
-    assert row_format._check_line(line[:-4] + "\n") is None
-    assert row_format._check_line(line.replace("1.5", "1.6")) is None
+    line = row_format.seal('a,"b,c",1.5')
+    assert row_format.check_line(line) == 'a,"b,c",1.5'
+    assert row_format.check_line(line[:-1]) is None  # no newline: torn
+    assert row_format.check_line(line[:-4] + "\n") is None
+    assert row_format.check_line(line.replace("1.5", "1.6")) is None
 
 
 # ----------------------------------------------------------------------------- resume
@@ -401,7 +401,7 @@ def test_a_forked_worker_never_holds_the_lock(tmp_path):
         code = 1
         try:
             os.close(r)
-            lock = journal._Lock(out).__enter__()  # noqa: F841 - kept open (a dropped one closes its file)
+            lock = journal.Lock(out).__enter__()  # noqa: F841 - kept open (a dropped one closes its file)
             if os.fork() == 0:  # its worker, which outlives it with a copy of every descriptor
                 time.sleep(2.0)
                 os._exit(0)
@@ -414,10 +414,10 @@ def test_a_forked_worker_never_holds_the_lock(tmp_path):
     os.close(r)
     os.waitpid(pid, 0)
     assert (tmp_path / ".o.csv.lock").exists()
-    with journal._Lock(out):  # raises "another sweep is writing this output" if the orphan held it
+    with journal.Lock(out):  # raises "another sweep is writing this output" if the orphan held it
         pass
-    with journal._Lock(out), pytest.raises(SweepError, match="another sweep"):
-        journal._Lock(out).__enter__()  # and a second sweep in this process is refused
+    with journal.Lock(out), pytest.raises(SweepError, match="another sweep"):
+        journal.Lock(out).__enter__()  # and a second sweep in this process is refused
 
 
 # ----------------------------------------------------------------------------- hostile specs and outputs (issue 20)
@@ -475,7 +475,7 @@ def test_a_second_sweep_through_a_symlinked_name_is_refused(tmp_path):
         try:
             os.close(go)
             os.close(stop_w)
-            with journal._Lock(out):
+            with journal.Lock(out):
                 os.write(held, b"x")
                 os.read(stop_r, 1)
             code = 0

@@ -1,5 +1,5 @@
 """Where a sweep's points are computed: compute_chunk (one chunk of points, in any process), the worker
-lifecycle (die with the parent, never hold the lock), and the backends _Serial, _Processes and _Dask."""
+lifecycle (die with the parent, never hold the lock), and the backends SerialBackend, ProcessBackend and DaskBackend."""
 
 from __future__ import annotations
 
@@ -10,10 +10,9 @@ import time
 
 from shellbuckle import errors, logs, validity
 from shellbuckle.rg.flow import Accuracy
-from shellbuckle.sweep.journal import _LOCK_FDS
+from shellbuckle.sweep.journal import LOCK_FDS
 from shellbuckle.sweep.rows import render_row
 from shellbuckle.sweep.spec import SweepError
-
 
 _FRESH = {"first_point_seconds": None}
 
@@ -112,14 +111,14 @@ def _chunks(points: list, size: int) -> list:
     return [points[i : i + size] for i in range(0, len(points), size)]
 
 
-def _default_workers() -> int:
+def default_workers() -> int:
     try:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # pragma: no cover
         return os.cpu_count() or 1
 
 
-class _Serial:
+class SerialBackend:
     name = "serial"
 
     def __init__(self):
@@ -155,7 +154,7 @@ def default_start_method() -> str:
     return "fork" if safe and "fork" in multiprocessing.get_all_start_methods() else "spawn"
 
 
-class _Processes:
+class ProcessBackend:
     """A ProcessPoolExecutor over chunks of points."""
 
     name = "processes"
@@ -169,7 +168,7 @@ class _Processes:
         self._ctx = multiprocessing.get_context(start_method or default_start_method())
         self._make = lambda: ProcessPoolExecutor(
             max_workers=workers, mp_context=self._ctx, initializer=_worker_init,
-            initargs=(os.getpid(), tuple(_LOCK_FDS)),
+            initargs=(os.getpid(), tuple(LOCK_FDS)),
         )
         self.pool = self._make()
 
@@ -216,7 +215,7 @@ class _Processes:
         self.pool.shutdown(wait=False, cancel_futures=True)
 
 
-class _Dask:
+class DaskBackend:
     """A dask.distributed cluster: a scheduler address, a Cluster object or a Client."""
 
     name = "dask"

@@ -130,7 +130,7 @@ def main(argv=None) -> int:
     ap.add_argument("--compile-check", action="store_true", help="also time a first point with an empty numba cache")
     ap.add_argument("--prange", action="store_true", help="also compare numba prange threads with processes")
     a = ap.parse_args(argv)
-    workers = a.workers or backends._default_workers()
+    workers = a.workers or backends.default_workers()
     spec = {
         "axes": {
             "criterion": a.criterion,

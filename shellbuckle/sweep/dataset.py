@@ -29,7 +29,7 @@ from pathlib import Path
 
 from shellbuckle.rg.flow import Accuracy
 from shellbuckle.sweep.journal import ResultsFile
-from shellbuckle.sweep.rows import _INT_COLUMNS, _STR_COLUMNS, COLUMNS, _typed_column
+from shellbuckle.sweep.rows import COLUMNS, INT_COLUMNS, STR_COLUMNS, typed_column
 from shellbuckle.sweep.spec import AXES, SweepError, load_spec
 
 DIMS = AXES  # criterion, tbar, gamma, nu, ln_time_ratio
@@ -76,7 +76,7 @@ def read_rows(path) -> list[dict]:
         bodies, _ = ResultsFile(path).load()  # drops torn or corrupt lines, as --resume does
         names = COLUMNS[:-1]
         cells = [next(csv.reader([b])) for b in bodies.values()]
-        cols = {n: _typed_column(n, [r[j] for r in cells]) for j, n in enumerate(names)}
+        cols = {n: typed_column(n, [r[j] for r in cells]) for j, n in enumerate(names)}
         rows = [{n: cols[n][i] for n in names} for i in range(len(cells))]
     return sorted(rows, key=lambda r: r["index"])
 
@@ -156,7 +156,7 @@ def to_dataset(rows: list[dict], source: str = "", spec=None):
     for c in COLUMNS:
         if c in skip:
             continue
-        if c in _STR_COLUMNS:
+        if c in STR_COLUMNS:
             arr = np.full(shape, MISSING if c == "status" else "", dtype=object)
             for w, r in zip(where, rows):
                 v = r.get(c)
@@ -166,7 +166,7 @@ def to_dataset(rows: list[dict], source: str = "", spec=None):
             arr = np.full(shape, math.nan)
             for w, r in zip(where, rows):
                 arr[w] = _as_float(r.get(c))
-            if c not in _INT_COLUMNS and c not in ("seconds",):
+            if c not in INT_COLUMNS and c not in ("seconds",):
                 arr[~ok] = math.nan  # a failed point has no outputs, only its status
             data[c] = (DIMS, arr)
     # numeric keys of the record that have no column of their own (activation criteria, ...)

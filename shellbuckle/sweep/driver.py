@@ -15,10 +15,17 @@ from pathlib import Path
 from shellbuckle import params
 from shellbuckle.errors import InputError
 from shellbuckle.progress import Progress, format_duration
-from shellbuckle.sweep.backends import _chunks, _Dask, _default_workers, _Processes, _Serial, compute_chunk
-from shellbuckle.sweep.journal import ResultsFile, _Lock, _require_pyarrow, parquet_bodies, write_parquet
-from shellbuckle.sweep.rows import HEADER, _reindex
-from shellbuckle.sweep.spec import OutputMismatch, SpecError, SweepError, _require_regular, load_spec
+from shellbuckle.sweep.backends import (
+    DaskBackend,
+    ProcessBackend,
+    SerialBackend,
+    _chunks,
+    compute_chunk,
+    default_workers,
+)
+from shellbuckle.sweep.journal import Lock, ResultsFile, parquet_bodies, require_pyarrow, write_parquet
+from shellbuckle.sweep.rows import HEADER, reindex
+from shellbuckle.sweep.spec import OutputMismatch, SpecError, SweepError, load_spec, require_regular
 
 
 @dataclass
@@ -149,7 +156,7 @@ def run_sweep(
     out = Path(os.path.realpath(out))
     parquet = out.suffix == ".parquet"
     if parquet:
-        _require_pyarrow()
+        require_pyarrow()
     journal = out.with_name(out.name + ".journal.csv") if parquet else out
     points = spec.points()
     by_id = {p.point_id: p for p in points}
@@ -161,13 +168,13 @@ def run_sweep(
         raise OutputMismatch(f"--out {shown_out}: the directory {out.parent} does not exist")
     for f in (out, journal):  # /dev/full, /dev/zero, a FIFO: never read or written as a sweep output
         try:
-            _require_regular(f, "--out")
+            require_regular(f, "--out")
         except SpecError as exc:
             raise OutputMismatch(str(exc)) from None
     if scheduler is not None:  # connect first: a cluster that is not there fails before anything is written
-        backend = _Dask(scheduler)
+        backend = DaskBackend(scheduler)
     try:
-        with _Lock(out):
+        with Lock(out):
             rf = ResultsFile(journal)
             done: dict = {}
             if journal.exists() or (parquet and out.exists()):
@@ -198,8 +205,8 @@ def run_sweep(
                 if pending:
                     pending, per_point = _calibrate(pending, args, report, rf, stream)
                     if backend is None:
-                        n = _default_workers() if workers is None else workers
-                        backend = _Serial() if n == 1 or len(pending) <= 1 else _Processes(n)
+                        n = default_workers() if workers is None else workers
+                        backend = SerialBackend() if n == 1 or len(pending) <= 1 else ProcessBackend(n)
                     report.backend, report.workers = backend.name, backend.workers
                     w = backend.workers
                     target = {"serial": 0.5, "processes": 0.25, "dask": 1.0}[backend.name]
@@ -244,7 +251,7 @@ def run_sweep(
                 rows, _ = rf.load()
                 if len(rows) != len(points):  # pragma: no cover - would be a bug
                     raise SweepError(f"{journal}: {len(rows)} rows for {len(points)} points")
-                bodies = [_reindex(rows[p.point_id], p.index) for p in points]
+                bodies = [reindex(rows[p.point_id], p.index) for p in points]
                 if parquet:
                     write_parquet([b.rsplit(",", 1)[0] for b in bodies], out)
                     journal.unlink()

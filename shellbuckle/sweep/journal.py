@@ -9,7 +9,7 @@ import os
 from pathlib import Path
 
 from shellbuckle import errors
-from shellbuckle.sweep.rows import COLUMNS, HEADER, _cell, _check_line, _encode, _seal, _typed_column
+from shellbuckle.sweep.rows import COLUMNS, HEADER, cell, check_line, encode, seal, typed_column
 from shellbuckle.sweep.spec import OutputMismatch, SweepError
 
 
@@ -53,7 +53,7 @@ class ResultsFile:
             )
         rows, dropped = {}, 0
         for line in lines[1:]:
-            body = None if line is None else _check_line(line)
+            body = None if line is None else check_line(line)
             if body is None:
                 dropped += 1
                 continue
@@ -65,7 +65,7 @@ class ResultsFile:
         return rows, dropped
 
     def rewrite(self, bodies) -> None:
-        self._atomic_write(HEADER + "".join(_seal(b) for b in bodies))
+        self._atomic_write(HEADER + "".join(seal(b) for b in bodies))
 
     def append(self, lines: list[str]) -> None:
         with errors.naming(self.path), open(self.path, "a", newline="") as fh:
@@ -87,7 +87,7 @@ def _fsync_dir(path: Path) -> None:
         os.close(fd)
 
 
-_LOCK_FDS: set = set()  # lock files open in this process (a forked worker closes its copies)
+LOCK_FDS: set = set()  # lock files open in this process (a forked worker closes its copies)
 _LOCKED_PATHS: set = set()
 
 
@@ -98,7 +98,7 @@ def _unlink_quietly(path) -> None:
         pass
 
 
-class _Lock:
+class Lock:
     """An exclusive lock next to the output, so that two sweeps never write one file."""
 
     def __init__(self, path: Path):
@@ -138,14 +138,14 @@ class _Lock:
                 f"{self.path}: another sweep is writing this output (a running process holds the lock); "
                 "wait for it, or choose another --out"
             ) from None
-        _LOCK_FDS.add(self.fh.fileno())
+        LOCK_FDS.add(self.fh.fileno())
         _LOCKED_PATHS.add(key)
         self._key = key
         return self
 
     def __exit__(self, *exc):
         if self.fh is not None:
-            _LOCK_FDS.discard(self.fh.fileno())
+            LOCK_FDS.discard(self.fh.fileno())
             _LOCKED_PATHS.discard(getattr(self, "_key", None))
             self.fh.close()
             try:
@@ -154,7 +154,7 @@ class _Lock:
                 pass
 
 
-def _require_pyarrow():
+def require_pyarrow():
     try:
         import pyarrow.parquet  # noqa: F401
     except ImportError:
@@ -170,7 +170,7 @@ def write_parquet(bodies: list[str], path: Path) -> None:
     import pyarrow.parquet as pq
 
     rows = [next(csv.reader([b])) for b in bodies]
-    cols = {name: _typed_column(name, [r[j] for r in rows]) for j, name in enumerate(COLUMNS[:-1])}
+    cols = {name: typed_column(name, [r[j] for r in rows]) for j, name in enumerate(COLUMNS[:-1])}
     table = pa.table(cols)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
@@ -185,4 +185,4 @@ def parquet_bodies(path: Path) -> list[str]:
     """Rows of a finished Parquet sweep as CSV bodies (to resume or extend it)."""
     import pyarrow.parquet as pq
 
-    return [_encode([_cell(r.get(c)) for c in COLUMNS[:-1]]) for r in pq.read_table(path).to_pylist()]
+    return [encode([cell(r.get(c)) for c in COLUMNS[:-1]]) for r in pq.read_table(path).to_pylist()]

@@ -1,7 +1,7 @@
 """The row format of a sweep output: columns, cells, CRC-sealed CSV lines, and the rendering of a record as a row.
 
 Every row carries the inputs of its point, the accuracy setting, the flattened record of ``api.pc_record``,
-a status and a stable point id, and ends with a CRC-32 of the row (``_seal``/``_check_line``): a torn or altered
+a status and a stable point id, and ends with a CRC-32 of the row (``seal``/``check_line``): a torn or altered
 line fails its CRC.
 """
 
@@ -15,7 +15,6 @@ import zlib
 
 from shellbuckle.api import CONTRACT_KEYS
 from shellbuckle.rg.flow import Accuracy
-
 
 ACCURACY_FIELDS = tuple(f.name for f in dataclasses.fields(Accuracy))
 
@@ -39,9 +38,9 @@ RECORD_COLUMNS = tuple(k for k in CONTRACT_KEYS if k not in INPUT_COLUMNS) + (
 COLUMNS = INPUT_COLUMNS + ("status",) + RECORD_COLUMNS + ("extra", "row_crc")
 # differ between two runs of the same point: wall time, and the CRC that covers it
 VOLATILE_COLUMNS = ("seconds", "row_crc")
-_INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "nfev")
-_BOOL_COLUMNS = ("boundary", "non_interval", "converged", "trusted")
-_STR_COLUMNS = (
+INT_COLUMNS = ("index", "accuracy.max_steps", "accuracy.scan_points", "flows", "nfev")
+BOOL_COLUMNS = ("boundary", "non_interval", "converged", "trusted")
+STR_COLUMNS = (
     "point_id", "criterion", "barrier_model", "status", "windows", "flags", "method", "note", "extra", "row_crc"
 )
 HEADER = ",".join(COLUMNS) + "\n"
@@ -51,7 +50,7 @@ def _one_line(s: str) -> str:
     return " ".join(s.split()) if ("\n" in s or "\r" in s) else s
 
 
-def _cell(v) -> str:
+def cell(v) -> str:
     """A value as CSV text: floats by repr (round-trips exactly), lists and dicts as JSON, None as ''."""
     if v is None:
         return ""
@@ -69,7 +68,7 @@ def _cell(v) -> str:
         import numpy as np
 
         if isinstance(v, np.bool_):
-            return _cell(bool(v))
+            return cell(bool(v))
         if isinstance(v, np.integer):
             return str(int(v))
         if isinstance(v, np.floating):
@@ -102,18 +101,18 @@ def _flatten(rec: dict, prefix: str = "") -> dict:
     return out
 
 
-def _encode(cells: list[str]) -> str:
+def encode(cells: list[str]) -> str:
     buf = io.StringIO()
     csv.writer(buf, lineterminator="").writerow(cells)
     return buf.getvalue()
 
 
-def _seal(body: str) -> str:
+def seal(body: str) -> str:
     """A complete line: the CSV body, its CRC-32 as the last field, and the newline."""
     return f"{body},{zlib.crc32(body.encode()):08x}\n"
 
 
-def _check_line(line: str) -> str | None:
+def check_line(line: str) -> str | None:
     """The body of a complete, intact line, else None (torn or corrupted)."""
     if not line.endswith("\n"):
         return None
@@ -129,10 +128,10 @@ def render_row(point, spec_cells: tuple, rec: dict | None, status: str) -> str:
         "point_id": point.point_id,
         "index": str(point.index),
         "criterion": point.criterion,
-        "tbar": _cell(point.tbar),
-        "gamma": _cell(point.gamma),
-        "nu": _cell(point.nu),
-        "ln_time_ratio": _cell(point.ln_time_ratio),
+        "tbar": cell(point.tbar),
+        "gamma": cell(point.gamma),
+        "nu": cell(point.nu),
+        "ln_time_ratio": cell(point.ln_time_ratio),
         "barrier_model": spec_cells[0],
     }
     for f, c in zip(ACCURACY_FIELDS, spec_cells[1]):
@@ -141,27 +140,27 @@ def render_row(point, spec_cells: tuple, rec: dict | None, status: str) -> str:
     extra = {}
     for k, v in _flatten(rec or {}).items():
         if k in INPUT_COLUMNS:
-            if _cell(v) != cells[k]:  # the record disagrees with its input: keep both
+            if cell(v) != cells[k]:  # the record disagrees with its input: keep both
                 extra[f"record.{k}"] = _plain(v)
         elif k in RECORD_COLUMNS:
-            cells[k] = _cell(v)
+            cells[k] = cell(v)
         else:
             extra[k] = _plain(v)
     cells["extra"] = json.dumps(extra, sort_keys=True) if extra else ""
-    return _seal(_encode([cells.get(c, "") for c in COLUMNS[:-1]]))
+    return seal(encode([cells.get(c, "") for c in COLUMNS[:-1]]))
 
 
-def _reindex(body: str, index: int) -> str:
+def reindex(body: str, index: int) -> str:
     cells = next(csv.reader([body]))
     cells[1] = str(index)
-    return _seal(_encode(cells))
+    return seal(encode(cells))
 
 
-def _typed_column(name: str, cells: list[str]):
-    conv = {c: int for c in _INT_COLUMNS}.get(name)
-    if name in _BOOL_COLUMNS:
+def typed_column(name: str, cells: list[str]):
+    conv = {c: int for c in INT_COLUMNS}.get(name)
+    if name in BOOL_COLUMNS:
         conv = {"True": True, "False": False}.__getitem__
-    elif conv is None and name not in _STR_COLUMNS:
+    elif conv is None and name not in STR_COLUMNS:
         conv = float
     if conv is None:
         return cells

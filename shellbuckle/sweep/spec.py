@@ -12,7 +12,7 @@ from shellbuckle import errors, params
 from shellbuckle.errors import InputError, ResourceError
 from shellbuckle.params import ALL_CRITERIA
 from shellbuckle.rg.flow import Accuracy
-from shellbuckle.sweep.rows import ACCURACY_FIELDS, _cell
+from shellbuckle.sweep.rows import ACCURACY_FIELDS, cell
 
 try:
     import tomllib
@@ -25,6 +25,7 @@ REQUIRED_AXES = ("criterion", "tbar", "gamma")
 AXIS_DEFAULTS = {"nu": (1.0 / 3.0,), "ln_time_ratio": (1.0,)}
 TOP_KEYS = ("title", "barrier_model", "axes", "accuracy", "model", "model_params")
 from shellbuckle.params import RANGE_KEYS  # noqa: E402, F401
+
 BARRIER_MODELS = ("num", "app", "pogorelov")
 
 
@@ -182,7 +183,7 @@ class SweepSpec:
 
     @classmethod
     def from_toml(cls, path) -> SweepSpec:
-        _require_regular(path, "spec", must_exist=True)
+        require_regular(path, "spec", must_exist=True)
         try:
             with open(path, "rb") as fh:
                 d = tomllib.load(fh)
@@ -199,7 +200,7 @@ class SweepSpec:
             raise SpecError(f"{path}: {exc}") from None
 
     def accuracy_cells(self) -> list[str]:
-        return [_cell(getattr(self.accuracy, f)) for f in ACCURACY_FIELDS]
+        return [cell(getattr(self.accuracy, f)) for f in ACCURACY_FIELDS]
 
     def points(self) -> list[Point]:
         """The grid in a fixed order: criterion slowest, then tbar, gamma, nu, ln_time_ratio."""
@@ -221,7 +222,7 @@ class SweepSpec:
         return out
 
 
-def _require_regular(path, what: str, must_exist: bool = False) -> None:
+def require_regular(path, what: str, must_exist: bool = False) -> None:
     """``path`` is a regular file (or, unless must_exist, absent): a device, a FIFO or a socket
     (/dev/zero, /dev/full) would be read without end or written into the void."""
     import stat
