@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 from shellbuckle import errors, params
 from shellbuckle.errors import InputError, ResourceError
-from shellbuckle.params import ALL_CRITERIA
+from shellbuckle.params import ALL_CRITERIA, FIT_MODELS
 from shellbuckle.rg.flow import Accuracy
 from shellbuckle.sweep.rows import ACCURACY_FIELDS, cell
 
@@ -24,9 +24,6 @@ AXES = ("criterion", "tbar", "gamma", "nu", "ln_time_ratio")
 REQUIRED_AXES = ("criterion", "tbar", "gamma")
 AXIS_DEFAULTS = {"nu": (1.0 / 3.0,), "ln_time_ratio": (1.0,)}
 TOP_KEYS = ("title", "barrier_model", "axes", "accuracy", "model", "model_params")
-from shellbuckle.params import RANGE_KEYS  # noqa: E402, F401
-
-BARRIER_MODELS = ("num", "app", "pogorelov")
 
 
 class SpecError(InputError):
@@ -168,8 +165,8 @@ class SweepSpec:
             )
         accuracy = Accuracy.from_table(d.get("accuracy", {}), "accuracy", SpecError)
         bm = d.get("barrier_model", "num")
-        if bm not in BARRIER_MODELS:
-            raise SpecError(f"barrier_model = {bm!r}: allowed: {', '.join(BARRIER_MODELS)}")
+        if bm not in FIT_MODELS:  # the paper's fits and Pogorelov's form (params.FIT_MODELS)
+            raise SpecError(f"barrier_model = {bm!r}: allowed: {', '.join(FIT_MODELS)}")
         title = d.get("title", "")
         if not isinstance(title, str):
             raise SpecError(f"title = {title!r}: must be a string")
