@@ -26,6 +26,11 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
 
 
+def _say(text: str) -> None:
+    """The sweep's messages (calibration and ETA, dropped lines, a restarted pool, an interruption): stderr."""
+    print(text, file=sys.stderr)
+
+
 def cmd_sweep(a) -> int:
     """Errors propagate to the boundary (shellbuckle.cli.main or main below: boundary.report)."""
     rep = run_sweep(
@@ -36,6 +41,7 @@ def cmd_sweep(a) -> int:
         scheduler=a.scheduler,
         chunk=a.chunk,
         progress=not a.no_progress,
+        log=_say,
     )
     print(rep.summary(), file=sys.stderr)
     return 0

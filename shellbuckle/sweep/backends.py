@@ -154,17 +154,22 @@ def default_start_method() -> str:
     return "fork" if safe and "fork" in multiprocessing.get_all_start_methods() else "spawn"
 
 
+def _stderr_line(text: str) -> None:
+    sys.stderr.write(text + "\n")
+
+
 class ProcessBackend:
     """A ProcessPoolExecutor over chunks of points."""
 
     name = "processes"
     max_restarts = 2
 
-    def __init__(self, workers: int, start_method: str | None = None):
+    def __init__(self, workers: int, start_method: str | None = None, log=None):
         import multiprocessing
         from concurrent.futures import ProcessPoolExecutor
 
         self.workers = workers
+        self.log = log if log is not None else _stderr_line  # a restarted pool is reported here
         self._ctx = multiprocessing.get_context(start_method or default_start_method())
         self._make = lambda: ProcessPoolExecutor(
             max_workers=workers, mp_context=self._ctx, initializer=_worker_init,
@@ -203,9 +208,7 @@ class ProcessBackend:
                         f"worker processes died {restarts} times ({exc}); the finished rows are saved, "
                         "rerun with --resume"
                     ) from None
-                print(
-                    f"sweep: a worker process died; restarting the pool, {len(remaining)} chunks to go", file=sys.stderr
-                )
+                self.log(f"sweep: a worker process died; restarting the pool, {len(remaining)} chunks to go")
                 self.pool = self._make()
             finally:
                 for f in futures:

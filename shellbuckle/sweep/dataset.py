@@ -210,9 +210,3 @@ def load(path, squeeze: bool = False, spec=None):
 
 
 __all__ = ["DIMS", "MISSING", "load", "read_rows", "to_dataset"]
-
-
-if __name__ == "__main__":  # pragma: no cover
-    import sys
-
-    print(load(sys.argv[1]))

@@ -87,7 +87,7 @@ class SweepReport:
         return s
 
 
-def _calibrate(pending, args, report, out_file, progress_stream):
+def _calibrate(pending, args, report, out_file):
     """Time a few points spread over the pending ones (their rows are kept); seconds per point."""
     k = min(4, len(pending))
     picks = sorted({round(i * (len(pending) - 1) / max(1, k - 1)) for i in range(k)})
@@ -123,6 +123,177 @@ def _check_scheduler(scheduler) -> None:
         )
 
 
+def _checked_options(workers, chunk, scheduler) -> tuple:
+    """(workers, chunk) through the table of ranges, and the scheduler's address: every option is checked before
+    anything is written (a corrected rerun must not meet "exists")."""
+    if workers is not None:
+        workers = params.check("workers", workers)
+    if chunk is not None:
+        chunk = params.check("chunk", chunk)
+    _check_scheduler(scheduler)
+    return workers, chunk
+
+
+@dataclass(frozen=True)
+class _Output:
+    """Where a sweep writes.  ``path`` is the real file: the lock, the journal and the atomic rewrite all go through
+    the resolved path, so two sweeps writing one file through two (symlinked) names exclude each other."""
+
+    shown: Path  # the name as given (messages, SweepReport.out)
+    path: Path
+    journal: Path  # the CSV journal: ``path`` itself, or next to a Parquet output
+    parquet: bool
+
+    @classmethod
+    def of(cls, out) -> _Output:
+        """The output ``out``, checked: OutputMismatch for a directory, a missing directory or a device."""
+        path = Path(os.path.realpath(out))
+        parquet = path.suffix == ".parquet"
+        if parquet:
+            require_pyarrow()
+        o = cls(Path(out), path, path.with_name(path.name + ".journal.csv") if parquet else path, parquet)
+        if path.is_dir() or o.journal.is_dir():
+            raise OutputMismatch(f"--out {path}: is a directory; give a file name, e.g. {path / 'results.csv'}")
+        if not path.parent.is_dir():
+            raise OutputMismatch(f"--out {o.shown}: the directory {path.parent} does not exist")
+        for f in (path, o.journal):  # /dev/full, /dev/zero, a FIFO: never read or written as a sweep output
+            try:
+                require_regular(f, "--out")
+            except SpecError as exc:
+                raise OutputMismatch(str(exc)) from None
+        return o
+
+
+def _lines_to(stream):
+    """run_sweep's default ``log``: each message as a line on ``stream``, where the progress bar is drawn."""
+
+    def log(text: str) -> None:
+        stream.write(text + "\n")
+        stream.flush()
+
+    return log
+
+
+def _chunk_size(backend, per_point: float, pending: list, chunk: int | None) -> int:
+    """Points per task: ``chunk``, or ~0.5 s (serial), 0.25 s (processes), 1 s (Dask) of work, and on a parallel
+    backend at least 4 tasks per worker (every worker busy to the end)."""
+    target = {"serial": 0.5, "processes": 0.25, "dask": 1.0}[backend.name]
+    if chunk is None:
+        size = max(1, round(target / max(per_point, 1e-6)))
+        if backend.name != "serial":  # enough tasks to keep every worker busy to the end
+            size = min(size, max(1, math.ceil(len(pending) / (4 * backend.workers))))
+    else:
+        size = chunk
+    return min(size, len(pending)) if pending else size
+
+
+class _Run:
+    """One call of run_sweep, as steps: open the journal (resume), compute the pending points, rewrite in grid order.
+
+    Holds the backend (closed by run_sweep, also when a step fails) and the progress bar."""
+
+    def __init__(self, spec, out: _Output, log, stream, progress: bool):
+        self.spec, self.out, self.log, self.stream, self.progress = spec, out, log, stream, progress
+        self.points = spec.points()
+        self.report = SweepReport(out=str(out.shown), total=len(self.points))
+        self.rf = ResultsFile(out.journal)
+        self.backend = None
+        self.bar = None
+        spec_cells = (spec.barrier_model, tuple(spec.accuracy_cells()))
+        self.args = (spec_cells, dataclasses.asdict(spec.accuracy), spec.barrier_model, spec.model, spec.model_params)
+
+    def open(self, resume: bool) -> list:
+        """Create the journal, or (resume) read the rows done and drop a torn tail; the points still to compute."""
+        o, rf, report = self.out, self.rf, self.report
+        done: dict = {}
+        if o.journal.exists() or (o.parquet and o.path.exists()):
+            if not resume:
+                raise OutputMismatch(f"{o.path} exists: pass --resume to continue that sweep, or choose another --out")
+            if o.journal.exists():
+                done, report.dropped_lines = rf.load()
+            else:
+                done = {b.split(",", 1)[0]: b for b in parquet_bodies(o.path)}
+            by_id = {p.point_id for p in self.points}
+            foreign = [pid for pid in done if pid not in by_id]
+            if foreign:
+                raise OutputMismatch(
+                    f"{o.journal}: {len(foreign)} rows (e.g. point_id {foreign[0]}) are not points of this spec "
+                    "(other axes, accuracy or barrier model): resume with the spec that wrote them, or another --out"
+                )
+            if report.dropped_lines or not o.journal.exists():
+                rf.rewrite(done.values())  # drop a torn tail before appending after it
+                if report.dropped_lines:
+                    self.log(f"sweep: dropped {report.dropped_lines} torn or duplicate lines of {o.journal}")
+        else:
+            rf.create()
+        report.resumed = len(done)
+        return [p for p in self.points if p.point_id not in done]
+
+    def compute(self, pending: list, workers: int | None, chunk: int | None) -> float:
+        """Calibrate on a few points, choose the backend and the chunk size, compute the rest; returns the wall
+        time of the parallel phase."""
+        report = self.report
+        pending, per_point = _calibrate(pending, self.args, report, self.rf)
+        if self.backend is None:
+            n = default_workers() if workers is None else workers
+            self.backend = SerialBackend() if n == 1 or len(pending) <= 1 else ProcessBackend(n, log=self.log)
+        backend = self.backend
+        report.backend, report.workers = backend.name, backend.workers
+        w = backend.workers
+        size = report.chunk = _chunk_size(backend, per_point, pending, chunk)
+        self.log(
+            f"sweep: {len(self.points)} points, {report.resumed} already done; calibration "
+            f"{1e3 * per_point:.1f} ms/point (first {report.first_point_seconds:.2f} s incl. loading kernels); "
+            f"{len(pending)} to go on {backend.name} x {w} in chunks of {size}: "
+            f"ETA {format_duration(len(pending) * per_point / w)}"
+        )
+        if backend.name != "serial" and pending:
+            report.roundtrip_seconds = backend.roundtrip()
+        self.bar = Progress(len(self.points), done=len(self.points) - len(pending), stream=self.stream,
+                            enabled=self.progress, seconds_per_unit=per_point / w)
+        t_par = time.perf_counter()
+        for res in backend.run(_chunks(pending, size), self.args):
+            self._add(res)
+        self.bar.close()
+        return time.perf_counter() - t_par
+
+    def _add(self, res: dict) -> None:
+        """A finished chunk: its rows into the journal, its counts and timings into the report."""
+        report = self.report
+        self.rf.append(res["lines"])
+        report.computed += res["n"]
+        report.errors += res["errors"]
+        report.untrusted += res.get("untrusted", 0)
+        report.tasks += 1
+        report.compute_seconds += res["compute_seconds"]
+        report.cpu_seconds += res["cpu_seconds"]
+        if res["first_point_seconds"] is not None and self.backend.name != "serial":
+            report.worker_first_point_seconds.append(res["first_point_seconds"])
+        self.bar.update(res["n"])
+
+    def finish(self) -> None:
+        """All points done: one atomic rewrite in grid order (Parquet: the file, then the journal goes)."""
+        o, points = self.out, self.points
+        rows, _ = self.rf.load()
+        if len(rows) != len(points):  # pragma: no cover - would be a bug
+            raise SweepError(f"{o.journal}: {len(rows)} rows for {len(points)} points")
+        bodies = [reindex(rows[p.point_id], p.index) for p in points]
+        if o.parquet:
+            write_parquet([b.rsplit(",", 1)[0] for b in bodies], o.path)
+            o.journal.unlink()
+        else:
+            self.rf._atomic_write(HEADER + "".join(bodies))
+
+    def interrupted(self) -> None:
+        self.report.interrupted = True
+        if self.bar is not None:
+            self.bar.close()
+        self.log(
+            f"\nsweep: interrupted; {self.report.resumed + self.report.computed} of {len(self.points)} rows are saved "
+            f"in {self.out.journal}: rerun with --resume to finish"
+        )
+
+
 def run_sweep(
     spec,
     out,
@@ -132,6 +303,7 @@ def run_sweep(
     chunk: int | None = None,
     progress: bool = True,
     stream=None,
+    log=None,
 ) -> SweepReport:
     """Run (or resume) the sweep ``spec`` into ``out`` (CSV, or Parquet if it ends in .parquet).
 
@@ -140,136 +312,29 @@ def run_sweep(
     tcp://HOST:PORT, a Cluster or a Client (then ``workers`` is ignored).  chunk:
     points per task (default: from a calibration, ~0.25 s of work per task, 1 s on
     Dask).  Raises KeyboardInterrupt after saving what was done when interrupted.
+    progress: draw the progress bar on ``stream`` (default stderr).  log: called with
+    each message (the calibration and ETA, dropped lines, a restarted pool, an
+    interruption); default: a line on ``stream``.
     """
     stream = stream if stream is not None else sys.stderr
     t_start = time.perf_counter()
-    # every option is checked before anything is written (a corrected rerun must not meet "exists")
-    if workers is not None:
-        workers = params.check("workers", workers)
-    if chunk is not None:
-        chunk = params.check("chunk", chunk)
-    _check_scheduler(scheduler)
+    workers, chunk = _checked_options(workers, chunk, scheduler)
     spec = load_spec(spec)
-    # the output is its real file: the lock, the journal and the atomic rewrite all go through the
-    # resolved path, so two sweeps writing one file through two (symlinked) names exclude each other
-    shown_out = Path(out)
-    out = Path(os.path.realpath(out))
-    parquet = out.suffix == ".parquet"
-    if parquet:
-        require_pyarrow()
-    journal = out.with_name(out.name + ".journal.csv") if parquet else out
-    points = spec.points()
-    by_id = {p.point_id: p for p in points}
-    report = SweepReport(out=str(shown_out), total=len(points))
-    backend = None
-    if out.is_dir() or journal.is_dir():
-        raise OutputMismatch(f"--out {out}: is a directory; give a file name, e.g. {out / 'results.csv'}")
-    if not out.parent.is_dir():
-        raise OutputMismatch(f"--out {shown_out}: the directory {out.parent} does not exist")
-    for f in (out, journal):  # /dev/full, /dev/zero, a FIFO: never read or written as a sweep output
-        try:
-            require_regular(f, "--out")
-        except SpecError as exc:
-            raise OutputMismatch(str(exc)) from None
+    run = _Run(spec, _Output.of(out), log if log is not None else _lines_to(stream), stream, progress)
     if scheduler is not None:  # connect first: a cluster that is not there fails before anything is written
-        backend = DaskBackend(scheduler)
+        run.backend = DaskBackend(scheduler)
     try:
-        with Lock(out):
-            rf = ResultsFile(journal)
-            done: dict = {}
-            if journal.exists() or (parquet and out.exists()):
-                if not resume:
-                    raise OutputMismatch(f"{out} exists: pass --resume to continue that sweep, or choose another --out")
-                if journal.exists():
-                    done, report.dropped_lines = rf.load()
-                else:
-                    done = {b.split(",", 1)[0]: b for b in parquet_bodies(out)}
-                foreign = [pid for pid in done if pid not in by_id]
-                if foreign:
-                    raise OutputMismatch(
-                        f"{journal}: {len(foreign)} rows (e.g. point_id {foreign[0]}) are not points of this spec "
-                        "(other axes, accuracy or barrier model): resume with the spec that wrote them, or another --out"
-                    )
-                if report.dropped_lines or not journal.exists():
-                    rf.rewrite(done.values())  # drop a torn tail before appending after it
-                    if report.dropped_lines:
-                        print(f"sweep: dropped {report.dropped_lines} torn or duplicate lines of {journal}", file=stream)
-            else:
-                rf.create()
-            report.resumed = len(done)
-            pending = [p for p in points if p.point_id not in done]
-            spec_cells = (spec.barrier_model, tuple(spec.accuracy_cells()))
-            args = (spec_cells, dataclasses.asdict(spec.accuracy), spec.barrier_model, spec.model, spec.model_params)
-            bar = None
+        with Lock(run.out.path):
+            pending = run.open(resume)
             try:
-                if pending:
-                    pending, per_point = _calibrate(pending, args, report, rf, stream)
-                    if backend is None:
-                        n = default_workers() if workers is None else workers
-                        backend = SerialBackend() if n == 1 or len(pending) <= 1 else ProcessBackend(n)
-                    report.backend, report.workers = backend.name, backend.workers
-                    w = backend.workers
-                    target = {"serial": 0.5, "processes": 0.25, "dask": 1.0}[backend.name]
-                    if chunk is None:
-                        size = max(1, round(target / max(per_point, 1e-6)))
-                        if backend.name != "serial":  # enough tasks to keep every worker busy to the end
-                            size = min(size, max(1, math.ceil(len(pending) / (4 * w))))
-                    else:
-                        size = chunk
-                    size = min(size, len(pending)) if pending else size
-                    report.chunk = size
-                    eta = len(pending) * per_point / w
-                    print(
-                        f"sweep: {len(points)} points, {report.resumed} already done; calibration "
-                        f"{1e3 * per_point:.1f} ms/point (first {report.first_point_seconds:.2f} s incl. loading kernels); "
-                        f"{len(pending)} to go on {backend.name} x {w} in chunks of {size}: "
-                        f"ETA {format_duration(eta)}",
-                        file=stream,
-                    )
-                    if backend.name != "serial" and pending:
-                        report.roundtrip_seconds = backend.roundtrip()
-                    bar = Progress(len(points), done=len(points) - len(pending), stream=stream, enabled=progress,
-                                   seconds_per_unit=per_point / w)
-                    chunks = _chunks(pending, size)
-                    t_par = time.perf_counter()
-                    for res in backend.run(chunks, args):
-                        rf.append(res["lines"])
-                        report.computed += res["n"]
-                        report.errors += res["errors"]
-                        report.untrusted += res.get("untrusted", 0)
-                        report.tasks += 1
-                        report.compute_seconds += res["compute_seconds"]
-                        report.cpu_seconds += res["cpu_seconds"]
-                        if res["first_point_seconds"] is not None and backend.name != "serial":
-                            report.worker_first_point_seconds.append(res["first_point_seconds"])
-                        bar.update(res["n"])
-                    bar.close()
-                    par_wall = time.perf_counter() - t_par
-                else:
-                    par_wall = 0.0
-                # all points done: one atomic rewrite in grid order
-                rows, _ = rf.load()
-                if len(rows) != len(points):  # pragma: no cover - would be a bug
-                    raise SweepError(f"{journal}: {len(rows)} rows for {len(points)} points")
-                bodies = [reindex(rows[p.point_id], p.index) for p in points]
-                if parquet:
-                    write_parquet([b.rsplit(",", 1)[0] for b in bodies], out)
-                    journal.unlink()
-                else:
-                    rf._atomic_write(HEADER + "".join(bodies))
+                par_wall = run.compute(pending, workers, chunk) if pending else 0.0
+                run.finish()
             except KeyboardInterrupt:
-                report.interrupted = True
-                if bar is not None:
-                    bar.close()
-                print(
-                    f"\nsweep: interrupted; {report.resumed + report.computed} of {len(points)} rows are saved in "
-                    f"{journal}: rerun with --resume to finish",
-                    file=stream,
-                )
+                run.interrupted()
                 raise
     finally:
-        if backend is not None:
-            backend.close()
-    report.wall_seconds = time.perf_counter() - t_start
-    report.parallel_seconds = par_wall
-    return report
+        if run.backend is not None:
+            run.backend.close()
+    run.report.wall_seconds = time.perf_counter() - t_start
+    run.report.parallel_seconds = par_wall
+    return run.report
