@@ -599,6 +599,45 @@ def test_add_cli_registers_sweep(tmp_path):
     assert sweep_cli.main([str(bad), "--out", str(tmp_path / "o.csv")]) == 2
 
 
+def test_messages_go_to_the_log_callback_not_the_stream(tmp_path, serial_csv):
+    """The library reports through ``log`` (the command passes one that prints); nothing else reaches the stream."""
+    out = tmp_path / "r.csv"
+    lines = serial_csv.read_text().splitlines(keepends=True)
+    out.write_text("".join(lines[:3]) + lines[3][:40])  # two rows, then a torn one
+    said, stream = [], io.StringIO()
+    rep = run_sweep(small_spec(), out, resume=True, workers=1, progress=False, stream=stream, log=said.append)
+    assert rep.resumed == 2 and rep.dropped_lines == 1 and rep.computed == 6
+    assert any("dropped 1 torn" in m for m in said) and any("calibration" in m and "ETA" in m for m in said)
+    assert stream.getvalue() == ""
+    assert rows(out) == rows(serial_csv)
+
+
+def test_the_sweep_package_neither_prints_nor_parses_argv_nor_imports_itself():
+    """Issue 21: the command lives in shellbuckle/cli/sweep.py; the parts import each other, never the package
+    (bench.py, a benchmark with its own command line, moves to the bench package)."""
+    import ast
+
+    parts = sorted(p for p in (ROOT / "shellbuckle" / "sweep").glob("*.py") if p.name not in ("bench.py",))
+    assert {p.stem for p in parts} >= {"spec", "rows", "journal", "backends", "driver", "dataset"}
+    for path in parts:
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            where = f"{path.name}:{getattr(node, 'lineno', '?')}"
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                assert node.func.id != "print", where
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
+                assert (node.value.id, node.attr) != ("sys", "argv"), where
+            if isinstance(node, ast.FunctionDef):
+                assert node.name not in ("add_cli", "main") and not node.name.startswith("cmd_"), where
+            if isinstance(node, ast.Import):
+                assert not {a.name for a in node.names} & {"argparse", "shellbuckle.sweep"}, where
+            if isinstance(node, ast.ImportFrom) and path.name != "__init__.py":
+                assert node.module != "shellbuckle.sweep" or all(
+                    (ROOT / "shellbuckle" / "sweep" / f"{a.name}.py").exists() for a in node.names), where
+                if path.name != "__main__.py":
+                    assert not (node.module or "").startswith("shellbuckle.cli"), where
+
+
 def test_progress_line():
     s = io.StringIO()
     p = Progress(100, done=20, stream=s, min_interval=0.0)
