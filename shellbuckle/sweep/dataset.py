@@ -100,7 +100,8 @@ def _as_float(v):
 
 
 def _attr(column: str, v):
-    """An accuracy setting as an attribute of its Accuracy type (netCDF has no booleans: those become 'True'/'False')."""
+    """An accuracy setting as an attribute of its Accuracy type (netCDF has no booleans: those become
+    'True'/'False')."""
     if v is None:
         return ""
     name = column.split(".", 1)[1] if column.startswith("accuracy.") else None

@@ -24,7 +24,7 @@ from shellbuckle.sweep.backends import (
     default_workers,
 )
 from shellbuckle.sweep.journal import Lock, ResultsFile, parquet_bodies, require_pyarrow, write_parquet
-from shellbuckle.sweep.rows import HEADER, reindex
+from shellbuckle.sweep.rows import reindex
 from shellbuckle.sweep.spec import OutputMismatch, SpecError, SweepError, load_spec, require_regular
 
 
@@ -282,7 +282,7 @@ class _Run:
             write_parquet([b.rsplit(",", 1)[0] for b in bodies], o.path)
             o.journal.unlink()
         else:
-            self.rf._atomic_write(HEADER + "".join(bodies))
+            self.rf.write_sealed(bodies)
 
     def interrupted(self) -> None:
         self.report.interrupted = True

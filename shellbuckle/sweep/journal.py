@@ -67,6 +67,10 @@ class ResultsFile:
     def rewrite(self, bodies) -> None:
         self._atomic_write(HEADER + "".join(seal(b) for b in bodies))
 
+    def write_sealed(self, lines) -> None:
+        """The file as the header and these complete (sealed) lines, atomically."""
+        self._atomic_write(HEADER + "".join(lines))
+
     def append(self, lines: list[str]) -> None:
         with errors.naming(self.path), open(self.path, "a", newline="") as fh:
             fh.write("".join(lines))
