@@ -17,6 +17,9 @@ from pathlib import Path
 import pytest
 
 from shellbuckle import sweep
+from shellbuckle.cli import sweep as sweep_cli
+from shellbuckle.sweep import journal
+from shellbuckle.sweep import rows as row_format
 from shellbuckle.api import pc_record
 from shellbuckle.progress import Progress, format_duration
 from shellbuckle.rg.flow import Accuracy
@@ -166,11 +169,11 @@ def rec_trusted(*args):
 
 
 def test_crc_detects_torn_and_altered_lines():
-    line = sweep._seal('a,"b,c",1.5')
-    assert sweep._check_line(line) == 'a,"b,c",1.5'
-    assert sweep._check_line(line[:-1]) is None  # no newline: torn
-    assert sweep._check_line(line[:-4] + "\n") is None
-    assert sweep._check_line(line.replace("1.5", "1.6")) is None
+    line = row_format.seal('a,"b,c",1.5')
+    assert row_format.check_line(line) == 'a,"b,c",1.5'
+    assert row_format.check_line(line[:-1]) is None  # no newline: torn
+    assert row_format.check_line(line[:-4] + "\n") is None
+    assert row_format.check_line(line.replace("1.5", "1.6")) is None
 
 
 # ----------------------------------------------------------------------------- resume
@@ -308,7 +311,7 @@ def _start(argv: list, log: Path) -> int:
             os.dup2(fd, 1)
             os.dup2(fd, 2)
             sys.stdout = sys.stderr = open(fd, "w", buffering=1)  # noqa: SIM115 - past pytest's capture
-            code = sweep.main(argv)
+            code = sweep_cli.main(argv)
             sys.stderr.flush()
         finally:
             os._exit(code)
@@ -398,7 +401,7 @@ def test_a_forked_worker_never_holds_the_lock(tmp_path):
         code = 1
         try:
             os.close(r)
-            lock = sweep._Lock(out).__enter__()  # noqa: F841 - kept open (a dropped one closes its file)
+            lock = journal.Lock(out).__enter__()  # noqa: F841 - kept open (a dropped one closes its file)
             if os.fork() == 0:  # its worker, which outlives it with a copy of every descriptor
                 time.sleep(2.0)
                 os._exit(0)
@@ -411,10 +414,10 @@ def test_a_forked_worker_never_holds_the_lock(tmp_path):
     os.close(r)
     os.waitpid(pid, 0)
     assert (tmp_path / ".o.csv.lock").exists()
-    with sweep._Lock(out):  # raises "another sweep is writing this output" if the orphan held it
+    with journal.Lock(out):  # raises "another sweep is writing this output" if the orphan held it
         pass
-    with sweep._Lock(out), pytest.raises(SweepError, match="another sweep"):
-        sweep._Lock(out).__enter__()  # and a second sweep in this process is refused
+    with journal.Lock(out), pytest.raises(SweepError, match="another sweep"):
+        journal.Lock(out).__enter__()  # and a second sweep in this process is refused
 
 
 # ----------------------------------------------------------------------------- hostile specs and outputs (issue 20)
@@ -472,7 +475,7 @@ def test_a_second_sweep_through_a_symlinked_name_is_refused(tmp_path):
         try:
             os.close(go)
             os.close(stop_w)
-            with sweep._Lock(out):
+            with journal.Lock(out):
                 os.write(held, b"x")
                 os.read(stop_r, 1)
             code = 0
@@ -564,7 +567,7 @@ def test_add_cli_registers_sweep(tmp_path):
     import argparse
 
     ap = argparse.ArgumentParser()
-    sweep.add_cli(ap.add_subparsers(dest="command"))
+    sweep_cli.add_cli(ap.add_subparsers(dest="command"))
     a = ap.parse_args(
         [
             "sweep",
@@ -590,10 +593,49 @@ def test_add_cli_registers_sweep(tmp_path):
         "tcp://h:8786",
         True,
     )
-    assert a.func is sweep.cmd_sweep
+    assert a.func is sweep_cli.cmd_sweep
     bad = tmp_path / "bad.toml"
     bad.write_text('[axes]\ncriterion = "kn"\ntbar = [1.0]\ngamma = [1e8]\nsize = 3\n')
-    assert sweep.main([str(bad), "--out", str(tmp_path / "o.csv")]) == 2
+    assert sweep_cli.main([str(bad), "--out", str(tmp_path / "o.csv")]) == 2
+
+
+def test_messages_go_to_the_log_callback_not_the_stream(tmp_path, serial_csv):
+    """The library reports through ``log`` (the command passes one that prints); nothing else reaches the stream."""
+    out = tmp_path / "r.csv"
+    lines = serial_csv.read_text().splitlines(keepends=True)
+    out.write_text("".join(lines[:3]) + lines[3][:40])  # two rows, then a torn one
+    said, stream = [], io.StringIO()
+    rep = run_sweep(small_spec(), out, resume=True, workers=1, progress=False, stream=stream, log=said.append)
+    assert rep.resumed == 2 and rep.dropped_lines == 1 and rep.computed == 6
+    assert any("dropped 1 torn" in m for m in said) and any("calibration" in m and "ETA" in m for m in said)
+    assert stream.getvalue() == ""
+    assert rows(out) == rows(serial_csv)
+
+
+def test_the_sweep_package_neither_prints_nor_parses_argv_nor_imports_itself():
+    """Issue 21: the command lives in shellbuckle/cli/sweep.py; the parts import each other, never the package
+    (bench.py, a benchmark with its own command line, moves to the bench package)."""
+    import ast
+
+    parts = sorted(p for p in (ROOT / "shellbuckle" / "sweep").glob("*.py") if p.name not in ("bench.py",))
+    assert {p.stem for p in parts} >= {"spec", "rows", "journal", "backends", "driver", "dataset"}
+    for path in parts:
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            where = f"{path.name}:{getattr(node, 'lineno', '?')}"
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name):
+                assert node.func.id != "print", where
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name):
+                assert (node.value.id, node.attr) != ("sys", "argv"), where
+            if isinstance(node, ast.FunctionDef):
+                assert node.name not in ("add_cli", "main") and not node.name.startswith("cmd_"), where
+            if isinstance(node, ast.Import):
+                assert not {a.name for a in node.names} & {"argparse", "shellbuckle.sweep"}, where
+            if isinstance(node, ast.ImportFrom) and path.name != "__init__.py":
+                assert node.module != "shellbuckle.sweep" or all(
+                    (ROOT / "shellbuckle" / "sweep" / f"{a.name}.py").exists() for a in node.names), where
+                if path.name != "__main__.py":
+                    assert not (node.module or "").startswith("shellbuckle.cli"), where
 
 
 def test_progress_line():
