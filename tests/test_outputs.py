@@ -292,16 +292,16 @@ def test_api_barrier_units():
 
 
 def test_api_doc_examples(tmp_path, monkeypatch):
-    """Every ```python block of docs/api.md runs, in order, in one namespace (their asserts are the checks)."""
+    """Every ```python block of docs/reference/api.md runs, in order, in one namespace (their asserts are the checks)."""
     import re
 
-    text = (Path(__file__).resolve().parents[1] / "docs" / "api.md").read_text()
+    text = (Path(__file__).resolve().parents[1] / "docs" / "reference" / "api.md").read_text()
     blocks = re.findall(r"```python\n(.*?)```", text, flags=re.DOTALL)
     assert len(blocks) >= 5
     monkeypatch.chdir(tmp_path)
     ns: dict = {}
     for i, code in enumerate(blocks):
-        exec(compile(code, f"docs/api.md[block {i}]", "exec"), ns)  # noqa: S102
+        exec(compile(code, f"docs/reference/api.md[block {i}]", "exec"), ns)  # noqa: S102
     assert (tmp_path / "flow.png").read_bytes()[:8] == PNG and (tmp_path / "grid.csv").exists()
 
 

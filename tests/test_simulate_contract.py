@@ -228,12 +228,12 @@ def test_docs_and_the_mesh_pc0_store_name_the_generated_kernel():
     from generated import shell3d
 
     h = shell3d.INPUT_HASH
-    doc = (ROOT / "docs" / "simulation.md").read_text()
+    doc = "\n".join(f.read_text() for f in sorted((ROOT / "docs" / "notes" / "simulation").glob("*.md")))
     named = set(re.findall(r"current kernel hash ([0-9a-f]{8})", doc))
-    assert named == {h[:8]}, f"docs/simulation.md names the current kernel as {named}, generated/shell3d.py is {h[:8]}"
+    assert named == {h[:8]}, f"docs/notes/simulation/ names the current kernel as {named}, generated/shell3d.py is {h[:8]}"
     store = json.loads((ROOT / "docs" / "data" / "sim_mesh_pc0.json").read_text())
     key = f"1000 642 {1.0 / 3.0!r} {h}"
     assert key in store, "docs/data/sim_mesh_pc0.json has no p_c,mesh(0) of the current kernel (gamma 1e3, V 642)"
     m = re.search(r"p_c,mesh\(0\)/p_c\(0\) = (\d\.\d{4}) at\s+γ = 1e3, V = 642 \(current kernel", doc)
-    assert m, "the Method section of docs/simulation.md does not state the current kernel's p_c,mesh(0)"
+    assert m, "docs/notes/simulation/ does not state the current kernel's p_c,mesh(0)"
     assert float(m.group(1)) == round(store[key]["ratio"], 4)

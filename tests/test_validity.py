@@ -8,13 +8,13 @@ import pytest
 
 from shellbuckle import validity
 
-DOCS = os.path.join(os.path.dirname(__file__), "..", "docs", "errors.md")
+DOCS = os.path.join(os.path.dirname(__file__), "..", "docs", "reference", "errors.md")
 
 
 def test_docs_errors_embeds_the_flag_table():
     text = open(DOCS).read()
     m = re.search(r"<!-- flags-table -->\n(.*?)\n<!-- /flags-table -->", text, re.S)
-    assert m, "docs/errors.md lacks the <!-- flags-table --> block"
+    assert m, "docs/reference/errors.md lacks the <!-- flags-table --> block"
     assert m.group(1).strip() == validity.flags_table().strip(), "regenerate it with validity.flags_table()"
 
 
