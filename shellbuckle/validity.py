@@ -88,8 +88,8 @@ _FLAGS = (
           "breakpoint",
          set_by="barrier.activation (num fit)"),
     Flag("q_star_bracket_dependent", None, "q* of the D_R blow-up depends on how close the root's bracket came to "
-                                           "p_c (x ~ dp^0.02, docs/numerics.md): a combined-dr p_c carries the "
-                                           "change over two decades of p_tol as pc_error_estimate",
+                                           "p_c (x ~ dp^0.02, docs/notes/numerics/roots.md): a combined-dr p_c "
+                                           "carries the change over two decades of p_tol as pc_error_estimate",
          set_by="barrier.combined (combined-dr)"),
 )
 
