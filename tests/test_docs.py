@@ -187,6 +187,30 @@ def test_the_matcher_can_fail():
     assert _line_diff("cost ...", "cost 1 2 3") is None and _line_diff("cost 1 ...", "cost 5 3") is not None
 
 
+# ------------------------------------------------------------------ record keys
+
+
+def _record_keys(argv):
+    import json
+
+    code, out = _run(" ".join(["shellbuckle", *argv, "--json"]))
+    assert code == 0, argv
+    return set(json.loads("\n".join(out)))
+
+
+def test_records_reference_lists_every_key():
+    """Every key of `pc --json` (an RG, the activation and a combined criterion) and `barrier --json` is in
+    docs/reference/records.md (loose accuracy: the keys, not the numbers, are checked)."""
+    documented = set(re.findall(r"`([A-Za-z_][A-Za-z0-9_]*)`", (DOCS / "reference" / "records.md").read_text()))
+    loose = ["--rtol", "1e-6", "--atol", "1e-8", "--p-tol", "1e-6"]
+    keys = set()
+    for crit in ("kn", "dr", "activation", "combined-dr"):
+        keys |= _record_keys(["pc", "--tbar", "1", "--criterion", crit, *loose])
+    keys |= _record_keys(["barrier", "--gamma", "1e3", "--p-ratio", "0.5", "--nodes", "100"])
+    missing = sorted(keys - documented)
+    assert not missing, f"docs/reference/records.md does not list {missing}"
+
+
 # ------------------------------------------------------------------ links
 
 
