@@ -7,8 +7,8 @@
   block whose first line is `# file: NAME` is written to NAME in the directory the commands run in.
 - docs/reference/commands.md is `shellbuckle CMD --help` of every subcommand; regenerate it with
   `python tests/test_docs.py --write` when a parser changes.
-- Every relative Markdown link of docs/ and README.md, and every path `docs/...` they mention, names a file
-  that exists.
+- Every relative Markdown link of docs/ and README.md, and every path `docs/...` they (and the example
+  notebook) mention, names a file that exists.
 """
 
 from __future__ import annotations
@@ -234,7 +234,7 @@ def test_relative_links_resolve():
 def test_mentioned_docs_paths_exist():
     """`docs/...` in the text (a path from the repository root, as code and tests write them) names a file."""
     bad = []
-    for f in _markdown_files():
+    for f in _markdown_files() + sorted((ROOT / "examples").glob("*.ipynb")):
         if f == COMMANDS_MD:
             continue  # generated from the parsers' help strings, which live in shellbuckle/
         text = f.read_text()
