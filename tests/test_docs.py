@@ -43,12 +43,14 @@ def render_commands() -> str:
     """docs/reference/commands.md: the top-level help, then every subcommand's (and nested subcommands')."""
     from shellbuckle.cli import build_parser
 
-    old = os.environ.get("COLUMNS")
-    os.environ["COLUMNS"] = HELP_WIDTH
+    env = {"COLUMNS": HELP_WIDTH, "NO_COLOR": "1", "PYTHON_COLORS": "0"}
+    old = {k: os.environ.get(k) for k in env}
+    os.environ.update(env)
     try:
         top = build_parser()
         out = ["# Command reference", "",
-               "Generated from the argparse parsers by `python tests/test_docs.py --write`; `tests/test_docs.py` fails",
+               "Generated from the argparse parsers by `python tests/test_docs.py --write` (Python "
+               f"{sys.version_info.major}.{sys.version_info.minor}); `tests/test_docs.py` fails",
                "when this page differs from `shellbuckle CMD --help`. What the options mean physically: the guide",
                "([guide/README.md](../guide/README.md)) and the other reference pages; allowed ranges:",
                "`shellbuckle ranges` ([errors.md](errors.md)).", ""]
@@ -63,16 +65,25 @@ def render_commands() -> str:
 
         walk("shellbuckle", top)
     finally:
-        if old is None:
-            os.environ.pop("COLUMNS", None)
-        else:
-            os.environ["COLUMNS"] = old
+        for k, v in old.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
     return "\n".join(out)
 
 
 def test_commands_reference_is_the_parsers_help():
+    """Byte for byte on the Python that wrote the page; on another (argparse wraps and words its help a
+    little differently between versions) the same words in the same order."""
     want = render_commands()
     have = COMMANDS_MD.read_text() if COMMANDS_MD.exists() else ""
+    m = re.search(r"\(Python (\d+)\.(\d+)\)", have)
+    if m is None or (int(m.group(1)), int(m.group(2))) != sys.version_info[:2]:
+        def words(s):
+            return re.sub(r"\(Python \d+\.\d+\)", "", re.sub(r"\boptional arguments:", "options:", s)).split()
+
+        have, want = words(have), words(want)
     assert have == want, "docs/reference/commands.md is stale: python tests/test_docs.py --write"
 
 
