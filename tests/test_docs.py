@@ -49,8 +49,8 @@ def render_commands() -> str:
     try:
         top = build_parser()
         out = ["# Command reference", "",
-               "Generated from the argparse parsers by `python tests/test_docs.py --write` (Python "
-               f"{sys.version_info.major}.{sys.version_info.minor}); `tests/test_docs.py` fails",
+               ("Generated from the argparse parsers by `python tests/test_docs.py --write` (Python "
+                f"{sys.version_info.major}.{sys.version_info.minor}); `tests/test_docs.py` fails"),
                "when this page differs from `shellbuckle CMD --help`. What the options mean physically: the guide",
                "([guide/README.md](../guide/README.md)) and the other reference pages; allowed ranges:",
                "`shellbuckle ranges` ([errors.md](errors.md)).", ""]
@@ -151,13 +151,13 @@ def guide_examples():
     for page in sorted((DOCS / "guide").glob("*.md")):
         text = page.read_text()
         files = {}
-        for body in re.findall(r"```toml\n(.*?)```", text, re.S):
+        for body in re.findall(r"```toml\n(.*?)```", text, re.DOTALL):
             m = re.match(r"# file: (\S+)\n", body)
             if m:
                 files[m.group(1)] = body
         runs = []
-        for body in re.findall(r"```console\n(.*?)```", text, re.S):
-            for chunk in re.split(r"^\$ ", body, flags=re.M)[1:]:
+        for body in re.findall(r"```console\n(.*?)```", text, re.DOTALL):
+            for chunk in re.split(r"^\$ ", body, flags=re.MULTILINE)[1:]:
                 cmd, *out = chunk.rstrip("\n").split("\n")
                 runs.append((cmd, out))
         if runs:
@@ -232,7 +232,7 @@ def _markdown_files():
 def test_relative_links_resolve():
     bad = []
     for f in _markdown_files():
-        text = re.sub(r"```.*?```", "", f.read_text(), flags=re.S)
+        text = re.sub(r"```.*?```", "", f.read_text(), flags=re.DOTALL)
         for target in re.findall(r"\]\(([^)\s]+)\)", text):
             if re.match(r"[a-z]+:", target) or target.startswith("#"):
                 continue

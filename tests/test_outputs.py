@@ -292,7 +292,7 @@ def test_api_barrier_units():
 
 
 def test_api_doc_examples(tmp_path, monkeypatch):
-    """Every ```python block of docs/reference/api.md runs, in order, in one namespace (their asserts are the checks)."""
+    """Every ```python block of docs/reference/api.md runs, in order, in one namespace (its asserts check)."""
     import re
 
     text = (Path(__file__).resolve().parents[1] / "docs" / "reference" / "api.md").read_text()

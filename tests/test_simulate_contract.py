@@ -230,7 +230,7 @@ def test_docs_and_the_mesh_pc0_store_name_the_generated_kernel():
     h = shell3d.INPUT_HASH
     doc = "\n".join(f.read_text() for f in sorted((ROOT / "docs" / "notes" / "simulation").glob("*.md")))
     named = set(re.findall(r"current kernel hash ([0-9a-f]{8})", doc))
-    assert named == {h[:8]}, f"docs/notes/simulation/ names the current kernel as {named}, generated/shell3d.py is {h[:8]}"
+    assert named == {h[:8]}, f"docs/notes/simulation/ names the kernel {named}, generated/shell3d.py is {h[:8]}"
     store = json.loads((ROOT / "docs" / "data" / "sim_mesh_pc0.json").read_text())
     key = f"1000 642 {1.0 / 3.0!r} {h}"
     assert key in store, "docs/data/sim_mesh_pc0.json has no p_c,mesh(0) of the current kernel (gamma 1e3, V 642)"
