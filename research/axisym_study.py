@@ -1,6 +1,6 @@
 """Heavier studies of the axisymmetric barrier (run by hand; output copied into docs/barrier.md).
 
-    PYTHONPATH=. python -m shellbuckle.barrier.axisym_study [pc|convergence|table|beta|cost|nu|all]
+    PYTHONPATH=. python research/axisym_study.py [pc|convergence|table|beta|cost|nu|all]
 """
 
 from __future__ import annotations

@@ -6,7 +6,7 @@ steps of 0.005 from the last stable coarse point.  p_c,SE is bracketed by the la
 first buckled fine point; the record gives both (the bracket is the accuracy).  One jsonl line per
 (gamma, refinements, nu), appended as it finishes.
 
-    nice -n 10 python tools/evolver_pcse_nu.py --gamma 1e4 --refinements 3 --nu 0.05 0.1 0.15 0.2 0.3 0.4 0.5
+    nice -n 10 python research/evolver_pcse_nu.py --gamma 1e4 --refinements 3 --nu 0.05 0.1 0.15 0.2 0.3 0.4 0.5
 """
 
 import argparse

@@ -1,8 +1,8 @@
 """KN (and D_R, kappa) critical pressures of this checkout against another checkout's
 (docs/numerics.md, "One compiled-call budget for a KN p_c").
 
-    PYTHONPATH=<main checkout> python tools/kn_root_check.py --dump main.json
-    python tools/kn_root_check.py --against main.json   # this checkout: the table
+    PYTHONPATH=<main checkout> python research/kn_root_check.py --dump main.json
+    python research/kn_root_check.py --against main.json   # this checkout: the table
 
 Default accuracy (p_tol 1e-10, with the interval check) and the bench setting
 (p_tol 1e-8, no interval check); Tbar = 1e-3, 1e-2, 1, 100, 1000 at gamma = 1e8 and 1e4.

@@ -2,8 +2,8 @@
 with every flow at rtol, or against another checkout's values (docs/numerics.md,
 "Loose sign flows").
 
-    python tools/loose_scan_check.py --dump main.json     # with PYTHONPATH=<main checkout>
-    python tools/loose_scan_check.py --against main.json  # this checkout: the table
+    python research/loose_scan_check.py --dump main.json     # with PYTHONPATH=<main checkout>
+    python research/loose_scan_check.py --against main.json  # this checkout: the table
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Critical pressures of the built-in models for docs/models.md (routing, tension, substrate, kappa6).
 
-    python tools/model_numbers.py [routing|tension|substrate|kappa6|all]
+    python research/model_numbers.py [routing|tension|substrate|kappa6|all]
 
 Each number is p_c(T)/p_c(0) (p_c(0) = 4 sqrt(kappa Y)/R0^2) from shellbuckle.rg.criteria with the
 default accuracy (p_tol 1e-10, rtol 1e-10, D_R threshold 1e-3) at gamma = 1e8, using the generated

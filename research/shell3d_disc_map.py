@@ -6,7 +6,7 @@ docs/data/shell3d_paths_curves.jsonl.  For every state: the dimple centres (deep
 region pushed in by > 30 % of the deepest), their angle to the nearest disclination and their valence;
 an R - R_fit map and 3D view of the 2nd and 3rd state in docs/data/shapes_disc_KIND.png.
 
-    python tools/shell3d_disc_map.py cube 11
+    python research/shell3d_disc_map.py cube 11
 """
 
 import json

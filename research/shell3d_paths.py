@@ -2,8 +2,8 @@
 triangulated shell (docs/shapes.md, sections "Constrained enthalpy curves", "Hysteresis",
 "Minimum-energy path").  One jsonl line per computed state, appended as it finishes.
 
-    python tools/shell3d_paths.py curves GAMMA P_RATIO KIND N [--zetas 0.6 0.8 1 1.2] [--reverse]
-    python tools/shell3d_paths.py mep GAMMA P_RATIO KIND N
+    python research/shell3d_paths.py curves GAMMA P_RATIO KIND N [--zetas 0.6 0.8 1 1.2] [--reverse]
+    python research/shell3d_paths.py mep GAMMA P_RATIO KIND N
 
 curves: the Delta R^2 curve with z free from the compressed sphere (no perturbation: the first
 constrained state is reached along grad Delta R^2 of the mesh), forward and (--reverse) back down from

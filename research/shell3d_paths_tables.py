@@ -1,10 +1,10 @@
-"""Tables for docs/shapes.md from docs/data/shell3d_paths_{curves,mep}.jsonl (tools/shell3d_paths.py).
+"""Tables for docs/shapes.md from docs/data/shell3d_paths_{curves,mep}.jsonl (research/shell3d_paths.py).
 
 Envelope test (Fig. Shapes): every fixed-z point is compared with the z-free curve at the same Delta R^2,
 interpolated by cubic Hermite in (Delta R^2, F, dF/dDelta R^2 = -lambda) between its accepted forward
 points; gap = F_fixed-z - F_free, in units of the z-free maximum.
 
-    python tools/shell3d_paths_tables.py [CURVES.jsonl] [--png OUT.png] [--saddles SADDLES.jsonl]
+    python research/shell3d_paths_tables.py [CURVES.jsonl] [--png OUT.png] [--saddles SADDLES.jsonl]
 
 --png draws Fig. Shapes from the file (matplotlib, the plot extra): one panel per (p/p_c, mesh, V), F against
 Delta R^2 for the z-free curve (forward solid, reverse dashed; accepted states only), the fixed-z curves

@@ -6,7 +6,7 @@ search at each pressure of a ladder starts from the saddle of the previous press
 the first rung starts from the axisymmetric shape.  One JSON line per rung is appended to OUT (records
 of shellbuckle.shell3d.study.saddle_barrier with "start": "continuation").
 
-    nice -n 10 python tools/shell3d_saddle_continuation.py OUT GAMMA N P1,P2,...
+    nice -n 10 python research/shell3d_saddle_continuation.py OUT GAMMA N P1,P2,...
 """
 
 import json

@@ -5,7 +5,7 @@ JSON line per iteration to OUT (energy - E(compressed sphere), max |g|, lambda_1
 edges, dimple count), then one line with the final record.  Extra keyword options of newton_stationary
 are passed as KEY=VALUE (floats or ints), e.g. trust=1.
 
-    nice -n 10 python tools/shell3d_saddle_diagnose.py OUT GAMMA P_RATIO N [MAXIT] [KEY=VALUE ...]
+    nice -n 10 python research/shell3d_saddle_diagnose.py OUT GAMMA P_RATIO N [MAXIT] [KEY=VALUE ...]
 """
 
 import json

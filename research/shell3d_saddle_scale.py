@@ -4,13 +4,13 @@ Appends one JSON line per (gamma, p/p_c, method, mesh, n, grading) to OUT (skips
 killed run resumes).  method 'saddle': shellbuckle.shell3d.study.saddle_barrier (index-1 saddle from the
 axisymmetric start); 'mesh': study.constrained_barrier (the pole-distance constrained estimate).
 
-    nice -n 10 python tools/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING]
+    nice -n 10 python research/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING]
         [--trust]   (the flag may stand anywhere)
 
 --trust: the trust-region saddle search (saddle.newton_stationary(trust=True)); records carry "trust": true
 and "trust_version" (none: version 1) and are keyed apart from the plain ones and from other versions.
 MAXIT=K in the environment sets the iteration limit (default 60);
-TRACE=PATH appends the search's per-iteration trace there (tools/shell3d_saddle_diagnose.py's format).
+TRACE=PATH appends the search's per-iteration trace there (research/shell3d_saddle_diagnose.py's format).
 """
 
 import json

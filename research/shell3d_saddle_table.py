@@ -1,5 +1,5 @@
 """Mesh convergence of the 3D saddle barrier (docs/shapes.md "Saddles at gamma 1e4/1e5"), from the records
-of tools/shell3d_saddle_scale.py.
+of research/shell3d_saddle_scale.py.
 
 Per (gamma, p/p_c) with >= 2 uniform icosahedral meshes (frequency n, spacing ~ 1/n): the observed order
 p_obs of F_B(n) without the reference (three finest meshes: (F2 - F1)/(F3 - F2) solved for p), the
@@ -9,7 +9,7 @@ with p_obs, and as error estimate of the limit the larger of |limit(p_obs) - lim
 orders ORDER_RANGE = 1.9 ... 2.1 (observed 1.98-2.05 at the three-mesh points).  Ratios are to the axisymmetric barrier (its own error
 F_B_axisym_error, Richardson in the meridian mesh).
 
-    python tools/shell3d_saddle_table.py docs/data/shell3d_saddle_g1e4.jsonl [...]
+    python research/shell3d_saddle_table.py docs/data/shell3d_saddle_g1e4.jsonl [...]
 """
 
 import json

@@ -4,7 +4,7 @@ For each mesh (ico/cube, frequency n) at gamma, nu, p/p_c: the compressed sphere
 stationary points started from the axisymmetric barrier shape wrapped about the pole vertex:
   sym    -- Newton on grad E = 0 without moving the dimple (dimple at the pole vertex);
   saddle -- eigenvector-following (shellbuckle.shell3d.saddle.newton_stationary), index checked.
-Prints one JSON line per mesh.  Usage: python tools/shell3d_study.py GAMMA P_RATIO KIND N [N ...]
+Prints one JSON line per mesh.  Usage: python research/shell3d_study.py GAMMA P_RATIO KIND N [N ...]
 """
 
 import json

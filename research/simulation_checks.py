@@ -7,13 +7,18 @@
 4. Harmonic theory of the mesh against the continuum sphere kernel (p = 0, gamma = 1e3): N = 642 and 2562.
 """
 
+import sys
+from pathlib import Path
+
 import numpy as np
 
 from shellbuckle.simulate import langevin as L
 from shellbuckle.simulate import run as R
 from shellbuckle.simulate import spectrum as S
-from shellbuckle.simulate import testmodels as tm
 from shellbuckle.simulate.model import shell_system
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import simulate_testmodels as tm  # noqa: E402  (tests/simulate_testmodels.py: the test energies)
 
 
 def kabsch(x, ref):

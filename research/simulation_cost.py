@@ -1,6 +1,6 @@
 """Cost of one BAOAB step (force of generated/shell3d.py + integrator + random numbers) against mesh size.
 
-    python tools/simulation_cost.py        (prints ms per step for V = 162 ... 10242; run on an idle machine)
+    python research/simulation_cost.py        (prints ms per step for V = 162 ... 10242; run on an idle machine)
 """
 
 import time

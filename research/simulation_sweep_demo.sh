@@ -1,5 +1,5 @@
 # the sweep demonstration: start, kill it (SIGKILL) 40 s in, resume
-cd /work/wt/s3-14 && export PYTHONPATH=/work/wt/s3-14 SHELLBUCKLE_MESH_PC0_STORE=/work/wt/s3-14/docs/data/sim_mesh_pc0.json
+cd "$(dirname "$0")/.." && export PYTHONPATH=$PWD SHELLBUCKLE_MESH_PC0_STORE=$PWD/docs/data/sim_mesh_pc0.json
 rm -f /tmp/d_sweep.csv*
 date -u +%s.%N > /tmp/d_sweep_t0
 nice -n 10 python -m shellbuckle sweep docs/data/sim_sweep.toml --out /tmp/d_sweep.csv --workers 1 --no-progress > /tmp/d_sweep1.log 2>&1 &

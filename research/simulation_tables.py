@@ -1,6 +1,6 @@
 """Tables of docs/simulation.md from the study journals (docs/data/sim_*.jsonl) and the theory (sim_theory.json).
 
-    python tools/simulation_tables.py
+    python research/simulation_tables.py
 """
 
 import json

@@ -1,7 +1,7 @@
 """The theory's p_c(T)/p_c(0) beside the simulation grid (docs/simulation.md): D_R, KN, activation, combined.
 
-    python tools/simulation_theory.py > docs/data/sim_theory.json          (gamma 1e3, 1e4; Tbar 1 ... 1000)
-    python tools/simulation_theory.py --add 1e5 docs/data/sim_theory.json  (rows for another gamma, in place)
+    python research/simulation_theory.py > docs/data/sim_theory.json          (gamma 1e3, 1e4; Tbar 1 ... 1000)
+    python research/simulation_theory.py --add 1e5 docs/data/sim_theory.json  (rows for another gamma, in place)
 
 nu = 1/3, ln(t_exp/tau) = 1 (the project's default) and 5 (about the simulation's ramps:
 t_exp ~ 1/rate ~ 1e3-5e3, tau ~ 10).

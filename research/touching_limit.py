@@ -16,9 +16,9 @@ below the limit at rtol 1e-12 and 1e-13 and fitted by C (p0 - p)^a.
 
 p_c(delta) = the smallest bare p_ratio whose flow reaches r <= delta, by bisection.
 
-    python tools/touching_limit.py                 # everything (~2.5 min)
-    python tools/touching_limit.py --quick         # Tbar = 1e-3 only
-    python tools/touching_limit.py --json out.json
+    python research/touching_limit.py                 # everything (~2.5 min)
+    python research/touching_limit.py --quick         # Tbar = 1e-3 only
+    python research/touching_limit.py --json out.json
 
 Results (JSON) go to /tmp/touching_limit.json by default.
 """

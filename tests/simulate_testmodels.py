@@ -1,4 +1,6 @@
-"""Energies written here for testing the sampler only (never for production: the shell is generated/shell3d.py).
+"""Test-only energies for the thermal sampler; never for production (the shell is generated/shell3d.py).
+
+Used by tests/test_simulate.py and research/simulation_checks.py.
 
 * ``harmonic_oscillators``: H = sum_i k_i x_i^2 / 2 -- BAOAB samples its configurations
   exactly (any stable dt), so equipartition <k_i x_i^2> = kT is a sharp check of the

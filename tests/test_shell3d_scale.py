@@ -203,7 +203,7 @@ def test_bench_old_and_new_paths_take_the_same_steps_to_the_same_minimum():
 
 
 def test_saddle_by_pressure_continuation_starts_from_the_given_state():
-    """saddle_barrier(start=x): the saddle of a nearby pressure as the start (tools/shell3d_saddle_continuation.py).
+    """saddle_barrier(start=x): the saddle of a nearby pressure as the start (research/shell3d_saddle_continuation.py).
     The continued saddle is an index-1 saddle whose F_B lies below the lower pressure's (the barrier falls
     with p), it says how it was started, and a start of the wrong size is refused."""
     from shellbuckle.shell3d.study import saddle_barrier

@@ -7,7 +7,8 @@ from shellbuckle.simulate import langevin as L
 from shellbuckle.simulate import rng
 from shellbuckle.simulate import run as R
 from shellbuckle.simulate import spectrum as S
-from shellbuckle.simulate import testmodels as tm
+
+import simulate_testmodels as tm  # tests/simulate_testmodels.py (test energies)
 
 
 def test_xoshiro_reference_stream():

@@ -1,4 +1,4 @@
-"""3D barriers as records (the `barrier --method mesh|saddle` command and tools/shell3d_study.py).
+"""3D barriers as records (the `barrier --method mesh|saddle` command and research/shell3d_study.py).
 
 ``saddle_barrier``: the transition state (index-1 saddle of the enthalpy) started from the
 axisymmetric solver's barrier shape, F_B = E(saddle) - E(compressed sphere).

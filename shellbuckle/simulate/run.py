@@ -4,7 +4,7 @@ A :class:`ShellSystem` is what the sampler needs of a model: the force kernel
 (protocol of :mod:`shellbuckle.simulate.langevin`), its params, the reference
 positions, the triangles, and the moduli (kappa, Y, nu, R0) that set the units.
 Production systems come from generated/shell3d.py (:mod:`shellbuckle.simulate.model`);
-:mod:`shellbuckle.simulate.testmodels` builds test systems.
+tests/simulate_testmodels.py builds test systems.
 
 Units: R0 = 1 and kappa = 1 in the production systems; Y = gamma, kT = Tbar/sqrt(gamma)
 (Eq. eq:barT), p_c(0) = 4 sqrt(gamma) (Eq. eq:pcb).
