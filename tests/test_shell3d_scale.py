@@ -193,7 +193,7 @@ def test_hard_case_saddle_near_the_critical_pressure_passes_an_independent_index
 
 
 def test_bench_old_and_new_paths_take_the_same_steps_to_the_same_minimum():
-    from shellbuckle.shell3d import bench
+    from shellbuckle.bench import shell3d as bench
 
     r = bench.constrained_case(mn.oriented(icosphere(4)), gamma=1e3, p_ratio=0.5, zeta=0.02)
     assert r["converged"] and r["second_order"]

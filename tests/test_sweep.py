@@ -609,13 +609,13 @@ def test_progress_line():
 
 
 def test_bench_process_flows_match_the_kernel_signature():
-    """`sweep.bench --prange` runs raw flows; they must call the generated kernel as it is now."""
+    """`shellbuckle bench sweep --prange` runs raw flows; they must call the generated kernel as it is now."""
     import math
 
     import numpy as np
 
     from shellbuckle.rg.flow import boundary_x, cutoff_x
-    from shellbuckle.sweep import bench
+    from shellbuckle.bench import sweep as bench
 
     tbar = np.array([1.0, 10.0])
     s0 = np.array([-math.log(cutoff_x(t)) for t in tbar])

@@ -1,9 +1,10 @@
-"""`shellbuckle bench`: speed of the compiled flow against a lambdify + solve_ivp baseline.
+"""The renormalization bench (`shellbuckle bench rg`): the compiled flow against lambdify + solve_ivp.
 
 The baseline is built from the same SymPy expressions (derive.rg.kernel_specs) with
 sympy.lambdify and integrated with scipy's solve_ivp(DOP853) in s = -ln(q/q_el);
-both run in the same process, one after the other, and the ratio is printed
-(absolute times drift on shared machines, ratios much less).
+both run in the same process, one after the other, and their ratio is a column of the rows
+(absolute times drift on shared machines, ratios much less).  run_bench returns the rows;
+shellbuckle/cli/bench.py prints them.
 """
 
 from __future__ import annotations
@@ -106,27 +107,18 @@ def _startup(args, repeat=3):
     return best
 
 
-def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=True, progress=False):
-    """Each case: ours, baseline, ratio = baseline/ours, target (a time: ours <= target;
-    or a ratio: ratio >= target), met, notes."""
-    from scipy.optimize import brentq
-
-    from generated import rg_stiff
+def run_bench(curve_points=200, processes=2, startup=True, progress=False) -> list[dict]:
+    """The cases as rows: case, ours_s, baseline_s, ratio = baseline/ours, target (a time: ours <= target;
+    or a ratio: ratio >= target), target_kind, met, notes."""
     from shellbuckle import params
-    from shellbuckle.figures import pc_curve
+    from shellbuckle.progress import Progress
     from shellbuckle.rg import flow
-    from shellbuckle.rg.criteria import critical_pressure
 
     curve_points = params.check("points", curve_points)
     processes = params.check("processes", processes)
-
-    acc = Accuracy(rtol=1e-10, atol=1e-12)
-    tbar, gamma, p = 1.0, 1e8, 0.5
-    flow.run(tbar, gamma, p, acc)  # load compiled kernels
+    flow.run(1.0, 1e8, 0.5, Accuracy(rtol=1e-10, atol=1e-12))  # load compiled kernels
     rhs = baseline_rhs()
     rows = []
-    from shellbuckle.progress import Progress
-
     bar = Progress(6 + 2 * bool(startup), label="cases", enabled=progress)  # advanced by row()
 
     def row(name, ours, base, target, kind, note):
@@ -137,6 +129,25 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
         rows.append({"case": name, "ours_s": ours, "baseline_s": base, "ratio": ratio, "target": target,
                      "target_kind": kind, "met": met, "notes": note})
 
+    t_base_kn = _cases_flow_and_kn(row, rhs)
+    _cases_touching(row)
+    _case_curve(row, curve_points, processes, t_base_kn)
+    if startup:
+        _cases_startup(row)
+    bar.close()
+    return rows
+
+
+def _cases_flow_and_kn(row, rhs) -> float:
+    """One flow, and the KN p_c to 1e-8 with its variants (Tbar = 1, gamma = 1e8); returns the baseline's KN p_c
+    time (the unit of the curve's extrapolated baseline)."""
+    from scipy.optimize import brentq
+
+    from shellbuckle.rg import flow
+    from shellbuckle.rg.criteria import critical_pressure
+
+    acc = Accuracy(rtol=1e-10, atol=1e-12)
+    tbar, gamma, p = 1.0, 1e8, 0.5
     t_ours, (summ, _) = _time(lambda: flow.run(tbar, gamma, p, acc), 50)
     t_base, sol = _time(lambda: baseline_flow(rhs, tbar, gamma, p, acc.rtol, acc.atol), 3)
     end_diff = abs(summ.k_end - sol.y[0, -1])
@@ -168,8 +179,15 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
     row("p_c to 1e-8, KN, value-only scan + Brent (no sensitivities)", t_brent, t_base_kn, None, "ratio",
         f"{res_b.flows} flows per p_c vs {res.flows} with the sensitivity slopes; "
         f"|diff| {abs(res_b.pc_ratio - res.pc_ratio):.1e}")
+    return t_base_kn
 
-    # touching regime: one stiff flow, and the converged (threshold -> 0) D_R p_c
+
+def _cases_touching(row, gamma=1e8) -> None:
+    """Touching regime: one stiff flow, and the converged (threshold -> 0) D_R p_c."""
+    from generated import rg_stiff
+    from shellbuckle.rg import flow
+    from shellbuckle.rg.criteria import critical_pressure
+
     tt, pt, rt = 1e-3, 0.9753, Accuracy().stiff_rtol
     acc_s = Accuracy(rtol=rt, atol=rt * 1e-2, max_steps=50_000)
     flow.run(tt, gamma, pt, acc_s, kernels=rg_stiff)
@@ -183,9 +201,15 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
     t_thr, thr = _time(lambda: critical_pressure(tt, gamma, "dr", Accuracy(dr_method="threshold")), 3)
     row("D_R p_c, touching regime (Tbar=1e-3), default limit", t_ours, t_thr + t_base * res.stiff_flows, 50e-3,
         "time", f"p_c {res.pc_ratio:.7f} +- {res.pc_error_estimate:.1e} ({res.method}); {res.flows} flows, "
-        f"{res.stiff_flows} stiff; baseline = the explicit threshold root ({_fmt(t_thr)}) + {res.stiff_flows} "
+        f"{res.stiff_flows} stiff; baseline = the explicit threshold root ({fmt_seconds(t_thr)}) + {res.stiff_flows} "
         "scipy Radau flows")
 
+
+def _case_curve(row, curve_points, processes, t_base_kn) -> None:
+    """Fig. pcs: the curve over Tbar for three criteria; the baseline extrapolated from its KN p_c time."""
+    from shellbuckle.figures import pc_curve
+
+    acc8 = Accuracy(rtol=1e-10, atol=1e-12, p_tol=1e-8)
     tb = np.logspace(-4, 4, curve_points)
     pc_curve(tb[:4], 1e8, ("dr", "kn", "kappa"), acc8, processes)  # warm the workers' caches
     t0 = time.perf_counter()
@@ -198,50 +222,20 @@ def run_bench(log=print, curve_points=200, processes=2, as_json=False, startup=T
         f"{ok}/{len(curve)} p_c found, {conv}/{curve_points} D_R converged (threshold -> 0 limit); "
         "baseline extrapolated from its measured KN p_c")
 
-    if startup:
-        floor = _startup(["-c", "pass"])
-        for crit, target in (("activation", 1.0), ("kn", 1.5)):
-            t = _startup(["-m", "shellbuckle", "pc", "--tbar", "1", "--criterion", crit])
-            row(f"start-up: whole process `pc --criterion {crit}` (warm cache)", t, floor, target, "time",
-                "baseline = `python -c pass` on this machine")
-    bar.close()
-    if as_json:
-        import json
 
-        print(json.dumps(rows, indent=1))
-        return rows
-    log(f"{'case':<62s} {'ours':>10s} {'baseline':>10s} {'ratio':>8s} {'target':>10s}  notes")
-    for r in rows:
-        if r["target"] is None:
-            tgt, flag = "(variant)", ""
-        else:
-            tgt = _fmt(r["target"]) if r["target_kind"] == "time" else f">= {r['target']:.0f}x"
-            flag = "ok" if r["met"] else "MISSED"
-        log(f"{r['case']:<62s} {_fmt(r['ours_s']):>10s} {_fmt(r['baseline_s']):>10s} {r['ratio']:7.1f}x "
-            f"{tgt:>10s} {flag:>6s}  {r['notes']}")
-    return rows
+def _cases_startup(row) -> None:
+    """Whole-process start-up of `pc` (warm cache) against `python -c pass`."""
+    floor = _startup(["-c", "pass"])
+    for crit, target in (("activation", 1.0), ("kn", 1.5)):
+        t = _startup(["-m", "shellbuckle", "pc", "--tbar", "1", "--criterion", crit])
+        row(f"start-up: whole process `pc --criterion {crit}` (warm cache)", t, floor, target, "time",
+            "baseline = `python -c pass` on this machine")
 
 
-def _fmt(t):
+def fmt_seconds(t):
+    """A duration for the bench's text: us, ms or s."""
     if t < 1e-3:
         return f"{t * 1e6:.1f} us"
     if t < 1:
         return f"{t * 1e3:.2f} ms"
     return f"{t:.2f} s"
-
-
-def add_cli(sub):
-    p = sub.add_parser("bench", help="speed against the lambdify + solve_ivp baseline (ratios)")
-    from shellbuckle.cli import options
-
-    options.add_argument(p, "--points", default=200, help="Tbar values of the Fig. pcs curve")
-    options.add_argument(p, "--processes", default=2, help="worker processes")
-    p.add_argument("--json", action="store_true", help="print the cases as JSON (ours, baseline, ratio, target)")
-    p.add_argument("--no-startup", action="store_true", help="skip the whole-process start-up cases")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    p.set_defaults(func=lambda a: (run_bench(curve_points=a.points, processes=a.processes, as_json=a.json,
-                                             startup=not a.no_startup, progress=not a.no_progress), 0)[1])
-
-
-if __name__ == "__main__":
-    run_bench()

@@ -1,6 +1,7 @@
-"""Benchmark: one pole-constrained minimisation of the triangulated shell (issue 13 "Speed").
+"""The 3D-shell bench (`shellbuckle bench shell3d`): one pole-constrained minimisation, ours against the old path.
 
-    python -m shellbuckle.shell3d.bench [--frequencies 16,24,32] [--evolver 4] [--dr2 12,24] [--json]
+    shellbuckle bench shell3d [--frequencies 16,24,32] [--evolver 4] [--dr2 12,24] [--json]
+    python -m shellbuckle.bench.shell3d [same options]
 
 Case: gamma = 1e4, nu = 0.3, p/p_c = 0.5, icosahedral mesh oriented about a regular vertex; the
 compressed sphere, then the minimum with the north pole moved down by zeta = 0.016 R0 (half the
@@ -30,8 +31,6 @@ and one factorization of the indefinite K at the last state each way (best of 3)
 
 from __future__ import annotations
 
-import argparse
-import json
 import time
 
 import numpy as np
@@ -39,10 +38,10 @@ import scipy.sparse as sps
 
 from generated import shell3d as _k
 
-from . import minimize as mn
-from .energy import ShellEnergy, critical_pressure
-from .linalg import cholesky
-from .mesh import Mesh, icosphere
+from shellbuckle.shell3d import minimize as mn
+from shellbuckle.shell3d.energy import ShellEnergy, critical_pressure
+from shellbuckle.shell3d.linalg import cholesky
+from shellbuckle.shell3d.mesh import Mesh, icosphere
 
 GAMMA, NU, P_RATIO, ZETA = 1e4, 0.3, 0.5, 0.016
 TARGET_10K = 3.0  # s, "a few seconds on 2 cores" at ~10k vertices
@@ -107,7 +106,7 @@ def constrained_case(mesh: Mesh, gamma=GAMMA, p_ratio=P_RATIO, zeta=ZETA, old=Tr
 
 def evolver_case(refinements: int, gamma=GAMMA, p_ratio=P_RATIO, zeta=ZETA) -> dict:
     """Surface Evolver and ours on Evolver's refined cube (same vertices and triangles), one constrained state."""
-    from ..barrier import evolver as ev
+    from shellbuckle.barrier import evolver as ev
 
     text, meta = ev.render_datafile(gamma, NU, p_ratio, refinements, steps=1, zeta_max=zeta)
     out, dt = ev._run(text, "run_barrier()", timeout=3600)
@@ -137,9 +136,9 @@ def dr2_case(n: int, gamma=DR2_GAMMA, p_ratio=DR2_P_RATIO, fractions=DR2_FRACTIO
 
     Start: the compressed sphere moved half-way to the wrapped axisymmetric barrier shape; the targets
     are ``fractions`` of v_B (Delta R^2 of that shape), each state continued from the previous one."""
-    from ..barrier.axisym import barrier as axisym_barrier
-    from . import constraints as cs
-    from . import saddle as sd
+    from shellbuckle.barrier.axisym import barrier as axisym_barrier
+    from shellbuckle.shell3d import constraints as cs
+    from shellbuckle.shell3d import saddle as sd
 
     m = mn.oriented(icosphere(n))
     se = ShellEnergy(m, gamma, NU, p_ratio * critical_pressure(gamma))
@@ -184,52 +183,9 @@ def dr2_case(n: int, gamma=DR2_GAMMA, p_ratio=DR2_P_RATIO, fractions=DR2_FRACTIO
     return out
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m shellbuckle.shell3d.bench", description=__doc__.split("\n")[0])
-    ap.add_argument("--frequencies", default="16,24,32", help="icosahedral frequencies n (V = 10 n^2 + 2)")
-    ap.add_argument("--evolver", default="", help="Evolver refinements R, comma separated (e.g. 4 -> 3074 V)")
-    ap.add_argument("--dr2", default="", help="ico frequencies for the Delta R^2-constrained case, e.g. 12,24")
-    ap.add_argument("--json", action="store_true")
-    a = ap.parse_args(argv)
-    rows, se_rows, dr2_rows = [], [], []
-    if a.frequencies:
-        print(f"one constrained minimisation, gamma = {GAMMA:g}, nu = {NU}, p/p_c = {P_RATIO}, zeta = {ZETA} R0 "
-              "(ico mesh, from the compressed sphere)")
-        print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'target':>7} {'Newton':>6} {'old':>4} "
-              f"{'|dE| old-ours':>13} {'sphere s':>8} {'setup s':>7}")
-    for n in [int(s) for s in a.frequencies.split(",") if s]:
-        m = mn.oriented(icosphere(n))
-        r = constrained_case(m)
-        rows.append(r)
-        tgt = f"{TARGET_10K:.0f} s" if r["n_vertices"] >= 9000 else "-"
-        print(f"{r['n_vertices']:>7} {r['ours_seconds']:8.2f} {r['old_seconds']:8.2f} {r['ratio']:6.2f} {tgt:>7} "
-              f"{r['newton_iterations']:>6} {r['old_iterations']:>4} {r['energy_difference']:13.1e} {r['sphere_seconds']:8.2f} "
-              f"{r['setup_seconds']:7.2f}", flush=True)
-    for R in [int(s) for s in a.evolver.split(",") if s]:
-        r = evolver_case(R)
-        se_rows.append(r)
-        print(f"Evolver refined cube R = {R}, V = {r['n_vertices']}: Evolver {r['evolver_seconds']:.2f} s, "
-              f"F(zeta) = {r['evolver_F_zeta']:.6e}; ours {r['ours_total_seconds']:.2f} s (sphere + constrained), "
-              f"F(zeta) = {r['ours_F_zeta']:.6e}; ours/Evolver - 1 = {r['relative_difference']:+.2e}; "
-              f"time ratio Evolver/ours = {r['evolver_seconds'] / r['ours_total_seconds']:.2f}", flush=True)
-    if a.dr2:
-        print(f"Delta R^2-constrained minima, gamma = {DR2_GAMMA:g}, p/p_c = {DR2_P_RATIO}, targets "
-              f"{'/'.join(str(f) for f in DR2_FRACTIONS)} v_B (rising branch, K indefinite): PARDISO LDL^T (ours) "
-              "vs CHOLMOD/SuperLU (old)")
-        print(f"{'V':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'Newton':>6} {'old':>4} {'max|dx|':>9} {'max rel dF':>10}"
-              f" {'factor ours':>11} {'old':>7} {'ratio':>6} {'n_-(K)':>6}")
-    for n in [int(s) for s in a.dr2.split(",") if s]:
-        r = dr2_case(n)
-        dr2_rows.append(r)
-        print(f"{r['n_vertices']:>7} {r['pardiso']['seconds']:8.2f} {r['superlu']['seconds']:8.2f} {r['ratio']:6.2f} "
-              f"{r['pardiso']['newton_iterations']:>6} {r['superlu']['newton_iterations']:>4} "
-              f"{r['max_state_difference']:9.1e} {r['max_relative_F_difference']:10.1e} "
-              f"{r['pardiso']['factor_seconds']:10.3f}s {r['superlu']['factor_seconds']:6.3f}s {r['factor_ratio']:6.2f} "
-              f"{r['pardiso']['n_negative_K']!s:>6}", flush=True)
-    if a.json:
-        print(json.dumps({"constrained": rows, "evolver": se_rows, "dr2": dr2_rows}))
-    return 0
+if __name__ == "__main__":  # python -m shellbuckle.bench.shell3d: the command `shellbuckle bench shell3d`
+    import sys
 
+    from shellbuckle.cli import main
 
-if __name__ == "__main__":
-    raise SystemExit(main())
+    sys.exit(main(["bench", "shell3d", *sys.argv[1:]]))

@@ -1,7 +1,7 @@
-"""Sweep throughput: points per second on one core, all cores, and a two-worker Dask LocalCluster.
+"""The sweep bench (`shellbuckle bench sweep`): points per second on one core, all cores, a Dask LocalCluster.
 
-    python -m shellbuckle.sweep.bench [--tbar-num 16 --gamma-num 12] [--criterion kn] [--default-accuracy]
-                                      [--compile-check] [--prange]
+    shellbuckle bench sweep [--tbar-num 16 --gamma-num 12] [--criterion kn] [--default-accuracy]
+                            [--compile-check] [--prange] [--workers N]
 
 All backends run the same grid through ``run_sweep`` (calibration, writing and
 fsync of the rows included) and must agree row for row.  Printed side by side:
@@ -18,7 +18,6 @@ finding (scipy's brentq) is Python.
 
 from __future__ import annotations
 
-import argparse
 import csv
 import io
 import math
@@ -117,28 +116,23 @@ def _flows(args):
     )
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m shellbuckle.sweep.bench", description=__doc__.split("\n")[0])
-    ap.add_argument("--tbar-num", type=int, default=16)
-    ap.add_argument("--gamma-num", type=int, default=12)
-    ap.add_argument("--criterion", default="kn")
-    ap.add_argument("--default-accuracy", action="store_true", help="Accuracy() instead of rtol=1e-8, atol=1e-10")
-    ap.add_argument("--workers", type=int, default=None, help="processes / Dask workers (default: all cores)")
-    ap.add_argument("--compile-check", action="store_true", help="also time a first point with an empty numba cache")
-    ap.add_argument("--prange", action="store_true", help="also compare numba prange threads with processes")
-    a = ap.parse_args(argv)
-    workers = a.workers or sweep._default_workers()
-    spec = {
+def bench_spec(tbar_num: int = 16, gamma_num: int = 12, criterion: str = "kn", default_accuracy: bool = False) -> dict:
+    """The sweep of the bench: tbar_num x gamma_num points of one criterion, rtol 1e-8 (or the default accuracy)."""
+    return {
         "axes": {
-            "criterion": a.criterion,
-            "tbar": {"start": 0.1, "stop": 100.0, "num": a.tbar_num, "log": True},
-            "gamma": {"start": 1e4, "stop": 1e10, "num": a.gamma_num, "log": True},
+            "criterion": criterion,
+            "tbar": {"start": 0.1, "stop": 100.0, "num": tbar_num, "log": True},
+            "gamma": {"start": 1e4, "stop": 1e10, "num": gamma_num, "log": True},
         },
-        "accuracy": {} if a.default_accuracy else {"rtol": 1e-8, "atol": 1e-10},
+        "accuracy": {} if default_accuracy else {"rtol": 1e-8, "atol": 1e-10},
     }
-    n = len(sweep.load_spec(spec).points())
-    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
-    print(f"bench_sweep: {n} points, criterion {a.criterion}, {workers} cores, load average {load:.2f}", flush=True)
+
+
+def run_backends(spec: dict, workers: int, note=lambda line: None) -> dict:
+    """Run ``spec`` on every backend (serial, processes by fork and spawn, Dask LocalCluster when installed).
+
+    Returns {"results": [(name, SweepReport)], "mismatches": [names whose rows differ from the serial ones]};
+    ``note(line)`` receives one line per backend as it finishes, and the LocalCluster remarks."""
     # load the kernels in this process first, as a long sweep would have done after its first point
     warm = sweep.load_spec(spec).points()[0]
     from shellbuckle.api import pc_record
@@ -154,7 +148,7 @@ def main(argv=None) -> int:
             out = d / f"{len(results)}.csv"
             rep = sweep.run_sweep(spec, out, progress=False, stream=io.StringIO(), **kw)
             results.append((name, rep, out))
-            print(f"  {name:<28s} {rep.points_per_second:8.1f} points/s", flush=True)
+            note(f"  {name:<28s} {rep.points_per_second:8.1f} points/s")
             return rep
 
         run("serial (1 core)", workers=1)
@@ -167,59 +161,17 @@ def main(argv=None) -> int:
         try:
             from distributed import LocalCluster
         except ImportError:
-            print("  (dask.distributed not installed: no LocalCluster row; pip install 'shellbuckle[dask]')")
+            note("  (dask.distributed not installed: no LocalCluster row; pip install 'shellbuckle[dask]')")
         else:
             t0 = time.perf_counter()
             with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None) as cl:
                 startup = time.perf_counter() - t0
-                cold = run(f"LocalCluster x {workers} (cold)", scheduler=cl.scheduler_address)
+                run(f"LocalCluster x {workers} (cold)", scheduler=cl.scheduler_address)
                 run(f"LocalCluster x {workers} (warm)", scheduler=cl.scheduler_address)
                 # one point per task: what the per-task scheduling cost does without chunking
                 run(f"LocalCluster x {workers} chunk 1", scheduler=cl.scheduler_address, chunk=1)
-            print(f"  (LocalCluster start-up {startup:.2f} s, not included; cold = workers load kernels in the run)")
-            del cold
+            note(f"  (LocalCluster start-up {startup:.2f} s, not included; cold = workers load kernels in the run)")
         ref = _rows(results[0][2])
         mismatches = [name for name, _, out in results[1:] if _rows(out) != ref]
+    return {"results": [(name, rep) for name, rep, _ in results], "mismatches": mismatches}
 
-    base = results[0][1].points_per_second
-    print()
-    print(
-        f"{'backend':<30s} {'points/s':>9s} {'speed-up':>8s} {'tasks':>6s} {'chunk':>6s} {'compute/task':>13s} "
-        f"{'overhead/task':>14s} {'no-op task':>11s} {'fresh worker':>13s} {'cpu/compute':>11s} {'cpu/point':>10s}"
-    )
-    for name, rep, _ in results:
-        rt = "" if rep.roundtrip_seconds is None else f"{1e3 * rep.roundtrip_seconds:.2f} ms"
-        fw = f"{max(rep.worker_first_point_seconds):.2f} s" if rep.worker_first_point_seconds else ""
-        print(
-            f"{name:<30s} {rep.points_per_second:9.1f} {rep.points_per_second / base:7.2f}x {rep.tasks:6d} "
-            f"{rep.chunk:6d} {1e3 * rep.compute_per_task:10.1f} ms {1e3 * rep.overhead_per_task:11.1f} ms "
-            f"{rt:>11s} {fw:>13s} {rep.cpu_seconds / max(rep.compute_seconds, 1e-12):11.2f} "
-            f"{1e3 * rep.cpu_seconds / max(1, rep.computed - rep.calibration_points):7.1f} ms"
-        )
-    print()
-    print(
-        "points/s: whole run_sweep wall time (calibration, rows written with fsync, final sort) over the points; "
-        "overhead/task = (parallel wall x workers - compute) / tasks; fresh worker = import + first point in a "
-        "spawned worker, kernels loaded from numba's on-disk cache; cpu/compute < 1: the workers waited for a core "
-        "(other processes on the machine); cpu/point: CPU time of the computing workers per point (calibration "
-        "points excluded), which does not depend on the load"
-    )
-    if hasattr(os, "getloadavg"):
-        print(f"load average at the end {os.getloadavg()[0]:.2f} (above {workers}: other processes share the cores)")
-    if mismatches:
-        print(f"MISMATCH: {', '.join(mismatches)} differ from the serial rows")
-    else:
-        print("all backends wrote the same rows as the serial run (floats compared by repr)")
-    if a.compile_check:
-        print(
-            f"first point in a new interpreter: {first_point_seconds(False):.2f} s with numba's cache, "
-            f"{first_point_seconds(True):.2f} s with an empty cache (compiling)"
-        )
-    if a.prange:
-        for name, v in prange_vs_processes(workers=workers):
-            print(f"  {name:<40s} {v:10.2f}")
-    return 1 if mismatches else 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -4,7 +4,7 @@
     shellbuckle flow --tbar 1 --gamma 1e8 --p-ratio 0.7 --csv flow.csv
     shellbuckle curve --out curves/            (Figs. pcs, non-universal, lengthscale, pTJump)
     shellbuckle accuracy                       (work-precision table)
-    shellbuckle bench                          (speed against the lambdify + solve_ivp baseline)
+    shellbuckle bench [rg|sweep|shell3d]       (speed: against the lambdify + solve_ivp baseline, sweeps, 3D)
     shellbuckle run [SCENE.toml]               (the main job)
 """
 
@@ -195,7 +195,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     modules = (
         ("curve", "figures"),
         ("accuracy", "rg.accuracy"),
-        ("bench", "bench"),
+        ("bench", "cli.bench"),
         ("run", "scenes"),
         ("barrier", "cli.barrier"),
         ("shapes", "shell3d.shapes"),
