@@ -198,7 +198,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("bench", "cli.bench"),
         ("run", "scenes"),
         ("barrier", "cli.barrier"),
-        ("shapes", "shell3d.shapes"),
+        ("shapes", "cli.shapes"),
         ("sweep", "sweep"),
         ("models", "models"),
         ("simulate", "simulate.cli"),

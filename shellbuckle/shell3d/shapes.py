@@ -1,6 +1,7 @@
-"""`shellbuckle shapes`: enthalpy curves F(zeta) of the pole-constrained shell, forward and reverse
-(Figs. Shapes and Lower_FB of the paper), as CSV, and the shapes as PNG (R(phi, theta) - R maps as in
-Fig. ShapesDisc, and 3D views; needs the plot extra).
+"""Enthalpy curves F(zeta) and F(Delta R^2) of the constrained 3D shell, forward and reverse, as rows.
+
+Figs. Shapes and Lower_FB of the paper; the shapes as PNG (R(phi, theta) - R maps as in Fig. ShapesDisc, and
+3D views; needs the plot extra).  The command is `shellbuckle shapes` (shellbuckle/cli/shapes.py).
 
 Forward: zeta = pole indentation raised in equal steps from the compressed sphere, each constrained
 minimum started from the previous one; reverse: lowered again from the last forward state.  Every
@@ -10,7 +11,6 @@ minimum and is reported, never used as one.
 
 from __future__ import annotations
 
-import csv
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -20,8 +20,7 @@ import numpy as np
 from . import constraints as cs
 from . import minimize as mn
 from . import saddle as sd
-from .energy import ShellEnergy, critical_pressure
-from .mesh import MESHES, frequency_for
+from .energy import ShellEnergy
 
 
 def enthalpy_curves(se: ShellEnergy, gauge: mn.Gauge, zeta_max: float, steps: int, reverse: bool = True):
@@ -169,54 +168,27 @@ def depth_map_png(se: ShellEnergy, states, labels, path: str):
     plt.close(fig)
 
 
-def add_cli(subparsers):
-    sp = subparsers.add_parser("shapes", help="3D enthalpy curves F(zeta) forward/reverse (CSV) and shapes (PNG)")
-    from shellbuckle.cli import options
-
-    from . import ranges  # noqa: F401  (registers the shape_* ranges)
-
-    options.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
-    options.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
-    options.add_argument(sp, "--p-ratio", "shape_p_ratio", required=True, help="p/p_c with p_c = 4 gamma^(-1/2) Y/R0")
-    sp.add_argument("--mesh", choices=sorted(set(MESHES) - {"icosahedral"}), default="ico")
-    options.add_argument(sp, "--vertices", "shape_vertices", default=1442, help="about this many vertices")
-    sp.add_argument("--pole", choices=["regular", "disclination"], default="regular",
-                    help="put the constrained pole on a regular vertex or on a disclination")
-    options.add_argument(sp, "--zeta-max", "shape_zeta_max", default=None,
-                        help="largest indentation (R0); default 3x Pogorelov")
-    options.add_argument(sp, "--steps", "shape_steps", default=30)
-    sp.add_argument("--no-reverse", action="store_true", help="forward sweep only")
-    sp.add_argument("--constraint", choices=["z", "dr2", "both"], default="z",
-                    help="z: pole distance (S fixed); dr2: the variance Delta R^2 about the centroid, z free, "
-                         "from the compressed sphere; both: Delta R^2 at the fixed pole indentation --zeta")
-    options.add_argument(sp, "--dr2-max", "shape_dr2_max", default=None,
-                        help="dr2: largest Delta R^2 (R0^2); default 2 x that of the axisymmetric barrier shape")
-    options.add_argument(sp, "--zeta", "shape_zeta_max", default=None,
-                        help="both: the fixed pole indentation (R0); default the axisymmetric zeta_B")
-    sp.add_argument("--csv", default=None, help="write the curves here (default: stdout)")
-    sp.add_argument("--png", default=None, help="write depth maps and 3D views of selected states here")
-    sp.set_defaults(func=_cli)
-    return sp
-
-
-def _variance_rows(a, se, ga):
-    """Rows and states of a `shapes --constraint dr2|both` sweep (see variance_curve)."""
+def variance_rows(se, ga, p_ratio: float, constraint: str, steps: int, dr2_max=None, zeta=None, reverse: bool = True):
+    """Rows (direction, Delta R^2, F - F_sphere, multiplier, zeta, converged, second_order, n_dimples) and states
+    of a Delta R^2 sweep at p = p_ratio p_c (se's pressure; see variance_curve).  constraint "dr2": z free,
+    from the compressed sphere up to dr2_max (default 2 x that of the axisymmetric barrier shape); "both":
+    Delta R^2 about the z-only minimum at the fixed pole indentation zeta (default the axisymmetric zeta_B)."""
     from ..barrier.axisym import barrier as axisym_barrier
 
     sph = mn.compressed_sphere(se, ga)
-    ax = axisym_barrier(a.gamma, a.nu, a.p_ratio)
+    ax = axisym_barrier(se.gamma, se.nu, p_ratio)
     xa = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
-    if a.constraint == "dr2":
-        vmax = a.dr2_max or 2 * cs.variance(xa)
-        targets = vmax * np.linspace(0.0, 1.0, a.steps + 1)[1:] ** 2  # dense at small Delta R^2
-        pts = variance_curve(se, ga, sph, targets, reverse=not a.no_reverse)
+    if constraint == "dr2":
+        vmax = dr2_max or 2 * cs.variance(xa)
+        targets = vmax * np.linspace(0.0, 1.0, steps + 1)[1:] ** 2  # dense at small Delta R^2
+        pts = variance_curve(se, ga, sph, targets, reverse=reverse)
     else:
-        zeta = a.zeta or ax.zeta_B_over_R0
+        zeta = zeta or ax.zeta_B_over_R0
         f = zeta / ax.zeta_B_over_R0
         zN0 = sph.x[3 * ga.north + 2]
         r = mn.constrained_minimum(se, ga, sph.x + f * (xa - sph.x), zN0 - zeta)
         v0 = cs.variance(r.x)
-        targets = v0 * np.linspace(0.5, 1.5, a.steps + 1)
+        targets = v0 * np.linspace(0.5, 1.5, steps + 1)
         lo, hi = targets[targets < v0][::-1], targets[targets > v0]
         pts = [VariancePoint("z_only", v0, r.energy - sph.energy, 0.0, zeta, r.converged, r.second_order,
                              sd.count_dimples(se, r.x), r.x)]
@@ -230,38 +202,4 @@ def _variance_rows(a, se, ga):
     return rows, [p.x for p in pts]
 
 
-def _cli(a) -> int:
-    m = mn.oriented(MESHES[a.mesh](frequency_for(a.mesh, a.vertices)), a.pole)
-    se = ShellEnergy(m, a.gamma, a.nu, a.p_ratio * critical_pressure(a.gamma))
-    ga = mn.gauge_of(m)
-    if a.constraint == "z":
-        zmax = a.zeta_max or min(3 * mn.pogorelov_zeta(a.gamma, a.p_ratio), 1.0)
-        rows, states, _ = enthalpy_curves(se, ga, zmax, a.steps, reverse=not a.no_reverse)
-        head = ["direction", "zeta_over_R0", "F_over_YR2", "force_over_YR0", "converged", "second_order",
-                "n_dimples"]
-    else:
-        rows, states = _variance_rows(a, se, ga)
-        head = ["direction", "dR2_over_R0sq", "F_over_YR2", "multiplier", "zeta_over_R0", "converged",
-                "second_order", "n_dimples"]
-    ok = head.index("second_order")
-    if a.csv:
-        with open(a.csv, "w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(head)
-            w.writerows(rows)
-        print(f"wrote {len(rows)} rows to {a.csv} ({m.kind} mesh, {m.n_vertices} vertices)")
-    else:
-        print(",".join(head))
-        for r in rows:
-            print(",".join(str(c) for c in r))
-    if a.png:
-        fwd = [i for i, r in enumerate(rows) if r[0] != "reverse" and r[ok]]
-        ib = max(fwd, key=lambda i: rows[i][2]) if fwd else 0
-        pick = [ib, max(fwd) if fwd else len(rows) - 1]
-        depth_map_png(se, [states[i] for i in pick],
-                      [f"{rows[i][0]} {head[1]}={rows[i][1]:.3g} F={rows[i][2]:.3e}" for i in pick], a.png)
-        print(f"wrote {a.png}")
-    return 0
-
-
-__all__ = ["add_cli", "depth_map_png", "enthalpy_curves"]
+__all__ = ["depth_map_png", "enthalpy_curves", "variance_curve", "variance_rows"]
