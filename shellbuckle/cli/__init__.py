@@ -201,7 +201,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("shapes", "cli.shapes"),
         ("sweep", "sweep"),
         ("models", "models"),
-        ("simulate", "simulate.cli"),
+        ("simulate", "cli.simulate"),
     )
     known = {"pc", "flow"} | {n for n, _ in modules}
     for name, module in modules:
