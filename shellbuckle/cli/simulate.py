@@ -1,4 +1,4 @@
-"""`shellbuckle simulate`: one thermal simulation of the triangulated shell, written to HDF5.
+"""The `simulate` command: one thermal simulation of the triangulated shell, written to HDF5.
 
     shellbuckle simulate --gamma 1e3 --tbar 10 --p-ratio 0.2 --n-vertices 642 --steps 40000 --out run.h5
     shellbuckle simulate ... --p-rate 2e-4 --stop-on-collapse      (a pressure ramp, p in p_c(0) per time unit)
@@ -20,30 +20,13 @@ from __future__ import annotations
 
 import json
 
-from shellbuckle import errors
-from shellbuckle import formats
+from shellbuckle import errors, formats, params
 from shellbuckle.cli import options
-from shellbuckle import params
-
-params.register(
-    params.Range("sim_gamma", params.GAMMA_MIN, 1e8, lo_open=True, doc="gamma of the simulated shell (the mesh must "
-                 "resolve l_el = pi R0 gamma^-1/4)"),
-    params.Range("sim_nu", -1.0, 0.5, lo_open=True, doc="Poisson ratio of the triangulated shell"),
-    params.Range("sim_vertices", 12, 20_000, integer=True, doc="vertices of the simulated mesh"),
-    params.Range("sim_steps", 1, 10**10, integer=True, doc="Langevin steps"),
-    params.Range("sample_every", 1, 10**8, integer=True, doc="steps between samples"),
-    params.Range("sim_dt", 1e-6, 2.0, doc="BAOAB time step (units R0 sqrt(m/Y))"),
-    params.Range("friction", 0.0, 1e3, doc="Langevin friction rate"),
-    params.Range("p_rate", -10.0, 10.0, doc="ramp rate d(p/p_c(0))/dt"),
-    params.Range("seed", 0, 2**63 - 1, integer=True, doc="random seed"),
-    params.Range("l_max", 2, 60, integer=True, doc="largest spherical-harmonic degree recorded"),
-    params.Range("burn_in", 0, 10**9, integer=True, doc="samples dropped before the spectrum"),
-    params.Range("equilibration_steps", 1, 10**8, integer=True, doc="Langevin steps at the starting pressure "
-                 "before a --stop-on-collapse run (its thermal reference volume)"),
-)
+from shellbuckle.simulate import ranges  # noqa: F401  (registers the sim_* ranges)
 
 
 def add_cli(subparsers) -> None:
+    """Add the ``simulate`` subcommand."""
     p = subparsers.add_parser("simulate", help="Langevin simulation of the triangulated shell (HDF5 output)")
     ea = options.add_argument
     ea(p, "--gamma", "sim_gamma", "Foeppl-von Karman number Y R0^2/kappa", default=1e3)
@@ -104,21 +87,16 @@ def _check(a, n_vertices):
 
 
 def cmd_simulate(a) -> int:
-    import sys
-
+    """Run one simulation: the system, its start, the sampler, the record (one JSON line), the HDF5 file."""
     n_vertices = _vertices(a)
     _check(a, n_vertices)
-    import numpy as np
-
-    from shellbuckle import validity
     from shellbuckle.progress import Progress
     from shellbuckle.simulate import checks
     from shellbuckle.simulate import io as sio
-    from shellbuckle.simulate.collapse import CollapseCriterion, CollapsedDuringEquilibration, thermal_start
-    from shellbuckle.simulate.langevin import Integrator, load_checkpoint
+    from shellbuckle.simulate.langevin import Integrator
     from shellbuckle.simulate.model import shell_system
     from shellbuckle.simulate.run import sample
-    from shellbuckle.simulate.spectrum import Projector, minimize_enthalpy
+    from shellbuckle.simulate.spectrum import Projector
 
     formats.check_output_file(a.out, "--out")
     sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices)
@@ -129,6 +107,38 @@ def cmd_simulate(a) -> int:
     identity = checks.run_identity(sy, it, tbar=a.tbar, p_ratio=a.p_ratio, p_rate=a.p_rate, seed=a.seed,
                                    sample_every=a.sample_every, stop_on_collapse=bool(a.stop_on_collapse),
                                    equilibration_steps=a.equilibration_steps if a.stop_on_collapse else 0)
+    state, crit, x0, stopped_early = _start(a, sy, it, p0, integrity, identity)
+    meta = {"identity": identity}
+    if crit is not None:
+        meta["collapse"] = crit.as_dict()
+    prog = Progress(a.steps, enabled=not a.no_progress, label="steps")
+    tr = sample(sy, it, 0 if stopped_early else a.steps, a.sample_every, seed=a.seed, pressure=p0,
+                pressure_rate=a.p_rate * sy.pc0, projector=proj, x0=x0 if x0 is not None else sy.x_ref, state=state,
+                checkpoint=a.checkpoint, checkpoint_every=10 * a.sample_every if a.checkpoint else 0, stop=crit,
+                progress=prog, integrity=integrity, meta=meta)
+    prog.close()
+    stopped = stopped_early or tr.stopped
+    harmonic = None
+    if a.harmonic:
+        from shellbuckle.simulate.spectrum import discrete_spectrum, minimize_enthalpy
+
+        xm = x0 if x0 is not None else minimize_enthalpy(sy.force, sy.params, sy.x_ref, p0)
+        harmonic, _ = discrete_spectrum(sy.hessian(xm, p0), xm, proj, it.kT)
+    rec = _record(a, sy, it, tr, stopped, crit)
+    spec = sio.write_run(a.out, sy, it, tr, proj, burn_in=a.burn_in, harmonic=harmonic,
+                         settings={k: v for k, v in vars(a).items() if k != "func"}, record=rec)
+    rec["D_over_harmonic_l2_to_l5"] = spec.get("D_over_harmonic_l2_to_l5")
+    return _report(rec, getattr(a, "best_effort", False))
+
+
+def _start(a, sy, it, p0, integrity, identity):
+    """(state, collapse criterion, x0, stopped_early): a resumed checkpoint, a thermal start at the starting
+    pressure (--stop-on-collapse), or the enthalpy minimum."""
+    from shellbuckle.simulate import checks
+    from shellbuckle.simulate.collapse import CollapseCriterion, CollapsedDuringEquilibration, thermal_start
+    from shellbuckle.simulate.langevin import load_checkpoint
+    from shellbuckle.simulate.spectrum import minimize_enthalpy
+
     state, crit, x0, stopped_early = None, None, None, ""
     if a.resume:
         state, meta = load_checkpoint(a.checkpoint)
@@ -142,22 +152,15 @@ def cmd_simulate(a) -> int:
             stopped_early = str(exc) if not exc.crumpled else f"crumpled while equilibrating: {exc}"
     else:
         x0 = minimize_enthalpy(sy.force, sy.params, sy.x_ref, p0)
-    meta = {"identity": identity}
-    if crit is not None:
-        meta["collapse"] = crit.as_dict()
-    prog = Progress(a.steps, enabled=not a.no_progress, label="steps")
-    tr = sample(sy, it, 0 if stopped_early else a.steps, a.sample_every, seed=a.seed, pressure=p0,
-                pressure_rate=a.p_rate * sy.pc0, projector=proj, x0=x0 if x0 is not None else sy.x_ref, state=state,
-                checkpoint=a.checkpoint, checkpoint_every=10 * a.sample_every if a.checkpoint else 0, stop=crit,
-                progress=prog, integrity=integrity, meta=meta)
-    prog.close()
-    stopped = stopped_early or tr.stopped
-    harmonic = None
-    if a.harmonic:
-        from shellbuckle.simulate.spectrum import discrete_spectrum
+    return state, crit, x0, stopped_early
 
-        xm = x0 if x0 is not None else minimize_enthalpy(sy.force, sy.params, sy.x_ref, p0)
-        harmonic, _ = discrete_spectrum(sy.hessian(xm, p0), xm, proj, it.kT)
+
+def _record(a, sy, it, tr, stopped: str, crit) -> dict:
+    """The run's record through the validity contract (checks.record)."""
+    import numpy as np
+
+    from shellbuckle.simulate import checks
+
     res = checks.resolution(sy)
     rec = {"out": a.out, "steps": int(tr.final_state.step), "samples": int(tr.step.size), "stopped": stopped,
            "seconds": round(tr.seconds, 3), "n_vertices": sy.n_vertices, "mesh": a.mesh,
@@ -172,15 +175,20 @@ def cmd_simulate(a) -> int:
                                                                "the thermal mean volume at p_start"}
         rec["p_collapse_over_pc0"] = rec["p_end_over_pc0"] if stopped == "collapse" else None
     rec["converged"] = not rec["flags"]
-    rec = checks.record(rec)
-    spec = sio.write_run(a.out, sy, it, tr, proj, burn_in=a.burn_in, harmonic=harmonic,
-                         settings={k: v for k, v in vars(a).items() if k != "func"}, record=rec)
-    rec["D_over_harmonic_l2_to_l5"] = spec.get("D_over_harmonic_l2_to_l5")
+    return checks.record(rec)
+
+
+def _report(rec: dict, best_effort: bool) -> int:
+    """Print the record (one JSON line) and, for an untrusted run, one line on stderr; the exit code."""
+    import sys
+
+    from shellbuckle import validity
+
     print(json.dumps(formats.json_safe(rec), allow_nan=False, sort_keys=True))
-    code = validity.exit_code_of(rec["flags"], getattr(a, "best_effort", False), answered=True)
+    code = validity.exit_code_of(rec["flags"], best_effort, answered=True)
     bad = validity.untrusted(rec["flags"])
     if bad:
         print(f"shellbuckle simulate: the run is not trusted ({', '.join(bad)}); exit {code}"
-              + ("" if getattr(a, "best_effort", False) else ", --best-effort to accept it") + " (docs/errors.md)",
+              + ("" if best_effort else ", --best-effort to accept it") + " (docs/errors.md)",
               file=sys.stderr)
     return code

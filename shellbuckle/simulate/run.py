@@ -171,22 +171,10 @@ def sample(
         meta["min_area_ratio"], meta["min_fold_cos"] = integrity.measure(state.x)
     while state.step < end:
         n = min(sample_every, end - state.step)
-        if pressure_rate:
-            state.pressure = p0 + pressure_rate * state.step * integrator.dt
-            state.enthalpy = float(system.force(state.x, state.grad, state.pressure, system.params))
-        try:
-            lg.advance(state, n)
-        except (ZeroDivisionError, FloatingPointError):  # a triangle or vertex area reached zero
-            reason = "degenerate mesh (a triangle collapsed to zero area)"
+        reason = _advance(lg, system, integrator, state, n, p0, pressure_rate)
+        if reason:
             break
-        if not np.isfinite(state.enthalpy):
-            reason = "non-finite enthalpy (dt too large or the mesh degenerated)"
-            break
-        if integrity is not None:
-            ar, fc = integrity.measure(state.x)
-            meta["min_area_ratio"] = min(meta["min_area_ratio"], ar)
-            meta["min_fold_cos"] = min(meta["min_fold_cos"], fc)
-            crumpled = integrity.reason(ar, fc)
+        crumpled = _measure(integrity, state, meta)
         row = {"step": state.step, "time": state.step * integrator.dt, "pressure": state.pressure,
                "enthalpy": state.enthalpy, "kinetic": lg.kinetic(state), "volume": system.volume(state.x)}
         rows.append(row)
@@ -197,7 +185,7 @@ def sample(
             last_ckpt = state.step
         if progress is not None:
             progress.update(n)
-        if integrity is not None and crumpled:
+        if crumpled:
             reason = crumpled
             break
         if stop is not None:
@@ -212,6 +200,33 @@ def sample(
         flm=np.array(flm) if projector is not None else None, meta=meta, final_state=state, stopped=reason,
         seconds=time.perf_counter() - t0,
     )
+
+
+def _advance(lg: Langevin, system: ShellSystem, integrator: Integrator, state: LangevinState, n: int, p0: float,
+             pressure_rate: float) -> str:
+    """One block of n steps at p(t) = p0 + pressure_rate t, held constant within it; a non-empty reason when the
+    run must end (a degenerate mesh, a non-finite enthalpy)."""
+    if pressure_rate:
+        state.pressure = p0 + pressure_rate * state.step * integrator.dt
+        state.enthalpy = float(system.force(state.x, state.grad, state.pressure, system.params))
+    try:
+        lg.advance(state, n)
+    except (ZeroDivisionError, FloatingPointError):  # a triangle or vertex area reached zero
+        return "degenerate mesh (a triangle collapsed to zero area)"
+    if not np.isfinite(state.enthalpy):
+        return "non-finite enthalpy (dt too large or the mesh degenerated)"
+    return ""
+
+
+def _measure(integrity, state: LangevinState, meta: dict) -> str:
+    """The mesh's integrity after a block (None: not checked): the smallest triangle area ratio and fold cosine
+    seen are kept in meta; returns the crumpled reason ("" while the mesh is fine)."""
+    if integrity is None:
+        return ""
+    ar, fc = integrity.measure(state.x)
+    meta["min_area_ratio"] = min(meta["min_area_ratio"], ar)
+    meta["min_fold_cos"] = min(meta["min_fold_cos"], fc)
+    return integrity.reason(ar, fc)
 
 
 def resume(system: ShellSystem, integrator: Integrator, checkpoint, n_steps: int, sample_every: int, **kw):
