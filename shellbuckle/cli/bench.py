@@ -144,7 +144,8 @@ def _shell3d(a) -> int:
     """The 3D-shell bench: each case prints its row as it finishes (one line per mesh, flushed)."""
     from shellbuckle.bench import shell3d as b3
 
-    freqs, refinements, dr2 = _ints(a.frequencies, "--frequencies"), _ints(a.evolver, "--evolver"), _ints(a.dr2, "--dr2")
+    freqs, refinements = _ints(a.frequencies, "--frequencies"), _ints(a.evolver, "--evolver")
+    dr2 = _ints(a.dr2, "--dr2")
     rows, se_rows, dr2_rows = [], [], []
     if freqs:
         print(f"one constrained minimisation, gamma = {b3.GAMMA:g}, nu = {b3.NU}, p/p_c = {b3.P_RATIO}, "

@@ -4,6 +4,7 @@ Modules: rng (checkpointable xoshiro256**), langevin (BAOAB in numba, checkpoint
 run (systems, sampling runs, block errors), model (the production shell on
 generated/shell3d.py), spectrum (f_lm, harmonic theories), collapse (ramps, waiting
 times, T = 0 threshold of the mesh), compare (against the RG flow), io (HDF5),
-study (journaled grids); the command is shellbuckle/cli/simulate.py, the test energies tests/simulate_testmodels.py.
+study (journaled grids), plots (figures of the study).  The command is shellbuckle/cli/simulate.py; the grids
+run from research/simulation_study.py; the test energies are tests/simulate_testmodels.py.
 docs/simulation.md has the method, checks, cost and results.
 """

@@ -1,26 +1,22 @@
-"""Figures of the simulation study (matplotlib, the extra ``plot``): spectrum against the RG, p_c(T) against the curves.
+"""Figures of the simulation study (matplotlib, the extra ``plot``): spectrum against the RG, p_c(T) against theory.
 
-    python -m shellbuckle.simulate.plots --spectra docs/data/sim_spectra.jsonl --ramps docs/data/sim_ramps.jsonl \
-        --theory docs/data/sim_theory.json --out docs/figures
+The functions return figures; research/simulation_figures.py writes docs/figures/sim_*.png from the journals.
 """
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
-from pathlib import Path
-
 import numpy as np
 
 
-def _journal(path):
+def journal(path):
+    """The records of a study journal whose status is ok."""
     from shellbuckle.simulate.study import load_journal
 
     return [r for r in load_journal(path).values() if r["status"] == "ok"]
 
 
-def plot_spectra(records, out: Path):
+def spectra_figure(records):
+    """<f_lm^2> of the spectrum journal against the RG (a matplotlib figure; the caller saves and closes it)."""
     records = [r for r in records if "flm2" in r["result"]]
     import matplotlib
 
@@ -45,8 +41,7 @@ def plot_spectra(records, out: Path):
     axes[0][0].set_ylabel("renormalisation factor of D(l)")
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(out / "sim_spectrum_vs_rg.png", dpi=120)
-    plt.close(fig)
+    return fig
 
 
 def ramp_table(records):
@@ -74,7 +69,8 @@ def ramp_table(records):
     return out
 
 
-def plot_pc(records, theory, out: Path):
+def pc_figure(records, theory):
+    """Simulated onsets of the ramp journal against the theory's p_c(T) curves (a matplotlib figure)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -104,25 +100,4 @@ def plot_pc(records, theory, out: Path):
         ax.axhline(0.0, color="0.7", lw=0.8)
     axes[0][0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(out / "sim_pc_vs_theory.png", dpi=120)
-    plt.close(fig)
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m shellbuckle.simulate.plots")
-    ap.add_argument("--spectra")
-    ap.add_argument("--ramps")
-    ap.add_argument("--theory")
-    ap.add_argument("--out", default="docs/figures")
-    a = ap.parse_args(argv)
-    out = Path(a.out)
-    out.mkdir(parents=True, exist_ok=True)
-    if a.spectra:
-        plot_spectra(_journal(a.spectra), out)
-    if a.ramps and a.theory:
-        plot_pc(_journal(a.ramps), json.loads(Path(a.theory).read_text()), out)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+    return fig

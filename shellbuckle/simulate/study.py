@@ -4,19 +4,19 @@ Every point is a dict of inputs with a stable id (hash of the inputs); its resul
 appended as one JSON line (flush + fsync) to the journal, and ``resume`` skips the
 ids already there.  One point is one independent simulation (embarrassingly parallel).
 
-    python -m shellbuckle.simulate.study ramps  --out docs/data/sim_ramps.jsonl [--workers 2]
-    python -m shellbuckle.simulate.study spectra --out docs/data/sim_spectra.jsonl
+    PYTHONPATH=. python research/simulation_study.py ramps  --out docs/data/sim_ramps.jsonl [--workers 2]
+    PYTHONPATH=. python research/simulation_study.py spectra --out docs/data/sim_spectra.jsonl
 """
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import json
 import math
 import os
 import sys
 import time
+import warnings
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
@@ -62,10 +62,10 @@ def mesh_pc0_cached(gamma, n_vertices, nu=1.0 / 3.0):
         if skey not in store:
             stale = sorted(k.split()[-1][:8] for k in store if k.rsplit(" ", 1)[0] == skey.rsplit(" ", 1)[0])
             if stale:  # never silently: the store (docs/data) holds this mesh for other kernels only
-                print(f"mesh_pc0_cached: {PC0_STORE} has p_c,mesh(0) of gamma {gamma:g}, V {sy.n_vertices} for "
+                warnings.warn(f"mesh_pc0_cached: {PC0_STORE} has p_c,mesh(0) of gamma {gamma:g}, V {sy.n_vertices} for "
                       f"kernel(s) {', '.join(stale)} only, not for the current generated/shell3d.py "
                       f"({sy.info['input_hash'][:8]}): computing it (15-90 s) and adding it; numbers and docs "
-                      "citing the old kernel's value are stale until compared", file=sys.stderr)
+                      "citing the old kernel's value are stale until compared", stacklevel=2)
             store[skey] = mesh_pc0(sy)
             if PC0_STORE:
                 with open(PC0_STORE + ".tmp", "w") as fh:
@@ -292,19 +292,27 @@ def load_journal(path) -> dict:
 
 
 def run_grid(points, out, workers: int = 1, resume: bool = True, progress: bool = True):
+    """Run the points not yet in the journal ``out`` on ``workers`` processes, appending one line per point.
+
+    progress: a bar of the points on stderr (shellbuckle.progress), labelled by the last point's status; a
+    point that failed is also written as one line above the bar."""
+    from shellbuckle.progress import Progress
+
     done = {k: r for k, r in (load_journal(out) if resume else {}).items() if r["status"] == "ok"}
     todo = [p for p in points if point_id(p) not in done]
-    print(f"{len(points)} points, {len(points) - len(todo)} done, {len(todo)} to run on {workers} workers",
-          file=sys.stderr)
+    bar = Progress(len(points), done=len(points) - len(todo), enabled=progress, label=f"points on {workers} workers")
     with open(out, "a") as fh, ProcessPoolExecutor(max_workers=workers) as ex:
         futs = [ex.submit(_run_one, p) for p in todo]
-        for i, f in enumerate(as_completed(futs)):
+        for f in as_completed(futs):
             rec = f.result()
             fh.write(json.dumps(rec, sort_keys=True, allow_nan=False, default=_plain) + "\n")
             fh.flush()
             os.fsync(fh.fileno())
-            if progress:
-                print(f"[{i + 1}/{len(todo)}] {rec['status']} {rec['wall']:.1f}s {rec['spec']}", file=sys.stderr)
+            bar.set_label(f"{rec['status']} {rec['wall']:.1f}s")
+            if rec["status"] != "ok":
+                bar.write(f"{rec['status']} {rec['spec']}", log=lambda text: sys.stderr.write(text + "\n"))
+            bar.update()
+    bar.close()
     return load_journal(out)
 
 
@@ -314,19 +322,3 @@ def _plain(v):
     if isinstance(v, float) and not math.isfinite(v):
         return None
     raise TypeError(type(v))
-
-
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m shellbuckle.simulate.study")
-    ap.add_argument("kind", choices=sorted(GRIDS), help="the grid (ps-*: session 3, current kernels)")
-    ap.add_argument("--out", required=True)
-    ap.add_argument("--workers", type=int, default=1)
-    ap.add_argument("--no-resume", action="store_true")
-    a = ap.parse_args(argv)
-    pts = GRIDS[a.kind]()
-    run_grid(pts, a.out, a.workers, resume=not a.no_resume)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())
