@@ -379,31 +379,9 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
             break
         Ch = variance_hessian(x)
         ks.at(x, lam, Ch)
-        U, M = Ch.U[free], lam * Ch.S
         scale = ks.scale
-        accepted = False
-        for _ in range(12):
-            F = ks.factor(mu)
-            d, _ = _kkt_solve(F, U, M, af, -gf, -(variance(x) - target))
-            slope = float(r @ d)  # derivative of E along the constraint manifold (a.d ~ 0 is restored)
-            if not slope < 0 or (convexify and tangent_negative_count(lambda mu=mu: ks.matrix(mu), F, U, M, af) != 0):
-                mu = max(10 * mu, 1e-6 * scale)
-                continue
-            dmax = float(np.abs(d).max())
-            t = min(1.0, max_step / dmax) if dmax > 0 else 1.0
-            for _ in range(30):
-                xt = x.copy()
-                xt[free] += t * d
-                xt, ok = _restore(xt, free, target, ctol)
-                if ok and se.admissible(xt):
-                    et, gt = se.energy_gradient(xt)
-                    if et <= e + 1e-4 * t * slope or (abs(et - e) <= 1e-13 * max(abs(e), 1e-300)):
-                        accepted = True
-                        break
-                t *= 0.5
-            if accepted:
-                break
-            mu = max(10 * mu, 1e-6 * scale)
+        accepted, mu, xt, et, gt, t = _shifted_step(se, ks, x, free, target, ctol, e, gf, r, af, Ch.U[free],
+                                                    lam * Ch.S, mu, convexify, max_step)
         if not accepted:
             break
         if mu > 1e6 * scale:
@@ -430,6 +408,53 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
         mu = mu / 10 if t == 1.0 else mu
         if mu < 1e-12 * scale:
             mu = 0.0
+    res = _result(se, ks, x, e, g, free, target, it, converged, t0)
+    if converged and res.n_negative_tangent != 0 and escapes > 0:
+        return _escape(se, ks, res, e, free, fixed, target, ctol, gtol, maxit, escapes, backend)
+    return res
+
+
+def _shifted_step(se, ks, x, free, target, ctol, e, gf, r, af, U, M, mu, convexify, max_step):
+    """One accepted Levenberg-shifted KKT step from x: the shift mu is raised (x10, at most 12 times) until the
+    step descends along the constraint manifold (with convexify: and K is positive definite on the tangent space)
+    and its line search lowers E.  Returns (accepted, mu, xt, et, gt, t)."""
+    scale = ks.scale
+    xt = et = gt = None
+    t = 1.0
+    for _ in range(12):
+        F = ks.factor(mu)
+        d, _ = _kkt_solve(F, U, M, af, -gf, -(variance(x) - target))
+        slope = float(r @ d)  # derivative of E along the constraint manifold (a.d ~ 0 is restored)
+        if not slope < 0 or (convexify and tangent_negative_count(lambda mu=mu: ks.matrix(mu), F, U, M, af) != 0):
+            mu = max(10 * mu, 1e-6 * scale)
+            continue
+        dmax = float(np.abs(d).max())
+        t = min(1.0, max_step / dmax) if dmax > 0 else 1.0
+        accepted, xt, et, gt, t = _backtrack(se, x, free, d, t, target, ctol, e, slope)
+        if accepted:
+            return True, mu, xt, et, gt, t
+        mu = max(10 * mu, 1e-6 * scale)
+    return False, mu, xt, et, gt, t
+
+
+def _backtrack(se, x, free, d, t, target, ctol, e, slope):
+    """Armijo backtracking along d (t halved, at most 30 times), each trial restored onto Delta R^2 = target;
+    returns (accepted, xt, et, gt, t)."""
+    xt = et = gt = None
+    for _ in range(30):
+        xt = x.copy()
+        xt[free] += t * d
+        xt, ok = _restore(xt, free, target, ctol)
+        if ok and se.admissible(xt):
+            et, gt = se.energy_gradient(xt)
+            if et <= e + 1e-4 * t * slope or (abs(et - e) <= 1e-13 * max(abs(e), 1e-300)):
+                return True, xt, et, gt, t
+        t *= 0.5
+    return False, xt, et, gt, t
+
+
+def _result(se, ks, x, e, g, free, target, it, converged, t0) -> ConstrainedResult:
+    """The state x as a result: multiplier, residual and the second-order check on the tangent space."""
     gf = g[free]
     af = variance_gradient(x)[free]
     lam = -float(af @ gf) / float(af @ af)
@@ -437,25 +462,27 @@ def constrained_newton(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, target
     Ch = variance_hessian(x)
     ks.at(x, lam, Ch)
     nneg = tangent_negative_count(ks.matrix, ks.factor(), Ch.U[free], lam * Ch.S, af)
-    res = ConstrainedResult(x, float(e), target, variance(x), lam, gn, it, converged, nneg == 0, nneg,
-                            time.perf_counter() - t0)
-    if converged and nneg != 0 and escapes > 0:
-        # a constrained saddle (e.g. a symmetric pattern of dimples at the disclinations, or a dimple on a
-        # Peierls ridge of the mesh): leave it downhill along its negative tangent curvature, else break the
-        # symmetry by a small seeded random displacement, and descend again; the saddle is recorded.  (At a
-        # stationary point the gradient along the unstable mode is ~0: a small kick along it is not undone by
-        # the convexified steps, but it is too small to move the state: seen at gamma = 1e5 on 16k vertices.)
-        xs = _negative_curvature_step(se, ks, x, free, target, ctol, e)
-        if xs is None:
-            xs = x.copy()
-            xs[free] += 1e-3 * se.edge_length() * np.random.default_rng(escapes).standard_normal(free.size)
-        out = constrained_newton(se, xs, fixed, target, gtol, maxit, escapes - 1, convexify=True, backend=backend)
-        out.escaped_from = (res.energy, -1 if nneg is None else nneg, *res.escaped_from)
-        out.seconds += res.seconds
-        out.iterations += res.iterations
-        return out
-    return res
+    return ConstrainedResult(x, float(e), target, variance(x), lam, gn, it, converged, nneg == 0, nneg,
+                             time.perf_counter() - t0)
 
+
+def _escape(se, ks, res, e, free, fixed, target, ctol, gtol, maxit, escapes, backend) -> ConstrainedResult:
+    """Leave the constrained saddle ``res`` (energy e) and descend again (convexified); the saddle is recorded."""
+    # a constrained saddle (e.g. a symmetric pattern of dimples at the disclinations, or a dimple on a
+    # Peierls ridge of the mesh): leave it downhill along its negative tangent curvature, else break the
+    # symmetry by a small seeded random displacement, and descend again; the saddle is recorded.  (At a
+    # stationary point the gradient along the unstable mode is ~0: a small kick along it is not undone by
+    # the convexified steps, but it is too small to move the state: seen at gamma = 1e5 on 16k vertices.)
+    x, nneg = res.x, res.n_negative_tangent
+    xs = _negative_curvature_step(se, ks, x, free, target, ctol, e)
+    if xs is None:
+        xs = x.copy()
+        xs[free] += 1e-3 * se.edge_length() * np.random.default_rng(escapes).standard_normal(free.size)
+    out = constrained_newton(se, xs, fixed, target, gtol, maxit, escapes - 1, convexify=True, backend=backend)
+    out.escaped_from = (res.energy, -1 if nneg is None else nneg, *res.escaped_from)
+    out.seconds += res.seconds
+    out.iterations += res.iterations
+    return out
 
 __all__ = [
     "BACKENDS",

@@ -174,48 +174,13 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
         # downhill in the complement of v1: P (H - mu I) P d = -P g by conjugate gradients,
         # preconditioned by the Cholesky factor of H - sigma I from the eigen solve
         alpha = abs(lam1) + abs(vals[1]) + 1e-30
-        rejected = 0
         # the trust region acts in the index-1 region only; where a second eigenvalue is clearly negative
         # (far from the saddle, e.g. gamma 1e4, 0.85 from the axisymmetric start) the plain step is taken
         active = trust and vals[1] > -TRUST_INDEX2 * abs(lam1) and not capped
         if not active:
             tau = 0.0
-        while True:
-            d = _complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gf) + d1 * v1
-            dmax = max(float(np.abs(d).max()), 1e-300)
-            if active and dmax > cap and rejected < TRUST_SHRINKS:  # the cap would shorten the stiff modes too
-                rejected += 1
-                tau = min(max(4.0 * tau, TRUST_TAU0 * abs(lam1)), TRUST_TAU_MAX * abs(lam1))
-                continue
-            t = min(1.0, cap / dmax)
-            for _ in range(30):
-                xt = x.copy()
-                xt[free] += t * d
-                if se.admissible(xt):
-                    break
-                t *= 0.5
-            et, gt = se.energy_gradient(xt)
-            if active:  # second-order correction: the same damped step from the trial point, same H and v1
-                dc = (_complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gt[free])
-                      + float(v1 @ gt[free]) / max(abs(lam1), 1e-3 * abs(vals[1])) * v1)
-                xc = xt.copy()
-                xc[free] += min(1.0, cap / max(float(np.abs(dc).max()), 1e-300)) * dc
-                if se.admissible(xc):
-                    xt = xc
-                    et, gt = se.energy_gradient(xt)
-            if not active or rejected == TRUST_SHRINKS:
-                break
-            gtn, gfn = np.linalg.norm(gt[free]), np.linalg.norm(gf)
-            st = xt[free] - x[free]
-            Hs = H @ st
-            pred = float(gf @ st + 0.5 * st @ Hs)  # the quadratic model's energy change
-            climb = t * d1 * g1 + 0.5 * lam1 * (t * d1) ** 2  # its part along v1
-            grad_ok = np.linalg.norm(gt[free] - gf - Hs) <= TRUST_MODEL * gfn  # the linear gradient model holds
-            energy_ok = abs(et - e - pred) <= TRUST_MODEL * abs(pred) + 1e-15 * abs(e)
-            if (gtn < gfn and grad_ok) or (gtn < TRUST_GROWTH * gfn and et < e + climb and energy_ok):
-                break
-            rejected += 1
-            tau = min(max(4.0 * tau, TRUST_TAU0 * abs(lam1)), TRUST_TAU_MAX * abs(lam1))
+        xt, et, gt, t, dmax, rejected, tau = _trial_step(se, x, e, free, gf, H, v1, lam1, vals[1], mu, g1, d1, alpha,
+                                                         cap, active, tau)
         capped = t * dmax >= 0.999 * cap  # a step at the cap: far from the saddle, the next step is plain
         if active and not rejected:
             tau = tau / 4.0 if tau > TRUST_TAU0 * abs(lam1) else 0.0
@@ -229,6 +194,50 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     gn = float(np.abs(g[free]).max())
     vals, nneg, _, _ = hessian_index(se, x, fixed)
     return SaddleResult(x, float(e), gn, it, converged, vals.tolist(), nneg, time.perf_counter() - t0)
+
+
+def _trial_step(se, x, e, free, gf, H, v1, lam1, lam2, mu, g1, d1, alpha, cap, active, tau):
+    """The step of one eigenvector-following iteration (see newton_stationary): the complement step plus d1 along
+    v1, capped and kept unfolded; with the trust region ``active``, a second-order correction and the acceptance
+    tests, tau raised after each rejected trial.  Returns (xt, et, gt, t, dmax, rejected, tau)."""
+    rejected = 0
+    while True:
+        d = _complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gf) + d1 * v1
+        dmax = max(float(np.abs(d).max()), 1e-300)
+        if active and dmax > cap and rejected < TRUST_SHRINKS:  # the cap would shorten the stiff modes too
+            rejected += 1
+            tau = min(max(4.0 * tau, TRUST_TAU0 * abs(lam1)), TRUST_TAU_MAX * abs(lam1))
+            continue
+        t = min(1.0, cap / dmax)
+        for _ in range(30):
+            xt = x.copy()
+            xt[free] += t * d
+            if se.admissible(xt):
+                break
+            t *= 0.5
+        et, gt = se.energy_gradient(xt)
+        if active:  # second-order correction: the same damped step from the trial point, same H and v1
+            dc = (_complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gt[free])
+                  + float(v1 @ gt[free]) / max(abs(lam1), 1e-3 * abs(lam2)) * v1)
+            xc = xt.copy()
+            xc[free] += min(1.0, cap / max(float(np.abs(dc).max()), 1e-300)) * dc
+            if se.admissible(xc):
+                xt = xc
+                et, gt = se.energy_gradient(xt)
+        if not active or rejected == TRUST_SHRINKS:
+            break
+        gtn, gfn = np.linalg.norm(gt[free]), np.linalg.norm(gf)
+        st = xt[free] - x[free]
+        Hs = H @ st
+        pred = float(gf @ st + 0.5 * st @ Hs)  # the quadratic model's energy change
+        climb = t * d1 * g1 + 0.5 * lam1 * (t * d1) ** 2  # its part along v1
+        grad_ok = np.linalg.norm(gt[free] - gf - Hs) <= TRUST_MODEL * gfn  # the linear gradient model holds
+        energy_ok = abs(et - e - pred) <= TRUST_MODEL * abs(pred) + 1e-15 * abs(e)
+        if (gtn < gfn and grad_ok) or (gtn < TRUST_GROWTH * gfn and et < e + climb and energy_ok):
+            break
+        rejected += 1
+        tau = min(max(4.0 * tau, TRUST_TAU0 * abs(lam1)), TRUST_TAU_MAX * abs(lam1))
+    return xt, et, gt, t, dmax, rejected, tau
 
 
 def fit_sphere(X: np.ndarray, iterations: int = 3):
