@@ -193,7 +193,7 @@ def test_hard_case_saddle_near_the_critical_pressure_passes_an_independent_index
 
 
 def test_bench_old_and_new_paths_take_the_same_steps_to_the_same_minimum():
-    from shellbuckle.shell3d import bench
+    from shellbuckle.bench import shell3d as bench
 
     r = bench.constrained_case(mn.oriented(icosphere(4)), gamma=1e3, p_ratio=0.5, zeta=0.02)
     assert r["converged"] and r["second_order"]
@@ -203,7 +203,7 @@ def test_bench_old_and_new_paths_take_the_same_steps_to_the_same_minimum():
 
 
 def test_saddle_by_pressure_continuation_starts_from_the_given_state():
-    """saddle_barrier(start=x): the saddle of a nearby pressure as the start (tools/shell3d_saddle_continuation.py).
+    """saddle_barrier(start=x): the saddle of a nearby pressure as the start (research/shell3d_saddle_continuation.py).
     The continued saddle is an index-1 saddle whose F_B lies below the lower pressure's (the barrier falls
     with p), it says how it was started, and a start of the wrong size is refused."""
     from shellbuckle.shell3d.study import saddle_barrier
