@@ -11,6 +11,8 @@ import pytest
 import sympy as sp
 
 from shellbuckle.rg import criteria as C
+from shellbuckle.rg import margin as M
+from shellbuckle.rg import scan as S
 from shellbuckle.rg import flow
 from shellbuckle.rg.flow import Accuracy
 
@@ -51,15 +53,15 @@ def test_kn_root_needs_two_full_tolerance_flows_at_tbar_1():
 
 def test_jump_test_on_newton_iterates_gives_the_verdict_of_fresh_flows():
     for tbar in (1.0, 100.0):
-        f = C._Counter("kn", tbar, 1e8, ACC8, None, slopes=True, loose=True)
-        lo, hi = C._bracket(f, None)
+        f = M._Counter("kn", tbar, 1e8, ACC8, None, slopes=True, loose=True)
+        lo, hi = S._bracket(f, None)
         grid = np.linspace(lo, hi, ACC8.scan_points)
-        _, first = C._scan(f, grid, 2)
-        root = C._rtsafe(f, grid[first - 1], grid[first], ACC8.p_tol)
+        _, first = S._scan(f, grid, 2)
+        root = S._rtsafe(f, grid[first - 1], grid[first], ACC8.p_tol)
         d = 100 * ACC8.p_tol
-        fresh = max(abs(C.margin("kn", p, tbar, 1e8, ACC8).value) for p in (root - d, root + d)) > C._JUMP
+        fresh = max(abs(C.margin("kn", p, tbar, 1e8, ACC8).value) for p in (root - d, root + d)) > S._JUMP
         n0 = f.flows
-        assert C._jumps_at(f, root, ACC8) == fresh
+        assert S._jumps_at(f, root, ACC8) == fresh
         assert f.flows - n0 <= 1  # the side above the root comes from the last Newton iterate
 
 

@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 
 from shellbuckle import models
 from shellbuckle.rg import criteria as C
+from shellbuckle.rg import zero as Z
 from shellbuckle.rg import flow
 from shellbuckle.rg.flow import Accuracy
 
@@ -151,7 +152,7 @@ def test_zero_temperature_is_the_classical_double_zero_of_the_kernel(name):
         for crit in ("dr", "kn"):
             res = C.critical_pressure(0.0, GAMMA, crit, kernels=k)
             assert res.pc_ratio == classical and not res.flags, (crit, res.pc_ratio, classical, res.note)
-        x, p_min, _ = C._x_double_zero(k, GAMMA, 100.0)
+        x, p_min, _ = Z._x_double_zero(k, GAMMA, 100.0)
         assert p_min == pytest.approx(classical, rel=1e-12)
         assert float(k.reduced_kernel(1.0, classical, 1.0, x)) == pytest.approx(0.0, abs=1e-9)
 

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from shellbuckle.rg.criteria import _R_TRUST, critical_pressure, margin
+from shellbuckle.rg.criteria import critical_pressure, margin
+from shellbuckle.rg.margin import _R_TRUST
 
 # D_R, kappa: loose signs are not counted as trusted this close to the root (the guard tried in
 # the session of issue 11, not adopted: docs/numerics.md, "Loose flows for D_R and kappa")

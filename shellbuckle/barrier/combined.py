@@ -31,7 +31,8 @@ from generated import classical as _classical
 from shellbuckle.rg import flow as _flow
 from shellbuckle.barrier.activation import activation_pc
 from shellbuckle.barrier.fits import THREE_HALVES
-from shellbuckle.rg.criteria import PcContract, critical_pressure
+from shellbuckle.rg.contract import PcContract
+from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy
 
 

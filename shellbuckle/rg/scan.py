@@ -1,0 +1,246 @@
+"""The root of a margin: bracket, coarse scan, Newton/Brent in the root's cell, jump test, fine window scans.
+
+Each takes a ``_Counter`` (shellbuckle/rg/margin.py) and samples margins through it (docs/numerics.md).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from shellbuckle.rg.flow import Accuracy
+from shellbuckle.rg.margin import BracketError, Margin, _Counter
+from shellbuckle.rg.roots import brentq  # scipy's algorithm without importing scipy.optimize (~1 s)
+
+
+def _linear_response_guess(f: _Counter) -> float | None:
+    """First guess from one flow at p = 0: the renormalized threshold sqrt(k_R y_R)
+    minus the fluctuation-generated pressure, both read at the end of that flow.
+
+    Only a starting point for the bracket (flows moderately above p_c collapse
+    slowly and are the expensive ones; this avoids sampling them).
+    """
+    m = f.sign(0.0)  # a starting point only: the loose flow will do
+    sm = m.summary
+    if sm.status != "end":
+        return None
+    return math.sqrt(max(sm.k_end, 0.0) * sm.y_end) - sm.P_end
+
+
+def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_expand: int = 40,
+             probe: bool = False):
+    """[p_lo, p_hi] with margin(p_lo) > 0 >= margin(p_hi), expanding from a guess.
+
+    Without a hint the guess is p_c(0) = 1 (fluctuations only lower p_c); a hint
+    (e.g. the neighbour on a curve) starts a narrower search there.  probe: a lower
+    candidate whose loose sign is not trusted is skipped instead of re-run at rtol
+    (a slow collapse just above p_c costs ~1 ms at rtol); without the interval check
+    only, which would sample the wider bracket's grid above the root.
+    """
+    if hint is None:
+        hint = _linear_response_guess(f)
+    p_hi = 1.0 if hint is None else hint + width
+    n = 0
+    while f.sval(p_hi) > 0.0:
+        p_hi = p_hi + width * 2**n
+        n += 1
+        if n > max_expand:
+            raise BracketError(f"no buckling up to p/p_c(0) = {p_hi:g}")
+    p_lo = p_hi - width if hint is None else hint - width
+    n = 0
+    while (m := f.sign(p_lo, probe=probe)) is None or m.value <= 0.0:
+        if m is not None:  # (None: the loose sign is not trusted, skipped: only a lower end is sought)
+            p_hi = p_lo  # a closer upper bound for free
+        p_lo = p_lo - width * 2**n
+        n += 1
+        if n > max_expand:
+            raise BracketError(f"buckling down to p/p_c(0) = {p_lo:g}")
+    return p_lo, p_hi
+
+
+_T_POINTS = 33  # the cubic Hermite test looks at the interior points of linspace(0, 1, 33)
+
+
+def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
+    """Could the margin have a local minimum, or fall to <= 0, between a and b?
+
+    From the values and slopes at both ends: a minimum inside shows as slope < 0 at a
+    and > 0 at b; otherwise the cubic Hermite interpolant is checked for a value <= 0.
+    Without both slopes: True (the point between them must be sampled).
+    """
+    da, db = ma.slope, mb.slope
+    if da is None or db is None:
+        return True
+    if da < 0.0 < db:
+        return True
+    from shellbuckle.rg.sensitivity import hermite_dips_below_zero  # (imported with the slopes)
+
+    return bool(hermite_dips_below_zero(ma.value, (b - a) * da, mb.value, (b - a) * db, _T_POINTS))
+
+
+def _hermite_root(va: float, da: float, vb: float, db: float, w: float) -> float | None:
+    """Smallest t in (0, 1) where the cubic Hermite of values va > 0 >= vb and slopes da, db
+    over an interval of width w vanishes (None if not found: not expected)."""
+    from shellbuckle.rg.sensitivity import hermite_root  # (imported with the slopes)
+
+    t = hermite_root(va, da, vb, db, w)
+    return None if t < 0.0 else float(t)
+
+
+def _scan(f: _Counter, grid, stride: int):
+    """Values on the grid upwards to the first margin <= 0 (index ``first``).
+
+    stride 2 (slopes available): every second grid point; the one between two
+    evaluated points is sampled too where _hermite_dips says the margin may dip
+    between them, and always in the cell of the first non-positive value (so the
+    root's cell is the grid cell of the stride-1 scan).  Unsampled points stay NaN.
+    """
+    vals = np.full(grid.size, np.nan)
+    last = grid.size - 1
+    vals[0] = f.sval(grid[0])
+    i = 0
+    while i < last:
+        j = min(i + stride, last)
+        vals[j] = f.sval(grid[j])
+        if j - i == 2 and (vals[j] <= 0.0 or _hermite_dips(grid[i], grid[j], f.sign(grid[i]), f.sign(grid[j]))):
+            vals[i + 1] = f.sval(grid[i + 1])
+            if vals[i + 1] <= 0.0:
+                return vals, i + 1
+        if vals[j] <= 0.0:
+            return vals, j
+        i = j
+    return vals, last
+
+
+def _rtsafe(f: _Counter, lo: float, hi: float, xtol: float, maxiter: int = 100) -> float | None:
+    """Root in [lo, hi] (margin > 0 at lo, <= 0 at hi) by Newton on the sensitivity slopes
+    inside the maintained bracket, bisecting where a Newton step leaves the bracket or
+    does not halve the step before last (Numerical Recipes' rtsafe).  None without a
+    slope at either end (then Brent).  The ends may be loose-flow margins (their sign is
+    trusted); the first step from one is only a better start, convergence is judged on
+    full-tolerance margins."""
+    m_lo, m_hi = f.sign(lo), f.sign(hi)
+    ends = [(abs(m.value), x, m) for x, m in ((lo, m_lo), (hi, m_hi)) if m.slope]
+    if not ends:
+        return None
+    _, x, m = min(ends)
+    tight = f.cache.get(x) is m
+    dx_old = dx = hi - lo
+    t = _hermite_root(m_lo.value, m_lo.slope, m_hi.value, m_hi.slope, hi - lo) if len(ends) == 2 else None
+    if t is not None and lo < lo + t * (hi - lo) < hi:
+        # first iterate: the root of the cubic Hermite of both ends (values and slopes), a
+        # loose flow where its sign is trusted (its Newton step is then only a better start)
+        x = lo + t * (hi - lo)
+        m = f.sign(x)
+        tight = f.cache.get(x) is m
+        if m.value > 0.0:
+            lo = x
+        else:
+            hi = x
+        dx_old = dx = hi - lo
+    for _ in range(maxiter):
+        xn = x - m.value / m.slope if m.slope else math.nan
+        if not (lo < xn < hi) or abs(2.0 * m.value) > abs(dx_old * m.slope):
+            xn = 0.5 * (lo + hi)
+        dx_old, dx = dx, abs(xn - x)
+        x = xn
+        if (tight and dx < 0.5 * xtol) or hi - lo < xtol:
+            return float(x)
+        m, tight = f(x), True
+        if m.value > 0.0:
+            lo = x
+        else:
+            hi = x
+    return float(x)
+
+
+def _brent_between(f: _Counter, a: float, b: float, xtol: float) -> float:
+    """Brent between two pressures whose signs came from f.sval (loose where trusted): the ends keep
+    those signs, the iterates run at rtol (a full-tolerance margin at an end can differ in sign from
+    the trusted loose one by its error near D_R ~ 0; kappa6 = 1 at Tbar = 1e-8 lost its bracket so)."""
+    ends = {float(a), float(b)}
+    return float(brentq(lambda p: f.sval(p) if p in ends else f.value(p), a, b, xtol=xtol,
+                        rtol=4 * np.finfo(float).eps, maxiter=200))
+
+
+def _gaps(f: _Counter, grid, acc: Accuracy):
+    """Non-buckling intervals (edges to p_tol) between consecutive grid points."""
+    out, start = [], None
+    vals = [f.sval(p) for p in grid]  # cached; the actual sign also at the roots
+    for i in range(1, len(grid)):
+        a, b, va, vb = grid[i - 1], grid[i], vals[i - 1], vals[i]
+        if va <= 0.0 < vb:
+            start = _brent_between(f, a, b, acc.p_tol)
+        elif va > 0.0 >= vb and start is not None:
+            out.append((float(start), _brent_between(f, a, b, acc.p_tol)))
+            start = None
+    if start is not None:
+        out.append((float(start), float(grid[-1])))
+    return out
+
+
+def _jumps_at(f: _Counter, root: float, acc: Accuracy) -> bool:
+    """Is the margin discontinuous at the root (a blow-up starts there)?
+
+    Hidden buckling windows are looked for only then: under a continuous margin a
+    window is a dip of the margin, which the coarse scan already refines.
+    """
+    d = 100 * acc.p_tol
+
+    def side(p_d: float, above: bool) -> float:
+        # a full-tolerance root iterate between the root and p_d on that side, with a
+        # slope (a smooth margin there; KN with Newton), stands in for the flow at p_d where its tangent
+        # puts the margin at p_d clearly below the jump level: that side is continuous
+        for p, m in f.cache.items():
+            if (root <= p <= p_d and m.value <= 0.0) if above else (p_d <= p < root and m.value > 0.0):
+                sl = m._slope  # only if already computed (a slope costs more than a loose flow)
+                if sl is not None and abs(m.value + sl * (p_d - p)) < 0.1 * _JUMP:
+                    return m.value + sl * (p_d - p)
+        return f.sign(p_d, about=_JUMP).value
+
+    lo, hi = side(root - d, False), side(root + d, True)
+    return max(abs(lo), abs(hi)) > _JUMP
+
+
+_JUMP = 1e-3  # |margin| 100 p_tol from the root above which the margin jumps there
+
+
+def _window_check(f: _Counter, root: float, acc: Accuracy):
+    """Fine scans around a root: a thin buckling window below it (the S-shape), and
+    non-buckling gaps just above it.
+
+    Returns (smallest root, [(gap_lo, gap_hi)] gaps without buckling above it, note).
+    """
+    grid = np.linspace(root - acc.window_width, root, acc.window_points, endpoint=False)
+    vals = [f.sval(p) for p in grid]
+    neg = [i for i, v in enumerate(vals) if v <= 0.0]
+    note = ""
+    if neg:
+        i = neg[0]
+        if i == 0:
+            lo = root - 2 * acc.window_width
+            if f.sval(lo) <= 0.0:
+                return root, [], f"buckling also at p = {lo:.6f} below the scan: result may not be the smallest root"
+        else:
+            lo = grid[i - 1]
+        root_new = _brent_between(f, lo, grid[i], acc.p_tol)
+        gaps = _gaps(f, [root_new] + list(grid[i:]) + [root], acc)
+        root, note = root_new, "buckling window below the first root found by the fine scan"
+    else:
+        gaps = []
+    above = np.linspace(root, root + acc.window_width, acc.window_points // 2 + 1)
+    gaps += _gaps(f, list(above), acc)
+    return root, _merge(gaps, 10 * acc.p_tol), note
+
+
+def _merge(intervals, tol):
+    """Intervals closer than tol joined; what is then narrower than tol dropped (not resolved: two
+    Brent edges at one pressure, where a loose and a full-tolerance margin differ in sign)."""
+    out = []
+    for a, b in sorted(intervals):
+        if out and a <= out[-1][1] + tol:
+            out[-1] = (out[-1][0], max(out[-1][1], b))
+        else:
+            out.append((a, b))
+    return [(a, b) for a, b in out if b - a > tol]
