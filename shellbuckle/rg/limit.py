@@ -104,16 +104,11 @@ def touching_limit(
     """p0 = lim_{threshold -> 0} p_c(threshold) from turned-away flows.
 
     seeds: [(p, min r)] of resolved turned-away flows (e.g. from the threshold
-    computation), at least two, below p0.
+    computation), at least two, below p0.  Steps 1-3 of the module docstring: a start
+    from the seeds, then flows towards the estimate (_Walk), each fitted if it turned away.
     """
-    from dataclasses import replace
-
-    g = kernels or stiff_kernels()
-    acc = replace(accuracy, rtol=accuracy.stiff_rtol, atol=accuracy.stiff_rtol * 1e-2, max_steps=50_000)
-    floor = accuracy.dr_limit_floor
-    tol = accuracy.dr_limit_tol
-    pts = sorted((float(p), float(r)) for p, r in seeds if r > 0.0)
     out = LimitResult(None, math.inf, math.nan)
+    pts = sorted((float(p), float(r)) for p, r in seeds if r > 0.0)
     if len(pts) < 2:
         out.note = "fewer than two turned-away flows to start from"
         return out
@@ -124,79 +119,123 @@ def touching_limit(
     if est is None:
         out.note = "min r does not decrease towards the threshold root"
         return out
-    frac = 0.5
-    p_fail = math.inf
-    last_x = math.nan
-    bisected = False
-    refined = 0
-    stop_r = 0.01 * floor  # below this a flow is not resolved: D_R reaches ~0 (crossed or captured)
+    w = _Walk(tbar, gamma, accuracy, kernels, out, pts, est)
+    while out.flows < max_flows:
+        p_new = w.next_pressure()
+        if p_new is None:
+            break
+        summ = w.flow(p_new)
+        fitted = w.fit(p_new, summ)
+        if fitted is not None:
+            if fitted:
+                break
+            continue
+        if w.reject(p_new, summ):
+            return out
+    out.p0 = w.est if out.estimates else None
+    out.x_star = w.last_x
+    return out
 
-    tight = replace(acc, rtol=acc.rtol * 1e-2, atol=acc.atol * 1e-2, max_steps=200_000)
 
-    def run(p, verify=False):
+class _Walk:
+    """touching_limit's walk towards p0: the fitted points, the estimate, the step fraction, the flows."""
+
+    def __init__(self, tbar, gamma, accuracy, kernels, out: LimitResult, pts: list, est: float):
+        from dataclasses import replace
+
+        self.tbar, self.gamma, self.out, self.pts, self.est = tbar, gamma, out, pts, est
+        self.g = kernels or stiff_kernels()
+        self.acc = replace(accuracy, rtol=accuracy.stiff_rtol, atol=accuracy.stiff_rtol * 1e-2, max_steps=50_000)
+        self.floor = accuracy.dr_limit_floor
+        self.tol = accuracy.dr_limit_tol
+        self.frac = 0.5
+        self.p_fail = math.inf
+        self.last_x = math.nan
+        self.bisected = False
+        self.refined = 0
+        self.stop_r = 0.01 * self.floor  # below this a flow is not resolved: D_R reaches ~0 (crossed or captured)
+        self.tight = replace(self.acc, rtol=self.acc.rtol * 1e-2, atol=self.acc.atol * 1e-2, max_steps=200_000)
+
+    def run(self, p, verify=False):
         """verify: at 1/100 of the tolerance (a crossing of D_R = 0 next to the tangency
         can be an artefact of the tolerance, docs/numerics.md)."""
-        summ, _ = _flow.run(tbar, gamma, p, tight if verify else acc, stop_r=stop_r, kernels=g)
-        out.flows += 1
-        out.nfev += summ.nfev
+        summ, _ = _flow.run(self.tbar, self.gamma, p, self.tight if verify else self.acc, stop_r=self.stop_r,
+                            kernels=self.g)
+        self.out.flows += 1
+        self.out.nfev += summ.nfev
         return summ
 
-    while out.flows < max_flows:
+    def next_pressure(self) -> float | None:
+        """The next pressure towards the estimate (None: no closer step is useful)."""
+        pts, est, out = self.pts, self.est, self.out
         p_last, r_last = pts[-1]
-        d = min(est, p_fail) - p_last
+        d = min(est, self.p_fail) - p_last
         if d <= 0.0:
-            break
+            return None
         # predicted sqrt(min r) is linear in the distance to est
         slope = math.sqrt(r_last) / max(est - p_last, 1e-300)
-        p_floor = est - math.sqrt(floor) / slope  # where min r is predicted to reach floor
-        p_new = min(p_last + (1.0 - frac) * d, p_floor)
+        p_floor = est - math.sqrt(self.floor) / slope  # where min r is predicted to reach floor
+        p_new = min(p_last + (1.0 - self.frac) * d, p_floor)
         if p_new <= p_last + 0.2 * d:
             # cannot get closer without going below the resolved floor: if not converged
             # yet, refine between the last two points (a closer triple for the fit)
-            if refined >= 2 or len(pts) < 3 or out.error < tol:
-                break
-            refined += 1
+            if self.refined >= 2 or len(pts) < 3 or out.error < self.tol:
+                return None
+            self.refined += 1
             p_new = 0.5 * (pts[-2][0] + pts[-1][0])
-        summ = run(p_new)
-        if reached(summ) and not bisected:
+        return p_new
+
+    def flow(self, p_new):
+        summ = self.run(p_new)
+        if reached(summ) and not self.bisected:
             # is the crossing real?  Past a near-touch a flow that should turn away can be
             # thrown onto the blow-up route by the integration error (at stiff rtol 1e-10
             # even with min r ~ 1e-5): verified at 1/100 of the tolerance
-            check = run(p_new, verify=True)
+            check = self.run(p_new, verify=True)
             if turned_away(check):
                 summ = check
-        if turned_away(summ) and summ.min_r >= 0.5 * floor and (summ.min_r < r_last or p_new < p_last):
-            pts.append((p_new, summ.min_r))
-            pts.sort()
-            out.points.append((p_new, summ.min_r))
-            out.min_h = min(out.min_h, summ.min_h)
-            last_x = summ.x_min_r
-            new = _zero_quadratic(pts) if len(pts) >= 3 else _zero_linear(pts)
-            if new is None:
-                out.note = "fit of sqrt(min r) has no zero above the points"
-                break
-            out.estimates.append(new)
-            est = new
-            if len(out.estimates) >= 2 and len(pts) >= 4:
-                out.error = abs(out.estimates[-1] - out.estimates[-2])
-                if out.error < tol:
-                    break
-            continue
-        out.rejected.append(p_new)
-        p_fail = p_new
-        frac = min(0.75, 1.5 * frac)
-        if reached(summ) and not bisected:
+        return summ
+
+    def fit(self, p_new, summ) -> bool | None:
+        """Fit a turned-away flow: None if it is not usable, True if the walk stops (converged, or the fit
+        has no zero above the points), False to go on."""
+        pts, out = self.pts, self.out
+        p_last, r_last = pts[-1]
+        if not (turned_away(summ) and summ.min_r >= 0.5 * self.floor and (summ.min_r < r_last or p_new < p_last)):
+            return None
+        pts.append((p_new, summ.min_r))
+        pts.sort()
+        out.points.append((p_new, summ.min_r))
+        out.min_h = min(out.min_h, summ.min_h)
+        self.last_x = summ.x_min_r
+        new = _zero_quadratic(pts) if len(pts) >= 3 else _zero_linear(pts)
+        if new is None:
+            out.note = "fit of sqrt(min r) has no zero above the points"
+            return True
+        out.estimates.append(new)
+        self.est = new
+        if len(out.estimates) >= 2 and len(pts) >= 4:
+            out.error = abs(out.estimates[-1] - out.estimates[-2])
+            if out.error < self.tol:
+                return True
+        return False
+
+    def reject(self, p_new, summ) -> bool:
+        """A flow that did not turn away: the next step is shorter; one that reached D_R ~ 0 starts a
+        bisection (True: it found a blow-up below the tangency, out is the answer)."""
+        self.out.rejected.append(p_new)
+        self.p_fail = p_new
+        self.frac = min(0.75, 1.5 * self.frac)
+        if reached(summ) and not self.bisected:
             # D_R reaches ~0 below the estimated tangency: a blow-up below it (the margin
             # jumps) or a step past p0; bisect
-            bisected = True
-            hi = _bisect_reached(run, pts, p_new, summ, out, floor, tol)
-            if out.blow_up:
-                return out
-            p_fail = hi
-            est = min(est, hi)
-    out.p0 = est if out.estimates else None
-    out.x_star = last_x
-    return out
+            self.bisected = True
+            hi = _bisect_reached(self.run, self.pts, p_new, summ, self.out, self.floor, self.tol)
+            if self.out.blow_up:
+                return True
+            self.p_fail = hi
+            self.est = min(self.est, hi)
+        return False
 
 
 def _bisect_reached(run, pts, p_hi, s_hi, out, floor, tol):

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
+from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.contract import PcContract
 from shellbuckle.rg.flow import Accuracy
 
@@ -62,3 +64,51 @@ class CriticalPressure(PcContract):
 
     def as_dict(self):
         return asdict(self)
+
+
+@dataclass
+class PcDraft:
+    """What the steps of critical_pressure (Tbar > 0) fill in before the record is written."""
+
+    pc: float | None
+    err: float | None
+    method: str
+    x_star: float
+    converged: bool
+    notes: list = field(default_factory=list)  # joined by "; " in order (empty ones dropped)
+    pc_thr: float | None = None
+    stiff: int = 0  # flows of the touching limit (stiff integrator), not counted by the margin cache
+    stiff_nfev: int = 0
+
+    def note(self, *texts: str) -> None:
+        self.notes.extend(texts)
+
+    def record(self, f, windows, flags, seconds: float) -> CriticalPressure:
+        """The record, with the flow counts of the margin cache ``f`` (shellbuckle/rg/margin.py) and the limit's."""
+        xb = _flow.boundary_x(f.args[2])
+        tbar, gamma, x_star = f.args[1], f.args[2], self.x_star
+        return CriticalPressure(
+            tbar=float(tbar),
+            gamma=float(gamma),
+            criterion=f.args[0],
+            pc_ratio=self.pc,
+            q_star_over_q_el=float(x_star),
+            l_star_over_l_el=float(1.0 / x_star),
+            l_star_over_R0=float(xb / x_star),
+            boundary=bool(abs(math.log(x_star / xb)) < 1e-6),
+            non_interval=bool(windows),
+            windows=[(float(a), float(b)) for a, b in windows],
+            pc_error_estimate=self.err,
+            method=self.method,
+            pc_threshold=self.pc_thr,
+            flows=f.flows + self.stiff,
+            stiff_flows=self.stiff,
+            loose_flows=f.loose_flows,
+            loose_fallbacks=f.fallbacks,
+            nfev=f.nfev + self.stiff_nfev,
+            seconds=seconds,
+            converged=self.converged,
+            note="; ".join(n for n in self.notes if n),
+            accuracy=_accuracy_dict(f.args[3]),
+            flags=sorted(flags),
+        )

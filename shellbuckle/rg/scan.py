@@ -244,3 +244,51 @@ def _merge(intervals, tol):
         else:
             out.append((a, b))
     return [(a, b) for a, b in out if b - a > tol]
+
+
+def first_cell(f: _Counter, p_lo: float, p_hi: float, accuracy: Accuracy, stride: int):
+    """(grid, vals, lo, hi, note): the coarse scan of [p_lo, p_hi] upwards to its first cell [lo, hi] with
+    margin > 0 at lo and <= 0 at hi; a dip of the margin between scan points (a thin buckling window) is
+    looked into by a bounded minimization, whose first minimum <= 0 then ends the cell (note says so)."""
+    grid = np.linspace(p_lo, p_hi, accuracy.scan_points)
+    vals, first = _scan(f, grid, stride)  # upwards: flows far above p_c are the expensive ones
+    lo, hi = grid[first - 1], grid[first]
+    note = ""
+    seen = [i for i in range(first + 1) if np.isfinite(vals[i])]
+    for a, j, b in zip(seen, seen[1:], seen[2:]):
+        if vals[j] <= vals[a] and vals[j] <= vals[b]:
+            from scipy.optimize import minimize_scalar  # rare path: imported only here
+
+            res = minimize_scalar(
+                f.value, bounds=(grid[a], grid[b]), method="bounded",
+                options={"xatol": 10 * accuracy.p_tol, "maxiter": 60},
+            )
+            if res.fun <= 0.0:
+                lo, hi = grid[a], float(res.x)
+                note = "window found inside a dip of the margin"
+                break
+    return grid, vals, lo, hi, note
+
+
+def _kappa_bracket(f: _Counter, accuracy: Accuracy, dr) -> tuple[float, float]:
+    """kappa_R = 0 must happen before D_R = 0: search below the D_R critical pressure ``dr`` (a record)."""
+    p_dr = dr.pc_threshold if dr.pc_threshold is not None else dr.pc_ratio
+    if p_dr is None:
+        raise BracketError("no D_R critical pressure to bound the kappa_R = 0 search")
+    for n in range(12):
+        p_hi = p_dr + accuracy.p_tol * 4**n
+        if f.sval(p_hi) <= 0.0:
+            break
+    else:
+        raise BracketError(
+            f"kappa_R stays positive on every flow up to the D_R critical pressure {p_dr:.10f}: "
+            "D_R reaches 0 first"
+        )
+    n = 0
+    p_lo = p_hi - 0.05
+    while f.sval(p_lo) <= 0.0:
+        n += 1
+        p_lo = p_hi - 0.05 * 2**n
+        if n > 40:
+            raise BracketError(f"kappa_R <= 0 down to p/p_c(0) = {p_lo:g}")
+    return p_lo, p_hi
