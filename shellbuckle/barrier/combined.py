@@ -91,15 +91,9 @@ def combined_pc(
 
     ``kernels``: another model's bound kernels (shellbuckle.models); its own KN ratio
     p_R/p_c,R is used (default: the paper's)."""
-    if criterion not in ("dr", "kn"):
-        raise ValueError(f"criterion = {criterion!r}: the combined criterion takes q* from 'dr' or 'kn'")
-    if tbar_mode not in ("bare", "renormalized"):
-        raise ValueError(f"tbar_mode = {tbar_mode!r}: must be 'bare' or 'renormalized'")
-    if dimples not in (1, 2):
-        raise ValueError(f"dimples = {dimples!r}: must be 1 or 2")
+    _check_reading(criterion, tbar_mode, dimples)
     t0 = time.perf_counter()
     rg = rg_result or critical_pressure(tbar, gamma, criterion, accuracy, kernels=kernels, check_interval=False)
-    kn_ratio = getattr(kernels, "kn_ratio", None) or _classical.kn_ratio
     base = dict(tbar=float(tbar), gamma=float(gamma), criterion=f"combined-{criterion}", nu=nu,
                 ln_time_ratio=ln_time_ratio, barrier_model=barrier_model, tbar_mode=tbar_mode, dimples=dimples,
                 exponent=exponent)
@@ -112,73 +106,103 @@ def combined_pc(
                               boundary=None, rg_pc_ratio=None, activation_pc_ratio=None, x_R_at_pc=None,
                               tbar_R_at_pc=None, note="no renormalization-only critical pressure: " + rg.note,
                               flags=sorted(rg_flags), **base)
-    x_star = rg.q_star_over_q_el
-    L = ln_time_ratio / dimples
-    flows = {"n": 0, "nfev": getattr(rg, "nfev", 0)}
-    flags: set[str] = set(rg_flags)
-
-    def x_target(t_eff):
-        r = activation_pc(t_eff, nu, L, barrier_model, gamma=gamma, exponent=exponent)
-        flags.update(r.flags)
-        return r.pc_ratio
-
-    def g(p):
-        flows["n"] += 1
-        sm = _state_at(tbar, gamma, p, x_star, accuracy, kernels)
-        flows["nfev"] += getattr(sm, "nfev", 0)  # (a state at the cutoff integrates nothing)
-        if sm.status != "end":
-            return 1.0  # buckled by renormalization before q*: the criterion is surely met
-        if sm.k_end <= 0.0:
-            return 1.0
-        x_R = kn_ratio(sm.k_end, sm.P_end, sm.y_end)
-        return x_R - x_target(_tbar_eff(tbar, tbar_mode, sm))
-
+    g = _Margin(tbar, gamma, nu, ln_time_ratio / dimples, barrier_model, tbar_mode, exponent, accuracy, kernels,
+                rg.q_star_over_q_el, getattr(rg, "nfev", 0), rg_flags)
+    x_star = g.x_star
     hi = rg.pc_ratio - 10 * accuracy.p_tol
     if g(hi) < 0.0:
         return CombinedResult(pc_ratio=rg.pc_ratio, q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
                               l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary,
                               rg_pc_ratio=rg.pc_ratio, activation_pc_ratio=None, x_R_at_pc=None, tbar_R_at_pc=None,
-                              flows=flows["n"] + rg.flows, nfev=flows["nfev"], seconds=time.perf_counter() - t0,
-                              flags=sorted(flags),
+                              flows=g.n + rg.flows, nfev=g.nfev, seconds=time.perf_counter() - t0,
+                              flags=sorted(g.flags),
                               note="activation does not lower p_c below the renormalization-only value", **base)
     root = _smallest_root(g, hi, accuracy, hi_checked=True)  # g(hi) >= 0 was just evaluated
-    est, x_loose = None, None
-    if criterion == "dr":
-        # q* of the D_R blow-up is where the flow at the bracket's upper end p_c + dp blows up, and it drifts
-        # as dp^0.02 (docs/numerics.md, "q* of the D_R criterion in the blow-up regime"): the combined p_c
-        # depends on how close that bracket came.  Its estimate: the same root with q* from a bracket 100x
-        # wider (two decades of p_tol), which is about the drift per two decades.
-        loose = critical_pressure(tbar, gamma, criterion, accuracy.replace(p_tol=100 * accuracy.p_tol),
-                                  kernels=kernels, check_interval=False)
-        flows["n"] += loose.flows
-        flows["nfev"] += getattr(loose, "nfev", 0)
-        x_loose = loose.q_star_over_q_el
-        if x_loose is not None and loose.pc_ratio is not None:
-            x_fine = x_star
-            x_star = x_loose
-            try:
-                root_loose = _smallest_root(g, loose.pc_ratio - 10 * accuracy.p_tol, accuracy)
-            finally:
-                x_star = x_fine
-            if root_loose is not None and root is not None:
-                est = max(abs(root_loose - root), accuracy.p_tol)
-                if abs(x_loose - x_fine) > 1e-6 * x_fine:
-                    flags.add("q_star_bracket_dependent")
+    est, x_loose = _drift_estimate(g, root, criterion) if criterion == "dr" else (None, None)
     if root is None:
         raise RuntimeError("combined criterion: no pressure below the renormalization-only p_c where it is not met")
-    sm = _state_at(tbar, gamma, root, x_star, accuracy, kernels)
-    flows["n"] += 1
-    flows["nfev"] += getattr(sm, "nfev", 0)
+    sm = g.state(root)
     t_eff = _tbar_eff(tbar, tbar_mode, sm)
     return CombinedResult(
         pc_ratio=float(root), q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
         l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary, rg_pc_ratio=rg.pc_ratio,
-        activation_pc_ratio=x_target(t_eff), tbar_R_at_pc=t_eff,
-        x_R_at_pc=kn_ratio(sm.k_end, sm.P_end, sm.y_end) if sm.k_end > 0 else None,
-        flows=flows["n"] + rg.flows, nfev=flows["nfev"], seconds=time.perf_counter() - t0, flags=sorted(flags),
+        activation_pc_ratio=g.x_target(t_eff), tbar_R_at_pc=t_eff,
+        x_R_at_pc=g.kn_ratio(sm.k_end, sm.P_end, sm.y_end) if sm.k_end > 0 else None,
+        flows=g.n + rg.flows, nfev=g.nfev, seconds=time.perf_counter() - t0, flags=sorted(g.flags),
         pc_error_estimate=est if est is not None else accuracy.p_tol, q_star_loose=x_loose,
         **base,
     )
+
+
+def _check_reading(criterion, tbar_mode, dimples) -> None:
+    if criterion not in ("dr", "kn"):
+        raise ValueError(f"criterion = {criterion!r}: the combined criterion takes q* from 'dr' or 'kn'")
+    if tbar_mode not in ("bare", "renormalized"):
+        raise ValueError(f"tbar_mode = {tbar_mode!r}: must be 'bare' or 'renormalized'")
+    if dimples not in (1, 2):
+        raise ValueError(f"dimples = {dimples!r}: must be 1 or 2")
+
+
+class _Margin:
+    """g(p) = p_R/p_c,R at q* minus the activation p_c at the (bare or renormalized) Tbar: >= 0 where the
+    combined criterion is met.  Counts its flows (n, nfev) and gathers the activation fit's flags."""
+
+    def __init__(self, tbar, gamma, nu, L, barrier_model, tbar_mode, exponent, accuracy, kernels, x_star, nfev,
+                 flags):
+        self.tbar, self.gamma, self.nu, self.L = tbar, gamma, nu, L
+        self.barrier_model, self.tbar_mode, self.exponent = barrier_model, tbar_mode, exponent
+        self.accuracy, self.kernels, self.x_star = accuracy, kernels, x_star
+        self.kn_ratio = getattr(kernels, "kn_ratio", None) or _classical.kn_ratio
+        self.n, self.nfev = 0, nfev
+        self.flags: set[str] = set(flags)
+
+    def x_target(self, t_eff):
+        r = activation_pc(t_eff, self.nu, self.L, self.barrier_model, gamma=self.gamma, exponent=self.exponent)
+        self.flags.update(r.flags)
+        return r.pc_ratio
+
+    def state(self, p):
+        """The flow's state at q* (counted)."""
+        self.n += 1
+        sm = _state_at(self.tbar, self.gamma, p, self.x_star, self.accuracy, self.kernels)
+        self.nfev += getattr(sm, "nfev", 0)  # (a state at the cutoff integrates nothing)
+        return sm
+
+    def __call__(self, p):
+        sm = self.state(p)
+        if sm.status != "end":
+            return 1.0  # buckled by renormalization before q*: the criterion is surely met
+        if sm.k_end <= 0.0:
+            return 1.0
+        x_R = self.kn_ratio(sm.k_end, sm.P_end, sm.y_end)
+        return x_R - self.x_target(_tbar_eff(self.tbar, self.tbar_mode, sm))
+
+
+def _drift_estimate(g: _Margin, root, criterion):
+    """(pc_error_estimate or None, q*/q_el of the looser root) for combined-dr.
+
+    q* of the D_R blow-up is where the flow at the bracket's upper end p_c + dp blows up, and it drifts
+    as dp^0.02 (docs/numerics.md, "q* of the D_R criterion in the blow-up regime"): the combined p_c
+    depends on how close that bracket came.  Its estimate: the same root with q* from a bracket 100x
+    wider (two decades of p_tol), which is about the drift per two decades."""
+    accuracy, est = g.accuracy, None
+    loose = critical_pressure(g.tbar, g.gamma, criterion, accuracy.replace(p_tol=100 * accuracy.p_tol),
+                              kernels=g.kernels, check_interval=False)
+    g.n += loose.flows
+    g.nfev += getattr(loose, "nfev", 0)
+    x_loose = loose.q_star_over_q_el
+    if x_loose is not None and loose.pc_ratio is not None:
+        x_fine = g.x_star
+        g.x_star = x_loose
+        try:
+            root_loose = _smallest_root(g, loose.pc_ratio - 10 * accuracy.p_tol, accuracy)
+        finally:
+            g.x_star = x_fine
+        if root_loose is not None and root is not None:
+            est = max(abs(root_loose - root), accuracy.p_tol)
+            if abs(x_loose - x_fine) > 1e-6 * x_fine:
+                g.flags.add("q_star_bracket_dependent")
+    return est, x_loose
 
 
 def _smallest_root(g, hi, accuracy, hi_checked: bool = False):

@@ -194,7 +194,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
     modules = (
         ("curve", "figures"),
-        ("accuracy", "rg.accuracy"),
+        ("accuracy", "cli.accuracy"),
         ("bench", "bench"),
         ("run", "scenes"),
         ("barrier", "cli.barrier"),

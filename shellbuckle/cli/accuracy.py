@@ -1,0 +1,91 @@
+"""The `accuracy` command: the work-precision tables of shellbuckle/rg/accuracy.py, printed (and plotted)."""
+
+from __future__ import annotations
+
+from shellbuckle.rg.accuracy import RTOLS, threshold_study, touching_work_precision, work_precision
+
+
+def print_touching(rows, log=print):
+    r0 = rows[0]
+    radau = r0["radau"]
+    log(f"D_R critical pressure in the touching regime, Tbar = {r0['tbar']:g}: reference {r0['reference']:.8f} "
+        f"(limit, stiff rtol 1e-13, floor 1e-6, estimate {r0['reference_estimate']:.1e})"
+        + (f"; Radau reference {radau[0]} +- {radau[1]:.0e}" if radau else ""))
+    log(f"{'setting':<30s} {'p_c/p_c(0)':>12s} {'|error|':>9s} {'estimate':>9s} {'time':>9s} {'RHS evals':>10s}")
+    for r in rows:
+        est = "-" if r["error_estimate"] is None else f"{r['error_estimate']:.1e}"
+        log(f"{r['setting']:<30s} {r['pc_ratio']:12.8f} {r['error']:9.1e} {est:>9s} {r['seconds'] * 1e3:7.1f}ms "
+            f"{r['nfev']:10d}" + ("" if r["converged"] else "  (not converged)"))
+
+
+def print_tables(wp, th, log=print):
+    log("Work-precision of p_c(T)/p_c(0) at Tbar = %g, gamma = %g (reference rtol = 1e-13)"
+        % (wp[0]["tbar"], wp[0]["gamma"]))
+    log(f"{'criterion':<9s} {'rtol':>7s} {'p_c/p_c(0)':>16s} {'|error|':>9s} {'time':>9s} {'RHS evals':>10s}")
+    for r in wp:
+        err = "-" if r["error"] is None else f"{r['error']:.1e}"
+        pc = "-" if r["pc_ratio"] is None else f"{r['pc_ratio']:.12f}"
+        log(f"{r['criterion']:<9s} {r['rtol']:7.0e} {pc:>16s} {err:>9s} {r['seconds'] * 1e3:7.2f}ms {r['nfev']:10d}")
+    seen = set()
+    for r in wp:
+        if r["criterion"] not in seen:
+            seen.add(r["criterion"])
+            ref_err = "-" if r["reference_error"] is None else f"{r['reference_error']:.1e}"
+            log(f"  reference {r['criterion']}: {r['reference']}, |p(1e-13) - p(1e-12)| = {ref_err}")
+    log("")
+    log("D_R criterion against its threshold r = D_R/m (p_c is the limit threshold -> 0)")
+    log(f"{'Tbar':>8s} {'threshold':>9s} {'p_c/p_c(0)':>14s} {'time':>9s} {'RHS evals':>10s}")
+    for r in th:
+        pc = "-" if r["pc_ratio"] is None else f"{r['pc_ratio']:14.10f}"
+        log(f"{r['tbar']:8.0e} {r['dr_threshold']:9.0e} {pc:>14s} {r['seconds'] * 1e3:7.1f}ms {r['nfev']:10d}"
+            + ("" if r["converged"] else "  (some flows hit max_steps)"))
+
+
+def plot(wp, path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(9, 3.6))
+    for crit in sorted({r["criterion"] for r in wp}):
+        rs = [r for r in wp if r["criterion"] == crit and r["error"]]
+        a.loglog([r["seconds"] for r in rs], [max(r["error"], 1e-16) for r in rs], "o-", label=crit)
+        b.loglog([r["nfev"] for r in rs], [max(r["error"], 1e-16) for r in rs], "o-", label=crit)
+    a.set(xlabel="wall time per p_c [s]", ylabel="|p_c error| / p_c(0)", title="work-precision (time)")
+    b.set(xlabel="RHS evaluations per p_c", title="work-precision (evaluations)")
+    a.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+
+
+def cmd_accuracy(a) -> int:
+    from shellbuckle.progress import Progress
+
+    with Progress(3 * (2 + len(RTOLS)) + 9, label="settings", enabled=not a.no_progress) as bar:
+        bar.set_label("work-precision")
+        wp = work_precision(a.tbar, a.gamma, progress=bar)
+        bar.set_label("D_R threshold study")
+        th = threshold_study(progress=bar)
+    print_tables(wp, th)
+    print("")
+    print_touching(touching_work_precision())
+    if a.plot:
+        try:
+            plot(wp, a.plot)
+            print(f"wrote {a.plot}")
+        except ImportError:
+            print("matplotlib not installed: pip install 'shellbuckle[plot]'")
+    return 0
+
+
+def add_cli(sub):
+    from shellbuckle.cli import options
+
+    p = sub.add_parser("accuracy", help="work-precision table: error against time and RHS evaluations")
+    options.add_argument(p, "--tbar", default=1.0, help="Tbar = kB T sqrt(gamma)/kappa")
+    options.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
+    p.add_argument("--plot", help="write a work-precision PNG here")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.set_defaults(func=cmd_accuracy)
