@@ -1,5 +1,6 @@
-"""Data (CSV) and plots (PNG, with the plot extra) of the paper's Figs. pcs,
-non-universal, lengthscale and pTJump: `shellbuckle curve`.
+"""Data (CSV) and plots (PNG, with the plot extra) of the paper's Figs. pcs, non-universal, lengthscale, pTJump.
+
+The `curve` command (shellbuckle/cli/figures.py) writes them.
 
 Curves are computed by continuation in Tbar (each p_c seeds the bracket of the
 next) in contiguous chunks, one chunk per process.
@@ -18,7 +19,6 @@ import numpy as np
 
 from shellbuckle import errors, validity
 from shellbuckle import formats
-from shellbuckle.cli import options
 from shellbuckle import params
 from shellbuckle.api import pc_point
 from shellbuckle.rg.criteria import critical_pressure
@@ -149,12 +149,14 @@ def _write_csv(path: Path, rows, fields=None):
 
 
 def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accuracy=Accuracy(p_tol=1e-8),
-                processes=None, log=print, progress: bool = False) -> dict:
+                processes=None, log=None, progress: bool = False) -> dict:
     """Compute and write the CSV files; returns {name: rows}.
 
+    log: called with one line per figure (time and count; default: none).
     progress: a bar on stderr counting critical pressures (tqdm on a terminal, plain lines otherwise)."""
     from shellbuckle.progress import Progress
 
+    log = log or (lambda m: None)
     out = Path(out)
     points = params.check("points", points)
     if out.exists() and not out.is_dir():
@@ -235,7 +237,8 @@ def plot(data: dict, out: Path) -> list[Path]:
 
     out = Path(out)
     files = []
-    style = {"dr": ("C3", "-", "D_R(q*) = 0"), "kn": ("C0", "--", "p_R = p_c,R (KN)"), "kappa": ("C2", ":", "kappa_R = 0")}
+    style = {"dr": ("C3", "-", "D_R(q*) = 0"), "kn": ("C0", "--", "p_R = p_c,R (KN)"),
+             "kappa": ("C2", ":", "kappa_R = 0")}
     fig, ax = plt.subplots(figsize=(5, 3.6))
     for c, (col, ls, lab) in style.items():
         rows = [r for r in data["pcs"] if r["criterion"] == c and r["pc_ratio"] is not None]
@@ -294,33 +297,6 @@ def plot(data: dict, out: Path) -> list[Path]:
         fig4.savefig(files[-1], dpi=130)
     plt.close("all")
     return files
-
-
-def cmd_curve(a) -> int:
-    acc = Accuracy(p_tol=a.p_tol, rtol=a.rtol)
-    data = figure_data(Path(a.out), points=a.points, processes=a.processes, accuracy=acc,
-                       progress=not a.no_progress)
-    print(f"wrote CSV files to {a.out}/")
-    if not a.no_plot:
-        try:
-            files = plot(data, Path(a.out))
-            print("wrote " + ", ".join(str(f) for f in files))
-        except ImportError:
-            print("matplotlib not installed: pip install 'shellbuckle[plot]' for PNG plots")
-    return 0
-
-
-def add_cli(sub):
-    p = sub.add_parser("curve", help="data and plots of Figs. pcs, non-universal, lengthscale, pTJump")
-    p.add_argument("--out", default="curves", help="output folder (default: curves/)")
-
-    options.add_argument(p, "--points", default=200, help="Tbar values of Fig. pcs (1e-4..1e4)")
-    options.add_argument(p, "--processes", default=None, help="worker processes (default: 2 or the CPU count)")
-    options.add_argument(p, "--p-tol", default=1e-8, help="tolerance of p_c/p_c(0)")
-    options.add_argument(p, "--rtol", default=1e-10, help="DOP853 relative tolerance")
-    p.add_argument("--no-plot", action="store_true")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
-    p.set_defaults(func=cmd_curve)
 
 
 __all__ = ["figure_data", "pc_curve", "plot"]

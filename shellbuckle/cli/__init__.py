@@ -193,7 +193,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_ranges)
 
     modules = (
-        ("curve", "figures"),
+        ("curve", "cli.figures"),
         ("accuracy", "cli.accuracy"),
         ("bench", "bench"),
         ("run", "scenes"),
