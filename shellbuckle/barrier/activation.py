@@ -190,10 +190,5 @@ def activation_record(r: ActivationResult, gamma) -> dict:
     return {**rec, **extra}
 
 
-def add_cli(subparsers) -> None:
-    """CLI hook (registers nothing yet; `shellbuckle pc --criterion activation` calls activation_pc_record)."""
-    return
-
-
 __all__ = ["MODELS", "ActivationResult", "activation_pc", "activation_pc_record", "activation_record",
            "solve_piecewise_decreasing"]

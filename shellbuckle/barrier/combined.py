@@ -253,15 +253,3 @@ def delta_table(gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy()):
                 "paper_delta": PAPER_DELTA[t],
             })
     return rows
-
-
-if __name__ == "__main__":
-    rows = delta_table()
-    print(f"{'Tbar':>6s} {'q* from':>7s} {'Tbar':>12s} {'dimples':>7s} {'alpha':>5s} {'p_c dr':>8s} {'act.':>8s} "
-          f"{'combined':>9s} {'|dp| vs dr':>10s} {'vs same':>8s} {'paper':>6s}")
-    for r in rows:
-        pcc = "-" if r["pc_combined"] is None else f"{r['pc_combined']:.4f}"
-        dd = "-" if r["delta_vs_dr"] is None else f"{100 * r['delta_vs_dr']:.1f}%"
-        ds = "-" if r["delta_vs_same"] is None else f"{100 * r['delta_vs_same']:.1f}%"
-        print(f"{r['tbar']:6g} {r['q_star_from']:>7s} {r['tbar_mode']:>12s} {r['dimples']:7d} {r['exponent']:5.2f} "
-              f"{r['pc_rg_dr']:8.4f} {r['pc_activation']:8.4f} {pcc:>9s} {dd:>10s} {ds:>8s} {100 * r['paper_delta']:5.0f}%")

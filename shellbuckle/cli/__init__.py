@@ -198,6 +198,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("bench", "bench"),
         ("run", "scenes"),
         ("barrier", "cli.barrier"),
+        ("combined-delta", "cli.combined"),
         ("shapes", "shell3d.shapes"),
         ("sweep", "sweep"),
         ("models", "models"),
