@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 
 from shellbuckle import models
 from shellbuckle.rg import criteria as C
+from shellbuckle.rg import scan as S
 from shellbuckle.rg import zero as Z
 from shellbuckle.rg import flow
 from shellbuckle.rg.flow import Accuracy
@@ -106,7 +107,7 @@ def test_lost_bracket_inside_critical_pressure_is_flagged(monkeypatch):
     def lose(*a, **k):
         raise NoSignChange("f(a) = -1 and f(b) = -2 have the same sign (no bracket)")
 
-    monkeypatch.setattr(C, "brentq", lose)
+    monkeypatch.setattr(S, "brentq", lose)  # the root's Brent (rg/scan.py)
     res = C.critical_pressure(1.0, GAMMA, "dr", COARSE, newton=False)
     rec = validity.pc(res.as_dict())
     assert rec["pc_ratio"] is None and "no_bracket" in rec["flags"] and not rec["trusted"]
