@@ -11,6 +11,7 @@ import pytest
 import sympy as sp
 
 from shellbuckle.rg import criteria as C
+from shellbuckle.rg import kn as K
 from shellbuckle.rg import margin as M
 from shellbuckle.rg import scan as S
 from shellbuckle.rg import flow
@@ -57,7 +58,7 @@ def test_jump_test_on_newton_iterates_gives_the_verdict_of_fresh_flows():
         lo, hi = S._bracket(f, None)
         grid = np.linspace(lo, hi, ACC8.scan_points)
         _, first = S._scan(f, grid, 2)
-        root = S._rtsafe(f, grid[first - 1], grid[first], ACC8.p_tol)
+        root = K._rtsafe(f, grid[first - 1], grid[first], ACC8.p_tol)
         d = 100 * ACC8.p_tol
         fresh = max(abs(C.margin("kn", p, tbar, 1e8, ACC8).value) for p in (root - d, root + d)) > S._JUMP
         n0 = f.flows

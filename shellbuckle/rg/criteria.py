@@ -36,11 +36,11 @@ from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.certify import _ceiling, _certify_below, _windows_above
 from shellbuckle.rg.dr import _stiff_twin, apply_dr_limit
 from shellbuckle.rg.flow import Accuracy
+from shellbuckle.rg.kn import _rtsafe
 from shellbuckle.rg.margin import BracketError, Margin, _Counter, margin  # noqa: F401  (public names of rg.criteria)
 from shellbuckle.rg.record import CriticalPressure, PcDraft, _accuracy_dict
 from shellbuckle.rg.roots import NoSignChange
-from shellbuckle.rg.scan import _brent_between, _bracket, _jumps_at, _kappa_bracket, _merge, _rtsafe, first_cell
-from shellbuckle.rg.scan import _window_check
+from shellbuckle.rg.scan import _brent_between, _bracket, _jumps_at, _kappa_bracket, _merge, _window_check, first_cell
 from shellbuckle.rg.zero import _zero_temperature
 
 
