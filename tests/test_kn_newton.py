@@ -54,15 +54,15 @@ def test_kn_root_needs_two_full_tolerance_flows_at_tbar_1():
 
 def test_jump_test_on_newton_iterates_gives_the_verdict_of_fresh_flows():
     for tbar in (1.0, 100.0):
-        f = M._Counter("kn", tbar, 1e8, ACC8, None, slopes=True, loose=True)
-        lo, hi = S._bracket(f, None)
+        f = M.MarginCache("kn", tbar, 1e8, ACC8, None, slopes=True, loose=True)
+        lo, hi = S.expand_bracket(f, None)
         grid = np.linspace(lo, hi, ACC8.scan_points)
-        _, first = S._scan(f, grid, 2)
-        root = K._rtsafe(f, grid[first - 1], grid[first], ACC8.p_tol)
+        _, first = S.coarse_scan(f, grid, 2)
+        root = K.newton_root(f, grid[first - 1], grid[first], ACC8.p_tol)
         d = 100 * ACC8.p_tol
         fresh = max(abs(C.margin("kn", p, tbar, 1e8, ACC8).value) for p in (root - d, root + d)) > S._JUMP
         n0 = f.flows
-        assert S._jumps_at(f, root, ACC8) == fresh
+        assert S.jumps_at(f, root, ACC8) == fresh
         assert f.flows - n0 <= 1  # the side above the root comes from the last Newton iterate
 
 

@@ -153,7 +153,7 @@ def test_zero_temperature_is_the_classical_double_zero_of_the_kernel(name):
         for crit in ("dr", "kn"):
             res = C.critical_pressure(0.0, GAMMA, crit, kernels=k)
             assert res.pc_ratio == classical and not res.flags, (crit, res.pc_ratio, classical, res.note)
-        x, p_min, _ = Z._x_double_zero(k, GAMMA, 100.0)
+        x, p_min, _ = Z.x_double_zero(k, GAMMA, 100.0)
         assert p_min == pytest.approx(classical, rel=1e-12)
         assert float(k.reduced_kernel(1.0, classical, 1.0, x)) == pytest.approx(0.0, abs=1e-9)
 

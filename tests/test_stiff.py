@@ -193,15 +193,15 @@ def test_kn_newton_path_agrees_with_brent_path_in_fewer_flows(tbar):
 
 def test_hermite_dip_test_flags_a_hidden_minimum():
     from shellbuckle.rg.margin import Margin
-    from shellbuckle.rg.kn import _hermite_dips
+    from shellbuckle.rg.kn import hermite_dips
 
     def m(v, d):
         return Margin(v, 1.0, None, _slope=d)
 
-    assert not _hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.1, -0.5))  # monotone, stays positive
-    assert _hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.5, 0.5))  # slope changes sign: a minimum inside
-    assert _hermite_dips(0.0, 1.0, m(0.05, -1.0), m(0.05, -3.0))  # cubic falls below 0 in between
-    assert _hermite_dips(0.0, 1.0, m(1.0, None), m(0.5, -1.0))  # no slope: sample the midpoint
+    assert not hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.1, -0.5))  # monotone, stays positive
+    assert hermite_dips(0.0, 1.0, m(1.0, -1.0), m(0.5, 0.5))  # slope changes sign: a minimum inside
+    assert hermite_dips(0.0, 1.0, m(0.05, -1.0), m(0.05, -3.0))  # cubic falls below 0 in between
+    assert hermite_dips(0.0, 1.0, m(1.0, None), m(0.5, -1.0))  # no slope: sample the midpoint
 
 
 def test_substrate_stiff_jacobian_against_finite_differences_of_its_rhs():

@@ -10,16 +10,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from shellbuckle.rg.margin import _Counter
+from shellbuckle.rg.margin import MarginCache
 from shellbuckle.rg.roots import brentq
-from shellbuckle.rg.zero import _classical, _x_double_zero
+from shellbuckle.rg.zero import classical_pc_ratio, x_double_zero
 
 CERT_SPACING = 0.02  # first grid of the certifying scan, in p_c(0) (refined where the margin could dip)
 CERT_POINTS = 50  # at most this many cells in the first grid (wider cells over a long range)
 CERT_MIN_WIDTH = 1e-6  # cells are not refined below this: a window narrower than it can be missed
 CERT_SAFETY = 2.0  # the margin's Lipschitz constant is taken as this times the largest secant slope seen
 CERT_MAX_FLOWS = 600  # a scan that needs more flows does not certify (root_uncertified)
-WINDOW_SPACING = 0.0025  # grid of the scan above the root for windows, to the ceiling (see _ceiling): a
+WINDOW_SPACING = 0.0025  # grid of the scan above the root for windows, to the ceiling (see window_ceiling): a
 # window narrower than it can be missed (paper-asymmetric, Tbar = 2: gaps of 0.0039 and 0.0130)
 WINDOW_POINTS = 100  # at most this many points (a coarser grid over a long range)
 
@@ -34,7 +34,7 @@ class Certificate:
     samples: list = field(default_factory=list)  # (p, margin) in increasing p
 
 
-def _certify_below(f: "_Counter", p0: float, p1: float) -> Certificate:
+def certify_below(f: "MarginCache", p0: float, p1: float) -> Certificate:
     """Certify that the margin stays > 0 on [p0, p1], or find the first cell where it does not.
 
     Upwards from p0 on a grid of CERT_SPACING; a cell with both margins > 0 is accepted if
@@ -89,16 +89,16 @@ def _certify_below(f: "_Counter", p0: float, p1: float) -> Certificate:
     return out
 
 
-def _ceiling(kernels, root: float) -> float:
+def window_ceiling(kernels, root: float) -> float:
     """Upper end of the scan for windows above the root: the classical p_c (beyond it KN fires at the
     cutoff already, at the start of every flow: buckled), at least WINDOW_SPACING above the root."""
-    classical = _classical(kernels)
+    classical = classical_pc_ratio(kernels)
     if classical is None:
-        classical = _x_double_zero(kernels, 1e8, 100.0)[1]  # (the bare kernel's double zero: gamma-free)
+        classical = x_double_zero(kernels, 1e8, 100.0)[1]  # (the bare kernel's double zero: gamma-free)
     return max(classical, root) + WINDOW_SPACING
 
 
-def _windows_above(f: "_Counter", start: float, stop: float, known, xtol: float) -> list:
+def windows_above(f: "MarginCache", start: float, stop: float, known, xtol: float) -> list:
     """Non-buckling intervals in (start, stop] from a grid of WINDOW_SPACING (with the margins already
     known there), their ends refined by Brent to xtol; a window still open at stop ends at stop.  For
     kappa the scan ends at the first flow on which D_R reaches 0 before kappa_R does."""

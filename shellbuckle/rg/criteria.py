@@ -19,8 +19,9 @@ Brent's method.  Sets of buckling pressures that are not an interval (the
 S-shape near Tbar = 0.0123) are reported.
 
 This module is the dispatch: critical_pressure runs the steps kept in the modules by job
-(rg/margin.py the margins, rg/scan.py the bracket, first cell and root, rg/certify.py the certifying and
-window scans, rg/dr.py the threshold -> 0 limit, rg/zero.py Tbar = 0).
+(rg/margin.py the margins and their cache, rg/scan.py the bracket, first cell, Brent and the fine window
+scans, rg/kn.py KN's Newton on the sensitivities, rg/certify.py the certifying scan and the windows above
+the root, rg/dr.py the threshold -> 0 limit, rg/zero.py Tbar = 0, rg/record.py the record).
 """
 
 from __future__ import annotations
@@ -33,15 +34,16 @@ import numpy as np
 
 from shellbuckle.params import RG_CRITERIA as CRITERIA
 from shellbuckle.rg import flow as _flow
-from shellbuckle.rg.certify import _ceiling, _certify_below, _windows_above
-from shellbuckle.rg.dr import _stiff_twin, apply_dr_limit
+from shellbuckle.rg.certify import certify_below, window_ceiling, windows_above
+from shellbuckle.rg.dr import apply_dr_limit, stiff_twin
 from shellbuckle.rg.flow import Accuracy
-from shellbuckle.rg.kn import _rtsafe
-from shellbuckle.rg.margin import BracketError, Margin, _Counter, margin  # noqa: F401  (public names of rg.criteria)
-from shellbuckle.rg.record import CriticalPressure, PcDraft, _accuracy_dict
+from shellbuckle.rg.kn import newton_root
+from shellbuckle.rg.margin import BracketError, Margin, MarginCache, margin  # noqa: F401  (public names of rg.criteria)
+from shellbuckle.rg.record import CriticalPressure, PcDraft, accuracy_dict
 from shellbuckle.rg.roots import NoSignChange
-from shellbuckle.rg.scan import _brent_between, _bracket, _jumps_at, _kappa_bracket, _merge, _window_check, first_cell
-from shellbuckle.rg.zero import _zero_temperature
+from shellbuckle.rg.scan import brent_between, expand_bracket, first_cell, jumps_at, kappa_bracket, merge_intervals
+from shellbuckle.rg.scan import window_check
+from shellbuckle.rg.zero import zero_temperature
 
 
 def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interval):
@@ -65,7 +67,7 @@ def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interv
         f"extrapolated from thresholds {accuracy.dr_threshold:g} ({coarse.pc_ratio:.10f}) and "
         f"{fine_acc.dr_threshold:g} ({fine.pc_ratio - shift:.10f}); shift {shift:.2e}",
     ) if n)
-    fine.accuracy = _accuracy_dict(accuracy)
+    fine.accuracy = accuracy_dict(accuracy)
     fine.method = "extrapolate"
     fine.pc_threshold = coarse.pc_ratio
     fine.pc_error_estimate = None  # no estimate: ~2e-4 against the stiff reference (docs/numerics.md)
@@ -97,7 +99,7 @@ def critical_pressure(
         raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
     _flow.check_inputs(tbar, gamma)
     if tbar == 0.0:
-        return _zero_temperature(gamma, criterion, accuracy, kernels)
+        return zero_temperature(gamma, criterion, accuracy, kernels)
     t0 = time.perf_counter()
     try:
         return _critical_pressure(tbar, gamma, criterion, accuracy, kernels, bracket, hint, check_interval,
@@ -107,7 +109,7 @@ def critical_pressure(
         return CriticalPressure(
             tbar, gamma, criterion, None, None, None, None, None, seconds=time.perf_counter() - t0,
             converged=False, note=f"root finding failed: {exc}", flags=["no_bracket"],
-            accuracy=_accuracy_dict(accuracy),
+            accuracy=accuracy_dict(accuracy),
         )
 
 
@@ -131,16 +133,16 @@ def _critical_pressure(
     # the stiff twin of the kernels: generated/rg_stiff.py for the paper's, the model's own
     # rg_stiff.py (parameters bound) for a model's; the Newton sensitivities
     # (shellbuckle/rg/sensitivity.py) are compiled against the paper's only
-    stiff = _stiff_twin(kernels)
+    stiff = stiff_twin(kernels)
     use_newton = newton and criterion == "kn" and (kernels is None or getattr(kernels, "MODEL_NAME", "") == "paper")
-    f = _Counter(criterion, tbar, gamma, accuracy, kernels, slopes=use_newton, loose=criterion == "kn")
+    f = MarginCache(criterion, tbar, gamma, accuracy, kernels, slopes=use_newton, loose=criterion == "kn")
     try:
         p_lo, p_hi = _bracket_for(f, criterion, tbar, gamma, accuracy, kernels, bracket, hint, check_interval,
                                   dr_result)
     except BracketError as exc:
         return CriticalPressure(
             tbar, gamma, criterion, None, None, None, None, None, flows=f.flows, nfev=f.nfev,
-            seconds=time.perf_counter() - t0, converged=False, note=str(exc), accuracy=_accuracy_dict(accuracy),
+            seconds=time.perf_counter() - t0, converged=False, note=str(exc), accuracy=accuracy_dict(accuracy),
         )
     if not (f.sval(p_lo) > 0.0 >= f.sval(p_hi)):
         raise BracketError(f"bracket [{p_lo}, {p_hi}] does not enclose a sign change of the {criterion} margin")
@@ -148,28 +150,28 @@ def _critical_pressure(
     notes, flags = [note], set()
     # certify that no buckled pressure lies below the root's cell (from p = 0, or the bracket's
     # lower end if that is negative): the bracket and the coarse scan only sampled [p_lo, p_hi]
-    cert = _certify_below(f, min(0.0, float(grid[0])), float(lo))
+    cert = certify_below(f, min(0.0, float(grid[0])), float(lo))
     if cert.uncertified:
         flags.add("root_uncertified")
         notes.append("smallest root not certified: " + "; ".join(cert.uncertified[:3]))
     if cert.cell is not None:
         lo, hi = cert.cell
         notes.append(f"buckling below the first scan's root found by the certifying scan (p = {hi:.6f} buckles)")
-    root = _rtsafe(f, lo, hi, accuracy.p_tol) if use_newton and cert.cell is None else None
+    root = newton_root(f, lo, hi, accuracy.p_tol) if use_newton and cert.cell is None else None
     if root is None:  # the ends' signs are known (loose flows will do there), the iterates at rtol
-        root = _brent_between(f, lo, hi, accuracy.p_tol)
+        root = brent_between(f, lo, hi, accuracy.p_tol)
     gaps = []
-    jumped = _jumps_at(f, root, accuracy)
+    jumped = jumps_at(f, root, accuracy)
     if accuracy.window_points > 0 and jumped:
-        root, gaps, wnote = _window_check(f, root, accuracy)
+        root, gaps, wnote = window_check(f, root, accuracy)
         notes.append(wnote)
     m_at, x_star = _margin_at_root(f, criterion, root, lo, hi, accuracy.p_tol)
     windows = list(gaps)
     if check_interval:  # scan above the root to the ceiling: does buckling stop again (non-interval set)?
         fine_end = root + (accuracy.window_width if accuracy.window_points > 0 and jumped else 0.0)
         known = [(p, v) for p, v in zip(grid, vals) if np.isfinite(v)] + cert.samples
-        windows = _merge(gaps + _windows_above(f, fine_end, _ceiling(kernels, root), known, 1e-6),
-                         10 * accuracy.p_tol)
+        windows = merge_intervals(gaps + windows_above(f, fine_end, window_ceiling(kernels, root), known, 1e-6),
+                                  10 * accuracy.p_tol)
     if criterion == "kappa" and m_at.note == "dr_first":
         notes.append("D_R reaches 0 before kappa_R does")
     draft = PcDraft(pc=float(root), err=accuracy.p_tol, method="root", x_star=x_star, converged=not f.failed,
@@ -179,7 +181,7 @@ def _critical_pressure(
     return draft.record(f, windows, flags, time.perf_counter() - t0)
 
 
-def _bracket_for(f: _Counter, criterion, tbar, gamma, accuracy, kernels, bracket, hint, check_interval,
+def _bracket_for(f: MarginCache, criterion, tbar, gamma, accuracy, kernels, bracket, hint, check_interval,
                  dr_result) -> tuple[float, float]:
     """The bracket [p_lo, p_hi] of the root: the caller's, below the D_R root (kappa), or expanded from a guess."""
     if bracket is not None:
@@ -189,11 +191,11 @@ def _bracket_for(f: _Counter, criterion, tbar, gamma, accuracy, kernels, bracket
             thr = accuracy.replace(dr_method="threshold", dr_extrapolate=False)
             dr_result = critical_pressure(tbar, gamma, "dr", thr, kernels, check_interval=False)
             f.flows, f.nfev = f.flows + dr_result.flows, f.nfev + dr_result.nfev  # part of this answer's cost
-        return _kappa_bracket(f, accuracy, dr_result)
-    return _bracket(f, hint, probe=not check_interval)
+        return kappa_bracket(f, accuracy, dr_result)
+    return expand_bracket(f, hint, probe=not check_interval)
 
 
-def _margin_at_root(f: _Counter, criterion: str, root: float, lo: float, hi: float, p_tol: float):
+def _margin_at_root(f: MarginCache, criterion: str, root: float, lo: float, hi: float, p_tol: float):
     """(the margin at the root, q*/q_el).  q* from a full-tolerance flow of the root iterations within p_tol above the
     root if there is one, else one just above it; where that flow has no q* (or it fired through the D_R
     threshold, or the criterion is dr), the flow just below the root gives it (touching; also a seed of

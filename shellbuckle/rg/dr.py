@@ -10,11 +10,11 @@ from __future__ import annotations
 import math
 
 from shellbuckle.rg.limit import LimitResult, touching_limit
-from shellbuckle.rg.margin import _Counter
+from shellbuckle.rg.margin import MarginCache
 from shellbuckle.rg.record import PcDraft
 
 
-def _stiff_twin(kernels):
+def stiff_twin(kernels):
     """(stiff kernels for touching_limit, available?): None means the paper's generated/rg_stiff.py."""
     if kernels is None:
         return None, True
@@ -26,13 +26,13 @@ def _stiff_twin(kernels):
     return None, getattr(kernels, "MODEL_NAME", "") == "paper"
 
 
-def apply_dr_limit(draft: PcDraft, f: _Counter, criterion: str, root: float, note_at_root: str, jumped: bool,
+def apply_dr_limit(draft: PcDraft, f: MarginCache, criterion: str, root: float, note_at_root: str, jumped: bool,
                    stiff: tuple) -> None:
     """dr: the threshold root becomes pc_threshold, and pc the threshold -> 0 limit where the flows touch;
     kn that fired through the D_R threshold (note_at_root "dr_stop"): its limit is the D_R limit, taken if
-    h = sqrt(k y) - P stays > 0 on the turned-away flows below it (h ~ 0.97 r there).  stiff: _stiff_twin's
+    h = sqrt(k y) - P stays > 0 on the turned-away flows below it (h ~ 0.97 r there).  stiff: stiff_twin's
     answer; jumped: the margin jumps at the root (blow-up).  Nothing to do for kappa."""
-    tbar, accuracy = f.args[1], f.args[3]
+    tbar, accuracy = f.tbar, f.accuracy
     stiff_kernels, stiff_ok = stiff
     # at Tbar = 0 nothing renormalizes: min r is linear in 1 - p, not quadratic (no tangency
     # of a fluctuating flow), and the limit fit does not apply; the threshold root stays
@@ -55,7 +55,7 @@ def apply_dr_limit(draft: PcDraft, f: _Counter, criterion: str, root: float, not
             _dr_limit(draft, _limit(draft, f, root, stiff_kernels, reseed=False), root, accuracy)
 
 
-def _limit(draft: PcDraft, f: _Counter, root: float, stiff_kernels, reseed: bool) -> LimitResult:
+def _limit(draft: PcDraft, f: MarginCache, root: float, stiff_kernels, reseed: bool) -> LimitResult:
     """touching_limit seeded with the full-tolerance flows below the root that ended with min r > 0.
 
     reseed (kn): the fit starts from the closest full-tolerance flow below the root and one at least 5e-4
@@ -66,7 +66,7 @@ def _limit(draft: PcDraft, f: _Counter, root: float, stiff_kernels, reseed: bool
             f(max(far))
     seeds = [(p, m.summary.min_r) for p, m in f.cache.items()
              if p < root and m.summary.status == "end" and m.summary.min_r > 0.0]
-    lim = touching_limit(f.args[1], f.args[2], seeds, f.args[3], kernels=stiff_kernels)
+    lim = touching_limit(f.tbar, f.gamma, seeds, f.accuracy, kernels=stiff_kernels)
     draft.stiff, draft.stiff_nfev = lim.flows, lim.nfev
     return lim
 

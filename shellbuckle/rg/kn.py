@@ -8,12 +8,12 @@ from __future__ import annotations
 
 import math
 
-from shellbuckle.rg.margin import Margin, _Counter
+from shellbuckle.rg.margin import Margin, MarginCache
 
 _T_POINTS = 33  # the cubic Hermite test looks at the interior points of linspace(0, 1, 33)
 
 
-def _hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
+def hermite_dips(a: float, b: float, ma: Margin, mb: Margin) -> bool:
     """Could the margin have a local minimum, or fall to <= 0, between a and b?
 
     From the values and slopes at both ends: a minimum inside shows as slope < 0 at a
@@ -39,7 +39,7 @@ def _hermite_root(va: float, da: float, vb: float, db: float, w: float) -> float
     return None if t < 0.0 else float(t)
 
 
-def _rtsafe(f: _Counter, lo: float, hi: float, xtol: float, maxiter: int = 100) -> float | None:
+def newton_root(f: MarginCache, lo: float, hi: float, xtol: float, maxiter: int = 100) -> float | None:
     """Root in [lo, hi] (margin > 0 at lo, <= 0 at hi) by Newton on the sensitivity slopes
     inside the maintained bracket, bisecting where a Newton step leaves the bracket or
     does not halve the step before last (Numerical Recipes' rtsafe).  None without a

@@ -1,7 +1,7 @@
 """The margin of each criterion along one flow, and the cache of margins by pressure (loose or full-tolerance).
 
 A margin is the signed distance from a criterion (dr, kn, kappa) along the renormalized flow at one bare
-pressure: positive while the criterion is not met.  ``_Counter`` caches margins by pressure and decides
+pressure: positive while the criterion is not met.  ``MarginCache`` caches margins by pressure and decides
 where a loose flow (accuracy.scan_rtol) can be trusted for the sign (docs/numerics.md, "Loose sign flows").
 """
 
@@ -113,7 +113,8 @@ _LOOSE_STEPS = 64  # loose sign flows that are trusted take <= 48 steps (docs/nu
 # (singular, D_R-threshold stops) are not trusted anyway
 _SLOPE_RECORD = 4096  # steps recorded for the sensitivities (a longer flow gets no slope)
 
-class _Counter:
+
+class MarginCache:
     """Margins by pressure, cached.  f(p) / f.value(p): at accuracy.rtol.  f.sign(p): a
     margin whose sign (or distance from ``about``) can be trusted: from a loose flow
     (accuracy.scan_rtol) where it is farther than scan_safety * scan_rtol from ``about``,
@@ -145,6 +146,11 @@ class _Counter:
                     la, Accuracy.beyond_honoured(la, max_steps=min(la.max_steps, _PROBE_STEPS)))
             self.loose_acc, self.probe_acc = self.loose_acc
             self.bound = accuracy.scan_safety * r
+
+    criterion = property(lambda self: self.args[0])
+    tbar = property(lambda self: self.args[1])
+    gamma = property(lambda self: self.args[2])
+    accuracy = property(lambda self: self.args[3])
 
     def _run(self, p: float, acc: Accuracy) -> Margin:
         c, t, g, _, k = self.args

@@ -12,7 +12,7 @@ from shellbuckle.rg.flow import Accuracy
 _ASDICT: dict = {}
 
 
-def _accuracy_dict(acc: Accuracy) -> dict:
+def accuracy_dict(acc: Accuracy) -> dict:
     """asdict(acc), computed once per (frozen, hashable) Accuracy; a fresh copy each call."""
     d = _ASDICT.get(acc)
     if d is None:
@@ -85,12 +85,12 @@ class PcDraft:
 
     def record(self, f, windows, flags, seconds: float) -> CriticalPressure:
         """The record, with the flow counts of the margin cache ``f`` (shellbuckle/rg/margin.py) and the limit's."""
-        xb = _flow.boundary_x(f.args[2])
-        tbar, gamma, x_star = f.args[1], f.args[2], self.x_star
+        xb = _flow.boundary_x(f.gamma)
+        x_star = self.x_star
         return CriticalPressure(
-            tbar=float(tbar),
-            gamma=float(gamma),
-            criterion=f.args[0],
+            tbar=float(f.tbar),
+            gamma=float(f.gamma),
+            criterion=f.criterion,
             pc_ratio=self.pc,
             q_star_over_q_el=float(x_star),
             l_star_over_l_el=float(1.0 / x_star),
@@ -109,6 +109,6 @@ class PcDraft:
             seconds=seconds,
             converged=self.converged,
             note="; ".join(n for n in self.notes if n),
-            accuracy=_accuracy_dict(f.args[3]),
+            accuracy=accuracy_dict(f.accuracy),
             flags=sorted(flags),
         )

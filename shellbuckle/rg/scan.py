@@ -1,6 +1,6 @@
 """The root of a margin: bracket, coarse scan, Newton/Brent in the root's cell, jump test, fine window scans.
 
-Each takes a ``_Counter`` (shellbuckle/rg/margin.py) and samples margins through it (docs/numerics.md).
+Each takes a ``MarginCache`` (shellbuckle/rg/margin.py) and samples margins through it (docs/numerics.md).
 """
 
 from __future__ import annotations
@@ -10,12 +10,12 @@ import math
 import numpy as np
 
 from shellbuckle.rg.flow import Accuracy
-from shellbuckle.rg.kn import _hermite_dips
-from shellbuckle.rg.margin import BracketError, _Counter
+from shellbuckle.rg.kn import hermite_dips
+from shellbuckle.rg.margin import BracketError, MarginCache
 from shellbuckle.rg.roots import brentq  # scipy's algorithm without importing scipy.optimize (~1 s)
 
 
-def _linear_response_guess(f: _Counter) -> float | None:
+def _linear_response_guess(f: MarginCache) -> float | None:
     """First guess from one flow at p = 0: the renormalized threshold sqrt(k_R y_R)
     minus the fluctuation-generated pressure, both read at the end of that flow.
 
@@ -29,7 +29,7 @@ def _linear_response_guess(f: _Counter) -> float | None:
     return math.sqrt(max(sm.k_end, 0.0) * sm.y_end) - sm.P_end
 
 
-def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_expand: int = 40,
+def expand_bracket(f: MarginCache, hint: float | None = None, width: float = 0.05, max_expand: int = 40,
              probe: bool = False):
     """[p_lo, p_hi] with margin(p_lo) > 0 >= margin(p_hi), expanding from a guess.
 
@@ -60,11 +60,11 @@ def _bracket(f: _Counter, hint: float | None = None, width: float = 0.05, max_ex
     return p_lo, p_hi
 
 
-def _scan(f: _Counter, grid, stride: int):
+def coarse_scan(f: MarginCache, grid, stride: int):
     """Values on the grid upwards to the first margin <= 0 (index ``first``).
 
     stride 2 (slopes available): every second grid point; the one between two
-    evaluated points is sampled too where _hermite_dips says the margin may dip
+    evaluated points is sampled too where hermite_dips says the margin may dip
     between them, and always in the cell of the first non-positive value (so the
     root's cell is the grid cell of the stride-1 scan).  Unsampled points stay NaN.
     """
@@ -75,7 +75,7 @@ def _scan(f: _Counter, grid, stride: int):
     while i < last:
         j = min(i + stride, last)
         vals[j] = f.sval(grid[j])
-        if j - i == 2 and (vals[j] <= 0.0 or _hermite_dips(grid[i], grid[j], f.sign(grid[i]), f.sign(grid[j]))):
+        if j - i == 2 and (vals[j] <= 0.0 or hermite_dips(grid[i], grid[j], f.sign(grid[i]), f.sign(grid[j]))):
             vals[i + 1] = f.sval(grid[i + 1])
             if vals[i + 1] <= 0.0:
                 return vals, i + 1
@@ -85,7 +85,7 @@ def _scan(f: _Counter, grid, stride: int):
     return vals, last
 
 
-def _brent_between(f: _Counter, a: float, b: float, xtol: float) -> float:
+def brent_between(f: MarginCache, a: float, b: float, xtol: float) -> float:
     """Brent between two pressures whose signs came from f.sval (loose where trusted): the ends keep
     those signs, the iterates run at rtol (a full-tolerance margin at an end can differ in sign from
     the trusted loose one by its error near D_R ~ 0; kappa6 = 1 at Tbar = 1e-8 lost its bracket so)."""
@@ -94,23 +94,23 @@ def _brent_between(f: _Counter, a: float, b: float, xtol: float) -> float:
                         rtol=4 * np.finfo(float).eps, maxiter=200))
 
 
-def _gaps(f: _Counter, grid, acc: Accuracy):
+def _gaps(f: MarginCache, grid, acc: Accuracy):
     """Non-buckling intervals (edges to p_tol) between consecutive grid points."""
     out, start = [], None
     vals = [f.sval(p) for p in grid]  # cached; the actual sign also at the roots
     for i in range(1, len(grid)):
         a, b, va, vb = grid[i - 1], grid[i], vals[i - 1], vals[i]
         if va <= 0.0 < vb:
-            start = _brent_between(f, a, b, acc.p_tol)
+            start = brent_between(f, a, b, acc.p_tol)
         elif va > 0.0 >= vb and start is not None:
-            out.append((float(start), _brent_between(f, a, b, acc.p_tol)))
+            out.append((float(start), brent_between(f, a, b, acc.p_tol)))
             start = None
     if start is not None:
         out.append((float(start), float(grid[-1])))
     return out
 
 
-def _jumps_at(f: _Counter, root: float, acc: Accuracy) -> bool:
+def jumps_at(f: MarginCache, root: float, acc: Accuracy) -> bool:
     """Is the margin discontinuous at the root (a blow-up starts there)?
 
     Hidden buckling windows are looked for only then: under a continuous margin a
@@ -136,7 +136,7 @@ def _jumps_at(f: _Counter, root: float, acc: Accuracy) -> bool:
 _JUMP = 1e-3  # |margin| 100 p_tol from the root above which the margin jumps there
 
 
-def _window_check(f: _Counter, root: float, acc: Accuracy):
+def window_check(f: MarginCache, root: float, acc: Accuracy):
     """Fine scans around a root: a thin buckling window below it (the S-shape), and
     non-buckling gaps just above it.
 
@@ -154,17 +154,17 @@ def _window_check(f: _Counter, root: float, acc: Accuracy):
                 return root, [], f"buckling also at p = {lo:.6f} below the scan: result may not be the smallest root"
         else:
             lo = grid[i - 1]
-        root_new = _brent_between(f, lo, grid[i], acc.p_tol)
+        root_new = brent_between(f, lo, grid[i], acc.p_tol)
         gaps = _gaps(f, [root_new] + list(grid[i:]) + [root], acc)
         root, note = root_new, "buckling window below the first root found by the fine scan"
     else:
         gaps = []
     above = np.linspace(root, root + acc.window_width, acc.window_points // 2 + 1)
     gaps += _gaps(f, list(above), acc)
-    return root, _merge(gaps, 10 * acc.p_tol), note
+    return root, merge_intervals(gaps, 10 * acc.p_tol), note
 
 
-def _merge(intervals, tol):
+def merge_intervals(intervals, tol):
     """Intervals closer than tol joined; what is then narrower than tol dropped (not resolved: two
     Brent edges at one pressure, where a loose and a full-tolerance margin differ in sign)."""
     out = []
@@ -176,12 +176,12 @@ def _merge(intervals, tol):
     return [(a, b) for a, b in out if b - a > tol]
 
 
-def first_cell(f: _Counter, p_lo: float, p_hi: float, accuracy: Accuracy, stride: int):
+def first_cell(f: MarginCache, p_lo: float, p_hi: float, accuracy: Accuracy, stride: int):
     """(grid, vals, lo, hi, note): the coarse scan of [p_lo, p_hi] upwards to its first cell [lo, hi] with
     margin > 0 at lo and <= 0 at hi; a dip of the margin between scan points (a thin buckling window) is
     looked into by a bounded minimization, whose first minimum <= 0 then ends the cell (note says so)."""
     grid = np.linspace(p_lo, p_hi, accuracy.scan_points)
-    vals, first = _scan(f, grid, stride)  # upwards: flows far above p_c are the expensive ones
+    vals, first = coarse_scan(f, grid, stride)  # upwards: flows far above p_c are the expensive ones
     lo, hi = grid[first - 1], grid[first]
     note = ""
     seen = [i for i in range(first + 1) if np.isfinite(vals[i])]
@@ -200,7 +200,7 @@ def first_cell(f: _Counter, p_lo: float, p_hi: float, accuracy: Accuracy, stride
     return grid, vals, lo, hi, note
 
 
-def _kappa_bracket(f: _Counter, accuracy: Accuracy, dr) -> tuple[float, float]:
+def kappa_bracket(f: MarginCache, accuracy: Accuracy, dr) -> tuple[float, float]:
     """kappa_R = 0 must happen before D_R = 0: search below the D_R critical pressure ``dr`` (a record)."""
     p_dr = dr.pc_threshold if dr.pc_threshold is not None else dr.pc_ratio
     if p_dr is None:

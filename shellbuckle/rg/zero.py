@@ -9,10 +9,10 @@ import numpy as np
 
 from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.flow import Accuracy
-from shellbuckle.rg.record import CriticalPressure, _accuracy_dict
+from shellbuckle.rg.record import CriticalPressure, accuracy_dict
 
 
-def _classical(kernels) -> float | None:
+def classical_pc_ratio(kernels) -> float | None:
     """p_c/p_c(0) at T = 0 of the kernels' model (the double zero of its bare kernel; 1 for the paper);
     None for a bare module of another model (its parameters are not known here)."""
     model = getattr(kernels, "model", None)
@@ -23,7 +23,7 @@ def _classical(kernels) -> float | None:
     return float(model.classical_pc_ratio(dict(zip(model.parameters, kernels.params))))
 
 
-def _x_double_zero(kernels, gamma: float, cutoff_factor: float) -> tuple[float, float, float]:
+def x_double_zero(kernels, gamma: float, cutoff_factor: float) -> tuple[float, float, float]:
     """(x, p_min, x_boundary): min over pi/R0 <= q <= Lambda of A(x)/(2 x^2), A = D_R + 2 P x^2 of the
     bare kernel (k = y = 1): at T = 0 the D_R criterion fires first there.  A dense grid in ln x, then
     golden section around its best point."""
@@ -57,14 +57,14 @@ def _x_double_zero(kernels, gamma: float, cutoff_factor: float) -> tuple[float, 
     return math.exp(ls), pm, xb
 
 
-def _zero_temperature(gamma: float, criterion: str, accuracy: Accuracy, kernels) -> "CriticalPressure":
+def zero_temperature(gamma: float, criterion: str, accuracy: Accuracy, kernels) -> "CriticalPressure":
     """Tbar = 0: nothing renormalizes (k = y = 1, P = p along the flow), D_R is the bare kernel and
     every criterion is closed-form.  dr and kn: the classical double zero of the model's kernel
     (model.classical_pc_ratio; 1 for the paper), exactly, if it lies inside pi/R0 <= q* <= Lambda (else
     for dr the minimum of p*(q) over that range, at its end); kappa: kappa_R = kappa > 0, never met."""
     t0 = time.perf_counter()
-    x, p_min, xb = _x_double_zero(kernels, gamma, accuracy.cutoff_factor)
-    classical = _classical(kernels)
+    x, p_min, xb = x_double_zero(kernels, gamma, accuracy.cutoff_factor)
+    classical = classical_pc_ratio(kernels)
     if classical is None:  # a bare module of another model: the compiled kernel's own minimum
         classical = p_min
     inside = abs(math.log(x / xb)) > 1e-6 and abs(math.log(x / _flow.cutoff_x(0.0, accuracy.cutoff_factor))) > 1e-6
@@ -87,5 +87,5 @@ def _zero_temperature(gamma: float, criterion: str, accuracy: Accuracy, kernels)
         q_star_over_q_el=float(x_star), l_star_over_l_el=float(1.0 / x_star),
         l_star_over_R0=float(xb / x_star), boundary=bool(abs(math.log(x_star / xb)) < 1e-6) if pc is not None else None,
         pc_error_estimate=err, method="classical (Tbar = 0)", seconds=time.perf_counter() - t0,
-        converged=pc is not None, note=note, flags=flags, accuracy=_accuracy_dict(accuracy),
+        converged=pc is not None, note=note, flags=flags, accuracy=accuracy_dict(accuracy),
     )
