@@ -304,3 +304,18 @@ def test_warning_outside_fit_range():
         sb.barrier(0.5, 1e4, 0.6, model="pogorelov")
     with pytest.raises(ValueError, match="gamma = None"):
         sb.barrier_over_kT(0.5, 1.0, 0.3, exponent=1.52)
+
+
+def test_evolver_command_renders_a_datafile_without_the_evolver(tmp_path, capsys):
+    """`python -m shellbuckle.cli.evolver --write DIR` (the command moved out of barrier/evolver.py) writes
+    shell.fe and run.cmd and prints the mesh's metadata as JSON."""
+    import json
+
+    pytest.importorskip("jinja2")
+    from shellbuckle.cli import evolver as cli_evolver
+
+    assert cli_evolver.main(["--gamma", "1e3", "--refinements", "2", "--write", str(tmp_path)]) == 0
+    meta = json.loads(capsys.readouterr().out)
+    assert meta["n_vertices"] == 194  # cube, 2 refinements: 3 * 4^3 + 2
+    assert (tmp_path / "run.cmd").read_text() == "run_barrier()\nquit\n"
+    assert "PRESSURE" in (tmp_path / "shell.fe").read_text()

@@ -77,3 +77,19 @@ def test_combined_dr_error_estimate_covers_the_q_star_drift():
     # in the touching regime q* is well defined: no flag, and the estimate is the root tolerance's order
     low = pc_record("combined-dr", 0.01, 1e8, accuracy=Accuracy(p_tol=1e-8))
     assert "q_star_bracket_dependent" not in low["flags"] and low["pc_error_estimate"] < 1e-6
+
+
+def test_combined_delta_command_prints_the_rows_it_is_given(capsys, monkeypatch):
+    """`shellbuckle combined-delta` (cli/combined.py) prints barrier.combined.delta_table's rows; the library
+    function prints nothing."""
+    from shellbuckle import cli
+    from shellbuckle.barrier import combined
+
+    row = {"tbar": 10.0, "q_star_from": "kn", "tbar_mode": "bare", "dimples": 2, "exponent": 1.5, "pc_rg_dr": 0.8123,
+           "pc_rg_kn": 0.8, "pc_activation": 0.7, "pc_combined": None, "delta_vs_dr": None, "delta_vs_same": 0.0312,
+           "paper_delta": 0.11}
+    monkeypatch.setattr(combined, "delta_table", lambda: [row])
+    assert cli.main(["combined-delta"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].split()[:3] == ["Tbar", "q*", "from"] and len(out) == 2
+    assert out[1].split() == ["10", "kn", "bare", "2", "1.50", "0.8123", "0.7000", "-", "-", "3.1%", "11%"]

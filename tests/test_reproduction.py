@@ -139,3 +139,24 @@ def test_threshold_extrapolation_against_the_stiff_reference(tbar):
     assert ref - plain > 2.5e-3  # the default threshold 1e-3 is low by 3.1e-3 / 4.6e-3
     assert abs(extra.pc_ratio - ref) < 3e-4 + ref_err  # measured 2.1e-4 / 2.6e-4
     assert abs(extra.pc_ratio - ref) < 0.1 * (ref - plain)
+
+
+def test_accuracy_command_prints_the_rows_of_rg_accuracy(capsys, monkeypatch):
+    """`shellbuckle accuracy` (cli/accuracy.py) formats the rows rg/accuracy.py returns (here given)."""
+    from shellbuckle import cli
+    from shellbuckle.cli import accuracy as cli_accuracy
+
+    wp = [{"tbar": 1.0, "gamma": 1e8, "criterion": "kn", "rtol": 1e-6, "pc_ratio": 0.5, "error": 2e-7,
+           "seconds": 0.001, "nfev": 123, "reference": 0.5, "reference_error": None}]
+    th = [{"tbar": 1e-3, "dr_threshold": 1e-3, "pc_ratio": None, "seconds": 0.002, "nfev": 7, "converged": False}]
+    touch = [{"tbar": 1e-3, "reference": 0.9, "reference_estimate": 1e-9, "radau": None, "setting": "limit",
+              "pc_ratio": 0.9, "error": 0.0, "error_estimate": None, "seconds": 0.003, "nfev": 9, "converged": True}]
+    monkeypatch.setattr(cli_accuracy, "work_precision", lambda tbar, gamma, progress=None: wp)
+    monkeypatch.setattr(cli_accuracy, "threshold_study", lambda progress=None: th)
+    monkeypatch.setattr(cli_accuracy, "touching_work_precision", lambda: touch)
+    assert cli.main(["accuracy", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    rows = [line.split() for line in out.splitlines() if line.startswith("kn ")]
+    assert rows == [["kn", "1e-06", "0.500000000000", "2.0e-07", "1.00ms", "123"]]
+    assert "  reference kn: 0.5, |p(1e-13) - p(1e-12)| = -" in out
+    assert "(some flows hit max_steps)" in out and "limit" in out
