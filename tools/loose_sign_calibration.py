@@ -1,7 +1,7 @@
 """Are loose-flow KN margins trusted only where their sign is right?  (docs/numerics.md,
 "Loose sign flows".)  For each (Tbar, gamma), pressures across [p_c - 0.3, p_c + 0.05],
 densely within 0.01 of p_c (the window/gap scans), at p_c -+ 1e-7 ... 1e-4 and at p_c, margins at rtol 1e-10 and at
-scan_rtol; a loose margin is trusted as the code does (criteria._Counter.sign).
+scan_rtol; a loose margin is trusted as the code does (rg.margin.MarginCache.sign).
 
     python tools/loose_sign_calibration.py   # ~1 min on one core
     python tools/loose_sign_calibration.py --criterion dr --scan-rtol 1e-6   # D_R, kappa likewise
