@@ -1,7 +1,7 @@
 """Are loose-flow KN margins trusted only where their sign is right?  (docs/numerics.md,
 "Loose sign flows".)  For each (Tbar, gamma), pressures across [p_c - 0.3, p_c + 0.05],
 densely within 0.01 of p_c (the window/gap scans), at p_c -+ 1e-7 ... 1e-4 and at p_c, margins at rtol 1e-10 and at
-scan_rtol; a loose margin is trusted as the code does (criteria._Counter.sign).
+scan_rtol; a loose margin is trusted as the code does (rg.margin.MarginCache.sign).
 
     python research/loose_sign_calibration.py   # ~1 min on one core
     python research/loose_sign_calibration.py --criterion dr --scan-rtol 1e-6   # D_R, kappa likewise
@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from shellbuckle.rg.criteria import _R_TRUST, critical_pressure, margin
+from shellbuckle.rg.criteria import critical_pressure, margin
+from shellbuckle.rg.margin import _R_TRUST
 
 # D_R, kappa: loose signs are not counted as trusted this close to the root (the guard tried in
 # the session of issue 11, not adopted: docs/numerics.md, "Loose flows for D_R and kappa")

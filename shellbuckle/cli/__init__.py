@@ -193,11 +193,12 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_ranges)
 
     modules = (
-        ("curve", "figures"),
-        ("accuracy", "rg.accuracy"),
+        ("curve", "cli.figures"),
+        ("accuracy", "cli.accuracy"),
         ("bench", "cli.bench"),
         ("run", "cli.scenes"),
         ("barrier", "cli.barrier"),
+        ("combined-delta", "cli.combined"),
         ("shapes", "cli.shapes"),
         ("sweep", "cli.sweep"),
         ("models", "models"),
