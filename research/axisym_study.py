@@ -1,4 +1,4 @@
-"""Heavier studies of the axisymmetric barrier (run by hand; output copied into docs/barrier.md).
+"""Heavier studies of the axisymmetric barrier (run by hand; output copied into docs/notes/axisym-barrier.md).
 
     PYTHONPATH=. python research/axisym_study.py [pc|convergence|table|beta|cost|nu|all]
 """
@@ -157,7 +157,7 @@ def pc_num_richardson(g: float, nu: float, rtol: float = 1e-6) -> tuple[float, f
 
 def f_nu_ratio(F_B: float, g: float, x: float, alpha: float) -> float:
     """Eq. (ratio): F_B gamma^alpha / (Y R0^2 f_p,num(x)), single dimple (generated f_p_num = half the
-    printed two-dimple fit, the project's convention, docs/barrier-models.md)."""
+    printed two-dimple fit, the project's convention, docs/notes/barrier-models.md)."""
     return F_B * g**alpha / _gb.f_p_num(x)
 
 

@@ -1,5 +1,5 @@
 """KN (and D_R, kappa) critical pressures of this checkout against another checkout's
-(docs/numerics.md, "One compiled-call budget for a KN p_c").
+(docs/notes/numerics/, "One compiled-call budget for a KN p_c").
 
     PYTHONPATH=<main checkout> python research/kn_root_check.py --dump main.json
     python research/kn_root_check.py --against main.json   # this checkout: the table

@@ -1,5 +1,5 @@
 """KN p_c with loose sign flows (accuracy.scan_rtol, the default) against the same code
-with every flow at rtol, or against another checkout's values (docs/numerics.md,
+with every flow at rtol, or against another checkout's values (docs/notes/numerics/,
 "Loose sign flows").
 
     python research/loose_scan_check.py --dump main.json     # with PYTHONPATH=<main checkout>

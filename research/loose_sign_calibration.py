@@ -1,4 +1,4 @@
-"""Are loose-flow KN margins trusted only where their sign is right?  (docs/numerics.md,
+"""Are loose-flow KN margins trusted only where their sign is right?  (docs/notes/numerics/,
 "Loose sign flows".)  For each (Tbar, gamma), pressures across [p_c - 0.3, p_c + 0.05],
 densely within 0.01 of p_c (the window/gap scans), at p_c -+ 1e-7 ... 1e-4 and at p_c, margins at rtol 1e-10 and at
 scan_rtol; a loose margin is trusted as the code does (rg.margin.MarginCache.sign).
@@ -15,7 +15,7 @@ from shellbuckle.rg.criteria import critical_pressure, margin
 from shellbuckle.rg.margin import _R_TRUST
 
 # D_R, kappa: loose signs are not counted as trusted this close to the root (the guard tried in
-# the session of issue 11, not adopted: docs/numerics.md, "Loose flows for D_R and kappa")
+# the session of issue 11, not adopted: docs/notes/numerics/, "Loose flows for D_R and kappa")
 _NEAR_ROOT = 1e-6
 from shellbuckle.rg.flow import Accuracy
 

@@ -1,4 +1,4 @@
-"""Critical pressures of the built-in models for docs/models.md (routing, tension, substrate, kappa6).
+"""Critical pressures of the built-in models for docs/reference/models.md (routing, tension, substrate, kappa6).
 
     python research/model_numbers.py [routing|tension|substrate|kappa6|all]
 

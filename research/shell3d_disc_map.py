@@ -1,4 +1,4 @@
-"""Shallow multi-dimple states at small Delta R^2 and where they sit (docs/shapes.md, Fig. ShapesDisc).
+"""Shallow multi-dimple states at small Delta R^2 and where they sit (docs/notes/shapes/, Fig. ShapesDisc).
 
 z-free Delta R^2 continuation from the compressed sphere at gamma = 1e3, nu = 0.3, p/p_c = 0.85, at the
 fractions 0.02, 0.05, 0.1, 0.25 of v_B (Delta R^2 of the wrapped axisymmetric barrier shape), as in

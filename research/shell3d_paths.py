@@ -1,5 +1,5 @@
 """Constrained enthalpy curves (Figs. Shapes, ShapesDisc, Lower_FB) and the minimum-energy path of the
-triangulated shell (docs/shapes.md, sections "Constrained enthalpy curves", "Hysteresis",
+triangulated shell (docs/notes/shapes/, sections "Constrained enthalpy curves", "Hysteresis",
 "Minimum-energy path").  One jsonl line per computed state, appended as it finishes.
 
     python research/shell3d_paths.py curves GAMMA P_RATIO KIND N [--zetas 0.6 0.8 1 1.2] [--reverse]

@@ -1,4 +1,4 @@
-"""Tables for docs/shapes.md from docs/data/shell3d_paths_{curves,mep}.jsonl (research/shell3d_paths.py).
+"""Tables for docs/notes/shapes/ from docs/data/shell3d_paths_{curves,mep}.jsonl (research/shell3d_paths.py).
 
 Envelope test (Fig. Shapes): every fixed-z point is compared with the z-free curve at the same Delta R^2,
 interpolated by cubic Hermite in (Delta R^2, F, dF/dDelta R^2 = -lambda) between its accepted forward

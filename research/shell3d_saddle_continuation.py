@@ -1,4 +1,4 @@
-"""Saddles near p_c by pressure continuation (issue 13, docs/shapes.md "Saddles at gamma 1e4 and 1e5").
+"""Saddles near p_c by pressure continuation (issue 13, docs/notes/shapes/ "Saddles at gamma 1e4 and 1e5").
 
 At gamma = 1e5, p/p_c = 0.85 and 0.95 the eigenvector-following search started from the axisymmetric
 barrier shape runs into the collapsed shell (flagged: not converged, 4 negative eigenvalues).  Here the

@@ -1,4 +1,4 @@
-"""Per-iteration trace of the saddle search (issue 13, docs/shapes.md "gamma = 1e5"): why it fails near p_c.
+"""Per-iteration trace of the saddle search (issue 13, docs/notes/shapes/ "gamma = 1e5"): why it fails near p_c.
 
 Runs saddle.newton_stationary from the axisymmetric start on ico n = N at (GAMMA, P_RATIO) and appends one
 JSON line per iteration to OUT (energy - E(compressed sphere), max |g|, lambda_1, lambda_2, step length in

@@ -1,4 +1,4 @@
-"""Saddles at gamma 1e4 / 1e5 (issue 13, docs/shapes.md "Saddles at gamma 1e4/1e5"): mesh series per point.
+"""Saddles at gamma 1e4 / 1e5 (issue 13, docs/notes/shapes/ "Saddles at gamma 1e4/1e5"): mesh series per point.
 
 Appends one JSON line per (gamma, p/p_c, method, mesh, n, grading) to OUT (skips lines already there, so a
 killed run resumes).  method 'saddle': shellbuckle.shell3d.study.saddle_barrier (index-1 saddle from the

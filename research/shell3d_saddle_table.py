@@ -1,4 +1,4 @@
-"""Mesh convergence of the 3D saddle barrier (docs/shapes.md "Saddles at gamma 1e4/1e5"), from the records
+"""Mesh convergence of the 3D saddle barrier (docs/notes/shapes/ "Saddles at gamma 1e4/1e5"), from the records
 of research/shell3d_saddle_scale.py.
 
 Per (gamma, p/p_c) with >= 2 uniform icosahedral meshes (frequency n, spacing ~ 1/n): the observed order

@@ -1,4 +1,4 @@
-"""Mesh convergence of the 3D single-dimple barrier against the axisymmetric solver (docs/shapes.md).
+"""Mesh convergence of the 3D single-dimple barrier against the axisymmetric solver (docs/notes/shapes/).
 
 For each mesh (ico/cube, frequency n) at gamma, nu, p/p_c: the compressed sphere, then two
 stationary points started from the axisymmetric barrier shape wrapped about the pole vertex:

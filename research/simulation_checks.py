@@ -1,4 +1,4 @@
-"""Correctness checks of the thermal sampler, printed for docs/simulation.md (about a minute on one core).
+"""Correctness checks of the thermal sampler, printed for docs/notes/simulation/ (about a minute on one core).
 
 1. BAOAB on harmonic oscillators (omega dt = 0.2 ... 1.6): <k x^2>/kT per oscillator.
 2. Production shell (generated/shell3d.py), 42-vertex icosphere, gamma = 300, Tbar = 1e-3, p = 0.3 p_c(0):

@@ -1,4 +1,4 @@
-"""Tables of docs/simulation.md from the study journals (docs/data/sim_*.jsonl) and the theory (sim_theory.json).
+"""Tables of docs/notes/simulation/ from the study journals (docs/data/sim_*.jsonl) and the theory (sim_theory.json).
 
     python research/simulation_tables.py
 """

@@ -1,4 +1,4 @@
-"""The theory's p_c(T)/p_c(0) beside the simulation grid (docs/simulation.md): D_R, KN, activation, combined.
+"""The theory's p_c(T)/p_c(0) beside the simulation grid (docs/notes/simulation/): D_R, KN, activation, combined.
 
     python research/simulation_theory.py > docs/data/sim_theory.json          (gamma 1e3, 1e4; Tbar 1 ... 1000)
     python research/simulation_theory.py --add 1e5 docs/data/sim_theory.json  (rows for another gamma, in place)

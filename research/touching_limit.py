@@ -2,7 +2,7 @@
 """The threshold -> 0 limit of the D_R critical pressure in the touching regime.
 
 Research script (not part of the package or of the tests); results are in
-docs/numerics.md, section "The threshold -> 0 limit in the touching regime (stiff
+docs/notes/numerics/, section "The threshold -> 0 limit in the touching regime (stiff
 reference)".
 
 The flow (s, k, P, y) parametrized by arc length tau (generated.rg_flow.regularized_rhs,
@@ -183,7 +183,7 @@ def pc_bisect(tbar, delta, lo, hi, tol=1e-9, maxit=40, **kw):
     def ev(p):
         r = flow(tbar, p, delta, **kw)
         # a flow that exhausts the cap is sliding down the attracting slow manifold into
-        # D_R = 0 = dD_R/dq (r decreasing, s frozen; see docs/numerics.md): counted as
+        # D_R = 0 = dD_R/dq (r decreasing, s frozen; see docs/notes/numerics/): counted as
         # buckling, and counted in work["capped"]
         r["hit"] = r["status"] in ("hit", "max_steps")
         work["capped"] += r["status"] == "max_steps"

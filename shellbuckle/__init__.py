@@ -4,7 +4,7 @@ Baumgarten and Kierfeld, PRE 97, 052801 (2018): one-loop renormalization of
 kappa, Y and p (after Kosmrlj and Nelson, PRX 7, 011002 (2017)), buckling
 criteria, energy barriers and thermal activation.
 
-The functions a user reaches for first (docs/api.md), loaded on first use so
+The functions a user reaches for first (docs/reference/api.md), loaded on first use so
 that ``import shellbuckle`` stays cheap (nothing is compiled or imported from
 numba at import time):
 

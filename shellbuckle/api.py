@@ -157,7 +157,7 @@ def pc_point(criterion: str, tbar: float, gamma: float, nu: float = 1.0 / 3.0, l
 
 
 # ----------------------------------------------------------------------------- the first functions a user calls
-# (re-exported lazily as shellbuckle.critical_pressure, .flow, .barrier; docs/api.md)
+# (re-exported lazily as shellbuckle.critical_pressure, .flow, .barrier; docs/reference/api.md)
 
 
 def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", accuracy: Accuracy | None = None,
@@ -168,7 +168,7 @@ def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", ac
     criterion: "dr" (D_R(q*) = 0, Eq. eq:bc0), "kn" (Kosmrlj-Nelson), "kappa"
     (kappa_R = 0), "activation" (F_B/kT = ln(t_exp/tau), Eq. bcT2, barrier_model
     num | app | pogorelov), "combined-dr" / "combined-kn" (Eq. bcT3) or "simulation"
-    (the thermal simulation of issue 14, minutes per point; docs/simulation.md).  Returns the
+    (the thermal simulation of issue 14, minutes per point; docs/notes/simulation/).  Returns the
     result object of that criterion; every one has ``pc_ratio`` (p_c(T)/p_c(0),
     p_c(0) = 4 sqrt(kappa Y)/R0^2) and the validity of the answer, the same as pc_record's:
     ``converged``, ``flags`` (sorted) and ``trusted`` (shellbuckle.validity).  The RG and combined
@@ -208,7 +208,7 @@ class Barrier:
     F_B_over_YR0sq: F_B/(Y R0^2); F_B_over_kT: F_B/(kB T) (None without tbar), with
     kB T/(Y R0^2) = Tbar gamma^(-3/2); error_estimate: absolute error of F_B/(Y R0^2)
     (the Richardson estimate of the simulation; None for the fits, whose error is
-    that of the fit, docs/barrier-models.md); detail: the simulation's BarrierResult;
+    that of the fit, docs/notes/barrier-models.md); detail: the simulation's BarrierResult;
     converged, flags, trusted: the validity of the answer (shellbuckle.validity.barrier).
     """
 
@@ -228,7 +228,7 @@ class Barrier:
 def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "num", tbar: float | None = None,
             exponent: float | None = None) -> Barrier:
     """F_B of one dimple at p/p_c(0) = p_ratio: a fit (num | app | pogorelov, Eqs. eq:FBarrnum, eq:fapp,
-    FbarrTh) or the project's axisymmetric simulation (simulate, 0.1-15 s; docs/barrier.md).
+    FbarrTh) or the project's axisymmetric simulation (simulate, 0.1-15 s; docs/notes/axisym-barrier.md).
 
     p_ratio > 0 (at p = 0 there is no barrier to cross: F_B is infinite) and tbar > 0 if given
     (F_B/kT); a value that is not finite (F_B/kT beyond 1.8e308 at a tiny tbar) is None with the

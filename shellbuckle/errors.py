@@ -1,4 +1,4 @@
-"""The error taxonomy of shellbuckle and its exit codes (types only; docs/errors.md).
+"""The error taxonomy of shellbuckle and its exit codes (types only; docs/reference/errors.md).
 
     InputError      bad input: a parameter outside its range, a bad file name,
                     a malformed spec                                   exit 2

@@ -122,10 +122,10 @@ def pTJump_profiles(accuracy=Accuracy(p_tol=1e-8), tbars=PTJUMP_TBARS, gamma=1e8
 
     The flow is discontinuous in p at p_c where l* jumps: below p_c D_R has its
     minimum near l_el; just above it a second minimum near 1.4 l_el dives below
-    zero at Tbar = 0.011 but not at 0.01 (docs/figures.md, Fig. lengthscale).
+    zero at Tbar = 0.011 but not at 0.01 (docs/reference/figures.md, Fig. lengthscale).
     p_c is that of the D_R criterion at its finite threshold (accuracy.dr_threshold,
     as the paper's figure): in the threshold -> 0 limit D_R nearly touches 0 at l_el
-    below p_c, where the non-stiff flow drawn here is not accurate (docs/numerics.md).
+    below p_c, where the non-stiff flow drawn here is not accurate (docs/notes/numerics/).
     """
     accuracy = replace(accuracy, dr_method="threshold")
     prof = []

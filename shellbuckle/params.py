@@ -134,7 +134,7 @@ register(
     Range("p_ratio", -10.0, 10.0, doc="bare pressure p/p_c(0)"),
     Range("barrier_p_ratio", 0.0, 1.05, lo_open=True, hi_open=True,
           doc="p/p_c of the barrier: a barrier exists below the discrete shell's own buckling pressure, "
-              "1.044 p_c at gamma = 1e3, 1.000 at gamma = 1e6 (docs/barrier.md)"),
+              "1.044 p_c at gamma = 1e3, 1.000 at gamma = 1e6 (docs/notes/axisym-barrier.md)"),
     Range("barrier_gamma", GAMMA_MIN, 1e10, lo_open=True,
           doc="gamma of the simulated barrier (~14 elements per elastic length: 1.4e4 at 1e10)"),
     Range("barrier_nodes", 50, 20_000, integer=True, doc="elements of the coarse barrier mesh"),
@@ -143,7 +143,7 @@ register(
     # accuracy (shellbuckle.rg.flow.Accuracy reads these)
     # rtol, atol: the loosest values at which p_c stays within ~2e-7 of the default's (dr, kn, kappa at
     # Tbar = 0.005 ... 100); cutoff_factor: p_c - p_c(Lambda -> oo) ~ -0.115/cutoff_factor^2 (Tbar 1 ... 100),
-    # 1.3e-4 at 30 (docs/errors.md "Where the limits come from")
+    # 1.3e-4 at 30 (docs/reference/errors.md "Where the limits come from")
     Range("rtol", 1e-15, 1e-6, doc="DOP853 relative tolerance (looser: p_c off by > 1e-7)"),
     Range("atol", 1e-300, 1e-8, doc="DOP853 absolute tolerance (looser: p_c off by > 1e-7)"),
     Range("sign_rtol", 1e-15, 1e-1, doc="rtol of a sign-only flow or an error study (Accuracy.beyond_honoured)"),
@@ -177,7 +177,7 @@ def check(name: str, value, where: str | None = None):
 
 
 def ranges_table() -> str:
-    """The table as text (docs/errors.md; `shellbuckle ranges`)."""
+    """The table as text (docs/reference/errors.md; `shellbuckle ranges`)."""
     w = max(len(n) for n in RANGES)
     return "\n".join(f"{n:<{w}s}  {r.text():<28s}  {r.doc}" for n, r in sorted(RANGES.items()))
 

@@ -8,7 +8,7 @@ the only places that compute those keys: ``pc`` for critical pressures, ``barrie
 ``simulation`` for thermal simulations.  A scene, a sweep, the API and the command line call them
 through the same record builders (shellbuckle.api), so a flag computed for one is computed for all.
 
-docs/errors.md lists every flag of FLAGS with what sets it (tests/test_validity.py checks that the
+docs/reference/errors.md lists every flag of FLAGS with what sets it (tests/test_validity.py checks that the
 list and this table agree).
 """
 
@@ -210,7 +210,7 @@ def status_of(rec: dict) -> str:
 
 
 def flags_table() -> str:
-    """The Markdown table of every flag (docs/errors.md embeds it between the markers
+    """The Markdown table of every flag (docs/reference/errors.md embeds it between the markers
     ``<!-- flags-table -->`` and ``<!-- /flags-table -->``; tests/test_validity.py keeps them equal)."""
     lines = ["| flag | meaning | set by | trusted? |", "| --- | --- | --- | --- |"]
     for f in _FLAGS:

@@ -179,7 +179,7 @@ def test_invalid_arguments_name_the_field():
 
 def test_barrier_nu_dependence_is_weak_and_not_pogorelov():
     """At fixed classical p/p_c = 0.5 (gamma = 1e4) the barrier falls slightly with nu: measured
-    F_B(0.5)/F_B(0.05) - 1 = -0.049 (Richardson values 19.327/20.321, docs/barrier.md "nu dependence";
+    F_B(0.5)/F_B(0.05) - 1 = -0.049 (Richardson values 19.327/20.321, docs/notes/axisym-barrier.md "nu dependence";
     coarse mesh error ~0.2 %).  Pogorelov's a(nu) ~ 1/(1 - nu^2) would give +0.333, a nu-blind solver 0.
     Bound: -0.10 < r < -0.02 (the measured value with a margin of 0.03 above and 0.05 below)."""
     from generated import barrier as gb

@@ -63,7 +63,7 @@ def test_evolver_barrier_coarse():
     # Discretisation-limited comparison: 770 vertices are ~1.3 edges per elastic length
     # gamma^-1/4 R0 = 0.18 R0 (edge ~0.14 R0).  Measured SE/axisym = 0.860 (F_B) and 1.000 (zeta_B)
     # with Evolver 2.70a; F_B converges from below (0.60 at 194, 0.86 at 770 vertices; at
-    # gamma = 1e4: 0.67 at 770, 0.905 at 3074, 0.958 at 12290; docs/barrier.md).
+    # gamma = 1e4: 0.67 at 770, 0.905 at 3074, 0.958 at 12290; docs/notes/axisym-barrier.md).
     # Bound: within 0.75..1.0 of the axisymmetric value.
     ratio = res["F_B_over_YR2"] / ax.F_B_over_YR2
     assert 0.75 < ratio < 1.0, ratio

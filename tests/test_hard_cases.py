@@ -1,4 +1,4 @@
-"""Hard cases stay numerically stable (issue 5); the catalog is docs/hard-cases.md.
+"""Hard cases stay numerically stable (issue 5); the catalog is docs/notes/hard-cases.md.
 
 Each test asserts finite results, bounded work (flows, nfev, steps: counters, never
 wall-clock) and agreement with a reference (a tighter-tolerance run, a dense
@@ -31,7 +31,7 @@ FAST = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8, dr_method="threshold")  # whe
 REF = Accuracy(rtol=1e-11, atol=1e-13, p_tol=1e-11, dr_method="threshold")  # the high-precision reference
 MAX_NFEV_PER_FLOW = 20_000  # measured <= 8.1e3 (Tbar = 1e-3, p = p_c + 1e-2)
 MAX_FLOWS = 500  # critical_pressure, measured <= 160 (S-window, 64-point fine scan) before issue 20; the
-# certifying scan below the root and the windows scan up to the classical p_c above it (docs/numerics.md,
+# certifying scan below the root and the windows scan up to the classical p_c above it (docs/notes/numerics/,
 # "Certified smallest root") bring it to <= 390 (Tbar = 1e5, gamma = 1e8: 390, of which 121 loose)
 
 

@@ -1,6 +1,6 @@
 """The KN root path of issue 11 (session 3): Hermite start and a loose first Newton step,
 the jump test on the Newton iterates, the compiled helpers, and the one-exp printing of
-the rg kernels (docs/numerics.md, "KN p_c in 0.6 ms")."""
+the rg kernels (docs/notes/numerics/, "KN p_c in 0.6 ms")."""
 
 from __future__ import annotations
 

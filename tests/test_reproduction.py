@@ -1,7 +1,7 @@
 """Tier 3: the paper's claims about the renormalized buckling pressure (Sec. II.C-D).
 
 Each test states the claim, computes it, and asserts what the project finds,
-agreement or documented disagreement (docs/reproduction.md has the numbers).
+agreement or documented disagreement (docs/notes/reproduction.md has the numbers).
 """
 
 import math
@@ -46,7 +46,7 @@ def test_lstar_jumps_to_about_1p4_lel():
     """'Near Tbar = 0.011 l* jumps from slightly below l_el to about 1.4 l_el.'
 
     At the threshold 1e-3 (the paper's number); in the threshold -> 0 limit (the default)
-    the jump sits at 0.01033 (tests/test_stiff.py, docs/numerics.md)."""
+    the jump sits at 0.01033 (tests/test_stiff.py, docs/notes/numerics/)."""
     before, after = pc(0.0105, acc=THR), pc(0.0115, acc=THR)
     assert 0.95 < before.l_star_over_l_el < 1.0
     assert 1.35 < after.l_star_over_l_el < 1.55
@@ -58,7 +58,7 @@ def test_lstar_jumps_to_about_1p4_lel():
             a = m
         else:
             b = m
-    assert 0.0106 < a < 0.0111  # paper: "Tbar = 0.011"; see docs/reproduction.md
+    assert 0.0106 < a < 0.0111  # paper: "Tbar = 0.011"; see docs/notes/reproduction.md
 
 
 def test_s_shape_near_0p0123():
@@ -126,7 +126,7 @@ def test_boundary_flag_matches_lstar():
 
 
 # Stiff (Radau, exact Jacobian, rtol 1e-12) reference for the threshold -> 0 limit of the
-# D_R criterion, computed by tools/touching_limit.py (2.5 min; docs/numerics.md, last section).
+# D_R criterion, computed by research/touching_limit.py (2.5 min; docs/notes/numerics/, last section).
 STIFF_LIMIT = {1e-3: (0.975726, 7e-6), 1e-2: (0.962107, 1.5e-5)}
 
 

@@ -163,7 +163,7 @@ def test_zero_temperature_is_the_classical_double_zero_of_the_kernel(name):
 @pytest.mark.parametrize("name,param,value", [("kappa6", "kappa6", 0.5),
                                               ("substrate", "K", 0.5)])
 def test_small_temperature_tends_to_the_classical_double_zero(name, param, value):
-    """p_c(T) < p_c(0) and p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/reproduction.md): at Tbar = 1e-10
+    """p_c(T) < p_c(0) and p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/notes/reproduction.md): at Tbar = 1e-10
     within 0.25 Tbar^(1/5) = 2.5e-3 below the classical value, through the scan and the threshold root
     (the D_R threshold 1e-3 alone puts the root ~1.3e-3 lower: the kn margin, not the threshold)."""
     m = models.load(name)

@@ -58,7 +58,7 @@ def test_material_relations_against_the_papers_second_forms():
     assert s.pc0 == pytest.approx(4 * E * h**2 / (R0**2 * math.sqrt(c)), rel=1e-12)  # Eq. eq:pcb, second form
     assert s.pc0 == pytest.approx(4 * s.Y / R0 / math.sqrt(s.gamma), rel=1e-12)  # third form
     # Eq. eq:lel: pi (kappa R0^2/Y)^(1/4) = pi R0 gamma^(-1/4) = pi sqrt(R0 h)/(12(1-nu^2))^(1/4); the middle form
-    # printed in the paper, 12^(1/4) pi (1-nu^2)^(-1/4) sqrt(R0 h), is sqrt(12) too large (erratum, docs/scenes.md)
+    # printed in the paper, 12^(1/4) pi (1-nu^2)^(-1/4) sqrt(R0 h), is sqrt(12) too large (erratum, docs/reference/scenes.md)
     assert s.l_el == pytest.approx(math.pi * (s.kappa * R0**2 / s.Y) ** 0.25, rel=1e-12)
     assert s.l_el == pytest.approx(math.pi * math.sqrt(R0 * h) / c**0.25, rel=1e-12)
     printed = 12**0.25 * math.pi / (1 - nu**2) ** 0.25 * math.sqrt(R0 * h)

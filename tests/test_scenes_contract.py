@@ -173,7 +173,7 @@ def test_tension_scene_figures_draw_the_tension_models_flow():
     paper = renormalized_flow(1.0, 1e6, 0.5, LOOSE)
     assert len(paper.k) != len(k) or not np.allclose(paper.k, k, rtol=1e-6)
     assert f.status != paper.summary.status or abs(f.kappa_R_over_kappa - paper.summary.k_end) > 1e-3
-    # the bare kernel drawn in (b) is the model's: x^4 - 2 p x^2 + 2 tension x^2 + 1 (docs/models.md)
+    # the bare kernel drawn in (b) is the model's: x^4 - 2 p x^2 + 2 tension x^2 + 1 (docs/reference/models.md)
     bare = next(ln for ln in a2.get_lines() if ln.get_label().startswith("$D$ bare"))
     x, d = np.asarray(bare.get_xdata()), np.asarray(bare.get_ydata())
     assert np.allclose(d, x**4 - 2 * 0.5 * x**2 + 2 * 2.0 * x**2 + 1.0, rtol=1e-13)

@@ -191,7 +191,7 @@ def test_saddle_has_exactly_one_negative_eigenvalue_dense_check():
     """Eigenvector following from the axisymmetric barrier shape (coarse axisymmetric run) on a
     162-vertex mesh; the index is re-checked by a dense eigendecomposition of the reduced Hessian.
     Whether this coarse start reaches the saddle depends on the gauge: of the 30 symmetry-equivalent pole
-    vertices (which one argmin picked depended on rounding, docs/shapes.md) 16 reach an index-1 saddle in 40
+    vertices (which one argmin picked depended on rounding, docs/notes/shapes/) 16 reach an index-1 saddle in 40
     iterations on an AMD EPYC.  So the poles are tried in index order until one does; every search, accepted
     or not, must agree with the dense check."""
     from shellbuckle.barrier.axisym import barrier
@@ -244,7 +244,7 @@ def test_shapes_command_writes_reversible_curve(tmp_path):
             assert rev[z] == pytest.approx(f, rel=1e-9)
 
 
-# --- hard cases (docs/hard-cases.md, section "3D shell") -------------------------------------
+# --- hard cases (docs/notes/hard-cases.md, section "3D shell") -------------------------------------
 
 def test_hard_case_sphere_above_the_mesh_critical_pressure_is_flagged():
     """Large gamma on a coarse mesh above p_c: the discrete sphere is unstable; the

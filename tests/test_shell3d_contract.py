@@ -1,7 +1,7 @@
 """Issue 20 items 1 and 7: 3D barrier records whose `trusted` means right (validity.barrier, resolution, the
 observed order of a three-mesh sequence, collapsed saddles), and properties of the saddle search that hold on
-any machine (docs/shapes.md, "`barrier --method mesh|saddle`: resolution, error estimate and validity";
-docs/hard-cases.md)."""
+any machine (docs/notes/shapes/, "`barrier --method mesh|saddle`: resolution, error estimate and validity";
+docs/notes/hard-cases.md)."""
 
 from __future__ import annotations
 
@@ -51,7 +51,7 @@ def test_observed_order_is_none_for_an_oscillating_sequence():
 
 
 def test_default_mesh_is_the_smallest_resolved_one_or_refused():
-    assert study.default_vertices(1e5) == 10892  # docs/shapes.md: >= 1.5 edges per elastic length at gamma 1e5
+    assert study.default_vertices(1e5) == 10892  # docs/notes/shapes/: >= 1.5 edges per elastic length at gamma 1e5
     se = __import__("shellbuckle.shell3d.energy", fromlist=["ShellEnergy"]).ShellEnergy(icosphere(33), 1e5)
     assert study.edges_per_elastic_length(se) >= study.MIN_EDGES_PER_ELASTIC_LENGTH
     se32 = type(se)(icosphere(32), 1e5)
@@ -85,7 +85,7 @@ def test_mesh_barrier_record_is_trusted_only_within_its_estimate():
     """The pole-constrained ("mesh") record: trusted only if its branch reached the force-free point on every mesh
     of a resolved sequence with a confirmed order, and then within its estimate of the axisymmetric barrier;
     otherwise its flags say why.  At gamma = 100 the branch never reaches its maximum (the barrier dimple is
-    1.3 R0 deep, the sweep ends at 1 R0; the same at gamma 300 and 1e3, docs/shapes.md), so it is a lower bound:
+    1.3 R0 deep, the sweep ends at 1 R0; the same at gamma 300 and 1e3, docs/notes/shapes/), so it is a lower bound:
     branch_incomplete, below the axisymmetric barrier."""
     rec = study.barrier_record("mesh", 100.0, 0.3, 0.5, "ico", 162)
     assert "resolved" in rec and "edges_per_elastic_length" in rec and rec["resolved"] is False
@@ -116,7 +116,7 @@ def test_under_resolved_barrier_command_is_flagged_and_its_json_is_finite(capsys
 
 def test_collapsed_saddle_search_is_no_answer_and_exit_3(monkeypatch, capsys):
     """gamma = 1e4, p/p_c = 0.95, 1002 vertices, the plain search capped at 15 iterations: it leaves the index-1
-    region (it collapsed on every one of the 60 symmetry-equivalent pole choices, docs/hard-cases.md).  Whatever it
+    region (it collapsed on every one of the 60 symmetry-equivalent pole choices, docs/notes/hard-cases.md).  Whatever it
     ends in, a record that is not an index-1 saddle with F_B > 0 has F_B null, not_a_saddle and no_answer, exit 3,
     and JSON without NaN; the record agrees with an independent dense index check."""
     from shellbuckle.cli import main

@@ -1,5 +1,5 @@
 """Issue 13 at scale: the fixed-pattern Hessian and its reduced Cholesky, graded meshes, the resolution
-check of the saddle, the scene effect activation = ["saddle"], hard cases (docs/hard-cases.md section 9)."""
+check of the saddle, the scene effect activation = ["saddle"], hard cases (docs/notes/hard-cases.md section 9)."""
 
 from __future__ import annotations
 
@@ -175,7 +175,7 @@ def test_hard_case_saddle_near_the_critical_pressure_passes_an_independent_index
     the accepted saddle has exactly one negative eigenvalue in a dense decomposition and no gradient.
     (From the coarse axisymmetric start, n_nodes=100 and refine=False, the same search runs into the collapsed
     shell: not converged, 4 negative eigenvalues; so does the trust region, whose steps are at the cap there;
-    docs/hard-cases.md section 9.)  From this start the trust region finds the same saddle."""
+    docs/notes/hard-cases.md section 9.)  From this start the trust region finds the same saddle."""
     from shellbuckle.shell3d import saddle as sd
 
     g, pr = 300.0, 0.97
@@ -224,7 +224,7 @@ def test_saddle_searches_near_p_c_are_accepted_only_at_a_dense_checked_index_1_s
     near the saddle and the trust region converges.  On an AMD EPYC the wrapped start already has three negative
     eigenvalues (-7.09e-4, -6.46e-4, -1.8e-5), the trust region never switches on (lambda_2 < -0.01 |lambda_1|)
     and both searches end with 4 negative eigenvalues from each of the 60 symmetry-equivalent pole vertices
-    (plain: final F from -1.8e-6 to +4.1e-8, largest step 0.03-0.08 edges; docs/hard-cases.md).  What holds on any
+    (plain: final F from -1.8e-6 to +4.1e-8, largest step 0.03-0.08 edges; docs/notes/hard-cases.md).  What holds on any
     machine: a result is accepted (is_saddle) exactly when it converged and an independent dense decomposition
     finds one negative eigenvalue, and an accepted one has F_B > 0.  What differed between the machines was the
     start: which pole of the axisymmetric barrier shape snaps is decided by rounding (BLAS kernels differ), and

@@ -189,7 +189,7 @@ def test_spring_network_potential_energy_equipartition():
 
 
 def test_mesh_pc0_brackets_the_zero_of_the_lowest_internal_eigenvalue(small_shell):
-    # the mesh's T = 0 threshold (approached from the stable side, docs/simulation.md): the lowest internal
+    # the mesh's T = 0 threshold (approached from the stable side, docs/notes/simulation/): the lowest internal
     # Hessian eigenvalue of the compressed sphere is positive 0.5 % below it and negative 0.5 % above it
     from shellbuckle.simulate.collapse import lowest_internal_eigenvalue, mesh_pc0
 

@@ -223,7 +223,7 @@ def test_the_simulation_criterion_record_carries_the_simulation_flags(monkeypatc
 
 
 def test_docs_and_the_mesh_pc0_store_name_the_generated_kernel():
-    # docs/simulation.md named kernel 7f01765a... after the kernel became cb60f4c9..., so the documented
+    # docs/notes/simulation/ named kernel 7f01765a... after the kernel became cb60f4c9..., so the documented
     # SHELLBUCKLE_MESH_PC0_STORE=docs/data/sim_mesh_pc0.json silently recomputed into docs/data
     from generated import shell3d
 

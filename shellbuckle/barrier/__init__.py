@@ -1,7 +1,7 @@
 """Energy barriers (fits, Pogorelov, axisymmetric and Surface Evolver simulations) and thermal activation.
 
 The package is also callable: ``shellbuckle.barrier(p_ratio, gamma, nu, model, tbar=...)``
-is :func:`shellbuckle.api.barrier` (docs/api.md), so that ``sb.barrier(...)`` works
+is :func:`shellbuckle.api.barrier` (docs/reference/api.md), so that ``sb.barrier(...)`` works
 whether or not this subpackage has been imported (importing it sets the attribute
 ``barrier`` of ``shellbuckle`` to this package).
 """

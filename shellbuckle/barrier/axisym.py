@@ -224,7 +224,7 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
     Sweeps the indentation depth on a uniform mesh of ``n_nodes`` elements (default
     :func:`default_elements`) and, with refine=True, on 2 n_nodes.  F_B is the fine value;
     error_estimate = |F_2n - F_n|/3 is the Richardson estimate of its error (the scheme is
-    second order, checked in docs/barrier.md) and F_B_richardson the extrapolation."""
+    second order, checked in docs/notes/axisym-barrier.md) and F_B_richardson the extrapolation."""
     from shellbuckle import params
 
     gamma = params.check("barrier_gamma", gamma, "gamma")

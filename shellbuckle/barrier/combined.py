@@ -4,7 +4,7 @@
 
 p_c,R = 4 sqrt(kappa_R Y_R)/R0^2.  The critical pressure is the smallest bare p for
 which it can be fulfilled.  Readings (the paper leaves them open; see
-docs/reproduction.md):
+docs/notes/reproduction.md):
 
 * ``criterion``: q* from the D_R criterion ("dr", the paper's choice) or from
   Kosmrlj-Nelson's ("kn"), taken at the renormalization-only critical pressure and
@@ -182,7 +182,7 @@ def _drift_estimate(g: _Margin, root, criterion):
     """(pc_error_estimate or None, q*/q_el of the looser root) for combined-dr.
 
     q* of the D_R blow-up is where the flow at the bracket's upper end p_c + dp blows up, and it drifts
-    as dp^0.02 (docs/numerics.md, "q* of the D_R criterion in the blow-up regime"): the combined p_c
+    as dp^0.02 (docs/notes/numerics/, "q* of the D_R criterion in the blow-up regime"): the combined p_c
     depends on how close that bracket came.  Its estimate: the same root with q* from a bracket 100x
     wider (two decades of p_tol), which is about the drift per two decades."""
     accuracy, est = g.accuracy, None

@@ -38,7 +38,7 @@ def uniform_nodes(n_elements: int) -> np.ndarray:
     Graded meshes (fine over the dimple, coarse elsewhere) were tried and lose: the barrier
     is a small difference of global energies (it involves the relaxation of the whole
     sphere's compression), so O(h^2) errors of the coarse region's compliance enter F_B
-    amplified by F(0)/F_B ~ 50 (docs/barrier.md)."""
+    amplified by F(0)/F_B ~ 50 (docs/notes/axisym-barrier.md)."""
     if n_elements < 8:
         raise ValueError(f"n_elements = {n_elements} must be >= 8")
     return np.linspace(0.0, math.pi, n_elements + 1)

@@ -127,7 +127,7 @@ def evolver_case(refinements: int, gamma=GAMMA, p_ratio=P_RATIO, zeta=ZETA) -> d
                 "ours_second_order": c["second_order"]}
 
 
-DR2_GAMMA, DR2_P_RATIO, DR2_FRACTIONS = 1e3, 0.85, (0.5, 0.75)  # the gamma of the curves of docs/shapes.md
+DR2_GAMMA, DR2_P_RATIO, DR2_FRACTIONS = 1e3, 0.85, (0.5, 0.75)  # the gamma of the curves of docs/notes/shapes/
 
 
 def dr2_case(n: int, gamma=DR2_GAMMA, p_ratio=DR2_P_RATIO, fractions=DR2_FRACTIONS) -> dict:

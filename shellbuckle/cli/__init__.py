@@ -93,7 +93,7 @@ def cmd_pc(a) -> int:
     if code:
         bad = ", ".join(f for f in rec["flags"] if f in validity.UNTRUSTED_FLAGS)
         print(f"shellbuckle pc: the answer is not trusted ({bad}); exit {code}, --best-effort to accept it "
-              "(docs/errors.md)", file=sys.stderr)
+              "(docs/reference/errors.md)", file=sys.stderr)
     return code
 
 
@@ -155,7 +155,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     ap = options.OneLineParser(
         prog="shellbuckle", description="Buckling of thermally fluctuating spherical shells",
         epilog="exit codes: " + "; ".join(f"{c} {w.split(':')[0]}" for c, w in sorted(errors.EXIT_CODES.items()))
-        + " (docs/errors.md; `shellbuckle ranges` lists every parameter's allowed range)",
+        + " (docs/reference/errors.md; `shellbuckle ranges` lists every parameter's allowed range)",
     )
     ap.add_argument("--version", action="version", version=f"shellbuckle {__version__}")
     for flag, what in GLOBAL_FLAGS.items():  # handled by main() anywhere on the line
@@ -235,7 +235,7 @@ def _check_parsed(ap, a) -> None:
 
 
 def main(argv=None) -> int:
-    """Run one command; every failure becomes one line on stderr and a documented exit code (docs/errors.md).
+    """Run one command; every failure becomes one line on stderr and a documented exit code (docs/reference/errors.md).
 
     Catches everything for every subcommand, also those registered through add_cli."""
     argv = list(sys.argv[1:] if argv is None else argv)

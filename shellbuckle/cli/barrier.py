@@ -63,7 +63,7 @@ def _report_untrusted(rec: dict, code: int, best_effort: bool, text: bool) -> No
               + ("" if best_effort else "; --best-effort to accept it"))
     if code:
         print(f"shellbuckle barrier: the answer is not trusted ({', '.join(bad)}); exit {code}, --best-effort to "
-              "accept it (docs/errors.md)", file=sys.stderr)
+              "accept it (docs/reference/errors.md)", file=sys.stderr)
 
 
 def _cli_barrier(args) -> int:

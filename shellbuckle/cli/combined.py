@@ -1,13 +1,13 @@
 """The `combined-delta` command: |Delta p_c| of the combined criterion under each reading of Eq. (bcT3).
 
-The table of docs/reproduction.md (gamma = 1e8, nu = 1/3, default accuracy), from barrier.combined.delta_table.
+The table of docs/notes/reproduction.md (gamma = 1e8, nu = 1/3, default accuracy), from barrier.combined.delta_table.
 """
 
 from __future__ import annotations
 
 
 def print_delta_table(rows, log=print) -> None:
-    """The rows of barrier.combined.delta_table as the table of docs/reproduction.md."""
+    """The rows of barrier.combined.delta_table as the table of docs/notes/reproduction.md."""
     log(f"{'Tbar':>6s} {'q* from':>7s} {'Tbar':>12s} {'dimples':>7s} {'alpha':>5s} {'p_c dr':>8s} {'act.':>8s} "
         f"{'combined':>9s} {'|dp| vs dr':>10s} {'vs same':>8s} {'paper':>6s}")
     for r in rows:

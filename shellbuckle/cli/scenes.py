@@ -49,7 +49,7 @@ def add_cli(subparsers) -> None:
     p = subparsers.add_parser("run", help="compute scenes (TOML); without arguments the built-in example scenes")
     p.add_argument("scenes", nargs="*", metavar="SCENE.toml", help="scene files (default: the built-in scenes)")
     p.add_argument("--json", action="store_true", help="print one JSON document")
-    p.add_argument("--plot", metavar="DIR", help="write figures per scene into DIR (shellbuckle[plot]; docs/api.md)")
+    p.add_argument("--plot", metavar="DIR", help="write figures per scene into DIR (shellbuckle[plot]; docs/reference/api.md)")
     p.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default png)")
     p.set_defaults(func=cmd_run)
 

@@ -9,7 +9,7 @@ study) and takes the thermal mean volume there as the reference (collapse.Collap
 the study's ramps); the trajectory starts after it.  --n-vertices defaults to the smallest mesh the
 sampler's resolution rule calls resolved (checks.py: mean edge <= l_el/2); a coarser explicit mesh gives
 an answer flagged under_resolved.  The summary (one JSON line) carries converged, flags and trusted
-(shellbuckle.validity.simulation); the exit code follows them (docs/errors.md).
+(shellbuckle.validity.simulation); the exit code follows them (docs/reference/errors.md).
 
 The file holds /trajectory (step, time, pressure, enthalpy, kinetic, volume, flm),
 /spectrum (l, <f_lm^2> averaged over m with block errors, D = kT/(R0^2 <f_lm^2>),
@@ -189,6 +189,6 @@ def _report(rec: dict, best_effort: bool) -> int:
     bad = validity.untrusted(rec["flags"])
     if bad:
         print(f"shellbuckle simulate: the run is not trusted ({', '.join(bad)}); exit {code}"
-              + ("" if best_effort else ", --best-effort to accept it") + " (docs/errors.md)",
+              + ("" if best_effort else ", --best-effort to accept it") + " (docs/reference/errors.md)",
               file=sys.stderr)
     return code

@@ -17,7 +17,7 @@ from shellbuckle.sweep import run_sweep
 
 
 def _add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("spec", help="sweep spec (TOML, see docs/sweeps.md)")
+    p.add_argument("spec", help="sweep spec (TOML, see docs/reference/sweeps.md)")
     p.add_argument("--out", required=True, help="results file: CSV, or Parquet if it ends in .parquet (needs pyarrow)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted sweep into the same --out")
     options.add_argument(p, "--workers", default=None, help="processes on this machine (default: all cores)")

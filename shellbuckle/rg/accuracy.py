@@ -5,7 +5,7 @@ integrator tolerances rtol (atol = rtol/100, root tolerance 1e-13 so that it doe
 not dominate), against a reference at rtol = 1e-13 whose own convergence is shown
 (its difference to rtol = 1e-12).  Reported: error, wall time (best of 3) and
 right-hand-side evaluations.  A second table shows the D_R threshold study
-(docs/numerics.md): p_c of the D_R criterion as the threshold goes to zero; a third
+(docs/notes/numerics/): p_c of the D_R criterion as the threshold goes to zero; a third
 the work-precision of the D_R criterion in the touching regime (Tbar = 1e-3): the
 threshold root, the old extrapolation and the threshold-free limit (the default) at
 several settings, against a tight limit computation and the Radau reference.
@@ -73,7 +73,7 @@ def threshold_study(tbars=(1e-3, 1e-2, 1.0), gamma=1e8, thresholds=(1e-2, 1e-3, 
     return rows
 
 
-# Radau reference (tools/touching_limit.py, docs/numerics.md; tests/data/stiff_reference.json)
+# Radau reference (research/touching_limit.py, docs/notes/numerics/; tests/data/stiff_reference.json)
 RADAU_LIMIT = {1e-3: (0.975726, 7e-6), 1e-2: (0.962107, 1.5e-5)}
 TOUCHING_SETTINGS = (
     ("threshold 1e-3 (old default)", dict(dr_method="threshold")),
@@ -92,7 +92,7 @@ def touching_work_precision(tbar=1e-3, gamma=1e8, repeat=3):
     """Work-precision of the D_R critical pressure in the touching regime.
 
     Reference: the default limit method at stiff rtol 1e-13, floor 1e-6 (and, as a
-    check, the Radau reference of tools/touching_limit.py where known)."""
+    check, the Radau reference of research/touching_limit.py where known)."""
     ref, _ = _timed(tbar, gamma, "dr", Accuracy(stiff_rtol=1e-13, dr_limit_floor=1e-6, dr_limit_tol=1e-7), 1)
     rows = []
     for name, kw in TOUCHING_SETTINGS:

@@ -1,6 +1,6 @@
 """The smallest root, certified: the scan below the first root, and the scan above it for windows (to the ceiling).
 
-docs/numerics.md, "Certified smallest root".
+docs/notes/numerics/, "Certified smallest root".
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ Criteria, each the smallest bare pressure that triggers it:
             ``accuracy.dr_threshold``: in the blow-up regime the threshold root is
             that limit already; in the touching regime it is refined by
             shellbuckle/rg/limit.py (stiff flows, fit of the turned-away minima),
-            with an error estimate (docs/numerics.md);
+            with an error estimate (docs/notes/numerics/);
 * ``kn``    p_R(q*) = 4 sqrt(kappa_R Y_R)/R0^2 (Kosmrlj and Nelson);
 * ``kappa`` kappa_R(q) = 0 (the green line of Fig. pcs), before D_R reaches 0.
 
@@ -70,7 +70,7 @@ def _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interv
     fine.accuracy = accuracy_dict(accuracy)
     fine.method = "extrapolate"
     fine.pc_threshold = coarse.pc_ratio
-    fine.pc_error_estimate = None  # no estimate: ~2e-4 against the stiff reference (docs/numerics.md)
+    fine.pc_error_estimate = None  # no estimate: ~2e-4 against the stiff reference (docs/notes/numerics/)
     return fine
 
 
@@ -93,7 +93,7 @@ def critical_pressure(
 
     newton (kn, paper kernels): use the margin's slope from the forward sensitivities:
     a scan of every second grid point with a cubic Hermite dip test, and safeguarded
-    Newton for the root (docs/numerics.md); False: value-only scan and Brent.
+    Newton for the root (docs/notes/numerics/); False: value-only scan and Brent.
     """
     if criterion not in CRITERIA:
         raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")

@@ -2,7 +2,7 @@
 
 In the touching regime the root at accuracy.dr_threshold is refined by shellbuckle/rg/limit.py (stiff
 flows, fit of the turned-away minima, seeded with the margin cache's flows below the root); in the
-blow-up regime the threshold root is that limit already (docs/numerics.md).
+blow-up regime the threshold root is that limit already (docs/notes/numerics/).
 """
 
 from __future__ import annotations

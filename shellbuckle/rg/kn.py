@@ -1,7 +1,7 @@
 """KN's Newton on the sensitivities: the cubic Hermite dip test of the coarse scan, and rtsafe for the root.
 
 With the margin's slope dh/dp from the forward sensitivities (shellbuckle/rg/sensitivity.py, paper kernels):
-docs/numerics.md, "KN p_c in 0.6 ms".
+docs/notes/numerics/, "KN p_c in 0.6 ms".
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 There the flow is drawn towards the codimension-2 point D_R = 0 = dD_R/dq, and the
 smallest r = D_R/m along a flow vanishes quadratically below the limit p0
-(docs/numerics.md): min r(p) = (p0 - p)^2 g(p) with g smooth and positive.  So
+(docs/notes/numerics/): min r(p) = (p0 - p)^2 g(p) with g smooth and positive.  So
 sqrt(min r) is a smooth function with a simple zero at p0.  Flows below p0 turn away
 (min r > 0, resolved); flows above p0 are captured on the attracting branch (no
 integrator resolves them to r = 0).  p0 is found from turned-away flows only:
@@ -158,7 +158,7 @@ class _Walk:
 
     def run(self, p, verify=False):
         """verify: at 1/100 of the tolerance (a crossing of D_R = 0 next to the tangency
-        can be an artefact of the tolerance, docs/numerics.md)."""
+        can be an artefact of the tolerance, docs/notes/numerics/)."""
         summ, _ = _flow.run(self.tbar, self.gamma, p, self.tight if verify else self.acc, stop_r=self.stop_r,
                             kernels=self.g)
         self.out.flows += 1

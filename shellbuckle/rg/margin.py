@@ -2,7 +2,7 @@
 
 A margin is the signed distance from a criterion (dr, kn, kappa) along the renormalized flow at one bare
 pressure: positive while the criterion is not met.  ``MarginCache`` caches margins by pressure and decides
-where a loose flow (accuracy.scan_rtol) can be trusted for the sign (docs/numerics.md, "Loose sign flows").
+where a loose flow (accuracy.scan_rtol) can be trusted for the sign (docs/notes/numerics/, "Loose sign flows").
 """
 
 from __future__ import annotations
@@ -108,8 +108,8 @@ def _kn_margin(summ: _flow.FlowSummary, thr: float) -> Margin:
 
 _R_TRUST = 10.0  # a loose margin is trusted only if min D_R/m > _R_TRUST * dr_threshold on its flow
 _PROBE_STEPS = 40  # a probe (a candidate lower bracket end, skipped if not trusted): trusted loose
-# flows took <= 39 steps (accepted + rejected; 677 flows, 36 (Tbar, gamma), docs/numerics.md)
-_LOOSE_STEPS = 64  # loose sign flows that are trusted take <= 48 steps (docs/numerics.md); longer ones
+# flows took <= 39 steps (accepted + rejected; 677 flows, 36 (Tbar, gamma), docs/notes/numerics/)
+_LOOSE_STEPS = 64  # loose sign flows that are trusted take <= 48 steps (docs/notes/numerics/); longer ones
 # (singular, D_R-threshold stops) are not trusted anyway
 _SLOPE_RECORD = 4096  # steps recorded for the sensitivities (a longer flow gets no slope)
 
@@ -118,7 +118,7 @@ class MarginCache:
     """Margins by pressure, cached.  f(p) / f.value(p): at accuracy.rtol.  f.sign(p): a
     margin whose sign (or distance from ``about``) can be trusted: from a loose flow
     (accuracy.scan_rtol) where it is farther than scan_safety * scan_rtol from ``about``,
-    else the full-tolerance one (docs/numerics.md, "Loose sign flows")."""
+    else the full-tolerance one (docs/notes/numerics/, "Loose sign flows")."""
 
     def __init__(self, criterion, tbar, gamma, accuracy, kernels, slopes=False, loose=False):
         self.args = (criterion, tbar, gamma, accuracy, kernels)

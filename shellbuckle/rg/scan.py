@@ -1,6 +1,6 @@
 """The root of a margin: bracket, coarse scan, Newton/Brent in the root's cell, jump test, fine window scans.
 
-Each takes a ``MarginCache`` (shellbuckle/rg/margin.py) and samples margins through it (docs/numerics.md).
+Each takes a ``MarginCache`` (shellbuckle/rg/margin.py) and samples margins through it (docs/notes/numerics/).
 """
 
 from __future__ import annotations

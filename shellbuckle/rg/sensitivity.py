@@ -1,5 +1,5 @@
 """Forward sensitivities S = d(s, k, P, y)/dp of a recorded flow, and from them the
-derivative of a margin in the bare pressure (docs/numerics.md, "Newton on the
+derivative of a margin in the bare pressure (docs/notes/numerics/, "Newton on the
 sensitivities").
 
 dS/dtau = J S, S(0) = e_P (p enters only through P(Lambda)), with the exact

@@ -3,7 +3,7 @@
     shellbuckle run                         (the built-in scenes: polymer capsule, red blood cell, bacterium)
     shellbuckle run my_scene.toml --json
 
-A scene (docs/scenes.md) names
+A scene (docs/reference/scenes.md) names
 
 * a shell, by material (E, h, R0, nu), by moduli (kappa, Y, R0, nu) or
   dimensionless (gamma, nu) -- kappa = E h^3/(12(1-nu^2)), Y = E h (Sec. I),
@@ -31,7 +31,7 @@ Quantities in TOML files carry units ("0.1 GPa", "1 nm", "10 um", "300 K",
 "1 kPa"), parsed by pint (the optional extra ``units``).  Python callers may also
 pass plain numbers, read as SI.
 
-The package (docs/scenes.md): units (pint, quantity), checks (SceneError, the field checks), parts (Shell,
+The package (docs/reference/scenes.md): units (pint, quantity), checks (SceneError, the field checks), parts (Shell,
 Conditions, Effects), spec (Scene, from_dict/from_toml, the built-in scenes in data/), records (the record of
 each row), run (run_scene), results (the rows and the result), report (format_table), figures (`run --plot`).
 The command `shellbuckle run` lives in shellbuckle.cli.scenes.

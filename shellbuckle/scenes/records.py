@@ -119,7 +119,7 @@ def _simulated_activation_pc(scene, cost: Cost, saddle: bool = False) -> tuple[f
     if saddle:
         root = brentq(h, lo, hi, xtol=1e-3, rtol=1e-4, maxiter=40)
         return float(root), [], (f"3D saddle barrier ({scene.effects.saddle_mesh}, ~{scene.saddle_vertices} "
-                                 "vertices, mesh error of F_B several % on coarse meshes: docs/shapes.md), "
+                                 "vertices, mesh error of F_B several % on coarse meshes: docs/notes/shapes/), "
                                  "p/p_c(0) to 1e-3")
     root = brentq(h, lo, hi, xtol=1e-4, rtol=1e-6, maxiter=40)
     return float(root), [], "simulated barrier (axisym), p/p_c(0) to 1e-4"

@@ -145,7 +145,7 @@ def run_messages(results, code: int, best_effort: bool) -> list:
             out.append(f"shellbuckle run: {what}: {'; '.join(rows)}")
     if any(r.untrusted() for r in results):
         out.append(f"shellbuckle run: answers not trusted; exit {code}"
-                   + ("" if best_effort else ", --best-effort to accept them") + " (docs/errors.md)")
+                   + ("" if best_effort else ", --best-effort to accept them") + " (docs/reference/errors.md)")
     return out
 
 

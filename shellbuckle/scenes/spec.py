@@ -1,4 +1,4 @@
-"""A scene (docs/scenes.md): its shell, conditions, effects and outputs, checked together; read from a dict or a
+"""A scene (docs/reference/scenes.md): its shell, conditions, effects and outputs, checked together; read from a dict or a
 TOML file; the built-in scenes."""
 
 from __future__ import annotations
@@ -48,7 +48,7 @@ def _unknown(table: dict, valid: tuple, where: str) -> None:
 
 @dataclass(frozen=True)
 class Scene:
-    """A shell under conditions, the effects to include and the outputs to compute (docs/scenes.md)."""
+    """A shell under conditions, the effects to include and the outputs to compute (docs/reference/scenes.md)."""
 
     name: str
     shell: Shell
@@ -59,7 +59,7 @@ class Scene:
     description: str = ""
     assumptions: tuple = ()
     source: str | None = None
-    model: str | None = None  # built-in model name or generated model folder (docs/models.md); None: paper
+    model: str | None = None  # built-in model name or generated model folder (docs/reference/models.md); None: paper
     model_params: dict = field(default_factory=dict)
 
     def trajectory(self, p_ratio: float):
@@ -249,7 +249,7 @@ class Scene:
     # construction ----------------------------------------------------------------
     @classmethod
     def from_dict(cls, d: dict, bare_numbers: str = "si", source: str | None = None, name: str = "") -> Scene:
-        """A Scene from a parsed TOML table (keys: docs/scenes.md). bare_numbers="si" reads plain numbers as SI."""
+        """A Scene from a parsed TOML table (keys: docs/reference/scenes.md). bare_numbers="si" reads plain numbers as SI."""
         _unknown(d, TOP_KEYS, "scene")
 
         def q(key, v):

@@ -7,7 +7,7 @@ few of them (saddles): Cholesky of A - sigma I proves that every eigenvalue exce
 and shift-invert Lanczos at sigma then finds the smallest ones.
 ``PardisoLDL`` factorizes a symmetric *indefinite* matrix of a fixed pattern (MKL PARDISO, LDL^T with
 Bunch-Kaufman pivoting; the optional dependency ``pypardiso``) and reports its inertia: the Delta R^2
-constraint's Lagrangian Hessian K = H + lambda D is indefinite on the rising branch (docs/shapes.md).
+constraint's Lagrangian Hessian K = H + lambda D is indefinite on the rising branch (docs/notes/shapes/).
 """
 
 from __future__ import annotations
@@ -70,7 +70,7 @@ def nested_dissection(A: sps.spmatrix, coords: np.ndarray, leaf: int = 64) -> np
 
     The unknowns (rows of ``coords``, their positions) are split at the median of the widest
     coordinate; the rows of the first half coupled to the second form the separator, ordered last;
-    both halves recursively.  On the closed shell this beats CHOLMOD's AMD (docs/shapes.md "Speed")."""
+    both halves recursively.  On the closed shell this beats CHOLMOD's AMD (docs/notes/shapes/ "Speed")."""
     G = (A != 0).tocsr()
     G = (G + G.T).tocsr()
     out: list = []

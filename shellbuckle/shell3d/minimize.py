@@ -45,7 +45,7 @@ def rotation_to_pole(v: np.ndarray) -> np.ndarray:
 def regular_pole_vertex(mesh: Mesh) -> int:
     """The vertex farthest from every disclination (a regular, sixfold vertex); of the symmetry-equivalent
     vertices that tie (20 to 60 on the icosahedral mesh, equal to 1e-16) the one of smallest index.  argmin alone
-    picked among them by the last bit of a BLAS product, i.e. by the machine (docs/shapes.md, "A suite that
+    picked among them by the last bit of a BLAS product, i.e. by the machine (docs/notes/shapes/, "A suite that
     passes on any machine")."""
     d = mesh.vertices[mesh.disclinations()]
     dist = (mesh.vertices @ d.T).max(axis=1)  # cos of the angle to the nearest disclination

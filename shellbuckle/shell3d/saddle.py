@@ -32,7 +32,7 @@ def dimple_at_north(s0, r, z, pole: str = "north"):
     """The axisymmetric shape (s0, r, z) with its dimple on the north half (s0 < L/2), mirrored through the
     equator if it lies on the south half.  Which pole of the axisymmetric barrier shape snaps is decided by
     rounding (the N/S symmetry breaking of shellbuckle.barrier.axisym): OpenBLAS's Haswell and Prescott kernels
-    put it at opposite poles at gamma 300, 0.97, at 1e3, 0.5 and at 1e5, 0.6 (docs/shapes.md, "A suite that
+    put it at opposite poles at gamma 300, 0.97, at 1e3, 0.5 and at 1e5, 0.6 (docs/notes/shapes/, "A suite that
     passes on any machine"); the gauge of the 3D search (S pinned, N on the axis) is not mirror-symmetric, so
     the search from the two starts differs.  The dimple goes to N, away from the pinned vertex S (``pole`` =
     "south": to S instead)."""
@@ -126,7 +126,7 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
 
     ``trust``: a Levenberg trust region on the complement step.  Without it a near-zero second
     eigenvalue (|lambda_2| ~ 1e-9 near p_c: the dimple sliding over the mesh) makes the Newton step along
-    v_2 as long as the cap, and such a step lands in the collapsed shell (docs/shapes.md, "gamma = 1e5").
+    v_2 as long as the cap, and such a step lands in the collapsed shell (docs/notes/shapes/, "gamma = 1e5").
     With it a trial step is followed by one second-order correction (the same damped step from the trial
     point, same H and v_1: it brings the stiff modes back into a curved valley), and the total step s is
     accepted if it is shorter than the cap, |g|_2 falls and the linear model g + H s of the gradient is

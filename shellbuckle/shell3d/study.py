@@ -81,7 +81,7 @@ def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", f
 
 # Below this many mean edge lengths per elastic length gamma^(-1/4) a converged index-1 "saddle" is a
 # mesh artefact (gamma = 1e5 on 162 vertices, 0.19 edges: F_B 19x the axisymmetric barrier; ico n = 8 at
-# gamma = 1e3, 1.2 edges: the search collapses); 1.8 edges give F_B 7 % low (docs/shapes.md).
+# gamma = 1e3, 1.2 edges: the search collapses); 1.8 edges give F_B 7 % low (docs/notes/shapes/).
 MIN_EDGES_PER_ELASTIC_LENGTH = 1.5
 
 
@@ -136,10 +136,10 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
     }
 
 
-# The error estimate of a 3D barrier (docs/shapes.md, "`barrier --method mesh|saddle`: resolution, ..."): the
+# The error estimate of a 3D barrier (docs/notes/shapes/, "`barrier --method mesh|saddle`: resolution, ..."): the
 # answer's mesh (frequency n) and two coarser ones (frequencies round(0.8 n), round(0.64 n)) give the observed
 # order p of F(h) = F_0 + C h^p (h the mean rest edge); within EXPECTED_ORDER +- ORDER_TOLERANCE it confirms the
-# asymptotic range (the bending discretisation is second order: 1.76-2.05 observed, docs/shapes.md), and only
+# asymptotic range (the bending discretisation is second order: 1.76-2.05 observed, docs/notes/shapes/), and only
 # then is an error estimate given.
 SEQUENCE_RATIOS = (0.8, 0.64)
 EXPECTED_ORDER = 2.0
@@ -177,7 +177,7 @@ def sequence_estimate(h, F) -> dict:
     """Observed order and (where it confirms the asymptotic range) the error estimate of F[0] from three meshes
     (h ascending).  The limit is second-order Richardson on the two finest meshes; its error is the larger of
     |limit(p_obs) - limit(2)| and |limit(2; two finest) - limit(2; two coarsest)| (the three-mesh rule of
-    docs/shapes.md); the error estimate of F[0] is |F[0] - limit| plus that error."""
+    docs/notes/shapes/); the error estimate of F[0] is |F[0] - limit| plus that error."""
     p = observed_order(h, F)
     out = {"observed_order": p, "order_confirmed": p is not None and abs(p - EXPECTED_ORDER) <= ORDER_TOLERANCE,
            "error_estimate": None, "F_B_richardson": None, "F_B_richardson_error": None}

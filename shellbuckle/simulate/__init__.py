@@ -6,5 +6,5 @@ generated/shell3d.py), spectrum (f_lm, harmonic theories), collapse (ramps, wait
 times, T = 0 threshold of the mesh), compare (against the RG flow), io (HDF5),
 study (journaled grids), plots (figures of the study).  The command is shellbuckle/cli/simulate.py; the grids
 run from research/simulation_study.py; the test energies are tests/simulate_testmodels.py.
-docs/simulation.md has the method, checks, cost and results.
+docs/notes/simulation/ has the method, checks, cost and results.
 """

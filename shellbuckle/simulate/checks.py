@@ -6,7 +6,7 @@ computes the facts they are set from, and :func:`record` sends a simulation reco
 * **Resolution rule of the sampler.**  The mesh is resolved when its mean rest edge a is at most half the
   elastic length l_el = pi R0 gamma^(-1/4) (the paper's l_el, Eq. eq:lel): ``edges_per_l_el = l_el/a >= 2``,
   i.e. four edges per wavelength 2 pi/q_el of the buckling mode.  The scene effect used this rule from the
-  start; the mesh study (docs/simulation.md, gamma = 1e3, Tbar = 1) found the thermal shift
+  start; the mesh study (docs/notes/simulation/, gamma = 1e3, Tbar = 1) found the thermal shift
   1 - p_c(T)/p_c,mesh(0) the same within +-0.02 at 3.7, 5.6 and 7.4 edges per l_el, and 2.6 (gamma = 1e4,
   V = 1002) is the coarsest mesh measured.  Below 2 the answer is flagged ``under_resolved`` (untrusted).
   The recorded harmonics are a separate, hard rule (the command refuses l_max^2 > 4 V).
@@ -56,7 +56,7 @@ def resolution(system) -> dict:
 
 
 def mesh_strain(system, kT: float) -> float:
-    """Thermal in-plane strain at the mesh scale, (kB T/(Y a^2))^(1/2) (docs/simulation.md: ~0.25 degenerates)."""
+    """Thermal in-plane strain at the mesh scale, (kB T/(Y a^2))^(1/2) (docs/notes/simulation/: ~0.25 degenerates)."""
     return math.sqrt(kT / (system.Y * system.mean_edge() ** 2))
 
 

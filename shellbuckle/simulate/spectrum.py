@@ -15,7 +15,7 @@ the sphere version of Eq. (eq:DRq), D_R(q) = kB T/(A G(q)) with A = 4 pi R0^2 an
 the flat Fourier amplitude f_q = f_lm / sqrt(4 pi).  The reference directions make
 f_i a Lagrangian field: rigid rotations of the shell leave it unchanged.
 
-Harmonic theories (docs/simulation.md derives them):
+Harmonic theories (docs/notes/simulation/ derives them):
 
 * ``sphere_kernel``: linear thin-shell theory of the whole sphere, in-plane modes
   integrated out, prestress of the pressure included:

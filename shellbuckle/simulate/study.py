@@ -46,7 +46,7 @@ def _system(gamma, n_vertices, nu=1.0 / 3.0):
 
 PC0_STORE = os.environ.get("SHELLBUCKLE_MESH_PC0_STORE", "")  # a JSON file: mesh p_c(0) across processes
 # Keys "gamma V nu kernel_hash": a regenerated kernel misses every entry; mesh_pc0_cached then says so on stderr,
-# and tests/test_simulate_contract.py checks that docs/data/sim_mesh_pc0.json and docs/simulation.md name the
+# and tests/test_simulate_contract.py checks that docs/data/sim_mesh_pc0.json and docs/notes/simulation/ name the
 # current kernel (a stale doc or store fails the suite instead of passing silently).
 
 
@@ -157,7 +157,7 @@ KINDS = {"ramps": ramp_point, "spectra": spectrum_point, "waits": wait_point}
 
 
 def ramp_grid() -> list[dict]:
-    """The p_c(T) comparison grid of docs/simulation.md."""
+    """The p_c(T) comparison grid of docs/notes/simulation/."""
     pts = []
     for gamma, nv in ((1e3, 642), (1e4, 1002)):
         for tbar in ((1.0, 10.0, 100.0, 1000.0) if gamma == 1e3 else (1.0, 10.0, 100.0)):

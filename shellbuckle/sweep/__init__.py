@@ -6,7 +6,7 @@
 
 (the command: `shellbuckle sweep SPEC.toml --out results.csv`, shellbuckle/cli/sweep.py)
 
-The grid is the Cartesian product of the axes of a TOML spec (docs/sweeps.md);
+The grid is the Cartesian product of the axes of a TOML spec (docs/reference/sweeps.md);
 every point is one ``shellbuckle.api.pc_record`` call.  Each row of the output
 carries the inputs, the accuracy setting, the flattened record, a status ("ok" or
 the error of that point) and a stable point id (a hash of the inputs), and ends

@@ -15,7 +15,7 @@ Booleans (boundary, converged, non_interval, trusted) are stored as floats 1/0/N
 a missing value stays visible.  The accuracy settings and the barrier model,
 constant over a sweep, are attributes (``ds.attrs["accuracy.rtol"]``).
 
-The CSV journal stays the crash-safe write path (docs/sweeps.md); this module
+The CSV journal stays the crash-safe write path (docs/reference/sweeps.md); this module
 only reads it (and Parquet, netCDF), and writes the other formats from it.
 """
 
@@ -46,8 +46,8 @@ _DESCRIPTION = {
     "nfev": ("right-hand-side evaluations", "1"),
     "seconds": ("wall time of the point", "s"),
     "status": ("'ok', the error of the point, or 'missing' (no row)", ""),
-    "trusted": ("converged and inside the validity of its model (1 = yes; docs/errors.md)", "1"),
-    "flags": ("validity flags of the record (JSON list; docs/errors.md)", ""),
+    "trusted": ("converged and inside the validity of its model (1 = yes; docs/reference/errors.md)", "1"),
+    "flags": ("validity flags of the record (JSON list; docs/reference/errors.md)", ""),
 }
 
 

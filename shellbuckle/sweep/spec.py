@@ -126,12 +126,12 @@ class SweepSpec:
     def from_dict(cls, d: dict) -> SweepSpec:
         if _nesting_exceeds(d, MAX_SPEC_DEPTH):  # checked explicitly: a RecursionError depends on the stack
             raise SpecError(f"spec: a value is nested too deeply to be part of a sweep spec (more than "
-                            f"{MAX_SPEC_DEPTH} levels of tables and lists; a spec has at most a few, docs/sweeps.md)")
+                            f"{MAX_SPEC_DEPTH} levels of tables and lists; a spec has at most a few, docs/reference/sweeps.md)")
         try:
             return cls._from_dict(d)
         except RecursionError:  # a value nested thousands deep (its repr, its checks)
             raise SpecError("spec: a value is nested too deeply to be part of a sweep spec (tables and lists are at "
-                            "most a few levels deep, docs/sweeps.md)") from None
+                            "most a few levels deep, docs/reference/sweeps.md)") from None
 
     @classmethod
     def _from_dict(cls, d: dict) -> SweepSpec:
@@ -186,7 +186,7 @@ class SweepSpec:
                 d = tomllib.load(fh)
         except RecursionError:
             raise SpecError(f"{path}: nested too deeply to be a sweep spec (tables and lists are at most a few "
-                            "levels deep, docs/sweeps.md)") from None
+                            "levels deep, docs/reference/sweeps.md)") from None
         except tomllib.TOMLDecodeError as exc:
             raise SpecError(f"{path}: not valid TOML: {exc}") from None
         except UnicodeDecodeError as exc:
