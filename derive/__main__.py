@@ -1,12 +1,13 @@
-"""python -m derive [--check] [--out DIR] [--model NAME|FILE.py] [--equations] [--debug]: regenerate from the derivation.
+"""python -m derive [--check] [--out DIR] [--model NAME|FILE.py] [--equations] [--debug]: regenerate generated/.
 
 Without --model: every generated module (generated/, including generated/models/<name>/
-for each built-in model).  With --model: that model's rg_flow.py, rg_stiff.py and model.py into
---out (required for a model file).  --equations writes docs/equations/<model>.md
+for each built-in model, the paper's included).  With --model: that model's rg_flow.py, rg_stiff.py,
+model.py and contract.py into --out (required for a model file).  --equations writes docs/equations/<model>.md
 (all built-in models without --model) instead of kernels.
 
 Exit codes (derive/errors.py, the same as shellbuckle's): 0 done; 1 a bug in derive/ (also a
-built-in model refused), or with --check stale or hand-edited files; 2 bad input (a model file
+built-in model refused), or with --check stale or hand-edited files, or a model folder whose
+files do not come from one derivation (its contract.py: checked first, in seconds); 2 bad input (a model file
 that does not exist, does not parse, raises, or declares a model derive refuses); 3 a numerical
 failure; 4 cannot write the output; 130 interrupted.  Every failure is one line on stderr
 naming the file or model and what is wrong; --debug prints the traceback too.

@@ -6,7 +6,8 @@ through a Jinja2 template, deterministically:
 
 * explicit argument order, ``cse(order='canonical')`` with numbered temporaries;
 * no dates, no tool versions; a header naming the derivation, the template and a
-  SHA-256 of the inputs (the printed expressions and the template source);
+  SHA-256 of the inputs (the printed expressions, the template and macros.jinja), and for the
+  files of a model folder the one derivation hash they share (derive/contract.py);
 * files are rewritten only when their bytes change (numba's cache keys on mtime).
 """
 
@@ -194,11 +195,19 @@ def _environment() -> jinja2.Environment:
     )
 
 
-def render(module: GeneratedModule) -> str:
-    """Render a module to source text (deterministic)."""
-    env = _environment()
-    template = env.get_template(module.template)
-    template_src = (TEMPLATE_DIR / module.template).read_text()
+MACROS = "macros.jinja"  # imported by every template: its source is part of every input hash
+
+
+@dataclass
+class Prepared:
+    """A module's printed kernels (template data) and the hash of everything that determines its text."""
+
+    kernels: list[dict]
+    input_hash: str
+
+
+def prepare(module: GeneratedModule) -> Prepared:
+    """Print a module's kernels (canonical CSE) and hash its inputs: template, macros, context, kernels."""
     kernels = []
     for spec in module.specs:
         temps, outs = kernel_body(spec)
@@ -215,15 +224,31 @@ def render(module: GeneratedModule) -> str:
         )
     # the hash covers everything that determines the output
     h = hashlib.sha256()
-    h.update(template_src.encode())
+    h.update((TEMPLATE_DIR / module.template).read_text().encode())
+    h.update((TEMPLATE_DIR / MACROS).read_text().encode())
     h.update(repr(sorted(module.context.items())).encode())
     for k in kernels:
         h.update(repr(sorted(k.items())).encode())
-    text = template.render(
-        kernels=kernels,
+    return Prepared(kernels, h.hexdigest())
+
+
+def derivation_hash(prepared: Sequence[tuple[str, Prepared]]) -> str:
+    """One hash of the derivation that produced a model folder: its files' names and input hashes."""
+    h = hashlib.sha256()
+    for filename, prep in sorted(prepared, key=lambda fp: fp[0]):
+        h.update(f"{filename}:{prep.input_hash}\n".encode())
+    return h.hexdigest()
+
+
+def render(module: GeneratedModule, prepared: Prepared | None = None, derivation_hash: str = "") -> str:
+    """Render a module to source text (deterministic); ``derivation_hash``: its model folder's (header)."""
+    prep = prepare(module) if prepared is None else prepared
+    text = _environment().get_template(module.template).render(
+        kernels=prep.kernels,
         derivation=module.derivation,
         template=module.template,
-        input_hash=h.hexdigest(),
+        input_hash=prep.input_hash,
+        derivation_hash=derivation_hash,
         **module.context,
     )
     if module.filename.endswith(".py"):

@@ -117,10 +117,3 @@ def stiff_module(model, filename="rg_stiff.py", rg_specs=None):
             "order": RODAS4["order"],
         },
     )
-
-
-def generated_module():
-    """generated/rg_stiff.py, the paper's (the other models: generated/models/<slug>/rg_stiff.py)."""
-    from .model import paper_model
-
-    return stiff_module(paper_model())

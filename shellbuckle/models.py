@@ -1,53 +1,56 @@
 """Models on the solver side: find a generated model, bind its parameters, list the built-in ones.
 
 A model is a folder written by derive/ (``python -m derive`` for the built-in ones in
-generated/models/<slug>/, ``python -m derive --model FILE.py --out DIR`` for a user's):
+generated/models/<slug>/, the paper's included; ``python -m derive --model FILE.py --out DIR`` for a user's):
 
+    contract.py what derive wrote: the module names, the kernels of each, the kernels that take the
+                parameters, the one derivation hash all files carry (derive/contract.py)
     model.py    state layout, parameters (defaults, ranges), classical formulas, KN threshold
-    rg_flow.py  the compiled flow and integrator (for the paper: generated/rg_flow.py)
-    rg_stiff.py the stiff twin: Rodas4 with the exact Jacobian (for the paper: generated/rg_stiff.py)
+    rg_flow.py  the compiled flow and integrator (generated/rg_flow.py is an alias of the paper's)
+    rg_stiff.py the stiff twin: Rodas4 with the exact Jacobian (generated/rg_stiff.py: the paper's)
 
 :func:`load` returns a :class:`Model`; ``Model.kernels(params)`` is an object with the
-interface of generated/rg_flow.py (integrate, margins, ...) whose kernels receive the
-parameters, so the integrator, the criteria and the combined criterion run any model
-unchanged (``kernels=`` argument); ``.stiff()`` of it is the same for rg_stiff.py.  Nothing here knows a particular model.
-
-    shellbuckle models                 (lists the built-in models and their parameters)
+interface of rg_flow.py (integrate, margins, ...) whose kernels receive the parameters, so the
+integrator, the criteria and the combined criterion run any model unchanged (``kernels=``
+argument); ``.stiff()`` of it is the same for rg_stiff.py.  Which kernels take the parameters and
+which module is the stiff one is read from the folder's contract.py; nothing here knows a
+particular model.  The command ``shellbuckle models`` is shellbuckle/cli/models.py.
 """
 
 from __future__ import annotations
 
+import hashlib
 import importlib
 import importlib.util
-import json
 import math
+import re
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
 
+from generated.models import BUILTIN as _BUILTIN  # name -> folder, written by derive
 from shellbuckle.errors import InputError
 
-ROOT = Path(__file__).resolve().parent.parent
-BUILTIN_DIR = ROOT / "generated" / "models"
+BUILTIN_DIR = Path(importlib.util.find_spec("generated.models").origin).parent
 DEFAULT = "paper"
-
-# kernels of rg_flow.py that take the model's parameters as trailing arguments
-_PARAM_KERNELS = ("integrate", "reduced_kernel", "flow_rhs", "regularized_rhs", "margins", "margin_slopes", "dd_ds",
-                  "regularized_jac", "variational_rhs", "jacobian", "_rhs")  # the last three: rg_stiff.py
-
-
-def _slug(name: str) -> str:
-    return name.replace("-", "_").replace("+", "_")
+REGENERATE = ("regenerate the folder (`python -m derive --model FILE.py --out DIR`; "
+              "the built-in ones: `python -m derive`)")
 
 
 def builtin_names() -> list[str]:
-    """Names of the generated built-in models (their folders under generated/models/)."""
-    out = []
-    for d in sorted(BUILTIN_DIR.iterdir()) if BUILTIN_DIR.is_dir() else []:
-        if (d / "model.py").is_file():
-            out.append(_info_module(d).MODEL_NAME)
-    return out
+    """Names of the generated built-in models (generated/models/__init__.py), in the order of their folders."""
+    return [name for name, _ in sorted(_BUILTIN.items(), key=lambda kv: kv[1])]
+
+
+def _builtin_folder(name: str) -> str | None:
+    """The folder name of a built-in model given by its name or its folder's name; None if not built in."""
+    return _BUILTIN.get(name) or (name if name in _BUILTIN.values() else None)
+
+
+def _module_key(folder: Path) -> str:
+    """A module name for the files of a user's model folder (numba's cache and pickling look modules up by name)."""
+    return "shellbuckle_model_" + re.sub(r"[^0-9A-Za-z_]", "_", str(folder.resolve()).strip("/"))
 
 
 def _load_file(path: Path, name: str) -> ModuleType:
@@ -70,39 +73,55 @@ def _load_file(path: Path, name: str) -> ModuleType:
             what = f"calls sys.exit({exc.code!r}) when imported"
         else:
             what = f"raises {type(exc).__name__}: {exc} when imported"
-        raise InputError(f"model file {str(path)!r} {what}; regenerate the folder with "
-                         "`python -m derive --model FILE.py --out DIR`") from exc
+        raise InputError(f"model file {str(path)!r} {what}; {REGENERATE}") from exc
     return mod
 
 
-# what shellbuckle reads from a generated model.py (derive/templates/model_info.py.jinja)
-_INFO_NAMES = ("MODEL_NAME", "RG_MODULE", "ROUTING", "PARAMETERS", "DEFAULTS", "RANGES", "PARAMETER_DOCS",
+def _folder_module(folder: Path, stem: str, suffix: str) -> ModuleType:
+    """``folder``/``stem``.py: a built-in folder's as generated.models.<slug>.<stem> (the paper's rg_flow is then
+    the one module object generated.rg_flow), a user's loaded from its file."""
+    if folder.parent.resolve() == BUILTIN_DIR.resolve() and _builtin_folder(folder.name) == folder.name:
+        return importlib.import_module(f"generated.models.{folder.name}.{stem}")
+    return _load_file(folder / f"{stem}.py", _module_key(folder) + suffix)
+
+
+# what shellbuckle reads from a generated contract.py (derive/templates/contract.py.jinja) and model.py
+# (derive/templates/model_info.py.jinja)
+_CONTRACT_NAMES = ("MODEL_NAME", "DERIVATION_HASH", "PARAMETERS", "FLOW_MODULE", "STIFF_MODULE", "KERNELS",
+                   "PARAM_KERNELS", "FILES")
+_INFO_NAMES = ("MODEL_NAME", "ROUTING", "PARAMETERS", "DEFAULTS", "RANGES", "PARAMETER_DOCS",
                "COUPLINGS", "KERNEL", "classical_pc_ratio", "kn_ratio")
 
 
-def _info_module(folder: Path) -> ModuleType:
-    key = "shellbuckle_model_" + _slug(str(folder.resolve()).strip("/").replace("/", "_").replace(".", "_"))
-    mod = _load_file(folder / "model.py", key + "_info")
-    missing = [n for n in _INFO_NAMES if not hasattr(mod, n)]
+def _checked_module(folder: Path, stem: str, suffix: str, names: tuple[str, ...]) -> ModuleType:
+    path = folder / f"{stem}.py"
+    if not path.is_file():
+        raise InputError(f"model folder {str(folder)!r} has no {stem}.py: not a folder written by derive "
+                         f"(or written before {stem}.py existed); {REGENERATE}")
+    mod = _folder_module(folder, stem, suffix)
+    missing = [n for n in names if not hasattr(mod, n)]
     if missing:
-        sys.modules.pop(key + "_info", None)
-        raise InputError(f"model file {str(folder / 'model.py')!r} is not a model written by derive: it lacks "
-                         f"{', '.join(missing)}; generate the folder with `python -m derive --model FILE.py --out DIR`")
+        sys.modules.pop(mod.__name__, None)
+        raise InputError(f"model file {str(path)!r} is not a model written by derive: it lacks "
+                         f"{', '.join(missing)}; {REGENERATE}")
     return mod
 
 
 @dataclass
 class BoundKernels:
-    """generated/rg_flow.py's interface with the model's parameters bound (pass as kernels=)."""
+    """A model module's interface (rg_flow.py, rg_stiff.py) with the model's parameters bound (pass as kernels=).
+
+    ``param_kernels``: the functions that take the parameters as trailing arguments (contract.py's PARAM_KERNELS)."""
 
     module: ModuleType
     info: ModuleType
     params: tuple = ()
     model: Model | None = None
+    param_kernels: tuple[str, ...] = ()
 
     def __getattr__(self, name):
         attr = getattr(self.module, name)
-        if name in _PARAM_KERNELS and self.params:
+        if name in self.param_kernels and self.params:
             params = self.params
             return lambda *a: attr(*a, *params)
         return attr
@@ -110,7 +129,8 @@ class BoundKernels:
     def stiff(self) -> BoundKernels | None:
         """The model's stiff kernels (rg_stiff.py) with the same parameters; None if not generated."""
         mod = self.model.stiff_module() if self.model is not None else None
-        return None if mod is None else BoundKernels(mod, self.info, self.params, self.model)
+        return None if mod is None else BoundKernels(mod, self.info, self.params, self.model,
+                                                     self.model.param_kernels(self.model.contract.STIFF_MODULE))
 
     def kn_ratio(self, k, P, y):
         """p_R/p_c,R of this model (Eq. bcT3's argument)."""
@@ -119,11 +139,12 @@ class BoundKernels:
 
 @dataclass
 class Model:
-    """A generated model: its data module, its compiled module (loaded lazily) and its folder."""
+    """A generated model: its contract, its data module, its compiled modules (loaded lazily) and its folder."""
 
     name: str
     folder: Path
     info: ModuleType
+    contract: ModuleType
     _rg: ModuleType | None = field(default=None, repr=False)
     _stiff: ModuleType | None = field(default=None, repr=False)
 
@@ -145,36 +166,31 @@ class Model:
                 raise InputError(f"model {self.name!r}: parameter {key} = {val!r} is not a number") from None
             lo, hi = self.info.RANGES[key]
             if not (math.isfinite(v) and lo <= v <= hi):
-                raise InputError(f"model {self.name!r}: parameter {key} = {v!r} outside the allowed range [{lo:g}, {hi:g}]")
+                raise InputError(f"model {self.name!r}: parameter {key} = {v!r} outside the allowed range "
+                                 f"[{lo:g}, {hi:g}]")
             out[key] = v
         return out
 
+    def param_kernels(self, module: str) -> tuple[str, ...]:
+        """The functions of ``module`` (contract.FLOW_MODULE, STIFF_MODULE) that take the parameters."""
+        return tuple(self.contract.PARAM_KERNELS.get(module, ()))
+
     def rg_module(self) -> ModuleType:
+        """The compiled flow (contract.FLOW_MODULE)."""
         if self._rg is None:
-            ref = self.info.RG_MODULE
-            if "." in ref:
-                self._rg = importlib.import_module(ref)
-            else:
-                self._rg = _load_file(self.folder / f"{ref}.py", self.info.__name__[: -len("_info")] + "_rg")
+            self._rg = _folder_module(self.folder, self.contract.FLOW_MODULE, "_rg")
         return self._rg
 
     def stiff_module(self) -> ModuleType | None:
-        """rg_stiff.py next to rg_flow.py (generated.rg_stiff for the paper); None if absent
-        (a model folder generated before rg_stiff.py existed)."""
-        if self._stiff is None:
-            ref = self.info.RG_MODULE.rsplit("rg_flow", 1)
-            ref = "rg_stiff".join(ref) if len(ref) == 2 else None
-            if ref is None:
-                return None
-            if "." in ref:
-                self._stiff = importlib.import_module(ref)
-            elif (self.folder / f"{ref}.py").is_file():
-                self._stiff = _load_file(self.folder / f"{ref}.py", self.info.__name__[: -len("_info")] + "_stiff")
+        """The stiff twin (contract.STIFF_MODULE); None if the contract names none."""
+        if self._stiff is None and self.contract.STIFF_MODULE:
+            self._stiff = _folder_module(self.folder, self.contract.STIFF_MODULE, "_stiff")
         return self._stiff
 
     def kernels(self, values: dict | None = None) -> BoundKernels:
         params = self.resolve(values)
-        return BoundKernels(self.rg_module(), self.info, tuple(params[n] for n in self.parameters), self)
+        return BoundKernels(self.rg_module(), self.info, tuple(params[n] for n in self.parameters), self,
+                            self.param_kernels(self.contract.FLOW_MODULE))
 
     def classical_pc_ratio(self, values: dict | None = None) -> float:
         """p_c/p_c(0) at T = 0 (p_c(0) = 4 sqrt(kappa Y)/R0^2, the paper's)."""
@@ -196,14 +212,26 @@ class Model:
 def load(name_or_dir: str | Path | None = None) -> Model:
     """A built-in model by name (default: the paper's) or a folder written by ``python -m derive --model``."""
     name_or_dir = DEFAULT if name_or_dir is None else str(name_or_dir)
-    folder = BUILTIN_DIR / _slug(name_or_dir)
-    if not (folder / "model.py").is_file():
-        folder = Path(name_or_dir)
+    builtin = _builtin_folder(name_or_dir)
+    folder = BUILTIN_DIR / builtin if builtin is not None else Path(name_or_dir)
     if not (folder / "model.py").is_file():
         raise InputError(f"model = {name_or_dir!r}: not a built-in model ({', '.join(builtin_names())}) "
                          "nor a folder with a generated model.py (python -m derive --model FILE.py --out DIR)")
-    info = _info_module(folder)
-    return Model(info.MODEL_NAME, folder, info)
+    info = _checked_module(folder, "model", "_info", _INFO_NAMES)
+    contract = _checked_module(folder, "contract", "_contract", _CONTRACT_NAMES)
+    _check_files(folder, contract)
+    return Model(info.MODEL_NAME, folder, info, contract)
+
+
+def _check_files(folder: Path, contract: ModuleType) -> None:
+    """Every file contract.FILES names has the bytes derive wrote (one derivation wrote the folder)."""
+    for name, digest in contract.FILES.items():
+        path = folder / name
+        data = path.read_bytes() if path.is_file() else None
+        if data is None or hashlib.sha256(data).hexdigest() != digest:
+            what = ("is missing" if data is None
+                    else "does not match its contract.py (edited, or from another derivation)")
+            raise InputError(f"model folder {str(folder)!r}: {name} {what}; {REGENERATE}")
 
 
 def checked(model, params) -> tuple:
@@ -226,24 +254,3 @@ def parse_sets(items) -> dict:
             raise InputError(f"--set {it!r}: expected PARAM=VALUE")
         out[key.strip()] = val.strip()
     return out
-
-
-def cmd_models(a) -> int:
-    rows = [load(n).describe() for n in builtin_names()]
-    if a.json:
-        print(json.dumps(rows, sort_keys=True))
-        return 0
-    for r in rows:
-        print(f"{r['model']}")
-        print(f"    D(q) = {r['kernel']}   routing {r['routing']}")
-        if r["doc"]:
-            print(f"    {r['doc']}")
-        for n, p in r["parameters"].items():
-            print(f"    --set {n}=VALUE   default {p['default']:g}, range [{p['range'][0]:g}, {p['range'][1]:g}]: {p['doc']}")
-    return 0
-
-
-def add_cli(sub) -> None:
-    p = sub.add_parser("models", help="list the built-in models and their parameters")
-    p.add_argument("--json", action="store_true", help="print one JSON list")
-    p.set_defaults(func=cmd_models)

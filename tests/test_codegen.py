@@ -93,10 +93,82 @@ def test_generation_is_deterministic_across_hash_seeds(tmp_path):
 
 
 def test_header_has_hash_and_no_date():
-    text = (ROOT / "generated" / "rg_flow.py").read_text()
+    text = (ROOT / "generated" / "models" / "paper" / "rg_flow.py").read_text()
     head = "\n".join(text.splitlines()[:4])
     assert "Input hash:" in head and "derive.rg.kernel_specs" in head and "rg_flow.py.jinja" in head
+    assert "Derivation hash:" in head
     assert "20" + "26" not in head and "date" not in head.lower()
+
+
+def test_every_model_folder_is_one_derivation_and_the_paper_is_one_of_them():
+    """Each generated/models/<slug>/ (the paper's too) has the same files, a contract.py whose hash every
+    file's header carries, and generated.rg_flow/rg_stiff are the paper folder's module objects."""
+    import generated.rg_flow
+    import generated.rg_stiff
+    from derive.contract import check_tree, model_folders, read_contract
+    from derive.models import BUILTIN, slug
+    from generated.models import BUILTIN as INDEX
+    from generated.models.paper import rg_flow, rg_stiff
+
+    folders = model_folders(ROOT / "generated")
+    assert sorted(d.name for d in folders) == sorted(slug(n) for n in BUILTIN) == sorted(INDEX.values())
+    for d in folders:
+        assert sorted(p.name for p in d.glob("*.py")) == ["contract.py", "model.py", "rg_flow.py", "rg_stiff.py"]
+        c = read_contract(d / "contract.py")
+        assert c["SLUG"] == d.name and INDEX[c["MODEL_NAME"]] == d.name
+        assert sorted(c["FILES"]) == ["model.py", "rg_flow.py", "rg_stiff.py"]
+    assert check_tree(ROOT / "generated") == []
+    assert generated.rg_flow is rg_flow and generated.rg_stiff is rg_stiff
+
+
+def test_contract_names_the_parameter_kernels():
+    """PARAM_KERNELS: every function whose last arguments are the parameters (none for the paper)."""
+    from derive.contract import read_contract
+
+    ten = read_contract(ROOT / "generated" / "models" / "tension" / "contract.py")
+    assert ten["PARAMETERS"] == ("tension",)
+    for name in ("integrate", "reduced_kernel", "flow_rhs", "regularized_rhs", "margins", "margin_slopes", "dd_ds"):
+        assert name in ten["PARAM_KERNELS"]["rg_flow"] and name in ten["KERNELS"]["rg_flow"]
+    for name in ("integrate", "regularized_jac", "jacobian", "_rhs"):
+        assert name in ten["PARAM_KERNELS"]["rg_stiff"]
+    # the sensitivity's right-hand side takes S after the parameters: not bound by appending them
+    assert "variational_rhs" in ten["KERNELS"]["rg_stiff"] and "variational_rhs" not in ten["PARAM_KERNELS"]["rg_stiff"]
+    assert set(ten["PARAM_KERNELS"]["rg_flow"]) <= set(ten["KERNELS"]["rg_flow"])
+    paper = read_contract(ROOT / "generated" / "models" / "paper" / "contract.py")
+    assert paper["PARAMETERS"] == () and paper["PARAM_KERNELS"] == {"rg_flow": (), "rg_stiff": ()}
+    assert paper["STIFF_MODULE"] == "rg_stiff" and "integrate" in paper["KERNELS"]["rg_stiff"]
+
+
+def _copy_models(tmp_path, *names):
+    import shutil
+
+    for n in names:
+        shutil.copytree(ROOT / "generated" / "models" / n, tmp_path / "models" / n,
+                        ignore=shutil.ignore_patterns("__pycache__"))
+    return tmp_path
+
+
+@pytest.mark.parametrize("tamper", ["mixed", "edited", "missing"])
+def test_check_refuses_a_folder_not_from_one_derivation(tmp_path, tamper, capsys):
+    """`python -m derive --check` on a copy of two model folders: untouched they pass the contract stage;
+    a file taken from another folder (another derivation), a hand edit below an intact header, or a file
+    removed, and the check refuses before deriving anything (exit 1, naming the file)."""
+    from derive.__main__ import main as derive_main
+    from derive.contract import check_tree
+
+    out = _copy_models(tmp_path, "tension", "substrate")
+    assert check_tree(out) == []
+    target = out / "models" / "tension" / "rg_stiff.py"
+    if tamper == "mixed":
+        target.write_bytes((out / "models" / "substrate" / "rg_stiff.py").read_bytes())
+    elif tamper == "edited":
+        target.write_text(target.read_text().replace("ORDER = 4", "ORDER = 3"))
+    else:
+        target.unlink()
+    problems = check_tree(out)
+    assert len(problems) == 1 and str(target) in problems[0], problems
+    assert derive_main(["--check", "--out", str(out), "-q"]) == 1
+    assert "CONTRACT broken" in capsys.readouterr().out
 
 
 def test_write_if_changed_keeps_mtime(tmp_path):
@@ -138,3 +210,15 @@ def test_printer_parenthesizes_compound_exponents():
     g, a = sp.symbols("gamma alpha", positive=True)
     src = codegen.NumbaPrinter().doprint(g ** (a - sp.Rational(3, 2)))
     assert eval(src, {"math": math, "gamma": 10.0, "alpha": 1.52}) == pytest.approx(10.0**0.02)
+
+
+def test_evolver_template_is_generated_and_renders_the_same_datafile(monkeypatch):
+    """shellbuckle reads generated/evolver_shell.fe.jinja (not derive/templates/): the copy renders the
+    same Evolver datafile as derive's source."""
+    from shellbuckle.barrier import evolver
+
+    assert evolver.TEMPLATE_DIR.resolve() == (ROOT / "generated").resolve()
+    text, _ = evolver.render_datafile(1e4, 0.3, 0.6, refinements=1, steps=3)
+    monkeypatch.setattr(evolver, "TEMPLATE_DIR", ROOT / "derive" / "templates")
+    ref, _ = evolver.render_datafile(1e4, 0.3, 0.6, refinements=1, steps=3)
+    assert text == ref and "parameter gamma_ = 10000.0" in text

@@ -1,6 +1,6 @@
 """Surface Evolver as a peer of the axisymmetric barrier solver (issue 7, last section).
 
-``derive/templates/evolver_shell.fe.jinja`` is rendered (jinja2, StrictUndefined) into an
+``generated/evolver_shell.fe.jinja`` (from derive/templates/) is rendered (jinja2, StrictUndefined) into an
 Evolver datafile for the shell of Baumgarten & Kierfeld PRE 97, 052801 in dimensionless
 units (Y = 1, R0 = 1, kappa = 1/gamma, p = p_ratio * 4 gamma^(-1/2)):
 
@@ -30,6 +30,7 @@ the three highest points of the sampled curve.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import math
 import shutil
@@ -40,7 +41,8 @@ from pathlib import Path
 
 import numpy as np
 
-TEMPLATE_DIR = Path(__file__).resolve().parents[2] / "derive" / "templates"
+# generated/evolver_shell.fe.jinja: derive/templates/evolver_shell.fe.jinja, copied there by `python -m derive`
+TEMPLATE_DIR = Path(importlib.util.find_spec("generated").origin).parent
 TEMPLATE = "evolver_shell.fe.jinja"
 
 

@@ -200,7 +200,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("barrier", "cli.barrier"),
         ("shapes", "shell3d.shapes"),
         ("sweep", "sweep"),
-        ("models", "models"),
+        ("models", "cli.models"),
         ("simulate", "simulate.cli"),
     )
     known = {"pc", "flow"} | {n for n, _ in modules}

@@ -5,8 +5,8 @@ y = Y_R/Y at x = q/q_el, s = -ln x, with q_el = (Y/(kappa R0^2))^(1/4).  The flo
 depends on Tbar = kB T sqrt(gamma)/kappa only; gamma enters through the end of the
 flow, q = pi/R0, i.e. x_min = pi gamma^(-1/4).
 
-The kernels come from generated/rg_flow.py (or another generated module with the
-same interface, see ``kernels=``): a compiled DOP853 integrator of the flow
+The kernels come from generated/models/paper/rg_flow.py (or another model folder's, with the
+same interface, see ``kernels=`` and shellbuckle.models): a compiled DOP853 integrator of the flow
 parametrized by arc length, which tracks the three buckling margins
 
     r = D_R/m   (m = sqrt((kappa_R q^4)^2 + (p_R R0 q^2/2)^2 + (Y_R/R0^2)^2)),
@@ -34,7 +34,7 @@ _DEFAULT_KERNELS: ModuleType | None = None
 def default_kernels() -> ModuleType:
     global _DEFAULT_KERNELS
     if _DEFAULT_KERNELS is None:
-        from generated import rg_flow
+        from generated.models.paper import rg_flow  # the paper's model folder (generated.rg_flow: an alias)
 
         _DEFAULT_KERNELS = rg_flow
     return _DEFAULT_KERNELS
