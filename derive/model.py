@@ -241,11 +241,20 @@ def _factor_text(de: int, dl: int) -> str:
 
 
 def _validate(m: "ShellModel") -> None:
+    """Refuse (ModelError: the identity and the field) a model derive cannot derive: its fields, its
+    parameters, then its couplings (degrees, dimensions, fixed values)."""
     name = m.name if isinstance(m.name, str) else repr(m.name)
 
     def refuse(identity, detail):
         raise ModelError(name, identity, detail)
 
+    _validate_fields(m, refuse)
+    _validate_parameters(m, refuse)
+    _validate_couplings(m, refuse)
+
+
+def _validate_fields(m: "ShellModel", refuse) -> None:
+    """Name, routing, vertices, vertex terms and the couplings' own fields."""
     if not isinstance(m.name, str) or not m.name.strip():
         refuse("the model has a name", f"name = {m.name!r}: must be a non-empty string")
     if not isinstance(m.routing, str) or m.routing not in _ROUTINGS:
@@ -262,11 +271,13 @@ def _validate(m: "ShellModel") -> None:
     if (not isinstance(vt, tuple) or not vt or not all(isinstance(t, Term) for t in vt)
             or not all(isinstance(n, int) and not isinstance(n, bool) for t in vt for n in (t.q_degree, t.f_degree))):
         refuse("vertex_terms lists the rescaling data of the vertices",
-               f"vertex_terms = {vt!r}: must be a non-empty tuple (not a list: the model is hashed) of derive.model.Term (coupling, q-degree, "
+               f"vertex_terms = {vt!r}: must be a non-empty tuple (not a list: the model is hashed) of "
+               "derive.model.Term (coupling, q-degree, "
                "f-degree) for the 3- and 4-point vertices, e.g. derive.model.PAPER_VERTEX_TERMS")
     cs = m.couplings
     if not isinstance(cs, tuple) or not cs or not all(isinstance(c, Coupling) for c in cs):
-        refuse("couplings", f"couplings = {cs!r}: must be a non-empty tuple (not a list: the model is hashed) of derive.model.Coupling "
+        refuse("couplings", f"couplings = {cs!r}: must be a non-empty tuple (not a list: the model is hashed) of "
+               "derive.model.Coupling "
                "(e.g. derive.model.paper_couplings() + (...,))")
     cnames = [c.name for c in cs]
     if m.vertex_coupling not in cnames:
@@ -289,10 +300,13 @@ def _validate(m: "ShellModel") -> None:
     if len(set(cnames)) != len(cnames):
         refuse("coupling names are unique", f"{sorted(n for n in set(cnames) if cnames.count(n) > 1)} declared twice")
 
-    # parameters: dimensionless knobs with a default inside their own range
+
+def _validate_parameters(m: "ShellModel", refuse) -> None:
+    """Parameters: dimensionless knobs with a default inside their own range."""
     ps = m.parameters
     if not isinstance(ps, tuple) or not all(isinstance(pp, Parameter) for pp in ps):
-        refuse("parameters", f"parameters = {ps!r}: must be a tuple (not a list: the model is hashed) of derive.model.Parameter")
+        refuse("parameters", f"parameters = {ps!r}: must be a tuple (not a list: the model is hashed) of "
+               "derive.model.Parameter")
     pnames = [pp.name for pp in ps]
     for pp in ps:
         if not isinstance(pp.name, str) or not pp.name.isidentifier() or pp.name in _RESERVED:
@@ -309,7 +323,11 @@ def _validate(m: "ShellModel") -> None:
     if len(set(pnames)) != len(pnames):
         refuse("parameter names are unique", f"{sorted(n for n in set(pnames) if pnames.count(n) > 1)} declared twice")
 
-    # couplings: degrees, running ones, dimensions of terms and of fixed values
+
+def _validate_couplings(m: "ShellModel", refuse) -> None:
+    """Couplings: degrees, running ones, dimensions of terms and of fixed values; every parameter used."""
+    cs, ps = m.couplings, m.parameters
+    pnames = [pp.name for pp in ps]
     seen = {}
     base = {str(s): s for s in (kappa, Y, R0)}
     psyms = {pp.name: pp.symbol for pp in ps}
@@ -334,37 +352,7 @@ def _validate(m: "ShellModel") -> None:
                    f"{c.name}: term {c.term} has (E, L) = {got}, need {(1, c.degree - 4)}")
         if c.runs:
             continue
-        try:
-            value = sp.sympify(c.value)
-        except (sp.SympifyError, TypeError, ValueError) as exc:
-            refuse("fixed values are expressions", f"coupling {c.name!r}: value = {c.value!r} ({exc})")
-        for s in sorted(value.free_symbols, key=str):
-            n = str(s)
-            if n not in allowed:
-                refuse("fixed values use kappa, Y, R0 and the declared parameters",
-                       f"coupling {c.name!r}: value {value} uses the unknown symbol {n!r}"
-                       f"{_close(n, allowed)}; allowed: {', '.join(allowed)}"
-                       + ("" if psyms else " (the model declares no parameters)"))
-            if s != allowed[n]:
-                want = (f"Parameter({n!r}, ...).symbol, i.e. sp.Symbol({n!r}, real=True)" if n in psyms
-                        else f"derive.model.{n}")
-                refuse("fixed values use kappa, Y, R0 and the declared parameters",
-                       f"coupling {c.name!r}: the symbol {n!r} in value {value} has other assumptions "
-                       f"({s.assumptions0}) than {want}: use that symbol")
-            if n in psyms:
-                used_params.add(n)
-        if value != 0:
-            vdim = dimension_of(value)
-            if vdim is None:
-                refuse("a fixed value has the dimension of its coupling",
-                       f"coupling {c.name!r}: value {value} is not dimensionally homogeneous (parameters are "
-                       f"dimensionless; kappa [E], Y [E L^-2], R0 [L]); need (E, L) = {c.dimension}")
-            if vdim != c.dimension:
-                de, dl = c.dimension[0] - vdim[0], c.dimension[1] - vdim[1]
-                refuse("a fixed value has the dimension of its coupling",
-                       f"coupling {c.name!r}: value {value} has dimension (E, L) = {vdim}, the coupling's declared "
-                       f"dimension is {c.dimension} (parameters are dimensionless): a factor of dimension "
-                       f"(E, L) = ({de}, {dl}) is missing, e.g. {_factor_text(de, dl)}")
+        used_params |= _validate_fixed_value(c, allowed, psyms, refuse)
     unused = [n for n in pnames if n not in used_params]
     if unused:
         refuse("every parameter sets a fixed coupling",
@@ -376,6 +364,44 @@ def _validate(m: "ShellModel") -> None:
                "takes kappa, p, Y as its running state (a running extra coupling is not supported)")
     if sum(bool(c.pressure) for c in cs) != 1:
         refuse("one pressure coupling", "mark exactly one coupling pressure=True")
+
+
+def _validate_fixed_value(c: "Coupling", allowed: dict, psyms: dict, refuse) -> set:
+    """A fixed coupling's value: an expression in kappa, Y, R0 and the parameters, of the coupling's dimension;
+    returns the parameters it uses."""
+    used = set()
+    try:
+        value = sp.sympify(c.value)
+    except (sp.SympifyError, TypeError, ValueError) as exc:
+        refuse("fixed values are expressions", f"coupling {c.name!r}: value = {c.value!r} ({exc})")
+    for s in sorted(value.free_symbols, key=str):
+        n = str(s)
+        if n not in allowed:
+            refuse("fixed values use kappa, Y, R0 and the declared parameters",
+                   f"coupling {c.name!r}: value {value} uses the unknown symbol {n!r}"
+                   f"{_close(n, allowed)}; allowed: {', '.join(allowed)}"
+                   + ("" if psyms else " (the model declares no parameters)"))
+        if s != allowed[n]:
+            want = (f"Parameter({n!r}, ...).symbol, i.e. sp.Symbol({n!r}, real=True)" if n in psyms
+                    else f"derive.model.{n}")
+            refuse("fixed values use kappa, Y, R0 and the declared parameters",
+                   f"coupling {c.name!r}: the symbol {n!r} in value {value} has other assumptions "
+                   f"({s.assumptions0}) than {want}: use that symbol")
+        if n in psyms:
+            used.add(n)
+    if value != 0:
+        vdim = dimension_of(value)
+        if vdim is None:
+            refuse("a fixed value has the dimension of its coupling",
+                   f"coupling {c.name!r}: value {value} is not dimensionally homogeneous (parameters are "
+                   f"dimensionless; kappa [E], Y [E L^-2], R0 [L]); need (E, L) = {c.dimension}")
+        if vdim != c.dimension:
+            de, dl = c.dimension[0] - vdim[0], c.dimension[1] - vdim[1]
+            refuse("a fixed value has the dimension of its coupling",
+                   f"coupling {c.name!r}: value {value} has dimension (E, L) = {vdim}, the coupling's declared "
+                   f"dimension is {c.dimension} (parameters are dimensionless): a factor of dimension "
+                   f"(E, L) = ({de}, {dl}) is missing, e.g. {_factor_text(de, dl)}")
+    return used
 
 
 def dimension_of(expr, dims=DIMENSIONS):
