@@ -8,6 +8,7 @@ and, for the tension model and a user model, from the solver.
 
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -331,3 +332,30 @@ def test_flat_plate_limit_of_the_paper_variants(name, g_star, eta):
     fixed = [r for r in sp.solve(sp.expand((bY / Y - 2 * bk / kappa).subs(sub) * g), g) if r != 0]
     assert len(fixed) == 1 and sp.simplify(fixed[0] - g_star) == 0
     assert sp.simplify((bk / kappa).subs(sub).subs(g, fixed[0])) == eta
+
+
+@pytest.mark.parametrize("tamper, must", [
+    ("edit", "rg_stiff.py does not match its contract.py"),
+    ("mix", "rg_flow.py does not match its contract.py"),
+    ("no-contract", "has no contract.py"),
+])
+def test_a_model_folder_not_from_one_derivation_is_refused(tamper, must, tmp_path):
+    """shellbuckle.models.load checks a folder's files against its contract.py (the digests derive wrote):
+    an edited file, a file from another model's derivation, or a folder without a contract is bad input."""
+    import shutil
+
+    from shellbuckle.errors import InputError
+    from shellbuckle.models import BUILTIN_DIR, load
+
+    folder = tmp_path / "tension"
+    shutil.copytree(BUILTIN_DIR / "tension", folder, ignore=shutil.ignore_patterns("__pycache__"))
+    assert load(str(folder)).name == "tension"
+    if tamper == "edit":
+        f = folder / "rg_stiff.py"
+        f.write_text(f.read_text().replace("ORDER = 4", "ORDER = 3"))
+    elif tamper == "mix":
+        shutil.copy(BUILTIN_DIR / "substrate" / "rg_flow.py", folder / "rg_flow.py")
+    else:
+        (folder / "contract.py").unlink()
+    with pytest.raises(InputError, match=re.escape(must)):
+        load(str(folder))
