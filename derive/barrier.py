@@ -19,6 +19,9 @@ Volumes as fractions u = DeltaV/V0, ub = DeltaV_b/V0.
 4. The paper's fits, transcribed once here: f_p,num (Eq. eq:fnum; the printed cases are
    2 f_p,num, the two-dimple barrier), f_nu (Eq. eq:fnu), alpha (Eq. eq:alpha),
    f_p,app (Eq. eq:fapp); their jumps, crossings and zero.
+
+Steps 1-3 are derive/pogorelov.py, step 4 derive/barrier_fits.py; this module prints them as
+the kernels of generated/barrier.py and re-exports their names (derive.barrier.derivation, ...).
 """
 
 from __future__ import annotations
