@@ -195,7 +195,7 @@ def _environment() -> jinja2.Environment:
     )
 
 
-MACROS = "macros.jinja"  # imported by every template: its source is part of every input hash
+MACROS = "macros.jinja"  # imported by the templates: its source is part of their input hashes
 
 
 @dataclass
@@ -224,8 +224,10 @@ def prepare(module: GeneratedModule) -> Prepared:
         )
     # the hash covers everything that determines the output
     h = hashlib.sha256()
-    h.update((TEMPLATE_DIR / module.template).read_text().encode())
-    h.update((TEMPLATE_DIR / MACROS).read_text().encode())
+    source = (TEMPLATE_DIR / module.template).read_text()
+    h.update(source.encode())
+    if f'import "{MACROS}"' in source:  # a template without macros keeps the hash it had before them
+        h.update((TEMPLATE_DIR / MACROS).read_text().encode())
     h.update(repr(sorted(module.context.items())).encode())
     for k in kernels:
         h.update(repr(sorted(k.items())).encode())
