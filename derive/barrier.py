@@ -45,7 +45,6 @@ from .barrier_fits import (  # noqa: F401 - re-exported: derive.barrier is the b
 )
 from .codegen import GeneratedModule, KernelSpec
 from .pogorelov import (  # noqa: F401 - re-exported
-    A,
     A_NU_PRINTED,
     ALPHA_FIT,
     APP_TOLERANCE_PRINTED,
@@ -54,13 +53,14 @@ from .pogorelov import (  # noqa: F401 - re-exported
     FIT_NU_MIN,
     ONE_MINUS_NU,
     POGOROLEV_MAX_P_RATIO,
+    R0,
     SMALL_P_EXPONENT_PRINTED,
     TBAR_NEAR_ONE_PRINTED,
     V0,
     VCU_PREFACTOR_PRINTED,
+    A,
     Derivation,
     P,
-    R0,
     Result,
     Y,
     alpha,
@@ -72,8 +72,8 @@ from .pogorelov import (  # noqa: F401 - re-exported
     f_p_value,
     gamma,
     in_nu,
-    kT,
     kappa,
+    kT,
     ln_time_ratio,
     nu,
     om,

@@ -12,6 +12,7 @@ import sympy as sp
 
 from .pogorelov import nu, x
 
+
 def _F(s: str) -> sp.Float:
     return sp.Float(s, 30)
 

@@ -22,7 +22,7 @@ from functools import lru_cache
 import sympy as sp
 
 from . import loops
-from .model import Lam, ModelError, R0, ShellModel, Y, kT, kappa, p, zeta_f
+from .model import R0, Lam, ModelError, ShellModel, Y, kappa, kT, p, zeta_f
 
 D = loops.D0  # the kernel on the shell, kept as a symbol in the evaluation forms
 

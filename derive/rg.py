@@ -42,7 +42,7 @@ from .beta import (  # noqa: F401 - re-exported
     x,
     y,
 )
-from .model import Q_EL, ModelError, R0, ShellModel, Y, kT, kappa, zeta_f  # noqa: F401 - zeta_f re-exported
+from .model import Q_EL, R0, ModelError, ShellModel, Y, kappa, kT, zeta_f  # noqa: F401 - zeta_f re-exported
 from .thresholds import (  # noqa: F401 - re-exported
     NEWTON_STEPS,
     U_DZ,
