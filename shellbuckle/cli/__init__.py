@@ -201,7 +201,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("combined-delta", "cli.combined"),
         ("shapes", "cli.shapes"),
         ("sweep", "cli.sweep"),
-        ("models", "models"),
+        ("models", "cli.models"),
         ("simulate", "cli.simulate"),
     )
     known = {"pc", "flow"} | {n for n, _ in modules}
