@@ -1,3 +1,5 @@
+"""`python -m shellbuckle`: the command line (shellbuckle.cli.main)."""
+
 import sys
 
 from shellbuckle.cli import main
