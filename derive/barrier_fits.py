@@ -116,7 +116,7 @@ def fit_analysis(dps: int = 30) -> dict:
             )
             crossings.append(
                 mp.findroot(
-                    lambda t: br[i](t) - br[i + 1](t), (bm - mp.mpf("0.01"), bm + mp.mpf("0.01")), solver="anderson"
+                    lambda t: br[i](t) - br[i + 1](t), (bm - mp.mpf("0.01"), bm + mp.mpf("0.01")), solver="anderson"  # noqa: B023 - called at once, inside the loop
                 )
             )
         x0 = mp.findroot(br[3], (mp.mpf("0.99"), mp.mpf("1.0")), solver="anderson")
@@ -127,7 +127,7 @@ def fit_analysis(dps: int = 30) -> dict:
         for s in _printed_numbers(FNUM_TERMS[3]):
             half_ulp = mp.mpf(5) * mp.mpf(10) ** (-(len(s.split(".")[1]) + 1))
             g = sp.lambdify((x, d), _branch(FNUM_TERMS[3], {s: d}) / 2, modules="mpmath")
-            effect = abs(mp.diff(lambda e: g(x0, e), 0)) * half_ulp
+            effect = abs(mp.diff(lambda e: g(x0, e), 0)) * half_ulp  # noqa: B023 - called at once, inside the loop
             spread += effect
             var += effect**2 / 3  # rounding error uniform in +-half_ulp
         # near the zero f_p,num ~ |slope| (x0 - x): small-Tbar limit x ~ x0 - Tbar/(f_nu |slope|)

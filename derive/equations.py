@@ -59,7 +59,7 @@ class Equation:
 
 def symbol_table(model: ShellModel) -> dict:
     """Name -> SymPy symbol of everything the equations of ``model`` contain (for parsing them back)."""
-    from .model import Lam, R0, Y, kT, kappa, p, zeta_f
+    from .model import R0, Lam, Y, kappa, kT, p, zeta_f
 
     syms = [kappa, Y, R0, kT, Lam, p, zeta_f, D, rg.DR, rg.kR, rg.YR, rg.pR, rg.q, rg.k, rg.y, rg.P, rg.x, rg.d,
             rg.Tbar, rg.U_DZ, sp.Symbol("q", positive=True)]

@@ -11,7 +11,7 @@ derive/'s pipeline (the generated kernels) reads this file.
 import sympy as sp
 
 from .loops import D0 as D
-from .model import Lam, R0, Y, kT, kappa, p
+from .model import R0, Lam, Y, kappa, kT, p
 from .rg import DR, YR, kR, pR, q
 
 R = R0

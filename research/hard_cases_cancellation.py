@@ -52,7 +52,7 @@ for tb in tbars:
         summ, traj = run(tb, 1e8, pc + dp, A, record=4000)
         rows = {n: [] for n in NAMES}
         rs = []
-        for t, s, k, P, y in traj:
+        for t, s, k, P, y in traj:  # noqa: B007
             r = rg_flow.margins.py_func(s, k, P, y)[0]
             rs.append(r)
             for n in NAMES:

@@ -1,5 +1,4 @@
 """Exploration: local minima of D_R(x) along flows just below p_c (issue 5, item 2)."""
-import numpy as np
 from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy, renormalized_flow
 

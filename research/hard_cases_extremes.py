@@ -1,5 +1,6 @@
 """Exploration: extremes of Tbar and gamma, boundary q*, gamma and cutoff independence (issue 5)."""
 import time
+
 from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy
 

@@ -1,6 +1,8 @@
 """Exploration: dense scan of the dr margin over p at fixed Tbar (issue 5, item 2)."""
 import sys
+
 import numpy as np
+
 from shellbuckle.rg.criteria import margin
 from shellbuckle.rg.flow import Accuracy
 

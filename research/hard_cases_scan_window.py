@@ -1,6 +1,8 @@
 """Exploration: p_c, q* and windows over Tbar in 0.0100..0.0125 (issue 5, item 2)."""
 import sys
+
 import numpy as np
+
 from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy
 

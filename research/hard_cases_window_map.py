@@ -4,8 +4,10 @@ Prints, per Tbar, the intervals of p (grid resolution dp) where the D_R criterio
 fires, and the x* ranges; compares with critical_pressure.
 """
 import sys
+
 import numpy as np
-from shellbuckle.rg.criteria import margin, critical_pressure
+
+from shellbuckle.rg.criteria import critical_pressure, margin
 from shellbuckle.rg.flow import Accuracy
 
 A = Accuracy(rtol=1e-10, atol=1e-12, p_tol=1e-9)

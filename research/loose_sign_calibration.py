@@ -17,7 +17,7 @@ from shellbuckle.rg.margin import _R_TRUST
 # D_R, kappa: loose signs are not counted as trusted this close to the root (the guard tried in
 # the session of issue 11, not adopted: docs/notes/numerics/, "Loose flows for D_R and kappa")
 _NEAR_ROOT = 1e-6
-from shellbuckle.rg.flow import Accuracy
+from shellbuckle.rg.flow import Accuracy  # noqa: E402
 
 TBARS = (1e-3, 1.6e-3, 3e-3, 6e-3, 0.01, 0.0123, 0.1, 1.0, 10.0, 100.0, 1000.0)
 GAMMAS = (1e8, 1e4)

@@ -140,16 +140,16 @@ def flow(tbar, p, delta, method="Radau", rtol=1e-12, atol=1e-14, max_steps=20_00
             traj.append((sv.t, *u, rn))
         if rn <= delta:
             dn = sv.dense_output()
-            tc = brentq(lambda t: r_of(dn(t)) - delta, sv.t_old, sv.t, xtol=1e-15, rtol=1e-15)
+            tc = brentq(lambda t: r_of(dn(t)) - delta, sv.t_old, sv.t, xtol=1e-15, rtol=1e-15)  # noqa: B023 - called at once, inside the loop
             min_r, s_min, tau_min, status = delta, dn(tc)[0], tc, "hit"
             break
         if u[0] >= s_end or (sl_old < 0.0 < sln):
             dn = sv.dense_output()
             hi = sv.t
             if u[0] >= s_end:
-                hi = brentq(lambda t: dn(t)[0] - s_end, sv.t_old, sv.t, xtol=1e-15)
+                hi = brentq(lambda t: dn(t)[0] - s_end, sv.t_old, sv.t, xtol=1e-15)  # noqa: B023 - called at once, inside the loop
             if sl_old < 0.0:
-                res = minimize_scalar(lambda t: r_of(dn(t)), bounds=(sv.t_old, hi), method="bounded",
+                res = minimize_scalar(lambda t: r_of(dn(t)), bounds=(sv.t_old, hi), method="bounded",  # noqa: B023 - called at once, inside the loop
                                       options={"xatol": 1e-14})
                 if res.fun < min_r:
                     min_r, s_min, tau_min = float(res.fun), dn(res.x)[0], float(res.x)

@@ -10,8 +10,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from shellbuckle.rg.flow import Accuracy
-
 from shellbuckle.params import (  # noqa: F401 - the names are defined once, in params; api re-exports them
     ACTIVATION_CRITERIA,
     ALL_CRITERIA,
@@ -19,6 +17,7 @@ from shellbuckle.params import (  # noqa: F401 - the names are defined once, in 
     RG_CRITERIA,
     SIMULATION_CRITERIA,
 )
+from shellbuckle.rg.flow import Accuracy
 
 
 def _contract_keys():
@@ -48,8 +47,7 @@ def regime_flags(gamma: float) -> tuple[set, list]:
 
 def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model, model, model_params, options):
     """(result object, record) of one point: the one path of pc_record and critical_pressure."""
-    from shellbuckle import errors
-    from shellbuckle import params
+    from shellbuckle import errors, params
 
     tbar, gamma = params.check("tbar", tbar), params.check("gamma", gamma)
     nu, ln_time_ratio = params.check("nu", nu), params.check("ln_time_ratio", ln_time_ratio)
@@ -235,8 +233,7 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
     flag ``nonfinite``; a fit used outside its nu or p range carries ``outside_validity``."""
     import math
 
-    from shellbuckle import errors, validity
-    from shellbuckle import params
+    from shellbuckle import errors, params, validity
 
     if model not in BARRIER_MODELS:
         raise errors.InputError(f"model = {model!r}: must be one of {', '.join(BARRIER_MODELS)}")

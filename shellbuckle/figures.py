@@ -17,9 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shellbuckle import errors, validity
-from shellbuckle import formats
-from shellbuckle import params
+from shellbuckle import errors, formats, params, validity
 from shellbuckle.api import pc_point
 from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy, boundary_x, renormalized_flow

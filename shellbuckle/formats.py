@@ -6,6 +6,7 @@ import math
 
 from shellbuckle.errors import InputError, ResourceError
 
+
 def check_output_file(path, what: str) -> None:
     """Before any work: ``path`` can be a new or existing file (its directory exists and is writable)."""
     import os

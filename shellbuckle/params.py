@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 from shellbuckle.errors import InputError
 
+
 @dataclass(frozen=True)
 class Range:
     """The allowed values of one parameter: lo..hi (None: unbounded), open or closed ends, float or int."""

@@ -24,7 +24,7 @@ FORMATS = ("png", "svg")
 DPI = 130
 
 
-from shellbuckle.errors import InputError
+from shellbuckle.errors import InputError  # noqa: E402
 
 
 class PlotError(InputError):

@@ -10,7 +10,7 @@ diagram integrands) are transcribed here.  Each is labelled with its equation in
 import sympy as sp
 
 from derive.loops import D0 as D  # noqa: F401
-from derive.model import Lam, R0, Y, kT, kappa, p
+from derive.model import R0, Lam, Y, kappa, kT, p
 from derive.printed import (  # noqa: F401 - re-exported for tests/test_derivation.py
     RESCALING,
     I_kappa1_corrected,

@@ -191,8 +191,8 @@ def test_unbuckling_and_maxwell_pressure():
         assert abs(x_cu / gb.unbuckling_pressure_ratio(gamma, nu, CPOG) - 1) < 1e-8
 
         def dF(x):  # buckled (u = 1, ub = 0) minus compressed sphere
-            ui = gb.sphere_volume_deficit(x, gamma, nu)
-            return gb.enthalpy(x, 0.0, 1.0, gamma, nu, CPOG) - gb.enthalpy(x, ui, ui, gamma, nu, CPOG)
+            ui = gb.sphere_volume_deficit(x, gamma, nu)  # noqa: B023 - called at once, inside the loop
+            return gb.enthalpy(x, 0.0, 1.0, gamma, nu, CPOG) - gb.enthalpy(x, ui, ui, gamma, nu, CPOG)  # noqa: B023 - called at once, inside the loop
 
         x_c1 = brentq(dF, 0.5 * x_cu, 3 * x_cu, xtol=1e-16)
         ratio = x_c1 / x_cu

@@ -21,8 +21,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from shellbuckle import cli, errors
-from shellbuckle import params
+from shellbuckle import cli, errors, params
 
 NUMBER_WORD = re.compile(r"(?<![A-Za-z_])[-+]?(nan|inf|infinity)(?![A-Za-z_])", re.IGNORECASE)
 CHEAP = {"pc", "flow", "ranges"}
@@ -103,7 +102,7 @@ def argv_for(draw, name):
     opts, pos = _options(p)
     cheap = name in CHEAP
     argv = [name]
-    for a in pos:
+    for _a in pos:
         argv.append(draw(st.sampled_from(["x.toml", "/nonexistent/x.toml", "", "-", "/", "nan"])))
     bad_done = False
     must_be_bad = not cheap

@@ -5,12 +5,12 @@ as whole rational functions: both sides are brought to one fraction and the
 numerator, with the shell kernel D substituted, must expand to zero.
 """
 
-import sympy as sp
-import pytest
-
 import paper_forms as paper
+import pytest
+import sympy as sp
+
 from derive import loops, rg
-from derive.model import DIMENSIONS, Lam, R0, Y, kT, kappa, p, paper_model, zeta_f
+from derive.model import DIMENSIONS, R0, Lam, Y, kappa, kT, p, paper_model, zeta_f
 from derive.series import Ser
 
 MODEL = paper_model()

@@ -11,9 +11,7 @@ import re
 
 import pytest
 
-from shellbuckle import cli, errors, sweep, validity
-from shellbuckle import formats
-from shellbuckle import params
+from shellbuckle import cli, errors, formats, params, sweep, validity
 from shellbuckle.errors import InputError
 from shellbuckle.params import RANGES, Range
 

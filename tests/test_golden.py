@@ -2,9 +2,8 @@
 
 import json
 
-import pytest
-
 import golden
+import pytest
 
 with open(golden.PATH) as _fh:
     RECORDED = json.load(_fh)

@@ -13,8 +13,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import shellbuckle as sb
-from shellbuckle import errors, validity
-from shellbuckle import params
+from shellbuckle import errors, params, validity
 from shellbuckle.api import pc_record
 from shellbuckle.barrier.fits import FIT_NU_MAX, FIT_NU_MIN
 from shellbuckle.errors import InputError

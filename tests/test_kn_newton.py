@@ -11,10 +11,10 @@ import pytest
 import sympy as sp
 
 from shellbuckle.rg import criteria as C
+from shellbuckle.rg import flow
 from shellbuckle.rg import kn as K
 from shellbuckle.rg import margin as M
 from shellbuckle.rg import scan as S
-from shellbuckle.rg import flow
 from shellbuckle.rg.flow import Accuracy
 
 ACC8 = Accuracy(p_tol=1e-8)

@@ -77,7 +77,7 @@ def test_no_module_or_function_too_long():
 
 def test_every_module_says_what_it_is_for():
     missing = []
-    for m, path in modules().items():
+    for path in modules().values():
         doc = ast.get_docstring(ast.parse(open(path).read(), path))
         if not (doc and doc.strip().splitlines()[0].strip()):
             missing.append(os.path.relpath(path, ROOT))

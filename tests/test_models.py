@@ -320,7 +320,7 @@ def test_flat_plate_limit_of_the_paper_variants(name, g_star, eta):
     curved-shell terms (g* = 64 pi/15, eta = 4/5 as for the paper); the frozen projector does not
     have the flat membrane's one-loop limit (docs/models.md)."""
     from derive import loops
-    from derive.model import Lam, R0, Y, kT, kappa, p, zeta_f
+    from derive.model import R0, Lam, Y, kappa, kT, p, zeta_f
     from derive.models import BUILTIN
 
     fl = rg.flow(BUILTIN[name]())

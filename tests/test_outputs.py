@@ -14,11 +14,11 @@ import pytest
 xr = pytest.importorskip("xarray")
 pytest.importorskip("matplotlib")
 
-import shellbuckle as sb
-from shellbuckle import plots
-from shellbuckle.progress import Progress
-from shellbuckle.rg.flow import Accuracy
-from shellbuckle.sweep import run_sweep
+import shellbuckle as sb  # noqa: E402
+from shellbuckle import plots  # noqa: E402
+from shellbuckle.progress import Progress  # noqa: E402
+from shellbuckle.rg.flow import Accuracy  # noqa: E402
+from shellbuckle.sweep import run_sweep  # noqa: E402
 
 PNG = b"\x89PNG\r\n\x1a\n"
 SPEC = {

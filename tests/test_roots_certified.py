@@ -24,9 +24,9 @@ from hypothesis import strategies as st
 
 from shellbuckle import models
 from shellbuckle.rg import criteria as C
+from shellbuckle.rg import flow
 from shellbuckle.rg import scan as S
 from shellbuckle.rg import zero as Z
-from shellbuckle.rg import flow
 from shellbuckle.rg.flow import Accuracy
 
 ROOT = Path(__file__).resolve().parent.parent

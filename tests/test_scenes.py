@@ -10,12 +10,12 @@ import warnings
 import pytest
 
 from shellbuckle import cli
+from shellbuckle import scenes as sc
+from shellbuckle.api import pc_record
 from shellbuckle.rg import criteria
 from shellbuckle.rg import flow as _flow
-from shellbuckle import scenes as sc
-from shellbuckle.scenes import units
-from shellbuckle.api import pc_record
 from shellbuckle.rg.flow import Accuracy
+from shellbuckle.scenes import units
 
 LOOSE = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
 KT300 = sc.K_B * 300.0

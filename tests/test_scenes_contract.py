@@ -15,8 +15,8 @@ from hypothesis import strategies as st
 
 from shellbuckle import api, cli, errors, validity
 from shellbuckle import scenes as sc
-from shellbuckle.scenes import run as scene_run
 from shellbuckle.rg.flow import Accuracy
+from shellbuckle.scenes import run as scene_run
 
 LOOSE = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
 LOOSE_TOML = "[accuracy]\nrtol = 1e-8\natol = 1e-10\np_tol = 1e-8\n"

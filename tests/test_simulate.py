@@ -2,13 +2,12 @@
 
 import numpy as np
 import pytest
+import simulate_testmodels as tm  # tests/simulate_testmodels.py (test energies)
 
 from shellbuckle.simulate import langevin as L
 from shellbuckle.simulate import rng
 from shellbuckle.simulate import run as R
 from shellbuckle.simulate import spectrum as S
-
-import simulate_testmodels as tm  # tests/simulate_testmodels.py (test energies)
 
 
 def test_xoshiro_reference_stream():

@@ -12,8 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from shellbuckle import errors
-from shellbuckle import params
+from shellbuckle import errors, params
 from shellbuckle.cli import main
 
 ROOT = Path(__file__).resolve().parents[1]

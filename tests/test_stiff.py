@@ -192,8 +192,8 @@ def test_kn_newton_path_agrees_with_brent_path_in_fewer_flows(tbar):
 
 
 def test_hermite_dip_test_flags_a_hidden_minimum():
-    from shellbuckle.rg.margin import Margin
     from shellbuckle.rg.kn import hermite_dips
+    from shellbuckle.rg.margin import Margin
 
     def m(v, d):
         return Margin(v, 1.0, None, _slope=d)

@@ -17,13 +17,12 @@ from pathlib import Path
 import pytest
 
 from shellbuckle import sweep
-from shellbuckle.cli import sweep as sweep_cli
-from shellbuckle.sweep import journal
-from shellbuckle.sweep import rows as row_format
 from shellbuckle.api import pc_record
+from shellbuckle.cli import sweep as sweep_cli
 from shellbuckle.progress import Progress, format_duration
 from shellbuckle.rg.flow import Accuracy
-from shellbuckle.sweep import COLUMNS, VOLATILE_COLUMNS, SpecError, SweepError, run_sweep
+from shellbuckle.sweep import COLUMNS, VOLATILE_COLUMNS, SpecError, SweepError, journal, run_sweep
+from shellbuckle.sweep import rows as row_format
 
 ROOT = Path(__file__).resolve().parents[1]
 LOOSE = {"rtol": 1e-8, "atol": 1e-10}
@@ -656,8 +655,8 @@ def test_bench_process_flows_match_the_kernel_signature():
 
     import numpy as np
 
-    from shellbuckle.rg.flow import boundary_x, cutoff_x
     from shellbuckle.bench import sweep as bench
+    from shellbuckle.rg.flow import boundary_x, cutoff_x
 
     tbar = np.array([1.0, 10.0])
     s0 = np.array([-math.log(cutoff_x(t)) for t in tbar])

@@ -17,7 +17,6 @@ from ..model import (
     PAPER_VERTEX_TERMS,
     R0,
     Coupling,
-    ModelError,
     ModelFileError,
     Parameter,
     ShellModel,
@@ -28,6 +27,7 @@ from ..model import (
     paper_model,
     paper_vertices,
 )
+from ..model import ModelError as ModelError
 
 sigma = sp.Symbol("sigma", real=True)  # surface tension [E L^-2]
 kappa_6 = sp.Symbol("kappa_6", positive=True)  # higher-order bending [E L^2]

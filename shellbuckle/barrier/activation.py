@@ -23,13 +23,11 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, field
 
-
 from generated import barrier as gb
-
 from shellbuckle.barrier.fits import (
-    MODELS,
     FIT_NU_MAX,
     FIT_NU_MIN,
+    MODELS,
     POG_MAX_P_RATIO,
     THREE_HALVES,
     _f_nu,
@@ -124,7 +122,7 @@ def solve_piecewise_decreasing(pieces, target: float):
             if g(hi) - target >= 0.0:  # only the clamp reaches the target (rounding at x0)
                 return hi, []
             a = lo if lo > 0.0 else _lower_bracket(g, target, hi)
-            x = _root(lambda t: g(t) - target, a, hi, XTOL, MAXITER)
+            x = _root(lambda t: g(t) - target, a, hi, XTOL, MAXITER)  # noqa: B023 - called at once, inside the loop
             flags = []
             if not last and pieces[k + 1][2](hi) > target:
                 flags.append("jump_ambiguous")  # f rises above target again after the breakpoint hi

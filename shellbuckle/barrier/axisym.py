@@ -30,8 +30,20 @@ from scipy.linalg import eig_banded, solve_banded
 from scipy.optimize import brentq
 
 from shellbuckle.barrier.meridian import (  # noqa: F401  (the model's names, re-exported for callers of axisym)
-    BW, NewtonFailure, NewtonStats, Shell, _dirichlet, _sym_to_general, compressed_sphere, critical_pressure,
-    default_elements, elastic_length, lowest_eigenvalue, newton, numerical_critical_pressure, sphere_radius_estimate,
+    BW,
+    NewtonFailure,
+    NewtonStats,
+    Shell,
+    _dirichlet,
+    _sym_to_general,
+    compressed_sphere,
+    critical_pressure,
+    default_elements,
+    elastic_length,
+    lowest_eigenvalue,
+    newton,
+    numerical_critical_pressure,
+    sphere_radius_estimate,
     uniform_nodes,
 )
 

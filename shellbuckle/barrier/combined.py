@@ -27,10 +27,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from generated import classical as _classical
-
-from shellbuckle.rg import flow as _flow
 from shellbuckle.barrier.activation import activation_pc
 from shellbuckle.barrier.fits import THREE_HALVES
+from shellbuckle.rg import flow as _flow
 from shellbuckle.rg.contract import PcContract
 from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy

@@ -23,8 +23,8 @@ from collections.abc import Callable
 import numpy as np
 
 from generated import barrier as gb
-
 from shellbuckle.params import FIT_MODELS as MODELS  # noqa: E402
+
 FITS = ("literal", "continuous")
 THREE_HALVES = 1.5
 POG_MAX_P_RATIO, FIT_NU_MIN, FIT_NU_MAX = gb.validity_bounds()

@@ -158,7 +158,7 @@ def newton(shell: Shell, x0, fixed, mode="min", tol=1e-26, maxit=60, stats: Newt
     x = x0.copy()
     stats = stats if stats is not None else NewtonStats()
     dec_prev = float("inf")
-    for it in range(maxit):
+    for _it in range(maxit):
         E, g, ab = shell.egh(x)
         gf, abf = _dirichlet(g, ab, fixed, diag=max(1.0, float(np.max(ab[BW]))))
         if mode == "critical":
@@ -177,7 +177,7 @@ def newton(shell: Shell, x0, fixed, mode="min", tol=1e-26, maxit=60, stats: Newt
                     stats.shifted += 1
                     stats.last_pd = False
                     if shift > dmax:
-                        raise NewtonFailure("Hessian shift exceeded the diagonal scale")
+                        raise NewtonFailure("Hessian shift exceeded the diagonal scale") from None
         stats.solves += 1
         stats.iterations += 1
         dec = -float(gf @ dx)

@@ -37,7 +37,6 @@ import numpy as np
 import scipy.sparse as sps
 
 from generated import shell3d as _k
-
 from shellbuckle.shell3d import minimize as mn
 from shellbuckle.shell3d.energy import ShellEnergy, critical_pressure
 from shellbuckle.shell3d.linalg import cholesky

@@ -60,7 +60,6 @@ def prange_vs_processes(n_flows: int = 400, workers: int = 2) -> list[tuple[str,
     import numpy as np
 
     from generated import rg_flow as g
-
     from shellbuckle.rg.flow import boundary_x, cutoff_x
 
     rng = np.random.default_rng(0)

@@ -16,11 +16,8 @@ import json
 import math
 import sys
 
-from shellbuckle import __version__, errors, validity
-from shellbuckle.cli import boundary
-from shellbuckle import formats
-from shellbuckle.cli import options
-from shellbuckle import params
+from shellbuckle import __version__, errors, formats, params, validity
+from shellbuckle.cli import boundary, options
 
 
 def _accuracy_args(p):

@@ -7,6 +7,7 @@ import json
 
 from shellbuckle.barrier.axisym import BarrierResult, barrier
 
+
 def _plot(res: BarrierResult, path: str, fmt: str | None = None):
     from shellbuckle.plots import barrier_figure, save
 
@@ -72,7 +73,6 @@ def _cli_barrier(args) -> int:
     best_effort = bool(getattr(args, "best_effort", False))
     if getattr(args, "method", "axisym") != "axisym":
         from shellbuckle.errors import InputError
-
         from shellbuckle.shell3d.study import barrier_record
 
         if args.plot:

@@ -138,7 +138,7 @@ def _ints(text: str, flag: str) -> list[int]:
     try:
         return [int(s) for s in text.split(",") if s]
     except ValueError:
-        raise UsageError(f"{flag} = {text!r}: comma-separated whole numbers expected, e.g. 16,24", "shellbuckle bench")
+        raise UsageError(f"{flag} = {text!r}: comma-separated whole numbers expected, e.g. 16,24", "shellbuckle bench") from None
 
 
 def _shell3d(a) -> int:

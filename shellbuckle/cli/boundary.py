@@ -5,6 +5,7 @@ from __future__ import annotations
 from shellbuckle import logs
 from shellbuckle.errors import EXIT_INPUT, EXIT_INTERNAL, EXIT_INTERRUPTED, classify
 
+
 def report(exc: BaseException, command: str = "", debug: bool = False, stream=None) -> int:
     """Print one line for ``exc`` (the traceback too with debug) and return its exit code."""
     import sys

@@ -7,6 +7,7 @@ import argparse
 from shellbuckle.errors import UsageError
 from shellbuckle.params import RANGES, _short
 
+
 def add_argument(parser, flag: str, name: str | None = None, help: str = "", **kw):
     """``parser.add_argument(flag, type=<range check>, help=help + allowed range)``.
 

@@ -7,8 +7,10 @@ import csv
 
 from shellbuckle.cli import options
 from shellbuckle.shell3d import minimize as mn
-from shellbuckle.shell3d import ranges  # noqa: F401  (registers the shape_* ranges)
-from shellbuckle.shell3d import shapes
+from shellbuckle.shell3d import (
+    ranges,  # noqa: F401  (registers the shape_* ranges)
+    shapes,
+)
 from shellbuckle.shell3d.energy import ShellEnergy, critical_pressure
 from shellbuckle.shell3d.mesh import MESHES, frequency_for
 

@@ -41,8 +41,15 @@ from shellbuckle.rg.kn import newton_root
 from shellbuckle.rg.margin import BracketError, Margin, MarginCache, margin  # noqa: F401  (public names of rg.criteria)
 from shellbuckle.rg.record import CriticalPressure, PcDraft, accuracy_dict
 from shellbuckle.rg.roots import NoSignChange
-from shellbuckle.rg.scan import brent_between, expand_bracket, first_cell, jumps_at, kappa_bracket, merge_intervals
-from shellbuckle.rg.scan import window_check
+from shellbuckle.rg.scan import (
+    brent_between,
+    expand_bracket,
+    first_cell,
+    jumps_at,
+    kappa_bracket,
+    merge_intervals,
+    window_check,
+)
 from shellbuckle.rg.zero import zero_temperature
 
 

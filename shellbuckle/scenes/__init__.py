@@ -45,7 +45,13 @@ from shellbuckle.scenes.report import format_table
 from shellbuckle.scenes.results import BarrierEntry, Cost, CriticalPressureEntry, FlowEntry, SceneResult
 from shellbuckle.scenes.run import FLOW_POINTS, run_scene
 from shellbuckle.scenes.spec import (
-    DEFAULT_OUTPUTS, DEFAULT_SCENES, OUTPUTS, Scene, default_scene_paths, default_scenes, load_scene,
+    DEFAULT_OUTPUTS,
+    DEFAULT_SCENES,
+    OUTPUTS,
+    Scene,
+    default_scene_paths,
+    default_scenes,
+    load_scene,
 )
 from shellbuckle.scenes.units import DIMENSIONS, K_B, quantity, unit_registry
 

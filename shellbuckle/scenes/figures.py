@@ -10,6 +10,7 @@ from pathlib import Path
 from shellbuckle.params import FIT_MODELS
 from shellbuckle.plots import barrier_landscape_figure, fit_barrier_curves, flow_figure, save
 
+
 def _scene_extra(scene, res) -> str:
     p = res.parameters
     bits = []

@@ -8,11 +8,9 @@ import time
 
 from shellbuckle import validity
 from shellbuckle.errors import InputError
-from shellbuckle.params import RANGES
+from shellbuckle.params import FIT_MODELS, RANGES
 from shellbuckle.rg import flow as _flow
-from shellbuckle.params import FIT_MODELS
 from shellbuckle.scenes.results import Cost
-
 
 _ROW_ERRORS = (RuntimeError, ValueError, ArithmeticError)  # numpy's LinAlgError is a ValueError
 

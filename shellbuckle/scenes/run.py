@@ -14,7 +14,13 @@ from shellbuckle import api, validity
 from shellbuckle.rg import flow as _flow
 from shellbuckle.scenes.checks import SceneWarning, _safe
 from shellbuckle.scenes.records import (
-    _ROW_ERRORS, _barrier_record, _computed, _failure, _paper_component, _pc_record, _simulated_activation_pc,
+    _ROW_ERRORS,
+    _barrier_record,
+    _computed,
+    _failure,
+    _paper_component,
+    _pc_record,
+    _simulated_activation_pc,
     scene_trajectory,
 )
 from shellbuckle.scenes.results import BarrierEntry, Cost, CriticalPressureEntry, FlowEntry, SceneResult

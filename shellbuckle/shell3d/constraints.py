@@ -44,8 +44,8 @@ import scipy.sparse.linalg as spla
 from .energy import ShellEnergy
 from .kkt import (  # noqa: F401  (BACKENDS, _KSystem, _SparseSolve: used by the benches and tests through here)
     BACKENDS,
-    _KSystem,
     _kkt_solve,
+    _KSystem,
     _SparseSolve,
     resolve_backend,
     tangent_lowest,

@@ -145,7 +145,7 @@ def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: flo
     nfac = 0
     it = 0
     converged = False
-    for it in range(1, maxit + 1):
+    for it in range(1, maxit + 1):  # noqa: B007 - the count is returned after the loop
         gf = g[free]
         gn = float(np.abs(gf).max())
         if gn < gtol:

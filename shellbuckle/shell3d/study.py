@@ -202,8 +202,7 @@ def mesh_sequence(kind: str, frequency: int) -> list[int]:
 
 def default_vertices(gamma: float, kind: str = "ico") -> int:
     """The resolved default mesh: min_resolved_vertices, or InputError when it exceeds the allowed range."""
-    from shellbuckle import errors
-    from shellbuckle import params
+    from shellbuckle import errors, params
 
     from . import ranges  # noqa: F401  (registers shape_vertices)
 
@@ -258,8 +257,7 @@ def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: s
     stability before its force-free point (F_B is then a lower bound of the constrained maximum), no_answer when no
     step is stable; under_resolved below MIN_EDGES_PER_ELASTIC_LENGTH; order_unconfirmed (error_estimate and
     F_B_richardson null) when the sequence does not give an order within EXPECTED_ORDER +- ORDER_TOLERANCE."""
-    from shellbuckle import errors, validity
-    from shellbuckle import params
+    from shellbuckle import errors, params, validity
 
     from . import ranges  # noqa: F401
     from .mesh import frequency_for

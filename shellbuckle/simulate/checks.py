@@ -33,8 +33,7 @@ import math
 import numpy as np
 
 from generated import classical as _cl
-from shellbuckle import errors
-from shellbuckle import formats
+from shellbuckle import errors, formats
 from shellbuckle import validity as _validity  # the one table of flags
 
 MIN_EDGES_PER_L_EL = 2.0

@@ -87,7 +87,7 @@ def pc_figure(records, theory):
                              ("combined_dr_renormalized_L5", "combined, renorm. Tbar (ln=5)", (0, (5, 1, 1, 1)))):
             ax.plot(T, [t.get(key) if t.get(key) is not None else np.nan for t in th], linestyle=st, marker=".",
                     label=lab)
-        for (gg, tb, rate), (m, e, n) in tab.items():
+        for (gg, tb, rate), (m, e, n) in tab.items():  # noqa: B007
             if gg != g:
                 continue
             ax.errorbar([tb * (1.08 if rate > 3e-4 else 1.0)], [m], yerr=[e], fmt="o" if rate < 3e-4 else "s",
