@@ -9,7 +9,7 @@ points; gap = F_fixed-z - F_free, in units of the z-free maximum.
 --png draws Fig. Shapes from the file (matplotlib, the plot extra): one panel per (p/p_c, mesh, V), F against
 Delta R^2 for the z-free curve (forward solid, reverse dashed; accepted states only), the fixed-z curves
 (colour = zeta), their z-only minima (the paper's green dots), the Brent maxima, the axisymmetric barrier and,
-from --saddles (records of shellbuckle.shell3d.study.saddle_barrier), the index-1 saddle on the same mesh."""
+from --saddles (records of shellbuckle.shell3d.records.saddle_barrier), the index-1 saddle on the same mesh."""
 
 import itertools
 import json

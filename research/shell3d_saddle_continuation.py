@@ -4,7 +4,7 @@ At gamma = 1e5, p/p_c = 0.85 and 0.95 the eigenvector-following search started f
 barrier shape runs into the collapsed shell (flagged: not converged, 4 negative eigenvalues).  Here the
 search at each pressure of a ladder starts from the saddle of the previous pressure on the same mesh;
 the first rung starts from the axisymmetric shape.  One JSON line per rung is appended to OUT (records
-of shellbuckle.shell3d.study.saddle_barrier with "start": "continuation").
+of shellbuckle.shell3d.records.saddle_barrier with "start": "continuation").
 
     nice -n 10 python research/shell3d_saddle_continuation.py OUT GAMMA N P1,P2,...
 """
@@ -13,7 +13,7 @@ import json
 import sys
 
 from shellbuckle.barrier.axisym import barrier as axisym_barrier
-from shellbuckle.shell3d.study import saddle_barrier
+from shellbuckle.shell3d.records import saddle_barrier
 
 
 def main(argv):

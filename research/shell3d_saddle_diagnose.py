@@ -15,7 +15,7 @@ import numpy as np
 
 from shellbuckle.barrier.axisym import barrier as axisym_barrier
 from shellbuckle.shell3d import saddle as sd
-from shellbuckle.shell3d.study import _setup
+from shellbuckle.shell3d.records import _setup
 
 
 class JsonlTrace(list):

@@ -1,7 +1,7 @@
 """Saddles at gamma 1e4 / 1e5 (issue 13, docs/notes/shapes/ "Saddles at gamma 1e4/1e5"): mesh series per point.
 
 Appends one JSON line per (gamma, p/p_c, method, mesh, n, grading) to OUT (skips lines already there, so a
-killed run resumes).  method 'saddle': shellbuckle.shell3d.study.saddle_barrier (index-1 saddle from the
+killed run resumes).  method 'saddle': shellbuckle.shell3d.records.saddle_barrier (index-1 saddle from the
 axisymmetric start); 'mesh': study.constrained_barrier (the pole-distance constrained estimate).
 
     nice -n 10 python research/shell3d_saddle_scale.py OUT GAMMA P_RATIO[,P_RATIO...] METHOD N[,N...] [GRADING]
@@ -20,8 +20,8 @@ import time
 from pathlib import Path
 
 from shellbuckle.barrier.axisym import barrier as axisym_barrier
+from shellbuckle.shell3d.records import constrained_barrier, saddle_barrier
 from shellbuckle.shell3d.saddle import TRUST_VERSION
-from shellbuckle.shell3d.study import constrained_barrier, saddle_barrier
 
 sys.path.insert(0, str(Path(__file__).parent))
 from shell3d_saddle_diagnose import JsonlTrace

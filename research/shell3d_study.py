@@ -10,7 +10,7 @@ Prints one JSON line per mesh.  Usage: python research/shell3d_study.py GAMMA P_
 import json
 import sys
 
-from shellbuckle.shell3d.study import saddle_barrier
+from shellbuckle.shell3d.records import saddle_barrier
 
 if __name__ == "__main__":
     gamma, pr, kind = float(sys.argv[1]), float(sys.argv[2]), sys.argv[3]

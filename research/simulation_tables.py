@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from shellbuckle.simulate.study import load_journal
+from shellbuckle.simulate.grid import load_journal
 
 D = Path(__file__).resolve().parent.parent / "docs" / "data"
 

@@ -46,7 +46,7 @@ def _chunk(args):
     return rows
 
 
-def pc_curve(tbars, gamma=1e8, criteria=("dr", "kn", "kappa"), accuracy=Accuracy(), processes=None,
+def pc_curve(tbars, gamma=1e8, criteria=params.RG_CRITERIA, accuracy=Accuracy(), processes=None,
              check_interval=False, progress=None):
     """p_c(T)/p_c(0) over tbars for each criterion: a list of row dicts (FIELDS).
 
@@ -170,7 +170,7 @@ def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accur
     say = log if not progress else (lambda m: bar.write(m, log))
     t0 = time.perf_counter()
     bar.set_label("Fig. pcs")
-    data["pcs"] = pc_curve(tb, 1e8, ("dr", "kn", "kappa"), accuracy, processes, progress=bar)
+    data["pcs"] = pc_curve(tb, 1e8, params.RG_CRITERIA, accuracy, processes, progress=bar)
     say(f"pcs: {len(data['pcs'])} critical pressures in {time.perf_counter() - t0:.1f} s")
     t1 = time.perf_counter()
     rows = []

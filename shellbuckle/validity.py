@@ -46,7 +46,7 @@ _FLAGS = (
                                              "buckled pressure (a dip narrower than the scan, a non-finite margin)",
          set_by="rg.criteria (the margin scan)"),
     Flag("not_a_saddle", EXIT_NUMERICAL, "the 3D stationary point does not have exactly one negative eigenvalue",
-         set_by="shell3d.study (barrier --method saddle)"),
+         set_by="shell3d.records (barrier --method saddle)"),
     Flag("nonfinite", EXIT_NUMERICAL, "a reported number is NaN or infinite",
          set_by="api.barrier (F_B/kT beyond the float range); validity.flow; simulate (a non-finite enthalpy)"),
     # ---- untrusted: outside the validity of the answer (exit 5)
@@ -67,14 +67,14 @@ _FLAGS = (
     Flag("order_unconfirmed", EXIT_OUTSIDE_VALIDITY, "the mesh sequence does not confirm the asymptotic range "
                                                      "(observed order far from the expected one): no error "
                                                      "estimate is given",
-         set_by="shell3d.study (three-mesh sequence)"),
+         set_by="shell3d.records (three-mesh sequence)"),
     Flag("paper_component", EXIT_OUTSIDE_VALIDITY, "a component that knows only the paper's model (its barrier "
                                                    "fits, its shell energies) produced part of an answer for "
                                                    "another model",
          set_by="api.pc_record (activation, combined of a non-paper model); scenes (barrier, simulate/saddle "
                 "activation and simulation rows of a non-paper model)"),
     Flag("branch_incomplete", EXIT_OUTSIDE_VALIDITY, "a constrained-minimum branch ended before its energy maximum",
-         set_by="shell3d.study (barrier --method mesh)"),
+         set_by="shell3d.records (barrier --method mesh)"),
     Flag("collapsed", EXIT_OUTSIDE_VALIDITY, "the simulated shell crumpled (degenerate triangles), not buckled",
          set_by="simulate.checks (a triangle below 0.1 of its rest area, a fold > 150 degrees)"),
     # ---- informative

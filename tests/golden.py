@@ -38,7 +38,7 @@ CASES = [
     ("barrier-num", "barrier", dict(p_ratio=0.5, gamma=1e8, nu=1 / 3, model="num", tbar=1.0)),
     ("barrier-pogorelov", "barrier", dict(p_ratio=0.5, gamma=1e8, nu=1 / 3, model="pogorelov", tbar=1.0)),
     ("barrier-axisym-1e4", "barrier", dict(p_ratio=0.5, gamma=1e4, nu=0.3, model="simulate")),
-    # one 3D saddle (shell3d.study.barrier_record, 642 vertices and its 0.8n, 0.64n sequence; ~3 s)
+    # one 3D saddle (shell3d.records.barrier_record, 642 vertices and its 0.8n, 0.64n sequence; ~3 s)
     ("saddle-gamma100-642", "saddle", dict(method="saddle", gamma=100.0, nu=0.3, p_ratio=0.6, n_vertices=642)),
     # one scene (every row of the built-in red blood cell scene; ~2 s)
     ("scene-red_blood_cell", "scene", dict(scene="red_blood_cell")),
@@ -68,7 +68,7 @@ def compute(kind: str, kw: dict) -> dict:
         b = barrier(**kw)
         return {"F_B_over_YR0sq": b.F_B_over_YR0sq, "F_B_over_kT": b.F_B_over_kT}
     if kind == "saddle":
-        from shellbuckle.shell3d.study import barrier_record
+        from shellbuckle.shell3d.records import barrier_record
 
         rec = barrier_record(**kw)
         return {k: rec.get(k) for k in ("F_B_over_YR2", "error_estimate", "observed_order", "flags", "trusted")}

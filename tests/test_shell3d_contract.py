@@ -15,7 +15,7 @@ from hypothesis import strategies as st
 
 from shellbuckle import errors, validity
 from shellbuckle.shell3d import minimize as mn
-from shellbuckle.shell3d import study
+from shellbuckle.shell3d import records
 from shellbuckle.shell3d.mesh import icosphere
 
 
@@ -28,12 +28,12 @@ def _no_nan(s: str):
 @given(p=st.floats(1.0, 3.0), F0=st.floats(1e-9, 1.0), c=st.floats(-50.0, 50.0).filter(lambda c: abs(c) > 1e-3),
        n=st.integers(8, 60))
 def test_observed_order_recovers_a_power_law_and_the_limit(p, F0, c, n):
-    freqs = study.mesh_sequence("ico", n)
+    freqs = records.mesh_sequence("ico", n)
     h = [1.0 / f for f in freqs]
     F = [F0 + c * F0 * x**p for x in h]
-    assert study.observed_order(h, F) == pytest.approx(p, rel=1e-6)
-    est = study.sequence_estimate(h, F)
-    assert est["order_confirmed"] == (abs(p - 2.0) <= study.ORDER_TOLERANCE)
+    assert records.observed_order(h, F) == pytest.approx(p, rel=1e-6)
+    est = records.sequence_estimate(h, F)
+    assert est["order_confirmed"] == (abs(p - 2.0) <= records.ORDER_TOLERANCE)
     if est["order_confirmed"]:
         # the estimate bounds the true error of the finest value
         assert abs(F[0] - F0) <= est["error_estimate"] * (1 + 1e-9)
@@ -44,22 +44,22 @@ def test_observed_order_recovers_a_power_law_and_the_limit(p, F0, c, n):
 
 def test_observed_order_is_none_for_an_oscillating_sequence():
     h = [1 / 30, 1 / 24, 1 / 19]
-    assert study.observed_order(h, [1.0, 0.9, 0.95]) is None  # differences change sign
-    est = study.sequence_estimate(h, [1.0, 0.9, 0.95])
+    assert records.observed_order(h, [1.0, 0.9, 0.95]) is None  # differences change sign
+    est = records.sequence_estimate(h, [1.0, 0.9, 0.95])
     assert not est["order_confirmed"] and est["error_estimate"] is None
-    assert study.sequence_estimate(h, [1.0, 0.99, 0.5])["order_confirmed"] is False  # order far from 2
+    assert records.sequence_estimate(h, [1.0, 0.99, 0.5])["order_confirmed"] is False  # order far from 2
 
 
 def test_default_mesh_is_the_smallest_resolved_one_or_refused():
-    assert study.default_vertices(1e5) == 10892  # docs/notes/shapes/: >= 1.5 edges per elastic length at gamma 1e5
+    assert records.default_vertices(1e5) == 10892  # docs/notes/shapes/: >= 1.5 edges per elastic length at gamma 1e5
     se = __import__("shellbuckle.shell3d.energy", fromlist=["ShellEnergy"]).ShellEnergy(icosphere(33), 1e5)
-    assert study.edges_per_elastic_length(se) >= study.MIN_EDGES_PER_ELASTIC_LENGTH
+    assert records.edges_per_elastic_length(se) >= records.MIN_EDGES_PER_ELASTIC_LENGTH
     se32 = type(se)(icosphere(32), 1e5)
-    assert study.edges_per_elastic_length(se32) < study.MIN_EDGES_PER_ELASTIC_LENGTH
+    assert records.edges_per_elastic_length(se32) < records.MIN_EDGES_PER_ELASTIC_LENGTH
     with pytest.raises(errors.InputError, match=r"needs vertices >= 32492, outside the allowed range \[40, 20000\]"):
-        study.default_vertices(1e6)
+        records.default_vertices(1e6)
     with pytest.raises(errors.InputError, match="vertices = 30"):
-        study.barrier_record("saddle", 100.0, 0.3, 0.5, "ico", 30)
+        records.barrier_record("saddle", 100.0, 0.3, 0.5, "ico", 30)
 
 
 # --- records and the command ---------------------------------------------------------------------------------
@@ -69,11 +69,11 @@ def test_saddle_and_mesh_barriers_agree_with_the_axisymmetric_one_within_the_rep
     elastic length; sequence 642/362/252 V).  The saddle record is trusted, its observed order confirms 2, and
     F_B and the Richardson limit lie within their estimates (plus the axisymmetric reference's own error) of the
     axisymmetric barrier."""
-    rec = study.barrier_record("saddle", 100.0, 0.3, 0.5, "ico", 642)
+    rec = records.barrier_record("saddle", 100.0, 0.3, 0.5, "ico", 642)
     assert rec["trusted"] and rec["flags"] == [] and rec["resolved"]
-    assert rec["edges_per_elastic_length"] >= study.MIN_EDGES_PER_ELASTIC_LENGTH
+    assert rec["edges_per_elastic_length"] >= records.MIN_EDGES_PER_ELASTIC_LENGTH
     assert [s["n_vertices"] for s in rec["sequence"]] == [642, 362, 252] and all(s["accepted"] for s in rec["sequence"])
-    assert abs(rec["observed_order"] - 2.0) <= study.ORDER_TOLERANCE
+    assert abs(rec["observed_order"] - 2.0) <= records.ORDER_TOLERANCE
     ax, ax_err = rec["F_B_axisym"], rec["F_B_axisym_error"]
     assert abs(rec["F_B_over_YR2"] - ax) <= rec["error_estimate"] + ax_err
     assert abs(rec["F_B_richardson"] - ax) <= rec["F_B_richardson_error"] + ax_err
@@ -87,7 +87,7 @@ def test_mesh_barrier_record_is_trusted_only_within_its_estimate():
     otherwise its flags say why.  At gamma = 100 the branch never reaches its maximum (the barrier dimple is
     1.3 R0 deep, the sweep ends at 1 R0; the same at gamma 300 and 1e3, docs/notes/shapes/), so it is a lower bound:
     branch_incomplete, below the axisymmetric barrier."""
-    rec = study.barrier_record("mesh", 100.0, 0.3, 0.5, "ico", 162)
+    rec = records.barrier_record("mesh", 100.0, 0.3, 0.5, "ico", 162)
     assert "resolved" in rec and "edges_per_elastic_length" in rec and rec["resolved"] is False
     if rec["trusted"]:
         assert abs(rec["F_B_over_YR2"] - rec["F_B_axisym"]) <= rec["error_estimate"] + rec["F_B_axisym_error"]
@@ -108,7 +108,7 @@ def test_under_resolved_barrier_command_is_flagged_and_its_json_is_finite(capsys
     assert rec["resolved"] is False and rec["trusted"] is False
     assert {"under_resolved", "order_unconfirmed"} <= set(rec["flags"])
     assert rec["error_estimate"] is None and rec["F_B_richardson"] is None and rec["F_B_over_YR2"] > 0
-    assert rec["edges_per_elastic_length"] < study.MIN_EDGES_PER_ELASTIC_LENGTH
+    assert rec["edges_per_elastic_length"] < records.MIN_EDGES_PER_ELASTIC_LENGTH
     assert main(["--best-effort", *argv[:-1]]) == 0
     out = capsys.readouterr().out
     assert "NOT TRUSTED (order_unconfirmed, under_resolved)" in out and "UNDER-RESOLVED" in out
@@ -121,7 +121,7 @@ def test_collapsed_saddle_search_is_no_answer_and_exit_3(monkeypatch, capsys):
     and JSON without NaN; the record agrees with an independent dense index check."""
     from shellbuckle.cli import main
 
-    original = study.saddle_barrier
+    original = records.saddle_barrier
     seen = []
 
     def plain(*a, **kw):
@@ -132,7 +132,7 @@ def test_collapsed_saddle_search_is_no_answer_and_exit_3(monkeypatch, capsys):
         seen.append(r)
         return r
 
-    monkeypatch.setattr(study, "saddle_barrier", plain)
+    monkeypatch.setattr(records, "saddle_barrier", plain)
     code = main(["barrier", "--gamma", "1e4", "--p-ratio", "0.95", "--method", "saddle", "--vertices", "1002",
                  "--json"])
     rec = _no_nan(capsys.readouterr().out)

@@ -12,7 +12,7 @@ import scipy.sparse as sps
 from generated import shell3d as k3
 from shellbuckle import scenes as sc
 from shellbuckle.shell3d import minimize as mn
-from shellbuckle.shell3d import study
+from shellbuckle.shell3d import records as shell3d_records
 from shellbuckle.shell3d.energy import ShellEnergy, critical_pressure
 from shellbuckle.shell3d.grading import graded
 from shellbuckle.shell3d.mesh import cubesphere, icosphere
@@ -97,10 +97,10 @@ def test_graded_mesh_is_finer_at_the_south_pole_and_stress_free():
 def test_under_resolved_saddle_is_marked_and_refused_by_the_scene():
     """gamma = 1e5 on 162 vertices (0.19 edges per elastic length): the search converges to an index-1
     stationary point whose F_B is 19x the axisymmetric barrier; the record says resolved = False."""
-    assert study.min_resolved_vertices(1e4) == 3612
+    assert shell3d_records.min_resolved_vertices(1e4) == 3612
     se = ShellEnergy(icosphere(4), 1e5)
-    assert study.edges_per_elastic_length(se) == pytest.approx(1e5**-0.25 / se.edge_length())
-    assert study.edges_per_elastic_length(se) < study.MIN_EDGES_PER_ELASTIC_LENGTH
+    assert shell3d_records.edges_per_elastic_length(se) == pytest.approx(1e5**-0.25 / se.edge_length())
+    assert shell3d_records.edges_per_elastic_length(se) < shell3d_records.MIN_EDGES_PER_ELASTIC_LENGTH
     with pytest.raises(sc.SceneError, match="saddle_vertices = 162 is under-resolved.*saddle_vertices >= 10892"):
         sc.Scene.from_dict({"shell": {"gamma": 1e5}, "conditions": {"tbar": 1.0, "p_ratio": 0.5},
                             "effects": {"activation": ["saddle"], "saddle_vertices": 162}, "outputs": ["barrier"]})
@@ -115,14 +115,14 @@ def _saddle_scene(outputs, **effects):
 def test_scene_effect_saddle_barrier_is_the_3d_saddle_with_its_cost(monkeypatch):
     s = _saddle_scene(["barrier", "kramers_time"])
     assert sc.Effects().saddle_vertices is None and sc.Effects().saddle_mesh == "ico"  # None: the resolved count
-    assert s.saddle_vertices == study.min_resolved_vertices(100.0) == 362
-    records, original = [], study.saddle_barrier
+    assert s.saddle_vertices == shell3d_records.min_resolved_vertices(100.0) == 362
+    records, original = [], shell3d_records.saddle_barrier
 
     def recorded(*args, **kw):
         records.append((args, original(*args, **kw)))
         return records[-1][1]
 
-    monkeypatch.setattr(study, "saddle_barrier", recorded)
+    monkeypatch.setattr(shell3d_records, "saddle_barrier", recorded)
     res = s.run()
     (b,) = res.barriers
     args, ref = records[0]  # the `barrier --method saddle` record: the answer's mesh first, then coarser ones
@@ -206,7 +206,7 @@ def test_saddle_by_pressure_continuation_starts_from_the_given_state():
     """saddle_barrier(start=x): the saddle of a nearby pressure as the start (research/shell3d_saddle_continuation.py).
     The continued saddle is an index-1 saddle whose F_B lies below the lower pressure's (the barrier falls
     with p), it says how it was started, and a start of the wrong size is refused."""
-    from shellbuckle.shell3d.study import saddle_barrier
+    from shellbuckle.shell3d.records import saddle_barrier
 
     a = saddle_barrier(300.0, 0.3, 0.6, "ico", 6, keep_state=True)
     b = saddle_barrier(300.0, 0.3, 0.7, "ico", 6, start=a["x"])

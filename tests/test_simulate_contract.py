@@ -192,7 +192,7 @@ def test_the_simulation_criterion_record_carries_the_simulation_flags(monkeypatc
     # the undocumented flag "ramps_without_collapse", which validity refuses), a ramp without a collapse no_answer
     from shellbuckle import validity
     from shellbuckle.api import pc_record
-    from shellbuckle.simulate import collapse, study
+    from shellbuckle.simulate import collapse, grid
     from shellbuckle.simulate.collapse import RampResult
 
     def ramp(crumpled, p):
@@ -202,7 +202,7 @@ def test_the_simulation_criterion_record_carries_the_simulation_flags(monkeypatc
                               note="crumpled: a triangle at 0.03 of its rest area" if crumpled else "")
         return f
 
-    monkeypatch.setattr(study, "mesh_pc0_cached", lambda *a: 1.0)
+    monkeypatch.setattr(grid, "mesh_pc0_cached", lambda *a: 1.0)
     monkeypatch.setattr(collapse, "compression_slope", lambda *a: 1.0)
     monkeypatch.setattr(collapse, "ramp_collapse", ramp(True, 0.3))
     rec = pc_record("simulation", 1.0, 1e3)

@@ -164,11 +164,11 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     options.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
     p.add_argument(
         "--criterion", default="dr",
-        choices=["dr", "kn", "kappa", "activation", "combined-dr", "combined-kn", "simulation"],
+        choices=list(params.ALL_CRITERIA),
     )
     options.add_argument(p, "--nu", default=1.0 / 3.0, help="Poisson ratio (activation)")
     options.add_argument(p, "--ln-time-ratio", default=1.0, help="ln(t_exp/tau)")
-    p.add_argument("--barrier-model", default="num", choices=["num", "app", "pogorelov"])
+    p.add_argument("--barrier-model", default="num", choices=list(params.FIT_MODELS))
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--model", default=None, help="built-in model name or generated model folder (default paper)")
     p.add_argument("--set", action="append", metavar="PARAM=VALUE", help="a model parameter (repeatable)")

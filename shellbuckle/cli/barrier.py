@@ -1,5 +1,5 @@
 """The `barrier` command: single-dimple energy barrier F_B, axisymmetric (shellbuckle.barrier.axisym) or 3D
-(shellbuckle.shell3d.study: constrained minima or the index-1 saddle); every record through validity.barrier."""
+(shellbuckle.shell3d.records: constrained minima or the index-1 saddle); every record through validity.barrier."""
 
 from __future__ import annotations
 
@@ -73,7 +73,7 @@ def _cli_barrier(args) -> int:
     best_effort = bool(getattr(args, "best_effort", False))
     if getattr(args, "method", "axisym") != "axisym":
         from shellbuckle.errors import InputError
-        from shellbuckle.shell3d.study import barrier_record
+        from shellbuckle.shell3d.records import barrier_record
 
         if args.plot:
             raise InputError(f"--plot = {args.plot!r}: the figure is drawn for --method axisym only, not {args.method}")

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import time
 
+from shellbuckle import params
 from shellbuckle.rg.criteria import critical_pressure
 from shellbuckle.rg.flow import Accuracy
 
@@ -36,7 +37,7 @@ def _timed(tbar, gamma, crit, acc, repeat=3):
     return res, best
 
 
-def work_precision(tbar=1.0, gamma=1e8, criteria=("dr", "kn", "kappa"), rtols=RTOLS, repeat=3, progress=None):
+def work_precision(tbar=1.0, gamma=1e8, criteria=params.RG_CRITERIA, rtols=RTOLS, repeat=3, progress=None):
     """progress: a shellbuckle.progress.Progress, advanced by one per (criterion, rtol) and per reference."""
     rows = []
     for crit in criteria:

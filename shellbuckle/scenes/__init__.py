@@ -22,7 +22,7 @@ what it cost (flows integrated, RHS evaluations, barrier evaluations, wall time)
 One path: every critical pressure of a scene is the record of
 :func:`shellbuckle.api.pc_record` (what `shellbuckle pc` prints and a sweep row holds),
 every barrier the record of the builder `barrier` uses (:func:`shellbuckle.api.barrier`
-for the fits and the axisymmetric simulation, ``shell3d.study.barrier_record`` for the 3D
+for the fits and the axisymmetric simulation, ``shell3d.records.barrier_record`` for the 3D
 saddle), and their ``converged``/``flags``/``trusted`` come from shellbuckle.validity.
 Flows and RHS evaluations are read off those records (``flows``, ``nfev``).
 Inputs are checked through the one range table (shellbuckle.params.RANGES).

@@ -181,7 +181,7 @@ class Effects:
     barrier_exponent: float = 1.5
     simulation: tuple = ()
     saddle_vertices: int | None = None  # mesh of activation "saddle" (about; ico 10 n^2 + 2, cube 12 n^2 + 2);
-    # None: the smallest resolved mesh at the scene's gamma (shell3d.study.min_resolved_vertices)
+    # None: the smallest resolved mesh at the scene's gamma (shell3d.records.min_resolved_vertices)
     saddle_mesh: str = "ico"
 
     def __post_init__(self):

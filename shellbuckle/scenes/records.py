@@ -1,4 +1,4 @@
-"""How a scene row gets its record: api.pc_record, api.barrier, the 3D saddle record (shell3d.study), the
+"""How a scene row gets its record: api.pc_record, api.barrier, the 3D saddle record (shell3d.records), the
 scene-only simulated activation p_c, and the record of a builder that raised."""
 
 from __future__ import annotations
@@ -58,10 +58,10 @@ def _simulated_barrier_over_YR0sq(scene, x: float, cost: Cost):
 
 
 def _saddle_barrier_over_YR0sq(scene, x: float, cost: Cost) -> dict:
-    """F_B = E(index-1 saddle) - E(compressed sphere) on the scene's 3D mesh (shellbuckle.shell3d.study), one
+    """F_B = E(index-1 saddle) - E(compressed sphere) on the scene's 3D mesh (shellbuckle.shell3d.records), one
     evaluation of the activation "saddle" p_c; RuntimeError unless resolved and exactly one negative eigenvalue."""
     from shellbuckle.shell3d.mesh import frequency_for
-    from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices, saddle_barrier
+    from shellbuckle.shell3d.records import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices, saddle_barrier
 
     ef = scene.effects
     if not RANGES["shape_p_ratio"].contains(x):
@@ -137,9 +137,9 @@ def _paper_component(scene, rec: dict, what: str) -> dict:
 
 
 def _saddle_record(scene, x: float, cost: Cost) -> dict:
-    """The record of `barrier --method saddle` (shell3d.study.barrier_record) on the scene's 3D mesh, its cost
+    """The record of `barrier --method saddle` (shell3d.records.barrier_record) on the scene's 3D mesh, its cost
     (searches, seconds) counted and a note that says the mesh and the ratio to the axisymmetric F_B."""
-    from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, barrier_record, min_resolved_vertices
+    from shellbuckle.shell3d.records import MIN_EDGES_PER_ELASTIC_LENGTH, barrier_record, min_resolved_vertices
 
     ef = scene.effects
     t0 = time.perf_counter()
@@ -181,7 +181,7 @@ def _api_barrier_record(scene, model: str, x: float, cost: Cost) -> dict:
 
 def _barrier_record(scene, model: str, x: float, cost: Cost) -> dict:
     """The barrier record at p/p_c(0) = x, built as `barrier` builds it: api.barrier for the fits and the
-    axisymmetric simulation, shell3d.study.barrier_record (`barrier --method saddle`) for the 3D saddle; then
+    axisymmetric simulation, shell3d.records.barrier_record (`barrier --method saddle`) for the 3D saddle; then
     validity.barrier.  F_B_over_kT = F_B/(Y R0^2) * Y R0^2/kT."""
     if model == "saddle":
         rec, what = _saddle_record(scene, x, cost), "3D shell energy"

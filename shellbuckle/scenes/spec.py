@@ -151,7 +151,7 @@ class Scene:
         s, e = self.shell, self.effects
         if s.nu > 0.5:
             raise SceneError(f"nu = {s.nu:.6g}: activation \"saddle\" (the 3D shell energy) takes nu in (-1, 0.5]")
-        from shellbuckle.shell3d.study import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices
+        from shellbuckle.shell3d.records import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices
 
         n = min_resolved_vertices(self.gamma, e.saddle_mesh)  # an under-resolved F_B is wrong by ~x19
         sv = RANGES["shape_vertices"]
@@ -183,7 +183,7 @@ class Scene:
         """Vertices of the 3D mesh of activation "saddle": as given, else the smallest resolved mesh."""
         if self.effects.saddle_vertices is not None:
             return self.effects.saddle_vertices
-        from shellbuckle.shell3d.study import min_resolved_vertices
+        from shellbuckle.shell3d.records import min_resolved_vertices
 
         return min_resolved_vertices(self.gamma, self.effects.saddle_mesh)
 

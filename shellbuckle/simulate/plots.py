@@ -10,7 +10,7 @@ import numpy as np
 
 def journal(path):
     """The records of a study journal whose status is ok."""
-    from shellbuckle.simulate.study import load_journal
+    from shellbuckle.simulate.grid import load_journal
 
     return [r for r in load_journal(path).values() if r["status"] == "ok"]
 

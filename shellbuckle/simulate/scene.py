@@ -38,8 +38,8 @@ def thermal_pc(gamma: float, tbar: float, nu: float) -> dict:
     from shellbuckle.errors import InputError
     from shellbuckle.simulate.checks import l_el
     from shellbuckle.simulate.collapse import compression_slope, ramp_collapse
+    from shellbuckle.simulate.grid import DT, FRICTION, _system, mesh_pc0_cached
     from shellbuckle.simulate.langevin import Integrator
-    from shellbuckle.simulate.study import DT, FRICTION, _system, mesh_pc0_cached
 
     n = scene_vertices(gamma)
     if n is None:
