@@ -131,7 +131,9 @@ class Coupling:
     ``runs``: renormalized by the fluctuations (its dimensionless form ``state`` is a
     variable of the flow, in units of its bare value, or of the classical p_c(0) for
     the pressure) or fixed (``value`` gives it in terms of kappa, Y, R0 and the
-    model's parameters, or a number).
+    model's parameters, or a number).  ``surface``: how it enters the energy of the closed
+    shell ("shell" for the paper's kappa, Y, p; a density in derive/surface.py's primitives;
+    None: the closed-surface solvers refuse the model by this coupling's name).
     """
 
     name: str
@@ -144,6 +146,7 @@ class Coupling:
     value: sp.Expr | None = None
     pressure: bool = False
     doc: str = ""
+    surface: sp.Expr | str | None = None
 
 
 @dataclass(frozen=True)
@@ -429,9 +432,10 @@ def dimension_of(expr, dims=DIMENSIONS):
 
 def paper_couplings() -> tuple[Coupling, ...]:
     return (
-        Coupling("kappa", kappa, 4, kappa, (1, 0), True, state="k", doc="bending rigidity"),
-        Coupling("p", p, 2, -p * R0 / 2, (1, -3), True, state="P", pressure=True, doc="pressure"),
-        Coupling("Y", Y, 0, Y / R0**2, (1, -2), True, state="y", doc="2D Young modulus"),
+        Coupling("kappa", kappa, 4, kappa, (1, 0), True, state="k", doc="bending rigidity", surface="shell"),
+        Coupling("p", p, 2, -p * R0 / 2, (1, -3), True, state="P", pressure=True, doc="pressure",
+                 surface="shell"),
+        Coupling("Y", Y, 0, Y / R0**2, (1, -2), True, state="y", doc="2D Young modulus", surface="shell"),
     )
 
 

@@ -28,6 +28,7 @@ from ..model import (
     paper_vertices,
 )
 from ..model import ModelError as ModelError
+from ..surface import AREA_STRAIN, RADIAL, VOLUME
 
 sigma = sp.Symbol("sigma", real=True)  # surface tension [E L^-2]
 kappa_6 = sp.Symbol("kappa_6", positive=True)  # higher-order bending [E L^2]
@@ -62,7 +63,7 @@ def substrate() -> ShellModel:
         "substrate",
         "A Winkler substrate k_sub f^2/2 under the shell: D += k_sub = K Y/R0^2, not renormalized.",
         extra=(Coupling("k_sub", k_sub, 0, k_sub, (1, -4), False, value=K.symbol * Y / R0**2,
-                        doc="substrate stiffness"),),
+                        doc="substrate stiffness", surface=k_sub / 2 * RADIAL**2 * (1 + AREA_STRAIN)),),
         parameters=(K,),
     )
 
@@ -73,7 +74,8 @@ def tension() -> ShellModel:
         "tension",
         "A fixed surface tension: D = kappa q^4 + (sigma - p R0/2) q^2 + Y/R0^2, sigma not renormalized.",
         extra=(Coupling("sigma", sigma, 2, sigma, (1, -2), False,
-                        value=t.symbol * 2 * sp.sqrt(kappa * Y) / R0, doc="surface tension"),),
+                        value=t.symbol * 2 * sp.sqrt(kappa * Y) / R0, doc="surface tension",
+                        surface=sigma * (AREA_STRAIN - 2 * VOLUME / R0)),),
         parameters=(t,),
     )
 
