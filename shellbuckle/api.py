@@ -185,18 +185,26 @@ def critical_pressure(tbar: float, gamma: float = 1e8, criterion: str = "dr", ac
     return res
 
 
-def flow(tbar: float, gamma: float, p_ratio: float, accuracy: Accuracy | None = None, stop_at_buckling: bool = True):
+def flow(tbar: float, gamma: float, p_ratio: float, accuracy: Accuracy | None = None, stop_at_buckling: bool = True,
+         model: str | None = None, params: dict | None = None):
     """The renormalized flow kappa_R/kappa, Y_R/Y, p_R/p_c(0), D_R R0^2/Y over x = q/q_el (Eq. BetaFunctionsR).
 
     A :class:`shellbuckle.rg.flow.Trajectory` (arrays x, k, y, P, d and a summary),
     from the cutoff Lambda down to q = pi/R0, or to where D_R reaches the buckling
-    threshold (stop_at_buckling).  Plot it with :func:`shellbuckle.plots.flow_figure`.
+    threshold (stop_at_buckling).  ``model``/``params``: a built-in model or generated folder and its
+    parameters (default: the paper's); the trajectory's ``model`` then names both.
+    Plot it with :func:`shellbuckle.plots.flow_figure`.
     """
-    from shellbuckle import params
+    from shellbuckle import models
+    from shellbuckle import params as ranges
     from shellbuckle.rg.flow import renormalized_flow
 
-    tbar, gamma, p_ratio = params.check("tbar", tbar), params.check("gamma", gamma), params.check("p_ratio", p_ratio)
-    return renormalized_flow(tbar, gamma, p_ratio, accuracy or Accuracy(), stop_at_buckling=stop_at_buckling)
+    tbar, gamma, p_ratio = ranges.check("tbar", tbar), ranges.check("gamma", gamma), ranges.check("p_ratio", p_ratio)
+    kernels, keys = models.bind(model, params)
+    tr = renormalized_flow(tbar, gamma, p_ratio, accuracy or Accuracy(), stop_at_buckling=stop_at_buckling,
+                           kernels=kernels)
+    tr.model = keys
+    return tr
 
 
 @dataclass(frozen=True)

@@ -24,10 +24,11 @@ from shellbuckle.rg.flow import Accuracy, boundary_x, renormalized_flow
 
 FIELDS = ("tbar", "gamma", "criterion", "pc_ratio", "q_star_over_q_el", "l_star_over_l_el", "l_star_over_R0",
           "boundary", "non_interval", "flows", "nfev", "converged", "flags", "trusted", "note")
+MODEL_FIELDS = ("model", "model_params", "classical_pc_ratio")  # only in the rows of a model's curves
 
 
 def _chunk(args):
-    tbars, gamma, criteria, acc, check_interval = args
+    tbars, gamma, criteria, acc, check_interval, model = args
     rows = []
     hints = {c: None for c in criteria}
     for t in tbars:
@@ -37,20 +38,22 @@ def _chunk(args):
             if c == "kappa" and dr is not None:
                 kw["dr_result"] = dr
             # the one path of `shellbuckle pc` (api.pc_point): the same record, flags and trusted
-            r, full = pc_point(c, float(t), gamma, accuracy=acc, hint=hints[c], check_interval=check_interval, **kw)
+            r, full = pc_point(c, float(t), gamma, accuracy=acc, hint=hints[c], check_interval=check_interval,
+                               **model, **kw)
             if c == "dr":
                 dr = r
             if full["pc_ratio"] is not None:
                 hints[c] = full["pc_ratio"]
-            rows.append({k: full[k] for k in FIELDS if k in full})
+            rows.append({k: full[k] for k in FIELDS + MODEL_FIELDS if k in full})
     return rows
 
 
 def pc_curve(tbars, gamma=1e8, criteria=params.RG_CRITERIA, accuracy=Accuracy(), processes=None,
-             check_interval=False, progress=None):
-    """p_c(T)/p_c(0) over tbars for each criterion: a list of row dicts (FIELDS).
+             check_interval=False, progress=None, model=None, model_params=None):
+    """p_c(T)/p_c(0) over tbars for each criterion: a list of row dicts (FIELDS, and MODEL_FIELDS with a model).
 
-    progress: a shellbuckle.progress.Progress, advanced by one per critical pressure as chunks finish."""
+    progress: a shellbuckle.progress.Progress, advanced by one per critical pressure as chunks finish;
+    model, model_params: a built-in model or generated folder and its parameters (api.pc_point's)."""
     tbars = np.asarray(tbars, dtype=float)
     gamma = params.check("gamma", gamma)
     for t in tbars:
@@ -66,7 +69,8 @@ def pc_curve(tbars, gamma=1e8, criteria=params.RG_CRITERIA, accuracy=Accuracy(),
     # cores); each chunk stays ordered in Tbar, so the p_c hints still come from a neighbour
     n = max(1, min(processes, tbars.size))
     chunks = [tbars[i::n] for i in range(n)]
-    args = [(c, gamma, crit, accuracy, check_interval) for c in chunks]
+    chosen = {} if model is None and not model_params else {"model": model, "model_params": model_params}
+    args = [(c, gamma, crit, accuracy, check_interval, chosen) for c in chunks]
     if processes == 1:
         parts = []
         for a in args:
@@ -89,20 +93,23 @@ def pc_curve(tbars, gamma=1e8, criteria=params.RG_CRITERIA, accuracy=Accuracy(),
     return ordered
 
 
-def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8), progress=None):
+def fbarr_curve(tbars, gamma=1e8, nu=1.0 / 3.0, accuracy=Accuracy(p_tol=1e-8), progress=None, model=None,
+                model_params=None):
     """Fig. Fbarr: renormalization only (D_R), activation only (Eq. bcT2) and both
     (Eq. bcT3, q* from D_R and from KN), nu = 1/3 as in the paper's figure."""
     rows = []
     for t in tbars:
         t = float(t)
         # the one path of `shellbuckle pc` (api.pc_point): each column's flags are those of its record
-        rg = {c: pc_point(c, t, gamma, accuracy=accuracy, check_interval=False) for c in ("dr", "kn")}
+        m = {} if model is None and not model_params else {"model": model, "model_params": model_params}
+        rg = {c: pc_point(c, t, gamma, accuracy=accuracy, check_interval=False, **m) for c in ("dr", "kn")}
         recs = {"renormalization_dr": rg["dr"][1], "renormalization_kn": rg["kn"][1],
-                "activation": pc_point("activation", t, gamma, nu=nu)[1]}
+                "activation": pc_point("activation", t, gamma, nu=nu, **m)[1]}
         for c in ("dr", "kn"):
             recs[f"combined_{c}"] = pc_point(f"combined-{c}", t, gamma, nu=nu, accuracy=accuracy,
-                                             rg_result=rg[c][0])[1]
+                                             rg_result=rg[c][0], **m)[1]
         row = {"tbar": t, **{k: r["pc_ratio"] for k, r in recs.items()}}
+        row.update({k: recs["renormalization_dr"][k] for k in MODEL_FIELDS if k in recs["renormalization_dr"]})
         row["untrusted"] = "; ".join(f"{k}: {' '.join(validity.untrusted(r['flags']))}"
                                      for k, r in recs.items() if not r["trusted"])
         rows.append(row)
@@ -115,7 +122,7 @@ PTJUMP_TBARS = (0.01, 0.011)  # the paper's Fig. pTJump(b): below and above the 
 PTJUMP_DP = 1e-6  # p = p_c -+ PTJUMP_DP
 
 
-def pTJump_profiles(accuracy=Accuracy(p_tol=1e-8), tbars=PTJUMP_TBARS, gamma=1e8, dp=PTJUMP_DP) -> list:
+def pTJump_profiles(accuracy=Accuracy(p_tol=1e-8), tbars=PTJUMP_TBARS, gamma=1e8, dp=PTJUMP_DP, kernels=None) -> list:
     """D_R(l) just below (stopped at the threshold) and just above p_c (integrated through) at each Tbar.
 
     The flow is discontinuous in p at p_c where l* jumps: below p_c D_R has its
@@ -128,9 +135,9 @@ def pTJump_profiles(accuracy=Accuracy(p_tol=1e-8), tbars=PTJUMP_TBARS, gamma=1e8
     accuracy = replace(accuracy, dr_method="threshold")
     prof = []
     for t in tbars:
-        pc = critical_pressure(t, gamma, "dr", accuracy).pc_ratio
+        pc = critical_pressure(t, gamma, "dr", accuracy, kernels=kernels).pc_ratio
         for side, p, through in (("below", pc - dp, False), ("above", pc + dp, True)):
-            tr = renormalized_flow(t, gamma, p, accuracy, stop_at_buckling=not through)
+            tr = renormalized_flow(t, gamma, p, accuracy, stop_at_buckling=not through, kernels=kernels)
             for x, d in zip(tr.x, tr.d):
                 prof.append({"tbar": t, "p_ratio": p, "side": side, "ell_over_R0": float(boundary_x(gamma) / x),
                              "D_R": float(d)})
@@ -147,12 +154,17 @@ def _write_csv(path: Path, rows, fields=None):
 
 
 def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accuracy=Accuracy(p_tol=1e-8),
-                processes=None, log=None, progress: bool = False) -> dict:
-    """Compute and write the CSV files; returns {name: rows}.
+                processes=None, log=None, progress: bool = False, model=None, model_params=None) -> dict:
+    """Compute and write the CSV files; returns {name: rows} (and "model": its keys, with a model).
 
     log: called with one line per figure (time and count; default: none).
-    progress: a bar on stderr counting critical pressures (tqdm on a terminal, plain lines otherwise)."""
+    progress: a bar on stderr counting critical pressures (tqdm on a terminal, plain lines otherwise).
+    model, model_params: every curve is the model's (its rows carry MODEL_FIELDS; model.json names it)."""
+    from shellbuckle import models
     from shellbuckle.progress import Progress
+
+    kernels, keys = models.bind(model, model_params)
+    m = {"model": model, "model_params": model_params} if keys else {}
 
     log = log or (lambda m: None)
     out = Path(out)
@@ -170,13 +182,13 @@ def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accur
     say = log if not progress else (lambda m: bar.write(m, log))
     t0 = time.perf_counter()
     bar.set_label("Fig. pcs")
-    data["pcs"] = pc_curve(tb, 1e8, params.RG_CRITERIA, accuracy, processes, progress=bar)
+    data["pcs"] = pc_curve(tb, 1e8, params.RG_CRITERIA, accuracy, processes, progress=bar, **m)
     say(f"pcs: {len(data['pcs'])} critical pressures in {time.perf_counter() - t0:.1f} s")
     t1 = time.perf_counter()
     rows = []
     for g in gammas:
         bar.set_label(f"Fig. non-universal, gamma = {g:g}")
-        for r in pc_curve(tb2, g, ("dr",), accuracy, processes, progress=bar):
+        for r in pc_curve(tb2, g, ("dr",), accuracy, processes, progress=bar, **m):
             r["l_el_over_R0"] = boundary_x(g)
             rows.append(r)
     data["non_universal"] = rows
@@ -184,20 +196,27 @@ def figure_data(out: Path, points=200, gammas=(1e4, 1e6, 1e8, 1e10, 1e12), accur
     t2 = time.perf_counter()
     bar.set_label("Fig. pTJump")
     data["pTJump_a"] = pc_curve(tb3, 1e8, ("dr",), replace(accuracy, scan_points=48), processes, check_interval=True,
-                                progress=bar)
-    data["pTJump_b"] = pTJump_profiles(accuracy)
+                                progress=bar, **m)
+    data["pTJump_b"] = pTJump_profiles(accuracy, kernels=kernels)
     bar.update(len(PTJUMP_TBARS))
     say(f"pTJump: {len(data['pTJump_a'])} + {2 * len(PTJUMP_TBARS)} flows in {time.perf_counter() - t2:.1f} s")
     t3 = time.perf_counter()
     bar.set_label("Fig. Fbarr")
-    data["Fbarr"] = fbarr_curve(tb4, accuracy=accuracy, progress=bar)
+    data["Fbarr"] = fbarr_curve(tb4, accuracy=accuracy, progress=bar, **m)
     bar.close()
     log(f"Fbarr: {len(data['Fbarr'])} rows in {time.perf_counter() - t3:.1f} s")
     _write_csv(out / "Fbarr.csv", data["Fbarr"])
-    _write_csv(out / "pcs.csv", data["pcs"], list(FIELDS))
-    _write_csv(out / "non_universal.csv", data["non_universal"], list(FIELDS) + ["l_el_over_R0"])
-    _write_csv(out / "pTJump_a.csv", data["pTJump_a"], list(FIELDS))
+    fields = list(FIELDS) + (list(MODEL_FIELDS) if keys else [])
+    _write_csv(out / "pcs.csv", data["pcs"], fields)
+    _write_csv(out / "non_universal.csv", data["non_universal"], fields + ["l_el_over_R0"])
+    _write_csv(out / "pTJump_a.csv", data["pTJump_a"], fields)
     _write_csv(out / "pTJump_b.csv", data["pTJump_b"])
+    if keys:
+        import json
+
+        data["model"] = keys
+        with errors.naming(out / "model.json"), open(out / "model.json", "w") as fh:
+            json.dump(formats.json_safe(keys), fh, indent=1, sort_keys=True)
     return data
 
 
@@ -225,6 +244,15 @@ def pTJump_b_axes(ax, rows, gamma=1e8):
     ax.legend(fontsize=7)
 
 
+def _of(data: dict) -> str:
+    """', model NAME (k=v)' for a model's figures; '' for the paper's."""
+    keys = data.get("model")
+    if not keys:
+        return ""
+    ps = ", ".join(f"{k}={v:g}" for k, v in keys["model_params"].items())
+    return f", model {keys['model']}" + (f" ({ps})" if ps else "")
+
+
 def plot(data: dict, out: Path) -> list[Path]:
     import matplotlib
 
@@ -242,7 +270,7 @@ def plot(data: dict, out: Path) -> list[Path]:
         rows = [r for r in data["pcs"] if r["criterion"] == c and r["pc_ratio"] is not None]
         ax.semilogx([r["tbar"] for r in rows], [r["pc_ratio"] for r in rows], color=col, ls=ls, label=lab)
     ax.axhline(0, color="k", lw=0.5)
-    ax.set(xlabel="Tbar = kB T sqrt(gamma)/kappa", ylabel="p_c(T)/p_c(0)", title="Fig. pcs (gamma = 1e8)")
+    ax.set(xlabel="Tbar = kB T sqrt(gamma)/kappa", ylabel="p_c(T)/p_c(0)", title="Fig. pcs (gamma = 1e8)" + _of(data))
     ax.legend(fontsize=8)
     fig.tight_layout()
     caption(fig, f"Fig. pcs: gamma = 1e8, Tbar = 1e-4..1e4 ({len(data['pcs']) // 3} values), shellbuckle curve")
@@ -257,7 +285,7 @@ def plot(data: dict, out: Path) -> list[Path]:
         lel = rows[0]["l_el_over_R0"]
         a2.axhline(lel, color=ln.get_color(), ls="--", lw=0.7)
         a2.axhline(1.4 * lel, color=ln.get_color(), ls=":", lw=0.7)
-    a1.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. non-universal (D_R)")
+    a1.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. non-universal (D_R)" + _of(data))
     a2.set(xlabel="Tbar", ylabel="l*/R0", title="Fig. lengthscale (-- l_el, : 1.4 l_el)")
     a1.legend(fontsize=7)
     fig2.tight_layout()
@@ -267,7 +295,7 @@ def plot(data: dict, out: Path) -> list[Path]:
     fig3, (b1, b2) = plt.subplots(1, 2, figsize=(9, 3.6))
     rows = data["pTJump_a"]
     b1.plot([r["tbar"] for r in rows], [r["pc_ratio"] for r in rows], "o-", ms=3)
-    b1.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. pTJump(a)")
+    b1.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. pTJump(a)" + _of(data))
     b1.xaxis.set_major_locator(plt.MaxNLocator(4))  # five-digit Tbar labels overlap otherwise
     pTJump_b_axes(b2, data["pTJump_b"])
     fig3.tight_layout()
@@ -287,7 +315,7 @@ def plot(data: dict, out: Path) -> list[Path]:
         ):
             ax4.semilogx(t, [r[key] for r in rows], color=col, ls=ls, label=lab)
         ax4.axhline(0, color="k", lw=0.5)
-        ax4.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. Fbarr (gamma = 1e8)")
+        ax4.set(xlabel="Tbar", ylabel="p_c(T)/p_c(0)", title="Fig. Fbarr (gamma = 1e8)" + _of(data))
         ax4.legend(fontsize=7)
         fig4.tight_layout()
         caption(fig4, "Fig. Fbarr: gamma = 1e8, nu = 1/3, ln(t_exp/tau) = 1, Tbar = 1e-2..1e4")

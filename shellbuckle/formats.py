@@ -21,13 +21,13 @@ def check_output_file(path, what: str) -> None:
 
 
 def csv_cell(v):
-    """A CSV cell: floats by repr (exact), nan/inf as an empty cell, lists as JSON, others unchanged."""
+    """A CSV cell: floats by repr (exact), nan/inf as an empty cell, lists and dicts as JSON, others unchanged."""
     if isinstance(v, float):
         return repr(v) if math.isfinite(v) else ""
-    if isinstance(v, (list, tuple)):
+    if isinstance(v, (list, tuple, dict)):
         import json
 
-        return json.dumps(json_safe(list(v)))
+        return json.dumps(json_safe(v if isinstance(v, dict) else list(v)), sort_keys=True)
     return v
 
 

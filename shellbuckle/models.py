@@ -245,6 +245,20 @@ def checked(model, params) -> tuple:
     return model, load(model).resolve(params)
 
 
+def bind(model=None, params=None) -> tuple[BoundKernels | None, dict]:
+    """(kernels, record keys) of a model choice: a name or folder and its parameters (defaults otherwise).
+
+    (None, {}) when neither is given: the paper's compiled kernels are then used directly, so the
+    paper's numbers and records stay bit for bit what they were.  The record keys name the model, its
+    resolved parameters and its classical p_c(0 K)/p_c(0) (api.pc_record adds the same keys)."""
+    if model is None and not params:
+        return None, {}
+    m = load(model)
+    values = m.resolve(params)
+    return m.kernels(params), {"model": m.name, "model_params": values,
+                               "classical_pc_ratio": m.classical_pc_ratio(values)}
+
+
 def parse_sets(items) -> dict:
     """['tension=0.5', ...] -> {'tension': '0.5'} (checked against the model by Model.resolve)."""
     out = {}

@@ -53,6 +53,12 @@ def print_json(obj, **kw) -> None:
     print(json.dumps(formats.json_safe(obj), allow_nan=False, **kw))
 
 
+def model_line(keys: dict) -> str:
+    """'model tension (tension=0.5; classical p_c/p_c(0) = 1.5)' of a record's model keys."""
+    ps = ", ".join(f"{k}={v:g}" for k, v in keys.get("model_params", {}).items())
+    return f"model {keys['model']} ({ps or 'no parameters'}; classical p_c/p_c(0) = {keys['classical_pc_ratio']:.10g})"
+
+
 def cmd_pc(a) -> int:
     from shellbuckle.api import pc_record
     from shellbuckle.models import parse_sets
@@ -95,12 +101,16 @@ def cmd_pc(a) -> int:
 
 
 def cmd_flow(a) -> int:
-    from shellbuckle.rg.flow import renormalized_flow
+    from shellbuckle.api import flow
 
-    tr = renormalized_flow(a.tbar, a.gamma, a.p_ratio, _accuracy(a), stop_at_buckling=not a.through)
+    model, model_params = options.model_choice(a)
+    tr = flow(a.tbar, a.gamma, a.p_ratio, _accuracy(a), stop_at_buckling=not a.through, model=model,
+              params=model_params)
     rows = list(zip(tr.x, tr.k, tr.P, tr.y, tr.d))
     header = "q_over_q_el,kappa_R_over_kappa,p_R_over_p_c,Y_R_over_Y,D_R_over_Y_R0m2"
     lines = [header] + [",".join(formats.csv_cell(float(v)) for v in r) for r in rows]
+    if tr.model:  # a model's flow names it (a comment line, before the header; the paper's CSV is unchanged)
+        lines.insert(0, "# " + model_line(tr.model))
     empty = sum(1 for r in rows if not all(math.isfinite(float(v)) for v in r))
     st = tr.summary.status
     if a.csv:
@@ -170,8 +180,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     options.add_argument(p, "--ln-time-ratio", default=1.0, help="ln(t_exp/tau)")
     p.add_argument("--barrier-model", default="num", choices=list(params.FIT_MODELS))
     p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--model", default=None, help="built-in model name or generated model folder (default paper)")
-    p.add_argument("--set", action="append", metavar="PARAM=VALUE", help="a model parameter (repeatable)")
+    options.add_model_args(p)
     _accuracy_args(p)
     p.set_defaults(func=cmd_pc)
 
@@ -183,6 +192,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--through", action="store_true", help="do not stop where D_R reaches the threshold")
     p.add_argument("--plot", metavar="FILE", help="write a figure (PNG, or SVG by suffix or --format; shellbuckle[plot])")
     p.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
+    options.add_model_args(p)
     _accuracy_args(p)
     p.set_defaults(func=cmd_flow)
 

@@ -61,16 +61,23 @@ def plot(wp, path):
 
 
 def cmd_accuracy(a) -> int:
+    from shellbuckle import models
+    from shellbuckle.cli import options
     from shellbuckle.progress import Progress
 
+    kernels, keys = models.bind(*options.model_choice(a))
+    if keys:
+        from shellbuckle.cli import model_line
+
+        print(model_line(keys))
     with Progress(3 * (2 + len(RTOLS)) + 9, label="settings", enabled=not a.no_progress) as bar:
         bar.set_label("work-precision")
-        wp = work_precision(a.tbar, a.gamma, progress=bar)
+        wp = work_precision(a.tbar, a.gamma, progress=bar, kernels=kernels)
         bar.set_label("D_R threshold study")
-        th = threshold_study(progress=bar)
+        th = threshold_study(progress=bar, kernels=kernels)
     print_tables(wp, th)
     print("")
-    print_touching(touching_work_precision())
+    print_touching(touching_work_precision(kernels=kernels))
     if a.plot:
         try:
             plot(wp, a.plot)
@@ -88,4 +95,5 @@ def add_cli(sub):
     options.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
     p.add_argument("--plot", help="write a work-precision PNG here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    options.add_model_args(p)
     p.set_defaults(func=cmd_accuracy)

@@ -11,8 +11,9 @@ from shellbuckle.rg.flow import Accuracy
 
 def cmd_curve(a) -> int:
     acc = Accuracy(p_tol=a.p_tol, rtol=a.rtol)
+    model, model_params = options.model_choice(a)
     data = figure_data(Path(a.out), points=a.points, processes=a.processes, accuracy=acc, log=print,
-                       progress=not a.no_progress)
+                       progress=not a.no_progress, model=model, model_params=model_params)
     print(f"wrote CSV files to {a.out}/")
     if not a.no_plot:
         try:
@@ -33,4 +34,5 @@ def add_cli(sub):
     options.add_argument(p, "--rtol", default=1e-10, help="DOP853 relative tolerance")
     p.add_argument("--no-plot", action="store_true")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    options.add_model_args(p)
     p.set_defaults(func=cmd_curve)

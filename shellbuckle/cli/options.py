@@ -95,3 +95,17 @@ def split_global_flags(argv):
         else:
             rest.append(x)
     return rest, "--debug" in seen, "--best-effort" in seen
+
+
+def add_model_args(parser) -> None:
+    """--model NAME|DIR and --set PARAM=VALUE (repeatable): the model every RG solver of the command uses."""
+    parser.add_argument("--model", default=None,
+                        help="built-in model name or generated model folder (default paper; `shellbuckle models`)")
+    parser.add_argument("--set", action="append", metavar="PARAM=VALUE", help="a model parameter (repeatable)")
+
+
+def model_choice(a) -> tuple:
+    """(model, params) of the parsed --model/--set."""
+    from shellbuckle.models import parse_sets
+
+    return a.model, parse_sets(a.set)

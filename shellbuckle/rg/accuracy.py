@@ -28,25 +28,27 @@ def _acc(rtol, **kw):
     return Accuracy.beyond_honoured(rtol=rtol, atol=rtol * 1e-2, p_tol=1e-13, **kw)
 
 
-def _timed(tbar, gamma, crit, acc, repeat=3):
+def _timed(tbar, gamma, crit, acc, repeat=3, kernels=None):
     best, res = float("inf"), None
     for _ in range(repeat):
         t = time.perf_counter()
-        res = critical_pressure(tbar, gamma, crit, acc, check_interval=False)
+        res = critical_pressure(tbar, gamma, crit, acc, check_interval=False, kernels=kernels)
         best = min(best, time.perf_counter() - t)
     return res, best
 
 
-def work_precision(tbar=1.0, gamma=1e8, criteria=params.RG_CRITERIA, rtols=RTOLS, repeat=3, progress=None):
-    """progress: a shellbuckle.progress.Progress, advanced by one per (criterion, rtol) and per reference."""
+def work_precision(tbar=1.0, gamma=1e8, criteria=params.RG_CRITERIA, rtols=RTOLS, repeat=3, progress=None,
+                   kernels=None):
+    """progress: a shellbuckle.progress.Progress, advanced by one per (criterion, rtol) and per reference;
+    kernels: a model's (shellbuckle.models.bind; default the paper's)."""
     rows = []
     for crit in criteria:
-        ref, _ = _timed(tbar, gamma, crit, _acc(REF_RTOL), 1)
-        ref2, _ = _timed(tbar, gamma, crit, _acc(1e-12), 1)
+        ref, _ = _timed(tbar, gamma, crit, _acc(REF_RTOL), 1, kernels)
+        ref2, _ = _timed(tbar, gamma, crit, _acc(1e-12), 1, kernels)
         _advance(progress, 2)
         ref_err = abs(ref.pc_ratio - ref2.pc_ratio) if ref.pc_ratio is not None else None
         for rt in rtols:
-            res, t = _timed(tbar, gamma, crit, _acc(rt), repeat)
+            res, t = _timed(tbar, gamma, crit, _acc(rt), repeat, kernels)
             _advance(progress)
             err = abs(res.pc_ratio - ref.pc_ratio) if res.pc_ratio is not None and ref.pc_ratio is not None else None
             rows.append({
@@ -62,12 +64,12 @@ def _advance(progress, n=1):
         progress.update(n)
 
 
-def threshold_study(tbars=(1e-3, 1e-2, 1.0), gamma=1e8, thresholds=(1e-2, 1e-3, 1e-4), progress=None):
+def threshold_study(tbars=(1e-3, 1e-2, 1.0), gamma=1e8, thresholds=(1e-2, 1e-3, 1e-4), progress=None, kernels=None):
     rows = []
     for t in tbars:
         for thr in thresholds:
             acc = Accuracy(dr_threshold=thr, p_tol=1e-11)
-            res, sec = _timed(t, gamma, "dr", acc, 1)
+            res, sec = _timed(t, gamma, "dr", acc, 1, kernels)
             _advance(progress)
             rows.append({"tbar": t, "dr_threshold": thr, "pc_ratio": res.pc_ratio, "seconds": sec,
                          "nfev": res.nfev, "converged": res.converged})
@@ -89,17 +91,18 @@ TOUCHING_SETTINGS = (
 )
 
 
-def touching_work_precision(tbar=1e-3, gamma=1e8, repeat=3):
+def touching_work_precision(tbar=1e-3, gamma=1e8, repeat=3, kernels=None):
     """Work-precision of the D_R critical pressure in the touching regime.
 
     Reference: the default limit method at stiff rtol 1e-13, floor 1e-6 (and, as a
-    check, the Radau reference of research/touching_limit.py where known)."""
-    ref, _ = _timed(tbar, gamma, "dr", Accuracy(stiff_rtol=1e-13, dr_limit_floor=1e-6, dr_limit_tol=1e-7), 1)
+    check, the Radau reference of research/touching_limit.py where known: the paper's model only)."""
+    ref, _ = _timed(tbar, gamma, "dr", Accuracy(stiff_rtol=1e-13, dr_limit_floor=1e-6, dr_limit_tol=1e-7), 1, kernels)
     rows = []
     for name, kw in TOUCHING_SETTINGS:
-        res, t = _timed(tbar, gamma, "dr", Accuracy(**kw), repeat)
+        res, t = _timed(tbar, gamma, "dr", Accuracy(**kw), repeat, kernels)
         rows.append({"tbar": tbar, "setting": name, "pc_ratio": res.pc_ratio, "error": abs(res.pc_ratio - ref.pc_ratio),
                      "error_estimate": res.pc_error_estimate, "converged": res.converged, "seconds": t,
                      "nfev": res.nfev, "flows": res.flows, "reference": ref.pc_ratio,
-                     "reference_estimate": ref.pc_error_estimate, "radau": RADAU_LIMIT.get(tbar)})
+                     "reference_estimate": ref.pc_error_estimate,
+                     "radau": RADAU_LIMIT.get(tbar) if kernels is None else None})
     return rows

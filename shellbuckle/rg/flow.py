@@ -325,7 +325,8 @@ class Trajectory:
     """A renormalized flow: arrays over x = q/q_el, from the cutoff down to pi/R0.
 
     k = kappa_R/kappa, y = Y_R/Y, P = p_R/p_c(0), d = D_R/(Y/R0^2) (Eq. eq:DRq),
-    ratio_kn = p_R/p_c,R with p_c,R = 4 sqrt(kappa_R Y_R)/R0^2.
+    ratio_kn = p_R/p_c,R with p_c,R = 4 sqrt(kappa_R Y_R)/R0^2.  ``model``: the model keys of
+    shellbuckle.models.bind (empty for the paper's flow).
     """
 
     x: np.ndarray
@@ -334,6 +335,7 @@ class Trajectory:
     y: np.ndarray
     d: np.ndarray
     summary: FlowSummary
+    model: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
 
     @property
