@@ -99,3 +99,30 @@ def test_cli_flow_and_pc_take_model_and_set(tmp_path):
                                     capture_output=True, text=True, check=True).stdout)
     api = sb.critical_pressure(1e-4, 1e8, "dr", model="substrate", model_params={"K": 1.0})
     assert rec["model"] == "substrate" and rec["pc_ratio"] == api.pc_ratio
+
+
+@pytest.mark.parametrize("model,params,at_end", [("tension", {"tension": TAU}, True), ("kappa6", {"kappa6": 0.1}, True),
+                                                 ("substrate", {"K": 1.0}, False)])
+def test_newton_on_the_sensitivities_runs_every_model(model, params, at_end):
+    """The model's own end_slope (printed into its rg_stiff.py) against a central difference of its KN margin,
+    and the Newton path against value-only Brent: the same root, in fewer flows where KN's minimum sits at the
+    end point q = pi/R0 (tension, kappa6, as the paper's); with a substrate it sits inside (x* ~ 0.22 at
+    Tbar = 1), the margin has no end-point slope and Newton falls back to Brent: the same flows."""
+    from shellbuckle import models
+    from shellbuckle.rg.criteria import critical_pressure, margin
+    from shellbuckle.rg.flow import Accuracy
+
+    kernels, _ = models.bind(model, params)
+    p = 0.6 * models.load(model).classical_pc_ratio(params)
+    m = margin("kn", p, 1.0, 1e8, kernels=kernels, slopes=True)
+    assert (m.slope is not None) == at_end
+    if at_end:
+        dp = 1e-5
+        fd = (margin("kn", p + dp, 1.0, 1e8, kernels=kernels).value
+              - margin("kn", p - dp, 1.0, 1e8, kernels=kernels).value) / (2 * dp)
+        assert abs(m.slope - fd) < 1e-3 * abs(fd)
+    acc = Accuracy(p_tol=1e-8)
+    brent = critical_pressure(1.0, 1e8, "kn", acc, kernels=kernels, newton=False)
+    newton = critical_pressure(1.0, 1e8, "kn", acc, kernels=kernels)
+    assert abs(newton.pc_ratio - brent.pc_ratio) < acc.p_tol
+    assert newton.flows < brent.flows if at_end else newton.flows == brent.flows

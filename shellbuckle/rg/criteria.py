@@ -98,7 +98,7 @@ def critical_pressure(
     Eq. (eq:bc0) and Sec. II.C of the paper; q*, l* = pi/q*, and whether q* sits
     on the boundary pi/R0 are returned with it.
 
-    newton (kn, paper kernels): use the margin's slope from the forward sensitivities:
+    newton (kn, every model with a stiff module): use the margin's slope from the forward sensitivities:
     a scan of every second grid point with a cubic Hermite dip test, and safeguarded
     Newton for the root (docs/notes/numerics/); False: value-only scan and Brent.
     """
@@ -120,6 +120,12 @@ def critical_pressure(
         )
 
 
+def _paper_stiff():
+    from generated import rg_stiff
+
+    return rg_stiff
+
+
 def _critical_pressure(
     tbar: float,
     gamma: float,
@@ -138,10 +144,10 @@ def _critical_pressure(
         return _extrapolated_dr(tbar, gamma, accuracy, kernels, bracket, hint, check_interval)
     t0 = time.perf_counter()
     # the stiff twin of the kernels: generated/rg_stiff.py for the paper's, the model's own
-    # rg_stiff.py (parameters bound) for a model's; the Newton sensitivities
-    # (shellbuckle/rg/sensitivity.py) are compiled against the paper's only
+    # rg_stiff.py (parameters bound) for a model's; it also holds the Newton sensitivities
+    # (end_slope, printed into every model's rg_stiff.py; shellbuckle/rg/sensitivity.py)
     stiff = stiff_twin(kernels)
-    use_newton = newton and criterion == "kn" and (kernels is None or getattr(kernels, "MODEL_NAME", "") == "paper")
+    use_newton = newton and criterion == "kn" and stiff[1] and hasattr(stiff[0] or _paper_stiff(), "end_slope")
     f = MarginCache(criterion, tbar, gamma, accuracy, kernels, slopes=use_newton, loose=criterion == "kn")
     try:
         p_lo, p_hi = _bracket_for(f, criterion, tbar, gamma, accuracy, kernels, bracket, hint, check_interval,

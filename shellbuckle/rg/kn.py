@@ -1,6 +1,6 @@
 """KN's Newton on the sensitivities: the cubic Hermite dip test of the coarse scan, and rtsafe for the root.
 
-With the margin's slope dh/dp from the forward sensitivities (shellbuckle/rg/sensitivity.py, paper kernels):
+With the margin's slope dh/dp from the forward sensitivities (shellbuckle/rg/sensitivity.py, the model's rg_stiff.py):
 docs/notes/numerics/, "KN p_c in 0.6 ms".
 """
 

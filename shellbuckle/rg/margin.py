@@ -33,6 +33,7 @@ class Margin:
     _slope: float | None = None
     traj: np.ndarray | None = field(default=None, repr=False)  # the recorded flow, for the slope
     tbar: float = 0.0
+    stiff: object = field(default=None, repr=False)  # the model's stiff kernels for the slope (None: the paper's)
 
     @property
     def slope(self) -> float | None:
@@ -40,7 +41,7 @@ class Margin:
         if self._slope is None and self.traj is not None:
             from shellbuckle.rg.sensitivity import end_slope
 
-            self._slope, self.traj = end_slope(self.traj, self.tbar, 1), None
+            self._slope, self.traj = end_slope(self.traj, self.tbar, 1, stiff=self.stiff), None
         return self._slope
 
 
@@ -55,7 +56,7 @@ def margin(
 ) -> Margin:
     """Signed distance from the criterion along the flow for bare p = p_ratio p_c(0).
 
-    slopes (kn, paper kernels): also its derivative in p from the forward sensitivities
+    slopes (kn, any model with a stiff module): also its derivative in p from the forward sensitivities
     (shellbuckle/rg/sensitivity.py) where the margin is smooth, i.e. h = sqrt(k y) - P at
     the end point q = pi/R0 of a flow that reached it (Margin.slope, else None).
     """
@@ -65,7 +66,7 @@ def margin(
                                record=_SLOPE_RECORD, kernels=kernels, buffer=_record_buffer())
         if (summ.status == "end" and summ.min_r > thr and summ.min_h > -_KN_STOP and len(traj) < _SLOPE_RECORD
                 and abs(math.log(summ.x_min_h / summ.x_boundary)) < 1e-6):
-            return Margin(summ.min_h, summ.x_min_h, summ, traj=traj.copy(), tbar=tbar)
+            return Margin(summ.min_h, summ.x_min_h, summ, traj=traj.copy(), tbar=tbar, stiff=_stiff_of(kernels))
         return _kn_margin(summ, thr)  # recording does not change the flow
     if criterion == "dr":
         summ, _ = _flow.run(tbar, gamma, p_ratio, accuracy, stop_r=0.5 * thr, kernels=kernels)
@@ -82,6 +83,18 @@ def margin(
             return Margin(summ.min_k, summ.x_min_k, summ, note="dr_first")
         return Margin(max(summ.min_k, -_KN_STOP), summ.x_min_k, summ)
     raise ValueError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
+
+
+def _stiff_of(kernels):
+    """The stiff kernels whose end_slope belongs to ``kernels`` (None: the paper's generated/rg_stiff.py)."""
+    if kernels is None:
+        return None
+    twin = getattr(kernels, "stiff", None)
+    if callable(twin):  # a model's BoundKernels (shellbuckle.models): its rg_stiff.py, parameters bound
+        return twin()
+    if getattr(kernels, "MODEL_NAME", "") == "paper":
+        return None
+    raise ValueError("slopes=True needs the paper's kernels or a model's BoundKernels (shellbuckle.models)")
 
 
 _BUFFER: list = []
