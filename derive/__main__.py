@@ -6,7 +6,7 @@ model.py and contract.py into --out (required for a model file).  --equations wr
 (all built-in models without --model) instead of kernels.
 
 Exit codes (derive/errors.py, the same as shellbuckle's): 0 done; 1 a bug in derive/ (also a
-built-in model refused), or with --check stale or hand-edited files, or a model folder whose
+built-in model refused), or with --check stale or hand-edited files (generated/ and docs/equations/), or a model folder whose
 files do not come from one derivation (its contract.py: checked first, in seconds); 2 bad input (a model file
 that does not exist, does not parse, raises, or declares a model derive refuses); 3 a numerical
 failure; 4 cannot write the output; 130 interrupted.  Every failure is one line on stderr
@@ -63,7 +63,14 @@ def run(a) -> int:
             from .equations import write_equations
 
             return write_equations(model, a.out, check=a.check, verbose=not a.quiet)
-        return generate(a.out or GENERATED, model=model, check=a.check, verbose=not a.quiet)
+        code = generate(a.out or GENERATED, model=model, check=a.check, verbose=not a.quiet)
+        if a.check and model is None and a.out is None:  # the built-in models' docs/equations/ are generated too
+            from .equations import write_equations
+
+            code = max(code, write_equations(None, None, check=True, verbose=False))
+            if code == 0 and not a.quiet:
+                print("docs/equations/ is up to date")
+        return code
     except ModelError as exc:
         if user_file is None:  # nothing the user declared: the derivation of a built-in model is broken
             raise errors.InternalError(f"a built-in derivation is refused, a bug in derive/: {exc}") from exc

@@ -296,7 +296,7 @@ def _printable_powers(e):
 # Statements of derivation() that the generated barrier kernels rely on. They are checked
 # while generating (ModelError names the failed one, and barrier.py is not written). The
 # "*_matches_print" checks compare with the paper's printed forms instead (misprints are
-# possible there, docs/errata.md): the tests assert them, generation does not depend on them.
+# possible there, docs/notes/errata.md): the tests assert them, generation does not depend on them.
 REQUIRED_CHECKS = (
     "path_linear_in_eps",
     "leading_order_independent_of_A",

@@ -310,7 +310,7 @@ def render_all(modules: Sequence[GeneratedModule]) -> dict[str, str]:
 def exp_in_s(specs, max_mul_power: int = 8):
     """The flow kernels print exp(c s) as powers of one exp (codegen.one_exp; ~25 % of a
     flow's time was in the six exps of its right-hand side); rg_flow also integer powers up
-    to 16 by multiplication (a pow() call for t^12 was another ~15 %; docs/numerics.md).
+    to 16 by multiplication (a pow() call for t^12 was another ~15 %; docs/notes/numerics/).
     rg_stiff prints its copy of the right-hand side and margins the same way, its Jacobian
     keeps pow() (derive/jacobian.py)."""
     from dataclasses import replace

@@ -7,7 +7,7 @@ eq:Is), the unrescaled flow (Eq. BetaFunctionsR), the dimensionless flow and the
 classical and Kosmrlj-Nelson-type thresholds.  For the paper's model it compares the
 derivation with the printed forms (derive/printed.py, a transcription) term by term and
 as whole expressions, and lists what agrees and what differs, with the numbers: that
-list is the set of errata of docs/errata.md that a derivation can detect.
+list is the set of errata of docs/notes/errata.md that a derivation can detect.
 
 Every equation is printed from ONE SymPy expression (:class:`Equation`): its LaTeX is
 ``sympy.latex`` of that expression, never pieces of LaTeX joined by hand (which is how
@@ -191,7 +191,7 @@ def printed_section(model: ShellModel, printed) -> list[str]:
     L = ["## Against the printed forms", "",
          "Derived minus printed. A *term* row compares one coefficient of the split of a β-function into "
          "powers of 1/D (Λ, κ, p, Y, R0 as symbols); a *sum* row compares the whole expression as a function "
-         "(D and D_R replaced by their definitions). A difference in a sum is an erratum (docs/errata.md); a "
+         "(D and D_R replaced by their definitions). A difference in a sum is an erratum (docs/notes/errata.md); a "
          "difference in a term alone is a different but equivalent split (the split is not unique).", "",
          "| equation | quantity | compared | agrees | derived − printed |", "|---|---|---|---|---|"]
     for r in rows:
@@ -305,7 +305,7 @@ def markdown(model: ShellModel, printed=None) -> str:
           "β_C = e_C C + Σ_j A_j D^−j with D-free A_j (odd j ≥ 3 folded into j + 1 with D = D(Λ)); "
           f"I_κ1 = A_4/P_κ and I_κ2 = A_6/P_κ of β_κ with P_κ = ${tex(PRE_KAPPA)}$, I_p = A_4/P_p of β_p with "
           f"P_p = ${tex(PRE_P)}$ (the paper's normalization, Eq. eq:Is). The split among the A_j is not unique "
-          "(docs/errata.md).", ""]
+          "(docs/notes/errata.md).", ""]
     for e in eqs["Rescaled flow"]:
         L += e.lines(bullet=e.lhs.startswith("I_"))
     L += ["## Unrescaled flow (Eq. BetaFunctionsR)", ""]
@@ -320,9 +320,35 @@ def markdown(model: ShellModel, printed=None) -> str:
           + ", and the classical (T = 0) critical pressure:", ""]
     for e in eqs["Thresholds"]:
         L += e.lines(bullet=True)
+    L += surface_section(model)
     if printed is not None:
         L += printed_section(model, printed)
     return "\n".join(L)
+
+
+def surface_section(model: ShellModel) -> list[str]:
+    """## Closed-surface energy: each coupling's density (derive/surface.py), its second-order kernel, or why not."""
+    from .surface import SHELL, second_order, surface_report
+
+    report = surface_report(model)
+    L = ["## Closed-surface energy (derive/surface.py)", "",
+         "How each coupling enters the energy of the finite, closed shell (the axisymmetric and triangulated "
+         "shells, the simulation and the model's Pogorelov barrier): a density per reference area in "
+         "a = dA/dA0 − 1, v = (dV − dV0)/dA0, ρ = r − R0, expanded to second order about the sphere for a mode "
+         "f = ε cos(q x) (D_s(q) = 4⟨w⟩₂/ε²) and checked against the declared kernel term up to terms of lower "
+         "degree in q (they vanish in the shallow limit q R0 ≫ 1).", "",
+         "| coupling | surface energy density | D_s(q) at second order | status |", "|---|---|---|---|"]
+    for c in model.couplings:
+        if c.surface == SHELL:
+            L.append(f"| ${tex(c.symbol)}$ | the shell's own (Eq. eq:Fdim) | — | in every solver |")
+        elif c.surface is None:
+            L.append(f"| ${tex(c.symbol)}$ | none declared | — | refused by the closed-surface solvers: "
+                     f"{report[c.name]} |")
+        else:
+            w = sp.sympify(c.surface)
+            L.append(f"| ${tex(c.symbol)}$ | ${tex(w)}$ (`{text(w)}`) | ${tex(second_order(w).kernel)}$ | "
+                     "reproduces its kernel term |")
+    return L + [""]
 
 
 def write_equations(model: ShellModel | None = None, out: Path | None = None, check: bool = False,

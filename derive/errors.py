@@ -1,6 +1,6 @@
 """Errors at the boundary of ``python -m derive``: the exit codes and one line on stderr.
 
-The same taxonomy as ``shellbuckle`` (shellbuckle/errors.py, docs/errors.md), defined
+The same taxonomy as ``shellbuckle`` (shellbuckle/errors.py, docs/reference/errors.md), defined
 here because data flows one way (derive/ never imports shellbuckle/);
 tests/test_derive_errors.py checks that the codes are equal.
 

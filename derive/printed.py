@@ -2,7 +2,7 @@
 
 Baumgarten & Kierfeld, PRE 97, 052801 (2018); each function is labelled with its equation
 (LaTeX labels of the seed file).  ``*_printed`` is a formula exactly as printed;
-``*_corrected`` the form the derivation gives where the print has a misprint (docs/errata.md).
+``*_corrected`` the form the derivation gives where the print has a misprint (docs/notes/errata.md).
 derive/equations.py writes the comparison table of docs/equations/paper.md from these;
 tests/paper_forms.py re-exports them next to the forms only the tests use.  Nothing in
 derive/'s pipeline (the generated kernels) reads this file.

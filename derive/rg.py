@@ -69,7 +69,7 @@ def _regularized(model: ShellModel, dl: DimensionlessFlow, m):
     # Regularized flow in arc length tau of the curve (s, k, P, y):
     # ds/dtau = 1/N, dX/dtau = F_X/N, N = sqrt(1 + |F|^2).  With r = d/m and
     # G_X = r^6 F_X (a polynomial in d over m^6) this is G_X / sqrt(r^12 + |G|^2):
-    # finite at D_R = 0, which the curve crosses at finite k (see docs/numerics.md).
+    # finite at D_R = 0, which the curve crosses at finite k (see docs/notes/numerics/).
     reg = []
     for e in (dl.k, dl.P, dl.y):
         poly = sp.expand(e * d**6)

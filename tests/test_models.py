@@ -179,7 +179,7 @@ def test_tension_zero_temperature_limit_from_the_solver(capsys):
     assert rec["model"] == "tension" and rec["model_params"] == {"tension": 0.5}
     assert ref["model"] == "paper" and ref["model_params"] == {}
     assert rec["classical_pc_ratio"] == pytest.approx(1.5, rel=1e-14)
-    # the paper's p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/reproduction.md): ~3e-3 at 1e-8
+    # the paper's p_c(0) - p_c(T) ~ 0.11 Tbar^(1/5) (docs/notes/reproduction.md): ~3e-3 at 1e-8
     assert rec["pc_ratio"] == pytest.approx(1.5, abs=5e-3) and rec["pc_ratio"] < 1.5
     assert rec["pc_ratio"] - ref["pc_ratio"] == pytest.approx(0.5, abs=1e-8)
 
@@ -199,7 +199,7 @@ def test_tension_dr_limit_is_the_papers_plus_tension():
     ref = critical_pressure(1e-3, 1e8, "dr", acc)
     assert ten.method.startswith("limit: rodas4") and ten.stiff_flows > 0 and ten.converged
     assert ten.pc_ratio - ref.pc_ratio == pytest.approx(0.5, abs=1e-5)
-    # the limit, not the threshold value (which is 3.1e-3 lower, docs/models.md)
+    # the limit, not the threshold value (which is 3.1e-3 lower, docs/notes/models.md)
     thr = critical_pressure(1e-3, 1e8, "dr", replace(acc, dr_method="threshold"),
                             kernels=load("tension").kernels({"tension": 0.5}))
     assert ten.pc_ratio - thr.pc_ratio > 2e-3
@@ -247,7 +247,7 @@ def test_user_model_generates_and_solves(tmp_path):
 
 def test_tension_enters_only_through_sigma_minus_p_R0_over_2():
     """The vertices do not contain p, so the tension model's flow is the paper's with P -> P - tension:
-    every margin, and hence p_c(T)/p_c(0) = p_c,paper(T)/p_c(0) + tension at every Tbar (docs/models.md)."""
+    every margin, and hence p_c(T)/p_c(0) = p_c,paper(T)/p_c(0) + tension at every Tbar (docs/notes/models.md)."""
     from generated import rg_flow as paper
     from shellbuckle.models import load
 
@@ -304,7 +304,7 @@ def test_sweep_and_scene_take_a_model(tmp_path):
                              "model": "tension", "model_params": {"tension": 0.5}}, bare_numbers="si")
     r = run_scene(scene)
     pc = {e.criterion: e.pc_ratio for e in r.critical_pressures}
-    # the paper's kn p_c(Tbar = 1) = 0.725121 (docs/models.md) plus the tension
+    # the paper's kn p_c(Tbar = 1) = 0.725121 (docs/notes/models.md) plus the tension
     assert pc["kn"] == pytest.approx(0.725121 + 0.5, abs=2e-6)
     assert r.parameters["model"] == "tension"
 
@@ -318,7 +318,7 @@ def test_sweep_and_scene_take_a_model(tmp_path):
 def test_flat_plate_limit_of_the_paper_variants(name, g_star, eta):
     """R0 -> infinity at p = 0 (flat membrane, g = kT Y/(kappa^2 Lambda^2)): the routing changes only
     curved-shell terms (g* = 64 pi/15, eta = 4/5 as for the paper); the frozen projector does not
-    have the flat membrane's one-loop limit (docs/models.md)."""
+    have the flat membrane's one-loop limit (docs/notes/models.md)."""
     from derive import loops
     from derive.model import R0, Lam, Y, kappa, kT, p, zeta_f
     from derive.models import BUILTIN

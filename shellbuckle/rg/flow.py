@@ -50,7 +50,7 @@ class Accuracy:
 
     rtol, atol: DOP853 tolerances (mixed error per component, as in scipy).
     dr_threshold: the D_R criterion fires when r = D_R/m <= dr_threshold (see
-      docs/numerics.md for the limit dr_threshold -> 0).
+      docs/notes/numerics/ for the limit dr_threshold -> 0).
     stall_ds: a flow that advances less than this in s = -ln q over 64 steps while
       the terms of D_R shrink has reached a finite-scale singularity (D_R -> 0).
     window_width, window_points: after the first root, if the margin jumps there
@@ -60,7 +60,7 @@ class Accuracy:
       window_width/window_points can be missed.  window_points = 0 disables.
     dr_extrapolate: compute the D_R critical pressure at dr_threshold and at
       dr_threshold/10 and extrapolate to threshold -> 0 with p_c(t) = p_c - A t^(1/2)
-      (min D_R/m vanishes quadratically in p_c - p, docs/numerics.md); about 10-30x the
+      (min D_R/m vanishes quadratically in p_c - p, docs/notes/numerics/); about 10-30x the
       cost where the threshold matters (Tbar <~ 0.011), no change elsewhere.
     cutoff_factor: Lambda/q_el = cutoff_factor * max(1, q_th/q_el).
     p_tol: absolute tolerance of the critical pressure, in units of p_c(0).
@@ -74,14 +74,14 @@ class Accuracy:
     dr_limit_tol: requested absolute accuracy of p0 (converged only if the error
       estimate is below it).
     dr_limit_floor: smallest min r used in the fit (smaller minima are not resolved
-      reliably, docs/numerics.md).
+      reliably, docs/notes/numerics/).
     stiff_rtol: relative tolerance of the stiff (Rodas4) flows (atol = rtol/100).
     scan_rtol: (kn) DOP853 rtol of the flows that only need the margin's sign: the
       bracket expansion, the upward scan, the jump test and the interval check
       (atol = scan_rtol/100).  A loose margin is trusted only where |margin| >
       scan_safety * scan_rtol; otherwise that pressure is re-run at rtol.  The root
       iterations and q* always run at rtol.  0 (or scan_rtol <= rtol): every flow at
-      rtol (docs/numerics.md, "Loose sign flows").
+      rtol (docs/notes/numerics/, "Loose sign flows").
     """
 
     rtol: float = 1e-10
