@@ -93,14 +93,21 @@ def model_info_module(model: ShellModel, filename: str, rg_name: str) -> Generat
 
 def model_modules(model: ShellModel, folder: str = "") -> list[GeneratedModule]:
     """A model's modules in ``folder``: rg_flow.py (compiled flow), rg_stiff.py (Rodas4 with the
-    exact Jacobian, derive/jacobian.py) and model.py (its data)."""
+    exact Jacobian, derive/jacobian.py), model.py (its data) and pogorelov.py (its Pogorelov barrier)."""
     from . import rg
     from .jacobian import stiff_module
 
     pre = f"{folder}/" if folder else ""
     specs = rg.kernel_specs(model)
     return [rg_module(model, pre + "rg_flow.py", specs), stiff_module(model, pre + "rg_stiff.py", specs),
-            model_info_module(model, pre + "model.py", "rg_flow")]
+            model_info_module(model, pre + "model.py", "rg_flow")] + pogorelov_modules(model, folder)
+
+
+def pogorelov_modules(model: ShellModel, folder: str = "") -> list[GeneratedModule]:
+    """The model's Pogorelov barrier, pogorelov.py (derive/pogorelov_model.py; a refused model's names why)."""
+    from . import pogorelov_model
+
+    return [pogorelov_model.generated_module(model, folder)]
 
 
 def model_folder(model: ShellModel, folder: str = "") -> ModelFolder:

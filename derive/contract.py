@@ -1,7 +1,7 @@
 """The contract a model folder carries: render its files under one derivation hash, and check a folder.
 
 A model folder (generated/models/<slug>/, or the --out DIR of `python -m derive --model`) holds
-model.py, rg_flow.py, rg_stiff.py and contract.py.  Every file's header carries the folder's one
+model.py, rg_flow.py, rg_stiff.py, pogorelov.py and contract.py.  Every file's header carries the folder's one
 DERIVATION_HASH (derived from the input hashes of all its files); contract.py also names the
 modules, the kernels of each, the kernels that take the model's parameters, and the SHA-256 of each
 file's bytes.  shellbuckle.models reads contract.py instead of keeping lists; :func:`check_folder`
@@ -20,6 +20,7 @@ from .codegen import GeneratedModule, derivation_hash, prepare, render
 
 CONTRACT = "contract.py"
 INFO_MODULE, FLOW_MODULE, STIFF_MODULE = "model", "rg_flow", "rg_stiff"
+POGORELOV_MODULE = "pogorelov"  # the model's Pogorelov barrier (derive/pogorelov_model.py)
 _HASH_LINE = re.compile(r"^# Derivation hash: ([0-9a-f]{64})$", re.M)
 
 
@@ -68,12 +69,14 @@ def render_folder(mf: ModelFolder, timings: dict | None = None) -> list[tuple[st
     if timings is not None:
         timings[f"render {mf.folder or mf.model_name}"] = time.perf_counter() - t
     stem = {f"{pre}{name}.py": name for name in (INFO_MODULE, FLOW_MODULE, STIFF_MODULE)}
+    stem[f"{pre}{POGORELOV_MODULE}.py"] = POGORELOV_MODULE
     kernels = [(stem[f], _functions(x)) for f, x in texts if f in stem and stem[f] != INFO_MODULE]
     params = [(stem[f], _param_functions(x, mf.parameters)) for f, x in texts if f in stem and stem[f] != INFO_MODULE]
     contract = GeneratedModule(
         filename=pre + CONTRACT, derivation="derive.contract.render_folder", template="contract.py.jinja", specs=[],
         context={"model_name": mf.model_name, "slug": mf.slug, "parameters": list(mf.parameters),
                  "info_module": INFO_MODULE, "flow_module": FLOW_MODULE, "stiff_module": STIFF_MODULE,
+                 "pogorelov_module": POGORELOV_MODULE,
                  "kernel_names": kernels, "param_kernels": params,
                  "files": [(f[len(pre):], sha256(x)) for f, x in texts]})
     return texts + [(contract.filename, render(contract, derivation_hash=dh))]

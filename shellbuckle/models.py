@@ -234,6 +234,21 @@ def _check_files(folder: Path, contract: ModuleType) -> None:
             raise InputError(f"model folder {str(folder)!r}: {name} {what}; {REGENERATE}")
 
 
+def pogorelov_module(model: Model) -> ModuleType:
+    """The model folder's pogorelov.py (derive/pogorelov_model.py: the model's Pogorelov barrier kernels).
+
+    InputError if the folder has none (written before it existed) or the model is refused: the message is the
+    generated REFUSAL, which names the coupling (e.g. kappa_6: no surface energy)."""
+    name = getattr(model.contract, "POGORELOV_MODULE", None)
+    if not name or not (model.folder / f"{name}.py").is_file():
+        raise InputError(f"model {model.name!r}: its folder {str(model.folder)!r} has no pogorelov.py (written "
+                         f"before the model's Pogorelov barrier existed); {REGENERATE}")
+    mod = _folder_module(model.folder, name, "_pogorelov")
+    if getattr(mod, "REFUSAL", None):
+        raise InputError(f"model {model.name!r} has no Pogorelov barrier: {mod.REFUSAL}")
+    return mod
+
+
 def checked(model, params) -> tuple:
     """(model, resolved parameters) of a scene or sweep spec's model/model_params keys; InputError if bad."""
     if model is not None and not isinstance(model, str):
