@@ -45,8 +45,6 @@ from .pogorelov import (
     gamma,
     in_nu,
     nu,
-    om,
-    op,
     p_of_ratio,
     pogorelov_energy,
     sigma,

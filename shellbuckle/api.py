@@ -67,6 +67,12 @@ def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model,
         values = m.resolve(model_params)
         model_keys = {"model": m.name, "model_params": values, "classical_pc_ratio": m.classical_pc_ratio(values)}
     flags, notes = set(), []
+    mb = None  # a non-paper model's own Pogorelov barrier (barrier_model "pogorelov"; shellbuckle.barrier.model_pogorelov)
+    if criterion in ACTIVATION_CRITERIA and model_keys and model_keys["model"] != PAPER_MODEL \
+            and barrier_model == "pogorelov":
+        from shellbuckle.barrier.model_pogorelov import bind
+
+        mb = bind(model, model_params)
     if criterion in RG_CRITERIA:
         from shellbuckle.rg.criteria import critical_pressure as _rg_pc
 
@@ -75,7 +81,15 @@ def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model,
     elif criterion == "activation":
         from shellbuckle.barrier.activation import activation_pc, activation_record
 
-        res = activation_pc(tbar, nu, ln_time_ratio, barrier_model, gamma=gamma, **options)
+        if mb is not None:
+            from shellbuckle.barrier.model_pogorelov import activation_pc as model_activation_pc
+
+            if options:
+                raise errors.InputError(f"options {', '.join(sorted(options))}: not used by the model's Pogorelov "
+                                        "activation")
+            res = model_activation_pc(mb, tbar, nu, ln_time_ratio, gamma)
+        else:
+            res = activation_pc(tbar, nu, ln_time_ratio, barrier_model, gamma=gamma, **options)
         rec = activation_record(res, gamma)
     elif criterion in ("combined-dr", "combined-kn"):
         from dataclasses import asdict
@@ -83,7 +97,7 @@ def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model,
         from shellbuckle.barrier.combined import combined_pc
 
         res = combined_pc(tbar, gamma, criterion.split("-")[1], nu, ln_time_ratio, accuracy, barrier_model,
-                          kernels=kernels, **options)
+                          kernels=kernels, model_barrier=mb, **options)
         rec = asdict(res)
     else:  # the thermal simulation (minutes): its record (critical_pressure gives it attribute access)
         from shellbuckle.simulate.scene import thermal_pc_record
@@ -92,7 +106,11 @@ def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model,
             raise errors.InputError(f"options {', '.join(sorted(options))}: not used by criterion 'simulation'")
         rec = thermal_pc_record(tbar, gamma, nu)
         res = None
-    if criterion in ACTIVATION_CRITERIA and model_keys and model_keys["model"] != PAPER_MODEL:
+    if mb is not None:
+        rec["barrier"] = mb.component  # the model's own Pogorelov barrier (its ridge the paper's: the note says so)
+        if mb.note:
+            notes.append(mb.note)
+    elif criterion in ACTIVATION_CRITERIA and model_keys and model_keys["model"] != PAPER_MODEL:
         flags.add("paper_component")  # the barrier fits are the paper's bare shell's (Eqs. bcT1-bcT2)
         notes.append(f"the activation part uses the paper's barrier fits (bare shell, Eqs. bcT1-bcT2): the model "
                      f"{model_keys['model']!r} does not enter it (paper_component)")
@@ -224,13 +242,20 @@ class Barrier:
 
 
 def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "num", tbar: float | None = None,
-            exponent: float | None = None) -> Barrier:
+            exponent: float | None = None, shell_model: str | None = None, model_params: dict | None = None) -> Barrier:
     """F_B of one dimple at p/p_c(0) = p_ratio: a fit (num | app | pogorelov, Eqs. eq:FBarrnum, eq:fapp,
     FbarrTh) or the project's axisymmetric simulation (simulate, 0.1-15 s; docs/notes/axisym-barrier.md).
 
     p_ratio > 0 (at p = 0 there is no barrier to cross: F_B is infinite) and tbar > 0 if given
     (F_B/kT); a value that is not finite (F_B/kT beyond 1.8e308 at a tiny tbar) is None with the
-    flag ``nonfinite``; a fit used outside its nu or p range carries ``outside_validity``."""
+    flag ``nonfinite``; a fit used outside its nu or p range carries ``outside_validity``.
+
+    ``shell_model``, ``model_params``: the shell's model (a built-in name or a generated folder; default the
+    paper's) and its parameters, for model="pogorelov": the model's own Pogorelov barrier
+    (shellbuckle.barrier.model_pogorelov; its ridge energy the paper's), ``model`` of the result
+    "pogorelov(<name>; paper ridge)", F_B None with ``no_answer`` where the model has no barrier (the dimple
+    never lowers the enthalpy).  The fits and the simulation are the paper's shell's: with another model they
+    are refused."""
     import math
 
     from shellbuckle import errors, params, validity
@@ -245,7 +270,21 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
                                     "F_B/(Y R0^2) alone")
     detail = err = None
     rec: dict = {"flags": set()}
-    if model == "simulate":
+    mb = _model_barrier(model, shell_model, model_params)
+    if mb is not None:
+        from shellbuckle.barrier.fits import POG_MAX_P_RATIO
+        from shellbuckle.barrier.model_pogorelov import barrier as model_barrier
+
+        p_ratio = params.check("fit_p_ratio", p_ratio, "p_ratio")
+        gamma = params.check("gamma", gamma)
+        fy = model_barrier(mb, p_ratio, gamma, nu)
+        fy = fy if math.isfinite(fy) else None
+        if not p_ratio < POG_MAX_P_RATIO * mb.classical_pc_ratio:
+            rec["flags"].add("outside_validity")  # Pogorelov's dimple holds for p < 0.8 p_c (the model's)
+        if gamma < GAMMA_PAPER_MIN:
+            rec["flags"].add("outside_validity")
+        model = mb.component
+    elif model == "simulate":
         p_ratio = params.check("barrier_p_ratio", p_ratio, "p_ratio")
         gamma = params.check("barrier_gamma", gamma, "gamma")
         from shellbuckle.barrier import axisym
@@ -270,7 +309,7 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
         if gamma < GAMMA_PAPER_MIN:
             rec["flags"].add("outside_validity")  # the fits come from shells with gamma >= 1e3
     fkT = None
-    if tbar is not None:
+    if tbar is not None and fy is not None:
         from generated import classical as _cl
 
         fkT = fy * _cl.YR2_over_kT(gamma, tbar)
@@ -281,3 +320,23 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
     rec = validity.barrier(rec, "F_B_over_YR0sq")
     return Barrier(model, float(p_ratio), float(gamma), float(nu), rec["F_B_over_YR0sq"], fkT,
                    rec["error_estimate"], detail, rec["converged"], tuple(rec["flags"]), rec["trusted"])
+
+
+def _model_barrier(model: str, shell_model, model_params):
+    """The shell model's own Pogorelov barrier for model="pogorelov" (None for the paper's shell)."""
+    from shellbuckle import errors
+
+    if shell_model is None and not model_params:
+        return None
+    from shellbuckle.models import load
+
+    m = load(shell_model)
+    m.resolve(model_params)
+    if m.name == PAPER_MODEL and not model_params:
+        return None
+    if model != "pogorelov":
+        raise errors.InputError(f"model = {model!r} with shell_model = {m.name!r}: the barrier fits and the "
+                                "simulation are the paper's shell's; model = 'pogorelov' gives the model's own barrier")
+    from shellbuckle.barrier.model_pogorelov import bind
+
+    return bind(shell_model, model_params)

@@ -85,11 +85,15 @@ def combined_pc(
     exponent: float = THREE_HALVES,
     rg_result=None,
     kernels=None,
+    model_barrier=None,
 ) -> CombinedResult:
     """Smallest bare p/p_c(0) fulfilling Eq. (bcT3) under the chosen reading.
 
     ``kernels``: another model's bound kernels (shellbuckle.models); its own KN ratio
-    p_R/p_c,R is used (default: the paper's)."""
+    p_R/p_c,R is used (default: the paper's).  ``model_barrier``: that model's Pogorelov barrier
+    (shellbuckle.barrier.model_pogorelov.bind) at kappa_R, Y_R, p_R of q* with the fixed couplings at their
+    bare values; the margin is then p_R/p_c,R with the paper's p_c,R = 4 sqrt(kappa_R Y_R)/R0^2 (the barrier's
+    pressure unit) minus the model's activation p_c at the (bare or renormalized) Tbar."""
     _check_reading(criterion, tbar_mode, dimples)
     t0 = time.perf_counter()
     rg = rg_result or critical_pressure(tbar, gamma, criterion, accuracy, kernels=kernels, check_interval=False)
@@ -106,7 +110,7 @@ def combined_pc(
                               tbar_R_at_pc=None, note="no renormalization-only critical pressure: " + rg.note,
                               flags=sorted(rg_flags), **base)
     g = _Margin(tbar, gamma, nu, ln_time_ratio / dimples, barrier_model, tbar_mode, exponent, accuracy, kernels,
-                rg.q_star_over_q_el, getattr(rg, "nfev", 0), rg_flags)
+                rg.q_star_over_q_el, getattr(rg, "nfev", 0), rg_flags, model_barrier)
     x_star = g.x_star
     hi = rg.pc_ratio - 10 * accuracy.p_tol
     if g(hi) < 0.0:
@@ -125,7 +129,7 @@ def combined_pc(
     return CombinedResult(
         pc_ratio=float(root), q_star_over_q_el=x_star, l_star_over_l_el=1 / x_star,
         l_star_over_R0=_flow.boundary_x(gamma) / x_star, boundary=rg.boundary, rg_pc_ratio=rg.pc_ratio,
-        activation_pc_ratio=g.x_target(t_eff), tbar_R_at_pc=t_eff,
+        activation_pc_ratio=g.x_target(t_eff, sm.k_end, sm.y_end), tbar_R_at_pc=t_eff,
         x_R_at_pc=g.kn_ratio(sm.k_end, sm.P_end, sm.y_end) if sm.k_end > 0 else None,
         flows=g.n + rg.flows, nfev=g.nfev, seconds=time.perf_counter() - t0, flags=sorted(g.flags),
         pc_error_estimate=est if est is not None else accuracy.p_tol, q_star_loose=x_loose,
@@ -147,15 +151,24 @@ class _Margin:
     combined criterion is met.  Counts its flows (n, nfev) and gathers the activation fit's flags."""
 
     def __init__(self, tbar, gamma, nu, L, barrier_model, tbar_mode, exponent, accuracy, kernels, x_star, nfev,
-                 flags):
+                 flags, model_barrier=None):
         self.tbar, self.gamma, self.nu, self.L = tbar, gamma, nu, L
         self.barrier_model, self.tbar_mode, self.exponent = barrier_model, tbar_mode, exponent
         self.accuracy, self.kernels, self.x_star = accuracy, kernels, x_star
         self.kn_ratio = getattr(kernels, "kn_ratio", None) or _classical.kn_ratio
+        self.model_barrier = model_barrier
+        if model_barrier is not None:  # the model's barrier is in units of the paper's p_c,R (model_pogorelov)
+            self.kn_ratio = _classical.kn_ratio
         self.n, self.nfev = 0, nfev
         self.flags: set[str] = set(flags)
 
-    def x_target(self, t_eff):
+    def x_target(self, t_eff, k=1.0, y=1.0):
+        if self.model_barrier is not None:
+            from shellbuckle.barrier.model_pogorelov import activation_pc as model_activation_pc
+
+            r = model_activation_pc(self.model_barrier, t_eff, self.nu, self.L, self.gamma, k, y)
+            self.flags.update(r.flags)
+            return r.pc_ratio
         r = activation_pc(t_eff, self.nu, self.L, self.barrier_model, gamma=self.gamma, exponent=self.exponent)
         self.flags.update(r.flags)
         return r.pc_ratio
@@ -174,7 +187,7 @@ class _Margin:
         if sm.k_end <= 0.0:
             return 1.0
         x_R = self.kn_ratio(sm.k_end, sm.P_end, sm.y_end)
-        return x_R - self.x_target(_tbar_eff(self.tbar, self.tbar_mode, sm))
+        return x_R - self.x_target(_tbar_eff(self.tbar, self.tbar_mode, sm), sm.k_end, sm.y_end)
 
 
 def _drift_estimate(g: _Margin, root, criterion):

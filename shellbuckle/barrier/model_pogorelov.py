@@ -54,7 +54,7 @@ class ModelPogorelov:
     def note(self) -> str:
         if not self.extra_couplings:
             return ""
-        return (f"the activation part uses the model {self.name!r}'s Pogorelov barrier (the couplings "
+        return (f"the activation part uses the Pogorelov barrier of the model {self.name!r} (coupling(s) "
                 f"{', '.join(self.extra_couplings)} on the Pogorelov shape); its ridge energy is the paper's "
                 "U_Pog (the couplings' effect inside the ridge is neglected)")
 
