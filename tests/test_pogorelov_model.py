@@ -124,27 +124,29 @@ def test_barrier_decreases_with_pressure():
         assert all(np.isfinite(h)) and all(np.diff(h) < 0.0)
 
 
+def _saddle_barrier(mb, x, gamma):
+    """F_B of the generated (truncated) F(DeltaV_b, DeltaV): max over the dimple volume of min over DeltaV_b (F is
+    convex in DeltaV_b; the first local maximum: the substrate's d^3 wins at large sigma) minus the sphere."""
+    F = lambda ub, u: mb.module.enthalpy(x, ub, u, gamma, NU, C, 1.0, 1.0, *mb.params)
+    ui = mb.module.sphere_deficit(x, gamma, NU, 1.0, 1.0, *mb.params)
+    inner = lambda t: minimize_scalar(lambda ub: F(ub, ub + t), bounds=(0.0, 2 * ui), method="bounded",
+                                      options={"xatol": 1e-13 * ui}).fun
+    sig = np.geomspace(1e-3, 1e3, 200)
+    vals = [inner(s / gamma) for s in sig]
+    best = math.log(next(sig[i] for i in range(1, len(sig) - 1) if vals[i - 1] < vals[i] >= vals[i + 1]))
+    res = minimize_scalar(lambda ls: -inner(math.exp(ls) / gamma), bounds=(best - 0.05, best + 0.05),
+                          method="bounded", options={"xatol": 1e-10})
+    return -res.fun - F(ui, ui)
+
+
 def test_saddle_of_the_generated_enthalpy_approaches_the_leading_order():
-    """Brute force: the saddle of the generated (truncated) F(DeltaV_b, DeltaV), found as max over the dimple volume
-    of min over DeltaV_b (F is convex in DeltaV_b; the first local maximum), minus the metastable sphere; its relative difference from
-    gamma^(-3/2) h_max is of order gamma^(-1/2) (the saddle's DeltaV_b moves by O(gamma^-1))."""
+    """Brute force: the saddle of the generated enthalpy against gamma^(-3/2) h_max: their relative difference is of
+    order gamma^(-1/2) (the saddle's DeltaV_b moves by O(gamma^-1) off the sphere's)."""
     mb = mp.bind("substrate", {"K": 1.0})
-    x = 1.4
     diffs = []
     for gamma in (1e6, 1e8):
-        F = lambda ub, u: mb.module.enthalpy(x, ub, u, gamma, NU, C, 1.0, 1.0, *mb.params)
-        ui = mb.module.sphere_deficit(x, gamma, NU, 1.0, 1.0, *mb.params)
-        inner = lambda t: minimize_scalar(lambda ub: F(ub, ub + t), bounds=(0.0, 2 * ui), method="bounded",
-                                          options={"xatol": 1e-13 * ui}).fun
-        f0 = F(ui, ui)  # the metastable sphere (no dimple)
-        sig = np.geomspace(1e-3, 1e3, 200)
-        vals = [inner(s / gamma) for s in sig]  # the first local maximum (the substrate's d^3 wins at large sigma)
-        best = math.log(next(sig[i] for i in range(1, len(sig) - 1) if vals[i - 1] < vals[i] >= vals[i + 1]))
-        res = minimize_scalar(lambda ls: -inner(math.exp(ls) / gamma), bounds=(best - 0.05, best + 0.05),
-                              method="bounded", options={"xatol": 1e-10})
-        FB = -res.fun - f0
-        lead = mp.barrier(mb, x, gamma, NU)
-        diffs.append(abs(FB - lead) / lead)
+        lead = mp.barrier(mb, 1.4, gamma, NU)
+        diffs.append(abs(_saddle_barrier(mb, 1.4, gamma) - lead) / lead)
     assert diffs[0] < 0.05 and diffs[1] < 0.2 * diffs[0]
 
 
