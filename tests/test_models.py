@@ -235,7 +235,8 @@ def test_user_model_generates_and_solves(tmp_path):
     out = tmp_path / "foundation"
     assert derive_main(["--model", str(f), "--out", str(out), "-q"]) == 0
     assert derive_main(["--model", str(f), "--out", str(out), "--check", "-q"]) == 0
-    assert sorted(p.name for p in out.glob("*.py")) == ["contract.py", "model.py", "rg_flow.py", "rg_stiff.py"]
+    assert sorted(p.name for p in out.glob("*.py")) == ["contract.py", "model.py", "pogorelov.py", "rg_flow.py",
+                                                       "rg_stiff.py"]
     acc = Accuracy(rtol=1e-8, atol=1e-10, p_tol=1e-8)
     cold = pc_record("kn", 1e-10, 1e8, accuracy=acc, model=str(out), model_params={"K": 0.5})
     assert cold["model"] == "user-foundation" and cold["classical_pc_ratio"] == pytest.approx(math.sqrt(1.5))
