@@ -148,3 +148,98 @@ def generated_module() -> GeneratedModule:
         specs=kernel_specs(),
         context={},
     )
+
+
+# ---------------------------------------------------------------------------------
+# A model's closed-surface energy on the meridian (derive/surface.py), per segment
+# ---------------------------------------------------------------------------------
+
+d0 = sp.Symbol("d0", positive=True)  # reference distance of the segment's chord midpoint from the centre
+gamma_s = sp.Symbol("gamma", positive=True)
+SURFACE_BANDWIDTH = 3  # a segment element couples the 4 variables of two neighbouring nodes
+
+
+def surface_couplings(model):
+    """The couplings beyond the paper's shell (surface != "shell"); ModelError if a density is wrong
+    (derive/surface.py: check_coupling), and the refusal reason (or None) of the closed-surface solvers."""
+    from .surface import SHELL, refusal
+
+    reason = refusal(model)
+    extra = [c for c in model.couplings if c.surface != SHELL]
+    if reason is None:
+        running = [c.name for c in extra if c.runs]
+        if running:
+            reason = (f"coupling {running[0]!r} runs: the closed-surface solvers take a fixed value (its bare value "
+                      "is not a model parameter)")
+    return extra, reason
+
+
+def dimensionless_value(model, c) -> sp.Expr:
+    """A fixed coupling's value in the units of the axisymmetric solver (energy Y R0^2, length R0), in gamma and
+    the model's parameters (param_<name>): kappa = Y R0^2/gamma.  sigma/Y = 2 tau/sqrt(gamma), k_sub R0^2/Y = K."""
+    from .model import R0, ModelError, Y, kappa
+
+    e, l = c.dimension
+    params = {pp.symbol: sp.Symbol(f"param_{pp.name}", real=True) for pp in model.parameters}
+    v = sp.sympify(c.value).subs(params).subs(kappa, Y * R0**2 / gamma_s) / ((Y * R0**2) ** e * R0**l)
+    v = sp.simplify(sp.powsimp(sp.expand_power_base(v, force=True), force=True))
+    if v.free_symbols & {Y, R0, kappa}:
+        raise ModelError(model.name, f"the value of {c.name} is a number times its dimension",
+                         f"{c.value} in units Y R0^2, R0 is {v}")
+    return v
+
+
+def surface_element_energy(model, extra) -> tuple[sp.Expr, list[sp.Symbol]]:
+    """Segment a-b: A0_e w(a_e, v_e, rho_e) summed over ``extra`` (A0_e = 2 pi rm0 L0, the stretching element's
+    reference frustum area).  a_e = frustum area/A0_e - 1; v_e = (frustum volume - dV0)/A0_e, the volume of the
+    pressure work (its sum is V - V0 exactly); rho_e = |chord midpoint| - d0 (midpoint rule; d0 the reference
+    midpoint's distance, so the reference polygon is exactly free of the density's stress, as c0 for bending)."""
+    from .model import R0
+    from .surface import AREA_STRAIN, RADIAL, VOLUME
+
+    cs = [sp.Symbol(f"c_{c.name}", real=True) for c in extra]
+    area0 = 2 * sp.pi * rm0 * L0
+    chord = sp.sqrt((rb - ra) ** 2 + (zb - za) ** 2)
+    a_e = sp.pi * (ra + rb) * chord / area0 - 1
+    v_e = (sp.pi / 3 * (za - zb) * (ra**2 + ra * rb + rb**2) - dV0) / area0
+    rho_e = sp.sqrt(((ra + rb) / 2) ** 2 + ((za + zb) / 2) ** 2) - d0
+    w = sum((sp.sympify(c.surface).subs({AREA_STRAIN: a_e, VOLUME: v_e, RADIAL: rho_e, R0: 1, c.symbol: s},
+                                        simultaneous=True) for c, s in zip(extra, cs)), sp.S.Zero)
+    return sp.expand(area0 * w), cs
+
+
+def surface_specs(model, extra) -> list[KernelSpec]:
+    """The model's segment kernels (energy; energy, gradient, upper Hessian) and its coupling values."""
+    E, cs = surface_element_energy(model, extra)
+    seg = (ra, za, rb, zb)
+    args = seg + (L0, rm0, dV0, d0) + tuple(cs)
+    psyms = tuple(sp.Symbol(f"param_{pp.name}", real=True) for pp in model.parameters)
+    return [
+        KernelSpec("surface_e", args, (("E", E),), "Model surface energy of segment (a, b), units Y R0^2.",
+                   "derive/surface.py"),
+        KernelSpec("surface_egh", args, _egh_outputs(E, seg),
+                   "Segment surface energy, gradient (4) and upper-triangle Hessian (10) in (ra, za, rb, zb).",
+                   "derive/surface.py"),
+        KernelSpec("surface_couplings", (gamma_s,) + psyms,
+                   tuple((f"c_{c.name}", dimensionless_value(model, c)) for c in extra),
+                   "The coupling arguments c_<name> of the kernels (units Y R0^2, R0) at gamma = Y R0^2/kappa.",
+                   "derive/surface.py", cse=False),
+    ]
+
+
+def surface_module(model, filename: str) -> tuple[GeneratedModule | None, str]:
+    """(the model's axisym_surface module or None, the refusal reason or ''): None with '' when the model has no
+    coupling beyond the paper's shell (the paper's path is untouched), None with the reason when one is refused."""
+    from .surface import RADIAL
+
+    extra, reason = surface_couplings(model)
+    if reason or not extra:
+        return None, reason or ""
+    pins = any(RADIAL in sp.sympify(c.surface).free_symbols for c in extra)
+    return GeneratedModule(
+        filename=filename, derivation="derive.axisym.surface_specs", template="axisym_surface.py.jinja",
+        specs=surface_specs(model, extra),
+        context={"model_name": model.name, "couplings": [c.name for c in extra],
+                 "cargs": "".join(f", c_{c.name}" for c in extra), "pins_translation": pins,
+                 "bandwidth": SURFACE_BANDWIDTH,
+                 "densities": [(c.name, str(c.surface)) for c in extra]}), ""

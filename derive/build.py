@@ -91,24 +91,37 @@ def model_info_module(model: ShellModel, filename: str, rg_name: str) -> Generat
     )
 
 
-def model_modules(model: ShellModel, folder: str = "") -> list[GeneratedModule]:
+def model_modules(model: ShellModel, folder: str = "", surface=None) -> list[GeneratedModule]:
     """A model's modules in ``folder``: rg_flow.py (compiled flow), rg_stiff.py (Rodas4 with the
-    exact Jacobian, derive/jacobian.py) and model.py (its data)."""
+    exact Jacobian, derive/jacobian.py), model.py (its data) and, if it has one, axisym_surface.py (the
+    surface energy of its couplings beyond the shell on the meridian; ``surface``: surface_module's answer)."""
     from . import rg
     from .jacobian import stiff_module
 
     pre = f"{folder}/" if folder else ""
     specs = rg.kernel_specs(model)
-    return [rg_module(model, pre + "rg_flow.py", specs), stiff_module(model, pre + "rg_stiff.py", specs),
+    mods = [rg_module(model, pre + "rg_flow.py", specs), stiff_module(model, pre + "rg_stiff.py", specs),
             model_info_module(model, pre + "model.py", "rg_flow")]
+    surface = surface_module(model, folder)[0] if surface is None else surface[0]
+    return mods + ([surface] if surface is not None else [])
+
+
+def surface_module(model: ShellModel, folder: str = ""):
+    """(the model's axisym_surface.py or None, why the closed-surface solvers refuse it or ''): derive/axisym.py."""
+    from .axisym import surface_module as axisym_surface
+    from .contract import AXISYM_SURFACE_MODULE
+
+    pre = f"{folder}/" if folder else ""
+    return axisym_surface(model, f"{pre}{AXISYM_SURFACE_MODULE}.py")
 
 
 def model_folder(model: ShellModel, folder: str = "") -> ModelFolder:
     """A model's modules as one folder (rendered with one derivation hash and a contract.py)."""
     from .models import slug
 
+    surface = surface_module(model, folder)
     return ModelFolder(folder, model.name, slug(model.name), tuple(pp.name for pp in model.parameters),
-                       model_modules(model, folder))
+                       model_modules(model, folder, surface), surface[1])
 
 
 def builtin_modules(timings: dict | None = None) -> list[ModelFolder]:

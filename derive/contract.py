@@ -1,7 +1,8 @@
 """The contract a model folder carries: render its files under one derivation hash, and check a folder.
 
 A model folder (generated/models/<slug>/, or the --out DIR of `python -m derive --model`) holds
-model.py, rg_flow.py, rg_stiff.py and contract.py.  Every file's header carries the folder's one
+model.py, rg_flow.py, rg_stiff.py, contract.py and, for a model with couplings beyond the paper's shell that all
+have a closed-surface density, axisym_surface.py (derive/axisym.py; else the contract records why not).  Every file's header carries the folder's one
 DERIVATION_HASH (derived from the input hashes of all its files); contract.py also names the
 modules, the kernels of each, the kernels that take the model's parameters, and the SHA-256 of each
 file's bytes.  shellbuckle.models reads contract.py instead of keeping lists; :func:`check_folder`
@@ -20,6 +21,7 @@ from .codegen import GeneratedModule, derivation_hash, prepare, render
 
 CONTRACT = "contract.py"
 INFO_MODULE, FLOW_MODULE, STIFF_MODULE = "model", "rg_flow", "rg_stiff"
+AXISYM_SURFACE_MODULE = "axisym_surface"  # the model's surface kernels on the meridian (derive/axisym.py)
 _HASH_LINE = re.compile(r"^# Derivation hash: ([0-9a-f]{64})$", re.M)
 
 
@@ -32,6 +34,7 @@ class ModelFolder:
     slug: str
     parameters: tuple[str, ...]
     modules: list[GeneratedModule]
+    surface_refusal: str = ""  # why the closed-surface solvers refuse the model ('' if they do not)
 
 
 def _functions(text: str) -> list[str]:
@@ -67,14 +70,16 @@ def render_folder(mf: ModelFolder, timings: dict | None = None) -> list[tuple[st
     texts = [(m.filename, render(m, p, dh)) for m, (_, p) in zip(mf.modules, preps)]
     if timings is not None:
         timings[f"render {mf.folder or mf.model_name}"] = time.perf_counter() - t
-    stem = {f"{pre}{name}.py": name for name in (INFO_MODULE, FLOW_MODULE, STIFF_MODULE)}
+    stem = {f"{pre}{name}.py": name for name in (INFO_MODULE, FLOW_MODULE, STIFF_MODULE, AXISYM_SURFACE_MODULE)}
+    surface = AXISYM_SURFACE_MODULE if f"{pre}{AXISYM_SURFACE_MODULE}.py" in dict(texts) else ""
     kernels = [(stem[f], _functions(x)) for f, x in texts if f in stem and stem[f] != INFO_MODULE]
     params = [(stem[f], _param_functions(x, mf.parameters)) for f, x in texts if f in stem and stem[f] != INFO_MODULE]
     contract = GeneratedModule(
         filename=pre + CONTRACT, derivation="derive.contract.render_folder", template="contract.py.jinja", specs=[],
         context={"model_name": mf.model_name, "slug": mf.slug, "parameters": list(mf.parameters),
                  "info_module": INFO_MODULE, "flow_module": FLOW_MODULE, "stiff_module": STIFF_MODULE,
-                 "kernel_names": kernels, "param_kernels": params,
+                 "kernel_names": kernels, "param_kernels": params, "surface_module": surface,
+                 "surface_refusal": repr(mf.surface_refusal),
                  "files": [(f[len(pre):], sha256(x)) for f, x in texts]})
     return texts + [(contract.filename, render(contract, derivation_hash=dh))]
 
