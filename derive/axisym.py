@@ -205,7 +205,7 @@ def surface_element_energy(model, extra) -> tuple[sp.Expr, list[sp.Symbol]]:
     rho_e = sp.sqrt(((ra + rb) / 2) ** 2 + ((za + zb) / 2) ** 2) - d0
     w = sum((sp.sympify(c.surface).subs({AREA_STRAIN: a_e, VOLUME: v_e, RADIAL: rho_e, R0: 1, c.symbol: s},
                                         simultaneous=True) for c, s in zip(extra, cs)), sp.S.Zero)
-    return sp.expand(area0 * w), cs
+    return area0 * w, cs  # not expanded: a_e, v_e and rho_e are each small differences, computed once
 
 
 def surface_specs(model, extra) -> list[KernelSpec]:

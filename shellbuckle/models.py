@@ -254,3 +254,45 @@ def parse_sets(items) -> dict:
             raise InputError(f"--set {it!r}: expected PARAM=VALUE")
         out[key.strip()] = val.strip()
     return out
+
+
+@dataclass
+class AxisymSurface:
+    """A model's closed-surface energy on the axisymmetric meridian (its folder's axisym_surface.py), bound to the
+    model's parameters; ``module`` None: nothing beyond the paper's shell (the paper's path, untouched)."""
+
+    model: str
+    params: dict
+    module: ModuleType | None = None
+
+    @property
+    def pins_translation(self) -> bool:
+        """The energy depends on r - R0 (a substrate): the centre is fixed, the shell has no translation gauge."""
+        return bool(self.module is not None and self.module.PINS_TRANSLATION)
+
+    def couplings(self, gamma: float) -> tuple:
+        """The kernels' coupling arguments c_<name> (units Y R0^2, R0) at gamma = Y R0^2/kappa."""
+        if self.module is None:
+            return ()
+        v = self.module.surface_couplings(float(gamma), *self.params.values())
+        return tuple(v) if isinstance(v, tuple) else (v,)
+
+
+def axisym_surface(name_or_dir=None, values: dict | None = None) -> AxisymSurface:
+    """The surface energy of a model on the meridian (shellbuckle/barrier/meridian.py); InputError for a model the
+    closed-surface solvers refuse (the reason its contract.py records, naming the coupling)."""
+    m = load(name_or_dir)
+    params = m.resolve(values)
+    refusal = getattr(m.contract, "SURFACE_REFUSAL", None)
+    module = getattr(m.contract, "AXISYM_SURFACE_MODULE", None)
+    if refusal is None or module is None:
+        raise InputError(f"model folder {str(m.folder)!r} was written before the closed-surface energies "
+                         f"(its contract.py names no AXISYM_SURFACE_MODULE); {REGENERATE}")
+    if refusal:
+        raise InputError(f"model {m.name!r}: the axisymmetric shell cannot take it: {refusal}")
+    if not module:
+        return AxisymSurface(m.name, params)
+    mod = _checked_module(m.folder, module, "_axisym_surface",
+                          ("COUPLINGS", "PINS_TRANSLATION", "SURFACE_BANDWIDTH", "surface_couplings",
+                           "surface_energy", "surface_energy_gradient_hessian"))
+    return AxisymSurface(m.name, {n: params[n] for n in m.parameters}, mod)

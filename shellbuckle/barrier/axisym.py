@@ -39,6 +39,7 @@ from shellbuckle.barrier.meridian import (  # noqa: F401  (the model's names, re
     compressed_sphere,
     critical_pressure,
     default_elements,
+    model_pc_ratio,
     elastic_length,
     lowest_eigenvalue,
     newton,
@@ -220,9 +221,15 @@ class BarrierResult:
     seconds: float = 0.0
     newton_iterations: int = 0
     linear_solves: int = 0
+    model: str | None = None  # with a model: its name, its parameters and p_c(model)/p_c(0) (p_ratio's unit)
+    model_params: dict | None = None
+    p_c_model_over_p_c: float | None = None
 
     def to_json(self, full=False) -> dict:
         d = asdict(self)
+        if self.model is None:  # the paper's record, as it was
+            for k in ("model", "model_params", "p_c_model_over_p_c"):
+                d.pop(k)
         if not full:
             for k in ("zeta", "F", "force", "s0", "r_barrier", "z_barrier"):
                 d.pop(k)
@@ -230,13 +237,15 @@ class BarrierResult:
 
 
 def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None, refine: bool = True,
-            zeta_estimate: float | None = None) -> BarrierResult:
+            zeta_estimate: float | None = None, model=None, model_params=None) -> BarrierResult:
     """Single-dimple barrier F_B/(Y R0^2) at gamma = Y R0^2/kappa, nu and p/p_c (p_c = 4 sqrt(Y kappa)/R0^2).
 
     Sweeps the indentation depth on a uniform mesh of ``n_nodes`` elements (default
     :func:`default_elements`) and, with refine=True, on 2 n_nodes.  F_B is the fine value;
     error_estimate = |F_2n - F_n|/3 is the Richardson estimate of its error (the scheme is
-    second order, checked in docs/notes/axisym-barrier.md) and F_B_richardson the extrapolation."""
+    second order, checked in docs/notes/axisym-barrier.md) and F_B_richardson the extrapolation.
+    With ``model`` (a name or folder) and ``model_params``: the shell carries the model's surface energy
+    (meridian.Shell) and p_ratio is p/p_c(model) with the model's classical p_c (its kernel's double zero)."""
     from shellbuckle import params
 
     gamma = params.check("barrier_gamma", gamma, "gamma")
@@ -244,13 +253,14 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
     p_ratio = params.check("barrier_p_ratio", p_ratio, "p_ratio")
     n_nodes = params.check("barrier_nodes", n_nodes or default_elements(gamma), "n_nodes")
     t0 = time.perf_counter()
-    p = p_ratio * critical_pressure(gamma)
+    ratio = model_pc_ratio(model, model_params)
+    p = p_ratio * critical_pressure(gamma) * ratio
     zest = min(zeta_estimate or pogorelov_zeta_estimate(gamma, p_ratio), 1.0)
-    sh1 = Shell(gamma, nu, p, uniform_nodes(n_nodes))
+    sh1 = Shell(gamma, nu, p, uniform_nodes(n_nodes), model, model_params)
     r1 = sweep_barrier(sh1, zeta_step=zest / 25)
     runs = [r1]
     if refine:
-        sh2 = Shell(gamma, nu, p, uniform_nodes(2 * n_nodes))
+        sh2 = Shell(gamma, nu, p, uniform_nodes(2 * n_nodes), model, model_params)
         r2 = sweep_barrier(sh2, zeta_step=r1.zeta_B / 20)
         runs.append(r2)
         fine, fine_shell = r2, sh2
@@ -268,4 +278,6 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
         seconds=time.perf_counter() - t0,
         newton_iterations=sum(r.newton_iterations for r in runs),
         linear_solves=sum(r.solves for r in runs),
+        **({} if model is None else {"model": sh1.model_name, "model_params": sh1.model_resolved,
+                                     "p_c_model_over_p_c": ratio}),
     )

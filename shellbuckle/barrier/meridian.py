@@ -1,7 +1,9 @@
 """The axisymmetric shell on its meridian: the model (Shell), banded Newton, the compressed sphere, the linear p_c.
 
 Kernels in generated/axisym_shell.py (derive/axisym.py); units and parameters as in shellbuckle/barrier/axisym.py,
-which traces the barrier on this solver.
+which traces the barrier on this solver.  A model (``model=`` name or folder, ``model_params=``) adds the surface
+energy of its couplings beyond the paper's shell (its folder's axisym_surface.py, shellbuckle.models.axisym_surface)
+on the same unknowns and banded layout; model None (or the paper's) runs the paper's kernels alone.
 """
 
 from __future__ import annotations
@@ -57,6 +59,8 @@ class Shell:
     nu: float
     p: float  # units Y/R0
     s0: np.ndarray
+    model: str | None = None  # a model name or folder (shellbuckle.models); None: the paper's shell
+    model_params: dict | None = None
 
     def __post_init__(self):
         if not (self.gamma > 0):
@@ -79,15 +83,40 @@ class Shell:
         self.c0 = _k.mean_curvature_sum(self.x_ref)
         self.inv_gamma = 1.0 / self.gamma
         self.n_nodes = s0.size
+        self.surface = None  # the model's surface kernels (None: the paper's shell alone)
+        if self.model is not None:
+            self._bind_model()
+
+    def _bind_model(self):
+        from shellbuckle.models import axisym_surface
+
+        surf = axisym_surface(self.model, self.model_params)
+        self.model_name, self.model_resolved = surf.model, surf.params
+        if surf.module is None:
+            return
+        self.surface, self.pins_translation = surf.module, surf.pins_translation
+        # reference distance of each chord midpoint from the centre: rho_e = 0 on the reference polygon
+        self.d0 = np.hypot(self.rm0, 0.5 * (self.z_ref[1:] + self.z_ref[:-1]))
+        self.surface_args = (self.L0, self.rm0, self.dV0, self.d0) + surf.couplings(self.gamma)
+        self.surface_bw = int(surf.module.SURFACE_BANDWIDTH)
+        if self.surface_bw > BW:
+            raise ValueError(f"model surface bandwidth {self.surface_bw} > the shell's {BW}")
 
     def args(self):
         return (self.L0, self.rm0, self.dV0, self.c0, float(self.nu), float(self.p), self.inv_gamma)
 
     def energy(self, x) -> float:
-        return _k.energy(x, *self.args())
+        if self.surface is None:
+            return _k.energy(x, *self.args())
+        return _k.energy(x, *self.args()) + self.surface.surface_energy(x, *self.surface_args)
 
     def egh(self, x):
-        return _k.energy_gradient_hessian(x, *self.args())
+        if self.surface is None:
+            return _k.energy_gradient_hessian(x, *self.args())
+        e, g, ab = _k.energy_gradient_hessian(x, *self.args())
+        es, gs, abs_ = self.surface.surface_energy_gradient_hessian(x, *self.surface_args)
+        ab[BW - self.surface_bw:] += abs_  # upper form: row u + i - j holds H[i, j]; the same offsets
+        return e + es, g + gs, ab
 
     def with_pressure(self, p):
         s = Shell.__new__(Shell)
@@ -96,18 +125,23 @@ class Shell:
         return s
 
     def fixed_dofs(self, constrain_north: bool) -> np.ndarray:
-        """r = 0 at both poles, z fixed at the south pole, optionally z at the north pole."""
+        """r = 0 at both poles, z fixed at the south pole (unless the model fixes the centre), optionally z at the
+        north pole."""
         n = self.n_nodes
         f = [0, 2 * n - 2, 2 * n - 1]
+        if self.surface is not None and self.pins_translation:
+            f.remove(2 * n - 1)  # the model's energy fixes the centre (r - R0): no translation to hold
         if constrain_north:
             f.append(1)
         return np.array(sorted(f))
 
     def uniform_sphere(self, R: float) -> np.ndarray:
-        """Reference scaled by R about the (fixed) south pole."""
+        """Reference scaled by R about the (fixed) south pole (about the centre if the model fixes the centre)."""
         x = self.x_ref.copy()
         x[0::2] *= R
         x[1::2] = -1.0 + R * (self.z_ref + 1.0)
+        if self.surface is not None and self.pins_translation:
+            x[1::2] = R * self.z_ref
         return x
 
 
@@ -246,15 +280,30 @@ def _is_sphere(shell: Shell, x, tol=0.05) -> bool:
     return bool(np.ptp(k) < tol * np.mean(k))
 
 
-def numerical_critical_pressure(gamma: float, nu: float, n_elements: int = 400, rtol: float = 1e-7) -> dict:
+def model_pc_ratio(model, model_params) -> float:
+    """The model's classical p_c/p_c(0) (1 for model None): the scale of its pressures."""
+    if model is None:
+        return 1.0
+    from shellbuckle.models import load
+
+    return load(model).classical_pc_ratio(model_params)
+
+
+def numerical_critical_pressure(gamma: float, nu: float, n_elements: int = 400, rtol: float = 1e-7,
+                                model=None, model_params=None) -> dict:
     """Pressure where the compressed sphere stops being a minimum, i.e. where the lowest
     eigenvalue of its Hessian crosses zero (axisymmetric modes), by bisection on p.
 
     A pressure counts as stable when Newton minimisation continued from the last stable
     sphere converges to a sphere with a positive definite Hessian.  Returns the pressure in
-    units of Y/R0 and of p_c = 4 gamma^(-1/2), and the lowest eigenvalues at the bracket."""
-    pc = critical_pressure(gamma)
-    shell = Shell(gamma, nu, pc, uniform_nodes(n_elements))
+    units of Y/R0 and of p_c = 4 gamma^(-1/2), and the lowest eigenvalues at the bracket.
+    With a model: bracketed about its classical p_c (model_pc_ratio), which the record adds
+    (p_c_model_over_p_c) with p_c_num_over_p_c_model, the model, its parameters and the radius of the last
+    stable sphere R_sphere_below (units R0); the bracket is widened upwards (x 1.25, up to 8 times) if the
+    sphere is still stable at 1.1 times the classical p_c (a substrate anchored at R0 carries part of the load)."""
+    ratio = model_pc_ratio(model, model_params)
+    pc = critical_pressure(gamma) * ratio
+    shell = Shell(gamma, nu, pc, uniform_nodes(n_elements), model, model_params)
     state = {"x": None}
 
     def stable(p):
@@ -273,7 +322,12 @@ def numerical_critical_pressure(gamma: float, nu: float, n_elements: int = 400, 
     ok_lo, lam_lo = stable(lo)
     if not ok_lo:
         raise RuntimeError(f"sphere unstable already at 0.9 p_c (gamma={gamma}, nu={nu})")
-    ok_hi, _ = stable(hi)
+    ok_hi, lam_hi = stable(hi)
+    for _ in range(8 if model is not None else 0):  # a model's threshold may lie above its classical p_c
+        if not ok_hi:
+            break
+        lo, lam_lo, hi = hi, lam_hi, 1.25 * hi
+        ok_hi, lam_hi = stable(hi)
     if ok_hi:
         raise RuntimeError(f"sphere still stable at 1.1 p_c (gamma={gamma}, nu={nu})")
     while (hi - lo) > rtol * pc:
@@ -284,5 +338,11 @@ def numerical_critical_pressure(gamma: float, nu: float, n_elements: int = 400, 
         else:
             hi = mid
     p_num = 0.5 * (lo + hi)
-    return {"p_c_num": p_num, "p_c_num_over_p_c": p_num / pc, "gamma": gamma, "nu": nu,
-            "n_elements": n_elements, "lowest_eigenvalue_below": lam_lo, "bracket": (lo / pc, hi / pc)}
+    if model is None:
+        return {"p_c_num": p_num, "p_c_num_over_p_c": p_num / pc, "gamma": gamma, "nu": nu,
+                "n_elements": n_elements, "lowest_eigenvalue_below": lam_lo, "bracket": (lo / pc, hi / pc)}
+    pc0 = critical_pressure(gamma)
+    return {"p_c_num": p_num, "p_c_num_over_p_c": p_num / pc0, "p_c_num_over_p_c_model": p_num / pc,
+            "p_c_model_over_p_c": ratio, "model": shell.model_name, "model_params": shell.model_resolved,
+            "gamma": gamma, "nu": nu, "n_elements": n_elements, "lowest_eigenvalue_below": lam_lo,
+            "bracket": (lo / pc, hi / pc), "R_sphere_below": 0.5 * float(state["x"][1] - state["x"][-1])}
