@@ -38,6 +38,10 @@ def add_cli(subparsers):
                              "mesh, 1.5 edges per elastic length gamma^(-1/4) (10892 at gamma 1e5); fewer are flagged "
                              "under_resolved")
     sp.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
+    sp.add_argument("--model", default=None,
+                    help="built-in model name or generated model folder (default paper): --method axisym adds its "
+                         "surface energy to the shell and --p-ratio is p/p_c(model), its classical p_c")
+    sp.add_argument("--set", action="append", metavar="PARAM=VALUE", help="a model parameter (repeatable)")
     sp.set_defaults(func=_cli_barrier)
     return sp
 
@@ -67,10 +71,26 @@ def _report_untrusted(rec: dict, code: int, best_effort: bool, text: bool) -> No
               "accept it (docs/reference/errors.md)", file=sys.stderr)
 
 
+def _model_of(args):
+    """(model, resolved parameters) of --model/--set, (None, None) for neither; InputError for a 3D method."""
+    from shellbuckle.errors import InputError
+    from shellbuckle.models import load, parse_sets
+
+    name, sets = getattr(args, "model", None), parse_sets(getattr(args, "set", None))
+    if name is None and not sets:
+        return None, None
+    params = load(name).resolve(sets)
+    if getattr(args, "method", "axisym") != "axisym":
+        raise InputError(f"--model {name or 'paper'!r}: --method {args.method} is the paper's 3D shell only; "
+                         "the model's surface energy enters --method axisym")
+    return name or "paper", params
+
+
 def _cli_barrier(args) -> int:
     from shellbuckle import validity
 
     best_effort = bool(getattr(args, "best_effort", False))
+    model, model_params = _model_of(args)
     if getattr(args, "method", "axisym") != "axisym":
         from shellbuckle.errors import InputError
         from shellbuckle.shell3d.records import barrier_record
@@ -102,7 +122,7 @@ def _cli_barrier(args) -> int:
             print(f"seconds          {rec['seconds']:.1f}")
         _report_untrusted(rec, code, best_effort, not args.json)
         return code
-    res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes)
+    res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes, model=model, model_params=model_params)
     if args.plot:
         _plot(res, args.plot, getattr(args, "format", None))
     rec = validity.barrier({**res.to_json(), "method": "axisym", "mesh": "meridian", "n_vertices": res.n_elements + 1,
@@ -116,6 +136,9 @@ def _cli_barrier(args) -> int:
               f"(F_B gamma^1.5 = {_num(None if F is None else F * res.gamma**1.5, '.5f')})")
         print(f"zeta_B/R0    = {res.zeta_B_over_R0:.6e}")
         print(f"{res.n_elements} elements, {res.newton_iterations} Newton iterations, {res.seconds:.2f} s")
+        if res.model is not None:
+            shown = ", ".join(f"{k}={v:g}" for k, v in res.model_params.items()) or "no parameters"
+            print(f"model        = {res.model} ({shown}); p_c(model)/p_c(0) = {res.p_c_model_over_p_c:.6g}")
         if rec["flags"]:
             print(f"flags        = {', '.join(rec['flags'])}")
     _report_untrusted(rec, code, best_effort, not args.json)
