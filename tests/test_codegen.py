@@ -113,10 +113,12 @@ def test_every_model_folder_is_one_derivation_and_the_paper_is_one_of_them():
     folders = model_folders(ROOT / "generated")
     assert sorted(d.name for d in folders) == sorted(slug(n) for n in BUILTIN) == sorted(INDEX.values())
     for d in folders:
-        assert sorted(p.name for p in d.glob("*.py")) == ["contract.py", "model.py", "rg_flow.py", "rg_stiff.py"]
+        surface = ["axisym_surface.py"] if read_contract(d / "contract.py")["AXISYM_SURFACE_MODULE"] else []
+        assert sorted(p.name for p in d.glob("*.py")) == surface + ["contract.py", "model.py", "rg_flow.py",
+                                                                    "rg_stiff.py"]
         c = read_contract(d / "contract.py")
         assert c["SLUG"] == d.name and INDEX[c["MODEL_NAME"]] == d.name
-        assert sorted(c["FILES"]) == ["model.py", "rg_flow.py", "rg_stiff.py"]
+        assert sorted(c["FILES"]) == surface + ["model.py", "rg_flow.py", "rg_stiff.py"]
     assert check_tree(ROOT / "generated") == []
     assert generated.rg_flow is rg_flow and generated.rg_stiff is rg_stiff
 
