@@ -113,10 +113,12 @@ def test_every_model_folder_is_one_derivation_and_the_paper_is_one_of_them():
     folders = model_folders(ROOT / "generated")
     assert sorted(d.name for d in folders) == sorted(slug(n) for n in BUILTIN) == sorted(INDEX.values())
     for d in folders:
-        assert sorted(p.name for p in d.glob("*.py")) == ["contract.py", "model.py", "rg_flow.py", "rg_stiff.py"]
+        surface = ["axisym_surface.py"] if read_contract(d / "contract.py")["AXISYM_SURFACE_MODULE"] else []
+        assert sorted(p.name for p in d.glob("*.py")) == surface + ["contract.py", "model.py", "pogorelov.py",
+                                                                    "rg_flow.py", "rg_stiff.py"]
         c = read_contract(d / "contract.py")
         assert c["SLUG"] == d.name and INDEX[c["MODEL_NAME"]] == d.name
-        assert sorted(c["FILES"]) == ["model.py", "rg_flow.py", "rg_stiff.py"]
+        assert sorted(c["FILES"]) == surface + ["model.py", "pogorelov.py", "rg_flow.py", "rg_stiff.py"]
     assert check_tree(ROOT / "generated") == []
     assert generated.rg_flow is rg_flow and generated.rg_stiff is rg_stiff
 
@@ -129,13 +131,13 @@ def test_contract_names_the_parameter_kernels():
     assert ten["PARAMETERS"] == ("tension",)
     for name in ("integrate", "reduced_kernel", "flow_rhs", "regularized_rhs", "margins", "margin_slopes", "dd_ds"):
         assert name in ten["PARAM_KERNELS"]["rg_flow"] and name in ten["KERNELS"]["rg_flow"]
-    for name in ("integrate", "regularized_jac", "jacobian", "_rhs"):
+    for name in ("integrate", "regularized_jac", "jacobian", "_rhs", "forward_sensitivities", "end_slope"):
         assert name in ten["PARAM_KERNELS"]["rg_stiff"]
     # the sensitivity's right-hand side takes S after the parameters: not bound by appending them
     assert "variational_rhs" in ten["KERNELS"]["rg_stiff"] and "variational_rhs" not in ten["PARAM_KERNELS"]["rg_stiff"]
     assert set(ten["PARAM_KERNELS"]["rg_flow"]) <= set(ten["KERNELS"]["rg_flow"])
     paper = read_contract(ROOT / "generated" / "models" / "paper" / "contract.py")
-    assert paper["PARAMETERS"] == () and paper["PARAM_KERNELS"] == {"rg_flow": (), "rg_stiff": ()}
+    assert paper["PARAMETERS"] == () and paper["PARAM_KERNELS"] == {"rg_flow": (), "rg_stiff": (), "pogorelov": ()}
     assert paper["STIFF_MODULE"] == "rg_stiff" and "integrate" in paper["KERNELS"]["rg_stiff"]
 
 
