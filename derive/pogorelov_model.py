@@ -3,11 +3,12 @@
 The shape (Sec. III.A): the sphere uniformly compressed by a radial displacement -delta (DeltaV_b =
 4 pi R0^2 delta to the order used) with a mirror-inverted cap of depth d (DeltaV_d = pi R0 d^2/2).  Mirror
 inversion is an isometry, so the area strain is the compressed sphere's everywhere, a = (1 - delta/R0)^2 - 1;
-inside the (shallow) cap rho = -delta - s with s = 2 h(r) running over [0, d] (h = (a_c^2 - r^2)/(2 R0), so
-2 pi r dr = pi R0 ds), and v = rho + rho^2/R0 + rho^3/(3 R0^2) (the cone volume of a radial graph).  A coupling's
-density w(a, v, rho) (derive/surface.py) integrates to
+inside the (shallow) cap r - R0 = -delta - s with s = 2 h(r) running over [0, d] (h = (a_c^2 - r^2)/(2 R0), so
+2 pi r dr = pi R0 ds), and v = rho + rho^2/R0 + rho^3/(3 R0^2) (the cone volume of a radial graph, rho = r - R0).
+The primitive RADIAL is measured from the compressed sphere (derive/surface.py): -s inside the cap, 0 outside.
+A coupling's density w(a, v, RADIAL) integrates to
 
-    E = 4 pi R0^2 W(-delta) + pi R0 int_0^d [W(-delta - s) - W(-delta)] ds,      W(rho) = w(a, v(rho), rho).
+    E = 4 pi R0^2 W(-delta) + pi R0 int_0^d [W(-delta - s) - W(-delta)] ds,      W(rho) = w(a, v(rho), rho + delta).
 
 Orders (those of the paper's derivation): with gamma_R = Y_R R0^2/kappa_R, eps = gamma_R^(-1/2), delta ~ d ~ eps R0
 and each coupling's value in its own units (sigma = 2 tau sqrt(kappa Y)/R0 ~ eps Y, k_sub = K Y/R0^2 ~ Y), the
@@ -121,7 +122,8 @@ def coupling_energy(model: ShellModel, c) -> tuple[sp.Expr, sp.Expr]:
 
     def W(rho):
         v = rho + rho**2 + rho**3 / 3
-        return w.subs({AREA_STRAIN: a_c, VOLUME: v, RADIAL: rho, c.symbol: val}, simultaneous=True)
+        # RADIAL is measured from the uniformly compressed (prebuckled) sphere: rho + delta (derive/surface.py)
+        return w.subs({AREA_STRAIN: a_c, VOLUME: v, RADIAL: rho + delta, c.symbol: val}, simultaneous=True)
 
     scaled = {delta: eps * _dh}
     pure = _orders(4 * sp.pi * W(-delta).subs(scaled), model.name, f"compression ({c.name})", PURE_ORDER, PURE_ORDER)

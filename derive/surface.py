@@ -14,7 +14,15 @@ The primitives, at a point of the reference sphere of radius R0 (for a normal di
 
     AREA_STRAIN   a   = dA/dA0 - 1      = 2 f/R0 + f^2/R0^2 + |grad f|^2/2 + O(f^3)
     VOLUME        v   = (dV - dV0)/dA0  = f + f^2/R0 + O(f^3)        (the cone to the centre)
-    RADIAL        rho = r - R0          = f
+    RADIAL        rho = r - R_p         = f  (about the sphere compressed by the pressure, of radius R_p)
+
+RADIAL is measured from the *prebuckled* state, the uniformly compressed sphere of the paper's shell at the same
+pressure (R_p = R0 at p = 0), as a foundation's reaction is in the classical buckling of shells on elastic
+foundations: the substrate resists the buckling modes, not the uniform compression, and the classical p_c is
+sqrt(1 + K) p_c(0), the kernel's.  (A foundation anchored at R0 instead, (k/2) int (r - R0)^2 dA, also carries part
+of the uniform load, k delta: the membrane then sees p/(1 + K(1 - nu)/2) at first order and the applied p_c is that
+factor higher; the axisymmetric shell measures 1.884/1.416 = 1.330 at K = 1, nu = 0.3, gamma = 1e4 against the
+first-order 1.35, docs/reference/models.md.  Its RG kernel would need that prestress, and nu: not built in.)
 
 so that (examples, derive/models/):
 

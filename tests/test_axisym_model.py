@@ -132,19 +132,18 @@ def test_tension_threshold_is_one_plus_tau_times_the_papers():
     assert err[1] < err[0] and err[1] < 1.5e-3
 
 
-def test_substrate_threshold_is_sqrt_one_plus_k_times_the_papers_in_the_membrane_stress():
-    """T -> 0: with K = 1 the shell's membrane prestress at the threshold, p - p_sub with p_sub the part of the
-    load the substrate carries (its radial force on the compressed sphere of radius R, K (1 - R) - K (1 - R)^2/R),
-    is sqrt(1 + K) times the paper's p_c (measured 2.6e-3 at 400 elements, 1.4e-3 at 800).  The load itself
-    is higher, ~ sqrt(1 + K) (1 + K (1 - nu)/2) (the substrate is anchored at R0, not at the compressed sphere)."""
+def test_substrate_threshold_is_sqrt_one_plus_k_times_the_papers():
+    """T -> 0: with K = 1 the axisymmetric p_c is sqrt(1 + K) times the paper's on the same mesh: the substrate is
+    measured from the compressed sphere (derive/surface.py RADIAL), so it carries none of the uniform load.  The
+    error is a finite-gamma one, not the mesh's (800 elements: 2.4e-2, 5.2e-3, 2.3e-3 at gamma 1e3, 1e4, 1e5;
+    at gamma = 1e4 6.6e-3, 5.2e-3, 4.6e-3 at 400, 800, 1600 elements): it falls like gamma^(-1/2)."""
     err = []
-    for n in (400, 800):
-        s, p0 = _pc(n, "substrate", {"K": 1.0}), _pc(n)["p_c_num"]
-        R = s["R_sphere_below"]
-        p_sub = (1 - R) - (1 - R) ** 2 / R
-        err.append(abs((s["p_c_num"] - p_sub) / p0 / math.sqrt(2) - 1))
-        assert s["p_c_num"] / p0 > 1.2 * math.sqrt(2)  # the load shared with the substrate
-    assert err[1] < err[0] and err[1] < 2e-3
+    for gamma in (1e4, 1e5):
+        s = M.numerical_critical_pressure(gamma, 0.3, n_elements=800, rtol=1e-6, model="substrate",
+                                          model_params={"K": 1.0})
+        p0 = M.numerical_critical_pressure(gamma, 0.3, n_elements=800, rtol=1e-6)["p_c_num"]
+        err.append(abs(s["p_c_num"] / p0 / math.sqrt(2) - 1))
+    assert err[1] < 0.6 * err[0] and err[1] < 5e-3
 
 
 def test_barrier_record_names_the_model_and_tension_acts_as_a_pressure_shift():

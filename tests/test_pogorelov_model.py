@@ -55,7 +55,7 @@ def _shape_integral(w, delta, theta_c):
         z, zp = (2 * zb - R * math.cos(th), R * math.sin(th)) if cap else (R * math.cos(th), -R * math.sin(th))
         a = r * math.hypot(rp, zp) / math.sin(th) - 1.0
         v = r * (z * rp - r * zp) / (3.0 * math.sin(th)) - 1.0 / 3.0  # the cone to the centre, per reference area
-        rho = math.hypot(r, z) - 1.0
+        rho = math.hypot(r, z) - R  # RADIAL: from the uniformly compressed sphere (derive/surface.py)
         return w(a, v, rho) * 2 * math.pi * math.sin(th)
 
     opts = dict(epsabs=0.0, epsrel=1e-13, limit=200)
@@ -84,8 +84,8 @@ def test_surface_energy_against_quadrature(name, params):
         comp_q, dimple_q = _shape_integral(wf, delta, theta_c)
         comp, dimple = mb.module.surface_energy(delta, depth, gamma, 1.0, 1.0, *mb.params)
         errs.append(abs(dimple - dimple_q) / abs(dimple_q))
-        if name == "substrate":  # the tension's compression energy is of higher order (dropped; module doc)
-            assert abs(comp - comp_q) / comp_q < 5 * eps
+        if name == "substrate":  # measured from the compressed sphere: no compression energy at all
+            assert comp == 0.0 and abs(comp_q) < 1e-20
         else:  # dropped: the tension's -4 pi sigma delta^2, relative sigma/Y to U_sph (the module doc)
             assert comp == 0.0 and comp_q == pytest.approx(-4 * math.pi * val * delta**2, rel=5 * eps)
     assert errs[1] < 1e-2 and errs[1] < 0.2 * errs[0]  # first-order convergence to the quadrature
@@ -108,7 +108,7 @@ def test_substrate_onset_from_the_cubic():
         mb = mp.bind("substrate", {"K": K})
         c = C / ((1 - NU) * (1 + NU)) ** 0.25
         e = 8 * math.sqrt(6) * math.pi * K / 27
-        x_on = (9 / 8 * c * math.sqrt(4.5 * e)) ** (2 / 3) / (16 * math.pi / 3 * 2 / (2 + K * (1 - NU)))
+        x_on = (9 / 8 * c * math.sqrt(4.5 * e)) ** (2 / 3) / (16 * math.pi / 3)  # RADIAL: no load sharing
         assert math.isinf(mp.h_max(mb, x_on * (1 - 1e-9), NU))
         assert math.isfinite(mp.h_max(mb, x_on * (1 + 1e-9), NU))
         x, flags = mp.activation_x(mb, 1e3, NU)  # a large target: p_c at the onset
@@ -139,15 +139,15 @@ def _saddle_barrier(mb, x, gamma):
     return -res.fun - F(ui, ui)
 
 
-def test_saddle_of_the_generated_enthalpy_approaches_the_leading_order():
-    """Brute force: the saddle of the generated enthalpy against gamma^(-3/2) h_max: their relative difference is of
-    order gamma^(-1/2) (the saddle's DeltaV_b moves by O(gamma^-1) off the sphere's)."""
+def test_saddle_of_the_generated_enthalpy_is_the_leading_order():
+    """Brute force: the saddle of the generated enthalpy F(DeltaV_b, DeltaV) against gamma^(-3/2) h_max.  The
+    substrate is measured from the compressed sphere, so its energy does not couple DeltaV_b to the dimple: the
+    enthalpy separates, the saddle's DeltaV_b is the sphere's and the two agree to the scan's rounding (measured
+    4e-12 and 1e-10 at gamma 1e6, 1e8; an R0-anchored substrate differed by O(gamma^-1/2), 1.1e-5 at 1e6)."""
     mb = mp.bind("substrate", {"K": 1.0})
-    diffs = []
     for gamma in (1e6, 1e8):
         lead = mp.barrier(mb, 1.4, gamma, NU)
-        diffs.append(abs(_saddle_barrier(mb, 1.4, gamma) - lead) / lead)
-    assert diffs[0] < 0.05 and diffs[1] < 0.2 * diffs[0]
+        assert abs(_saddle_barrier(mb, 1.4, gamma) - lead) / lead < 1e-8
 
 
 def test_activation_tension_is_the_shifted_paper_and_its_classical_limit():

@@ -97,10 +97,31 @@ class Shell:
         self.surface, self.pins_translation = surf.module, surf.pins_translation
         # reference distance of each chord midpoint from the centre: rho_e = 0 on the reference polygon
         self.d0 = np.hypot(self.rm0, 0.5 * (self.z_ref[1:] + self.z_ref[:-1]))
-        self.surface_args = (self.L0, self.rm0, self.dV0, self.d0) + surf.couplings(self.gamma)
+        self.surface_couplings = surf.couplings(self.gamma)
         self.surface_bw = int(surf.module.SURFACE_BANDWIDTH)
         if self.surface_bw > BW:
             raise ValueError(f"model surface bandwidth {self.surface_bw} > the shell's {BW}")
+        self._anchor()
+
+    def _anchor(self):
+        """The model's surface arguments at this pressure: rho = r - R_p is measured from the uniformly compressed
+        sphere of the paper's shell at p (derive/surface.py, RADIAL), so the chords' reference distances are
+        d0 R_p; R_p minimises the paper's energy over uniform spheres (R_p = 1 at p = 0)."""
+        from scipy.optimize import minimize_scalar
+
+        R_p = 1.0
+        if self.p != 0.0 and self.pins_translation:
+            guess = sphere_radius_estimate(self.nu, self.p)
+            R_p = minimize_scalar(lambda R: _k.energy(self._scaled(R), *self.args()),
+                                  bracket=(guess * (1 - 1e-3), guess), method="brent", tol=1e-12).x
+        self.R_p = float(R_p)
+        self.surface_args = (self.L0, self.rm0, self.dV0, self.d0 * self.R_p) + self.surface_couplings
+
+    def _scaled(self, R: float) -> np.ndarray:
+        x = self.x_ref.copy()
+        x[0::2] *= R
+        x[1::2] *= R
+        return x
 
     def args(self):
         return (self.L0, self.rm0, self.dV0, self.c0, float(self.nu), float(self.p), self.inv_gamma)
@@ -122,6 +143,8 @@ class Shell:
         s = Shell.__new__(Shell)
         s.__dict__.update(self.__dict__)
         s.p = p
+        if s.surface is not None:
+            s._anchor()
         return s
 
     def fixed_dofs(self, constrain_north: bool) -> np.ndarray:
