@@ -227,7 +227,8 @@ def flow(tbar: float, gamma: float, p_ratio: float, accuracy: Accuracy | None = 
 
 @dataclass(frozen=True)
 class Barrier:
-    """Single-dimple energy barrier F_B at p = p_ratio p_c(0).
+    """Single-dimple energy barrier F_B at p = p_ratio p_c (p_c(0) for the paper's shell, the model's classical p_c
+    for another: the unit of `shellbuckle barrier --model`).
 
     F_B_over_YR0sq: F_B/(Y R0^2); F_B_over_kT: F_B/(kB T) (None without tbar), with
     kB T/(Y R0^2) = Tbar gamma^(-3/2); error_estimate: absolute error of F_B/(Y R0^2)
@@ -259,11 +260,11 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
     flag ``nonfinite``; a fit used outside its nu or p range carries ``outside_validity``.
 
     ``shell_model``, ``model_params``: the shell's model (a built-in name or a generated folder; default the
-    paper's) and its parameters, for model="pogorelov": the model's own Pogorelov barrier
-    (shellbuckle.barrier.model_pogorelov; its ridge energy the paper's), ``model`` of the result
-    "pogorelov(<name>; paper ridge)", F_B None with ``no_answer`` where the model has no barrier (the dimple
-    never lowers the enthalpy).  The fits and the simulation are the paper's shell's: with another model they
-    are refused."""
+    paper's) and its parameters; p_ratio is then p/p_c(model), the model's classical p_c.  model="pogorelov":
+    the model's own Pogorelov barrier (shellbuckle.barrier.model_pogorelov; its ridge energy the paper's),
+    ``model`` of the result "pogorelov(<name>; paper ridge)", F_B None with ``no_answer`` where the model has no
+    barrier (the dimple never lowers the enthalpy); model="simulate": the model's axisymmetric shell
+    ("simulate(<name>)").  The fits are the paper's shell's: with another model they are refused."""
     import math
 
     from shellbuckle import errors, params, validity
@@ -279,15 +280,26 @@ def barrier(p_ratio: float, gamma: float, nu: float = 1.0 / 3.0, model: str = "n
     detail = err = None
     rec: dict = {"flags": set()}
     mb = _model_barrier(model, shell_model, model_params)
-    if mb is not None:
+    if isinstance(mb, tuple):  # the model's axisymmetric shell (p_ratio in units of the model's p_c)
+        p_ratio = params.check("barrier_p_ratio", p_ratio, "p_ratio")
+        gamma = params.check("barrier_gamma", gamma, "gamma")
+        from shellbuckle.barrier import axisym
+
+        detail = axisym.barrier(gamma, nu, p_ratio, model=mb[1], model_params=mb[2])
+        fy, err = detail.F_B_over_YR2, detail.error_estimate
+        rec["flags"] |= set(getattr(detail, "flags", None) or ())
+        rec["converged"] = bool(getattr(detail, "converged", True))
+        model = f"simulate({mb[1]})"
+    elif mb is not None:
         from shellbuckle.barrier.fits import POG_MAX_P_RATIO
         from shellbuckle.barrier.model_pogorelov import barrier as model_barrier
 
         p_ratio = params.check("fit_p_ratio", p_ratio, "p_ratio")
         gamma = params.check("gamma", gamma)
-        fy = model_barrier(mb, p_ratio, gamma, nu)
+        x = p_ratio * mb.classical_pc_ratio  # p/p_c(0): the model barrier's unit
+        fy = model_barrier(mb, x, gamma, nu)
         fy = fy if math.isfinite(fy) else None
-        if not p_ratio < POG_MAX_P_RATIO * mb.classical_pc_ratio:
+        if not p_ratio < POG_MAX_P_RATIO:
             rec["flags"].add("outside_validity")  # Pogorelov's dimple holds for p < 0.8 p_c (the model's)
         if gamma < GAMMA_PAPER_MIN:
             rec["flags"].add("outside_validity")
@@ -342,9 +354,12 @@ def _model_barrier(model: str, shell_model, model_params):
     m.resolve(model_params)
     if m.name == PAPER_MODEL and not model_params:
         return None
+    if model == "simulate":
+        return ("simulate", m.name, m.resolve(model_params), m.classical_pc_ratio(model_params))
     if model != "pogorelov":
-        raise errors.InputError(f"model = {model!r} with shell_model = {m.name!r}: the barrier fits and the "
-                                "simulation are the paper's shell's; model = 'pogorelov' gives the model's own barrier")
+        raise errors.InputError(f"model = {model!r} with shell_model = {m.name!r}: the barrier fits are the paper's "
+                                "shell's; model = 'pogorelov' (the model's own Pogorelov barrier) or 'simulate' (its "
+                                "axisymmetric shell) follow the model")
     from shellbuckle.barrier.model_pogorelov import bind
 
     return bind(shell_model, model_params)

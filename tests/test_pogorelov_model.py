@@ -173,7 +173,8 @@ def test_api_records_name_the_model_barrier_and_paper_stays():
     assert paper["pc_ratio"] == gb.pc_ratio_pogorelov(10.0, 1.0, NU, C) and "barrier" not in paper
     fits = api.pc_record("activation", 10.0, 1e5, barrier_model="num", model="tension")
     assert "paper_component" in fits["flags"]  # the fits are the paper's shell's: flagged, as before
-    b = api.barrier(0.75, 1e5, model="pogorelov", shell_model="tension", model_params={"tension": 0.5})
+    # sb.barrier's p_ratio with a shell model is p/p_c(model): 0.5 of tension 0.5's 1.5 p_c(0) = 0.75 p_c(0)
+    b = api.barrier(0.5, 1e5, model="pogorelov", shell_model="tension", model_params={"tension": 0.5})
     assert b.F_B_over_YR0sq == pytest.approx(gb.barrier_pogorelov(0.25, 1e5, NU, C), rel=1e-13)
     with pytest.raises(InputError, match="pogorelov"):
         api.barrier(0.5, 1e5, model="num", shell_model="tension")
@@ -185,3 +186,13 @@ def test_kappa6_refused_by_name():
         mp.bind("kappa6")
     with pytest.raises(InputError, match="kappa_6"):
         api.pc_record("activation", 1.0, 1e5, barrier_model="pogorelov", model="kappa6")
+
+
+def test_api_barrier_simulate_follows_the_shell_model():
+    """sb.barrier(model="simulate", shell_model=...) is the model's axisymmetric shell at p/p_c(model)."""
+    from shellbuckle.barrier import axisym
+
+    b = api.barrier(0.7, 1e4, 0.3, model="simulate", shell_model="tension", model_params={"tension": 0.5})
+    direct = axisym.barrier(1e4, 0.3, 0.7, model="tension", model_params={"tension": 0.5})
+    assert b.model == "simulate(tension)" and b.F_B_over_YR0sq == direct.F_B_over_YR2 and b.trusted
+    assert b.F_B_over_YR0sq > 2 * api.barrier(0.7, 1e4, 0.3, model="simulate").F_B_over_YR0sq
