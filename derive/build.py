@@ -115,13 +115,25 @@ def surface_module(model: ShellModel, folder: str = ""):
     return axisym_surface(model, f"{pre}{AXISYM_SURFACE_MODULE}.py")
 
 
+def shell3d_surface_modules(model: ShellModel, folder: str = "") -> list[GeneratedModule]:
+    """[the model's shell3d_surface.py] (derive/shell3d_surface.py), or [] when it has no coupling beyond the
+    paper's shell or the closed-surface solvers refuse it (the reason is the folder's SURFACE_REFUSAL)."""
+    from .contract import SHELL3D_SURFACE_MODULE
+    from .shell3d_surface import surface_module as shell3d_surface
+
+    pre = f"{folder}/" if folder else ""
+    mod = shell3d_surface(model, f"{pre}{SHELL3D_SURFACE_MODULE}.py")
+    return [] if mod is None else [mod]
+
+
 def model_folder(model: ShellModel, folder: str = "") -> ModelFolder:
     """A model's modules as one folder (rendered with one derivation hash and a contract.py)."""
     from .models import slug
 
     surface = surface_module(model, folder)
+    mods = model_modules(model, folder, surface) + shell3d_surface_modules(model, folder)
     return ModelFolder(folder, model.name, slug(model.name), tuple(pp.name for pp in model.parameters),
-                       model_modules(model, folder, surface), surface[1])
+                       mods, surface[1])
 
 
 def builtin_modules(timings: dict | None = None) -> list[ModelFolder]:

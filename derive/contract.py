@@ -2,7 +2,8 @@
 
 A model folder (generated/models/<slug>/, or the --out DIR of `python -m derive --model`) holds
 model.py, rg_flow.py, rg_stiff.py, contract.py and, for a model with couplings beyond the paper's shell that all
-have a closed-surface density, axisym_surface.py (derive/axisym.py; else the contract records why not).  Every file's header carries the folder's one
+have a closed-surface density, axisym_surface.py (derive/axisym.py) and shell3d_surface.py
+(derive/shell3d_surface.py; else the contract records why not).  Every file's header carries the folder's one
 DERIVATION_HASH (derived from the input hashes of all its files); contract.py also names the
 modules, the kernels of each, the kernels that take the model's parameters, and the SHA-256 of each
 file's bytes.  shellbuckle.models reads contract.py instead of keeping lists; :func:`check_folder`
@@ -22,6 +23,7 @@ from .codegen import GeneratedModule, derivation_hash, prepare, render
 CONTRACT = "contract.py"
 INFO_MODULE, FLOW_MODULE, STIFF_MODULE = "model", "rg_flow", "rg_stiff"
 AXISYM_SURFACE_MODULE = "axisym_surface"  # the model's surface kernels on the meridian (derive/axisym.py)
+SHELL3D_SURFACE_MODULE = "shell3d_surface"  # the model's surface kernels per triangle (derive/shell3d_surface.py)
 _HASH_LINE = re.compile(r"^# Derivation hash: ([0-9a-f]{64})$", re.M)
 
 
@@ -70,8 +72,10 @@ def render_folder(mf: ModelFolder, timings: dict | None = None) -> list[tuple[st
     texts = [(m.filename, render(m, p, dh)) for m, (_, p) in zip(mf.modules, preps)]
     if timings is not None:
         timings[f"render {mf.folder or mf.model_name}"] = time.perf_counter() - t
-    stem = {f"{pre}{name}.py": name for name in (INFO_MODULE, FLOW_MODULE, STIFF_MODULE, AXISYM_SURFACE_MODULE)}
+    stem = {f"{pre}{name}.py": name for name in (INFO_MODULE, FLOW_MODULE, STIFF_MODULE, AXISYM_SURFACE_MODULE,
+                                                 SHELL3D_SURFACE_MODULE)}
     surface = AXISYM_SURFACE_MODULE if f"{pre}{AXISYM_SURFACE_MODULE}.py" in dict(texts) else ""
+    shell3d = SHELL3D_SURFACE_MODULE if f"{pre}{SHELL3D_SURFACE_MODULE}.py" in dict(texts) else ""
     kernels = [(stem[f], _functions(x)) for f, x in texts if f in stem and stem[f] != INFO_MODULE]
     params = [(stem[f], _param_functions(x, mf.parameters)) for f, x in texts if f in stem and stem[f] != INFO_MODULE]
     contract = GeneratedModule(
@@ -79,7 +83,7 @@ def render_folder(mf: ModelFolder, timings: dict | None = None) -> list[tuple[st
         context={"model_name": mf.model_name, "slug": mf.slug, "parameters": list(mf.parameters),
                  "info_module": INFO_MODULE, "flow_module": FLOW_MODULE, "stiff_module": STIFF_MODULE,
                  "kernel_names": kernels, "param_kernels": params, "surface_module": surface,
-                 "surface_refusal": repr(mf.surface_refusal),
+                 "surface_refusal": repr(mf.surface_refusal), "shell3d_surface_module": shell3d,
                  "files": [(f[len(pre):], sha256(x)) for f, x in texts]})
     return texts + [(contract.filename, render(contract, derivation_hash=dh))]
 
