@@ -310,3 +310,29 @@ def axisym_surface(name_or_dir=None, values: dict | None = None) -> AxisymSurfac
                           ("COUPLINGS", "PINS_TRANSLATION", "SURFACE_BANDWIDTH", "surface_couplings",
                            "surface_energy", "surface_energy_gradient_hessian"))
     return AxisymSurface(m.name, {n: params[n] for n in m.parameters}, mod)
+
+
+class Shell3dSurface(AxisymSurface):
+    """A model's closed-surface energy on the triangulated shell (its folder's shell3d_surface.py), bound to the
+    model's parameters; ``module`` None: nothing beyond the paper's shell (the paper's path, untouched)."""
+
+
+def shell3d_surface(name_or_dir=None, values: dict | None = None) -> Shell3dSurface:
+    """The surface energy of a model on the triangulated shell (shellbuckle/shell3d/energy.py, the sampler);
+    InputError for a model the closed-surface solvers refuse (the reason its contract.py records, naming the
+    coupling) or a folder written before the triangulated shell's surface kernels."""
+    m = load(name_or_dir)
+    params = m.resolve(values)
+    refusal = getattr(m.contract, "SURFACE_REFUSAL", None)
+    module = getattr(m.contract, "SHELL3D_SURFACE_MODULE", None)
+    if refusal is None or module is None:
+        raise InputError(f"model folder {str(m.folder)!r} was written before the closed-surface energies "
+                         f"(its contract.py names no SHELL3D_SURFACE_MODULE); {REGENERATE}")
+    if refusal:
+        raise InputError(f"model {m.name!r}: the triangulated shell cannot take it: {refusal}")
+    if not module:
+        return Shell3dSurface(m.name, params)
+    mod = _checked_module(m.folder, module, "_shell3d_surface",
+                          ("COUPLINGS", "PINS_TRANSLATION", "surface_couplings", "surface_energy",
+                           "surface_energy_gradient", "surface_hessian_add"))
+    return Shell3dSurface(m.name, {n: params[n] for n in m.parameters}, mod)

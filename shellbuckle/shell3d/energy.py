@@ -12,6 +12,11 @@ Stable interface (used by shellbuckle.simulate)::
     se = ShellEnergy(icosphere(8), gamma=1e4, nu=0.3, p=0.0)
     x = se.x0.copy()                  # flat float64, 3 V coordinates
     se.energy(x); se.gradient(x); e, g = se.energy_gradient(x); H = se.hessian(x)  # scipy CSR
+
+A model (``model=`` name or folder, ``model_params=``; shellbuckle.models) adds the closed-surface energy of its
+couplings beyond the paper's shell (its folder's shell3d_surface.py, derive/shell3d_surface.py: one element per
+triangle) to the enthalpy, its gradient and its Hessian (the same fixed pattern: a triangle's 9 x 9 block is in it);
+model None (or the paper's) runs the paper's kernels alone, bit for bit.
 """
 
 from __future__ import annotations
@@ -52,11 +57,16 @@ def rest_parameters(mesh: Mesh) -> np.ndarray:
 class ShellEnergy:
     """Enthalpy E_S + E_B + p (V - V0) of a triangulated shell, rest state = ``mesh`` (unit sphere).
 
-    gamma = Y R0^2/kappa (> 0), nu in (-1, 0.5], p in units Y/R0 (p > 0 compressive)."""
+    gamma = Y R0^2/kappa (> 0), nu in (-1, 0.5], p in units Y/R0 (p > 0 compressive); ``model``, ``model_params``:
+    the model whose surface energy is added (module doc; ``surface`` None: the paper's shell alone)."""
 
     newton_chord = True  # minimize.newton_minimize reuses a factor for chord steps (the bench's old path: False)
+    surface = None  # the model's shell3d_surface module (None: the paper's shell alone)
+    pins_translation = False  # the model's energy depends on r - R0 (a substrate): no translation gauge
+    model_name = None  # with a model: its name and resolved parameters (records name them)
+    model_resolved = None
 
-    def __init__(self, mesh: Mesh, gamma: float, nu: float = 0.3, p: float = 0.0):
+    def __init__(self, mesh: Mesh, gamma: float, nu: float = 0.3, p: float = 0.0, model=None, model_params=None):
         if not (gamma > 0 and math.isfinite(gamma)):
             raise ValueError(f"gamma = {gamma} must be a finite number > 0")
         if not (-1 < nu <= 0.5):
@@ -71,6 +81,17 @@ class ShellEnergy:
         self.x0 = mesh.x()
         self.c0 = _k.mean_curvature(self.x0, self.tris)
         self.V0 = float(self.tpar[:, 4].sum())
+        if model is not None or model_params:
+            self._bind_model(model, model_params)
+
+    def _bind_model(self, model, model_params):
+        from shellbuckle.models import shell3d_surface
+
+        surf = shell3d_surface(model, model_params)
+        self.model_name, self.model_resolved = surf.model, surf.params
+        if surf.module is not None:
+            self.surface, self.pins_translation = surf.module, surf.pins_translation
+            self.couplings = surf.couplings(self.gamma)  # c_<name> in units Y R0^2, R0
 
     @property
     def n_vertices(self) -> int:
@@ -87,14 +108,20 @@ class ShellEnergy:
 
     def energy(self, x: np.ndarray) -> float:
         """Enthalpy (units Y R0^2) at flat coordinates x (3V)."""
-        return _k.energy(x, *self._args())
+        if self.surface is None:
+            return _k.energy(x, *self._args())
+        return _k.energy(x, *self._args()) + self.surface.surface_energy(x, self.tris, self.tpar, *self.couplings)
 
     def energy_gradient(self, x: np.ndarray):
         """(enthalpy, gradient (3V))."""
-        return _k.energy_gradient(x, *self._args())
+        if self.surface is None:
+            return _k.energy_gradient(x, *self._args())
+        e, g = _k.energy_gradient(x, *self._args())
+        es, gs = self.surface.surface_energy_gradient(x, self.tris, self.tpar, *self.couplings)
+        return e + es, g + gs
 
     def gradient(self, x: np.ndarray) -> np.ndarray:
-        return _k.energy_gradient(x, *self._args())[1]
+        return self.energy_gradient(x)[1]
 
     def hessian(self, x: np.ndarray) -> sps.csr_matrix:
         """Sparse symmetric Hessian (3V x 3V, CSR with sorted indices, the mesh's fixed pattern)."""
@@ -106,7 +133,11 @@ class ShellEnergy:
         """The Hessian's values in the fixed CSR pattern ``hessian_pattern(self.mesh)`` (no sort per call)."""
         m = self.mesh
         pat = hessian_pattern(m)
-        return _k.hessian_csr_data(x, *self._args(), m.vt_ptr, m.vt_tri, m.vt_corner, pat.slot, pat.nnz)
+        data = _k.hessian_csr_data(x, *self._args(), m.vt_ptr, m.vt_tri, m.vt_corner, pat.slot, pat.nnz)
+        if self.surface is not None:
+            self.surface.surface_hessian_add(x, self.tris, self.tpar, pat.triangle_slots(self.tris), data,
+                                             *self.couplings)
+        return data
 
     def reduced(self, free: np.ndarray):
         """The Hessian restricted to the dofs ``free`` with a Cholesky factorization whose symbolic
@@ -124,7 +155,10 @@ class ShellEnergy:
     def parts(self, x: np.ndarray) -> dict:
         """Stretching, bending, pressure work (units Y R0^2) and volume (R0^3)."""
         es, eb, vol = _k.energy_parts(x, self.tris, self.tpar, self.c0, self.nu, self.inv_gamma)
-        return {"stretch": es, "bend": eb, "pressure": self.p * (vol - self.V0), "volume": vol}
+        out = {"stretch": es, "bend": eb, "pressure": self.p * (vol - self.V0), "volume": vol}
+        if self.surface is not None:
+            out["model"] = self.surface.surface_energy(x, self.tris, self.tpar, *self.couplings)
+        return out
 
     def mean_curvature(self, x: np.ndarray) -> np.ndarray:
         """Discrete 2H per vertex (1/R0)."""
@@ -175,6 +209,21 @@ class HessianPattern:
         rows = uniq // n
         self.indices = (uniq % n).astype(np.int32)
         self.indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=n))]).astype(np.int32)
+        self._tslot = None
+
+    def triangle_slots(self, tris: np.ndarray) -> np.ndarray:
+        """(T, 81) int64: the CSR slot of entry (a, b) of every triangle's 9 x 9 block (a = 3 corner + d) at
+        column 9 a + b (computed on first use: a model's surface Hessian is added there)."""
+        if self._tslot is None:
+            n = self.n
+            keys = np.repeat(np.arange(n, dtype=np.int64), np.diff(self.indptr)) * n + self.indices
+            dof = (3 * tris[:, :, None] + np.arange(3)).reshape(-1, 9).astype(np.int64)
+            want = (dof[:, :, None] * n + dof[:, None, :]).reshape(-1, 81)
+            pos = np.searchsorted(keys, want)
+            if not np.array_equal(keys[np.minimum(pos, keys.size - 1)], want):
+                raise RuntimeError("a triangle's 9 x 9 block is not in the Hessian pattern")
+            self._tslot = pos.astype(np.int64)
+        return self._tslot
 
 
 def hessian_pattern(mesh: Mesh) -> HessianPattern:

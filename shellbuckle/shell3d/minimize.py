@@ -69,19 +69,26 @@ def oriented(mesh: Mesh, pole: str | int = "regular") -> Mesh:
 
 @dataclass
 class Gauge:
+    """The pinned dofs: S fixed, N on the z axis, E in the xz plane (translations and rotations); with
+    ``pins_translation`` (a model whose energy fixes the centre, r - R0: a substrate) N on the axis and E in the
+    xz plane only (the rotations about the centre)."""
+
     north: int
     south: int
     east: int
+    pins_translation: bool = False
 
     def fixed(self, constrain_pole: bool) -> np.ndarray:
         f = [3 * self.south, 3 * self.south + 1, 3 * self.south + 2, 3 * self.north, 3 * self.north + 1,
              3 * self.east + 1]
+        if self.pins_translation:
+            f = f[3:]
         if constrain_pole:
             f.append(3 * self.north + 2)
         return np.array(sorted(f), np.int64)
 
 
-def gauge_of(mesh: Mesh) -> Gauge:
+def gauge_of(mesh: Mesh, pins_translation: bool = False) -> Gauge:
     v = mesh.vertices
     n = int(np.argmax(v[:, 2]))
     s = int(np.argmin(v[:, 2]))
@@ -89,7 +96,12 @@ def gauge_of(mesh: Mesh) -> Gauge:
         raise ValueError("mesh must be oriented with a vertex at the north pole and its antipode (see oriented())")
     key = v[:, 0] - 10 * np.abs(v[:, 2])
     e = int(np.flatnonzero(key >= key.max() - 1e-9)[0])  # ties (none on the meshes used) by index, not by rounding
-    return Gauge(n, s, e)
+    return Gauge(n, s, e, bool(pins_translation))
+
+
+def gauge_for(se: ShellEnergy) -> Gauge:
+    """The gauge of ``se``'s mesh for its energy (gauge_of; no translation pinned if the model fixes the centre)."""
+    return gauge_of(se.mesh, se.pins_translation)
 
 
 @dataclass
@@ -191,11 +203,12 @@ def newton_minimize(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, gtol: flo
 
 
 def compressed_sphere(se: ShellEnergy, gauge: Gauge) -> NewtonResult:
-    """The metastable, uniformly compressed sphere at se.p (gauge pins only)."""
+    """The metastable, uniformly compressed sphere at se.p (gauge pins only; scaled about S, or about the centre
+    when the gauge pins no translation)."""
     from scipy.optimize import minimize_scalar
 
     x0 = se.x0
-    south = x0[3 * gauge.south:3 * gauge.south + 3].copy()
+    south = np.zeros(3) if gauge.pins_translation else x0[3 * gauge.south:3 * gauge.south + 3].copy()
 
     def scaled(R):
         return (south + R * (x0.reshape(-1, 3) - south)).ravel()
@@ -306,6 +319,7 @@ __all__ = [
     "NewtonResult",
     "compressed_sphere",
     "constrained_minimum",
+    "gauge_for",
     "gauge_of",
     "newton_minimize",
     "oriented",
