@@ -334,5 +334,5 @@ def shell3d_surface(name_or_dir=None, values: dict | None = None) -> Shell3dSurf
         return Shell3dSurface(m.name, params)
     mod = _checked_module(m.folder, module, "_shell3d_surface",
                           ("COUPLINGS", "PINS_TRANSLATION", "surface_couplings", "surface_energy",
-                           "surface_energy_gradient", "surface_hessian_add"))
+                           "surface_energy_gradient", "surface_energy_gradient_c", "surface_hessian_add"))
     return Shell3dSurface(m.name, {n: params[n] for n in m.parameters}, mod)

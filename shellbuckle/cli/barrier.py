@@ -39,8 +39,8 @@ def add_cli(subparsers):
                              "under_resolved")
     sp.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
     sp.add_argument("--model", default=None,
-                    help="built-in model name or generated model folder (default paper): --method axisym adds its "
-                         "surface energy to the shell and --p-ratio is p/p_c(model), its classical p_c")
+                    help="built-in model name or generated model folder (default paper): its surface energy is added "
+                         "to the shell (every method) and --p-ratio is p/p_c(model), its classical p_c")
     sp.add_argument("--set", action="append", metavar="PARAM=VALUE", help="a model parameter (repeatable)")
     sp.set_defaults(func=_cli_barrier)
     return sp
@@ -72,17 +72,13 @@ def _report_untrusted(rec: dict, code: int, best_effort: bool, text: bool) -> No
 
 
 def _model_of(args):
-    """(model, resolved parameters) of --model/--set, (None, None) for neither; InputError for a 3D method."""
-    from shellbuckle.errors import InputError
+    """(model, resolved parameters) of --model/--set, (None, None) for neither."""
     from shellbuckle.models import load, parse_sets
 
     name, sets = getattr(args, "model", None), parse_sets(getattr(args, "set", None))
     if name is None and not sets:
         return None, None
     params = load(name).resolve(sets)
-    if getattr(args, "method", "axisym") != "axisym":
-        raise InputError(f"--model {name or 'paper'!r}: --method {args.method} is the paper's 3D shell only; "
-                         "the model's surface energy enters --method axisym")
     return name or "paper", params
 
 
@@ -97,7 +93,8 @@ def _cli_barrier(args) -> int:
 
         if args.plot:
             raise InputError(f"--plot = {args.plot!r}: the figure is drawn for --method axisym only, not {args.method}")
-        rec = barrier_record(args.method, args.gamma, args.nu, args.p_ratio, args.mesh, args.vertices)
+        rec = barrier_record(args.method, args.gamma, args.nu, args.p_ratio, args.mesh, args.vertices,
+                             model=model, model_params=model_params)
         code = validity.exit_code_of(rec["flags"], best_effort, rec["F_B_over_YR2"] is not None)
         if args.json:
             _print_json(rec)
@@ -118,6 +115,9 @@ def _cli_barrier(args) -> int:
             if rec["F_B_richardson"] is not None:
                 print(f"Richardson limit {rec['F_B_richardson']:.6e} +- {rec['F_B_richardson_error']:.1e}")
             print(f"converged        {rec['converged']}")
+            if "model" in rec:
+                shown = ", ".join(f"{k}={v:g}" for k, v in rec["model_params"].items()) or "no parameters"
+                print(f"model            {rec['model']} ({shown}); p_c(model)/p_c(0) = {rec['p_c_model_over_p_c']:.6g}")
             print(f"flags            {', '.join(rec['flags']) or '-'}")
             print(f"seconds          {rec['seconds']:.1f}")
         _report_untrusted(rec, code, best_effort, not args.json)

@@ -20,7 +20,8 @@ def add_cli(subparsers):
     sp = subparsers.add_parser("shapes", help="3D enthalpy curves F(zeta) forward/reverse (CSV) and shapes (PNG)")
     options.add_argument(sp, "--gamma", "barrier_gamma", required=True, help="Foeppl-von Karman number Y R0^2/kappa")
     options.add_argument(sp, "--nu", default=0.3, help="Poisson ratio")
-    options.add_argument(sp, "--p-ratio", "shape_p_ratio", required=True, help="p/p_c with p_c = 4 gamma^(-1/2) Y/R0")
+    options.add_argument(sp, "--p-ratio", "shape_p_ratio", required=True,
+                         help="p/p_c with p_c = 4 gamma^(-1/2) Y/R0 (with --model p/p_c(model), its classical p_c)")
     sp.add_argument("--mesh", choices=sorted(set(MESHES) - {"icosahedral"}), default="ico")
     options.add_argument(sp, "--vertices", "shape_vertices", default=1442, help="about this many vertices")
     sp.add_argument("--pole", choices=["regular", "disclination"], default="regular",
@@ -38,14 +39,23 @@ def add_cli(subparsers):
                         help="both: the fixed pole indentation (R0); default the axisymmetric zeta_B")
     sp.add_argument("--csv", default=None, help="write the curves here (default: stdout)")
     sp.add_argument("--png", default=None, help="write depth maps and 3D views of selected states here")
+    options.add_model_args(sp)  # the model's surface energy on the mesh (shellbuckle/shell3d/energy.py)
     sp.set_defaults(func=cmd_shapes)
     return sp
 
 
 def cmd_shapes(a) -> int:
     m = mn.oriented(MESHES[a.mesh](frequency_for(a.mesh, a.vertices)), a.pole)
-    se = ShellEnergy(m, a.gamma, a.nu, a.p_ratio * critical_pressure(a.gamma))
-    ga = mn.gauge_of(m)
+    model, model_params = options.model_choice(a)
+    if model is None and not model_params:
+        se = ShellEnergy(m, a.gamma, a.nu, a.p_ratio * critical_pressure(a.gamma))
+    else:
+        from shellbuckle.barrier.meridian import model_pc_ratio
+
+        model = model or "paper"
+        p = a.p_ratio * critical_pressure(a.gamma) * model_pc_ratio(model, model_params)
+        se = ShellEnergy(m, a.gamma, a.nu, p, model=model, model_params=model_params)
+    ga = mn.gauge_for(se)
     if a.constraint == "z":
         zmax = a.zeta_max or min(3 * mn.pogorelov_zeta(a.gamma, a.p_ratio), 1.0)
         rows, states, _ = shapes.enthalpy_curves(se, ga, zmax, a.steps, reverse=not a.no_reverse)
@@ -62,7 +72,8 @@ def cmd_shapes(a) -> int:
             w = csv.writer(fh)
             w.writerow(head)
             w.writerows(rows)
-        print(f"wrote {len(rows)} rows to {a.csv} ({m.kind} mesh, {m.n_vertices} vertices)")
+        shown = "" if se.model_name is None else f"; model {se.model_name} {se.model_resolved}"
+        print(f"wrote {len(rows)} rows to {a.csv} ({m.kind} mesh, {m.n_vertices} vertices{shown})")
     else:
         print(",".join(head))
         for r in rows:

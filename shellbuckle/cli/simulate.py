@@ -32,8 +32,10 @@ def add_cli(subparsers) -> None:
     ea(p, "--gamma", "sim_gamma", "Foeppl-von Karman number Y R0^2/kappa", default=1e3)
     ea(p, "--tbar", "tbar", "Tbar = kB T sqrt(gamma)/kappa", required=True)
     ea(p, "--nu", "sim_nu", "Poisson ratio", default=1.0 / 3.0)
-    ea(p, "--p-ratio", "p_ratio", "pressure p/p_c(0) (at the start of a ramp)", default=0.0)
-    ea(p, "--p-rate", "p_rate", "ramp rate d(p/p_c(0))/dt (0: fixed pressure)", default=0.0)
+    ea(p, "--p-ratio", "p_ratio", "pressure p/p_c(0) (at the start of a ramp; with --model p/p_c(model), its "
+       "classical p_c)", default=0.0)
+    ea(p, "--p-rate", "p_rate", "ramp rate d(p/p_c(0))/dt (0: fixed pressure; with --model in p_c(model))",
+       default=0.0)
     p.add_argument("--mesh", default="ico", choices=["ico", "cube"])
     ea(p, "--n-vertices", "sim_vertices", "about this many vertices (default 642, or the smallest resolved "
        "mesh, mean edge <= l_el/2, if 642 is not)", default=None)
@@ -50,6 +52,7 @@ def add_cli(subparsers) -> None:
     ea(p, "--equilibration-steps", "equilibration_steps", "steps at the starting pressure before a "
        "--stop-on-collapse run", default=2000)
     p.add_argument("--harmonic", action="store_true", help="also compute the discrete harmonic theory (Hessian)")
+    options.add_model_args(p)  # the model's surface energy in the force (shellbuckle/simulate/model.py)
     p.add_argument("--out", required=True, help="HDF5 file to write")
     p.add_argument("--checkpoint", help="checkpoint file (.npz), written every 10 samples and at the end")
     p.add_argument("--resume", action="store_true", help="continue the run in --checkpoint")
@@ -99,21 +102,27 @@ def cmd_simulate(a) -> int:
     from shellbuckle.simulate.spectrum import Projector
 
     formats.check_output_file(a.out, "--out")
-    sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices)
+    model, model_params = options.model_choice(a)
+    if model is None and not model_params:
+        sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices)
+    else:
+        sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices, model=model or "paper", model_params=model_params)
     it = Integrator(dt=a.dt, kT=sy.kT_of_tbar(a.tbar), friction=a.friction)
-    p0 = a.p_ratio * sy.pc0
+    p0 = a.p_ratio * sy.pc_model
     proj = Projector(sy.x_ref, sy.tris, a.l_max, l_min=2)
     integrity = checks.Integrity(sy)
     identity = checks.run_identity(sy, it, tbar=a.tbar, p_ratio=a.p_ratio, p_rate=a.p_rate, seed=a.seed,
                                    sample_every=a.sample_every, stop_on_collapse=bool(a.stop_on_collapse),
-                                   equilibration_steps=a.equilibration_steps if a.stop_on_collapse else 0)
+                                   equilibration_steps=a.equilibration_steps if a.stop_on_collapse else 0,
+                                   **({"model": sy.info["model"], "model_params": sy.info["model_params"]}
+                                      if "model" in sy.info else {}))
     state, crit, x0, stopped_early = _start(a, sy, it, p0, integrity, identity)
     meta = {"identity": identity}
     if crit is not None:
         meta["collapse"] = crit.as_dict()
     prog = Progress(a.steps, enabled=not a.no_progress, label="steps")
     tr = sample(sy, it, 0 if stopped_early else a.steps, a.sample_every, seed=a.seed, pressure=p0,
-                pressure_rate=a.p_rate * sy.pc0, projector=proj, x0=x0 if x0 is not None else sy.x_ref, state=state,
+                pressure_rate=a.p_rate * sy.pc_model, projector=proj, x0=x0 if x0 is not None else sy.x_ref, state=state,
                 checkpoint=a.checkpoint, checkpoint_every=10 * a.sample_every if a.checkpoint else 0, stop=crit,
                 progress=prog, integrity=integrity, meta=meta)
     prog.close()
@@ -174,6 +183,13 @@ def _record(a, sy, it, tr, stopped: str, crit) -> dict:
         rec["collapse_reference"] = {**crit.as_dict(), "rule": "V < (1 - drop)(v_eq - slope (p - p_start)), v_eq "
                                                                "the thermal mean volume at p_start"}
         rec["p_collapse_over_pc0"] = rec["p_end_over_pc0"] if stopped == "collapse" else None
+    if "model" in sy.info:  # the model, its parameters and what used them (the paper's record: as it was)
+        rec.update(model=sy.info["model"], model_params=sy.info["model_params"],
+                   pc_model_over_pc0=sy.info["pc_model_over_pc0"],
+                   model_components=["force (surface energy)", "Hessian (harmonic theory)",
+                                     "p_ratio, p_rate = p/p_c(model)"],
+                   p_end_over_pc_model=None if rec["p_end_over_pc0"] is None
+                   else rec["p_end_over_pc0"] / sy.info["pc_model_over_pc0"])
     rec["converged"] = not rec["flags"]
     return checks.record(rec)
 

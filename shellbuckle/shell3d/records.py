@@ -23,14 +23,36 @@ from .grading import graded
 from .mesh import MESHES
 
 
-def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular", grading: float = 0.0):
+# what a model changes in a 3D barrier record (its key model_components)
+MODEL_COMPONENTS = ("shell3d surface energy (energy, gradient, Hessian)", "axisymmetric start and comparison",
+                    "p_ratio = p/p_c(model), the model's classical p_c")
+
+
+def _model_keys(se: ShellEnergy, model) -> dict:
+    """The record's model keys (none for model None: the paper's record, as it was)."""
+    if model is None:
+        return {}
+    from ..barrier.meridian import model_pc_ratio
+
+    return {"model": se.model_name, "model_params": se.model_resolved,
+            "p_c_model_over_p_c": model_pc_ratio(model, se.model_resolved), "model_components": list(MODEL_COMPONENTS)}
+
+
+def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular", grading: float = 0.0, model=None, model_params=None):
+    """(ShellEnergy, gauge, compressed sphere); with a model p = p_ratio p_c(model) (its classical p_c)."""
     if kind not in MESHES:
         raise ValueError(f"mesh = {kind!r} must be one of {sorted(MESHES)}")
     m = mn.oriented(MESHES[kind](frequency), pole)
     if grading:
         m = graded(m, grading)
-    se = ShellEnergy(m, gamma, nu, p_ratio * critical_pressure(gamma))
-    ga = mn.gauge_of(m)
+    if model is None:
+        se = ShellEnergy(m, gamma, nu, p_ratio * critical_pressure(gamma))
+    else:
+        from ..barrier.meridian import model_pc_ratio
+
+        p = p_ratio * critical_pressure(gamma) * model_pc_ratio(model, model_params)
+        se = ShellEnergy(m, gamma, nu, p, model=model, model_params=model_params)
+    ga = mn.gauge_for(se)
     sph = mn.compressed_sphere(se, ga)
     if not (sph.converged and sph.second_order):
         from shellbuckle.errors import NumericalError
@@ -41,17 +63,20 @@ def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular", grading: float =
 
 def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
                    axisym=None, pole="regular", maxit: int = 60, grading: float = 0.0, start=None,
-                   keep_state: bool = False, trust: bool = False, trace: list | None = None) -> dict:
+                   keep_state: bool = False, trust: bool = False, trace: list | None = None, model=None,
+                   model_params=None) -> dict:
     """Index-1 saddle from the axisymmetric start; record with the axisymmetric comparison.
     ``grading`` a > 0: the mesh graded towards the pole (shellbuckle.shell3d.grading).
     ``start``: vertex positions to start from instead of the axisymmetric shape (pressure continuation:
     the saddle of a nearby pressure on the same mesh); the record's ``start`` says which was used.
     ``keep_state``: the record also carries the saddle's positions under ``x`` (not JSON-serialisable).
     ``trust``: the trust-region search (saddle.newton_stationary(trust=True)); the record's ``trust`` says
-    which search ran.  ``trace``: passed to newton_stationary (one dict per iteration)."""
+    which search ran.  ``trace``: passed to newton_stationary (one dict per iteration).  ``model``,
+    ``model_params``: the model's surface energy on the mesh and in the axisymmetric start, p_ratio = p/p_c(model);
+    the record names them (model, model_params, p_c_model_over_p_c, model_components)."""
     t0 = time.perf_counter()
-    ax = axisym or axisym_barrier(gamma, nu, p_ratio)
-    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, grading)
+    ax = axisym or axisym_barrier(gamma, nu, p_ratio, model=model, model_params=model_params)
+    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, grading, model, model_params)
     if start is None:
         x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
     else:
@@ -76,6 +101,7 @@ def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", f
         "start": "axisymmetric" if start is None else "continuation", "trust": trust,
         **({"trust_version": sd.TRUST_VERSION} if trust else {}),
         **({"x": r.x} if keep_state else {}),
+        **_model_keys(se, model),
     }
 
 
@@ -101,11 +127,12 @@ def edges_per_elastic_length(se: ShellEnergy) -> float:
 
 
 def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
-                        pole="regular", steps: int = 60) -> dict:
+                        pole="regular", steps: int = 60, model=None, model_params=None) -> dict:
     """The pole-distance-constrained barrier (Sec. III.E), with the branch's stability recorded (F_B None when
-    not even the first step has a stable constrained minimum; converged says whether one had)."""
+    not even the first step has a stable constrained minimum; converged says whether one had).  ``model``: as
+    saddle_barrier (with a substrate the pole's height is measured from the fixed centre, not from S)."""
     t0 = time.perf_counter()
-    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole)
+    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, model=model, model_params=model_params)
     zest = min(mn.pogorelov_zeta(gamma, p_ratio), 1.0)
     zN0 = sph.x[3 * ga.north + 2]
     fz = 3 * ga.north + 2
@@ -132,7 +159,7 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
         "n_vertices": se.n_vertices, "F_B_over_YR2": best[1] if points else None, "zeta_B_over_R0": best[0],
         "branch_complete": complete, "zeta_last_stable": points[-1][0] if points else 0.0,
         "converged": bool(points), "edges_per_elastic_length": epl, "resolved": epl >= MIN_EDGES_PER_ELASTIC_LENGTH,
-        "curve": points, "seconds": time.perf_counter() - t0,
+        "curve": points, "seconds": time.perf_counter() - t0, **_model_keys(se, model),
     }
 
 
@@ -216,21 +243,22 @@ def default_vertices(gamma: float, kind: str = "ico") -> int:
     return need
 
 
-def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit):
+def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model=None, model_params=None):
     runs = []
+    mk = {} if model is None else {"model": model, "model_params": model_params}
     for f in freqs:
         if method == "saddle":
             # the plain search first (every landed record), the trust region where it does not end at an index-1
             # saddle: either answer passes the same index check (gamma 1e5, 0.85 on 11.6k V: the plain search
             # collapses, the trust region converges; gamma 100, 642 V: the same saddle, the plain one 2x faster)
-            r = saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax, maxit=maxit)
+            r = saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax, maxit=maxit, **mk)
             if trust and not (r["is_saddle"] and r["F_B_over_YR2"] > 0):
                 plain_seconds = r["seconds"]
-                r = saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax, trust=True, maxit=maxit)
+                r = saddle_barrier(gamma, nu, p_ratio, kind, f, axisym=ax, trust=True, maxit=maxit, **mk)
                 r["seconds"] += plain_seconds
             r["accepted"] = bool(r["is_saddle"] and r["F_B_over_YR2"] > 0)
         else:
-            r = constrained_barrier(gamma, nu, p_ratio, kind, f)
+            r = constrained_barrier(gamma, nu, p_ratio, kind, f, **mk)
             r.pop("curve")
             r["accepted"] = bool(r["branch_complete"] and r["F_B_over_YR2"] is not None and r["F_B_over_YR2"] > 0)
         runs.append(r)
@@ -240,7 +268,8 @@ def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit):
 
 
 def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: str = "ico",
-                   n_vertices: int | None = None, trust: bool = True, maxit: int = 80) -> dict:
+                   n_vertices: int | None = None, trust: bool = True, maxit: int = 80, model=None,
+                   model_params=None) -> dict:
     """The record of `barrier --method mesh|saddle` (also for scenes and the API), through validity.barrier.
     ``trust``: where the plain saddle search does not end at an index-1 saddle, the trust-region search is run
     from the same start (the record's ``trust`` says which search gave it).
@@ -250,7 +279,9 @@ def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: s
     record (F_B_over_YR2, zeta_B_over_R0, error_estimate, F_B_richardson) plus method, mesh, n_vertices,
     edges_per_elastic_length, resolved, n_dimples, n_negative, the sequence (``sequence``: frequency,
     n_vertices, edges, F_B, accepted for each mesh), observed_order, order_confirmed, F_B_richardson_error,
-    F_B_axisym and ratio_to_axisym; converged, flags, trusted from shellbuckle.validity.barrier.
+    F_B_axisym and ratio_to_axisym; converged, flags, trusted from shellbuckle.validity.barrier.  With ``model``
+    (``model_params``): the model's shell on every mesh and the axisymmetric barrier of the same model, p_ratio =
+    p/p_c(model); the record names them (model, model_params, p_c_model_over_p_c, model_components).
 
     Flags: saddle: not_a_saddle and no_answer (F_B null; the last iterate's value as F_B_last_iterate) unless the
     search ends at an index-1 saddle with F_B > 0; mesh: branch_incomplete when the constrained branch loses
@@ -272,9 +303,9 @@ def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: s
     n_vertices = default_vertices(gamma, kind) if n_vertices is None else params.check(
         "shape_vertices", n_vertices, "vertices")
     t0 = time.perf_counter()
-    ax = axisym_barrier(gamma, nu, p_ratio)
+    ax = axisym_barrier(gamma, nu, p_ratio, model=model, model_params=model_params)
     freqs = mesh_sequence(kind, frequency_for(kind, n_vertices))
-    runs = _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit)
+    runs = _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model, model_params)
     rec = dict(runs[0])
     rec.pop("accepted")
     rec.pop("x", None)  # a state kept by a caller (keep_state) is no part of the record

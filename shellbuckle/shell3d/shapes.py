@@ -176,7 +176,8 @@ def variance_rows(se, ga, p_ratio: float, constraint: str, steps: int, dr2_max=N
     from ..barrier.axisym import barrier as axisym_barrier
 
     sph = mn.compressed_sphere(se, ga)
-    ax = axisym_barrier(se.gamma, se.nu, p_ratio)
+    mk = {} if se.model_name is None else {"model": se.model_name, "model_params": se.model_resolved}
+    ax = axisym_barrier(se.gamma, se.nu, p_ratio, **mk)  # the same model's axisymmetric barrier shape
     xa = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
     if constraint == "dr2":
         vmax = dr2_max or 2 * cs.variance(xa)

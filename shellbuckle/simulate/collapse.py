@@ -61,9 +61,11 @@ def mesh_pc0(system: ShellSystem, tol: float = 1e-4, max_iter: int = 16, relax: 
     lambda is positive (once at V = 1002: a "root" at 1.053 p_c(0)); a trial that lands there (lambda <= 0,
     or a spread of the radii above 4 times that of the compressed-sphere branch + 1 %: a dimple; a tighter
     test rejected the near-critical minima at gamma = 1e3) is discarded and the step halved.  Each minimisation starts from the previous stable minimum.  Returns the
-    extrapolated root, its change in the last iteration (``root_step``) and the last stable lambda.
+    extrapolated root, its change in the last iteration (``root_step``) and the last stable lambda.  A model's
+    system (shell_system(model=...)) is searched about its classical p_c (system.pc_model) with its rigid zero
+    modes (system.n_rigid); ``ratio`` stays over the paper's p_c(0), ``ratio_to_model`` is over p_c(model).
     """
-    pc = system.pc0
+    pc = system.pc_model  # the paper's: pc0 * 1.0, the same number
     stable = []  # (p, lambda, x, radial spread) with lambda > 0, p increasing
     evaluations = 0
 
@@ -78,7 +80,7 @@ def mesh_pc0(system: ShellSystem, tol: float = 1e-4, max_iter: int = 16, relax: 
         spread = (r.max() - r.min()) / r.mean()  # grows ~ p on the compressed-sphere branch (mesh anisotropy)
         if stable and spread > 4.0 * stable[0][3] * p / stable[0][0] + 1e-2:
             return -1.0, x, spread  # the minimiser left the spherical branch (a dimple): past the root
-        return lowest_internal_eigenvalue(system, x, p), x, spread
+        return lowest_internal_eigenvalue(system, x, p, system.n_rigid), x, spread
 
     def root():
         ps = np.array([q[0] for q in stable[-3:]])
@@ -115,8 +117,12 @@ def mesh_pc0(system: ShellSystem, tol: float = 1e-4, max_iter: int = 16, relax: 
         else:
             break
         r_old, r = r, root()
-    return {"pc0_mesh": float(r), "pc0_continuum": pc, "ratio": float(r / pc), "lambda_at_root": float(stable[-1][1]),
-            "last_stable_p": float(stable[-1][0]), "root_step": float(abs(r - r_old)), "evaluations": evaluations}
+    out = {"pc0_mesh": float(r), "pc0_continuum": pc, "ratio": float(r / pc), "lambda_at_root": float(stable[-1][1]),
+           "last_stable_p": float(stable[-1][0]), "root_step": float(abs(r - r_old)), "evaluations": evaluations}
+    if "model" in system.info:
+        out.update(pc0_continuum=system.pc0, ratio=float(r / system.pc0), ratio_to_model=float(r / pc),
+                   pc_model=pc, model=system.info["model"], model_params=system.info["model_params"])
+    return out
 
 
 @dataclass(frozen=True)

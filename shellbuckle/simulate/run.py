@@ -37,6 +37,8 @@ class ShellSystem:
     R0: float = 1.0
     info: dict = field(default_factory=dict)
     hessian_of: object = None  # (x, pressure) -> Hessian; None: central differences of the gradient
+    pc_ratio: float = 1.0  # a model's classical p_c/p_c(0) (shell_system(model=...)); 1: the paper's
+    n_rigid: int = 6  # rigid zero modes of the Hessian (3, the rotations, for a model that fixes the centre)
 
     def hessian(self, x, pressure: float):
         """Hessian of the enthalpy at x (from the model, or by central differences of the force kernel)."""
@@ -58,6 +60,11 @@ class ShellSystem:
     def pc0(self) -> float:
         """Classical buckling pressure 4 sqrt(kappa Y)/R0^2 (Eq. eq:pcb)."""
         return 4.0 * math.sqrt(self.kappa * self.Y) / self.R0**2
+
+    @property
+    def pc_model(self) -> float:
+        """The model's classical buckling pressure pc_ratio p_c(0) (the paper's: p_c(0))."""
+        return self.pc0 * self.pc_ratio
 
     def kT_of_tbar(self, tbar: float) -> float:
         """kB T = Tbar kappa / sqrt(gamma) (Eq. eq:barT)."""
