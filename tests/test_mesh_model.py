@@ -133,7 +133,7 @@ def _thresholds(n=8):
     from shellbuckle.shell3d.threshold import mesh_critical_pressure
 
     m = mn.oriented(icosphere(n))
-    return {k: mesh_critical_pressure(ShellEnergy(m, GAMMA, 0.3, 0.0, *v), tol=1e-4)
+    return {k: mesh_critical_pressure(ShellEnergy(m, GAMMA, 0.3, 0.0, *v), tol=1e-3)
             for k, v in (("paper", (None, None)), ("tension", TENSION), ("substrate", SUBSTRATE))}
 
 

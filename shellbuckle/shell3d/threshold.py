@@ -4,8 +4,9 @@ The compressed sphere at pressure p is minimized by Newton (minimize.compressed_
 the lowest eigenvalue lambda(p) of its reduced Hessian (the gauge's dofs removed: no rigid zero) is computed by
 shift-invert Lanczos (linalg.lowest_eigenpairs).  lambda is evaluated on the stable side only (past the root the
 Newton minimizer leaves the sphere): the root is extrapolated through the last stable points (a line, then a
-parabola) and the next trial goes ``relax`` of the way there, as shellbuckle.simulate.collapse.mesh_pc0 does with
-the sampler's minimizer; here Newton on the exact Hessian makes one evaluation a fraction of a second at 642
+parabola; not above the lowest unstable pressure found) and the next trial goes ``relax`` of the way there (half
+way to that unstable pressure if beyond it), as shellbuckle.simulate.collapse.mesh_pc0 does with the sampler's
+minimizer; here Newton on the exact Hessian makes one evaluation a fraction of a second at 642
 vertices.  With a model (ShellEnergy's model=, model_params=) the search starts at its classical p_c.
 """
 
@@ -20,11 +21,22 @@ from .energy import ShellEnergy, critical_pressure
 from .linalg import lowest_eigenpairs
 
 
-def sphere_eigenvalue(se: ShellEnergy, gauge: mn.Gauge, p: float):
+def sphere_eigenvalue(se: ShellEnergy, gauge: mn.Gauge, p: float, maxit: int = 15):
     """(lowest eigenvalue of the reduced Hessian of the compressed sphere at p, its state x, its mean radius about
-    the centroid); lambda -1 when the compressed sphere does not converge to a second-order minimum."""
+    the centroid); lambda -1 when Newton (at most ``maxit`` steps from the best uniformly scaled sphere: a stable
+    sphere takes a few) does not converge to a second-order minimum."""
+    from scipy.optimize import minimize_scalar
+
     s = se.with_pressure(p)
-    sph = mn.compressed_sphere(s, gauge)
+    x0 = se.x0
+    centre = np.zeros(3) if gauge.pins_translation else x0[3 * gauge.south:3 * gauge.south + 3].copy()
+
+    def scaled(R):
+        return (centre + R * (x0.reshape(-1, 3) - centre)).ravel()
+
+    best = minimize_scalar(lambda R: s.energy(scaled(R)), bounds=(0.5, 1.5), method="bounded",
+                           options={"xatol": 1e-12})
+    sph = mn.newton_minimize(s, scaled(best.x), gauge.fixed(False), maxit=maxit)
     X = sph.x.reshape(-1, 3)
     R = float(np.linalg.norm(X - X.mean(axis=0), axis=1).mean())
     if not (sph.converged and sph.second_order):
@@ -48,7 +60,7 @@ def _root(stable):
     return ps[-1] - ls[-1] * (ps[-1] - ps[-2]) / (ls[-1] - ls[-2])
 
 
-def mesh_critical_pressure(se: ShellEnergy, tol: float = 1e-6, max_iter: int = 20, relax: float = 0.9) -> dict:
+def mesh_critical_pressure(se: ShellEnergy, tol: float = 1e-6, max_iter: int = 30, relax: float = 0.95) -> dict:
     """The T = 0 threshold of ``se``'s shell (module doc): p_c_mesh (units Y/R0), over the paper's p_c(0) and over
     the model's classical p_c, the last stable pressure, its lambda and its sphere's mean radius R_sphere_below
     (units R0; a substrate anchored at R0 carries K (1 - R) - K (1 - R)^2/R of the load), the evaluations."""
@@ -65,22 +77,23 @@ def mesh_critical_pressure(se: ShellEnergy, tol: float = 1e-6, max_iter: int = 2
         if lam <= 0:
             raise RuntimeError(f"mesh_critical_pressure: the compressed sphere is unstable at {f} p_c(model) already")
         stable.append((f * pc, lam, R))
+    hi = math.inf  # the lowest pressure where the sphere was found unstable
     r_old, r = math.inf, _root(stable)
     for _ in range(max_iter):
-        if abs(r - r_old) < tol * pc:
+        lo = stable[-1][0]
+        if abs(r - r_old) < tol * pc or hi - lo < tol * pc:
             break
-        p_last = stable[-1][0]
-        step = relax * (min(r, p_last + 0.5 * pc) - p_last)
-        for _ in range(6):
-            lam, x, R = sphere_eigenvalue(se, ga, p_last + step)
-            evaluations += 1
-            if lam > 0:
-                stable.append((p_last + step, lam, R))
-                break
-            step *= 0.5
+        trial = lo + relax * (min(r, lo + 0.5 * pc) - lo)
+        if not lo < trial < hi:
+            trial = 0.5 * (lo + hi)  # the extrapolation lies past an unstable pressure: bisect the bracket
+        lam, x, R = sphere_eigenvalue(se, ga, trial)
+        evaluations += 1
+        if lam > 0:
+            stable.append((trial, lam, R))
+            r_old, r = r, _root(stable)
         else:
-            break
-        r_old, r = r, _root(stable)
+            hi = trial
+    r = min(max(r, stable[-1][0]), hi)
     out = {"p_c_mesh": float(r), "p_c_mesh_over_p_c": float(r / pc0), "p_c_mesh_over_p_c_model": float(r / pc),
            "p_c_model_over_p_c": ratio, "root_step": float(abs(r - r_old)), "last_stable_p": float(stable[-1][0]),
            "lambda_below": float(stable[-1][1]), "R_sphere_below": float(stable[-1][2]), "evaluations": evaluations,
