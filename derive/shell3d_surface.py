@@ -25,7 +25,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .codegen import GeneratedModule, KernelSpec
-from .shell3d import X, A0, V0, _corners
+from .shell3d import A0, V0, X, _corners
 
 
 def surface_element_energy(extra) -> tuple[sp.Expr, list[sp.Symbol]]:

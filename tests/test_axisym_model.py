@@ -161,7 +161,7 @@ def test_barrier_record_names_the_model_and_tension_acts_as_a_pressure_shift():
     assert abs(t.F_B_over_YR2 - shifted.F_B_over_YR2) < 0.1 * abs(t.F_B_over_YR2 - same.F_B_over_YR2)
 
 
-def test_barrier_command_takes_the_model_and_refuses_it_for_3d_methods(capsys):
+def test_barrier_command_takes_the_model_and_refuses_one_without_a_surface_energy(capsys):
     import json
 
     from shellbuckle.cli import main
@@ -172,5 +172,5 @@ def test_barrier_command_takes_the_model_and_refuses_it_for_3d_methods(capsys):
     assert rec["model"] == "tension" and rec["model_params"] == {"tension": 0.5} and rec["trusted"] is True
     assert main(argv + ["--model", "kappa6"]) == 2
     assert "kappa_6" in capsys.readouterr().err
-    assert main(argv + ["--model", "tension", "--method", "saddle"]) == 2
-    assert "axisym" in capsys.readouterr().err
+    assert main(argv + ["--model", "kappa6", "--method", "saddle"]) == 2  # the 3D methods take a model (issue 22,
+    assert "kappa_6" in capsys.readouterr().err  # tests/test_mesh_model.py); one without a surface energy: refused

@@ -22,7 +22,6 @@ from .energy import ShellEnergy, critical_pressure
 from .grading import graded
 from .mesh import MESHES
 
-
 # what a model changes in a 3D barrier record (its key model_components)
 MODEL_COMPONENTS = ("shell3d surface energy (energy, gradient, Hessian)", "axisymmetric start and comparison",
                     "p_ratio = p/p_c(model), the model's classical p_c")
