@@ -123,6 +123,12 @@ def test_sampler_force_adds_the_model_gradient_and_keeps_the_papers():
     x = _perturbed(m)
     for sy, model in ((paper, None), (ten, TENSION), (sub, SUBSTRATE)):
         se = ShellEnergy(m, GAMMA, 1.0 / 3.0, 0.02, *(model or (None, None)))
+        if se.pins_translation:  # the sampler's R_p is the stretching estimate; ShellEnergy's the exact minimiser
+            from shellbuckle.shell3d.energy import uniform_radius_estimate
+
+            est = uniform_radius_estimate(1.0 / 3.0, 0.02)
+            assert abs(se.R_p - est) < 1e-3 and se.R_p < 1.0  # O(1/gamma) apart
+            se.couplings = se.couplings[:-1] + (est,)
         g = np.zeros_like(x)
         e = sy.force(x, g, 0.02, sy.params)
         e_ref, g_ref = se.energy_gradient(x)
@@ -139,20 +145,16 @@ def _thresholds(n=8):
 
 def test_mesh_thresholds_reach_the_models_classical_ratios():
     """T -> 0 on the mesh (ico 642 V, gamma 1e3): the compressed sphere's instability pressure with tau = 0.5 is
-    1.5 times the paper's on the same mesh, and with K = 1 the membrane prestress at the threshold (the load
-    less the part the substrate anchored at R0 carries, as tests/test_axisym_model.py) is sqrt(2) times the
-    paper's p_c.  Measured errors (the mesh's discretisation error; docs delta of issue 22): tension +2.0 % at
-    642 V, +1.35 % at 1442 V; substrate -2.7 % at 642 V."""
+    1.5 times the paper's on the same mesh, and with K = 1 sqrt(2) times (the substrate is measured from the
+    compressed sphere, derive/surface.py RADIAL, and carries none of the uniform load).  Measured errors (the
+    mesh's discretisation error): tension +2.05 % at 642 V, +1.36 % at 1442 V; substrate -1.73 % at 642 V,
+    +0.23 % at 1442 V."""
     r = _thresholds()
     p0 = r["paper"]["p_c_mesh"]
     t, s = r["tension"], r["substrate"]
     assert t["model"] == "tension" and t["model_params"] == {"tension": 0.5} and t["p_c_model_over_p_c"] == 1.5
     assert abs(t["p_c_mesh"] / p0 / 1.5 - 1) < 0.025
-    R = s["R_sphere_below"]
-    se = ShellEnergy(icosphere(8), GAMMA)
-    p_sub = se.tpar[:, 3].sum() / (3 * se.V0) * ((1 - R) - (1 - R) ** 2 / R)  # -dE_sub/dV on the sphere of radius R
-    assert s["p_c_mesh"] / p0 > 1.2 * math.sqrt(2)  # the load shared with the substrate
-    assert abs((s["p_c_mesh"] - p_sub) / p0 / math.sqrt(2) - 1) < 0.035
+    assert abs(s["p_c_mesh"] / p0 / math.sqrt(2) - 1) < 0.025
 
 
 def test_commands_take_the_model(tmp_path, capsys):

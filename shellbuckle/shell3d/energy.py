@@ -36,6 +36,15 @@ def critical_pressure(gamma: float) -> float:
     return 4.0 / math.sqrt(gamma)
 
 
+def uniform_radius_estimate(nu: float, p: float) -> float:
+    """Radius of the uniformly compressed sphere from the stretching energy alone, R - 1 = -p R^2 (1 - nu)/2 (units
+    R0, p in Y/R0; the meridian's sphere_radius_estimate): a bracket for the exact one, and the sampler's R_p."""
+    R = 1.0
+    for _ in range(50):
+        R = 1.0 - p * R * R * (1 - nu) / 2
+    return R
+
+
 def rest_parameters(mesh: Mesh) -> np.ndarray:
     """Per triangle (a00, a01, a11, A0, V0): inverse rest metric, rest area, rest tetra volume."""
     v, t = mesh.vertices, mesh.triangles
@@ -91,7 +100,24 @@ class ShellEnergy:
         self.model_name, self.model_resolved = surf.model, surf.params
         if surf.module is not None:
             self.surface, self.pins_translation = surf.module, surf.pins_translation
-            self.couplings = surf.couplings(self.gamma)  # c_<name> in units Y R0^2, R0
+            self.model_couplings = surf.couplings(self.gamma)  # c_<name> in units Y R0^2, R0
+            self._anchor()
+
+    def _anchor(self):
+        """The kernel arguments at this pressure: the couplings, and for a density in RADIAL the radius R_p of the
+        uniformly compressed sphere (c_r_ref: RADIAL is measured from it, derive/surface.py), the minimiser of the
+        paper's enthalpy over the rest mesh scaled about the centre (R_p = 1 at p = 0)."""
+        if not self.pins_translation:
+            self.couplings = tuple(self.model_couplings)
+            return
+        from scipy.optimize import minimize_scalar
+
+        self.R_p = 1.0
+        if self.p != 0.0:
+            guess = uniform_radius_estimate(self.nu, self.p)
+            self.R_p = float(minimize_scalar(lambda R: _k.energy(R * self.x0, *self._args()),
+                                             bracket=(guess * (1 - 1e-3), guess), method="brent", tol=1e-12).x)
+        self.couplings = tuple(self.model_couplings) + (self.R_p,)
 
     @property
     def n_vertices(self) -> int:
@@ -101,6 +127,8 @@ class ShellEnergy:
         other = object.__new__(ShellEnergy)
         other.__dict__.update(self.__dict__)
         other.p = float(p)
+        if other.surface is not None:
+            other._anchor()
         return other
 
     def _args(self):
