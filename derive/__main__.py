@@ -2,7 +2,8 @@
 
 Without --model: every generated module (generated/, including generated/models/<name>/
 for each built-in model, the paper's included).  With --model: that model's rg_flow.py, rg_stiff.py,
-model.py and contract.py into --out (required for a model file).  --equations writes docs/equations/<model>.md
+model.py, pogorelov.py, the surface modules and contract.py into --out (required for a model file); --only
+rg|barrier|surface regenerates one part of such a folder and keeps the others (one derivation hash over all).  --equations writes docs/equations/<model>.md
 (all built-in models without --model) instead of kernels.
 
 Exit codes (derive/errors.py, the same as shellbuckle's): 0 done; 1 a bug in derive/ (also a
@@ -63,7 +64,13 @@ def run(a) -> int:
             from .equations import write_equations
 
             return write_equations(model, a.out, check=a.check, verbose=not a.quiet)
-        code = generate(a.out or GENERATED, model=model, check=a.check, verbose=not a.quiet)
+        if a.only is not None and (user_file is None and a.model is None or a.out is None):
+            raise errors.InputError(f"--only {a.only}: regenerates one part of a model folder written before; give "
+                                    "--model FILE.py --out DIR")
+        if a.only is not None and not (Path(a.out) / "contract.py").is_file():
+            raise errors.InputError(f"--only {a.only}: {str(a.out)!r} has no contract.py (generate the whole folder "
+                                    "first, without --only)")
+        code = generate(a.out or GENERATED, model=model, check=a.check, verbose=not a.quiet, only=a.only)
         if a.check and model is None and a.out is None:  # the built-in models' docs/equations/ are generated too
             from .equations import write_equations
 
@@ -90,6 +97,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=None, help="output folder (default: generated/, or docs/equations/)")
     ap.add_argument("--model", default=None, help="a built-in model name or a model file (.py)")
     ap.add_argument("--equations", action="store_true", help="write the derived equations as Markdown/LaTeX")
+    ap.add_argument("--only", choices=("rg", "barrier", "surface"), default=None,
+                    help="with --model and --out: regenerate one part of the folder (rg: rg_flow, rg_stiff, model; "
+                         "barrier: pogorelov; surface: axisym_surface, shell3d_surface), keep the rest")
     ap.add_argument("-q", "--quiet", action="store_true")
     ap.add_argument("--debug", action="store_true", help="print the traceback of an error too")
     argv = list(sys.argv[1:] if argv is None else argv)

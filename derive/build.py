@@ -134,14 +134,41 @@ def shell3d_surface_modules(model: ShellModel, folder: str = "") -> list[Generat
     return [] if mod is None else [mod]
 
 
-def model_folder(model: ShellModel, folder: str = "") -> ModelFolder:
-    """A model's modules as one folder (rendered with one derivation hash and a contract.py)."""
+PARTS = {"rg": ("rg_flow.py", "rg_stiff.py", "model.py"), "barrier": ("pogorelov.py",),
+         "surface": ("axisym_surface.py", "shell3d_surface.py")}  # `python -m derive --model F --out D --only PART`
+
+
+def model_folder(model: ShellModel, folder: str = "", only: str | None = None, outdir: Path | None = None) -> ModelFolder:
+    """A model's modules as one folder (rendered with one derivation hash and a contract.py).
+
+    ``only`` (a key of PARTS, with ``outdir`` the folder written before): derive that part alone and keep the other
+    files of ``outdir`` as they are (their input hashes enter the one derivation hash; derive/contract.py)."""
     from .models import slug
 
-    surface = surface_module(model, folder)
-    mods = model_modules(model, folder, surface) + shell3d_surface_modules(model, folder)
-    return ModelFolder(folder, model.name, slug(model.name), tuple(pp.name for pp in model.parameters),
-                       mods, surface[1])
+    params = tuple(pp.name for pp in model.parameters)
+    if only is None:
+        surface = surface_module(model, folder)
+        mods = model_modules(model, folder, surface) + shell3d_surface_modules(model, folder)
+        return ModelFolder(folder, model.name, slug(model.name), params, mods, surface[1])
+    from .surface import refusal
+
+    pre = f"{folder}/" if folder else ""
+    if only == "rg":
+        from . import rg
+        from .jacobian import stiff_module
+
+        specs = rg.kernel_specs(model)
+        mods = [rg_module(model, pre + "rg_flow.py", specs), stiff_module(model, pre + "rg_stiff.py", specs),
+                model_info_module(model, pre + "model.py", "rg_flow")]
+    elif only == "barrier":
+        mods = pogorelov_modules(model, folder)
+    else:
+        surf = surface_module(model, folder)[0]
+        mods = ([surf] if surf is not None else []) + shell3d_surface_modules(model, folder)
+    made = {m.filename for m in mods}
+    kept = [(pre + name, (Path(outdir) / name).read_text()) for part, names in PARTS.items() if part != only
+            for name in names if (Path(outdir) / name).is_file() and pre + name not in made]
+    return ModelFolder(folder, model.name, slug(model.name), params, mods, refusal(model) or "", kept)
 
 
 def builtin_modules(timings: dict | None = None) -> list[ModelFolder]:
@@ -222,15 +249,16 @@ def _start_parallel():
 
 
 def modules(model: ShellModel | None = None, timings: dict | None = None,
-            skip: tuple[str, ...] = ()) -> list[GeneratedModule | ModelFolder]:
-    """Everything `python -m derive` writes; with a (user) model only that model's folder.
+            skip: tuple[str, ...] = (), only: str | None = None, outdir: Path | None = None
+            ) -> list[GeneratedModule | ModelFolder]:
+    """Everything `python -m derive` writes; with a (user) model only that model's folder (``only``: one part of it).
 
     skip: names of EXTRA_DERIVATIONS left out (derived elsewhere, e.g. in a worker)."""
     import importlib
 
     if model is not None:
         t = time.perf_counter()
-        mods = [model_folder(model)]
+        mods = [model_folder(model, only=only, outdir=outdir)]
         if timings is not None:
             timings[f"derive model {model.name}"] = time.perf_counter() - t
         return mods
@@ -250,7 +278,8 @@ def modules(model: ShellModel | None = None, timings: dict | None = None,
     return mods
 
 
-def generate(outdir: Path = GENERATED, model: ShellModel | None = None, check: bool = False, verbose=True) -> int:
+def generate(outdir: Path = GENERATED, model: ShellModel | None = None, check: bool = False, verbose=True,
+             only: str | None = None) -> int:
     """Regenerate (or with check=True compare) every generated module; return exit code.
 
     With check=True the model folders' contracts are checked first (derive/contract.py: seconds); a
@@ -264,7 +293,7 @@ def generate(outdir: Path = GENERATED, model: ShellModel | None = None, check: b
     timings: dict = {}
     t0 = time.perf_counter()
     ex, jobs = _start_parallel() if model is None else (None, [])
-    mods = modules(model, timings, skip=PARALLEL_DERIVATIONS if ex is not None else ())
+    mods = modules(model, timings, skip=PARALLEL_DERIVATIONS if ex is not None else (), only=only, outdir=outdir)
     stale = []
     outdir = Path(outdir)
     init = outdir / "__init__.py"

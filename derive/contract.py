@@ -15,7 +15,7 @@ from __future__ import annotations
 import ast
 import hashlib
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .codegen import GeneratedModule, derivation_hash, prepare, render
@@ -25,6 +25,7 @@ INFO_MODULE, FLOW_MODULE, STIFF_MODULE = "model", "rg_flow", "rg_stiff"
 POGORELOV_MODULE = "pogorelov"  # the model's Pogorelov barrier (derive/pogorelov_model.py)
 AXISYM_SURFACE_MODULE = "axisym_surface"  # the model's surface kernels on the meridian (derive/axisym.py)
 SHELL3D_SURFACE_MODULE = "shell3d_surface"  # the model's surface kernels per triangle (derive/shell3d_surface.py)
+FOLDER_ORDER = ("rg_flow.py", "rg_stiff.py", "model.py", "pogorelov.py", "axisym_surface.py", "shell3d_surface.py")
 _HASH_LINE = re.compile(r"^# Derivation hash: ([0-9a-f]{64})$", re.M)
 
 
@@ -38,6 +39,7 @@ class ModelFolder:
     parameters: tuple[str, ...]
     modules: list[GeneratedModule]
     surface_refusal: str = ""  # why the closed-surface solvers refuse the model ('' if they do not)
+    kept: list = field(default_factory=list)  # [(filename, text)] of files kept from an earlier derivation (--only)
 
 
 def _functions(text: str) -> list[str]:
@@ -58,6 +60,26 @@ def _param_functions(text: str, parameters) -> list[str]:
     return out
 
 
+@dataclass(frozen=True)
+class _Kept:
+    """A file kept from an earlier derivation (``--only``): its input hash, read from its header."""
+
+    input_hash: str
+
+
+_INPUT_LINE = re.compile(r"^# Input hash: ([0-9a-f]{64})$", re.M)
+
+
+def _input_hash(filename: str, text: str) -> str:
+    got = _INPUT_LINE.findall(text)
+    if len(got) != 1:
+        from .errors import InputError
+
+        raise InputError(f"{filename}: no input hash in its header (not written by derive); regenerate the folder "
+                          "without --only")
+    return got[0]
+
+
 def sha256(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
@@ -69,8 +91,12 @@ def render_folder(mf: ModelFolder, timings: dict | None = None) -> list[tuple[st
     pre = f"{mf.folder}/" if mf.folder else ""
     t = time.perf_counter()
     preps = [(m.filename, prepare(m)) for m in mf.modules]
-    dh = derivation_hash([(f[len(pre):], p) for f, p in preps])
+    kept = [(f, x, _Kept(_input_hash(f, x))) for f, x in mf.kept]
+    dh = derivation_hash([(f[len(pre):], p) for f, p in preps] + [(f[len(pre):], k) for f, _, k in kept])
     texts = [(m.filename, render(m, p, dh)) for m, (_, p) in zip(mf.modules, preps)]
+    texts += [(f, _HASH_LINE.sub(f"# Derivation hash: {dh}", x, count=1)) for f, x, _ in kept]
+    if kept:  # the order of a full derivation (derive/build.py: model_folder), so FILES reads the same
+        texts.sort(key=lambda fx: FOLDER_ORDER.index(fx[0][len(pre):]))
     if timings is not None:
         timings[f"render {mf.folder or mf.model_name}"] = time.perf_counter() - t
     stem = {f"{pre}{name}.py": name for name in (INFO_MODULE, FLOW_MODULE, STIFF_MODULE, AXISYM_SURFACE_MODULE,
