@@ -151,9 +151,9 @@ def test_accuracy_command_prints_the_rows_of_rg_accuracy(capsys, monkeypatch):
     th = [{"tbar": 1e-3, "dr_threshold": 1e-3, "pc_ratio": None, "seconds": 0.002, "nfev": 7, "converged": False}]
     touch = [{"tbar": 1e-3, "reference": 0.9, "reference_estimate": 1e-9, "radau": None, "setting": "limit",
               "pc_ratio": 0.9, "error": 0.0, "error_estimate": None, "seconds": 0.003, "nfev": 9, "converged": True}]
-    monkeypatch.setattr(cli_accuracy, "work_precision", lambda tbar, gamma, progress=None: wp)
-    monkeypatch.setattr(cli_accuracy, "threshold_study", lambda progress=None: th)
-    monkeypatch.setattr(cli_accuracy, "touching_work_precision", lambda: touch)
+    monkeypatch.setattr(cli_accuracy, "work_precision", lambda tbar, gamma, progress=None, kernels=None: wp)
+    monkeypatch.setattr(cli_accuracy, "threshold_study", lambda progress=None, kernels=None: th)
+    monkeypatch.setattr(cli_accuracy, "touching_work_precision", lambda kernels=None: touch)
     assert cli.main(["accuracy", "--no-progress"]) == 0
     out = capsys.readouterr().out
     rows = [line.split() for line in out.splitlines() if line.startswith("kn ")]
