@@ -206,7 +206,21 @@ class Model:
             "parameters": {n: {"default": self.info.DEFAULTS[n], "range": list(self.info.RANGES[n]),
                                "doc": self.info.PARAMETER_DOCS[n]} for n in self.parameters},
             "couplings": [list(c) for c in self.info.COUPLINGS],
+            "solvers": self.solvers(),
         }
+
+    def solvers(self) -> dict:
+        """Which solvers the model reaches: {"rg": True, "pogorelov", "axisym", "mesh": True or why not} (contract.py;
+        a folder generated before the closed-surface modules existed says so)."""
+        c = self.contract
+        refusal = getattr(c, "SURFACE_REFUSAL", None)
+        old = "not generated (a folder from before the closed-surface modules: regenerate it)"
+        surface = {"axisym": getattr(c, "AXISYM_SURFACE_MODULE", None), "mesh": getattr(c, "SHELL3D_SURFACE_MODULE", None)}
+        out = {"rg": True, "pogorelov": True if getattr(c, "POGORELOV_MODULE", None) and not refusal else (refusal or old)}
+        for k, mod in surface.items():
+            # the paper's shell (no coupling beyond it) needs no surface module: its solvers are the paper's
+            out[k] = True if mod or (mod == "" and not refusal) else (refusal or old)
+        return out
 
 
 def load(name_or_dir: str | Path | None = None) -> Model:

@@ -126,3 +126,15 @@ def test_newton_on_the_sensitivities_runs_every_model(model, params, at_end):
     newton = critical_pressure(1.0, 1e8, "kn", acc, kernels=kernels)
     assert abs(newton.pc_ratio - brent.pc_ratio) < acc.p_tol
     assert newton.flows < brent.flows if at_end else newton.flows == brent.flows
+
+
+def test_models_say_which_solvers_they_reach():
+    from shellbuckle.models import load
+
+    assert load("tension").solvers() == {"rg": True, "pogorelov": True, "axisym": True, "mesh": True}
+    assert load("paper").solvers() == {"rg": True, "pogorelov": True, "axisym": True, "mesh": True}
+    k6 = load("kappa6").solvers()
+    assert k6["rg"] is True and all("kappa_6" in k6[k] for k in ("pogorelov", "axisym", "mesh"))
+    out = subprocess.run([sys.executable, "-m", "shellbuckle", "models", "--json"], capture_output=True, text=True,
+                         check=True).stdout
+    assert {r["model"]: r["solvers"]["mesh"] is True for r in json.loads(out)}["kappa6"] is False

@@ -61,7 +61,7 @@ def substrate() -> ShellModel:
     K = Parameter("K", 0.5, 0.0, 1e4, "substrate stiffness k_sub R0^2/Y (Winkler foundation)")
     return _with(
         "substrate",
-        "A Winkler substrate k_sub f^2/2 under the shell: D += k_sub = K Y/R0^2, not renormalized.",
+        "A Winkler substrate k_sub f^2/2 under the shell, f measured from the prebuckled (compressed) sphere: D += k_sub = K Y/R0^2, not renormalized.",
         extra=(Coupling("k_sub", k_sub, 0, k_sub, (1, -4), False, value=K.symbol * Y / R0**2,
                         doc="substrate stiffness", surface=k_sub / 2 * RADIAL**2 * (1 + AREA_STRAIN)),),
         parameters=(K,),

@@ -20,6 +20,9 @@ def cmd_models(a) -> int:
         for n, p in r["parameters"].items():
             lo, hi = p["range"]
             print(f"    --set {n}=VALUE   default {p['default']:g}, range [{lo:g}, {hi:g}]: {p['doc']}")
+        refused = sorted({v for v in r["solvers"].values() if v is not True})
+        reach = [k for k, v in r["solvers"].items() if v is True]
+        print(f"    solvers: {', '.join(reach)}" + (f"; refused by the others: {'; '.join(refused)}" if refused else ""))
     return 0
 
 
