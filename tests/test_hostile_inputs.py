@@ -226,3 +226,13 @@ def test_a_study_accuracy_beyond_the_honoured_ranges_survives_internal_copies():
     assert loose.replace(p_tol=1e-6).rtol == 1e-4
     with pytest.raises(errors.InputError, match="accuracy.rtol"):
         Accuracy().replace(rtol=1e-4)
+
+
+def test_simulate_refuses_a_burn_in_that_drops_every_sample(tmp_path, capsys):
+    """--burn-in counts samples: one that drops all of them gave an empty spectrum marked trusted before."""
+    from shellbuckle.cli import main
+
+    code = main(["simulate", "--tbar", "1", "--steps", "400", "--sample-every", "10", "--burn-in", "40",
+                 "--out", str(tmp_path / "x.h5"), "--no-progress"])
+    assert code == errors.EXIT_INPUT and "--burn-in = 40" in capsys.readouterr().err
+    assert not (tmp_path / "x.h5").exists()

@@ -84,6 +84,10 @@ def _vertices(a) -> int:
 def _check(a, n_vertices):
     if a.resume and not a.checkpoint:
         raise errors.InputError("--resume needs --checkpoint FILE")
+    samples = a.steps // a.sample_every
+    if a.burn_in >= samples:
+        raise errors.InputError(f"--burn-in = {a.burn_in}: drops every one of the {samples} samples (--steps "
+                                f"{a.steps} / --sample-every {a.sample_every}); --burn-in counts samples, not steps")
     if a.l_max * a.l_max > 4 * n_vertices:
         raise errors.InputError(f"--l-max = {a.l_max}: at most about 2 sqrt(n_vertices) = "
                                 f"{int(2 * n_vertices**0.5)} harmonics are resolved by {n_vertices} vertices")
