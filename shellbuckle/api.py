@@ -113,7 +113,8 @@ def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model,
     elif criterion in ACTIVATION_CRITERIA and model_keys and model_keys["model"] != PAPER_MODEL:
         flags.add("paper_component")  # the barrier fits are the paper's bare shell's (Eqs. bcT1-bcT2)
         notes.append(f"the activation part uses the paper's barrier fits (bare shell, Eqs. bcT1-bcT2): the model "
-                     f"{model_keys['model']!r} does not enter it (paper_component)")
+                     f"{model_keys['model']!r} does not enter it (paper_component); barrier_model 'pogorelov' "
+                     "(--barrier-model pogorelov) uses the model's own Pogorelov barrier")
     if criterion not in SIMULATION_CRITERIA:
         f, n = regime_flags(gamma)
         flags |= f
