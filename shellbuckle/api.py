@@ -104,7 +104,7 @@ def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model,
 
         if options:
             raise errors.InputError(f"options {', '.join(sorted(options))}: not used by criterion 'simulation'")
-        rec = thermal_pc_record(tbar, gamma, nu)
+        rec = thermal_pc_record(tbar, gamma, nu, model=model, model_params=model_params)
         res = None
     if mb is not None:
         rec["barrier"] = mb.component  # the model's own Pogorelov barrier (its ridge the paper's: the note says so)

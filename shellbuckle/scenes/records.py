@@ -50,27 +50,48 @@ def scene_trajectory(scene, p_ratio: float):
     return _flow.renormalized_flow(scene.tbar, scene.gamma, p_ratio, scene.accuracy, kernels=scene.kernels())
 
 
-def _simulated_barrier_over_YR0sq(scene, x: float, cost: Cost):
+def model_kw(scene) -> dict:
+    """model=, model_params= for the closed-surface solvers (axisym, shell3d): {} for the paper's scene (its calls
+    stay as they were, bit for bit), else the scene's model and its parameters."""
+    if scene.paper_model:
+        return {}
+    return {"model": scene.model, "model_params": dict(scene.model_params) or None}
+
+
+def pc_scale(scene) -> float:
+    """p_c(model)/p_c(0), the model's classical p_c (1.0 for the paper): the closed-surface solvers take
+    p/p_c(model) = x / pc_scale for the scene's x = p/p_c(0)."""
+    if scene.paper_model:
+        return 1.0
+    from shellbuckle.models import load
+
+    return load(scene.model).classical_pc_ratio(scene.model_params or None)
+
+
+def _simulated_barrier_over_YR0sq(scene, y: float, cost: Cost):
+    """axisym.barrier of the scene's model at p/p_c(model) = y."""
     from shellbuckle.barrier import axisym
 
     cost.simulated_barriers += 1
-    return axisym.barrier(scene.gamma, scene.shell.nu, x)
+    return axisym.barrier(scene.gamma, scene.shell.nu, y, **model_kw(scene))
 
 
 def _saddle_barrier_over_YR0sq(scene, x: float, cost: Cost) -> dict:
-    """F_B = E(index-1 saddle) - E(compressed sphere) on the scene's 3D mesh (shellbuckle.shell3d.records), one
-    evaluation of the activation "saddle" p_c; RuntimeError unless resolved and exactly one negative eigenvalue."""
+    """F_B = E(index-1 saddle) - E(compressed sphere) on the scene's 3D mesh (shellbuckle.shell3d.records) of the
+    scene's model at p/p_c(model) = x, one evaluation of the activation "saddle" p_c; RuntimeError unless resolved
+    and exactly one negative eigenvalue."""
     from shellbuckle.shell3d.mesh import frequency_for
     from shellbuckle.shell3d.records import MIN_EDGES_PER_ELASTIC_LENGTH, min_resolved_vertices, saddle_barrier
 
     ef = scene.effects
     if not RANGES["shape_p_ratio"].contains(x):
-        raise ValueError(f"p_ratio = {x!r}: the 3D saddle needs p/p_c(0) in {RANGES['shape_p_ratio'].text()}")
+        raise ValueError(f"p_ratio = {x!r}: the 3D saddle needs p/p_c{_unit(scene)} in "
+                         f"{RANGES['shape_p_ratio'].text()}")
     t0 = time.perf_counter()
     cost.saddle_barriers += 1
     try:
         r = saddle_barrier(scene.gamma, scene.shell.nu, x, ef.saddle_mesh,
-                           frequency_for(ef.saddle_mesh, scene.saddle_vertices))
+                           frequency_for(ef.saddle_mesh, scene.saddle_vertices), **model_kw(scene))
     finally:
         cost.saddle_seconds += time.perf_counter() - t0
     if not r["resolved"]:
@@ -79,21 +100,28 @@ def _saddle_barrier_over_YR0sq(scene, x: float, cost: Cost) -> dict:
                            f"{MIN_EDGES_PER_ELASTIC_LENGTH}: effects.saddle_vertices >= "
                            f"{min_resolved_vertices(scene.gamma, ef.saddle_mesh)}")
     if not r["is_saddle"]:
-        raise RuntimeError(f"3D saddle search at p/p_c(0) = {x:.4g} on {r['n_vertices']} vertices not accepted "
+        raise RuntimeError(f"3D saddle search at p/p_c{_unit(scene)} = {x:.4g} on {r['n_vertices']} vertices not accepted "
                            f"(converged {r['converged']}, {r['n_negative']} negative eigenvalues)")
     r["F_B_over_YR2"] = float(r["F_B_over_YR2"])
     return r
 
 
+def _unit(scene) -> str:
+    """The pressure unit of the closed-surface solvers: "(0)" for the paper, "(model)" for another model."""
+    return "(0)" if scene.paper_model else "(model)"
+
+
 def _simulated_activation_pc(scene, cost: Cost, saddle: bool = False) -> tuple[float | None, list, str]:
     """p/p_c(0) with F_B(p)/kT = ln(t_exp/tau) (F_B decreases with p) for the simulated axisymmetric barrier
-    or (saddle) the 3D saddle: bracket from the num fit, Brent."""
+    or (saddle) the 3D saddle of the scene's model: bracket in y = p/p_c(model) from the paper's num fit (a start
+    only), Brent in y, the root returned as p/p_c(0) = y p_c(model)/p_c(0) (the paper: y itself)."""
     from scipy.optimize import brentq
 
     from shellbuckle.barrier.activation import activation_pc
 
     g, T, L = scene.gamma, scene.tbar, scene.conditions.ln_time_ratio
     to_kT = g**1.5 / T
+    scale, unit = pc_scale(scene), _unit(scene)
 
     def h(x):
         if saddle:
@@ -113,14 +141,15 @@ def _simulated_activation_pc(scene, cost: Cost, saddle: bool = False) -> tuple[f
             break
         hx = h(x)
     else:
-        return None, ["no_bracket"], f"simulated F_B/kT - ln(t_exp/tau) keeps its sign down/up to p/p_c(0) = {x:.4g}"
+        return None, ["no_bracket"], f"simulated F_B/kT - ln(t_exp/tau) keeps its sign down/up to p/p_c{unit} = {x:.4g}"
+    of = "" if scene.paper_model else f" of the model {scene.model_name!r} (p_c(model) = {scale:.6g} p_c(0))"
     if saddle:
         root = brentq(h, lo, hi, xtol=1e-3, rtol=1e-4, maxiter=40)
-        return float(root), [], (f"3D saddle barrier ({scene.effects.saddle_mesh}, ~{scene.saddle_vertices} "
-                                 "vertices, mesh error of F_B several % on coarse meshes: docs/notes/shapes/), "
-                                 "p/p_c(0) to 1e-3")
+        return float(root) * scale if of else float(root), [], (
+            f"3D saddle barrier{of} ({scene.effects.saddle_mesh}, ~{scene.saddle_vertices} vertices, mesh error of "
+            f"F_B several % on coarse meshes: docs/notes/shapes/), p/p_c{unit} to 1e-3")
     root = brentq(h, lo, hi, xtol=1e-4, rtol=1e-6, maxiter=40)
-    return float(root), [], "simulated barrier (axisym), p/p_c(0) to 1e-4"
+    return float(root) * scale if of else float(root), [], f"simulated barrier (axisym){of}, p/p_c{unit} to 1e-4"
 
 
 PAPER_COMPONENT_NOTE = ("the paper's {what} (model-independent) used for the model {model!r}: flagged "
@@ -137,14 +166,17 @@ def _paper_component(scene, rec: dict, what: str) -> dict:
 
 
 def _saddle_record(scene, x: float, cost: Cost) -> dict:
-    """The record of `barrier --method saddle` (shell3d.records.barrier_record) on the scene's 3D mesh, its cost
-    (searches, seconds) counted and a note that says the mesh and the ratio to the axisymmetric F_B."""
+    """The record of `barrier --method saddle` (shell3d.records.barrier_record) on the scene's 3D mesh, of the
+    scene's model at p/p_c(0) = x (p/p_c(model) = x / pc_scale), its cost (searches, seconds) counted and a note
+    that says the mesh and the ratio to the axisymmetric F_B."""
     from shellbuckle.shell3d.records import MIN_EDGES_PER_ELASTIC_LENGTH, barrier_record, min_resolved_vertices
 
     ef = scene.effects
+    y = x if scene.paper_model else x / pc_scale(scene)
     t0 = time.perf_counter()
     try:
-        rec = dict(barrier_record("saddle", scene.gamma, scene.shell.nu, x, ef.saddle_mesh, scene.saddle_vertices))
+        rec = dict(barrier_record("saddle", scene.gamma, scene.shell.nu, y, ef.saddle_mesh, scene.saddle_vertices,
+                                  **model_kw(scene)))
     finally:
         cost.saddle_seconds += time.perf_counter() - t0
     seq = rec.get("sequence")  # the record's mesh sequence (or a fine and a coarse mesh)
@@ -161,39 +193,56 @@ def _saddle_record(scene, x: float, cost: Cost) -> dict:
     return rec
 
 
+MODEL_BARRIERS = ("simulate", "saddle", "pogorelov")  # barrier models that follow a scene's model (fits: the paper's)
+
+
+def barrier_component(scene, model: str) -> tuple[str, str]:
+    """(the component that gives the barrier of ``model``, the model it computes with): the scene's model for
+    the axisymmetric and 3D shell energies and the Pogorelov barrier (the model's own derivation, its ridge the
+    paper's), "paper" for the paper's barrier fits num and app (flagged paper_component for another model)."""
+    what = {"simulate": "axisymmetric shell energy", "saddle": "3D shell energy"}.get(model)
+    if what is None:
+        what = "Pogorelov barrier" if model == "pogorelov" else f"barrier fit {model}"
+    return what, (scene.model_name if model in MODEL_BARRIERS else "paper")
+
+
 def _api_barrier_record(scene, model: str, x: float, cost: Cost) -> dict:
-    """The record of api.barrier (a fit model, or "simulate": the axisymmetric shell), its evaluation counted."""
+    """The record of api.barrier (a fit model, the model's own Pogorelov barrier, or "simulate": the axisymmetric
+    shell of the scene's model), its evaluation counted; the model's barriers at p/p_c(model) = x / pc_scale."""
     from shellbuckle import api
 
     if model == "simulate":
         cost.simulated_barriers += 1
     else:
         cost.barrier_evaluations += 1
+    kw = {}
+    if model in MODEL_BARRIERS and not scene.paper_model:
+        kw = {"shell_model": scene.model, "model_params": dict(scene.model_params) or None}
+        x = x / pc_scale(scene)
     b = api.barrier(x, scene.gamma, scene.shell.nu, model, tbar=scene.tbar,
-                    exponent=scene.effects.exponent(model) if model in FIT_MODELS else None)
+                    exponent=scene.effects.exponent(model) if model in FIT_MODELS else None, **kw)
+    note = "simulated barrier (axisym)" if model == "simulate" else ""
+    if kw:
+        note = "; ".join(n for n in (note, f"{b.model} at p/p_c(model) = {x:.6g}") if n)
     rec = {"F_B_over_YR2": b.F_B_over_YR0sq, "error_estimate": b.error_estimate,
            "flags": list(getattr(b, "flags", None) or ()), "converged": getattr(b, "converged", True),
-           "note": "simulated barrier (axisym)" if model == "simulate" else ""}
+           "note": note}
     if hasattr(b, "trusted"):
         rec["trusted"] = b.trusted
     return rec
 
 
 def _barrier_record(scene, model: str, x: float, cost: Cost) -> dict:
-    """The barrier record at p/p_c(0) = x, built as `barrier` builds it: api.barrier for the fits and the
-    axisymmetric simulation, shell3d.records.barrier_record (`barrier --method saddle`) for the 3D saddle; then
-    validity.barrier.  F_B_over_kT = F_B/(Y R0^2) * Y R0^2/kT."""
-    if model == "saddle":
-        rec, what = _saddle_record(scene, x, cost), "3D shell energy"
-    else:
-        rec = _api_barrier_record(scene, model, x, cost)
-        what = "axisymmetric shell energy" if model == "simulate" else "barrier fit"
-    if _validated(rec) and scene.paper_model:
+    """The barrier record at p/p_c(0) = x, built as `barrier` builds it: api.barrier for the fits, the model's
+    Pogorelov barrier and the axisymmetric simulation, shell3d.records.barrier_record (`barrier --method saddle`)
+    for the 3D saddle (both with the scene's model); then validity.barrier.  A fit of another model's scene is
+    flagged paper_component.  F_B_over_kT = F_B/(Y R0^2) * Y R0^2/kT."""
+    rec = _saddle_record(scene, x, cost) if model == "saddle" else _api_barrier_record(scene, model, x, cost)
+    what, used = barrier_component(scene, model)
+    if _validated(rec) and (scene.paper_model or used != "paper"):
         return rec  # the builder's record as it is: its flags, its validity
-    _paper_component(scene, rec, what)
+    _paper_component(scene, rec, "barrier fit" if model in FIT_MODELS else what)
     return validity.barrier(rec)
-
-
 def _validated(rec: dict) -> bool:
     """The record went through shellbuckle.validity already (its builder called it)."""
     return "flags" in rec and "trusted" in rec and "converged" in rec

@@ -54,6 +54,10 @@ class CriticalPressureEntry:
     flows: int = 0  # flows of this row (a combined row: beyond those of the scene's RG row it reuses)
     rhs_evaluations: int = 0
     seconds: float = 0.0
+    shell_model: str = "paper"  # the scene's model (shellbuckle.models) and its parameters
+    model_params: dict = field(default_factory=dict)
+    components: dict = field(default_factory=dict)  # component -> the model it computed with ("paper": the paper's
+    # only, flagged paper_component in another model's scene)
 
 
 @dataclass
@@ -76,6 +80,11 @@ class BarrierEntry:
     flags: list = field(default_factory=list)
     converged: bool = False
     trusted: bool = False
+    p_over_pc_model: float | None = None  # p/p_c(model) (the closed-surface solvers' unit; = p_ratio for the paper)
+    shell_model: str = "paper"  # the scene's model (shellbuckle.models) and its parameters
+    model_params: dict = field(default_factory=dict)
+    components: dict = field(default_factory=dict)  # component -> the model it computed with ("paper": the paper's
+    # only, flagged paper_component in another model's scene)
 
 
 @dataclass

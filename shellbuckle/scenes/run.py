@@ -21,6 +21,8 @@ from shellbuckle.scenes.records import (
     _paper_component,
     _pc_record,
     _simulated_activation_pc,
+    barrier_component,
+    pc_scale,
     scene_trajectory,
 )
 from shellbuckle.scenes.results import BarrierEntry, Cost, CriticalPressureEntry, FlowEntry, SceneResult
@@ -76,11 +78,14 @@ def _barrier_entry(scene, model: str, x: float, cost: Cost) -> BarrierEntry:
     if fkT is not None and not math.isfinite(fkT):
         fkT = None
     t_ratio = None if fkT is None else (math.exp(fkT) if fkT < 700.0 else math.inf)
+    what, used = barrier_component(scene, model)
     return BarrierEntry(
         model, x, _pc_Pa(scene, x), fy, fkT, fkT * kT if (kT and fkT is not None) else None, fkT, t_ratio,
         co.tau * t_ratio if (co.tau is not None and t_ratio is not None) else None,
         (fkT <= co.ln_time_ratio) if fkT is not None else None, rec.get("error_estimate"), rec.get("note") or "",
         time.perf_counter() - t0, list(rec["flags"]), rec["converged"], rec["trusted"],
+        x if scene.paper_model else _safe(lambda: x / pc_scale(scene)), scene.model_name,
+        dict(scene.model_params), {what: used},
     )
 
 
@@ -116,15 +121,16 @@ def _rg_row(scene, cost, rg, crit):
 
 def _scene_only_activation(scene, cost, model) -> dict:
     """The record of activation "simulate" or "saddle" (no `pc` criterion of their own): the root of
-    records._simulated_activation_pc, with the gamma rule of api.pc_record (api.regime_flags)."""
+    records._simulated_activation_pc (the scene's model's axisymmetric or 3D shell; a model the closed-surface
+    solvers refuse, e.g. kappa6, makes the row an error row naming why), with the gamma rule of api.pc_record
+    (api.regime_flags)."""
     root, flags, note = _simulated_activation_pc(scene, cost, model == "saddle")
     rf, rn = api.regime_flags(scene.gamma)  # the same gamma rule as pc_record's
     rec = {"tbar": scene.tbar, "gamma": scene.gamma, "criterion": f"activation-{model}",
            "pc_ratio": root, "q_star_over_q_el": None, "l_star_over_l_el": None,
            "l_star_over_R0": None, "boundary": None, "flags": sorted(set(flags) | rf),
            "note": "; ".join(x for x in [note] + rn if x)}
-    what = "3D shell energy" if model == "saddle" else "axisymmetric shell energy"
-    return _paper_component(scene, rec, what)
+    return rec
 
 
 def _activation_row(scene, cost, rg, model):
@@ -156,8 +162,9 @@ def _simulation_row(scene, cost, rg, sim):
     """The thermal simulation (api.pc_record "simulation"): the paper's shell energy, flagged for another model."""
     rec = _computed(lambda: _pc_record(scene, "simulation"), "simulation", scene)
     cost.simulated_steps += int(rec.get("steps") or 0)
-    if rec.get("pc_ratio") is not None:
+    if rec.get("pc_ratio") is not None and "paper_component" not in (rec.get("flags") or ()):
         _paper_component(scene, rec, "thermal simulation of the shell")
+    if rec.get("pc_ratio") is not None:
         rec.pop("trusted", None)
     return rec, None, f"pc:simulation-{sim}"
 
@@ -170,10 +177,25 @@ def _pc_rows(ef):
     yield from (("simulation", f"simulation-{s}", None, _simulation_row, s) for s in ef.simulation)
 
 
+def _pc_components(scene, e: CriticalPressureEntry) -> dict:
+    """The components of a critical-pressure row and the model each computed with: the RG flow the scene's
+    model, a barrier records.barrier_component, the thermal simulation the paper's (shellbuckle.simulate.scene)."""
+    out = {}
+    if e.effect in ("renormalization", "combination"):
+        out["RG flow"] = scene.model_name
+    if e.effect in ("activation", "combination"):
+        what, used = barrier_component(scene, e.barrier_model)
+        out[what] = used
+    if e.effect == "simulation":
+        out["thermal simulation (triangulated shell)"] = "paper"
+    return out
+
+
 def _pc_entry(scene, cost, rg, e: CriticalPressureEntry, build, name):
     with _timed(e):
         rec, shared, label = build(scene, cost, rg, name)
         _from_record(e, rec, scene, shared)
+    e.shell_model, e.model_params, e.components = scene.model_name, dict(scene.model_params), _pc_components(scene, e)
     return e, label
 
 

@@ -82,11 +82,21 @@ def thermal_pc(gamma: float, tbar: float, nu: float) -> dict:
                     f"over the mesh's p_c(0) = {pc0 / sy.pc0:.4f} p_c(0)"}
 
 
-def thermal_pc_record(tbar: float, gamma: float, nu: float = 1.0 / 3.0) -> dict:
+def thermal_pc_record(tbar: float, gamma: float, nu: float = 1.0 / 3.0, model=None, model_params=None) -> dict:
     """thermal_pc as an api.pc_record record (criterion "simulation"; sweeps run it per grid point), through
-    shellbuckle.validity.simulation (flags collapsed, under_resolved, no_answer as the command's)."""
+    shellbuckle.validity.simulation (flags collapsed, under_resolved, no_answer as the command's).
+
+    The ramps run the paper's shell: the sampler's shell_system takes a model, but the scene's ramp settings
+    (start, rate, the cached mesh p_c(0) of grid.py) are the paper's.  With another ``model`` (a name or folder,
+    ``model_params``) the record is flagged paper_component and its note says so, never a silent paper answer."""
     from shellbuckle.simulate.checks import record
 
+    other = None
+    if model is not None or model_params:
+        from shellbuckle.models import load
+
+        name = load(model).name
+        other = name if name != "paper" else None
     r = thermal_pc(gamma, tbar, nu)
     rec = {"tbar": float(tbar), "gamma": float(gamma), "criterion": "simulation", "pc_ratio": r["pc_ratio"],
            "q_star_over_q_el": None, "l_star_over_l_el": None, "l_star_over_R0": None, "boundary": None,
@@ -95,4 +105,9 @@ def thermal_pc_record(tbar: float, gamma: float, nu: float = 1.0 / 3.0) -> dict:
            "edges_per_l_el": r["edges_per_l_el"], "min_edges_per_l_el": r["min_edges_per_l_el"],
            "resolved": r["resolved"], "mesh_strain": r["mesh_strain"], "crumpled": r["crumpled"],
            "converged": True, "flags": list(r["flags"])}  # the ramps ran; a missing value is no_answer
+    if other is not None:
+        rec["flags"] = sorted(set(rec["flags"]) | {"paper_component"})
+        rec["note"] = "; ".join(n for n in (rec["note"], f"the paper's thermal simulation of the shell (its ramps "
+                                            f"know only the paper's shell energy) used for the model {other!r}: "
+                                            "flagged paper_component, not trusted") if n)
     return record(rec)
