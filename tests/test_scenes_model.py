@@ -1,0 +1,149 @@
+"""A scene with a model computes its closed-surface rows with that model (issue 22): the "simulate" barrier row is
+axisym.barrier of the model at p/p_c(model), the simulate activation root moves with the model, the 3D saddle gets the
+model and the converted pressure, a model the closed-surface solvers refuse (kappa6) gives refused rows naming why,
+and the thermal simulation of another model is flagged paper_component (never a silent paper answer)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from shellbuckle import api
+from shellbuckle.barrier import axisym
+from shellbuckle.models import load
+from shellbuckle.scenes import Scene, run_scene
+
+RBC = Path(__file__).resolve().parents[1] / "shellbuckle" / "scenes" / "data" / "red_blood_cell.toml"
+TAU = 0.5  # tension tau = sigma R0/(2 sqrt(kappa Y)): classical p_c = (1 + tau) p_c(0)
+
+
+def _scene(tmp_path, activation, model=None, params=None) -> Scene:
+    """The red blood cell scene (gamma ~ 1.8e3, Tbar ~ 0.9) copied into tmp with only the given activation models,
+    outputs pc and barrier, p = 0.5 Pa (p/p_c(0) ~ 0.87), and the model."""
+    text = RBC.read_text()
+    head, _ = text.split("[effects]")
+    head = head.replace('outputs = ["pc", "q_star", "l_star", "barrier", "kramers_time"]', 'outputs = ["pc", "barrier"]')
+    head = head.replace('pressure = "0.3 Pa"', 'pressure = "0.5 Pa"')
+    if model is not None:
+        head = head.replace('outputs = ["pc", "barrier"]', f'outputs = ["pc", "barrier"]\nmodel = "{model}"')
+    assert 'outputs = ["pc", "barrier"]' in head and '"0.5 Pa"' in head
+    text = head + "[effects]\nactivation = " + repr(list(activation)).replace("'", '"') + "\n"
+    if params:
+        text += "[model_params]\n" + "".join(f"{k} = {v!r}\n" for k, v in params.items())
+    p = tmp_path / f"scene_{model or 'paper'}.toml"
+    p.write_text(text)
+    return Scene.from_toml(p)
+
+
+def _row(res, criterion):
+    (e,) = [e for e in res.critical_pressures if e.criterion == criterion]
+    return e
+
+
+def _h(scene, y):
+    """F_B/kT - ln(t_exp/tau) of the tension shell at p/p_c(model) = y (the activation root's function)."""
+    b = axisym.barrier(scene.gamma, scene.shell.nu, y, model="tension", model_params={"tension": TAU})
+    return b.F_B_over_YR2 * scene.gamma**1.5 / scene.tbar - scene.conditions.ln_time_ratio
+
+
+def test_tension_scene_simulate_rows_are_the_models_axisymmetric_shell(tmp_path):
+    s = _scene(tmp_path, ["simulate"], "tension", {"tension": TAU})
+    scale = load("tension").classical_pc_ratio({"tension": TAU})
+    assert scale == pytest.approx(1.0 + TAU, rel=1e-12)  # the units of docs/reference/models.md
+    res = run_scene(s)
+    (b,) = res.barriers
+    x = b.p_ratio  # p/p_c(0) of the scene's 0.5 Pa
+    assert x == pytest.approx(0.5 / s.shell.pc0, rel=1e-12)
+    ref = axisym.barrier(s.gamma, s.shell.nu, x / scale, model="tension", model_params={"tension": TAU})
+    assert b.F_B_over_YR0sq == ref.F_B_over_YR2 and b.error_estimate_over_YR0sq == ref.error_estimate
+    assert b.p_over_pc_model == pytest.approx(x / scale, rel=1e-15)
+    paper = axisym.barrier(s.gamma, s.shell.nu, x)  # what the scene computed before: the paper's shell at x
+    assert abs(b.F_B_over_YR0sq - paper.F_B_over_YR2) > 10 * (ref.error_estimate + paper.error_estimate)
+    assert b.trusted and "paper_component" not in b.flags
+    assert b.shell_model == "tension" and b.model_params == {"tension": TAU}
+    assert b.components == {"axisymmetric shell energy": "tension"}
+
+    act = _row(res, "activation-simulate")
+    assert act.trusted and "paper_component" not in act.flags and "'tension'" in act.note
+    assert act.components == {"axisymmetric shell energy": "tension"}
+    y = act.pc_ratio / scale  # the root in the solver's unit: F_B/kT = ln(t_exp/tau) changes sign across it
+    assert _h(s, y - 2e-4) > 0.0 > _h(s, y + 2e-4)
+
+    p_act = _row(run_scene(_scene(tmp_path, ["simulate"])), "activation-simulate")
+    assert p_act.components == {"axisymmetric shell energy": "paper"} and p_act.shell_model == "paper"
+    assert abs(act.pc_ratio - p_act.pc_ratio) > 1e-2  # the model moves the activation p_c (brent: 1e-4)
+
+
+def test_kappa6_scene_refuses_the_closed_surface_rows_by_name(tmp_path):
+    s = _scene(tmp_path, ["simulate", "saddle", "num"], "kappa6", {"kappa6": 0.1})
+    res = run_scene(s)
+    refused = [_row(res, "activation-simulate"), _row(res, "activation-saddle")]
+    refused += [b for b in res.barriers if b.model in ("simulate", "saddle")]
+    assert len(refused) == 4
+    for e in refused:
+        answer = e.pc_ratio if hasattr(e, "pc_ratio") else e.F_B_over_YR0sq
+        assert answer is None and not e.trusted and "no_answer" in e.flags
+        assert e.note.startswith("refused:") and "kappa_6" in e.note and "surface" in e.note
+        assert list(e.components.values()) == ["kappa6"]
+    # the paper's fit is not refused but flagged: its component says "paper"
+    for e in (_row(res, "activation-num"), *[b for b in res.barriers if b.model == "num"]):
+        assert e.components == {"barrier fit num": "paper"} and "paper_component" in e.flags and not e.trusted
+    assert res.exit_code() != 0
+
+
+class _Called(RuntimeError):
+    pass
+
+
+@pytest.mark.parametrize("model, params", [("tension", {"tension": TAU}), (None, None)])
+def test_saddle_rows_get_the_model_and_p_over_pc_model(tmp_path, monkeypatch, model, params):
+    """The 3D saddle (minutes per search) is replaced by a spy: the scene passes the model and p/p_c(model) (the
+    paper's scene: p/p_c(0) and no model keyword, its call as before); the spy's failure makes the rows failures."""
+    from shellbuckle.shell3d import records
+
+    calls = []
+
+    def spy(name):
+        def f(*args, **kw):
+            calls.append((name, args, kw))
+            raise _Called(f"spy {name}")
+        return f
+
+    monkeypatch.setattr(records, "barrier_record", spy("barrier_record"))
+    monkeypatch.setattr(records, "saddle_barrier", spy("saddle_barrier"))
+    s = _scene(tmp_path, ["saddle"], model, params)
+    res = run_scene(s)
+    x = res.barriers[0].p_ratio
+    scale = 1.0 + TAU if model else 1.0
+    (rec_call,) = [c for c in calls if c[0] == "barrier_record"]
+    act_calls = [c for c in calls if c[0] == "saddle_barrier"]
+    assert len(act_calls) == 1  # the activation root's first evaluation, then the row failed
+    assert rec_call[1][3] == pytest.approx(x / scale, rel=1e-15)
+    expect = {"model": "tension", "model_params": {"tension": TAU}} if model else {}
+    assert rec_call[2] == expect and {k: act_calls[0][2][k] for k in expect} == expect
+    if model is None:
+        assert act_calls[0][2] == {}
+    assert 0.02 <= act_calls[0][1][2] <= 0.97  # the activation bracket lives in p/p_c(model)
+    assert _row(res, "activation-saddle").pc_ratio is None and "spy saddle_barrier" in _row(res, "activation-saddle").note
+    assert res.barriers[0].F_B_over_YR0sq is None and "spy barrier_record" in res.barriers[0].note
+    assert res.barriers[0].components == {"3D shell energy": model or "paper"}
+
+
+def test_thermal_simulation_of_another_model_is_flagged_paper_component(monkeypatch):
+    """The sampler's scene ramps are the paper's shell: with a model the record (scene row, sweep row, pc) says so.
+    thermal_pc (minutes) is replaced by a stub; only the flags and the note are checked."""
+    from shellbuckle.simulate import scene as sim
+
+    def stub(gamma, tbar, nu):
+        return {"pc_ratio": 0.9, "error": 0.01, "steps": 10, "n_vertices": 642, "edges_per_l_el": 3.0,
+                "min_edges_per_l_el": 2.0, "resolved": True, "mesh_strain": 0.0, "crumpled": False, "flags": [],
+                "pc0_mesh_ratio": 1.0, "note": "stub"}
+
+    monkeypatch.setattr(sim, "thermal_pc", stub)
+    paper = api.pc_record("simulation", 1.0, 1e4)
+    tension = api.pc_record("simulation", 1.0, 1e4, model="tension", model_params={"tension": TAU})
+    assert "paper_component" not in paper["flags"]
+    assert "paper_component" in tension["flags"] and not tension["trusted"] and "'tension'" in tension["note"]
+    assert tension["model"] == "tension" and math.isclose(tension["classical_pc_ratio"], 1.0 + TAU)
