@@ -322,15 +322,15 @@ def test_api_simulation_criterion_is_the_pc_record(monkeypatch):
     scene = pytest.importorskip("shellbuckle.simulate.scene")
     seen = {}
 
-    def fake(tbar, gamma, nu=1.0 / 3.0):
-        seen.update(tbar=tbar, gamma=gamma, nu=nu)
+    def fake(tbar, gamma, nu=1.0 / 3.0, model=None, model_params=None):
+        seen.update(tbar=tbar, gamma=gamma, nu=nu, model=model, model_params=model_params)
         return {"tbar": tbar, "gamma": gamma, "criterion": "simulation", "pc_ratio": 0.61, "q_star_over_q_el": None,
                 "l_star_over_l_el": None, "l_star_over_R0": None, "boundary": None, "pc_error": 0.02, "note": "",
                 "converged": True, "flags": []}
 
     monkeypatch.setattr(scene, "thermal_pc_record", fake)
     r = sb.critical_pressure(2.0, 1e5, "simulation", nu=0.3)
-    assert seen == {"tbar": 2.0, "gamma": 1e5, "nu": 0.3}
+    assert seen == {"tbar": 2.0, "gamma": 1e5, "nu": 0.3, "model": None, "model_params": None}
     assert r.pc_ratio == 0.61 and r.pc_error == 0.02 and r.criterion == "simulation"
 
 
