@@ -49,11 +49,11 @@ def _h(scene, y):
 
 
 def test_tension_scene_simulate_rows_are_the_models_axisymmetric_shell(tmp_path):
-    s = _scene(tmp_path, ["simulate"], "tension", {"tension": TAU})
+    s = _scene(tmp_path, ["simulate", "pogorelov"], "tension", {"tension": TAU})
     scale = load("tension").classical_pc_ratio({"tension": TAU})
     assert scale == pytest.approx(1.0 + TAU, rel=1e-12)  # the units of docs/reference/models.md
     res = run_scene(s)
-    (b,) = res.barriers
+    b, pog = res.barriers
     x = b.p_ratio  # p/p_c(0) of the scene's 0.5 Pa
     assert x == pytest.approx(0.5 / s.shell.pc0, rel=1e-12)
     ref = axisym.barrier(s.gamma, s.shell.nu, x / scale, model="tension", model_params={"tension": TAU})
@@ -64,6 +64,13 @@ def test_tension_scene_simulate_rows_are_the_models_axisymmetric_shell(tmp_path)
     assert b.trusted and "paper_component" not in b.flags
     assert b.shell_model == "tension" and b.model_params == {"tension": TAU}
     assert b.components == {"axisymmetric shell energy": "tension"}
+
+    # the model's own Pogorelov barrier at the same converted pressure (api.barrier with shell_model), not the fit
+    ref = api.barrier(x / scale, s.gamma, s.shell.nu, "pogorelov", tbar=s.tbar, shell_model="tension",
+                      model_params={"tension": TAU})
+    assert pog.F_B_over_YR0sq == ref.F_B_over_YR0sq and "paper_component" not in pog.flags
+    assert pog.F_B_over_YR0sq != api.barrier(x, s.gamma, s.shell.nu, "pogorelov").F_B_over_YR0sq
+    assert pog.components == {"Pogorelov barrier": "tension"}
 
     act = _row(res, "activation-simulate")
     assert act.trusted and "paper_component" not in act.flags and "'tension'" in act.note

@@ -59,7 +59,9 @@ def scene_figures(scene, res) -> dict:
     note = "" if asked else "fit models not asked for by the scene, shown for comparison"
     if not scene.paper_model:  # the fits know only the paper's shell: say so on the figure (flag paper_component)
         note = "; ".join(filter(None, [note, f"the paper's barrier fits, not the model {scene.model_name!r} "
-                                             "(paper_component: not trusted)"]))
+                                             "(paper_component: not trusted)",
+                                       f"the simulated points are the model {scene.model_name!r}'s axisymmetric "
+                                       "shell" if sim else ""]))
     figs["barrier"] = barrier_landscape_figure(
         curves, tbar, gamma, scene.p_ratios, apc, scene.conditions.ln_time_ratio, sim, name=name, nu=nu,
         pc0_Pa=res.parameters.get("pc0_Pa"), extra="; ".join(filter(None, [extra, note])),
