@@ -71,8 +71,8 @@ _FLAGS = (
     Flag("paper_component", EXIT_OUTSIDE_VALIDITY, "a component that knows only the paper's model (its barrier "
                                                    "fits, its shell energies) produced part of an answer for "
                                                    "another model",
-         set_by="api.pc_record (activation, combined of a non-paper model); scenes (barrier, simulate/saddle "
-                "activation and simulation rows of a non-paper model)"),
+         set_by="api.pc_record (activation and combined with a barrier fit, simulation of a non-paper model); "
+                "scenes (barrier-fit rows num/app and simulation rows of a non-paper model)"),
     Flag("branch_incomplete", EXIT_OUTSIDE_VALIDITY, "a constrained-minimum branch ended before its energy maximum",
          set_by="shell3d.records (barrier --method mesh)"),
     Flag("collapsed", EXIT_OUTSIDE_VALIDITY, "the simulated shell crumpled (degenerate triangles), not buckled",
@@ -84,9 +84,10 @@ _FLAGS = (
          set_by="rg.criteria (windows of buckled pressures above p_c)"),
     Flag("jump_ambiguous", None, "the barrier fit jumps at a breakpoint; the smallest root is returned",
          set_by="barrier.activation (num fit)"),
-    Flag("in_jump", None, "F_B/kT steps across ln(t_exp/tau) at a downward jump of the literal num fit: p_c is the "
-          "breakpoint",
-         set_by="barrier.activation (num fit)"),
+    Flag("in_jump", None, "F_B/kT steps across ln(t_exp/tau) at a downward jump of the literal num fit, or where a "
+                          "model's Pogorelov barrier first appears (its dimple onset) below ln(t_exp/tau) kT: p_c is "
+                          "the breakpoint",
+         set_by="barrier.activation (num fit); barrier.model_pogorelov"),
     Flag("q_star_bracket_dependent", None, "q* of the D_R blow-up depends on how close the root's bracket came to "
                                            "p_c (x ~ dp^0.02, docs/notes/numerics/roots.md): a combined-dr p_c "
                                            "carries the change over two decades of p_tol as pc_error_estimate",
