@@ -168,7 +168,9 @@ def sweep_barrier(shell: Shell, zeta_step: float, zeta_max: float = 1.6, xtol: f
     while True:
         zn = zeta + step
         if zn > zeta_max:
-            raise RuntimeError(f"no barrier maximum found up to zeta = {zeta_max} (gamma={shell.gamma}, p={shell.p})")
+            raise RuntimeError(f"no barrier maximum found up to zeta = {zeta_max} (gamma={shell.gamma}, p={shell.p}): "
+                               "F(zeta) still rises; below the unbuckling pressure there is no dimple state (a "
+                               "tension raises it by tau p_c(0), a substrate's d^3 cost too: docs/notes/models.md)")
         try:
             it0 = stats.iterations
             _, f, _ = ind.solve(zn)
