@@ -18,7 +18,6 @@ from shellbuckle.scenes.records import (
     _barrier_record,
     _computed,
     _failure,
-    _paper_component,
     _pc_record,
     _simulated_activation_pc,
     barrier_component,
@@ -159,11 +158,10 @@ def _combined_row(scene, cost, rg, cc):
 
 
 def _simulation_row(scene, cost, rg, sim):
-    """The thermal simulation (api.pc_record "simulation"): the paper's shell energy, flagged for another model."""
+    """The thermal simulation (api.pc_record "simulation"): ramps on the scene's model's triangulated shell
+    (shellbuckle.simulate.scene.thermal_pc); a model the triangulated shell refuses (kappa6) is an error row."""
     rec = _computed(lambda: _pc_record(scene, "simulation"), "simulation", scene)
     cost.simulated_steps += int(rec.get("steps") or 0)
-    if rec.get("pc_ratio") is not None and "paper_component" not in (rec.get("flags") or ()):
-        _paper_component(scene, rec, "thermal simulation of the shell")
     if rec.get("pc_ratio") is not None:
         rec.pop("trusted", None)
     return rec, None, f"pc:simulation-{sim}"
@@ -179,7 +177,7 @@ def _pc_rows(ef):
 
 def _pc_components(scene, e: CriticalPressureEntry) -> dict:
     """The components of a critical-pressure row and the model each computed with: the RG flow the scene's
-    model, a barrier records.barrier_component, the thermal simulation the paper's (shellbuckle.simulate.scene)."""
+    model, a barrier records.barrier_component, the thermal simulation the scene's model (shellbuckle.simulate.scene)."""
     out = {}
     if e.effect in ("renormalization", "combination"):
         out["RG flow"] = scene.model_name
@@ -187,7 +185,7 @@ def _pc_components(scene, e: CriticalPressureEntry) -> dict:
         what, used = barrier_component(scene, e.barrier_model)
         out[what] = used
     if e.effect == "simulation":
-        out["thermal simulation (triangulated shell)"] = "paper"
+        out["thermal simulation (triangulated shell)"] = scene.model_name
     return out
 
 

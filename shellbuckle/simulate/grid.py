@@ -35,29 +35,56 @@ _PC0: dict = {}
 _HARM: dict = {}
 
 
-def _system(gamma, n_vertices, nu=1.0 / 3.0):
+def model_key(model=None, model_params=None) -> tuple | None:
+    """The cache key of a model: None for the paper's (model None or "paper": its keys and calls stay as they
+    were), else (name, folder, sorted resolved parameters); InputError for an unknown model or parameter."""
+    if model is None and not model_params:
+        return None
+    from shellbuckle.models import load
+
+    m = load(model)
+    if m.name == "paper" and not model_params:
+        return None
+    return (m.name, str(m.folder), tuple(sorted(m.resolve(model_params).items())))
+
+
+def _system(gamma, n_vertices, nu=1.0 / 3.0, model=None, model_params=None):
+    """shell_system once per process and (gamma, V, nu) and model (model_key): the paper's as it was."""
     from shellbuckle.simulate.model import shell_system
 
-    key = (gamma, n_vertices, nu)
+    mk = model_key(model, model_params)
+    key = (gamma, n_vertices, nu) if mk is None else (gamma, n_vertices, nu, mk)
     if key not in _SYSTEMS:
-        _SYSTEMS[key] = shell_system(gamma, nu, "ico", n_vertices)
+        _SYSTEMS[key] = (shell_system(gamma, nu, "ico", n_vertices) if mk is None else
+                         shell_system(gamma, nu, "ico", n_vertices, model=model, model_params=model_params))
     return _SYSTEMS[key]
 
 
 PC0_STORE = os.environ.get("SHELLBUCKLE_MESH_PC0_STORE", "")  # a JSON file: mesh p_c(0) across processes
 # Keys "gamma V nu kernel_hash": a regenerated kernel misses every entry; mesh_pc0_cached then says so on stderr,
 # and tests/test_simulate_contract.py checks that docs/data/sim_mesh_pc0.json and docs/notes/simulation/ name the
-# current kernel (a stale doc or store fails the suite instead of passing silently).
+# current kernel (a stale doc or store fails the suite instead of passing silently).  A model's threshold has the key
+# "gamma V nu name:k=v,...:folder-hash kernel_hash+model_kernel_hash" (its own entry; the paper's keys unchanged).
 
 
-def mesh_pc0_cached(gamma, n_vertices, nu=1.0 / 3.0):
-    """collapse.mesh_pc0 once per process, and once per kernel if PC0_STORE names a JSON file (the studies)."""
+def _store_key(gamma, sy, nu, mk) -> str:
+    if mk is None:
+        return f"{gamma:g} {sy.n_vertices} {nu!r} {sy.info['input_hash']}"
+    name, folder, params = mk
+    tag = f"{name}:{','.join(f'{k}={v!r}' for k, v in params)}:{hashlib.sha256(folder.encode()).hexdigest()[:8]}"
+    return f"{gamma:g} {sy.n_vertices} {nu!r} {tag} {sy.info['input_hash']}+{sy.info.get('model_input_hash', '')}"
+
+
+def mesh_pc0_cached(gamma, n_vertices, nu=1.0 / 3.0, model=None, model_params=None):
+    """collapse.mesh_pc0 once per process, and once per kernel if PC0_STORE names a JSON file (the studies); with a
+    model its own threshold (searched about p_c(model)), cached per model and parameters (model_key)."""
     from shellbuckle.simulate.collapse import mesh_pc0
 
-    key = (gamma, n_vertices, nu)
+    mk = model_key(model, model_params)
+    key = (gamma, n_vertices, nu) if mk is None else (gamma, n_vertices, nu, mk)
     if key not in _PC0:
-        sy = _system(gamma, n_vertices, nu)
-        skey = f"{gamma:g} {sy.n_vertices} {nu!r} {sy.info['input_hash']}"
+        sy = _system(gamma, n_vertices, nu, model, model_params)
+        skey = _store_key(gamma, sy, nu, mk)
         store = json.loads(Path(PC0_STORE).read_text()) if PC0_STORE and os.path.exists(PC0_STORE) else {}
         if skey not in store:
             stale = sorted(k.split()[-1][:8] for k in store if k.rsplit(" ", 1)[0] == skey.rsplit(" ", 1)[0])
