@@ -1,7 +1,7 @@
 """A scene with a model computes its closed-surface rows with that model (issue 22): the "simulate" barrier row is
 axisym.barrier of the model at p/p_c(model), the simulate activation root moves with the model, the 3D saddle gets the
 model and the converted pressure, a model the closed-surface solvers refuse (kappa6) gives refused rows naming why,
-and the thermal simulation of another model is flagged paper_component (never a silent paper answer)."""
+and the thermal simulation runs the model's shell (tests/test_thermal_model.py)."""
 
 from __future__ import annotations
 
@@ -138,12 +138,16 @@ def test_saddle_rows_get_the_model_and_p_over_pc_model(tmp_path, monkeypatch, mo
     assert res.barriers[0].components == {"3D shell energy": model or "paper"}
 
 
-def test_thermal_simulation_of_another_model_is_flagged_paper_component(monkeypatch):
-    """The sampler's scene ramps are the paper's shell: with a model the record (scene row, sweep row, pc) says so.
-    thermal_pc (minutes) is replaced by a stub; only the flags and the note are checked."""
+def test_thermal_simulation_of_another_model_runs_its_shell(monkeypatch):
+    """The scene's thermal simulation runs the model's shell (shellbuckle.simulate.scene.thermal_pc takes the model;
+    tests/test_thermal_model.py checks what it does with it): the record is not paper_component, names the model and
+    reaches thermal_pc with it.  thermal_pc (minutes) is replaced by a stub; only the routing is checked."""
     from shellbuckle.simulate import scene as sim
 
-    def stub(gamma, tbar, nu):
+    seen = []
+
+    def stub(gamma, tbar, nu, model=None, model_params=None):
+        seen.append((model, model_params))
         return {"pc_ratio": 0.9, "error": 0.01, "steps": 10, "n_vertices": 642, "edges_per_l_el": 3.0,
                 "min_edges_per_l_el": 2.0, "resolved": True, "mesh_strain": 0.0, "crumpled": False, "flags": [],
                 "pc0_mesh_ratio": 1.0, "note": "stub"}
@@ -151,6 +155,7 @@ def test_thermal_simulation_of_another_model_is_flagged_paper_component(monkeypa
     monkeypatch.setattr(sim, "thermal_pc", stub)
     paper = api.pc_record("simulation", 1.0, 1e4)
     tension = api.pc_record("simulation", 1.0, 1e4, model="tension", model_params={"tension": TAU})
-    assert "paper_component" not in paper["flags"]
-    assert "paper_component" in tension["flags"] and not tension["trusted"] and "'tension'" in tension["note"]
+    assert seen == [(None, None), ("tension", {"tension": TAU})]
+    assert "paper_component" not in paper["flags"] and "paper_component" not in tension["flags"]
+    assert tension["trusted"] and "pc_over_pc_model" in tension
     assert tension["model"] == "tension" and math.isclose(tension["classical_pc_ratio"], 1.0 + TAU)
