@@ -9,6 +9,8 @@ equilibrating.  p_c is reported over the mesh's own T = 0 threshold
 sampler's resolution rule (checks.py, mean edge <= l_el/2: ``resolved``); a ramp whose mesh
 crumpled (checks.Integrity) makes the answer ``collapsed`` (untrusted), one without a collapse
 pressure makes it ``no_answer``.  The record goes through shellbuckle.validity.simulation.
+With a model (thermal_pc(model=, model_params=)) the ramps run its shell, every pressure of the protocol above in
+units of p_c(model) instead of p_c(0), over the model's own mesh threshold; kappa6 (no surface energy) is refused.
 """
 
 from __future__ import annotations
