@@ -71,8 +71,8 @@ _FLAGS = (
     Flag("paper_component", EXIT_OUTSIDE_VALIDITY, "a component that knows only the paper's model (its barrier "
                                                    "fits, its shell energies) produced part of an answer for "
                                                    "another model",
-         set_by="api.pc_record (activation and combined with a barrier fit, simulation of a non-paper model); "
-                "scenes (barrier-fit rows num/app and simulation rows of a non-paper model)"),
+         set_by="api.pc_record (activation and combined of a non-paper model with a barrier fit); scenes "
+                "(barrier-fit rows num/app of a non-paper model)"),
     Flag("branch_incomplete", EXIT_OUTSIDE_VALIDITY, "a constrained-minimum branch ended before its energy maximum",
          set_by="shell3d.records (barrier --method mesh)"),
     Flag("collapsed", EXIT_OUTSIDE_VALIDITY, "the simulated shell crumpled (degenerate triangles), not buckled",
