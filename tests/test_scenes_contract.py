@@ -293,3 +293,25 @@ def test_a_row_whose_builder_raises_has_no_answer_and_says_why(monkeypatch, exc,
     (e,) = res.critical_pressures
     assert e.pc_ratio is None and e.flags == flags and not e.trusted and e.note.startswith(note)
     assert str(exc) in e.note and res.exit_code() == code and res.exit_code(best_effort=True) == code
+
+
+def test_tension_scene_barrier_figure_draws_the_models_own_pogorelov_barrier():
+    """A model's scene draws its own Pogorelov barrier (api's, shellbuckle.barrier.model_pogorelov), not the paper's
+    Pogorelov form; the paper's fits it draws are named as the paper's."""
+    pytest.importorskip("matplotlib")
+    import shellbuckle as sb
+    from generated import classical
+    from shellbuckle.scenes.figures import scene_figures
+
+    s = _tension_scene(["pc"], {"activation": ["num", "pogorelov"]})
+    fig = scene_figures(s, s.run())["barrier"]
+    (ax,) = fig.axes[:1]
+    labels = [ln.get_label() for ln in ax.get_lines()]
+    assert "F_B/kT, pogorelov(tension)" in labels and "F_B/kT, pogorelov" not in labels
+    line = next(ln for ln in ax.get_lines() if ln.get_label() == "F_B/kT, pogorelov(tension)")
+    x, f = np.asarray(line.get_xdata()), np.asarray(line.get_ydata())
+    i = len(x) // 2
+    want = sb.barrier(x[i] / 3.0, 1e6, s.shell.nu, model="pogorelov", shell_model="tension",
+                      model_params={"tension": 2.0}).F_B_over_YR0sq * classical.YR2_over_kT(1e6, 1.0)
+    assert f[i] == pytest.approx(want, rel=1e-12)
+    assert "num: the paper's barrier fits" in fig._shellbuckle_caption

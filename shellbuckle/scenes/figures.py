@@ -50,16 +50,28 @@ def scene_figures(scene, res) -> dict:
     models = [m for m in scene.effects.activation if m in FIT_MODELS] or list(FIT_MODELS)
     apc = {e.barrier_model: e.pc_ratio for e in res.critical_pressures if e.effect == "activation"}
     shown = [v for v in list(apc.values()) + list(scene.p_ratios) if v is not None and math.isfinite(v)]
-    p_max = min(1.5, max([1.0] + [1.1 * v for v in shown]))  # the Pogorelov p_c can exceed p_c(0)
+    from shellbuckle.scenes.records import pc_scale
+
+    scale = pc_scale(scene)  # p_c(model)/p_c(0): a model's pressures reach its own classical p_c
+    p_max = min(1.5 * scale, max([scale] + [1.1 * v for v in shown]))  # the Pogorelov p_c can exceed p_c(0)
     curves = fit_barrier_curves(tbar, gamma, nu, models, exponent=scene.effects.exponent, p_max=p_max)
+    own = None if scene.paper_model else _model_pogorelov_curve(scene, p_max)
+    if own is not None:  # the model's own Pogorelov barrier replaces the paper's Pogorelov form
+        curves.pop("pogorelov", None)
+        curves[own[0]] = own[1]
+        if "pogorelov" in apc:  # the scene's pogorelov activation row is the model's own (api._compute)
+            apc[own[0]] = apc.pop("pogorelov")
     sim = [(b.p_ratio, b.F_B_over_kT, None if b.error_estimate_over_YR0sq is None else
             b.error_estimate_over_YR0sq * b.F_B_over_kT / b.F_B_over_YR0sq)
            for b in res.barriers if b.model == "simulate" and b.F_B_over_kT]
     asked = [m for m in scene.effects.activation if m in FIT_MODELS]
     note = "" if asked else "fit models not asked for by the scene, shown for comparison"
     if not scene.paper_model:  # the fits know only the paper's shell: say so on the figure (flag paper_component)
-        note = "; ".join(filter(None, [note, f"the paper's barrier fits, not the model {scene.model_name!r} "
-                                             "(paper_component: not trusted)",
+        fits = [m for m in curves if m in ("num", "app")]
+        note = "; ".join(filter(None, [note, f"{', '.join(fits)}: the paper's barrier fits, not the model "
+                                             f"{scene.model_name!r} (paper_component: not trusted)" if fits else "",
+                                       f"{own[0]}: the model's own Pogorelov barrier (the paper's ridge)"
+                                       if own is not None else "",
                                        f"the simulated points are the model {scene.model_name!r}'s axisymmetric "
                                        "shell" if sim else ""]))
     figs["barrier"] = barrier_landscape_figure(
@@ -67,6 +79,25 @@ def scene_figures(scene, res) -> dict:
         pc0_Pa=res.parameters.get("pc0_Pa"), extra="; ".join(filter(None, [extra, note])),
     )
     return figs
+
+
+def _model_pogorelov_curve(scene, p_max: float, points: int = 300):
+    """("pogorelov(<model>)", (p/p_c(0), F_B/kT)) of the scene's model's own Pogorelov barrier
+    (shellbuckle.barrier.model_pogorelov), or None if the model has none (refused, e.g. kappa6)."""
+    import numpy as np
+
+    from generated import classical
+    from shellbuckle.barrier import model_pogorelov as mp
+    from shellbuckle.errors import InputError
+
+    try:
+        mb = mp.bind(scene.model_name, dict(scene.model_params))
+    except InputError:
+        return None
+    x = np.linspace(0.01, p_max, points)
+    to_kT = classical.YR2_over_kT(scene.gamma, scene.tbar)
+    fb = np.array([mp.barrier(mb, float(v), scene.gamma, scene.shell.nu) * to_kT for v in x])
+    return f"pogorelov({scene.model_name})", (x, np.where(np.isfinite(fb), fb, np.nan))
 
 
 def write_scene_figures(scenes, results, folder, fmt: str | None = None) -> list[Path]:
