@@ -58,14 +58,9 @@ def _compute(criterion, tbar, gamma, nu, ln_time_ratio, accuracy, barrier_model,
         raise errors.InputError(f"criterion = {criterion!r}: must be one of {', '.join(ALL_CRITERIA)}")
     if barrier_model not in BARRIER_MODELS[:3]:
         raise errors.InputError(f"barrier_model = {barrier_model!r}: must be one of {', '.join(BARRIER_MODELS[:3])}")
-    kernels, model_keys = None, {}
-    if model is not None or model_params:
-        from shellbuckle.models import load
+    from shellbuckle.models import bind as bind_model
 
-        m = load(model)
-        kernels = m.kernels(model_params)
-        values = m.resolve(model_params)
-        model_keys = {"model": m.name, "model_params": values, "classical_pc_ratio": m.classical_pc_ratio(values)}
+    kernels, model_keys = bind_model(model, model_params)  # (None, {}) for the paper: its records stay as they were
     flags, notes = set(), []
     mb = None  # a non-paper model's own Pogorelov barrier (barrier_model "pogorelov"; shellbuckle.barrier.model_pogorelov)
     if criterion in ACTIVATION_CRITERIA and model_keys and model_keys["model"] != PAPER_MODEL \

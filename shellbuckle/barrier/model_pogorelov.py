@@ -113,16 +113,7 @@ def _h_max_numeric(mb: ModelPogorelov, x: float, nu: float, k: float, y: float) 
             tm = _golden_min(dh, ts[-3], ts[-1])
             if dh(tm) <= 0.0:
                 bracket = (ts[-3], tm)
-    a, b = bracket
-    for _ in range(MAXITER):
-        m = 0.5 * (a + b)
-        if b - a <= 1e-15 or m in (a, b):
-            break
-        if dh(m) > 0.0:
-            a = m
-        else:
-            b = m
-    return f(math.exp(0.5 * (a + b)), *args)[0]
+    return f(math.exp(_root(dh, *bracket, 1e-15, MAXITER)), *args)[0]
 
 
 def _golden_min(g, a: float, b: float, tol: float = 1e-13) -> float:

@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import scipy.sparse as sps
 
@@ -36,9 +37,11 @@ def critical_pressure(gamma: float) -> float:
     return 4.0 / math.sqrt(gamma)
 
 
+@numba.njit(cache=True)
 def uniform_radius_estimate(nu: float, p: float) -> float:
     """Radius of the uniformly compressed sphere from the stretching energy alone, R - 1 = -p R^2 (1 - nu)/2 (units
-    R0, p in Y/R0; the meridian's sphere_radius_estimate): a bracket for the exact one, and the sampler's R_p."""
+    R0, p in Y/R0; the meridian's sphere_radius_estimate): a bracket for the exact one, and the sampler's R_p
+    (compiled: the sampler's force calls it at its current pressure)."""
     R = 1.0
     for _ in range(50):
         R = 1.0 - p * R * R * (1 - nu) / 2

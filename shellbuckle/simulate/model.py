@@ -36,15 +36,6 @@ def shell_force(x, grad, pressure, params):
 _MODEL_FORCES: dict = {}  # model module name -> its force (one compilation per model and process)
 
 
-@numba.njit(cache=True)
-def _uniform_radius(nu, p):
-    """shellbuckle.shell3d.energy.uniform_radius_estimate, compiled (the sampler's R_p at its current pressure)."""
-    R = 1.0
-    for _ in range(50):
-        R = 1.0 - p * R * R * (1 - nu) / 2
-    return R
-
-
 def model_force(surface):
     """The force protocol of langevin.py on the paper's enthalpy plus the model's surface energy (``surface`` its
     shell3d_surface module); params = (tris, tpar, c0, nu, inv_gamma, couplings array).  For a density in RADIAL
@@ -52,15 +43,16 @@ def model_force(surface):
     stretching energy (uniform_radius_estimate; the exact discrete minimiser of ShellEnergy differs by O(1/gamma))."""
     f = _MODEL_FORCES.get(surface.__name__)
     if f is None:
+        from shellbuckle.shell3d.energy import uniform_radius_estimate
+
         surf = surface.surface_energy_gradient_c
         follows = bool(surface.PINS_TRANSLATION)
 
         @numba.njit(cache=False)
         def force(x, grad, pressure, params):
             tris, tpar, c0, nu, inv_gamma, c = params
-            if follows:
-                c = c.copy()
-                c[c.size - 1] = _uniform_radius(nu, pressure)
+            if follows:  # the reference radius c_r_ref follows the pressure (written in place: no allocation)
+                c[c.size - 1] = uniform_radius_estimate(nu, pressure)
             e, g = _k.energy_gradient(x, tris, tpar, c0, nu, pressure, inv_gamma)
             es, gs = surf(x, tris, tpar, c)
             for i in range(x.size):
