@@ -42,6 +42,14 @@ def state_symbol(c) -> sp.Symbol:
     return {"k": k, "P": P, "y": y}.get(c.state) or sp.Symbol(c.state, real=True)
 
 
+def state_unit(c, pc):
+    """The unit of a running coupling's state: p_c(0) for the pressure, the declared unit of an extra coupling,
+    else its bare value (k = kappa_R/kappa, y = Y_R/Y)."""
+    if c.pressure:
+        return pc
+    return c.unit if c.unit is not None else c.symbol
+
+
 def parameter_symbols(model: ShellModel) -> tuple:
     return tuple(pp.symbol for pp in model.parameters)
 
@@ -256,7 +264,7 @@ def dimensionless_substitution(model: ShellModel) -> dict:
     pc, qel = cl["p_c"], cl["q_el"]
     sub = {q: qel * x, kT: Tbar * kappa / sp.sqrt(Y * R0**2 / kappa)}
     for c in model.running:
-        sub[renormalized_symbol(c)] = (pc if c.pressure else c.symbol) * state_symbol(c)
+        sub[renormalized_symbol(c)] = state_unit(c, pc) * state_symbol(c)
     for c in model.fixed:
         sub[c.symbol] = c.value  # fixed, in units of the bare kappa, Y, R0
     return sub
@@ -274,7 +282,7 @@ def dimensionless(model: ShellModel) -> DimensionlessFlow:
     dexpr = sp.expand(sp.powsimp(sp.expand(un.D_R.subs(sub, simultaneous=True) / Dscale), force=True))
     out = {}
     for c in model.running:
-        scale = pc if c.pressure else c.symbol
+        scale = state_unit(c, pc)
         e = un.flows[c.name].subs(sub, simultaneous=True).subs(DR, Dscale * d) / scale
         e = sp.expand(sp.powsimp(sp.expand(e), force=True))
         leftover = e.free_symbols - allowed

@@ -47,7 +47,8 @@ def rg_module(model: ShellModel, filename: str = "rg_flow.py", specs=None) -> Ge
         template="rg_flow.py.jinja",
         specs=exp_in_s(rg.kernel_specs(model) if specs is None else specs, max_mul_power=16),
         context={"model_name": model.name, "parameters": [pp.name for pp in model.parameters],
-                 "pargs": "".join(f", param_{pp.name}" for pp in model.parameters), **dop853_tableau()},
+                 "pargs": "".join(f", param_{pp.name}" for pp in model.parameters), **dop853_tableau(),
+                 **rg.state_context(model)},
     )
 
 

@@ -185,14 +185,21 @@ def kernel_body(spec: KernelSpec) -> tuple[list[tuple[str, str]], list[str]]:
     return temps, outs
 
 
+def _idx(fmt: str, start: int, stop: int) -> str:
+    """'a[0], a[1], ...': fmt.format(i) for i in range(start, stop), comma-separated (templates: idx)."""
+    return ", ".join(fmt.format(i) for i in range(start, stop))
+
+
 def _environment() -> jinja2.Environment:
-    return jinja2.Environment(
+    env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)),
         undefined=jinja2.StrictUndefined,
         trim_blocks=True,
         lstrip_blocks=True,
         keep_trailing_newline=True,
     )
+    env.globals["idx"] = _idx
+    return env
 
 
 MACROS = "macros.jinja"  # imported by the templates: its source is part of their input hashes

@@ -278,7 +278,7 @@ def markdown(model: ShellModel, printed=None) -> str:
     L += ["## Declaration", ""] + eqs["Declaration"][0].lines()
     L += ["| coupling | power of q | runs | state / value |", "|---|---|---|---|"]
     for c in model.couplings:
-        L.append(f"| ${tex(c.symbol)}$ | {c.degree} | {'yes' if c.runs else 'fixed'} | "
+        L.append(f"| ${tex(c.symbol)}$ | {c.degree} | {('yes' if c.feeds_back else 'yes, does not feed back') if c.runs else 'fixed'} | "
                  f"{'$' + c.state + '$' if c.runs else '$' + tex(c.value) + '$'} |")
     L += ["", f"Routing: {model.routing} (internal lines "
           f"{'k ± q/2' if model.routing == 'symmetric' else 'k and k + q'}); "

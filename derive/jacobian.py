@@ -59,25 +59,28 @@ def jacobian_specs(model, rg_specs=None):
 
     specs = {sp_.name: sp_ for sp_ in (rg_specs if rg_specs is not None else kernel_specs(model))}
     reg = specs["regularized_rhs"]
-    state = reg.args[:4]  # (s, k, P, y)
+    n = len(reg.outputs)  # the state (s, k, P, y, extras...)
+    state = reg.args[:n]
     F = [e for _, e in reg.outputs]
-    names = [n.split("_")[0] for n, _ in reg.outputs]  # ds, dk, dP, dy
+    names = [nm.split("_")[0] for nm, _ in reg.outputs]  # ds, dk, dP, dy, ...
     J = [[sp.diff(f, v) for v in state] for f in F]
+    what = ", ".join(map(str, state))
     jac = KernelSpec(
         "regularized_jac",
         reg.args,
-        tuple((f"J_{names[i]}_{state[j]}", J[i][j]) for i in range(4) for j in range(4)),
-        "Exact Jacobian dF/d(s, k, P, y) of regularized_rhs (row-major, 16 entries),\n"
+        tuple((f"J_{names[i]}_{state[j]}", J[i][j]) for i in range(n) for j in range(n)),
+        f"Exact Jacobian dF/d({what}) of regularized_rhs (row-major, {n * n} entries),\n"
         "differentiated symbolically in derive/jacobian.py.",
         reg.equation,
     )
-    S = sp.symbols("S_s S_k S_P S_y", real=True)
+    S = sp.symbols(" ".join(f"S_{v}" for v in state), real=True)
+    e_P = ", ".join("1" if str(v) == "P" else "0" for v in state)
     var = KernelSpec(
         "variational_rhs",
         tuple(reg.args) + S,
-        tuple((f"dS_{state[i]}", sum(J[i][j] * S[j] for j in range(4))) for i in range(4)),
-        "Forward sensitivity dS/dtau = J S of the arc-length flow, S = d(s, k, P, y)/dp\n"
-        "(the bare pressure enters only through P(Lambda) = p: S(0) = (0, 0, 1, 0)).",
+        tuple((f"dS_{state[i]}", sum(J[i][j] * S[j] for j in range(n))) for i in range(n)),
+        f"Forward sensitivity dS/dtau = J S of the arc-length flow, S = d({what})/dp\n"
+        f"(the bare pressure enters only through P(Lambda) = p: S(0) = ({e_P})).",
         reg.equation,
     )
     # kernels the margins call (the double zero of a kernel of degree > 2 in q^2: derive.rg.newton_specs)
@@ -85,10 +88,11 @@ def jacobian_specs(model, rg_specs=None):
     return helpers + [reg, specs["margins"], specs["margin_slopes"], jac, var]
 
 
-_HELPERS = ("double_zero_newton_step", "double_zero_u")
+_HELPERS = ("double_zero_newton_step", "double_zero_u", "extra_initial")
 
 
-_AS_IN_RG_FLOW = ("regularized_rhs", "margins", "margin_slopes", "double_zero_newton_step", "double_zero_u")
+_AS_IN_RG_FLOW = ("regularized_rhs", "margins", "margin_slopes", "double_zero_newton_step", "double_zero_u",
+                  "extra_initial")
 
 
 def _rows(d):
@@ -98,6 +102,7 @@ def _rows(d):
 def stiff_module(model, filename="rg_stiff.py", rg_specs=None):
     """The GeneratedModule rg_stiff.py of a model (its parameters as trailing arguments)."""
     from .codegen import GeneratedModule, exp_in_s
+    from .rg import state_context
 
     return GeneratedModule(
         filename=filename,
@@ -115,5 +120,6 @@ def stiff_module(model, filename="rg_stiff.py", rg_specs=None):
             "C": _rows(RODAS4["c"]),
             "M": [(j, repr(float(v))) for j, v in enumerate(RODAS4["m"])],
             "order": RODAS4["order"],
+            **state_context(model),
         },
     )

@@ -64,22 +64,47 @@ def _at_s(e):
     return e.subs(x, sp.exp(-s))
 
 
+def state_of(model: ShellModel) -> tuple:
+    """The flow's state: (s, k, P, y) and the extra running couplings' states (derive.model.ShellModel.states)."""
+    return (s, k, P, y) + tuple(state_symbol(c) for c in model.extra_running)
+
+
+def state_context(model: ShellModel) -> dict:
+    """What the flow templates need to size the state: n (its length with s) and the extra states' names
+    (the templates list indices with derive.codegen's Jinja global idx)."""
+    return {"n": len(state_of(model)), "extras": [c.state for c in model.extra_running]}
+
+
+def _flows(model: ShellModel, dl: DimensionlessFlow) -> list:
+    """d/ds of (k, P, y, extras...) in the order of the state."""
+    return [dl.flows[c.state] for c in (model.coupling("kappa"), model.pressure, model.coupling("Y"))] + [
+        dl.flows[c.state] for c in model.extra_running]
+
+
 def _regularized(model: ShellModel, dl: DimensionlessFlow, m):
-    """(r^6, [G_k, G_P, G_y], sqrt(r^12 + |G|^2)): the flow in arc length, finite at D_R = 0."""
-    # Regularized flow in arc length tau of the curve (s, k, P, y):
+    """(r^n, [G_k, G_P, G_y, ...], sqrt(r^2n + |G|^2)): the flow in arc length, finite at D_R = 0."""
+    # Regularized flow in arc length tau of the curve (s, k, P, y, ...):
     # ds/dtau = 1/N, dX/dtau = F_X/N, N = sqrt(1 + |F|^2).  With r = d/m and
-    # G_X = r^6 F_X (a polynomial in d over m^6) this is G_X / sqrt(r^12 + |G|^2):
+    # G_X = r^n F_X (a polynomial in d over m^n) this is G_X / sqrt(r^2n + |G|^2):
     # finite at D_R = 0, which the curve crosses at finite k (see docs/notes/numerics/).
-    reg = []
-    for e in (dl.k, dl.P, dl.y):
-        poly = sp.expand(e * d**6)
-        if any(sp.fraction(sp.together(t))[1].has(d) for t in sp.Add.make_args(poly)):
-            raise ModelError(model.name, "the flow is at most D_R^-6 singular (the regularized form is finite)",
-                             "a term more singular than D_R^-6")
-        reg.append(horner_factored(poly, d) / m**6)
-    r6 = (d / m) ** 6
-    den = sp.sqrt(r6**2 + reg[0] ** 2 + reg[1] ** 2 + reg[2] ** 2)
-    return r6, reg, den
+    # n = 6 for the paper's flows (D_R^-6 at most); an extra coupling at q^6 needs 8.
+    flows = _flows(model, dl)
+    power = 6
+    while any(_singular_beyond(e, power) for e in flows):
+        power += 2
+        if power > 16:
+            raise ModelError(model.name, "the flow is at most D_R^-16 singular (the regularized form is finite)",
+                             "a term more singular than D_R^-16")
+    reg = [horner_factored(sp.expand(e * d**power), d) / m**power for e in flows]
+    rn = (d / m) ** power
+    den = sp.sqrt(rn**2 + sum(g**2 for g in reg))
+    return rn, reg, den
+
+
+def _singular_beyond(e, power) -> bool:
+    """Does e d^power keep a negative power of d?"""
+    poly = sp.expand(e * d**power)
+    return any(sp.fraction(sp.together(t))[1].has(d) for t in sp.Add.make_args(poly))
 
 
 def _margins(model: ShellModel, dl: DimensionlessFlow, m, params):
@@ -91,8 +116,8 @@ def _margins(model: ShellModel, dl: DimensionlessFlow, m, params):
     kn_safe = kn.subs(k, sp.Max(k, sp.Float(1e-300)))
     h_margin = sp.Piecewise((kn_safe, k > 0), (0, True)) - P
     r_margin = dl.d / m
-    state = (s, k, P, y)
-    dstate = sp.symbols("ds dk dP dy", real=True)
+    state = state_of(model)
+    dstate = tuple(sp.Symbol("d" + str(v), real=True) for v in state)
     margins = (_at_s(r_margin), h_margin, k)
     # u_dz is stationary (envelope theorem): the slope of h holds it fixed
     slopes = [sum(sp.diff(mg, v) * dv for v, dv in zip(state, dstate)) for mg in margins]
@@ -112,15 +137,14 @@ def kernel_specs(model: ShellModel):
     dl = dimensionless(model)
     params = parameter_symbols(model)
     m = regularization_scale(dl)
-    Fk, FP, Fy = (collect_in_d(e) for e in (dl.k, dl.P, dl.y))
-    r6, reg, den = _regularized(model, dl, m)
+    flows = [collect_in_d(e) for e in _flows(model, dl)]
+    rn, reg, den = _regularized(model, dl, m)
     dsub = {d: dl.d}
     margins, slopes, dstate, extra = _margins(model, dl, m, params)
-    state = (s, k, P, y)
+    state = state_of(model)
     X = _at_s
-    dd_ds = (
-        sp.diff(dl.d, k) * dl.k + sp.diff(dl.d, P) * dl.P + sp.diff(dl.d, y) * dl.y - x * sp.diff(dl.d, x)
-    ).subs(dsub)
+    dd_ds = (sum(sp.diff(dl.d, v) * f for v, f in zip(state[1:], _flows(model, dl))) - x * sp.diff(dl.d, x)).subs(dsub)
+    names = ["d" + str(v) for v in state]
     specs = [
         KernelSpec(
             "reduced_kernel",
@@ -131,22 +155,18 @@ def kernel_specs(model: ShellModel):
         ),
         KernelSpec(
             "flow_rhs",
-            (k, P, y, x, Tbar) + params,
-            (("dk_ds", Fk.subs(dsub)), ("dP_ds", FP.subs(dsub)), ("dy_ds", Fy.subs(dsub))),
+            state[1:] + (x, Tbar) + params,
+            tuple((f"{n}_ds", f.subs(dsub)) for n, f in zip(names[1:], flows)),
             "Dimensionless unrescaled flow (Eq. BetaFunctionsR): d/ds of k = kappa_R/kappa,\n"
             "P = p_R/p_c, y = Y_R/Y at x = q/q_el, s = -ln x; depends on Tbar only.",
             "BetaFunctionsR",
         ),
         KernelSpec(
             "regularized_rhs",
-            (s, k, P, y, Tbar) + params,
-            (
-                ("ds_dtau", X((r6 / den).subs(dsub))),
-                ("dk_dtau", X((reg[0] / den).subs(dsub))),
-                ("dP_dtau", X((reg[1] / den).subs(dsub))),
-                ("dy_dtau", X((reg[2] / den).subs(dsub))),
-            ),
-            "The flow parametrized by the arc length tau of the curve (s, k, P, y):\n"
+            state + (Tbar,) + params,
+            ((f"{names[0]}_dtau", X((rn / den).subs(dsub))),)
+            + tuple((f"{n}_dtau", X((g / den).subs(dsub))) for n, g in zip(names[1:], reg)),
+            f"The flow parametrized by the arc length tau of the curve ({', '.join(map(str, state))}):\n"
             "same trajectories as flow_rhs, finite at D_R = 0, which the curve crosses.",
             "BetaFunctionsR",
         ),
@@ -163,17 +183,24 @@ def kernel_specs(model: ShellModel):
             "margin_slopes",
             state + tuple(dstate) + params,
             (("dr", slopes[0]), ("dh", slopes[1]), ("dkk", slopes[2])),
-            "Rates of change of the margins along a tangent (ds, dk, dP, dy).",
+            f"Rates of change of the margins along a tangent ({', '.join(names)}).",
             "eq:bc0",
         ),
         KernelSpec(
             "dd_ds",
-            (k, P, y, x, Tbar) + params,
+            state[1:] + (x, Tbar) + params,
             (("dd_ds", dd_ds),),
             "d/ds of d = D_R/(Y/R0^2) along the flow; q dD_R/dq = -(Y/R0^2) dd/ds (Eq. eq:bc0).",
             "eq:bc0",
         ),
     ]
+    if model.extra_running:
+        specs.append(KernelSpec(
+            "extra_initial", params,
+            tuple((f"{c.state}0", sp.sympify(c.value) / c.unit) for c in model.extra_running),
+            "Initial values of the extra states at the cutoff: the bare value over the unit of each extra running\n"
+            "coupling (" + ", ".join(f"{c.state} = {c.name}_R/({c.unit})" for c in model.extra_running) + ").",
+            "BetaFunctionsR", cse=False))
     return _code_parameters(model, extra + specs)
 
 

@@ -91,6 +91,19 @@ def kappa6() -> ShellModel:
     )
 
 
+def running_kappa6() -> ShellModel:
+    """The paper's shell with the q^6 term the fluctuations generate followed as a running coupling."""
+    return _with(
+        "running-kappa6",
+        "The paper's model, with the q^6 coefficient of the one-loop self energy (which the paper discards) "
+        "followed as a running kappa_6 that does not feed back: k, P, y flow exactly as in the paper's model; "
+        "c6 = kappa_6,R q_el^2/kappa measures the size of the truncated term (kappa_6,R q^6 against kappa_R q^4).",
+        extra=(Coupling("kappa_6", kappa_6, 6, kappa_6, (1, 2), True, state="c6",
+                        unit=kappa**sp.Rational(3, 2) * R0 / sp.sqrt(Y), value=sp.S.Zero, feeds_back=False,
+                        doc="generated q^6 bending (spectator)"),),
+    )
+
+
 BUILTIN = {
     "paper": paper,
     "paper-frozen-projector": paper_frozen_projector,
@@ -98,6 +111,7 @@ BUILTIN = {
     "substrate": substrate,
     "tension": tension,
     "kappa6": kappa6,
+    "running-kappa6": running_kappa6,
 }
 
 

@@ -234,12 +234,23 @@ class FlowSummary:
     x_boundary: float
     reached_boundary: bool
     seconds: float = 0.0
+    extra_end: dict = field(default_factory=dict)  # the extra running states at the end (a model's; {} for the paper)
 
     def as_dict(self):
         return asdict(self)
 
 
 _NO_TRAJ = np.empty((0, 5))
+
+
+def n_columns(g) -> int:
+    """Columns of a recorded trajectory of kernels g: tau, then the state (s, k, P, y, extras...)."""
+    return int(getattr(g, "N_STATE", 4)) + 1
+
+
+def extra_states(g) -> tuple[str, ...]:
+    """The extra running states of kernels g after (s, k, P, y) (derive.model.ShellModel.extra_running)."""
+    return tuple(getattr(g, "STATES", ("s", "k", "P", "y"))[4:])
 _ENDS: dict = {}  # (tbar, gamma, cutoff_factor, x_max, x_end) -> (x_max, x_end, s0, s_end), checked
 _STATUS = {0: "end", 1: "stopped", 2: "max_steps", 3: "failed", 4: "singular"}
 
@@ -261,11 +272,12 @@ def run(
     """Integrate one flow from q = Lambda to q = pi/R0 for bare p = p_ratio p_c(0).
 
     x_end (>= pi gamma^-1/4) ends the flow at another q/q_el instead.
-    buffer: an (n >= record, 5) array to record into (the trajectory returned is then a
+    buffer: an (n >= record, 1 + N_STATE) array to record into (the trajectory returned is then a
     view of it, overwritten by the next flow recorded into it).
 
-    Returns (FlowSummary, trajectory) with trajectory an (n, 5) array of
-    (tau, s, k, P, y) at accepted steps (n <= record).
+    Returns (FlowSummary, trajectory) with trajectory an (n, 1 + N_STATE) array of
+    (tau, s, k, P, y, extras...) at accepted steps (n <= record); N_STATE = 4 unless the model has
+    extra running couplings (their names: the kernels' STATES).
     """
     g = kernels or default_kernels()
     key = (tbar, gamma, accuracy.cutoff_factor, x_max, x_end)
@@ -284,10 +296,10 @@ def run(
     # only the first OUT_NTRAJ rows are written and returned (a view of buffer if given)
     if record == 0:
         traj = _NO_TRAJ
-    elif buffer is not None and buffer.shape[0] >= record:
+    elif buffer is not None and buffer.shape[0] >= record and buffer.shape[1] == n_columns(g):
         traj = buffer[:record]
     else:
-        traj = np.empty((record, 5))
+        traj = np.empty((record, n_columns(g)))
     t0 = time.perf_counter()
     out = g.integrate(
         s0,
@@ -316,6 +328,7 @@ def run(
         o[g.OUT_MIN_K], math.exp(-o[g.OUT_S_MIN_K]),
         math.exp(-o[g.OUT_S]), o[g.OUT_K], o[g.OUT_P], o[g.OUT_Y],
         xm, xb, status == "end", dt,
+        {e: o[getattr(g, "OUT_" + e.upper())] for e in extra_states(g)},
     )
     return summ, traj[: int(o[g.OUT_NTRAJ])]
 
@@ -326,7 +339,8 @@ class Trajectory:
 
     k = kappa_R/kappa, y = Y_R/Y, P = p_R/p_c(0), d = D_R/(Y/R0^2) (Eq. eq:DRq),
     ratio_kn = p_R/p_c,R with p_c,R = 4 sqrt(kappa_R Y_R)/R0^2.  ``model``: the model keys of
-    shellbuckle.models.bind (empty for the paper's flow).
+    shellbuckle.models.bind (empty for the paper's flow).  ``extra``: the model's extra running states
+    over x (e.g. c6 = kappa_6,R q_el^2/kappa of the model running-kappa6; {} for the paper).
     """
 
     x: np.ndarray
@@ -337,6 +351,7 @@ class Trajectory:
     summary: FlowSummary
     model: dict = field(default_factory=dict)
     meta: dict = field(default_factory=dict)
+    extra: dict = field(default_factory=dict)
 
     @property
     def ell_over_lel(self):
@@ -363,4 +378,5 @@ def renormalized_flow(
     s, k, P, y = traj[:, 1], traj[:, 2], traj[:, 3], traj[:, 4]
     x = np.exp(-s)
     d = np.array([g.reduced_kernel(a, b, c, e) for a, b, c, e in zip(k, P, y, x)])
-    return Trajectory(x=x, k=k, P=P, y=y, d=d, summary=summ)
+    extra = {e: traj[:, 5 + i].copy() for i, e in enumerate(extra_states(g))}
+    return Trajectory(x=x, k=k, P=P, y=y, d=d, summary=summ, extra=extra)

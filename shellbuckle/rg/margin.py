@@ -63,7 +63,8 @@ def margin(
     thr = accuracy.dr_threshold
     if criterion == "kn" and slopes:
         summ, traj = _flow.run(tbar, gamma, p_ratio, accuracy, stop_h=-_KN_STOP, stop_r=0.5 * thr,
-                               record=_SLOPE_RECORD, kernels=kernels, buffer=_record_buffer())
+                               record=_SLOPE_RECORD, kernels=kernels,
+                               buffer=_record_buffer(_flow.n_columns(kernels or _flow.default_kernels())))
         if (summ.status == "end" and summ.min_r > thr and summ.min_h > -_KN_STOP and len(traj) < _SLOPE_RECORD
                 and abs(math.log(summ.x_min_h / summ.x_boundary)) < 1e-6):
             return Margin(summ.min_h, summ.x_min_h, summ, traj=traj.copy(), tbar=tbar, stiff=_stiff_of(kernels))
@@ -97,14 +98,14 @@ def _stiff_of(kernels):
     raise ValueError("slopes=True needs the paper's kernels or a model's BoundKernels (shellbuckle.models)")
 
 
-_BUFFER: list = []
+_BUFFER: dict = {}
 
 
-def _record_buffer() -> np.ndarray:
-    """One reused recording buffer (the slope path copies what it keeps)."""
-    if not _BUFFER:
-        _BUFFER.append(np.empty((_SLOPE_RECORD, 5)))
-    return _BUFFER[0]
+def _record_buffer(columns: int = 5) -> np.ndarray:
+    """One reused recording buffer per trajectory width (the slope path copies what it keeps)."""
+    if columns not in _BUFFER:
+        _BUFFER[columns] = np.empty((_SLOPE_RECORD, columns))
+    return _BUFFER[columns]
 
 
 _LOOSE_ACC: dict = {}
