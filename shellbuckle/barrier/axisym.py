@@ -27,7 +27,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 from scipy.linalg import eig_banded, solve_banded
-from scipy.optimize import brentq
+from scipy.optimize import brentq, minimize_scalar
+
+from shellbuckle.errors import InputError
 
 from shellbuckle.barrier.meridian import (  # noqa: F401  (the model's names, re-exported for callers of axisym)
     BW,
@@ -72,6 +74,18 @@ class SweepResult:
 
 class BranchJump(RuntimeError):
     pass
+
+
+class NoDimpleState(InputError):
+    """The pressure is below the shell's dimple onset: on the depth-controlled branch the reaction force f = dF/dzeta
+    has left its shallow-dimple regime (where it bends over, concave) and rises again, convex and positive, without
+    having vanished.  No force-free state (no dimple, no saddle) lies on the branch: F(zeta) rises monotonically and
+    the axisymmetric single-dimple barrier does not exist (F_B infinite on this path).
+
+    The physics: a substrate (k/2) rho^2 resists the inverted cap by ~ k pi R0 d^3/6, which outgrows the pressure
+    work ~ p pi R0 d^2/2 at depth d; below an onset pressure the dimple never lowers the enthalpy (the model's
+    Pogorelov barrier has the same threshold, at a lower pressure, shellbuckle.barrier.model_pogorelov).  Measured
+    onsets: docs/notes/models.md.  Bad input (exit 2): the record's p_ratio lies outside the range with a barrier."""
 
 
 class _Indenter:
@@ -153,18 +167,40 @@ class _Indenter:
         return F, f, x
 
 
-def sweep_barrier(shell: Shell, zeta_step: float, zeta_max: float = 1.6, xtol: float = 1e-10,
-                  tol: float | None = None) -> SweepResult:
-    """F(zeta) - F(0) by continuation in zeta along the shallow-dimple branch until the
-    reaction force changes sign, then Brent's method on the force for zeta_B, F_B."""
-    t0 = time.perf_counter()
-    stats = NewtonStats()
-    tol = tol if tol is not None else 1e-13 * shell.gamma**-1.5
-    xs, Es, _ = compressed_sphere(shell, stats=stats)
-    R = 0.5 * (xs[1] - xs[-1])
-    ind = _Indenter(shell, xs, Es, stats, tol)
-    zeta, step = 0.0, zeta_step
-    max_step = 3 * zeta_step
+CONVEX_RISE_STEPS = 3  # consecutive increasing positive force slopes (f convex and rising) that end the search
+
+
+def no_dimple_state(zeta, force, steps: int = CONVEX_RISE_STEPS) -> int | None:
+    """Index of the state at which the force f(zeta) (the accepted continuation states, zeta increasing) is seen to
+    rise convexly after its shallow-dimple regime without a zero, else None (see :class:`NoDimpleState`).
+
+    The shallow-dimple regime is where the force's slope s = df/dzeta falls (f bends over); it is over when s has
+    risen ``steps`` times in a row with s > 0 and f > 0.  The paper's shell never meets this before its zero (past
+    its maximum f falls, s < 0); its deep, whole-sphere regime (p/p_c < gamma^(-1/4)) may, and has no dimple either."""
+    z, f = np.asarray(zeta, float), np.asarray(force, float)
+    if z.size < steps + 3:
+        return None
+    s = np.diff(f) / np.diff(z)
+    bent = False
+    rise = 0
+    for i in range(1, s.size):
+        if s[i] < s[i - 1]:
+            bent, rise = True, 0
+        elif bent and s[i] > 0 and f[i + 1] > 0:
+            rise += 1
+            if rise >= steps:
+                return i + 1
+        else:
+            rise = 0
+    return None
+
+
+def _forward(ind: _Indenter, zeta_step: float, zeta_max: float):
+    """Accepted continuation states (zeta, f) forward in zeta from the sphere: a failed step (NewtonFailure,
+    BranchJump) is halved (down to 1e-6 zeta_step, then re-raised), an easy one (<= 4 Newton iterations) grows by
+    1.3 up to 3 zeta_step; RuntimeError past zeta_max (F still rises)."""
+    shell, stats = ind.shell, ind.stats
+    zeta, step, max_step = 0.0, zeta_step, 3 * zeta_step
     while True:
         zn = zeta + step
         if zn > zeta_max:
@@ -180,18 +216,116 @@ def sweep_barrier(shell: Shell, zeta_step: float, zeta_max: float = 1.6, xtol: f
             if step < 1e-6 * zeta_step:
                 raise
             continue
+        yield zn, f
+        zeta = zn
+        if nit <= 4:
+            step = min(1.3 * step, max_step)
+
+
+def _states(ind: _Indenter):
+    zs = sorted(ind.accepted)
+    return zs, [ind.accepted[z][1] for z in zs]
+
+
+def _no_dimple_error(shell: Shell, zs, fs, stop: int) -> NoDimpleState:
+    i = int(np.argmin(np.diff(fs[:stop + 1]) / np.diff(zs[:stop + 1])))  # the slope's minimum (the bend)
+    j = i + int(np.argmin(fs[i:stop + 1]))  # the force's smallest value past its bend
+    return NoDimpleState(
+        f"no dimple state at p = {shell.p / critical_pressure(shell.gamma):.6g} p_c(0) (gamma = {shell.gamma:g}, "
+        f"nu = {shell.nu:g}, {shell.n_nodes - 1} elements): past its shallow-dimple bend (zeta = {zs[i]:.4g} R0) "
+        f"the reaction force keeps a positive minimum f = {fs[j]:.4g} Y R0 at zeta = {zs[j]:.4g} R0 and rises "
+        f"convexly (f = {fs[stop]:.4g} at zeta = {zs[stop]:.4g}): F(zeta) has no maximum, there is no "
+        "axisymmetric barrier")
+
+
+def _indenter(shell: Shell, tol: float | None):
+    stats = NewtonStats()
+    tol = tol if tol is not None else 1e-13 * shell.gamma**-1.5
+    xs, Es, _ = compressed_sphere(shell, stats=stats)
+    return _Indenter(shell, xs, Es, stats, tol), xs, Es
+
+
+def sweep_barrier(shell: Shell, zeta_step: float, zeta_max: float = 1.6, xtol: float = 1e-10,
+                  tol: float | None = None) -> SweepResult:
+    """F(zeta) - F(0) by continuation in zeta along the shallow-dimple branch until the
+    reaction force changes sign, then Brent's method on the force for zeta_B, F_B.  NoDimpleState if the force
+    rises convexly after its bend without a zero (:func:`no_dimple_state`)."""
+    t0 = time.perf_counter()
+    ind, xs, Es = _indenter(shell, tol)
+    R = 0.5 * (xs[1] - xs[-1])
+    zeta = 0.0
+    for zn, f in _forward(ind, zeta_step, zeta_max):
         if f < 0:
             lo, hi = zeta, zn
             break
         zeta = zn
-        if nit <= 4:
-            step = min(1.3 * step, max_step)
+        zs, fs = _states(ind)
+        stop = no_dimple_state(zs, fs)
+        if stop is not None:
+            raise _no_dimple_error(shell, zs, fs, stop)
     zeta_B = brentq(lambda z: ind.solve(z)[1], lo, hi, xtol=xtol * hi, rtol=1e-13)
     FB, _, xB = ind.solve(zeta_B)
     items = sorted((z, v[0], v[1]) for z, v in ind.accepted.items())
     z, F, f = (np.array(a) for a in zip(*items))
     return SweepResult(FB, zeta_B, z, F, f, xB, xs, R, Es, shell.n_nodes - 1,
-                       stats.iterations, stats.solves, time.perf_counter() - t0)
+                       ind.stats.iterations, ind.stats.solves, time.perf_counter() - t0)
+
+
+def force_minimum(shell: Shell, zeta_step: float, zeta_max: float = 1.6, tol: float | None = None):
+    """(f_min, zeta_min): the reaction force's local minimum past its shallow-dimple bend on the depth-controlled
+    branch (the sweep runs through a zero of f, if any, to the minimum), refined by Brent's minimisation on the
+    sampled bracket.  f_min < 0: a barrier and a dimple state exist; f_min > 0: neither.  None where f has no local
+    minimum before it rises convexly (far below the dimple onset)."""
+    ind, _, _ = _indenter(shell, tol)
+    for _ in _forward(ind, zeta_step, zeta_max):
+        zs, fs = _states(ind)
+        if len(fs) >= 3 and fs[-2] < fs[-3] and fs[-2] <= fs[-1]:
+            res = minimize_scalar(lambda z: ind.solve(z)[1], bracket=(zs[-3], zs[-2], zs[-1]),
+                                  method="brent", tol=1e-8)
+            return float(res.fun), float(res.x)
+        if no_dimple_state(zs, fs) is not None:
+            return None
+    return None
+
+
+def dimple_onset(gamma: float, nu: float, model=None, model_params=None, bracket=(0.5, 0.99),
+                 n_nodes: int | None = None, xtol: float = 1e-6) -> dict:
+    """The shell's dimple onset: the p/p_c(model) where the reaction force's minimum past its bend touches zero
+    (below it the axisymmetric shell has no dimple state and no barrier, NoDimpleState; above it a saddle and a
+    dimple state are born in a fold).  Brent's method on f_min(p) (:func:`force_minimum`) inside ``bracket``, first
+    narrowed by halving where f has no minimum.  Returns p_on/p_c(model), p_on/p_c(0), zeta at the touching point,
+    the mesh and the cost."""
+    t0 = time.perf_counter()
+    n_nodes = n_nodes or default_elements(gamma)
+    ratio = model_pc_ratio(model, model_params)
+    pc = critical_pressure(gamma) * ratio
+    calls = []
+
+    def fmin(y):
+        sh = Shell(gamma, nu, y * pc, uniform_nodes(n_nodes), model, model_params)
+        out = force_minimum(sh, zeta_step=min(pogorelov_zeta_estimate(gamma, y), 1.0) / 25)
+        calls.append((y, out))
+        return out
+
+    lo, hi = bracket
+    if fmin(hi) is None or calls[-1][1][0] >= 0:
+        raise ValueError(f"no barrier at p/p_c(model) = {hi} (gamma = {gamma:g}): the bracket's top must have one")
+    while True:
+        out = fmin(lo)
+        if out is not None and out[0] > 0:
+            break
+        if out is not None:
+            hi = lo  # a barrier already: the onset is lower
+            lo = 0.5 * lo
+        else:
+            lo = 0.5 * (lo + hi)  # no minimum yet (far below the onset): closer
+        if hi - lo < xtol:
+            raise ValueError(f"no pressure with a positive force minimum below {hi} (gamma = {gamma:g})")
+    y = brentq(lambda v: fmin(v)[0], lo, hi, xtol=xtol)
+    _, z = fmin(y)
+    return {"p_on_over_p_c_model": y, "p_on_over_p_c": y * ratio, "zeta_on": z, "gamma": gamma, "nu": nu,
+            "n_elements": n_nodes, "model": model, "model_params": model_params, "evaluations": len(calls),
+            "seconds": time.perf_counter() - t0}
 
 
 def pogorelov_zeta_estimate(gamma: float, p_ratio: float) -> float:
@@ -259,7 +393,11 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
     p = p_ratio * critical_pressure(gamma) * ratio
     zest = min(zeta_estimate or pogorelov_zeta_estimate(gamma, p_ratio), 1.0)
     sh1 = Shell(gamma, nu, p, uniform_nodes(n_nodes), model, model_params)
-    r1 = sweep_barrier(sh1, zeta_step=zest / 25)
+    try:
+        r1 = sweep_barrier(sh1, zeta_step=zest / 25)
+    except NoDimpleState as exc:
+        raise NoDimpleState(f"p_ratio = {p_ratio:g}: {exc}; a barrier needs p_ratio above the shell's dimple onset "
+                            "(a substrate: docs/notes/models.md)") from None
     runs = [r1]
     if refine:
         sh2 = Shell(gamma, nu, p, uniform_nodes(2 * n_nodes), model, model_params)
