@@ -29,8 +29,6 @@ import numpy as np
 from scipy.linalg import eig_banded, solve_banded
 from scipy.optimize import brentq, minimize_scalar
 
-from shellbuckle.errors import InputError
-
 from shellbuckle.barrier.meridian import (  # noqa: F401  (the model's names, re-exported for callers of axisym)
     BW,
     NewtonFailure,
@@ -49,6 +47,7 @@ from shellbuckle.barrier.meridian import (  # noqa: F401  (the model's names, re
     sphere_radius_estimate,
     uniform_nodes,
 )
+from shellbuckle.errors import InputError
 
 # ---------------------------------------------------------------------------------
 # Barrier by indentation-depth control
