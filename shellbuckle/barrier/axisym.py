@@ -396,7 +396,8 @@ def barrier(gamma: float, nu: float, p_ratio: float, n_nodes: int | None = None,
         r1 = sweep_barrier(sh1, zeta_step=zest / 25)
     except NoDimpleState as exc:
         raise NoDimpleState(f"p_ratio = {p_ratio:g}: {exc}; a barrier needs p_ratio above the shell's dimple onset "
-                            "(a substrate: docs/notes/models.md)") from None
+                            "(the paper's shell: well above gamma^(-1/4); a substrate: its onset, "
+                            "axisym.dimple_onset, docs/notes/models.md)") from None
     runs = [r1]
     if refine:
         sh2 = Shell(gamma, nu, p, uniform_nodes(2 * n_nodes), model, model_params)
