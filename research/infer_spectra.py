@@ -69,7 +69,7 @@ def write_csv(path, gamma, tbar, seeds, steps, ls, mean, err, harm, info):
         "# pressure = 0.0",
         f"# nu = {info['nu']!r}",
         "# column response: u2_harmonic / <f_lm^2> of the continuum sphere kernel at the truth: the mesh's transfer",
-        "# function at T -> 0 (shellbuckle/infer/spectrum.py multiplies the model by it)",
+        "# function at T -> 0 (shellbuckle/infer/spectrum_fit.py multiplies the model by it)",
         "l,u2,u2_err,u2_harmonic,response",
     ]
     resp = np.asarray(harm) / (info["kT"] / sphere_kernel(ls, kappa, 1.0, info["nu"], 0.0, 1.0))

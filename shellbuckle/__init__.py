@@ -33,6 +33,7 @@ _LAZY = {
     "run_sweep": ("shellbuckle.sweep", "run_sweep"),
     "load_sweep": ("shellbuckle.sweep.dataset", "load"),
     "plots": ("shellbuckle.plots", None),
+    "infer": ("shellbuckle.infer", None),  # sb.infer.spectrum, sb.infer.buckling (issue 24)
     "sweep": ("shellbuckle.sweep", None),
 }
 

@@ -210,6 +210,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
         ("sweep", "cli.sweep"),
         ("models", "cli.models"),
         ("simulate", "cli.simulate"),
+        ("infer", "cli.infer"),
     )
     known = {"pc", "flow"} | {n for n, _ in modules}
     for name, module in modules:
@@ -223,7 +224,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     return ap
 
 
-OUTPUT_FILES = {"flow": ("csv", "plot"), "barrier": ("plot",)}  # checked before the work starts
+OUTPUT_FILES = {"flow": ("csv", "plot"), "barrier": ("plot",), "infer": ("plot",)}  # checked before the work starts
 
 
 def _check_parsed(ap, a) -> None:

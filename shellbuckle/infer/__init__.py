@@ -6,13 +6,13 @@
     r = sb.infer.buckling("pc.csv", criterion="kn")                   # kappa, Y from p_c(R0, T)
 
 The spectrum model (which l map to which q, the excluded modes, bare and renormalized kernels):
-shellbuckle/infer/spectrum_model.py; the buckling model: shellbuckle/infer/buckling.py; the fit and its
+shellbuckle/infer/spectrum_model.py; the buckling model: shellbuckle/infer/buckling_fit.py; the fit and its
 uncertainties (Jacobian covariance, chi^2, p-value, Fisher directions, Laplace or emcee posterior):
 shellbuckle/infer/fit.py; the file formats: shellbuckle/infer/data.py.
 """
 
-from shellbuckle.infer.buckling import buckling
+from shellbuckle.infer.buckling_fit import buckling
 from shellbuckle.infer.fit import P_THRESHOLD, FitResult
-from shellbuckle.infer.spectrum import spectrum
+from shellbuckle.infer.spectrum_fit import spectrum
 
 __all__ = ["P_THRESHOLD", "FitResult", "buckling", "spectrum"]

@@ -29,6 +29,20 @@ from shellbuckle.errors import InputError, NumericalError
 
 P_THRESHOLD = 1e-3
 DEGENERATE = 1.0
+# the fit's flags -> exit code (None: informative); kept here, beside the fit that sets them, since they are
+# flags of a fit, not of a solver answer (shellbuckle.validity.FLAGS)
+FLAGS = {
+    "no_fit": (5, f"chi^2 p-value below {P_THRESHOLD:g}: no parameter set of the model fits the data within its errors"),
+    "solver_untrusted": (5, "a critical pressure of the model was not trusted by its solver (its flags in the notes)"),
+    "degenerate": (None, f"a Fisher direction has a standard deviation above {DEGENERATE:g} in ln of the moduli: "
+                         "that combination is not determined by the data"),
+}
+
+
+def exit_code(flags, best_effort: bool = False) -> int:
+    """0, or the exit code of the first untrusted flag (5) unless best_effort."""
+    codes = [FLAGS[f][0] for f in flags if FLAGS.get(f, (None,))[0] is not None]
+    return 0 if not codes or best_effort else min(codes)
 
 
 @dataclass(frozen=True)
@@ -82,7 +96,7 @@ class FitResult:
 
     @property
     def trusted(self) -> bool:
-        return not self.flags
+        return exit_code(self.flags) == 0
 
     def as_dict(self) -> dict:
         return {"kind": self.kind, "theory": self.theory, "names": list(self.names),

@@ -24,6 +24,7 @@ from shellbuckle.infer import fit as _fit
 from shellbuckle.infer.spectrum_model import SpectrumModel, ell_of_q, q_of_ell
 
 MODELS = ("paper", "tension")
+LMIN = 3  # both theories fit the same modes by default: l = 2 lies beyond the flow's end (spectrum_model.py)
 
 
 @dataclass
@@ -54,7 +55,8 @@ class SpectrumData:
 
 def read(path, kT=None, temperature=None, R0=None, pressure=None, nu=None, lmin=None, lmax=None) -> SpectrumData:
     """A spectrum file (module docstring) as SpectrumData; arguments override the header (numbers in the file's
-    system, or strings with units).  Modes l <= 1 (and those outside [lmin, lmax]) are dropped and listed."""
+    system, or strings with units).  Modes l <= 1 and those outside [lmin, lmax] (lmin default LMIN = 3) are
+    dropped and listed in the notes."""
     t = _d.read_table(path)
     src = t.source
     xcol = _d.require(t, "l", "q", what="the mode degree l or the wave number q")
@@ -63,7 +65,8 @@ def read(path, kT=None, temperature=None, R0=None, pressure=None, nu=None, lmin=
     dims = [c for c in ("R0", "kT", "temperature", "pressure", "q") if c in t.header or c in t.columns]
     if ycol == "u2":
         dims += ["u2", ecol]
-    si = _d.one_system(t, dims) or any(isinstance(v, str) for v in (kT, temperature, R0, pressure))
+    si = _d.one_system(t, dims) or any(isinstance(v, str) and len(v.split()) > 1 for v in (kT, temperature, R0,
+                                                                                            pressure))
     R0v = _d.condition(t, "R0", "length", R0, si=si)
     if kT is None and temperature is None and "kT" not in t.header and "temperature" in t.header:
         kTv = _d.K_B * _d.condition(t, "temperature", "temperature", None, si=si)
@@ -94,7 +97,7 @@ def read(path, kT=None, temperature=None, R0=None, pressure=None, nu=None, lmin=
         y, e = y * R0v**2, e * R0v**2
     keep = ell > 1.0 + 1e-9
     dropped = [f"l = {v:g} (l = 0 breathing, l = 1 translation: not fluctuation modes of D)" for v in ell[~keep]]
-    lo, hi = (lmin if lmin is not None else -np.inf), (lmax if lmax is not None else np.inf)
+    lo, hi = (lmin if lmin is not None else LMIN), (lmax if lmax is not None else np.inf)
     inside = (ell >= lo - 1e-9) & (ell <= hi + 1e-9)
     dropped += [f"l = {v:g} (outside --lmin/--lmax)" for v in ell[keep & ~inside]]
     keep &= inside
@@ -121,7 +124,7 @@ def spectrum(data, theory: str = "renormalized", model: str = "paper", kernel: s
              bounds=None, posterior: str = "laplace", seed: int = 0, emcee_steps: int = 300, **conditions):
     """Fit kappa, Y (and sigma with model="tension") to a spectrum.
 
-    data: a file path or SpectrumData (shellbuckle.infer.spectrum.read); conditions: kT, temperature, R0,
+    data: a file path or SpectrumData (shellbuckle.infer.spectrum_fit.read); conditions: kT, temperature, R0,
     pressure, nu, lmin, lmax (override the file's header).  theory: "bare" or "renormalized" (the one-loop flow,
     spectrum_model.py); kernel: "sphere" or "shallow"; start: {name: value}; bounds: {name: (lo, hi)};
     posterior: "laplace" or "emcee" (seeded by ``seed``).  Returns a FitResult (shellbuckle.infer.fit)."""
@@ -130,10 +133,9 @@ def spectrum(data, theory: str = "renormalized", model: str = "paper", kernel: s
     if posterior not in ("laplace", "emcee"):
         raise InputError(f"posterior = {posterior!r}: must be laplace or emcee")
     d = data if isinstance(data, SpectrumData) else read(data, **conditions)
-    if theory == "renormalized":
-        low = d.ell < 3 - 1e-9
-        d.dropped += [f"l = {v:g} (q R0 = sqrt(l(l+1)) < pi: beyond the end of the flow)" for v in d.ell[low]]
-        d = d.subset(~low)
+    if theory == "renormalized" and np.any(d.ell < 3 - 1e-9):
+        raise InputError(f"{d.source}: lmin = {d.ell.min():g}: the renormalized theory has no moduli at l = 2 "
+                         "(q R0 = sqrt 6 < pi, beyond the end of the flow); fit l >= 3 (the default lmin)")
     m = SpectrumModel(d.kT, d.R0, d.p, d.nu, theory, kernel)
     c = np.ones(d.ell.size) if d.response is None else d.response
     names = ["kappa", "Y"] + (["sigma"] if model == "tension" else [])
