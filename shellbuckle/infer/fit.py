@@ -60,7 +60,7 @@ class Parameter:
         return math.log(theta) if self.log else float(theta)
 
     def from_t(self, t):
-        return math.exp(t) if self.log else float(t)
+        return (math.exp(t) if t < 709.0 else math.inf) if self.log else float(t)
 
 
 @dataclass

@@ -112,7 +112,9 @@ def _start(model: SpectrumModel, d: SpectrumData, names):
     Dk, DY, Dp = model.partials(d.ell)
     cols = [Dk, DY] + ([-2.0 / d.R0 * Dp] if "sigma" in names else [])
     A = np.stack(cols, axis=1) / sD[:, None]
-    coef, *_ = np.linalg.lstsq(A, (D - d.p * Dp) / sD, rcond=None)
+    norm = np.linalg.norm(A, axis=0)  # the columns differ by ~ (q_el R0)^4 R0^-2: scale them first
+    coef, *_ = np.linalg.lstsq(A / norm, (D - d.p * Dp) / sD, rcond=None)
+    coef = coef / norm
     scale = np.abs(coef[:2]).max() if np.any(coef[:2] > 0) else 1.0
     start = {"kappa": coef[0] if coef[0] > 0 else 1e-3 * scale, "Y": coef[1] if coef[1] > 0 else 1e-3 * scale}
     if "sigma" in names:
@@ -139,7 +141,7 @@ def spectrum(data, theory: str = "renormalized", model: str = "paper", kernel: s
     m = SpectrumModel(d.kT, d.R0, d.p, d.nu, theory, kernel)
     c = np.ones(d.ell.size) if d.response is None else d.response
     names = ["kappa", "Y"] + (["sigma"] if model == "tension" else [])
-    units = {"kappa": "J", "Y": "N/m", "sigma": "N/m"} if d.si else {n: "(file's units)" for n in names}
+    units = {n: {"kappa": "J", "Y": "N/m", "sigma": "N/m"}[n] if d.si else "(file's units)" for n in names}
     s0 = _start(m, d, names)
     s0.update(start or {})
     b = bounds or {}
