@@ -4,7 +4,7 @@ fitted back under both theories, and the red-blood-cell worked example (research
 
 The sampler's mesh is far from the continuum kernel at high l (its harmonic spectrum over the continuum one,
 the file's ``response`` column, reaches 1.6-1.8 at l = 14); the fits use that transfer function, and the mesh
-window l <= lmax (mesh_lmax: every mode up to it within MESH_TOL of 1; l <= 6 at gamma = 1e3, l <= 8 at 1e4) is
+window l <= lmax (mesh_lmax: every mode up to it within MESH_TOL of 1; l <= 7 at gamma = 1e3, l <= 9 at 1e4) is
 where the mesh's error is small.  The measured numbers are in docs/infer.md.
 """
 
@@ -40,7 +40,7 @@ def mesh_lmax(gamma, tbar) -> int:
 
 
 def test_mesh_window():
-    assert [mesh_lmax(g, t) for g, t in POINTS] == [6, 6, 8, 8]  # docs/infer.md quotes these windows
+    assert [mesh_lmax(g, t) for g, t in POINTS] == [7, 7, 9, 9]  # docs/infer.md quotes these windows
 
 
 @pytest.mark.parametrize("gamma, tbar", POINTS)
