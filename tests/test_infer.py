@@ -125,7 +125,7 @@ def test_covariance_against_brute_force_chi2_profile():
     for name, other in (("kappa", "Y"), ("Y", "kappa")):
         for sgn in (+1, -1):
             fixed = r.estimates[name] + sgn * r.errors[name]
-            best = minimize_scalar(lambda lo: chi2({name: fixed, other: math.exp(lo)}),
+            best = minimize_scalar(lambda lo, n=name, o=other, f=fixed: chi2({n: f, o: math.exp(lo)}),
                                    bracket=(math.log(r.estimates[other]) - 0.01, math.log(r.estimates[other]) + 0.01))
             assert abs(best.fun - r.chi2 - 1.0) < 0.05
 

@@ -146,7 +146,7 @@ def buckling(data, criterion: str = "kn", material: bool = False, start=None, bo
 
     def jac(theta):
         cols = []
-        for j, n in enumerate(names):
+        for j in range(len(names)):
             up, dn = list(theta), list(theta)
             up[j], dn[j] = theta[j] * math.exp(FD_STEP), theta[j] * math.exp(-FD_STEP)
             cols.append((resid(up) - resid(dn)) / (2 * FD_STEP))
