@@ -240,3 +240,17 @@ def test_cli_exit_codes(tmp_path, capsys):
     assert main(["infer", "spectrum", nofit, "--theory", "bare"]) == 5
     assert "no_fit" in capsys.readouterr().err
     assert main(["infer", "spectrum", nofit, "--theory", "bare", "--best-effort"]) == 0
+
+
+def test_tension_fit_recovers_sigma():
+    """model="tension": kappa, Y and sigma from a renormalized spectrum with tension (sigma column: sensitivities)."""
+    ell = np.arange(3, 21, dtype=float)
+    kT, sigma = 5 * GAMMA**-1.5, 0.004
+    u2 = SpectrumModel(kT, 1.0, theory="renormalized").u2(ell, {"kappa": KAPPA, "Y": Y, "sigma": sigma})
+    err = 0.01 * u2
+    d = SF.SpectrumData(ell, u2 + err * np.random.default_rng(0).standard_normal(ell.size), err, kT, 1.0, 0.0,
+                        1 / 3, False, "tension", [])
+    r = sb.infer.spectrum(d, model="tension")
+    for k, t in (("kappa", KAPPA), ("Y", Y), ("sigma", sigma)):
+        assert abs(r.estimates[k] - t) < 3 * r.errors[k]
+    assert r.errors["sigma"] < 0.5 * sigma and r.flags == []

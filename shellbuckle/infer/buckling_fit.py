@@ -153,6 +153,8 @@ def buckling(data, criterion: str = "kn", material: bool = False, start=None, bo
         return np.stack(cols, axis=1)
 
     theta, r, J = _fit.least_squares(resid, jac, params)
+    m.solver_flags = set()  # the flags of the answer at the estimates, not of the trial points on the way
+    r = resid(theta)
     s = _fit.summarize(params, theta, r, J)
     flags = list(s["flags"]) + (["solver_untrusted"] if m.solver_flags else [])
     post = (_fit.laplace(params, theta, s["cov_t"]) if posterior == "laplace"
