@@ -6,6 +6,8 @@ scene's 0.12 Pa lies above the thermal p_c).  A flicker spectrum l = 3..20 is dr
 the truth with 2 % seeded Gaussian errors and written in nm^2 (tests/data/infer/rbc_flicker.csv); then both
 theories are fitted and printed, with p_c of the fitted moduli against the scene's.
 
+Then buckling_example: p_c (kn) of cells with the scene red_blood_cell's moduli at radii 3-10 um, fitted back.
+
     PYTHONPATH=. python research/infer_rbc.py [--out tests/data/infer/rbc_flicker.csv] [--seed 1]
 """
 
@@ -62,6 +64,29 @@ def main():
               f"chi2/dof = {r.chi2:.1f}/{r.dof}, p-value = {r.pvalue:.2g}, flags {r.flags}")
     pc_true = sb.critical_pressure(s.tbar, s.gamma, "kn").pc_ratio * cl.classical_pc(sh.kappa, sh.Y, sh.R0)
     print(f"       truth: Tbar = {s.tbar:.4g}, p_c(kn) = {pc_true:.4g} Pa")
+    buckling_example()
+
+
+def buckling_example(seed: int = 4):
+    """Buckling pressures (kn) of cells with the scene red_blood_cell's moduli (kappa = 2e-19 J, Y = 24 uN/m,
+    310 K) at radii 3-10 um, 2 % seeded errors, fitted back (starting from the scan)."""
+    from shellbuckle.infer import buckling_fit as B
+
+    s = sb.Scene.from_toml(SCENE.replace("_flicker", ""))
+    kT = 1.380649e-23 * s.conditions.temperature
+    R0 = np.array([3.0, 4.0, 5.5, 7.5, 10.0]) * 1e-6
+    pc = B.BucklingModel("kn", s.shell.nu, 1.0).p_c(R0, np.full(R0.size, kT), {"kappa": s.shell.kappa, "Y": s.shell.Y})
+    err = 0.02 * pc
+    obs = pc + err * np.random.default_rng(seed).standard_normal(R0.size)
+    path = "/tmp/infer_rbc_buckling.csv"
+    with open(path, "w") as fh:
+        fh.write(f"# temperature = {s.conditions.temperature!r} K\n# nu = {s.shell.nu!r}\n"
+                 "R0 [um],p_c [Pa],p_c_err [Pa]\n")
+        fh.write("".join(f"{float(r) * 1e6!r},{float(o)!r},{float(e)!r}\n" for r, o, e in zip(R0, obs, err)))
+    r = sb.infer.buckling(path, criterion="kn")
+    print(report.text(r))
+    for k, t in (("kappa", s.shell.kappa), ("Y", s.shell.Y)):
+        print(f"{k}: estimate/truth = {r.estimates[k] / t:.4f} +/- {r.errors[k] / t:.4f}")
 
 
 if __name__ == "__main__":
