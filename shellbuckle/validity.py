@@ -77,7 +77,14 @@ _FLAGS = (
          set_by="shell3d.records (barrier --method mesh)"),
     Flag("collapsed", EXIT_OUTSIDE_VALIDITY, "the simulated shell crumpled (degenerate triangles), not buckled",
          set_by="simulate.checks (a triangle below 0.1 of its rest area, a fold > 150 degrees)"),
+    Flag("no_fit", EXIT_OUTSIDE_VALIDITY, "the chi^2 p-value of a fit is below 1e-3 (shellbuckle.infer.fit.P_THRESHOLD): no "
+         "parameter set of the model fits the data within its errors", set_by="infer (spectrum and buckling fits)"),
+    Flag("solver_untrusted", EXIT_OUTSIDE_VALIDITY, "a critical pressure a fit needed was not trusted by its solver "
+         "(the solver's flags are in the fit's notes)", set_by="infer.buckling"),
     # ---- informative
+    Flag("degenerate", None, "a direction of the Fisher matrix of a fit has a standard deviation above 1 in ln of the "
+         "moduli (shellbuckle.infer.fit.DEGENERATE): that combination is not determined by the data",
+         set_by="infer (spectrum and buckling fits)"),
     Flag("boundary", None, "q* at pi/R0 (l* = R0): the flow ends at the size of the shell",
          set_by="validity.pc"),
     Flag("non_interval", None, "buckling pressures above p_c do not form an interval (see windows)",

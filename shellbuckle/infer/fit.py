@@ -25,18 +25,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from shellbuckle import validity as _validity
 from shellbuckle.errors import InputError, NumericalError
 
 P_THRESHOLD = 1e-3
 DEGENERATE = 1.0
 # the fit's flags -> exit code (None: informative); kept here, beside the fit that sets them, since they are
-# flags of a fit, not of a solver answer (shellbuckle.validity.FLAGS)
-FLAGS = {
-    "no_fit": (5, f"chi^2 p-value below {P_THRESHOLD:g}: no parameter set of the model fits the data within its errors"),
-    "solver_untrusted": (5, "a critical pressure of the model was not trusted by its solver (its flags in the notes)"),
-    "degenerate": (None, f"a Fisher direction has a standard deviation above {DEGENERATE:g} in ln of the moduli: "
-                         "that combination is not determined by the data"),
-}
+# the flags of a fit are the project's (shellbuckle.validity.FLAGS): (exit code or None, meaning)
+FIT_FLAGS = ("no_fit", "solver_untrusted", "degenerate")
+FLAGS = {f: (_validity.FLAGS[f].exit_code, _validity.FLAGS[f].doc) for f in FIT_FLAGS}
 
 
 def exit_code(flags, best_effort: bool = False) -> int:
@@ -91,8 +88,11 @@ class FitResult:
     _predict: object = None
 
     def predict(self, x, theta: dict | None = None):
-        """The model at x (the data's abscissa) with the estimates, or with ``theta`` {name: value}."""
-        return self._predict(np.asarray(x, float), dict(self.estimates if theta is None else theta))
+        """The model at x (the data's abscissa: q for a spectrum, the conditions for buckling) with the estimates,
+        or with ``theta`` {name: value}; a scalar x gives a scalar."""
+        xa = np.asarray(x, float)
+        out = np.asarray(self._predict(np.atleast_1d(xa), dict(self.estimates if theta is None else theta)))
+        return float(out.reshape(-1)[0]) if xa.ndim == 0 and out.size == 1 else out
 
     @property
     def trusted(self) -> bool:
