@@ -109,15 +109,46 @@ def _integrator(spec: dict, kT: float):
     return Integrator(dt=spec.get("dt", DT), kT=kT, friction=spec.get("friction", FRICTION), mass=spec.get("mass", 1.0))
 
 
+def _model_of(spec: dict) -> tuple:
+    """(model, model_params, model_key, nu) of a point: spec keys model (a name or folder; absent or "paper": the
+    paper's shell), model_params and nu (default 1/3)."""
+    model, mp = spec.get("model"), spec.get("model_params") or None
+    return model, mp, model_key(model, mp), spec.get("nu", 1.0 / 3.0)
+
+
+def _model_facts(sy, mk, pc0m) -> dict:
+    """The keys that name a point's model in its result: "paper", or the model, its resolved parameters, its
+    classical p_c/p_c(0) and its mesh threshold over p_c(model)."""
+    if mk is None:
+        return {"model": "paper"}
+    return {"model": sy.info["model"], "model_params": sy.info["model_params"], "classical_pc_ratio": sy.pc_ratio,
+            "pc_model_mesh_ratio": None if pc0m is None else pc0m / sy.pc_model}
+
+
 def ramp_point(spec: dict) -> dict:
-    """One collapse ramp: spec keys gamma, n_vertices, tbar, rate, p_start, seed, max_steps."""
+    """One collapse ramp: spec keys gamma, n_vertices, tbar, rate, p_start, seed, max_steps (optional: nu, model,
+    model_params, dt, friction, mass, equilibration_steps, drop, mesh_pc0).
+
+    With a model (not the paper's) its shell runs (shell_system(model=)), p_start and rate are in units of its
+    classical p_c(model) (as ``shellbuckle simulate --model`` and the scene's thermal_pc), and p_ratio_mesh is over
+    the model's own mesh threshold (mesh_pc0 searched about p_c(model)); p_ratio stays over the paper's continuum
+    p_c(0) and p_ratio_model = p_ratio / (p_c(model)/p_c(0)).  The paper's point makes the calls it made before."""
+    from shellbuckle.simulate.checks import resolution
     from shellbuckle.simulate.collapse import compression_slope, ramp_collapse
 
-    sy = _system(spec["gamma"], spec["n_vertices"])
+    model, mp, mk, nu = _model_of(spec)
+    if mk is None:  # the paper's shell, as it was
+        sy = _system(spec["gamma"], spec["n_vertices"], nu)
+        scale = 1.0
+        pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"], nu) if spec.get("mesh_pc0", True) else None
+    else:
+        sy = _system(spec["gamma"], spec["n_vertices"], nu, model, mp)
+        scale = sy.pc_ratio
+        pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"], nu, model, mp) if spec.get("mesh_pc0", True) else None
     it = _integrator(spec, sy.kT_of_tbar(spec["tbar"]))
-    pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"]) if spec.get("mesh_pc0", True) else None
-    slope = compression_slope(sy, spec["p_start"] * sy.pc0)
-    r = ramp_collapse(sy, it, spec["tbar"], spec["p_start"], spec["rate"], spec["seed"],
+    p_start, rate = (spec["p_start"], spec["rate"]) if mk is None else (spec["p_start"] * scale, spec["rate"] * scale)
+    slope = compression_slope(sy, p_start * sy.pc0)
+    r = ramp_collapse(sy, it, spec["tbar"], p_start, rate, spec["seed"],
                       spec.get("equilibration_steps", 2000), spec["max_steps"], drop=spec.get("drop", 0.05),
                       pc0_mesh=pc0m, slope=slope)
     out = r.as_dict()
@@ -125,16 +156,25 @@ def ramp_point(spec: dict) -> dict:
     out["n_vertices"] = sy.n_vertices
     out["mean_edge"] = sy.mean_edge()
     out["kernel_hash"] = sy.info["input_hash"]
+    out.update(resolution(sy))  # edges per l_el and the sampler's resolution rule (checks.py)
+    out.update(_model_facts(sy, mk, pc0m))
+    if mk is not None:
+        out["p_ratio_model"] = None if r.p_ratio is None else r.p_ratio / scale
+        out["p_onset_ratio_model"] = None if r.p_onset_ratio is None else r.p_onset_ratio / scale
+        out["model_kernel_hash"] = sy.info.get("model_input_hash")
     return out
 
 
 def spectrum_point(spec: dict) -> dict:
-    """<f_lm^2> at fixed (tbar, p_ratio): spec keys gamma, n_vertices, tbar, p_ratio, seed, steps, l_max."""
+    """<f_lm^2> at fixed (tbar, p_ratio): spec keys gamma, n_vertices, tbar, p_ratio, seed, steps, l_max (optional:
+    nu, model, model_params as ramp_point: with a model its shell, p_ratio in units of p_c(model))."""
     from shellbuckle.simulate.run import block_error, integrated_time, sample
     from shellbuckle.simulate.spectrum import Projector, discrete_spectrum, minimize_enthalpy
 
-    sy = _system(spec["gamma"], spec["n_vertices"])
-    p = spec["p_ratio"] * sy.pc0
+    model, mp, mk, nu = _model_of(spec)
+    sy = _system(spec["gamma"], spec["n_vertices"], nu) if mk is None else _system(spec["gamma"], spec["n_vertices"],
+                                                                                  nu, model, mp)
+    p = spec["p_ratio"] * (sy.pc0 if mk is None else sy.pc_model)
     kT = sy.kT_of_tbar(spec["tbar"])
     it = _integrator(spec, kT)
     proj = Projector(sy.x_ref, sy.tris, spec["l_max"], l_min=2)
@@ -146,11 +186,11 @@ def spectrum_point(spec: dict) -> dict:
     collapsed = bool(tr.stopped) or bool(np.any(tr.volume < 0.8 * sy.volume(xm)))
     if f.shape[0] < 32:
         return {"collapsed": collapsed, "stopped": tr.stopped, "samples": int(f.shape[0]), "seconds": tr.seconds,
-                "steps_done": int(tr.final_state.step), "n_vertices": sy.n_vertices}
+                "steps_done": int(tr.final_state.step), "n_vertices": sy.n_vertices, **_model_facts(sy, mk, None)}
     f = f - f.mean(axis=0)
     ls, per = proj.per_l(f * f)  # (samples, l)
     mean, err = block_error(per, 16)
-    hkey = (spec["gamma"], spec["n_vertices"], p, spec["l_max"])
+    hkey = (spec["gamma"], spec["n_vertices"], p, spec["l_max"]) + (() if mk is None else (nu, mk))
     if hkey not in _HARM:  # the mesh's harmonic <f_lm^2>/kT: the same for every seed and Tbar
         harm1, _ = discrete_spectrum(sy.hessian(xm, p), xm, proj, 1.0)
         _HARM[hkey] = proj.per_l(harm1)[1]
@@ -161,23 +201,30 @@ def spectrum_point(spec: dict) -> dict:
         "kT": kT, "p": p, "R0": sy.R0, "kappa": sy.kappa, "Y": sy.Y, "nu": sy.nu, "collapsed": collapsed,
         "tau_int_samples_l2_to_l5": taus, "sample_every": every, "samples": int(f.shape[0]), "seconds": tr.seconds,
         "gram_error": proj.gram_error(), "n_vertices": sy.n_vertices, "mean_edge": sy.mean_edge(),
-        "stopped": tr.stopped, "kernel_hash": sy.info["input_hash"],
+        "stopped": tr.stopped, "kernel_hash": sy.info["input_hash"], **_model_facts(sy, mk, None),
     }
 
 
 def wait_point(spec: dict) -> dict:
-    """Waiting time to collapse at fixed p: spec keys gamma, n_vertices, tbar, p_ratio_mesh, seed, max_steps."""
+    """Waiting time to collapse at fixed p: spec keys gamma, n_vertices, tbar, p_ratio_mesh, seed, max_steps
+    (optional: nu, model, model_params as ramp_point: p_ratio_mesh over the model's own mesh threshold, the
+    equilibration_ratio in units of p_c(model))."""
     from shellbuckle.simulate.collapse import compression_slope, waiting_time
 
-    sy = _system(spec["gamma"], spec["n_vertices"])
-    pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"])
+    model, mp, mk, nu = _model_of(spec)
+    if mk is None:
+        sy = _system(spec["gamma"], spec["n_vertices"], nu)
+        pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"], nu)
+    else:
+        sy = _system(spec["gamma"], spec["n_vertices"], nu, model, mp)
+        pc0m = mesh_pc0_cached(spec["gamma"], spec["n_vertices"], nu, model, mp)
     it = _integrator(spec, sy.kT_of_tbar(spec["tbar"]))
     p_ratio = spec["p_ratio_mesh"] * pc0m / sy.pc0
-    pe = spec.get("equilibration_ratio", 0.0)
+    pe = spec.get("equilibration_ratio", 0.0) * (1.0 if mk is None else sy.pc_ratio)
     t = waiting_time(sy, it, p_ratio, spec["seed"], pe, spec.get("equilibration_steps", 2000), spec["max_steps"],
                      slope=compression_slope(sy, pe * sy.pc0))
     return {"waiting_time": t if math.isfinite(t) else None, "censored_at": spec["max_steps"] * it.dt,
-            "p_ratio": p_ratio, "pc0_mesh_ratio": pc0m / sy.pc0}
+            "p_ratio": p_ratio, "pc0_mesh_ratio": pc0m / sy.pc0, **_model_facts(sy, mk, pc0m)}
 
 
 KINDS = {"ramps": ramp_point, "spectra": spectrum_point, "waits": wait_point}
@@ -235,8 +282,14 @@ def spectrum_grid() -> list[dict]:
 # stay where they are; every result records the kernel's input hash.
 
 
+def default_p_start(tbar: float) -> float:
+    """The studies' starting pressure of a ramp (p/p_c(0), or p/p_c(model)): 0.2 up to Tbar 1, 0 up to 10, -0.4
+    above (a thermal shell collapses below p_c(0) there)."""
+    return 0.2 if tbar <= 1 else (0.0 if tbar <= 10 else -0.4)
+
+
 def _ramp(gamma, nv, tbar, rate, seed, **kw):
-    p_start = 0.2 if tbar <= 1 else (0.0 if tbar <= 10 else -0.4)
+    p_start = default_p_start(tbar)
     dt = kw.pop("dt", DT)
     return {"kind": "ramps", "gamma": gamma, "n_vertices": nv, "tbar": tbar, "rate": rate, "p_start": p_start,
             "seed": seed, "max_steps": int(1.6 / rate / dt), "onset": True, "kernel": "principal-stretch",
@@ -253,13 +306,13 @@ def ps_ramp_grid() -> list[dict]:
     return pts
 
 
-def mass_scaled(nv: int, ref: int = 642) -> dict:
+def mass_scaled(nv: int, ref: int = 642, dt: float = DT, equilibration_steps: int = 2000) -> dict:
     """Mass per coordinate ref/nv (the shell's total mass, hence its slow dynamics, fixed) and dt ~ sqrt(mass).
 
     The stiffest (stretching) modes have omega_max^2 ~ Y/m independent of the mesh, so dt = DT sqrt(m) keeps
     omega_max dt; the equilibration keeps its duration in time units (2000 DT)."""
     m = ref / nv
-    return {"mass": m, "dt": DT * math.sqrt(m), "equilibration_steps": round(2000 / math.sqrt(m))}
+    return {"mass": m, "dt": dt * math.sqrt(m), "equilibration_steps": round(equilibration_steps / math.sqrt(m))}
 
 
 def ps_mesh_grid() -> list[dict]:

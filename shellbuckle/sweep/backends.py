@@ -124,9 +124,9 @@ class SerialBackend:
     def __init__(self):
         self.workers = 1
 
-    def run(self, chunks, args):
+    def run(self, chunks, args, fn=compute_chunk):
         for c in chunks:
-            yield compute_chunk(c, *args)
+            yield fn(c, *args)
 
     def roundtrip(self) -> float:
         return 0.0
@@ -187,14 +187,14 @@ class ProcessBackend:
             times.append(time.perf_counter() - t0)
         return statistics.median(times)
 
-    def run(self, chunks, args):
+    def run(self, chunks, args, fn=compute_chunk):
         from concurrent.futures import as_completed
         from concurrent.futures.process import BrokenProcessPool
 
         remaining = dict(enumerate(chunks))
         restarts = 0
         while remaining:
-            futures = {self.pool.submit(compute_chunk, c, *args): i for i, c in remaining.items()}
+            futures = {self.pool.submit(fn, c, *args): i for i, c in remaining.items()}
             try:
                 for f in as_completed(futures):
                     res = f.result()
@@ -246,10 +246,10 @@ class DaskBackend:
             times.append(time.perf_counter() - t0)
         return statistics.median(times)
 
-    def run(self, chunks, args):
+    def run(self, chunks, args, fn=compute_chunk):
         from distributed import as_completed
 
-        futures = self.client.map(compute_chunk, chunks, *[[a] * len(chunks) for a in args], pure=False, retries=2)
+        futures = self.client.map(fn, chunks, *[[a] * len(chunks) for a in args], pure=False, retries=2)
         try:
             for f in as_completed(futures):
                 res = f.result()

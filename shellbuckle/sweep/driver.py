@@ -24,8 +24,9 @@ from shellbuckle.sweep.backends import (
     default_workers,
 )
 from shellbuckle.sweep.journal import Lock, ResultsFile, parquet_bodies, require_pyarrow, write_parquet
-from shellbuckle.sweep.rows import reindex
-from shellbuckle.sweep.spec import OutputMismatch, SpecError, SweepError, load_spec, require_regular
+from shellbuckle.sweep.rows import HEADER, reindex
+from shellbuckle.sweep.simulation import SimulationSpec, compute_sim_chunk, load_any
+from shellbuckle.sweep.spec import OutputMismatch, SpecError, SweepError, require_regular
 
 
 @dataclass
@@ -87,15 +88,17 @@ class SweepReport:
         return s
 
 
-def _calibrate(pending, args, report, out_file):
-    """Time a few points spread over the pending ones (their rows are kept); seconds per point."""
-    k = min(4, len(pending))
+def _calibrate(pending, fn, args, report, out_file, k: int = 4):
+    """Time up to k points spread over the pending ones (their rows are kept); seconds per point (None: k = 0)."""
+    k = min(k, len(pending))
+    if k == 0:
+        return pending, None
     picks = sorted({round(i * (len(pending) - 1) / max(1, k - 1)) for i in range(k)})
     chosen = [pending[i] for i in picks]
     times, lines = [], []
     for p in chosen:
         t0 = time.perf_counter()
-        res = compute_chunk([p], *args)
+        res = fn([p], *args)
         times.append(time.perf_counter() - t0)
         lines += res["lines"]
         report.errors += res["errors"]
@@ -178,7 +181,9 @@ def _chunk_size(backend, per_point: float, pending: list, chunk: int | None) -> 
     """Points per task: ``chunk``, or ~0.5 s (serial), 0.25 s (processes), 1 s (Dask) of work, and on a parallel
     backend at least 4 tasks per worker (every worker busy to the end)."""
     target = {"serial": 0.5, "processes": 0.25, "dask": 1.0}[backend.name]
-    if chunk is None:
+    if chunk is None and per_point is None:  # not calibrated (a simulation sweep on Dask): one point per task
+        size = 1
+    elif chunk is None:
         size = max(1, round(target / max(per_point, 1e-6)))
         if backend.name != "serial":  # enough tasks to keep every worker busy to the end
             size = min(size, max(1, math.ceil(len(pending) / (4 * backend.workers))))
@@ -196,11 +201,20 @@ class _Run:
         self.spec, self.out, self.log, self.stream, self.progress = spec, out, log, stream, progress
         self.points = spec.points()
         self.report = SweepReport(out=str(out.shown), total=len(self.points))
-        self.rf = ResultsFile(out.journal)
         self.backend = None
         self.bar = None
-        spec_cells = (spec.barrier_model, tuple(spec.accuracy_cells()))
-        self.args = (spec_cells, dataclasses.asdict(spec.accuracy), spec.barrier_model, spec.model, spec.model_params)
+        self.simulation = isinstance(spec, SimulationSpec)
+        if self.simulation:  # collapse ramps: their own rows (sweep/simulation.py), CSV only
+            if out.parquet:
+                raise OutputMismatch(f"--out {out.shown}: a simulation sweep writes CSV; give a name not ending "
+                                     "in .parquet")
+            self.fn, self.args = compute_sim_chunk, ()
+            self.rf = ResultsFile(out.journal, spec.header)
+        else:
+            spec_cells = (spec.barrier_model, tuple(spec.accuracy_cells()))
+            self.fn, self.args = compute_chunk, (spec_cells, dataclasses.asdict(spec.accuracy), spec.barrier_model,
+                                                 spec.model, spec.model_params)
+            self.rf = ResultsFile(out.journal, HEADER)
 
     def open(self, resume: bool) -> list:
         """Create the journal, or (resume) read the rows done and drop a torn tail; the points still to compute."""
@@ -233,7 +247,9 @@ class _Run:
         """Calibrate on a few points, choose the backend and the chunk size, compute the rest; returns the wall
         time of the parallel phase."""
         report = self.report
-        pending, per_point = _calibrate(pending, self.args, report, self.rf)
+        # a simulation point runs for minutes to hours: one calibration point here, none before a Dask cluster
+        k = (0 if self.backend is not None else 1) if self.simulation else 4
+        pending, per_point = _calibrate(pending, self.fn, self.args, report, self.rf, k)
         if self.backend is None:
             n = default_workers() if workers is None else workers
             self.backend = SerialBackend() if n == 1 or len(pending) <= 1 else ProcessBackend(n, log=self.log)
@@ -241,18 +257,18 @@ class _Run:
         report.backend, report.workers = backend.name, backend.workers
         w = backend.workers
         size = report.chunk = _chunk_size(backend, per_point, pending, chunk)
-        self.log(
-            f"sweep: {len(self.points)} points, {report.resumed} already done; calibration "
-            f"{1e3 * per_point:.1f} ms/point (first {report.first_point_seconds:.2f} s incl. loading kernels); "
-            f"{len(pending)} to go on {backend.name} x {w} in chunks of {size}: "
-            f"ETA {format_duration(len(pending) * per_point / w)}"
-        )
+        cal = ("no calibration (a simulation sweep on Dask)" if per_point is None else
+               f"calibration {1e3 * per_point:.1f} ms/point (first {report.first_point_seconds:.2f} s incl. loading "
+               "kernels)")
+        eta = "" if per_point is None else f": ETA {format_duration(len(pending) * per_point / w)}"
+        self.log(f"sweep: {len(self.points)} points, {report.resumed} already done; {cal}; "
+                 f"{len(pending)} to go on {backend.name} x {w} in chunks of {size}{eta}")
         if backend.name != "serial" and pending:
             report.roundtrip_seconds = backend.roundtrip()
         self.bar = Progress(len(self.points), done=len(self.points) - len(pending), stream=self.stream,
-                            enabled=self.progress, seconds_per_unit=per_point / w)
+                            enabled=self.progress, seconds_per_unit=None if per_point is None else per_point / w)
         t_par = time.perf_counter()
-        for res in backend.run(_chunks(pending, size), self.args):
+        for res in backend.run(_chunks(pending, size), self.args, self.fn):
             self._add(res)
         self.bar.close()
         return time.perf_counter() - t_par
@@ -319,7 +335,7 @@ def run_sweep(
     stream = stream if stream is not None else sys.stderr
     t_start = time.perf_counter()
     workers, chunk = _checked_options(workers, chunk, scheduler)
-    spec = load_spec(spec)
+    spec = load_any(spec)
     run = _Run(spec, _Output.of(out), log if log is not None else _lines_to(stream), stream, progress)
     if scheduler is not None:  # connect first: a cluster that is not there fails before anything is written
         run.backend = DaskBackend(scheduler)

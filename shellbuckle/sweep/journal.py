@@ -16,8 +16,9 @@ from shellbuckle.sweep.spec import OutputMismatch, SweepError
 class ResultsFile:
     """Append-only CSV journal of sealed rows; rewritten only atomically (temp file + os.replace)."""
 
-    def __init__(self, path: Path):
+    def __init__(self, path: Path, header: str = HEADER):
         self.path = Path(path)
+        self.header = header  # the header of a critical-pressure sweep, or of a simulation sweep
 
     def _atomic_write(self, text: str) -> None:
         tmp = self.path.with_name(f".{self.path.name}.{os.getpid()}.tmp")
@@ -33,7 +34,7 @@ class ResultsFile:
         _fsync_dir(self.path.parent)
 
     def create(self) -> None:
-        self._atomic_write(HEADER)
+        self._atomic_write(self.header)
 
     def load(self) -> tuple[dict, int]:
         """Intact rows by point id, and how many torn, corrupt or duplicate lines were dropped."""
@@ -45,11 +46,11 @@ class ResultsFile:
                 lines.append(b.decode("utf-8"))
             except UnicodeDecodeError:
                 lines.append(None)
-        if not lines or lines[0] != HEADER:
+        if not lines or lines[0] != self.header:
             got = (lines[0] or "(not UTF-8)").rstrip("\n") if lines else "(empty file)"
             raise OutputMismatch(
                 f"{self.path}: the header is not that of a sweep output of this version; "
-                f"expected {HEADER.rstrip()!r}, found {got!r}"
+                f"expected {self.header.rstrip()!r}, found {got!r}"
             )
         rows, dropped = {}, 0
         for line in lines[1:]:
@@ -65,11 +66,11 @@ class ResultsFile:
         return rows, dropped
 
     def rewrite(self, bodies) -> None:
-        self._atomic_write(HEADER + "".join(seal(b) for b in bodies))
+        self._atomic_write(self.header + "".join(seal(b) for b in bodies))
 
     def write_sealed(self, lines) -> None:
         """The file as the header and these complete (sealed) lines, atomically."""
-        self._atomic_write(HEADER + "".join(lines))
+        self._atomic_write(self.header + "".join(lines))
 
     def append(self, lines: list[str]) -> None:
         with errors.naming(self.path), open(self.path, "a", newline="") as fh:

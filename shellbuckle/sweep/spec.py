@@ -23,7 +23,7 @@ except ImportError:  # Python 3.10
 AXES = ("criterion", "tbar", "gamma", "nu", "ln_time_ratio")
 REQUIRED_AXES = ("criterion", "tbar", "gamma")
 AXIS_DEFAULTS = {"nu": (1.0 / 3.0,), "ln_time_ratio": (1.0,)}
-TOP_KEYS = ("title", "barrier_model", "axes", "accuracy", "model", "model_params")
+TOP_KEYS = ("title", "barrier_model", "axes", "accuracy", "model", "model_params", "kind")
 
 
 class SpecError(InputError):
@@ -140,6 +140,9 @@ class SweepSpec:
         unknown = sorted(set(d) - set(TOP_KEYS))
         if unknown:
             raise SpecError(f"spec: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(TOP_KEYS)}")
+        if d.get("kind", "pc") != "pc":
+            raise SpecError(f"kind = {d['kind']!r}: allowed: \"pc\" (critical pressures, the default) or "
+                            "\"simulation\" (collapse ramps of the sampler, docs/reference/sweeps.md)")
         axes_in = d.get("axes")
         if not isinstance(axes_in, dict):
             raise SpecError(f"spec: the table [axes] is required (axes: {', '.join(AXES)})")
@@ -179,7 +182,9 @@ class SweepSpec:
         return cls(axes=axes, accuracy=accuracy, barrier_model=bm, title=title, model=model, model_params=mparams)
 
     @classmethod
-    def from_toml(cls, path) -> SweepSpec:
+    def from_toml(cls, path, from_dict=None) -> SweepSpec:
+        """The spec in the TOML file ``path``, validated by ``from_dict`` (default cls.from_dict; a simulation
+        sweep's SimulationSpec.from_dict); every error names the file."""
         require_regular(path, "spec", must_exist=True)
         try:
             with open(path, "rb") as fh:
@@ -192,7 +197,7 @@ class SweepSpec:
         except UnicodeDecodeError as exc:
             raise SpecError(f"{path}: not UTF-8 text ({exc.reason} at byte {exc.start})") from None
         try:
-            return cls.from_dict(d)
+            return (from_dict or cls.from_dict)(d)
         except SpecError as exc:
             raise SpecError(f"{path}: {exc}") from None
 
