@@ -113,6 +113,8 @@ def _axis(name: str, value) -> tuple:
             out.append(params.check(_AXIS_RANGES[name], v, where))
         except InputError as exc:
             raise SpecError(str(exc)) from None
+        if name == "rate" and not out[-1] > 0.0:
+            raise SpecError(f"{where} = {v!r}: a ramp needs a rate > 0 (p/p_c per time unit)")
     return _no_duplicates(name, tuple(out))
 
 
@@ -198,8 +200,6 @@ class SimulationSpec:
 
         out = []
         for i, vals in enumerate(itertools.product(*(self.axes[k] for k in SIM_AXES))):
-            if vals[3] <= 0.0:
-                raise SpecError(f"axes.rate = {vals[3]!r}: a ramp needs a rate > 0")
             ramp = self.ramp_spec(*vals)
             out.append(SimPoint(i, point_id(ramp), vals, ramp))
         return out

@@ -137,12 +137,12 @@ class SweepSpec:
     def _from_dict(cls, d: dict) -> SweepSpec:
         if not isinstance(d, dict):
             raise SpecError(f"spec = {d!r}: must be a table")
-        unknown = sorted(set(d) - set(TOP_KEYS))
-        if unknown:
-            raise SpecError(f"spec: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(TOP_KEYS)}")
         if d.get("kind", "pc") != "pc":
             raise SpecError(f"kind = {d['kind']!r}: allowed: \"pc\" (critical pressures, the default) or "
                             "\"simulation\" (collapse ramps of the sampler, docs/reference/sweeps.md)")
+        unknown = sorted(set(d) - set(TOP_KEYS))
+        if unknown:
+            raise SpecError(f"spec: unknown key(s) {', '.join(unknown)}; valid keys: {', '.join(TOP_KEYS)}")
         axes_in = d.get("axes")
         if not isinstance(axes_in, dict):
             raise SpecError(f"spec: the table [axes] is required (axes: {', '.join(AXES)})")
