@@ -1,4 +1,5 @@
-"""The `accuracy` command: the work-precision tables of shellbuckle/rg/accuracy.py, printed (and plotted)."""
+"""The `accuracy` command: the work-precision tables of shellbuckle/rg/accuracy.py, printed (and plotted), and
+with --sampler the thermal sampler's table (shellbuckle/simulate/cost.py: seeds -> standard error of p_c -> CPU)."""
 
 from __future__ import annotations
 
@@ -60,7 +61,46 @@ def plot(wp, path):
     plt.close(fig)
 
 
+def print_sampler(t: dict, log=print) -> None:
+    """The sampler table of simulate.cost.sampler_table: per rate, seeds -> standard error of p_c -> CPU time."""
+    log(f"Thermal criterion (collapse ramps) at gamma = {t['gamma']:g}, {t['n_vertices']} vertices, Tbar = "
+        f"{t['tbar']:g}: the standard error of p_c/p_c(0) over n seeds against CPU time")
+    log(f"measured: {t['seeds']} ramps per rate on this machine (one core); SE = s/sqrt(n) with s the seeds' sample "
+        "std, CPU = n x the measured CPU per ramp; rows above the measured seeds are extrapolated (*)")
+    for r in t["rates"]:
+        log(f"rate {r['rate']:g} p_c(0)/time: {r['steps_per_ramp']:.0f} steps and {r['cpu_per_ramp']:.2f} s CPU per "
+            f"ramp; p_c/p_c(0) = {r['mean']:.4f}, s = {r['std']:.4f} (+- {100 * r['std_rel_uncertainty']:.0f} %), "
+            f"{r['answered']}/{r['ramps']} ramps collapsed")
+        log(f"  {'seeds':>6s} {'SE(p_c)/p_c(0)':>15s} {'CPU':>10s}")
+        for row in r["rows"]:
+            log(f"  {row['seeds']:6d} {row['se']:15.4f} {row['cpu_seconds']:9.1f}s" + ("" if row["measured"] else " *"))
+    if len(t["rates"]) > 1:
+        m = [r["mean"] for r in t["rates"]]
+        log(f"ramp-rate bias: p_c(rate {t['rates'][0]['rate']:g}) - p_c(rate {t['rates'][-1]['rate']:g}) = "
+            f"{m[0] - m[-1]:+.4f} p_c(0) (a slower ramp lowers p_c where collapse is activated: a bias no number of "
+            "seeds removes)")
+
+
+def cmd_sampler(a) -> int:
+    from shellbuckle.progress import Progress
+    from shellbuckle.simulate.cost import sampler_table
+
+    from shellbuckle import errors, params
+
+    rates = tuple(params.check("p_rate", r, "--sampler-rates") for r in a.sampler_rates)
+    if any(r <= 0.0 for r in rates):
+        raise errors.InputError(f"--sampler-rates = {' '.join(map(repr, a.sampler_rates))}: ramp rates must be > 0")
+    if a.sampler_seeds < 2:
+        raise errors.InputError(f"--sampler-seeds = {a.sampler_seeds}: the spread of p_c needs at least 2 seeds")
+    with Progress(len(rates) * a.sampler_seeds, label="ramps", enabled=not a.no_progress) as bar:
+        t = sampler_table(a.sampler_gamma, a.sampler_vertices, a.sampler_tbar, rates, a.sampler_seeds, progress=bar)
+    print_sampler(t)
+    return 0
+
+
 def cmd_accuracy(a) -> int:
+    if getattr(a, "sampler", False):
+        return cmd_sampler(a)
     from shellbuckle import models
     from shellbuckle.cli import options
     from shellbuckle.progress import Progress
@@ -96,4 +136,21 @@ def add_cli(sub):
     p.add_argument("--plot", help="write a work-precision PNG here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     options.add_model_args(p)
+    add_sampler_args(p)
     p.set_defaults(func=cmd_accuracy)
+
+
+def add_sampler_args(p) -> None:
+    """--sampler and its settings (cheap defaults: 642 vertices at gamma 1e3, 4 seeds at two rates, ~30 s)."""
+    from shellbuckle.cli import options
+    from shellbuckle.simulate import ranges  # noqa: F401  (registers the sim_* ranges)
+
+    g = p.add_argument_group("sampler table (--sampler: instead of the flow's tables)")
+    g.add_argument("--sampler", action="store_true", help="the thermal sampler's table: seeds -> standard error "
+                   "of p_c -> CPU time, from measured ramps")
+    options.add_argument(g, "--sampler-gamma", "sim_gamma", "gamma of the sampler table", default=1e3)
+    options.add_argument(g, "--sampler-vertices", "sim_vertices", "vertices of its mesh", default=642)
+    options.add_argument(g, "--sampler-tbar", "tbar", "its Tbar", default=10.0)
+    options.add_argument(g, "--sampler-seeds", "seed", "ramps per rate (>= 2)", default=4)
+    g.add_argument("--sampler-rates", type=float, nargs="+", default=[2e-3, 1e-3],
+                   help="ramp rates d(p/p_c(0))/dt (default 2e-3 1e-3)")
