@@ -185,3 +185,35 @@ def test_the_study_spec_is_valid_and_its_points_are_resolved():
     assert spec.axes["gamma"] == (1e5,) and spec.axes["tbar"] == (1.0, 10.0, 100.0)
     assert len(spec.axes["n_vertices"]) == 2 and min(spec.axes["n_vertices"]) >= resolved_vertices(1e5)
     assert l_el(1e5) > 0 and len({p.point_id for p in spec.points()}) == len(spec.points())
+
+
+def test_the_sampler_table_is_the_spread_of_real_ramps_and_its_cost_extrapolates(capsys):
+    """accuracy --sampler on 42 vertices: its spread is the sample std of ramp_point's p_c over the same seeds (run
+    again here, bit for bit), SE = s/sqrt(n), CPU = n x CPU per ramp; cost.ramp_steps predicts a ramp's steps from its collapse
+    pressure to within one sample (20 steps)."""
+    import math
+    import statistics
+
+    from shellbuckle import cli
+    from shellbuckle.simulate import cost
+
+    t = cost.sampler_table(300.0, 42, 1.0, rates=(5e-3,), seeds=2, ns=(1, 2, 12))
+    (r,) = t["rates"]
+    direct = []
+    for seed in (1, 2):
+        spec = {"kind": "ramps", "gamma": 300.0, "n_vertices": 42, "tbar": 1.0, "rate": 5e-3,
+                "p_start": grid.default_p_start(1.0), "seed": seed, "max_steps": int(1.6 / 5e-3 / grid.DT),
+                "mesh_pc0": False}
+        out = grid.ramp_point(spec)
+        direct.append(out["p_ratio"])
+        assert abs(cost.ramp_steps(spec, out["p_ratio"]) - (2000 + out["steps"])) <= 20
+    assert r["std"] == statistics.stdev(direct) and r["mean"] == statistics.mean(direct) and r["std"] > 0
+    assert [row["se"] for row in r["rows"]] == [r["std"] / math.sqrt(n) for n in (1, 2, 12)]
+    assert [row["measured"] for row in r["rows"]] == [True, True, False]
+    assert r["rows"][2]["cpu_seconds"] == pytest.approx(12 * r["cpu_per_ramp"], rel=1e-12)
+    assert cli.main(["accuracy", "--sampler", "--sampler-gamma", "300", "--sampler-vertices", "42", "--sampler-seeds",
+                     "2", "--sampler-rates", "1e-2", "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert "SE(p_c)/p_c(0)" in text and "extrapolated" in text and "42 vertices" in text
+    assert cli.main(["accuracy", "--sampler", "--sampler-rates", "0", "--no-progress"]) == 2
+    assert "--sampler-rates" in capsys.readouterr().err
