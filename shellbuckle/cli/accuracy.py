@@ -82,10 +82,9 @@ def print_sampler(t: dict, log=print) -> None:
 
 
 def cmd_sampler(a) -> int:
+    from shellbuckle import errors, params
     from shellbuckle.progress import Progress
     from shellbuckle.simulate.cost import sampler_table
-
-    from shellbuckle import errors, params
 
     rates = tuple(params.check("p_rate", r, "--sampler-rates") for r in a.sampler_rates)
     if any(r <= 0.0 for r in rates):
