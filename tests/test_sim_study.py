@@ -217,3 +217,17 @@ def test_the_sampler_table_is_the_spread_of_real_ramps_and_its_cost_extrapolates
     assert "SE(p_c)/p_c(0)" in text and "extrapolated" in text and "42 vertices" in text
     assert cli.main(["accuracy", "--sampler", "--sampler-rates", "0", "--no-progress"]) == 2
     assert "--sampler-rates" in capsys.readouterr().err
+
+
+def test_a_simulation_sweep_loads_as_a_dataset_over_its_axes(serial_csv):
+    from shellbuckle.sweep import load
+
+    pytest.importorskip("xarray")
+    ds = load(serial_csv)
+    assert tuple(ds.sizes) == ("gamma", "n_vertices", "tbar", "rate", "seed") and ds.sizes["seed"] == 3
+    got = rows(serial_csv)
+    assert list(ds["status"].values.ravel()) == [r["status"] for r in got]
+    assert ds.attrs["points"] == 6 and ds.attrs["points_ok"] == 0  # under_resolved: outputs NaN, as sweep.load
+    assert list(ds["steps"].values.ravel()) == [float(r["steps"]) for r in got]  # counts are kept
+    assert list(ds["p_start"].values.ravel()) == [float(r["p_start"]) for r in got]  # inputs are kept
+    assert bool(ds["V_eq_start"].isnull().all())

@@ -193,14 +193,25 @@ def to_dataset(rows: list[dict], source: str = "", spec=None):
     return ds
 
 
+def _first_line(path: Path) -> str:
+    with open(path, "rb") as fh:
+        return fh.readline().decode("utf-8", "replace")
+
+
 def load(path, squeeze: bool = False, spec=None):
-    """A sweep output (CSV, Parquet, netCDF, or the journal of an unfinished sweep) as an xarray.Dataset.
+    """A sweep output (CSV, Parquet, netCDF, or the journal of an unfinished sweep) as an xarray.Dataset; a
+    simulation sweep's CSV (``kind = "simulation"``) over its own axes (sweep/simulation.py, sim_dataset).
 
     squeeze=True drops the axes with a single value.  spec: the sweep's spec, for
     an unfinished sweep (without it the axes hold only the values some row has).
     """
     path = Path(path)
     _require_xarray()
+    from shellbuckle.sweep import simulation
+
+    if path.suffix == ".csv" and path.exists() and _first_line(path) == simulation.SIM_HEADER:
+        ds = simulation.sim_dataset(simulation.read_sim_rows(path), source=str(path))  # a simulation sweep
+        return ds.squeeze() if squeeze else ds
     if path.suffix == ".nc" and path.exists():
         import xarray as xr
 

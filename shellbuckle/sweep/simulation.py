@@ -277,3 +277,58 @@ def compute_sim_chunk(points: list) -> dict:
     return {"lines": lines, "n": len(points), "errors": n_errors, "untrusted": untrusted,
             "compute_seconds": time.perf_counter() - t_chunk, "cpu_seconds": time.process_time() - cpu_chunk,
             "first_point_seconds": first, "pid": os.getpid()}
+
+
+_INT = {"index", "n_vertices", "seed", "max_steps", "equilibration_steps", "steps", "mesh_vertices"}
+_BOOL = {"mesh_pc0", "crumpled", "resolved", "converged", "trusted"}
+_STR = {"point_id", "status", "note", "kernel_hash", "model_kernel_hash", "flags", "model", "model_params", "extra",
+        "row_crc"}
+
+
+def _typed(name: str, text: str):
+    if text == "" and name not in _STR:
+        return None
+    if name in _STR:
+        return text
+    if name in _BOOL:
+        return text == "True"
+    return int(text) if name in _INT else float(text)
+
+
+def read_sim_rows(path) -> list[dict]:
+    """The rows of a simulation sweep's CSV (finished or a journal; torn lines dropped) as typed dicts, by index."""
+    import csv
+
+    from shellbuckle.sweep.journal import ResultsFile
+
+    bodies, _ = ResultsFile(path, SIM_HEADER).load()
+    rows = [dict(zip(SIM_COLUMNS[:-1], next(csv.reader([b])))) for b in bodies.values()]
+    return sorted(({k: _typed(k, v) for k, v in r.items()} for r in rows), key=lambda r: r["index"])
+
+
+def sim_dataset(rows: list[dict], source: str = ""):
+    """Rows of a simulation sweep as an xarray.Dataset over the axes SIM_AXES (values in grid order): every
+    numeric column a variable, NaN where the row is missing or its status is not "ok" (as sweep.load)."""
+    import numpy as np
+    import xarray as xr
+
+    coords = {d: list(dict.fromkeys(r[d] for r in rows)) for d in SIM_AXES}
+    pos = {d: {v: i for i, v in enumerate(coords[d])} for d in SIM_AXES}
+    shape = tuple(len(coords[d]) for d in SIM_AXES)
+    where = [tuple(pos[d][r[d]] for d in SIM_AXES) for r in rows]
+    data = {}
+    status = np.full(shape, "missing", dtype=object)
+    for w, r in zip(where, rows):
+        status[w] = r["status"]
+    data["status"] = (SIM_AXES, status.astype(str))
+    for c in SIM_COLUMNS:
+        if c in SIM_AXES or c in _STR or c == "index":
+            continue
+        arr = np.full(shape, math.nan)
+        for w, r in zip(where, rows):
+            v = r.get(c)
+            arr[w] = math.nan if v is None or (r["status"] != "ok" and c in RECORD_COLUMNS and c not in
+                                                ("seconds", "cpu_seconds", "steps")) else float(v)
+        data[c] = (SIM_AXES, arr)
+    return xr.Dataset(data, coords=coords, attrs={"source": str(source), "kind": KIND, "points": int(np.prod(shape)),
+                                                  "points_ok": int((status == "ok").sum())})
