@@ -15,7 +15,10 @@ chunks complete, so a torn last line (a killed sweep) fails its CRC and is dropp
 on ``--resume``, which recomputes only the points whose rows are missing.  When
 all points are done the file is rewritten once, atomically, in grid order.
 
-Its parts: spec.py (SweepSpec, Point, load_spec, the errors),
+A spec with ``kind = "simulation"`` sweeps collapse ramps of the thermal sampler instead (seeds, ramp rates,
+meshes, gamma and Tbar as axes; simulation.py): the same journal, resume and backends, its own columns.
+
+Its parts: spec.py (SweepSpec, Point, load_spec, the errors), simulation.py (SimulationSpec, its rows),
 rows.py (columns, cells, CRC-sealed rows), journal.py (ResultsFile, the lock, Parquet),
 backends.py (compute_chunk, serial / processes / Dask), driver.py (run_sweep, SweepReport),
 dataset.py (load: an xarray.Dataset).
@@ -28,6 +31,7 @@ from shellbuckle.sweep.dataset import load
 from shellbuckle.sweep.driver import SweepReport, run_sweep
 from shellbuckle.sweep.journal import ResultsFile, parquet_bodies, write_parquet
 from shellbuckle.sweep.rows import COLUMNS, HEADER, VOLATILE_COLUMNS, render_row
+from shellbuckle.sweep.simulation import SIM_COLUMNS, VOLATILE_SIM_COLUMNS, SimulationSpec, load_any
 from shellbuckle.sweep.spec import AXES, OutputMismatch, Point, SpecError, SweepError, SweepSpec, load_spec
 
 __all__ = [
@@ -36,6 +40,9 @@ __all__ = [
     "HEADER",
     "VOLATILE_COLUMNS",
     "OutputMismatch",
+    "SIM_COLUMNS",
+    "SimulationSpec",
+    "VOLATILE_SIM_COLUMNS",
     "Point",
     "ResultsFile",
     "SpecError",
@@ -45,6 +52,7 @@ __all__ = [
     "compute_chunk",
     "default_start_method",
     "load",
+    "load_any",
     "load_spec",
     "parquet_bodies",
     "render_row",
