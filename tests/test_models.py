@@ -360,3 +360,39 @@ def test_a_model_folder_not_from_one_derivation_is_refused(tamper, must, tmp_pat
         (folder / "contract.py").unlink()
     with pytest.raises(InputError, match=re.escape(must)):
         load(str(folder))
+
+
+def test_sweep_and_run_commands_take_model_and_set(tmp_path, capsys):
+    """`shellbuckle sweep|run --model NAME --set k=v` override the file's model (issue 22: every command)."""
+    import csv
+    import json
+
+    from shellbuckle.cli import main
+
+    spec = tmp_path / "s.toml"
+    spec.write_text('[axes]\ncriterion = "kn"\ntbar = [1.0]\ngamma = [1e8]\n')
+    rows = {}
+    for name, extra in (("paper", []), ("tension", ["--model", "tension", "--set", "tension=0.5"])):
+        out = tmp_path / f"{name}.csv"
+        assert main(["sweep", str(spec), "--out", str(out), "--workers", "1", "--no-progress", *extra]) == 0
+        rows[name] = next(csv.DictReader(out.open()))
+    assert float(rows["tension"]["pc_ratio"]) == pytest.approx(float(rows["paper"]["pc_ratio"]) + 0.5, abs=2e-6)
+    assert "tension" in rows["tension"]["extra"] and "tension" not in rows["paper"]["extra"]
+    # --set alone updates the file's parameters
+    spec2 = tmp_path / "t.toml"
+    spec2.write_text('model = "tension"\n' + spec.read_text() + '[model_params]\ntension = 0.5\n')
+    out = tmp_path / "t.csv"
+    assert main(["sweep", str(spec2), "--out", str(out), "--workers", "1", "--no-progress", "--set", "tension=1"]) == 0
+    assert float(next(csv.DictReader(out.open()))["pc_ratio"]) == pytest.approx(float(rows["paper"]["pc_ratio"]) + 1,
+                                                                                abs=2e-6)
+    assert main(["sweep", str(spec), "--out", str(tmp_path / "x.csv"), "--set", "nope=1"]) == 2
+
+    scene = tmp_path / "sc.toml"
+    scene.write_text('outputs = ["pc"]\n[shell]\ngamma = 1e8\nnu = 0.3\n[conditions]\ntbar = 1.0\n[effects]\n'
+                     'renormalization = ["kn"]\n')
+    capsys.readouterr()
+    assert main(["run", str(scene), "--json", "--model", "tension", "--set", "tension=0.5"]) == 0
+    sc = json.loads(capsys.readouterr().out)["scenes"][0]
+    assert sc["parameters"]["model"] == "tension" and sc["parameters"]["model_params"] == {"tension": 0.5}
+    (kn,) = sc["critical_pressures"]
+    assert kn["shell_model"] == "tension" and kn["pc_ratio"] == pytest.approx(0.725121 + 0.5, abs=2e-6)

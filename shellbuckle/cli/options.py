@@ -109,3 +109,14 @@ def model_choice(a) -> tuple:
     from shellbuckle.models import parse_sets
 
     return a.model, parse_sets(a.set)
+
+
+def model_overrides(a, file_params: dict | None = None) -> dict:
+    """The keys --model/--set replace in a spec or scene file ({} if neither is given): --model replaces the
+    file's model and its parameters (--set gives the new ones); --set alone updates the file's parameters."""
+    model, sets = model_choice(a)
+    if model is None and not sets:
+        return {}
+    if model is not None:
+        return {"model": model, "model_params": sets}
+    return {"model_params": {**(file_params or {}), **sets}}

@@ -13,9 +13,23 @@ from shellbuckle.cli import boundary, options
 from shellbuckle.scenes import SceneWarning, load_scene, report, run_scene
 
 
+def _with_model(sc, a):
+    """The scene with the command line's --model/--set (options.model_overrides), checked as a scene file's are."""
+    ov = options.model_overrides(a, sc.model_params)
+    if not ov:
+        return sc
+    import dataclasses
+
+    from shellbuckle.models import checked
+
+    model, params = checked(ov.get("model", sc.model), ov["model_params"])
+    return dataclasses.replace(sc, model=model, model_params=params)
+
+
 def cmd_run(a) -> int:
     """Errors propagate to the boundary (shellbuckle.cli.main, boundary.run_boundary): one line, exit 2/3/4."""
     scenes = [load_scene(p) for p in a.scenes] if a.scenes else _scenes.default_scenes()
+    scenes = [_with_model(sc, a) for sc in scenes]
     results = []
     for sc in scenes:
         with warnings.catch_warnings():
@@ -51,6 +65,8 @@ def add_cli(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON document")
     p.add_argument("--plot", metavar="DIR", help="write figures per scene into DIR (shellbuckle[plot]; docs/reference/api.md)")
     p.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default png)")
+    options.add_model_args(p)
+    p.epilog = "--model/--set replace each scene's model and model_params (--set alone updates its model_params)."
     p.set_defaults(func=cmd_run)
 
 

@@ -24,6 +24,8 @@ def _add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", default=None, help="Dask scheduler tcp://HOST:PORT (needs shellbuckle[dask])")
     options.add_argument(p, "--chunk", default=None, help="points per task (default: from a calibration)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    options.add_model_args(p)
+    p.epilog = "--model/--set replace the spec's model and model_params (--set alone updates its model_params)."
 
 
 def _say(text: str) -> None:
@@ -33,8 +35,22 @@ def _say(text: str) -> None:
 
 def cmd_sweep(a) -> int:
     """Errors propagate to the boundary (shellbuckle.cli.main or main below: boundary.report)."""
+    spec = a.spec
+    if a.model is not None or a.set:
+        import tomllib
+
+        from shellbuckle.sweep.simulation import load_any
+
+        file_params = {}
+        if a.model is None:  # --set alone: update the file's parameters (read again, validated by load_any)
+            try:
+                with open(a.spec, "rb") as fh:
+                    file_params = tomllib.load(fh).get("model_params", {})
+            except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
+                file_params = {}  # load_any reports the file's problem by name
+        spec = load_any(a.spec, options.model_overrides(a, file_params))
     rep = run_sweep(
-        a.spec,
+        spec,
         a.out,
         resume=a.resume,
         workers=a.workers,

@@ -213,13 +213,18 @@ def _from_dict(d):
     return SimulationSpec.from_dict(d) if is_simulation(d) else SweepSpec.from_dict(d)
 
 
-def load_any(spec):
-    """A SweepSpec or, for ``kind = "simulation"``, a SimulationSpec: from a TOML path, a dict or a spec."""
+def load_any(spec, overrides: dict | None = None):
+    """A SweepSpec or, for ``kind = "simulation"``, a SimulationSpec: from a TOML path, a dict or a spec.
+
+    overrides: top-level keys that replace the file's or dict's (the command line's --model/--set: model,
+    model_params); not with a spec object."""
     if isinstance(spec, (SweepSpec, SimulationSpec)):
+        if overrides:
+            raise TypeError("overrides apply to a TOML path or a dict, not to a validated spec")
         return spec
     if isinstance(spec, dict):
-        return _from_dict(spec)
-    return SweepSpec.from_toml(spec, from_dict=_from_dict)
+        return _from_dict({**spec, **(overrides or {})})
+    return SweepSpec.from_toml(spec, from_dict=lambda d: _from_dict({**d, **(overrides or {})}))
 
 
 def _record(out: dict) -> dict:
