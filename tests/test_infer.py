@@ -254,3 +254,21 @@ def test_tension_fit_recovers_sigma():
     for k, t in (("kappa", KAPPA), ("Y", Y), ("sigma", sigma)):
         assert abs(r.estimates[k] - t) < 3 * r.errors[k]
     assert r.errors["sigma"] < 0.5 * sigma and r.flags == []
+
+
+def test_buckling_model_takes_the_shell_model():
+    """A shell model's p_c enters the buckling fit: with a fixed tension tau every RG criterion's p_c shifts by
+    exactly tau p_c(0) (docs/notes/models.md), at T = 0 too (the model's classical p_c)."""
+    from shellbuckle.infer.buckling_fit import BucklingModel
+
+    kappa, Y = 1e-19, 1e-5
+    R0 = np.array([2e-6, 5e-6])
+    kT = np.array([4.1e-21, 0.0])
+    th = {"kappa": kappa, "Y": Y}
+    paper = BucklingModel("kn", 1 / 3, 1.0).p_c(R0, kT, th)
+    tens = BucklingModel("kn", 1 / 3, 1.0, shell_model="tension", model_params={"tension": 0.5}).p_c(R0, kT, th)
+    pc0 = np.array([cl.classical_pc(kappa, Y, r) for r in R0])
+    np.testing.assert_allclose(tens - paper, 0.5 * pc0, rtol=1e-5)
+    assert paper[1] == pytest.approx(pc0[1], rel=1e-15)
+    with pytest.raises(InputError, match="tension"):
+        BucklingModel("kn", 1 / 3, 1.0, shell_model="tension", model_params={"tension": 1e9})

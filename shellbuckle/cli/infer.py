@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import sys
 
+from shellbuckle.cli import options
 from shellbuckle.errors import InputError
 
 
@@ -87,8 +88,10 @@ def cmd_buckling(a) -> int:
 
     conditions = {k: getattr(a, k) for k in ("R0", "temperature", "kT", "nu", "ln_time_ratio")
                   if getattr(a, k) is not None}
+    model, params = options.model_choice(a)
     main = bk.buckling(a.file, criterion=a.criterion, material=a.material, start=_sets(a.start, "--start") or None,
-                       bounds=_bounds(a.bounds), posterior=a.posterior, seed=a.seed, **conditions)
+                       bounds=_bounds(a.bounds), posterior=a.posterior, seed=a.seed, shell_model=model,
+                       model_params=params, **conditions)
     return _finish(a, main, None, f"shellbuckle infer buckling {a.file} ({a.criterion})")
 
 
@@ -128,4 +131,5 @@ def add_cli(sub) -> None:
                        ("kT", "kB T (if not a column)"), ("nu", "Poisson ratio"),
                        ("ln_time_ratio", "ln(t_exp/tau) (activation, combined)")):
         b.add_argument("--" + name.replace("_", "-"), dest=name, help=what + "; overrides the file's header")
+    options.add_model_args(b)
     b.set_defaults(func=cmd_buckling)

@@ -72,11 +72,17 @@ def read(path, R0=None, temperature=None, kT=None, nu=None, ln_time_ratio=None) 
 class BucklingModel:
     """p_c at rows (R0, kT) for {kappa, Y} or {E, h} (module docstring); records the solver's flags."""
 
-    def __init__(self, criterion, nu, ln_time_ratio, material=False):
+    def __init__(self, criterion, nu, ln_time_ratio, material=False, shell_model=None, model_params=None):
         if criterion not in CRITERIA:
             raise InputError(f"criterion = {criterion!r}: must be one of {', '.join(CRITERIA)}")
         self.criterion, self.nu, self.ln_time_ratio, self.material = criterion, nu, ln_time_ratio, material
         self.solver_flags: set = set()
+        # the shell model (shellbuckle.models; None: the paper's), its parameters fixed, and its T = 0 p_c/p_c(0)
+        from shellbuckle.models import checked, load
+
+        self.shell_model, self.model_params = checked(shell_model, dict(model_params or {}))
+        self.classical_ratio = 1.0 if self.shell_model is None and not self.model_params else \
+            load(self.shell_model).classical_pc_ratio(self.model_params)
 
     def moduli(self, theta: dict):
         if self.material:
@@ -93,9 +99,10 @@ class BucklingModel:
             gamma = _cl.foppl_von_karman(Y, r, kappa)
             tbar = _cl.tbar_of(e, Y, r, kappa)
             if tbar == 0.0:
-                out[i] = _cl.classical_pc(kappa, Y, r)
+                out[i] = _cl.classical_pc(kappa, Y, r) * self.classical_ratio
                 continue
-            rec = pc_record(self.criterion, tbar, gamma, nu=self.nu, ln_time_ratio=self.ln_time_ratio)
+            rec = pc_record(self.criterion, tbar, gamma, nu=self.nu, ln_time_ratio=self.ln_time_ratio,
+                            model=self.shell_model, model_params=self.model_params or None)
             self.solver_flags |= {f for f in rec["flags"] if f in validity.UNTRUSTED_FLAGS}
             out[i] = _cl.classical_pc(kappa, Y, r) * (rec["pc_ratio"] if rec["pc_ratio"] is not None else math.nan)
         return out
@@ -127,12 +134,15 @@ def _scan_start(m: BucklingModel, d, names):
 
 
 def buckling(data, criterion: str = "kn", material: bool = False, start=None, bounds=None,
-             posterior: str = "laplace", seed: int = 0, emcee_steps: int = 200, **conditions):
+             posterior: str = "laplace", seed: int = 0, emcee_steps: int = 200, shell_model: str | None = None,
+             model_params: dict | None = None, **conditions):
     """Fit kappa, Y (material=True: E, h) to buckling pressures; returns a FitResult (shellbuckle.infer.fit).
 
-    data: a file path or the dict of ``read``; conditions: R0, temperature, kT, nu, ln_time_ratio."""
+    data: a file path or the dict of ``read``; conditions: R0, temperature, kT, nu, ln_time_ratio.
+    shell_model, model_params: the shell model whose p_c is fitted (shellbuckle.models; default the paper's),
+    its parameters held fixed."""
     d = data if isinstance(data, dict) else read(data, **conditions)
-    m = BucklingModel(criterion, d["nu"], d["ln_time_ratio"], material)
+    m = BucklingModel(criterion, d["nu"], d["ln_time_ratio"], material, shell_model, model_params)
     names = ["E", "h"] if material else ["kappa", "Y"]
     units = ({"E": "Pa", "h": "m"} if material else {"kappa": "J", "Y": "N/m"}) if d["si"] else \
         {n: "(file's units)" for n in names}
@@ -164,7 +174,8 @@ def buckling(data, criterion: str = "kn", material: bool = False, start=None, bo
         x = np.atleast_2d(x)
         return m.p_c(x[:, 0], x[:, 1], th)
 
-    notes = [f"criterion {criterion}; {d['p_c'].size} pressures; nu = {d['nu']:g}, ln(t_exp/tau) = "
+    notes = [f"shell model {m.shell_model or 'paper'} {m.model_params or ''}".rstrip(),
+             f"criterion {criterion}; {d['p_c'].size} pressures; nu = {d['nu']:g}, ln(t_exp/tau) = "
              f"{d['ln_time_ratio']:g} ({'SI' if d['si'] else 'the file units'})"]
     if m.solver_flags:
         notes.append(f"the solver flagged: {', '.join(sorted(m.solver_flags))}")
