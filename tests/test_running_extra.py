@@ -142,3 +142,14 @@ def test_refused_by_the_closed_surface_solvers_by_name():
     assert sol["rg"] is True
     for k in ("pogorelov", "axisym", "mesh"):
         assert "kappa_6" in sol[k]
+
+
+def test_the_generated_tension_is_negative_and_is_the_tension_models_shift():
+    """A running tension is the running pressure (one q^2 coefficient): at p = 0 the fluctuations generate a
+    negative tension (Kosmrlj and Nelson 2017), growing with Tbar; and the flow of a model with a fixed tension tau
+    is the paper's flow at P + tau (p enters the diagrams only through sigma - p R0/2)."""
+    taus = [sb.flow(t, 1e5, 0.0, stop_at_buckling=False).generated_tension[-1] for t in (1.0, 10.0, 100.0)]
+    assert taus[0] < 0 and taus[0] > taus[1] > taus[2]
+    a = sb.flow(10.0, 1e5, 0.3, stop_at_buckling=False)
+    b = sb.flow(10.0, 1e5, 0.3 + 0.5, stop_at_buckling=False, model="tension", params={"tension": 0.5})
+    assert a.generated_tension[-1] == pytest.approx(b.generated_tension[-1], rel=1e-7)

@@ -357,6 +357,14 @@ class Trajectory:
     def ell_over_lel(self):
         return 1.0 / self.x
 
+    @property
+    def generated_tension(self) -> np.ndarray:
+        """The tension the fluctuations generate, in the tension model's units tau = sigma R0/(2 sqrt(kappa Y)):
+        P(Lambda) - P(q).  D_R has one q^2 coefficient, sigma_R - p_R R0/2, so a running tension and the running
+        pressure are one state (Kosmrlj and Nelson 2017: a negative effective tension, i.e. an inward pressure);
+        with p_c(0) = 4 sqrt(kappa Y)/R0^2 the shift of p_R R0/2 is exactly -tau 2 sqrt(kappa Y)/R0."""
+        return self.P[0] - self.P
+
 
 def renormalized_flow(
     tbar: float,
