@@ -144,7 +144,7 @@ def kernel_specs() -> list[KernelSpec]:
                    "Stretching + pressure energy of triangle (x0, x1, x2), units Y R0^2.", "eq:Fdim"),
         KernelSpec("tri_egh", targs, _egh_outputs(st, X),
                    "Triangle energy, gradient (9) and upper-triangle Hessian (45) in the corners.", "eq:Fdim"),
-        KernelSpec("tri_eg", targs, _egh_outputs(st, X)[:10],
+        KernelSpec("tri_eg", targs, _eg_reverse(st, X),
                    "Triangle energy and gradient (9) in the corners (no Hessian: for gradient-only callers).",
                    "eq:Fdim"),
         KernelSpec("tri_volume", X, (("V", sp.Matrix(X[0:3]).dot(sp.Matrix(X[3:6]).cross(sp.Matrix(X[6:9]))) / 6),),
@@ -153,7 +153,8 @@ def kernel_specs() -> list[KernelSpec]:
                    f"Cotangent-formula contributions of a triangle, layout {Q_LAYOUT}.", "eq:Fdim"),
         KernelSpec("tri_curv_jac", X, _jac_outputs(qs, X),
                    "Contributions q (15) and their Jacobian dq_k/dx_i (15 x 9, row-major).", "eq:Fdim"),
-        KernelSpec("tri_curv_vjp", X + W, _weighted_gradient_outputs(qs, X),
+        KernelSpec("tri_curv_vjp", X + W, tuple((f"g{i}", g) for i, g in enumerate(
+                   reverse_gradient(sum(w * q for w, q in zip(W, qs)), X))),
                    "Gradient (9) of the weighted sum w . q of the contributions (= J^T w).", "eq:Fdim"),
         KernelSpec("tri_curv_whess", X + W, _weighted_hessian_outputs(qs, X),
                    "Upper-triangle Hessian (45) of the weighted sum w . q of the contributions.", "eq:Fdim"),
@@ -166,11 +167,90 @@ def kernel_specs() -> list[KernelSpec]:
     ]
 
 
-def generated_module() -> GeneratedModule:
-    return GeneratedModule(
+D = sp.symbols("d0:3", real=True)  # separation x_i - x_j of two vertices
+rc2, eps = sp.symbols("rc2 eps", real=True)  # squared range and strength of the excluded volume
+
+
+def excluded_volume_energy() -> sp.Expr:
+    """Soft-core repulsion of two non-neighbouring vertices at separation d (|d| < r_c; 0 beyond):
+    U = eps (r_c^2/|d|^2 - 1)^2, which vanishes with its first derivative at r_c and diverges at contact
+    (no vertex passes through another: the shell cannot cross itself at a vertex)."""
+    r2 = D[0] ** 2 + D[1] ** 2 + D[2] ** 2
+    return eps * (rc2 / r2 - 1) ** 2
+
+
+def reverse_gradient(f: sp.Expr, vars_) -> list[sp.Expr]:
+    """The gradient of f in vars_ by reverse accumulation through f's common subexpressions (adjoints of the
+    CSE temporaries, last to first), substituted back into expressions of vars_: the same derivative as
+    sp.diff, with the structure of f's evaluation kept (the curvature vjp: ~500 operations after CSE instead of
+    ~1800 from differentiating the expanded w . q)."""
+    reps, (red,) = sp.cse([f], symbols=sp.numbered_symbols("u"), order="canonical")
+    bars: dict = {}
+
+    def add(y, val):
+        bars[y] = bars.get(y, 0) + val
+
+    for y in sorted(red.free_symbols, key=sp.default_sort_key):
+        add(y, sp.diff(red, y))
+    adjoints = []
+    for sym, e in reversed(reps):
+        b = bars.pop(sym, 0)
+        if b == 0:
+            continue
+        bs = sp.Symbol(f"b_{sym}")
+        adjoints.append((bs, b))
+        for y in sorted(e.free_symbols, key=sp.default_sort_key):
+            add(y, bs * sp.diff(e, y))
+    sub: dict = {}
+    for sym, e in list(reps) + adjoints:
+        sub[sym] = e.xreplace(sub)
+    return [sp.sympify(bars.get(v, 0)).xreplace(sub) for v in vars_]
+
+
+def _eg_reverse(f, vars_):
+    return (("E", f),) + tuple((f"g{i}", g) for i, g in enumerate(reverse_gradient(f, vars_)))
+
+
+def sampler_specs() -> list[KernelSpec]:
+    """The force of the sampler: the kernels of its enthalpy gradient, derived for speed (gradients by
+    reverse_gradient, x^(-3/2) as 1/(x sqrt x), not pow(): the same functions as kernel_specs', equal to
+    rounding), and the excluded volume."""
+    st = stretch_energy()
+    qs = curvature_contributions()
+    eb = vertex_bend_energy()
+    targs = X + (a00, a01, a11, A0, V0, nu, p)
+    ev = excluded_volume_energy()
+    return [
+        KernelSpec("tri_eg", targs, _eg_reverse(st, X),
+                   "Triangle energy and gradient (9) in the corners (stretching + pressure).", "eq:Fdim",
+                   max_mul_power=9),
+        KernelSpec("tri_curv", X, tuple((f"q{k}", q) for k, q in enumerate(qs)),
+                   f"Cotangent-formula contributions of a triangle, layout {Q_LAYOUT}.", "eq:Fdim", max_mul_power=9),
+        KernelSpec("tri_curv_vjp", X + W, tuple((f"g{i}", g) for i, g in enumerate(
+                   reverse_gradient(sum(w * q for w, q in zip(W, qs)), X))),
+                   "Gradient (9) of the weighted sum w . q of the contributions (= J^T w).", "eq:Fdim",
+                   max_mul_power=9),
+        KernelSpec("vertex_eg", Q + (c0, inv_gamma), _eg_reverse(eb, Q),
+                   "Vertex bending energy and gradient (7) in (K, N, A).", "eq:Fdim", max_mul_power=9),
+        KernelSpec("pair_eg", D + (rc2, eps), (("E", ev),) + tuple((f"g{i}", sp.diff(ev, d)) for i, d in enumerate(D)),
+                   "Excluded-volume energy of two vertices at separation d (inside r_c) and its gradient in d.",
+                   "", max_mul_power=9),
+    ]
+
+
+def generated_module() -> list[GeneratedModule]:
+    """generated/shell3d.py (the shell's kernels and assembly) and generated/shell3d_sampler.py (the sampler's
+    fused in-place force, serial and parallel, and the excluded volume on cell lists)."""
+    return [GeneratedModule(
         filename="shell3d.py",
         derivation="derive.shell3d.kernel_specs",
         template="shell3d.py.jinja",
         specs=kernel_specs(),
         context={},
-    )
+    ), GeneratedModule(
+        filename="shell3d_sampler.py",
+        derivation="derive.shell3d.sampler_specs",
+        template="shell3d_sampler.py.jinja",
+        specs=sampler_specs(),
+        context={},
+    )]
