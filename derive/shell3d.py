@@ -211,6 +211,37 @@ def _eg_reverse(f, vars_):
     return (("E", f),) + tuple((f"g{i}", g) for i, g in enumerate(reverse_gradient(f, vars_)))
 
 
+XH = sp.symbols("h0:12", real=True)  # a hinge: vertices u, v (the shared edge), w_A, w_B
+cmin = sp.Symbol("cmin", real=True)  # the barrier acts below this cosine of the fold
+
+
+def hinge_cos() -> sp.Expr:
+    """Cosine of the fold between triangles A = (u, v, w_A) and B = (v, u, w_B) (both outward oriented)."""
+    u, v, wa, wb = (sp.Matrix(XH[3 * i:3 * i + 3]) for i in range(4))
+    na, nb = (v - u).cross(wa - u), (u - v).cross(wb - v)
+    return na.dot(nb) / sp.sqrt(na.dot(na) * nb.dot(nb))
+
+
+def hinge_barrier_energy() -> sp.Expr:
+    """Fold barrier of two adjacent triangles whose normals' cosine c is below cmin (0 above):
+    U = eps ((cmin - c)/(1 + c))^2, which vanishes with its first derivative at cmin and diverges as the two
+    triangles fold flat onto each other (c -> -1: an inverted triangle)."""
+    c = hinge_cos()
+    return eps * ((cmin - c) / (1 + c)) ** 2
+
+
+amin = sp.Symbol("amin", real=True)  # the area barrier acts below this fraction of the rest area
+
+
+def area_barrier_energy() -> sp.Expr:
+    """Area barrier of a triangle whose area ratio a = A/A0 is below amin (0 above): U = eps ((amin - a)/a)^2,
+    which vanishes with its first derivative at amin and diverges as the triangle collapses (a -> 0)."""
+    P0, P1, P2 = _corners()
+    n = (P1 - P0).cross(P2 - P0)
+    a = sp.sqrt(n.dot(n)) / (2 * A0)
+    return eps * ((amin - a) / a) ** 2
+
+
 def sampler_specs() -> list[KernelSpec]:
     """The force of the sampler: the kernels of its enthalpy gradient, derived for speed (gradients by
     reverse_gradient, x^(-3/2) as 1/(x sqrt x), not pow(): the same functions as kernel_specs', equal to
@@ -235,6 +266,12 @@ def sampler_specs() -> list[KernelSpec]:
         KernelSpec("pair_eg", D + (rc2, eps), (("E", ev),) + tuple((f"g{i}", sp.diff(ev, d)) for i, d in enumerate(D)),
                    "Excluded-volume energy of two vertices at separation d (inside r_c) and its gradient in d.",
                    "", max_mul_power=9),
+        KernelSpec("area_eg", X + (A0, amin, eps), _eg_reverse(area_barrier_energy(), X),
+                   "Area barrier of a triangle (below amin of its rest area A0) and its gradient.", "", max_mul_power=9),
+        KernelSpec("hinge_cos", XH, (("c", hinge_cos()),),
+                   "Cosine of the fold between triangles (u, v, w_A) and (v, u, w_B).", "", max_mul_power=9),
+        KernelSpec("hinge_eg", XH + (cmin, eps), _eg_reverse(hinge_barrier_energy(), XH),
+                   "Fold barrier of a hinge (below cmin) and its gradient in the 12 coordinates.", "", max_mul_power=9),
     ]
 
 

@@ -57,6 +57,16 @@ def add_cli(subparsers) -> None:
     p.add_argument("--checkpoint", help="checkpoint file (.npz), written every 10 samples and at the end")
     p.add_argument("--resume", action="store_true", help="continue the run in --checkpoint")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--kernel", default="exact", choices=["exact", "fast", "parallel"],
+                   help="the force kernel (shellbuckle/simulate/forces.py): exact (default, the landed trajectories), "
+                        "fast (the same enthalpy, ~2x faster, equal to rounding), parallel (fast on numba threads)")
+    p.add_argument("--self-avoid", action="store_true",
+                   help="excluded volume between non-neighbouring vertices (strength max(kappa, kT); the paper's "
+                        "shell only)")
+    p.add_argument("--export", default="", help="write frames for ParaView: a file pattern ending in .vtk, .vtu "
+                   "or .ply, with {step} for one file per frame (meshio)")
+    p.add_argument("--export-every", type=options.bounded_int("--export-every", 10**9), default=1,
+                   help="samples between exported frames (>= 1; default 1; the last state is always written)")
     p.set_defaults(func=cmd_simulate)
 
 
@@ -107,10 +117,17 @@ def cmd_simulate(a) -> int:
 
     formats.check_output_file(a.out, "--out")
     model, model_params = options.model_choice(a)
+    extra = {"kernel": a.kernel, "self_avoid": max(1.0, a.tbar / a.gamma**0.5) if a.self_avoid else 0.0}
     if model is None and not model_params:
-        sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices)
+        sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices, **extra)
     else:
-        sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices, model=model or "paper", model_params=model_params)
+        sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices, model=model or "paper", model_params=model_params,
+                          **extra)
+    frames = None
+    if a.export:
+        from shellbuckle.simulate.export import FrameWriter
+
+        frames = FrameWriter(a.export, sy.tris, a.export_every)
     it = Integrator(dt=a.dt, kT=sy.kT_of_tbar(a.tbar), friction=a.friction)
     p0 = a.p_ratio * sy.pc_model
     proj = Projector(sy.x_ref, sy.tris, a.l_max, l_min=2)
@@ -128,8 +145,10 @@ def cmd_simulate(a) -> int:
     tr = sample(sy, it, 0 if stopped_early else a.steps, a.sample_every, seed=a.seed, pressure=p0,
                 pressure_rate=a.p_rate * sy.pc_model, projector=proj, x0=x0 if x0 is not None else sy.x_ref, state=state,
                 checkpoint=a.checkpoint, checkpoint_every=10 * a.sample_every if a.checkpoint else 0, stop=crit,
-                progress=prog, integrity=integrity, meta=meta)
+                progress=prog, integrity=integrity, meta=meta, on_sample=frames)
     prog.close()
+    if frames is not None and tr.final_state is not None and (not frames.written or frames.count % frames.every != 1):
+        frames.write(tr.final_state)  # the last state is always among the frames
     stopped = stopped_early or tr.stopped
     harmonic = None
     if a.harmonic:
@@ -194,6 +213,8 @@ def _record(a, sy, it, tr, stopped: str, crit) -> dict:
                                      "p_ratio, p_rate = p/p_c(model)"],
                    p_end_over_pc_model=None if rec["p_end_over_pc0"] is None
                    else rec["p_end_over_pc0"] / sy.info["pc_model_over_pc0"])
+    if sy.info.get("kernel", "exact") != "exact" or "self_avoid" in sy.info:
+        rec.update(kernel=sy.info["kernel"], self_avoid=sy.info.get("self_avoid"))
     rec["converged"] = not rec["flags"]
     return checks.record(rec)
 

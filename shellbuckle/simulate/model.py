@@ -17,20 +17,11 @@ import numba
 import numpy as np
 
 from generated import shell3d as _k
+from shellbuckle.simulate import forces as _forces
 from shellbuckle.simulate.run import ShellSystem
 
 
-@numba.njit(cache=False)
-def shell_force(x, grad, pressure, params):
-    """Force protocol of langevin.py on generated/shell3d.energy_gradient.
-
-    Not cached on purpose: a cached caller would not notice a regenerated kernel.
-    """
-    tris, tpar, c0, nu, inv_gamma = params
-    e, g = _k.energy_gradient(x, tris, tpar, c0, nu, pressure, inv_gamma)
-    for i in range(x.size):
-        grad[i] = g[i]
-    return e
+shell_force = _forces.exact_force  # the force protocol of langevin.py on generated/shell3d.energy_gradient
 
 
 _MODEL_FORCES: dict = {}  # model module name -> its force (one compilation per model and process)
@@ -64,10 +55,13 @@ def model_force(surface):
 
 
 def shell_system(gamma: float, nu: float = 1.0 / 3.0, mesh: str = "ico", n_vertices: int = 642, model=None,
-                 model_params=None) -> ShellSystem:
+                 model_params=None, kernel: str = "exact", self_avoid: float = 0.0) -> ShellSystem:
     """The triangulated shell of about n_vertices vertices (mesh 'ico' or 'cube') at Foeppl-von Karman gamma; with
     ``model``: its surface energy in the force and the Hessian, its classical p_c ratio (pc_ratio) and, for a model
-    that fixes the centre (a substrate), 3 rigid zero modes instead of 6; info names the model and its parameters."""
+    that fixes the centre (a substrate), 3 rigid zero modes instead of 6; info names the model and its parameters.
+    kernel (exact, fast, parallel) and self_avoid (the excluded volume's strength in units of kappa, 0: off):
+    shellbuckle.simulate.forces; both serve the paper's shell (a model with a surface energy runs exact, without
+    self-avoidance)."""
     from shellbuckle.shell3d.energy import ShellEnergy
     from shellbuckle.shell3d.mesh import sphere_mesh
 
@@ -75,6 +69,13 @@ def shell_system(gamma: float, nu: float = 1.0 / 3.0, mesh: str = "ico", n_verti
     se = ShellEnergy(m, gamma=gamma, nu=nu, p=0.0, model=model, model_params=model_params)
     params = (se.tris, se.tpar, se.c0, se.nu, se.inv_gamma)
     force, extra, info = shell_force, {}, {}
+    if kernel != "exact" or self_avoid != 0.0:
+        if model is not None and se.surface is not None:
+            from shellbuckle import errors
+
+            raise errors.InputError(f"kernel = {kernel!r}, self_avoid = {self_avoid!r}: model {se.model_name!r} adds a "
+                                    "surface energy, which runs with kernel 'exact' and no self-avoidance")
+        force, params, info = _forces.force_params(kernel, params, se.x0, se.tris, float(self_avoid), 1.0 / gamma)
     if model is not None:
         from shellbuckle.models import load
 
@@ -86,8 +87,9 @@ def shell_system(gamma: float, nu: float = 1.0 / 3.0, mesh: str = "ico", n_verti
             params = params + (np.array(se.couplings, dtype=np.float64),)
             info["model_kernels"] = se.surface.__name__
             info["model_input_hash"] = se.surface.INPUT_HASH
+    tag = ("" if kernel == "exact" else f"-{kernel}") + ("-avoid" if self_avoid else "")
     return ShellSystem(
-        name=f"shell3d-{m.kind}-n{m.frequency}", force=force, params=params, x_ref=se.x0.copy(), tris=se.tris,
+        name=f"shell3d-{m.kind}-n{m.frequency}{tag}", force=force, params=params, x_ref=se.x0.copy(), tris=se.tris,
         kappa=1.0 / gamma, Y=1.0, nu=nu, R0=1.0,
         hessian_of=lambda x, p: se.with_pressure(p).hessian(x),
         info={"mesh": m.kind, "frequency": m.frequency, "n_vertices": m.n_vertices, "gamma": gamma, "nu": nu,

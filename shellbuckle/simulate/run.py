@@ -147,6 +147,7 @@ def sample(
     progress=None,
     integrity=None,
     meta: dict | None = None,
+    on_sample=None,
 ) -> Trajectory:
     """Run n_steps BAOAB steps, recording every sample_every steps.
 
@@ -157,7 +158,8 @@ def sample(
     checkpoint: written every checkpoint_every steps and at the end.
     integrity: a checks.Integrity: a crumpled mesh ends the run ("crumpled: ..."); the smallest triangle
     area ratio and fold cosine seen are kept in the trajectory's meta.  meta: extra keys of the
-    trajectory's (and the checkpoint's) metadata.
+    trajectory's (and the checkpoint's) metadata.  on_sample(state): called after every sample (e.g.
+    export.FrameWriter).
     """
     if n_steps < 0 or sample_every < 1:
         raise ValueError(f"n_steps = {n_steps}, sample_every = {sample_every}: need n_steps >= 0, sample_every >= 1")
@@ -187,6 +189,8 @@ def sample(
         rows.append(row)
         if projector is not None:
             flm.append(projector(state.x))
+        if on_sample is not None:
+            on_sample(state)
         if checkpoint is not None and checkpoint_every and state.step - last_ckpt >= checkpoint_every:
             save_checkpoint(checkpoint, state, meta)
             last_ckpt = state.step
