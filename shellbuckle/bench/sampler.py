@@ -1,6 +1,7 @@
 """The sampler bench (`shellbuckle bench sampler`): ours against the hardware limit and a peer, in one run.
 
-    shellbuckle bench sampler [--n-vertices 1962] [--sampler-steps 400] [--json]
+    shellbuckle bench sampler [--sampler-vertices 1962] [--sampler-steps 400] [--json]
+    python -m shellbuckle.bench.sampler [--n-vertices 1962] [--sampler-steps 400] [--json]
 
 Case: the paper's shell at gamma = 1e5 on its resolved icosahedral mesh (1962 vertices), Tbar = 10, p = 0,
 BAOAB with dt = 0.2, friction 0.2 (the `simulate` defaults).

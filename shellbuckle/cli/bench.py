@@ -1,8 +1,9 @@
-"""The `bench` command: `shellbuckle bench [rg|sweep|shell3d]` runs one bench of shellbuckle/bench/ and prints it.
+"""The `bench` command: `shellbuckle bench [rg|sweep|shell3d|sampler]` runs one bench of shellbuckle/bench/ and prints it.
 
     shellbuckle bench [rg]      speed of the RG flow and p_c against the lambdify + solve_ivp baseline (ratios)
     shellbuckle bench sweep     sweep throughput per backend (serial, processes, Dask LocalCluster)
     shellbuckle bench shell3d   one constrained minimisation of the 3D shell, ours against the old path
+    shellbuckle bench sampler   the Langevin sampler against this machine's limit and OpenMM (if installed)
 """
 
 from __future__ import annotations
@@ -19,15 +20,18 @@ OWNER = {
     "tbar_num": "sweep", "gamma_num": "sweep", "criterion": "sweep", "default_accuracy": "sweep",
     "workers": "sweep", "compile_check": "sweep", "prange": "sweep",
     "frequencies": "shell3d", "evolver": "shell3d", "dr2": "shell3d",
+    "sampler_vertices": "sampler", "sampler_steps": "sampler",
 }
 
 
 def add_cli(sub):
     """Add the ``bench`` subcommand."""
     p = sub.add_parser("bench", help="speed: rg (default; against the lambdify + solve_ivp baseline, ratios), "
-                                      "sweep (throughput per backend), shell3d (3D minimisation, ours vs old)")
-    p.add_argument("which", nargs="?", choices=("rg", "sweep", "shell3d"), default="rg", help="the bench (default rg)")
-    p.add_argument("--json", action="store_true", help="rg, shell3d: print the rows as JSON")
+                                      "sweep (throughput per backend), shell3d (3D minimisation, ours vs old), "
+                                      "sampler (ours vs the hardware limit and OpenMM)")
+    p.add_argument("which", nargs="?", choices=("rg", "sweep", "shell3d", "sampler"), default="rg",
+                   help="the bench (default rg)")
+    p.add_argument("--json", action="store_true", help="rg, shell3d, sampler: print the rows as JSON")
     g = p.add_argument_group("rg")
     options.add_argument(g, "--points", default=200, help="Tbar values of the Fig. pcs curve")
     options.add_argument(g, "--processes", default=2, help="worker processes")
@@ -45,6 +49,11 @@ def add_cli(sub):
     g.add_argument("--frequencies", default="16,24,32", help="icosahedral frequencies n (V = 10 n^2 + 2)")
     g.add_argument("--evolver", default="", help="Evolver refinements R, comma separated (e.g. 4 -> 3074 V)")
     g.add_argument("--dr2", default="", help="ico frequencies for the Delta R^2-constrained case, e.g. 12,24")
+    g = p.add_argument_group("sampler")
+    g.add_argument("--sampler-vertices", type=options.bounded_int("--sampler-vertices", 200_000), default=1962,
+                   help="vertices of the icosahedral mesh (default 1962: resolved at gamma = 1e5)")
+    g.add_argument("--sampler-steps", type=options.bounded_int("--sampler-steps", 10**7), default=400,
+                   help="BAOAB steps per timed block (best of 3)")
     p.set_defaults(func=lambda a: cmd_bench(a, p))
     return p
 
@@ -58,7 +67,20 @@ def cmd_bench(a, parser) -> int:
     if a.which == "sweep" and a.json:
         raise UsageError("--json is an option of `bench rg` and `bench shell3d`, not of `bench sweep`",
                          "shellbuckle bench")
-    return {"rg": _rg, "sweep": _sweep, "shell3d": _shell3d}[a.which](a)
+    return {"rg": _rg, "sweep": _sweep, "shell3d": _shell3d, "sampler": _sampler}[a.which](a)
+
+
+def _sampler(a) -> int:
+    from shellbuckle.bench import sampler as bs
+
+    if a.sampler_vertices < 12 or a.sampler_steps < 1:
+        raise UsageError(f"--sampler-vertices = {a.sampler_vertices}, --sampler-steps = {a.sampler_steps}: need at "
+                         "least 12 vertices and 1 step", "shellbuckle bench")
+    out = bs.run_bench(a.sampler_vertices, a.sampler_steps, note=lambda line: print(line, flush=True))
+    bs.print_summary(out)
+    if a.json:
+        print(json.dumps(out))
+    return 0
 
 
 def _rg(a) -> int:

@@ -61,8 +61,8 @@ def add_cli(subparsers) -> None:
                    help="the force kernel (shellbuckle/simulate/forces.py): exact (default, the landed trajectories), "
                         "fast (the same enthalpy, ~2x faster, equal to rounding), parallel (fast on numba threads)")
     p.add_argument("--self-avoid", action="store_true",
-                   help="excluded volume between non-neighbouring vertices (strength max(kappa, kT); the paper's "
-                        "shell only)")
+                   help="self-avoidance: excluded volume between non-neighbouring vertices, fold and area barriers "
+                        "(strength 10 max(kappa, kT); the paper's shell only; at Tbar >= 1000 use --dt 0.05)")
     p.add_argument("--export", default="", help="write frames for ParaView: a file pattern ending in .vtk, .vtu "
                    "or .ply, with {step} for one file per frame (meshio)")
     p.add_argument("--export-every", type=options.bounded_int("--export-every", 10**9), default=1,
@@ -71,6 +71,7 @@ def add_cli(subparsers) -> None:
 
 
 DEFAULT_VERTICES = 642
+SELF_AVOID_FACTOR = 10.0  # --self-avoid strength over max(kappa, kT): research/self_avoid_runs.py (issue 23)
 
 
 def _vertices(a) -> int:
@@ -117,7 +118,8 @@ def cmd_simulate(a) -> int:
 
     formats.check_output_file(a.out, "--out")
     model, model_params = options.model_choice(a)
-    extra = {"kernel": a.kernel, "self_avoid": max(1.0, a.tbar / a.gamma**0.5) if a.self_avoid else 0.0}
+    extra = {"kernel": a.kernel,
+             "self_avoid": SELF_AVOID_FACTOR * max(1.0, a.tbar / a.gamma**0.5) if a.self_avoid else 0.0}
     if model is None and not model_params:
         sy = shell_system(a.gamma, a.nu, a.mesh, n_vertices, **extra)
     else:

@@ -20,7 +20,6 @@ from generated import shell3d as _k
 from shellbuckle.simulate import forces as _forces
 from shellbuckle.simulate.run import ShellSystem
 
-
 shell_force = _forces.exact_force  # the force protocol of langevin.py on generated/shell3d.energy_gradient
 
 
