@@ -57,6 +57,7 @@ EXTRA_DERIVATIONS: list[tuple[str, str, str]] = [
     ("axisym", "derive.axisym", "generated_module"),
     ("barrier", "derive.barrier", "generated_module"),
     ("shell3d", "derive.shell3d", "generated_module"),
+    ("shell3d_sampler", "derive.shell3d", "sampler_module"),  # the sampler's force (issue 23)
 ]
 
 

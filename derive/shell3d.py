@@ -275,19 +275,25 @@ def sampler_specs() -> list[KernelSpec]:
     ]
 
 
-def generated_module() -> list[GeneratedModule]:
-    """generated/shell3d.py (the shell's kernels and assembly) and generated/shell3d_sampler.py (the sampler's
-    fused in-place force, serial and parallel, and the excluded volume on cell lists)."""
-    return [GeneratedModule(
+def generated_module() -> GeneratedModule:
+    return GeneratedModule(
         filename="shell3d.py",
         derivation="derive.shell3d.kernel_specs",
         template="shell3d.py.jinja",
         specs=kernel_specs(),
         context={},
-    ), GeneratedModule(
+    )
+
+
+def sampler_module() -> GeneratedModule:
+    """generated/shell3d_sampler.py: the sampler's fused in-place force (serial and parallel) and self-avoidance.
+    A derivation of its own (derive/build.py), after sympy's cache is cleared: its printed CSE does not depend on
+    what was derived before it, and deriving it does not touch generated/shell3d.py's."""
+    sp.core.cache.clear_cache()
+    return GeneratedModule(
         filename="shell3d_sampler.py",
         derivation="derive.shell3d.sampler_specs",
         template="shell3d_sampler.py.jinja",
         specs=sampler_specs(),
         context={},
-    )]
+    )

@@ -1,7 +1,6 @@
 """The sampler bench (`shellbuckle bench sampler`): ours against the hardware limit and a peer, in one run.
 
     shellbuckle bench sampler [--sampler-vertices 1962] [--sampler-steps 400] [--json]
-    python -m shellbuckle.bench.sampler [--n-vertices 1962] [--sampler-steps 400] [--json]
 
 Case: the paper's shell at gamma = 1e5 on its resolved icosahedral mesh (1962 vertices), Tbar = 10, p = 0,
 BAOAB with dt = 0.2, friction 0.2 (the `simulate` defaults).
@@ -247,8 +246,9 @@ def replicas_throughput(n_proc: int, n_vertices: int, steps: int) -> float:
 # ----------------------------------------------------------------------------- the bench
 
 
-def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=print) -> dict:
+def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict:
     """Every case of the module docstring, in one run; ``note`` gets one line per finished case."""
+    note = note or (lambda line: None)
     from shellbuckle.bench import peer
     from shellbuckle.simulate.model import shell_system
 
@@ -287,41 +287,3 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=print) -> dic
     return {"n_vertices": sy.n_vertices, "gamma": GAMMA, "tbar": TBAR, "cost": cost, "peaks": peaks, "limits": lim,
             "ours_seconds": ours, "self_avoid_seconds": avoid, "replicas_vertex_steps_per_s": rep,
             "peer": peer_rows, "peer_skipped": why}
-
-
-def main(argv=None) -> int:
-    import argparse
-    import json
-
-    ap = argparse.ArgumentParser(prog="python -m shellbuckle.bench.sampler", description=__doc__.splitlines()[0])
-    ap.add_argument("--n-vertices", type=int, default=N_VERTICES)
-    ap.add_argument("--sampler-steps", type=int, default=400)
-    ap.add_argument("--json", action="store_true")
-    a = ap.parse_args(argv)
-    out = run_bench(a.n_vertices, a.sampler_steps, note=lambda s: print(s, flush=True))
-    print_summary(out)
-    if a.json:
-        print(json.dumps(out))
-    return 0
-
-
-def print_summary(out: dict) -> None:
-    """The table: each kernel's time per vertex-step, over the scalar and the SIMD limit; vertex-steps/s."""
-    lim = out["limits"]
-    for k in ("scalar", "simd"):
-        r = lim[k]
-        print(f"limit per vertex-step, {k:>6s}: {1e9 * r['seconds']:6.1f} ns = max(flops {1e9 * r['flops_s']:.1f}, "
-              f"div/sqrt {1e9 * r['divsqrt_s']:.1f}, memory {1e9 * r['memory_s']:.1f} ns)")
-    print(f"{'case':<24s} {'ns/vertex-step':>15s} {'M v-steps/s':>12s} {'/scalar limit':>14s} {'/SIMD limit':>12s}")
-    rows = [(k, v) for k, v in out["ours_seconds"].items()] + [("fast+self-avoid/1", out["self_avoid_seconds"])]
-    rows.append(("2 replicas (fast)", 2.0 / out["replicas_vertex_steps_per_s"]))
-    for p in out["peer"]:
-        rows.append((f"OpenMM CPU/{p['threads']}", 1.0 / p["vertex_steps_per_s"]))
-    for name, sec in rows:
-        print(f"{name:<24s} {1e9 * sec:15.1f} {1e-6 / sec:12.2f} {sec / lim['scalar']['seconds']:13.2f}x "
-              f"{sec / lim['simd']['seconds']:11.2f}x")
-    print("(2 replicas: seconds per vertex-step per core; the ratios are per core)")
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -77,7 +77,7 @@ def _sampler(a) -> int:
         raise UsageError(f"--sampler-vertices = {a.sampler_vertices}, --sampler-steps = {a.sampler_steps}: need at "
                          "least 12 vertices and 1 step", "shellbuckle bench")
     out = bs.run_bench(a.sampler_vertices, a.sampler_steps, note=lambda line: print(line, flush=True))
-    bs.print_summary(out)
+    _sampler_summary(out)
     if a.json:
         print(json.dumps(out))
     return 0
@@ -208,3 +208,20 @@ def _shell3d(a) -> int:
         print(json.dumps({"constrained": rows, "evolver": se_rows, "dr2": dr2_rows}))
     return 0
 
+
+def _sampler_summary(out: dict) -> None:
+    """The table: each kernel's time per vertex-step, over the scalar and the SIMD limit; vertex-steps/s."""
+    lim = out["limits"]
+    for k in ("scalar", "simd"):
+        r = lim[k]
+        print(f"limit per vertex-step, {k:>6s}: {1e9 * r['seconds']:6.1f} ns = max(flops {1e9 * r['flops_s']:.1f}, "
+              f"div/sqrt {1e9 * r['divsqrt_s']:.1f}, memory {1e9 * r['memory_s']:.1f} ns)")
+    print(f"{'case':<24s} {'ns/vertex-step':>15s} {'M v-steps/s':>12s} {'/scalar limit':>14s} {'/SIMD limit':>12s}")
+    rows = [(k, v) for k, v in out["ours_seconds"].items()] + [("fast+self-avoid/1", out["self_avoid_seconds"])]
+    rows.append(("2 replicas (fast)", 2.0 / out["replicas_vertex_steps_per_s"]))
+    for p in out["peer"]:
+        rows.append((f"OpenMM CPU/{p['threads']}", 1.0 / p["vertex_steps_per_s"]))
+    for name, sec in rows:
+        print(f"{name:<24s} {1e9 * sec:15.1f} {1e-6 / sec:12.2f} {sec / lim['scalar']['seconds']:13.2f}x "
+              f"{sec / lim['simd']['seconds']:11.2f}x")
+    print("(2 replicas: seconds per vertex-step per core; the ratios are per core)")
