@@ -144,7 +144,7 @@ def kernel_specs() -> list[KernelSpec]:
                    "Stretching + pressure energy of triangle (x0, x1, x2), units Y R0^2.", "eq:Fdim"),
         KernelSpec("tri_egh", targs, _egh_outputs(st, X),
                    "Triangle energy, gradient (9) and upper-triangle Hessian (45) in the corners.", "eq:Fdim"),
-        KernelSpec("tri_eg", targs, _eg_reverse(st, X),
+        KernelSpec("tri_eg", targs, _egh_outputs(st, X)[:10],
                    "Triangle energy and gradient (9) in the corners (no Hessian: for gradient-only callers).",
                    "eq:Fdim"),
         KernelSpec("tri_volume", X, (("V", sp.Matrix(X[0:3]).dot(sp.Matrix(X[3:6]).cross(sp.Matrix(X[6:9]))) / 6),),
@@ -153,8 +153,7 @@ def kernel_specs() -> list[KernelSpec]:
                    f"Cotangent-formula contributions of a triangle, layout {Q_LAYOUT}.", "eq:Fdim"),
         KernelSpec("tri_curv_jac", X, _jac_outputs(qs, X),
                    "Contributions q (15) and their Jacobian dq_k/dx_i (15 x 9, row-major).", "eq:Fdim"),
-        KernelSpec("tri_curv_vjp", X + W, tuple((f"g{i}", g) for i, g in enumerate(
-                   reverse_gradient(sum(w * q for w, q in zip(W, qs)), X))),
+        KernelSpec("tri_curv_vjp", X + W, _weighted_gradient_outputs(qs, X),
                    "Gradient (9) of the weighted sum w . q of the contributions (= J^T w).", "eq:Fdim"),
         KernelSpec("tri_curv_whess", X + W, _weighted_hessian_outputs(qs, X),
                    "Upper-triangle Hessian (45) of the weighted sum w . q of the contributions.", "eq:Fdim"),
