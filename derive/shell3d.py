@@ -166,11 +166,133 @@ def kernel_specs() -> list[KernelSpec]:
     ]
 
 
+D = sp.symbols("d0:3", real=True)  # separation x_i - x_j of two vertices
+rc2, eps = sp.symbols("rc2 eps", real=True)  # squared range and strength of the excluded volume
+
+
+def excluded_volume_energy() -> sp.Expr:
+    """Soft-core repulsion of two non-neighbouring vertices at separation d (|d| < r_c; 0 beyond):
+    U = eps (r_c^2/|d|^2 - 1)^2, which vanishes with its first derivative at r_c and diverges at contact
+    (no vertex passes through another: the shell cannot cross itself at a vertex)."""
+    r2 = D[0] ** 2 + D[1] ** 2 + D[2] ** 2
+    return eps * (rc2 / r2 - 1) ** 2
+
+
+def reverse_gradient(f: sp.Expr, vars_) -> list[sp.Expr]:
+    """The gradient of f in vars_ by reverse accumulation through f's common subexpressions (adjoints of the
+    CSE temporaries, last to first), substituted back into expressions of vars_: the same derivative as
+    sp.diff, with the structure of f's evaluation kept (the curvature vjp: ~500 operations after CSE instead of
+    ~1800 from differentiating the expanded w . q)."""
+    reps, (red,) = sp.cse([f], symbols=sp.numbered_symbols("u"), order="canonical")
+    bars: dict = {}
+
+    def add(y, val):
+        bars[y] = bars.get(y, 0) + val
+
+    for y in sorted(red.free_symbols, key=sp.default_sort_key):
+        add(y, sp.diff(red, y))
+    adjoints = []
+    for sym, e in reversed(reps):
+        b = bars.pop(sym, 0)
+        if b == 0:
+            continue
+        bs = sp.Symbol(f"b_{sym}")
+        adjoints.append((bs, b))
+        for y in sorted(e.free_symbols, key=sp.default_sort_key):
+            add(y, bs * sp.diff(e, y))
+    sub: dict = {}
+    for sym, e in list(reps) + adjoints:
+        sub[sym] = e.xreplace(sub)
+    return [sp.sympify(bars.get(v, 0)).xreplace(sub) for v in vars_]
+
+
+def _eg_reverse(f, vars_):
+    return (("E", f),) + tuple((f"g{i}", g) for i, g in enumerate(reverse_gradient(f, vars_)))
+
+
+XH = sp.symbols("h0:12", real=True)  # a hinge: vertices u, v (the shared edge), w_A, w_B
+cmin = sp.Symbol("cmin", real=True)  # the barrier acts below this cosine of the fold
+
+
+def hinge_cos() -> sp.Expr:
+    """Cosine of the fold between triangles A = (u, v, w_A) and B = (v, u, w_B) (both outward oriented)."""
+    u, v, wa, wb = (sp.Matrix(XH[3 * i:3 * i + 3]) for i in range(4))
+    na, nb = (v - u).cross(wa - u), (u - v).cross(wb - v)
+    return na.dot(nb) / sp.sqrt(na.dot(na) * nb.dot(nb))
+
+
+def hinge_barrier_energy() -> sp.Expr:
+    """Fold barrier of two adjacent triangles whose normals' cosine c is below cmin (0 above):
+    U = eps ((cmin - c)/(1 + c))^2, which vanishes with its first derivative at cmin and diverges as the two
+    triangles fold flat onto each other (c -> -1: an inverted triangle)."""
+    c = hinge_cos()
+    return eps * ((cmin - c) / (1 + c)) ** 2
+
+
+amin = sp.Symbol("amin", real=True)  # the area barrier acts below this fraction of the rest area
+
+
+def area_barrier_energy() -> sp.Expr:
+    """Area barrier of a triangle whose area ratio a = A/A0 is below amin (0 above): U = eps ((amin - a)/a)^2,
+    which vanishes with its first derivative at amin and diverges as the triangle collapses (a -> 0)."""
+    P0, P1, P2 = _corners()
+    n = (P1 - P0).cross(P2 - P0)
+    a = sp.sqrt(n.dot(n)) / (2 * A0)
+    return eps * ((amin - a) / a) ** 2
+
+
+def sampler_specs() -> list[KernelSpec]:
+    """The force of the sampler: the kernels of its enthalpy gradient, derived for speed (gradients by
+    reverse_gradient, x^(-3/2) as 1/(x sqrt x), not pow(): the same functions as kernel_specs', equal to
+    rounding), and the excluded volume."""
+    st = stretch_energy()
+    qs = curvature_contributions()
+    eb = vertex_bend_energy()
+    targs = X + (a00, a01, a11, A0, V0, nu, p)
+    ev = excluded_volume_energy()
+    return [
+        KernelSpec("tri_eg", targs, _eg_reverse(st, X),
+                   "Triangle energy and gradient (9) in the corners (stretching + pressure).", "eq:Fdim",
+                   max_mul_power=9),
+        KernelSpec("tri_curv", X, tuple((f"q{k}", q) for k, q in enumerate(qs)),
+                   f"Cotangent-formula contributions of a triangle, layout {Q_LAYOUT}.", "eq:Fdim", max_mul_power=9),
+        KernelSpec("tri_curv_vjp", X + W, tuple((f"g{i}", g) for i, g in enumerate(
+                   reverse_gradient(sum(w * q for w, q in zip(W, qs)), X))),
+                   "Gradient (9) of the weighted sum w . q of the contributions (= J^T w).", "eq:Fdim",
+                   max_mul_power=9),
+        KernelSpec("vertex_eg", Q + (c0, inv_gamma), _eg_reverse(eb, Q),
+                   "Vertex bending energy and gradient (7) in (K, N, A).", "eq:Fdim", max_mul_power=9),
+        KernelSpec("pair_eg", D + (rc2, eps), (("E", ev),) + tuple((f"g{i}", sp.diff(ev, d)) for i, d in enumerate(D)),
+                   "Excluded-volume energy of two vertices at separation d (inside r_c) and its gradient in d.",
+                   "", max_mul_power=9),
+        KernelSpec("area_eg", X + (A0, amin, eps), _eg_reverse(area_barrier_energy(), X),
+                   "Area barrier of a triangle (below amin of its rest area A0) and its gradient.", "", max_mul_power=9),
+        KernelSpec("hinge_cos", XH, (("c", hinge_cos()),),
+                   "Cosine of the fold between triangles (u, v, w_A) and (v, u, w_B).", "", max_mul_power=9),
+        KernelSpec("hinge_eg", XH + (cmin, eps), _eg_reverse(hinge_barrier_energy(), XH),
+                   "Fold barrier of a hinge (below cmin) and its gradient in the 12 coordinates.", "", max_mul_power=9),
+    ]
+
+
 def generated_module() -> GeneratedModule:
     return GeneratedModule(
         filename="shell3d.py",
         derivation="derive.shell3d.kernel_specs",
         template="shell3d.py.jinja",
         specs=kernel_specs(),
+        context={},
+    )
+
+
+def sampler_module() -> GeneratedModule:
+    """generated/shell3d_sampler.py: the sampler's fused in-place force (serial and parallel) and self-avoidance.
+    A derivation of its own (derive/build.py), after sympy's cache is cleared: its printed CSE does not depend on
+    what was derived before it, and deriving it does not touch generated/shell3d.py's."""
+    sp.core.cache.clear_cache()
+    return GeneratedModule(
+        filename="shell3d_sampler.py",
+        derivation="derive.shell3d.sampler_specs",
+        template="shell3d_sampler.py.jinja",
+        specs=sampler_specs(),
         context={},
     )
