@@ -197,6 +197,15 @@ class BoundReducedHessian:
             return None
         return Factor(rh._F, rh.m, rh)
 
+    def ldl(self, shift: float = 0.0) -> LDLFactor:
+        """PARDISO's LDL^T of H + shift I (H may be indefinite; the factor carries its inertia)."""
+        rh = self.rh
+        v = self.data[rh.lsel]
+        if shift:
+            v = v.copy()
+            v[rh.diag] += shift
+        return rh.ldl().factor(v)
+
 
 @functools.cache
 def pardiso_available() -> bool:

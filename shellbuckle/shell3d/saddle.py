@@ -76,16 +76,17 @@ class SaddleResult:
         return self.converged and self.n_negative == 1
 
 
-def hessian_index(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, k: int = 4):
-    """(smallest k eigenvalues of the reduced Hessian, number of negative ones among them)."""
+def hessian_index(se: ShellEnergy, x: np.ndarray, fixed: np.ndarray, k: int = 4, sigma: float | None = None):
+    """(smallest k eigenvalues of the reduced Hessian, number of negative ones among them).  ``sigma``: the first
+    shift tried (lowest_eigenpairs; the search passes 1.5 lambda_1 of its last iteration)."""
     free = np.setdiff1d(np.arange(x.size), fixed)
     S = se.reduced(free).at(x)
-    vals, vecs, _ = lowest_eigenpairs(S.matrix(), k, system=S)
+    vals, vecs, _ = lowest_eigenpairs(S.matrix(), k, sigma=sigma, system=S)
     return vals, int((vals < 0).sum()), vecs, free
 
 
 def _complement_step(H, v1, mu, alpha, F, gf):
-    """Solve P (H - mu I) P d = -P g, P = 1 - v1 v1^T, by CG preconditioned with the factor F."""
+    """Solve P (H - mu I) P d = -P g, P = 1 - v1 v1^T, by CG preconditioned with the factor F (solver "cg")."""
 
     def proj(u):
         return u - (v1 @ u) * v1
@@ -95,6 +96,62 @@ def _complement_step(H, v1, mu, alpha, F, gf):
     Mi = spla.LinearOperator(H.shape, dtype=float, matvec=lambda u: proj(F.solve(proj(u))) + (v1 @ u) * v1)
     d, _ = spla.cg(A, -proj(gf), M=Mi, rtol=1e-10, maxiter=500)  # inexact steps only slow Newton down
     return proj(d)
+
+
+def _woodbury_step(L, H, v1, shift, alpha, gf):
+    """The same system solved directly (solver "direct"): A = P K P + alpha v1 v1^T with K = H - shift I is the
+    rank-2 update K + U C U^T, U = [v1, K v1], C = [[v1^T K v1 + alpha, -1], [-1, 0]] (exact for any unit v1, an
+    eigenvector or not), so A^-1 b = K^-1 b - K^-1 U (C^-1 + U^T K^-1 U)^-1 U^T K^-1 b with one two-column solve by
+    L, the LDL^T factor of the indefinite K (PARDISO)."""
+    b = -(gf - (v1 @ gf) * v1)
+    Kv = H @ v1 - shift * v1
+    U = np.column_stack([v1, Kv])
+    C = np.array([[float(v1 @ Kv) + alpha, -1.0], [-1.0, 0.0]])
+    Z = L.solve(np.column_stack([b, v1]))
+    KiU = np.column_stack([Z[:, 1], v1])
+    d = Z[:, 0] - KiU @ np.linalg.solve(np.linalg.inv(C) + U.T @ KiU, U.T @ Z[:, 0])
+    return d - (v1 @ d) * v1
+
+
+class _Complement:
+    """The complement solves of one iteration: solver "cg" (CG preconditioned with the eigen solve's Cholesky
+    factor, the earlier path) or "direct" (_woodbury_step with PARDISO's LDL^T of H - shift I, the factor of the
+    inertia reused at shift 0, the last other shift kept)."""
+
+    def __init__(self, solver, S, H, v1, alpha, ldl0=None):
+        self.solver, self.S, self.H, self.v1, self.alpha = solver, S, H, v1, alpha
+        self.F = lowest_eigenpairs.factor
+        self._ldl = {} if ldl0 is None else {0.0: ldl0}
+
+    def __call__(self, shift, gf):
+        if self.solver == "cg":
+            return _complement_step(self.H, self.v1, shift, self.alpha, self.F, gf)
+        if shift not in self._ldl:
+            self._ldl = {shift: self.S.ldl(-shift)}  # one PARDISO factor at a time (a new one makes the old stale)
+        return _woodbury_step(self._ldl[shift], self.H, self.v1, shift, self.alpha, gf)
+
+
+SOLVERS = ("direct", "cg")
+
+
+def _default_solver() -> str:
+    from .linalg import pardiso_available
+
+    return "direct" if pardiso_available() else "cg"
+
+
+def _eigen(S, H, shift, solver):
+    """(lambda_1, v_1, lambda_2 or None, LDL^T factor of H or None) of one iteration.  "direct": H's inertia from
+    PARDISO first; with exactly one negative eigenvalue only (lambda_1, v_1) are computed (lambda_2 > 0, value not
+    needed: one Lanczos vector instead of the slow pair lambda_2 ~ lambda_3, the two sliding modes), else as "cg"."""
+    L = None
+    if solver == "direct":
+        L = S.ldl(0.0)
+        if L.n_negative == 1:
+            vals, vecs, _ = lowest_eigenpairs(H, 1, sigma=shift, system=S)
+            return float(vals[0]), vecs[:, 0], None, L
+    vals, vecs, _ = lowest_eigenpairs(H, 2, sigma=shift, system=S)
+    return float(vals[0]), vecs[:, 0], float(vals[1]), L
 
 
 # trust region of newton_stationary: a rejected step is recomputed with a 4-fold larger Levenberg shift of
@@ -110,7 +167,8 @@ TRUST_INDEX2 = 1e-2  # the trust region is off while lambda_2 < -TRUST_INDEX2 |l
 
 
 def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float | None = None,
-                      maxit: int = 60, trace: list | None = None, trust: bool = False) -> SaddleResult:
+                      maxit: int = 60, trace: list | None = None, trust: bool = False,
+                      solver: str | None = None) -> SaddleResult:
     """Eigenvector-following Newton search for an index-1 saddle over the free dofs.
 
     At every step the lowest eigenpair (lambda_1, v_1) of the reduced Hessian H is computed;
@@ -143,8 +201,16 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
     plain search passes through F < 0 at the cap and still converges in 53 iterations).  The iterates
     differ from the plain search's (the correction), but where the plain search converges to an index-1
     saddle the trust region converges to the same one (tested on 362 V; gamma 1e4, 0.85, 5762 V: F_B
-    to 1.4e-11)."""
+    to 1.4e-11).
+
+    ``solver``: "direct" (the default where PARDISO loads) factorizes H - mu I by LDL^T, takes its inertia (one
+    negative eigenvalue: only lambda_1 is computed, mu = 0) and solves the complement system exactly
+    (_woodbury_step); "cg" is the earlier path (lambda_1, lambda_2 by Lanczos, the complement by preconditioned CG).
+    At gamma 1e5, 0.6 on 10892 V one iteration costs ~3 s against ~12 s (docs/notes/shapes/, "Speed")."""
     t0 = time.perf_counter()
+    solver = solver or _default_solver()
+    if solver not in SOLVERS:
+        raise ValueError(f"solver = {solver!r} must be one of {SOLVERS}")
     fixed = gauge.fixed(False)
     free = np.setdiff1d(np.arange(x.size), fixed)
     x = np.array(x, float)
@@ -165,44 +231,43 @@ def newton_stationary(se: ShellEnergy, x: np.ndarray, gauge: Gauge, gtol: float 
             break
         S = system.at(x)
         H = S.matrix()
-        vals, vecs, _ = lowest_eigenpairs(H, 2, sigma=shift, system=S)
-        lam1, v1 = vals[0], vecs[:, 0]
+        lam1, v1, lam2, L = _eigen(S, H, shift, solver)
         shift = 1.5 * lam1 if lam1 < 0 else None
-        mu = 1.5 * vals[1] if vals[1] < 0 else 0.0
+        mu = 1.5 * lam2 if lam2 is not None and lam2 < 0 else 0.0
         g1 = float(v1 @ gf)
-        d1 = g1 / max(abs(lam1), 1e-3 * abs(vals[1]))  # uphill along v1 (Newton where lam1 < 0)
-        # downhill in the complement of v1: P (H - mu I) P d = -P g by conjugate gradients,
-        # preconditioned by the Cholesky factor of H - sigma I from the eigen solve
-        alpha = abs(lam1) + abs(vals[1]) + 1e-30
+        d1 = g1 / max(abs(lam1), 1e-3 * abs(lam2 or 0.0))  # uphill along v1 (Newton where lam1 < 0)
+        # downhill in the complement of v1: P (H - mu I) P d = -P g (_Complement)
+        alpha = abs(lam1) + abs(lam2 or 0.0) + 1e-30
         # the trust region acts in the index-1 region only; where a second eigenvalue is clearly negative
         # (far from the saddle, e.g. gamma 1e4, 0.85 from the axisymmetric start) the plain step is taken
-        active = trust and vals[1] > -TRUST_INDEX2 * abs(lam1) and not capped
+        active = trust and (lam2 is None or lam2 > -TRUST_INDEX2 * abs(lam1)) and not capped
         if not active:
             tau = 0.0
-        xt, et, gt, t, dmax, rejected, tau = _trial_step(se, x, e, free, gf, H, v1, lam1, vals[1], mu, g1, d1, alpha,
-                                                         cap, active, tau)
+        comp = _Complement(solver, S, H, v1, alpha, L)
+        xt, et, gt, t, dmax, rejected, tau = _trial_step(se, x, e, free, gf, comp, H, v1, lam1, lam2 or 0.0, mu, g1,
+                                                         d1, cap, active, tau)
         capped = t * dmax >= 0.999 * cap  # a step at the cap: far from the saddle, the next step is plain
         if active and not rejected:
             tau = tau / 4.0 if tau > TRUST_TAU0 * abs(lam1) else 0.0
         if trace is not None:
-            trace.append({"it": it, "energy": float(e), "gnorm": gn, "lam1": float(lam1), "lam2": float(vals[1]),
+            trace.append({"it": it, "energy": float(e), "gnorm": gn, "lam1": float(lam1), "lam2": lam2,
                           "step_edges": float(t * dmax / se.edge_length()), "rejected": rejected, "tau": tau,
                           "trust_active": bool(active),
                           "seconds": time.perf_counter() - t0,
                           "n_dimples": count_dimples(se, x)})
         x, e, g = xt, et, gt
     gn = float(np.abs(g[free]).max())
-    vals, nneg, _, _ = hessian_index(se, x, fixed)
+    vals, nneg, _, _ = hessian_index(se, x, fixed, sigma=shift)
     return SaddleResult(x, float(e), gn, it, converged, vals.tolist(), nneg, time.perf_counter() - t0)
 
 
-def _trial_step(se, x, e, free, gf, H, v1, lam1, lam2, mu, g1, d1, alpha, cap, active, tau):
+def _trial_step(se, x, e, free, gf, comp, H, v1, lam1, lam2, mu, g1, d1, cap, active, tau):
     """The step of one eigenvector-following iteration (see newton_stationary): the complement step plus d1 along
     v1, capped and kept unfolded; with the trust region ``active``, a second-order correction and the acceptance
     tests, tau raised after each rejected trial.  Returns (xt, et, gt, t, dmax, rejected, tau)."""
     rejected = 0
     while True:
-        d = _complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gf) + d1 * v1
+        d = comp(mu - tau, gf) + d1 * v1
         dmax = max(float(np.abs(d).max()), 1e-300)
         if active and dmax > cap and rejected < TRUST_SHRINKS:  # the cap would shorten the stiff modes too
             rejected += 1
@@ -217,7 +282,7 @@ def _trial_step(se, x, e, free, gf, H, v1, lam1, lam2, mu, g1, d1, alpha, cap, a
             t *= 0.5
         et, gt = se.energy_gradient(xt)
         if active:  # second-order correction: the same damped step from the trial point, same H and v1
-            dc = (_complement_step(H, v1, mu - tau, alpha, lowest_eigenpairs.factor, gt[free])
+            dc = (comp(mu - tau, gt[free])
                   + float(v1 @ gt[free]) / max(abs(lam1), 1e-3 * abs(lam2)) * v1)
             xc = xt.copy()
             xc[free] += min(1.0, cap / max(float(np.abs(dc).max()), 1e-300)) * dc
