@@ -1,6 +1,6 @@
 """The 3D-shell bench (`shellbuckle bench shell3d`): one pole-constrained minimisation, ours against the old path.
 
-    shellbuckle bench shell3d [--frequencies 16,24,32] [--evolver 4] [--dr2 12,24] [--json]
+    shellbuckle bench shell3d [--frequencies 16,24,32] [--evolver 4] [--dr2 12,24] [--saddle 33] [--json]
     python -m shellbuckle.bench.shell3d [same options]
 
 Case: gamma = 1e4, nu = 0.3, p/p_c = 0.5, icosahedral mesh oriented about a regular vertex; the
@@ -27,6 +27,9 @@ bending), so the energies are compared, not required to agree.
 ``--dr2 N,...``: Delta R^2-constrained minima on the rising branch (``dr2_case``), PARDISO's LDL^T
 against the earlier CHOLMOD/SuperLU path, in the same run; the states must agree to rounding (printed);
 and one factorization of the indefinite K at the last state each way (best of 3), with K's inertia.
+
+``--saddle N,...``: the index-1 saddle at gamma = 1e5, p/p_c = 0.6 on ico n = N (``saddle_case``), the direct
+solver (ours) against the previous solver (old, preconditioned CG) in the same run, from the same start.
 """
 
 from __future__ import annotations
@@ -179,6 +182,45 @@ def dr2_case(n: int, gamma=DR2_GAMMA, p_ratio=DR2_P_RATIO, fractions=DR2_FRACTIO
     out["max_state_difference"] = float(np.abs(states["pardiso"] - states["superlu"]).max())
     out["max_relative_F_difference"] = max(abs(a - b) / abs(b) for a, b in zip(out["pardiso"]["F"],
                                                                                  out["superlu"]["F"], strict=True))
+    return out
+
+
+SADDLE_GAMMA, SADDLE_P_RATIO = 1e5, 0.6  # the paper's gamma, the pressure of docs/notes/shapes/accuracy.md
+
+
+def saddle_case(n: int, gamma=SADDLE_GAMMA, p_ratio=SADDLE_P_RATIO, grading: float = 0.0, n_ours: int | None = None,
+                old=True) -> dict:
+    """The index-1 saddle from the axisymmetric start (shellbuckle.shell3d.saddle.newton_stationary): *ours* the
+    direct solver (PARDISO LDL^T, inertia-gated Lanczos) on ico ``n_ours`` (default n) graded by ``grading``; *old*
+    the previous path (solver "cg": two Lanczos vectors and preconditioned CG per iteration) on the uniform ico n, in
+    the same run.  Each time is the whole search (the compressed sphere and the axisymmetric barrier are shared
+    costs, printed apart).  Where both run on the same mesh their F_B must agree to the search's convergence."""
+    from shellbuckle.barrier.axisym import barrier as axisym_barrier
+    from shellbuckle.shell3d import records as rc
+    from shellbuckle.shell3d import saddle as sd
+
+    t0 = time.perf_counter()
+    ax = axisym_barrier(gamma, NU, p_ratio)
+    t_ax = time.perf_counter() - t0
+
+    def run(freq, a, solver):
+        t0 = time.perf_counter()
+        se, ga, sph = rc._setup(gamma, NU, p_ratio, "ico", freq, grading=a)
+        t_sph = time.perf_counter() - t0
+        x0 = sd.axisym_start(se, np.array(ax.s0), np.array(ax.r_barrier), np.array(ax.z_barrier))
+        r = sd.newton_stationary(se, x0, ga, maxit=80, solver=solver)
+        F = r.energy - sph.energy
+        return {"frequency": freq, "grading": a, "n_vertices": se.n_vertices, "solver": solver,
+                "edges_per_elastic_length": rc.edges_per_elastic_length(se), "seconds": r.seconds,
+                "sphere_seconds": t_sph, "iterations": r.iterations, "is_saddle": r.is_saddle, "F_B": F,
+                "ratio_to_axisym": F / ax.F_B_over_YR2}
+
+    out = {"gamma": gamma, "p_ratio": p_ratio, "F_B_axisym": ax.F_B_over_YR2, "axisym_seconds": t_ax,
+           "ours": run(n_ours or n, grading, "direct")}
+    if old:
+        o = out["old"] = run(n, 0.0, "cg")
+        out["ratio"] = o["seconds"] / out["ours"]["seconds"]
+        out["F_B_relative_difference"] = abs(out["ours"]["F_B"] - o["F_B"]) / abs(o["F_B"])
     return out
 
 

@@ -65,6 +65,8 @@ def cmd_accuracy(a) -> int:
     from shellbuckle.cli import options
     from shellbuckle.progress import Progress
 
+    if a.saddle:
+        return _saddle(a)
     kernels, keys = models.bind(*options.model_choice(a))
     if keys:
         from shellbuckle.cli import model_line
@@ -87,6 +89,20 @@ def cmd_accuracy(a) -> int:
     return 0
 
 
+def _saddle(a) -> int:
+    """`accuracy --saddle`: the 3D saddle's table (shellbuckle.shell3d.saddle_accuracy) instead of the RG tables."""
+    from shellbuckle.errors import InputError
+    from shellbuckle.progress import Progress
+    from shellbuckle.shell3d.saddle_accuracy import MESHES_1E5, print_saddle_table, saddle_table
+
+    if getattr(a, "model", None) or getattr(a, "set", None):
+        raise InputError("--saddle: the 3D saddle table is computed for the paper's shell only, not with --model/--set")
+    with Progress(len(MESHES_1E5), label="saddles", enabled=not a.no_progress) as bar:
+        t = saddle_table(a.saddle_gamma, a.saddle_p_ratio, progress=bar)
+    print_saddle_table(t)
+    return 0
+
+
 def add_cli(sub):
     from shellbuckle.cli import options
 
@@ -95,5 +111,12 @@ def add_cli(sub):
     options.add_argument(p, "--gamma", default=1e8, help="Foeppl-von Karman number")
     p.add_argument("--plot", help="write a work-precision PNG here")
     p.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
+    p.add_argument("--saddle", action="store_true",
+                   help="instead: the 3D saddle's table, vertices -> error against the axisymmetric barrier -> seconds "
+                        "(six searches, minutes)")
+    from shellbuckle.shell3d import ranges  # noqa: F401  (registers shape_p_ratio)
+
+    options.add_argument(p, "--saddle-gamma", "barrier_gamma", default=1e5, help="--saddle: gamma")
+    options.add_argument(p, "--saddle-p-ratio", "shape_p_ratio", default=0.6, help="--saddle: p/p_c")
     options.add_model_args(p)
     p.set_defaults(func=cmd_accuracy)

@@ -38,6 +38,10 @@ def add_cli(subparsers):
                              "mesh, 1.5 edges per elastic length gamma^(-1/4) (10892 at gamma 1e5); fewer are flagged "
                              "under_resolved")
     sp.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
+    sp.add_argument("--export", metavar="FILE", default=None,
+                    help="3D methods: write the answer's shape (the saddle, or the constrained state of largest F) "
+                         "for ParaView; the format from the suffix (.vtk, .vtu, .ply, ...; needs meshio: "
+                         "pip install 'shellbuckle[export]')")
     sp.add_argument("--model", default=None,
                     help="built-in model name or generated model folder (default paper): its surface energy is added "
                          "to the shell (every method) and --p-ratio is p/p_c(model), its classical p_c")
@@ -93,8 +97,20 @@ def _cli_barrier(args) -> int:
 
         if args.plot:
             raise InputError(f"--plot = {args.plot!r}: the figure is drawn for --method axisym only, not {args.method}")
+        if args.export:
+            from shellbuckle.shell3d.export import check_path
+
+            check_path(args.export, "--export")
+        states = {} if args.export else None
         rec = barrier_record(args.method, args.gamma, args.nu, args.p_ratio, args.mesh, args.vertices,
-                             model=model, model_params=model_params)
+                             model=model, model_params=model_params, states=states)
+        if args.export and states.get("x") is not None:
+            from shellbuckle.shell3d.export import write_state
+
+            write_state(args.export, states["mesh"], states["x"])
+            import sys
+
+            print(f"wrote {args.export}", file=sys.stderr if args.json else sys.stdout)  # JSON stays parseable
         code = validity.exit_code_of(rec["flags"], best_effort, rec["F_B_over_YR2"] is not None)
         if args.json:
             _print_json(rec)
@@ -105,7 +121,9 @@ def _cli_barrier(args) -> int:
                   f"{rec['n_dimples']} dimple(s), {rec['n_negative']} negative eigenvalue(s))")
             print(f"axisymmetric     {rec['F_B_axisym']:.6e} +- {rec['F_B_axisym_error']:.1e}   ratio "
                   f"{_num(rec['ratio_to_axisym'], '.4f')}")
-            print(f"resolution       {rec['edges_per_elastic_length']:.2f} edges per elastic length "
+            graded = (f" at the dimple, mesh graded towards it (a = {rec['grading']:g})" if rec.get("grading")
+                      else "")
+            print(f"resolution       {rec['edges_per_elastic_length']:.2f} edges per elastic length{graded} "
                   f"({'resolved' if rec['resolved'] else 'UNDER-RESOLVED'}; needs >= 1.5)")
             seq = ", ".join(f"{s['n_vertices']} V: {_num(s['F_B_over_YR2'], '.6e')}"
                             + ("" if s["accepted"] else " (not accepted)") for s in rec["sequence"])
@@ -122,6 +140,10 @@ def _cli_barrier(args) -> int:
             print(f"seconds          {rec['seconds']:.1f}")
         _report_untrusted(rec, code, best_effort, not args.json)
         return code
+    if getattr(args, "export", None):
+        from shellbuckle.errors import InputError
+
+        raise InputError(f"--export = {args.export!r}: shapes are exported for --method mesh|saddle, not axisym")
     res = barrier(args.gamma, args.nu, args.p_ratio, n_nodes=args.nodes, model=model, model_params=model_params)
     if args.plot:
         _plot(res, args.plot, getattr(args, "format", None))

@@ -18,7 +18,7 @@ OWNER = {
     "points": "rg", "processes": "rg", "no_startup": "rg", "no_progress": "rg",
     "tbar_num": "sweep", "gamma_num": "sweep", "criterion": "sweep", "default_accuracy": "sweep",
     "workers": "sweep", "compile_check": "sweep", "prange": "sweep",
-    "frequencies": "shell3d", "evolver": "shell3d", "dr2": "shell3d",
+    "frequencies": "shell3d", "evolver": "shell3d", "dr2": "shell3d", "saddle": "shell3d",
 }
 
 
@@ -45,6 +45,7 @@ def add_cli(sub):
     g.add_argument("--frequencies", default="16,24,32", help="icosahedral frequencies n (V = 10 n^2 + 2)")
     g.add_argument("--evolver", default="", help="Evolver refinements R, comma separated (e.g. 4 -> 3074 V)")
     g.add_argument("--dr2", default="", help="ico frequencies for the Delta R^2-constrained case, e.g. 12,24")
+    g.add_argument("--saddle", default="", help="ico frequencies for the gamma = 1e5 saddle case, e.g. 33 (10892 V)")
     p.set_defaults(func=lambda a: cmd_bench(a, p))
     return p
 
@@ -146,8 +147,8 @@ def _shell3d(a) -> int:
     from shellbuckle.bench import shell3d as b3
 
     freqs, refinements = _ints(a.frequencies, "--frequencies"), _ints(a.evolver, "--evolver")
-    dr2 = _ints(a.dr2, "--dr2")
-    rows, se_rows, dr2_rows = [], [], []
+    dr2, saddle = _ints(a.dr2, "--dr2"), _ints(a.saddle, "--saddle")
+    rows, se_rows, dr2_rows, saddle_rows = [], [], [], []
     if freqs:
         print(f"one constrained minimisation, gamma = {b3.GAMMA:g}, nu = {b3.NU}, p/p_c = {b3.P_RATIO}, "
               f"zeta = {b3.ZETA} R0 (ico mesh, from the compressed sphere)")
@@ -182,7 +183,27 @@ def _shell3d(a) -> int:
               f"{r['max_state_difference']:9.1e} {r['max_relative_F_difference']:10.1e} "
               f"{r['pardiso']['factor_seconds']:10.3f}s {r['superlu']['factor_seconds']:6.3f}s "
               f"{r['factor_ratio']:6.2f} {r['pardiso']['n_negative_K']!s:>6}", flush=True)
+    saddle_rows = _saddle_rows(b3, saddle)
     if a.json:
-        print(json.dumps({"constrained": rows, "evolver": se_rows, "dr2": dr2_rows}))
+        print(json.dumps({"constrained": rows, "evolver": se_rows, "dr2": dr2_rows, "saddle": saddle_rows}))
     return 0
+
+
+def _saddle_rows(b3, freqs) -> list[dict]:
+    """The --saddle case: one line per mesh, ours (direct solver) against old (preconditioned CG) in one run."""
+    rows = []
+    if freqs:
+        print(f"index-1 saddle, gamma = {b3.SADDLE_GAMMA:g}, p/p_c = {b3.SADDLE_P_RATIO}, ico mesh, from the "
+              "axisymmetric start: direct LDL^T solver (ours) vs preconditioned CG (old)")
+        print(f"{'V':>7} {'edges/l':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'its':>4} {'old':>4} "
+              f"{'F_B/axisym':>10} {'rel dF_B':>9} {'sphere s':>8}")
+    for n in freqs:
+        r = b3.saddle_case(n)
+        rows.append(r)
+        o, d = r["ours"], r["old"]
+        print(f"{o['n_vertices']:>7} {o['edges_per_elastic_length']:7.2f} {o['seconds']:8.2f} {d['seconds']:8.2f} "
+              f"{r['ratio']:6.2f} {o['iterations']:>4} {d['iterations']:>4} {o['ratio_to_axisym']:10.5f} "
+              f"{r['F_B_relative_difference']:9.1e} {o['sphere_seconds']:8.2f}"
+              + ("" if o["is_saddle"] and d["is_saddle"] else "  (not an index-1 saddle)"), flush=True)
+    return rows
 

@@ -39,12 +39,19 @@ def add_cli(subparsers):
                         help="both: the fixed pole indentation (R0); default the axisymmetric zeta_B")
     sp.add_argument("--csv", default=None, help="write the curves here (default: stdout)")
     sp.add_argument("--png", default=None, help="write depth maps and 3D views of selected states here")
+    sp.add_argument("--export", metavar="FILE", default=None,
+                    help="write the forward state of largest F (and, as FILE with _last before the suffix, the last "
+                         "forward state) for ParaView; format from the suffix (.vtk, .vtu, .ply, ...; needs meshio)")
     options.add_model_args(sp)  # the model's surface energy on the mesh (shellbuckle/shell3d/energy.py)
     sp.set_defaults(func=cmd_shapes)
     return sp
 
 
 def cmd_shapes(a) -> int:
+    if a.export:
+        from shellbuckle.shell3d.export import check_path
+
+        check_path(a.export, "--export")
     m = mn.oriented(MESHES[a.mesh](frequency_for(a.mesh, a.vertices)), a.pole)
     model, model_params = options.model_choice(a)
     if model is None and not model_params:
@@ -78,10 +85,19 @@ def cmd_shapes(a) -> int:
         print(",".join(head))
         for r in rows:
             print(",".join(str(c) for c in r))
+    fwd = [i for i, r in enumerate(rows) if r[0] != "reverse" and r[ok]]
+    ib = max(fwd, key=lambda i: rows[i][2]) if fwd else 0
+    pick = [ib, max(fwd) if fwd else len(rows) - 1]
+    if a.export:
+        import os
+
+        from shellbuckle.shell3d.export import write_state
+
+        root, ext = os.path.splitext(a.export)
+        for path, i in ((a.export, pick[0]), (f"{root}_last{ext}", pick[1])):
+            write_state(path, m, states[i])
+            print(f"wrote {path} ({rows[i][0]} {head[1]}={rows[i][1]:.3g})")
     if a.png:
-        fwd = [i for i, r in enumerate(rows) if r[0] != "reverse" and r[ok]]
-        ib = max(fwd, key=lambda i: rows[i][2]) if fwd else 0
-        pick = [ib, max(fwd) if fwd else len(rows) - 1]
         shapes.depth_map_png(se, [states[i] for i in pick],
                              [f"{rows[i][0]} {head[1]}={rows[i][1]:.3g} F={rows[i][2]:.3e}" for i in pick], a.png)
         print(f"wrote {a.png}")

@@ -70,3 +70,20 @@ def read_points(path: str) -> tuple[np.ndarray, np.ndarray]:
     """(points V x 3, triangles T x 3) of a file written by write_state (the round trip of the tests)."""
     m = _meshio().read(path)
     return np.asarray(m.points, float), np.asarray(m.get_cells_type("triangle"), np.int64)
+
+
+def check_path(path: str, name: str = "path") -> None:
+    """InputError unless meshio loads and knows the format of ``path``'s suffix (checked before a long run)."""
+    import os
+
+    from shellbuckle.errors import InputError
+
+    try:
+        meshio = _meshio()
+    except ImportError as e:
+        raise InputError(f"{name} = {path!r}: {e}") from None
+    ext = os.path.splitext(str(path))[1].lower()
+    known = sorted(meshio.extension_to_filetypes)
+    if ext not in meshio.extension_to_filetypes:
+        raise InputError(f"{name} = {path!r}: the suffix {ext or '(none)'} is not a mesh format meshio writes; "
+                         f"allowed: {', '.join(known)}")

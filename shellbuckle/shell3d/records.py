@@ -126,16 +126,18 @@ def edges_per_elastic_length(se: ShellEnergy) -> float:
 
 
 def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
-                        pole="regular", steps: int = 60, model=None, model_params=None) -> dict:
+                        pole="regular", steps: int = 60, model=None, model_params=None, grading: float = 0.0,
+                        keep_state: bool = False) -> dict:
     """The pole-distance-constrained barrier (Sec. III.E), with the branch's stability recorded (F_B None when
     not even the first step has a stable constrained minimum; converged says whether one had).  ``model``: as
-    saddle_barrier (with a substrate the pole's height is measured from the fixed centre, not from S)."""
+    saddle_barrier (with a substrate the pole's height is measured from the fixed centre, not from S).
+    ``grading``, ``keep_state`` (the state of the largest F under ``x``): as saddle_barrier."""
     t0 = time.perf_counter()
-    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, model=model, model_params=model_params)
+    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, grading, model=model, model_params=model_params)
     zest = min(mn.pogorelov_zeta(gamma, p_ratio), 1.0)
     zN0 = sph.x[3 * ga.north + 2]
     fz = 3 * ga.north + 2
-    x, best, points, complete = sph.x, (0.0, 0.0), [], False
+    x, best, points, complete, x_best = sph.x, (0.0, 0.0), [], False, sph.x
     prev_force = None
     for k in range(1, steps + 1):
         zeta = k * 3.0 * zest / steps
@@ -147,7 +149,7 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
         force = -float(se.gradient(x)[fz])
         points.append((zeta, F, force))
         if F > best[1]:
-            best = (zeta, F)
+            best, x_best = (zeta, F), x
         if prev_force is not None and force < 0 < prev_force:
             complete = True
             break
@@ -158,7 +160,8 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
         "n_vertices": se.n_vertices, "F_B_over_YR2": best[1] if points else None, "zeta_B_over_R0": best[0],
         "branch_complete": complete, "zeta_last_stable": points[-1][0] if points else 0.0,
         "converged": bool(points), "edges_per_elastic_length": epl, "resolved": epl >= MIN_EDGES_PER_ELASTIC_LENGTH,
-        "curve": points, "seconds": time.perf_counter() - t0, **_model_keys(se, model),
+        "curve": points, "seconds": time.perf_counter() - t0, "grading": grading,
+        **({"x": x_best} if keep_state else {}), **_model_keys(se, model),
     }
 
 
@@ -226,6 +229,38 @@ def mesh_sequence(kind: str, frequency: int) -> list[int]:
     return out
 
 
+# The default mesh of `barrier --method saddle|mesh` at gamma >= GRADED_FROM (docs/notes/shapes/, "Graded meshes"):
+# graded towards N (grading.graded, a = DEFAULT_GRADING: the spacing at N is 0.3 of the uniform mesh's, at S 1.7),
+# the smallest frequency with DEFAULT_POLE_EDGES edges per elastic length at N, where the dimple sits
+# (saddle.axisym_start).  At gamma 1e5, p/p_c 0.6: 5762 V, 4.05 edges, F_B 1.8 % below the axisymmetric barrier,
+# against 10 % on the earlier default (uniform 10892 V, 1.54 edges).  Below GRADED_FROM the dimple is not small
+# against R0 (at gamma 100 it is 1.3 R0 deep) and the default stays the uniform resolved mesh.
+DEFAULT_GRADING = -0.7
+DEFAULT_POLE_EDGES = 4.0
+GRADED_FROM = 1e4
+
+
+def default_mesh(gamma: float, kind: str = "ico") -> tuple[int, float]:
+    """(frequency, grading) of the default mesh: graded (DEFAULT_GRADING, DEFAULT_POLE_EDGES at N) at gamma >=
+    GRADED_FROM, else the uniform default_vertices; InputError when its vertex count is outside the allowed range."""
+    from shellbuckle import errors, params
+
+    from . import ranges  # noqa: F401  (registers shape_vertices)
+    from .mesh import frequency_for
+
+    if gamma < GRADED_FROM:
+        return frequency_for(kind, default_vertices(gamma, kind)), 0.0
+    c = 8 * ShellEnergy(MESHES[kind](8), 1.0).edge_length()
+    n = math.ceil(DEFAULT_POLE_EDGES * c * gamma**0.25 * (1.0 - abs(DEFAULT_GRADING)))
+    need = (10 if kind in ("ico", "icosahedral") else 12) * n * n + 2
+    r = params.RANGES["shape_vertices"]
+    if not r.contains(need):
+        raise errors.InputError(
+            f"gamma = {gamma:g}: the default graded {kind} mesh ({DEFAULT_POLE_EDGES} edges per elastic length at the "
+            f"dimple) needs {need} vertices, outside the allowed range {r.text()}; give --vertices")
+    return n, DEFAULT_GRADING
+
+
 def default_vertices(gamma: float, kind: str = "ico") -> int:
     """The resolved default mesh: min_resolved_vertices, or InputError when it exceeds the allowed range."""
     from shellbuckle import errors, params
@@ -242,10 +277,12 @@ def default_vertices(gamma: float, kind: str = "ico") -> int:
     return need
 
 
-def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model=None, model_params=None):
+def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model=None, model_params=None,
+                   grading: float = 0.0, keep_first: bool = False):
     runs = []
     mk = {} if model is None else {"model": model, "model_params": model_params}
     for f in freqs:
+        mk = {**mk, "grading": grading, "keep_state": keep_first and not runs}
         if method == "saddle":
             # the plain search first (every landed record), the trust region where it does not end at an index-1
             # saddle: either answer passes the same index check (gamma 1e5, 0.85 on 11.6k V: the plain search
@@ -268,13 +305,15 @@ def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, mo
 
 def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: str = "ico",
                    n_vertices: int | None = None, trust: bool = True, maxit: int = 80, model=None,
-                   model_params=None) -> dict:
+                   model_params=None, grading: float | None = None, states: dict | None = None) -> dict:
     """The record of `barrier --method mesh|saddle` (also for scenes and the API), through validity.barrier.
     ``trust``: where the plain saddle search does not end at an index-1 saddle, the trust-region search is run
     from the same start (the record's ``trust`` says which search gave it).
 
-    The answer is F_B on the mesh of about ``n_vertices`` vertices (default: the smallest resolved one,
-    default_vertices; InputError if that is outside the allowed range).  Keys: those of the axisymmetric
+    The answer is F_B on the mesh of about ``n_vertices`` vertices, uniform unless ``grading`` is given (default:
+    default_mesh, graded at gamma >= GRADED_FROM; InputError if that is outside the allowed range); the sequence's
+    coarser meshes have the same grading.  ``states``: a dict that receives the answer's state (``x``, flat 3V) and
+    its mesh (``mesh``), for export (shellbuckle.shell3d.export).  Keys: those of the axisymmetric
     record (F_B_over_YR2, zeta_B_over_R0, error_estimate, F_B_richardson) plus method, mesh, n_vertices,
     edges_per_elastic_length, resolved, n_dimples, n_negative, the sequence (``sequence``: frequency,
     n_vertices, edges, F_B, accepted for each mesh), observed_order, order_confirmed, F_B_richardson_error,
@@ -299,15 +338,23 @@ def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: s
     gamma = params.check("barrier_gamma", gamma, "gamma")
     nu = params.check("nu", nu)
     p_ratio = params.check("shape_p_ratio", p_ratio, "p_ratio")
-    n_vertices = default_vertices(gamma, kind) if n_vertices is None else params.check(
-        "shape_vertices", n_vertices, "vertices")
+    if n_vertices is None:
+        frequency, a = default_mesh(gamma, kind)
+        grading = a if grading is None else grading
+    else:
+        frequency = frequency_for(kind, params.check("shape_vertices", n_vertices, "vertices"))
+    grading = 0.0 if grading is None else float(grading)
     t0 = time.perf_counter()
     ax = axisym_barrier(gamma, nu, p_ratio, model=model, model_params=model_params)
-    freqs = mesh_sequence(kind, frequency_for(kind, n_vertices))
-    runs = _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model, model_params)
+    freqs = mesh_sequence(kind, frequency)
+    runs = _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model, model_params, grading,
+                          keep_first=states is not None)
     rec = dict(runs[0])
     rec.pop("accepted")
-    rec.pop("x", None)  # a state kept by a caller (keep_state) is no part of the record
+    x = rec.pop("x", None)  # a state kept for the caller is no part of the record
+    if states is not None:
+        m = mn.oriented(MESHES[kind](frequency))
+        states.update(x=x, mesh=graded(m, grading) if grading else m)
     flags = set()
     if method == "mesh":
         rec.update(n_dimples=1, n_negative=0)
