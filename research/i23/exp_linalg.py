@@ -23,28 +23,40 @@ system = se.reduced(free)
 S = system.at(x)
 H = S.matrix()
 g = se.gradient(x)[free]
-t = time.perf_counter(); vals, vecs, sig = lowest_eigenpairs(H, 2, system=S); print("k2 cold shift", time.perf_counter() - t, vals, sig)
-t = time.perf_counter(); vals, vecs, sig = lowest_eigenpairs(H, 2, sigma=1.5 * vals[0], system=S); print("k2 warm shift", time.perf_counter() - t, vals)
+t = time.perf_counter()
+vals, vecs, sig = lowest_eigenpairs(H, 2, system=S)
+print("k2 cold shift", time.perf_counter() - t, vals, sig)
+t = time.perf_counter()
+vals, vecs, sig = lowest_eigenpairs(H, 2, sigma=1.5 * vals[0], system=S)
+print("k2 warm shift", time.perf_counter() - t, vals)
 F = lowest_eigenpairs.factor
 op = spla.LinearOperator(H.shape, matvec=F.solve, dtype=float)
 for k, v0, tol in ((1, arpack_start(H.shape[0]), 1e-10), (1, vecs[:, 0] + 1e-3 * arpack_start(H.shape[0]), 1e-10),
                    (2, vecs[:, 0] + 1e-3 * arpack_start(H.shape[0]), 1e-10), (2, arpack_start(H.shape[0]), 1e-6),
                    (3, arpack_start(H.shape[0]), 1e-10)):
     cnt = [0]
-    def mv(u):
+
+    def mv(u, cnt=cnt):
         cnt[0] += 1
         return F.solve(u)
+
     op = spla.LinearOperator(H.shape, matvec=mv, dtype=float)
     t = time.perf_counter()
     w, V = spla.eigsh(H, k=k, sigma=sig, which="LM", OPinv=op, tol=tol, v0=v0)
     print(f"eigsh k={k} tol={tol} v0 {'warm' if v0 is not None and abs(v0 @ vecs[:,0]) > 1 else 'fixed'}:",
           time.perf_counter() - t, "s", cnt[0], "solves", np.sort(w))
-t = time.perf_counter(); F = S.cholesky(-sig); print("one cholesky", time.perf_counter() - t)
-v1 = vecs[:, 0]; lam1 = vals[0]
+t = time.perf_counter()
+F = S.cholesky(-sig)
+print("one cholesky", time.perf_counter() - t)
+v1, lam1 = vecs[:, 0], vals[0]
 alpha = abs(lam1) + abs(vals[1])
-t = time.perf_counter(); d_cg = sd._complement_step(H, v1, 0.0, alpha, F, g); print("cg", time.perf_counter() - t)
+t = time.perf_counter()
+d_cg = sd._complement_step(H, v1, 0.0, alpha, F, g)
+print("cg", time.perf_counter() - t)
 ldl = system.rh.ldl()
-t = time.perf_counter(); L = ldl.factor(S.data[system.rh.lsel]); print("pardiso factor", time.perf_counter() - t, "n_neg", L.n_negative, "perturbed", L.n_perturbed)
+t = time.perf_counter()
+L = ldl.factor(S.data[system.rh.lsel])
+print("pardiso factor", time.perf_counter() - t, "n_neg", L.n_negative, "perturbed", L.n_perturbed)
 t = time.perf_counter()
 # Woodbury: A = P K P + alpha v v^T = K + U C U^T, U = [v, K v], C = [[v^T K v + alpha, -1], [-1, 0]]
 b = -(g - (v1 @ g) * v1)

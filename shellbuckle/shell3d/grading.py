@@ -44,6 +44,8 @@ def graded(mesh: Mesh, a: float) -> Mesh:
     out[pole] = v[pole]
     m = Mesh(out, mesh.triangles, mesh.kind, mesh.frequency)
     m.grading = float(a)
+    e = mesh.edges()
+    m.uniform_edge = float(np.linalg.norm(v[e[:, 0]] - v[e[:, 1]], axis=1).mean())  # the ungraded mean edge
     return m
 
 

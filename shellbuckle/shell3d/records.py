@@ -118,11 +118,14 @@ def min_resolved_vertices(gamma: float, kind: str = "ico") -> int:
 
 
 def edges_per_elastic_length(se: ShellEnergy) -> float:
-    """gamma^(-1/4) / mean rest edge length; for a graded mesh the mean edge times the spacing factor at the
-    fine pole (1 - a; the area average of the spacing factor 1 + a cos(theta) is 1)."""
+    """gamma^(-1/4) / mean rest edge length; for a graded mesh the spacing at the fine pole: the mean edge of the
+    ungraded mesh times the spacing factor there (1 - |a|).  (Before issue 23 the graded mesh's own mean edge was
+    used, which is 0.96 / 0.92 of the ungraded one at |a| = 0.5 / 0.7: it overstated the pole resolution.)"""
     from .grading import pole_spacing_factor
 
-    return se.gamma ** -0.25 / (se.edge_length() * pole_spacing_factor(getattr(se.mesh, "grading", 0.0)))
+    a = getattr(se.mesh, "grading", 0.0)
+    h = getattr(se.mesh, "uniform_edge", None) if a else None
+    return se.gamma ** -0.25 / ((h or se.edge_length()) * pole_spacing_factor(a))
 
 
 def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
@@ -232,12 +235,14 @@ def mesh_sequence(kind: str, frequency: int) -> list[int]:
 # The default mesh of `barrier --method saddle|mesh` at gamma >= GRADED_FROM (docs/notes/shapes/, "Graded meshes"):
 # graded towards N (grading.graded, a = DEFAULT_GRADING: the spacing at N is 0.3 of the uniform mesh's, at S 1.7),
 # the smallest frequency with DEFAULT_POLE_EDGES edges per elastic length at N, where the dimple sits
-# (saddle.axisym_start).  At gamma 1e5, p/p_c 0.6: 5762 V, 4.05 edges, F_B 1.8 % below the axisymmetric barrier,
-# against 10 % on the earlier default (uniform 10892 V, 1.54 edges).  Below GRADED_FROM the dimple is not small
-# against R0 (at gamma 100 it is 1.3 R0 deep) and the default stays the uniform resolved mesh.
+# (saddle.axisym_start): 3.6 edges, where the uniform meshes' second-order error law (10 % at 1.54 edges at gamma
+# 1e5, p/p_c 0.6) gives 1.8 %.  At gamma 1e5, p/p_c 0.6: ico n = 24, 5762 V, 3.74 edges, F_B 1.8 % below the
+# axisymmetric barrier, against 10 % on the earlier default (uniform 10892 V, 1.54 edges).  Validated at gamma 1e5
+# only: at gamma 1e3 (ico n = 10, a = -0.5) the dimple slides 44 degrees off N to the coarser mesh (the bias of
+# docs/notes/shapes/, "Graded meshes"), so below GRADED_FROM the default stays the uniform resolved mesh.
 DEFAULT_GRADING = -0.7
-DEFAULT_POLE_EDGES = 4.0
-GRADED_FROM = 1e4
+DEFAULT_POLE_EDGES = 3.6
+GRADED_FROM = 1e5
 
 
 def default_mesh(gamma: float, kind: str = "ico") -> tuple[int, float]:
