@@ -53,7 +53,7 @@ def test_woodbury_complement_step_is_the_dense_projected_solve():
 @needs_pardiso
 def test_direct_and_cg_searches_reach_the_same_index_1_saddle():
     """Both solvers from one start: the same saddle (F_B to 1e-9 relative), both index 1 by the dense check."""
-    _, se, ga, sph, x0 = _start(100.0, 0.6, 8)
+    _, se, ga, sph, x0 = _start(100.0, 0.6, 6)
     out = {s: sd.newton_stationary(se, x0, ga, maxit=40, solver=s) for s in sd.SOLVERS}
     F = {s: r.energy - sph.energy for s, r in out.items()}
     assert all(r.is_saddle for r in out.values())
@@ -98,23 +98,27 @@ def test_default_mesh_is_the_smallest_graded_mesh_with_the_pole_resolution():
 
         assert edges(n) >= rc.DEFAULT_POLE_EDGES > edges(n - 1)
     assert rc.default_mesh(1e5) == (24, -0.7)  # the mesh of the measured default (docs/notes/shapes/)
-    for gamma in (300.0, 1e4):
-        n, a = rc.default_mesh(gamma)
+    for gamma, method in ((300.0, "saddle"), (1e4, "saddle"), (1e5, "mesh")):
+        n, a = rc.default_mesh(gamma, method=method)
         assert a == 0.0 and 10 * n * n + 2 == rc.default_vertices(gamma)
 
 
 @needs_pardiso
-def test_saddle_on_a_mesh_graded_towards_the_dimple_is_as_accurate_as_the_uniform_mesh_of_its_pole_spacing():
-    """gamma 1e3, p/p_c 0.6: the saddle on ico n = 10 graded towards N (a = -0.5: the spacing at N of uniform n = 20)
-    has its dimple at N, index 1, and F_B closer to the uniform n = 20 saddle than the uniform n = 10 one is (the
-    error is set by the resolution at the dimple; docs/notes/shapes/, "Graded meshes")."""
-    ax = axisym_barrier(1e3, 0.3, 0.6)
-    r = {(n, a): rc.saddle_barrier(1e3, 0.3, 0.6, "ico", n, axisym=ax, grading=a, maxit=60)
-         for n, a in ((10, -0.5), (10, 0.0), (20, 0.0))}
-    assert all(x["is_saddle"] and x["n_dimples"] == 1 for x in r.values())
-    assert r[(10, -0.5)]["dimple_polar_angle"] < 0.1
-    F = {k: x["F_B_over_YR2"] for k, x in r.items()}
-    assert abs(F[(10, -0.5)] - F[(20, 0.0)]) < 0.25 * abs(F[(10, 0.0)] - F[(20, 0.0)])
+def test_graded_saddle_at_gamma_1e5_sits_at_the_fine_pole_and_converges_at_second_order_in_its_spacing():
+    """gamma 1e5, p/p_c 0.6 on ico n = 9 and 12 graded towards N (a = DEFAULT_GRADING): index-1 saddles with one
+    dimple at N (it does not slide to the coarse side), and the deficit against the axisymmetric barrier falls with
+    the spacing at N at second order (observed order from the two meshes and the reference within 2 +- 0.3).  (The
+    uniform meshes of these vertex counts collapse at this gamma: docs/notes/shapes/accuracy.md.)"""
+    ax = axisym_barrier(1e5, 0.3, 0.6)
+    a = rc.DEFAULT_GRADING
+    r = {n: rc.saddle_barrier(1e5, 0.3, 0.6, "ico", n, axisym=ax, grading=a, maxit=40) for n in (9, 12)}
+    for x in r.values():
+        assert x["is_saddle"] and x["n_dimples"] == 1 and x["dimple_polar_angle"] < 0.05
+        assert 0 < x["F_B_over_YR2"] < ax.F_B_over_YR2
+    d = {n: 1 - x["ratio_to_axisym"] for n, x in r.items()}
+    h = {n: 1 / x["edges_per_elastic_length"] for n, x in r.items()}
+    order = np.log(d[9] / d[12]) / np.log(h[9] / h[12])
+    assert abs(order - 2.0) < 0.3
 
 
 def test_export_round_trip_vtk_and_ply(tmp_path):

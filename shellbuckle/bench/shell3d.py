@@ -28,8 +28,9 @@ bending), so the energies are compared, not required to agree.
 against the earlier CHOLMOD/SuperLU path, in the same run; the states must agree to rounding (printed);
 and one factorization of the indefinite K at the last state each way (best of 3), with K's inertia.
 
-``--saddle N,...``: the index-1 saddle at gamma = 1e5, p/p_c = 0.6 on ico n = N (``saddle_case``), the direct
-solver (ours) against the previous solver (old, preconditioned CG) in the same run, from the same start.
+``--saddle N,...``: the index-1 saddle at gamma = 1e5, p/p_c = 0.6 (``saddle_case``): the default graded mesh with
+the direct solver (ours) against the uniform ico n = N with the previous solver (old, preconditioned CG), and the
+direct solver on the uniform mesh (the solver's share), in the same run, each from the axisymmetric start.
 """
 
 from __future__ import annotations
@@ -188,13 +189,14 @@ def dr2_case(n: int, gamma=DR2_GAMMA, p_ratio=DR2_P_RATIO, fractions=DR2_FRACTIO
 SADDLE_GAMMA, SADDLE_P_RATIO = 1e5, 0.6  # the paper's gamma, the pressure of docs/notes/shapes/accuracy.md
 
 
-def saddle_case(n: int, gamma=SADDLE_GAMMA, p_ratio=SADDLE_P_RATIO, grading: float = 0.0, n_ours: int | None = None,
-                old=True) -> dict:
-    """The index-1 saddle from the axisymmetric start (shellbuckle.shell3d.saddle.newton_stationary): *ours* the
-    direct solver (PARDISO LDL^T, inertia-gated Lanczos) on ico ``n_ours`` (default n) graded by ``grading``; *old*
-    the previous path (solver "cg": two Lanczos vectors and preconditioned CG per iteration) on the uniform ico n, in
-    the same run.  Each time is the whole search (the compressed sphere and the axisymmetric barrier are shared
-    costs, printed apart).  Where both run on the same mesh their F_B must agree to the search's convergence."""
+def saddle_case(n: int, gamma=SADDLE_GAMMA, p_ratio=SADDLE_P_RATIO) -> dict:
+    """The index-1 saddle from the axisymmetric start (shellbuckle.shell3d.saddle.newton_stationary), three searches
+    in one run: *ours*, the default of `barrier --method saddle` (records.default_mesh: ico graded towards the dimple,
+    the direct solver: PARDISO LDL^T and inertia-gated Lanczos); the direct solver on the uniform ico n; *old*, the
+    previous path, the previous solver ("cg": two Lanczos vectors and preconditioned CG per iteration) on the
+    uniform ico n (n = 33, 10892 V, was the default at gamma 1e5).  ``ratio`` = old / ours (whole search), and
+    ``solver_ratio`` = old / direct on the same mesh, where the two F_B must agree to the search's convergence.  The
+    compressed sphere and the axisymmetric barrier are shared costs, printed apart."""
     from shellbuckle.barrier.axisym import barrier as axisym_barrier
     from shellbuckle.shell3d import records as rc
     from shellbuckle.shell3d import saddle as sd
@@ -216,11 +218,11 @@ def saddle_case(n: int, gamma=SADDLE_GAMMA, p_ratio=SADDLE_P_RATIO, grading: flo
                 "ratio_to_axisym": F / ax.F_B_over_YR2}
 
     out = {"gamma": gamma, "p_ratio": p_ratio, "F_B_axisym": ax.F_B_over_YR2, "axisym_seconds": t_ax,
-           "ours": run(n_ours or n, grading, "direct")}
-    if old:
-        o = out["old"] = run(n, 0.0, "cg")
-        out["ratio"] = o["seconds"] / out["ours"]["seconds"]
-        out["F_B_relative_difference"] = abs(out["ours"]["F_B"] - o["F_B"]) / abs(o["F_B"])
+           "ours": run(*rc.default_mesh(gamma), "direct"), "direct_uniform": run(n, 0.0, "direct"),
+           "old": run(n, 0.0, "cg")}
+    o, d, u = out["old"], out["direct_uniform"], out["ours"]
+    out.update(ratio=o["seconds"] / u["seconds"], solver_ratio=o["seconds"] / d["seconds"],
+               F_B_relative_difference=abs(d["F_B"] - o["F_B"]) / abs(o["F_B"]))
     return out
 
 

@@ -34,9 +34,10 @@ def add_cli(subparsers):
     from shellbuckle.shell3d import ranges  # noqa: F401  (registers shape_vertices)
 
     options.add_argument(sp, "--vertices", "shape_vertices", default=None,
-                        help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2); default the smallest resolved "
-                             "mesh, 1.5 edges per elastic length gamma^(-1/4) (10892 at gamma 1e5); fewer are flagged "
-                             "under_resolved")
+                        help="3D mesh: about this many vertices (10 n^2+2 / 12 n^2+2), uniform; default for the saddle at "
+                             "gamma >= 1e5 the mesh graded towards the dimple with 3.6 edges per elastic length gamma^(-1/4) "
+                             "there (5762 V at gamma 1e5, F_B ~2 %% low), below 1e5 the smallest resolved uniform "
+                             "mesh (1.5 edges); fewer than 1.5 edges are flagged under_resolved")
     sp.add_argument("--format", choices=("png", "svg"), default=None, help="figure format (default: from the suffix)")
     sp.add_argument("--export", metavar="FILE", default=None,
                     help="3D methods: write the answer's shape (the saddle, or the constrained state of largest F) "

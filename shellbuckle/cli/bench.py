@@ -190,20 +190,22 @@ def _shell3d(a) -> int:
 
 
 def _saddle_rows(b3, freqs) -> list[dict]:
-    """The --saddle case: one line per mesh, ours (direct solver) against old (preconditioned CG) in one run."""
+    """The --saddle case: ours (the default graded mesh, direct solver) against old (uniform ico n, preconditioned CG),
+    and the direct solver on the uniform mesh, in one run; one block per n."""
     rows = []
-    if freqs:
-        print(f"index-1 saddle, gamma = {b3.SADDLE_GAMMA:g}, p/p_c = {b3.SADDLE_P_RATIO}, ico mesh, from the "
-              "axisymmetric start: direct LDL^T solver (ours) vs preconditioned CG (old)")
-        print(f"{'V':>7} {'edges/l':>7} {'ours s':>8} {'old s':>8} {'ratio':>6} {'its':>4} {'old':>4} "
-              f"{'F_B/axisym':>10} {'rel dF_B':>9} {'sphere s':>8}")
     for n in freqs:
         r = b3.saddle_case(n)
         rows.append(r)
-        o, d = r["ours"], r["old"]
-        print(f"{o['n_vertices']:>7} {o['edges_per_elastic_length']:7.2f} {o['seconds']:8.2f} {d['seconds']:8.2f} "
-              f"{r['ratio']:6.2f} {o['iterations']:>4} {d['iterations']:>4} {o['ratio_to_axisym']:10.5f} "
-              f"{r['F_B_relative_difference']:9.1e} {o['sphere_seconds']:8.2f}"
-              + ("" if o["is_saddle"] and d["is_saddle"] else "  (not an index-1 saddle)"), flush=True)
+        print(f"index-1 saddle, gamma = {r['gamma']:g}, p/p_c = {r['p_ratio']}, from the axisymmetric start "
+              f"(axisymmetric F_B = {r['F_B_axisym']:.6e})")
+        print(f"{'path':<34s} {'V':>6} {'edges/l':>7} {'its':>4} {'seconds':>8} {'F_B/axisym':>10} {'sphere s':>8}")
+        for key, name in (("ours", "ours: graded, direct LDL^T"), ("direct_uniform", "uniform, direct LDL^T"),
+                          ("old", "old: uniform, preconditioned CG")):
+            o = r[key]
+            mesh = f"n={o['frequency']}" + (f" a={o['grading']:g}" if o["grading"] else "")
+            print(f"{name + ' (' + mesh + ')':<34s} {o['n_vertices']:>6} {o['edges_per_elastic_length']:7.2f} "
+                  f"{o['iterations']:>4} {o['seconds']:8.2f} {o['ratio_to_axisym']:10.5f} {o['sphere_seconds']:8.2f}"
+                  + ("" if o["is_saddle"] else "  (not an index-1 saddle)"))
+        print(f"ratio old / ours = {r['ratio']:.2f}; solver alone (same uniform mesh) old / direct = "
+              f"{r['solver_ratio']:.2f}, |dF_B|/F_B = {r['F_B_relative_difference']:.1e}", flush=True)
     return rows
-

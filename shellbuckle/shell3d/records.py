@@ -232,7 +232,7 @@ def mesh_sequence(kind: str, frequency: int) -> list[int]:
     return out
 
 
-# The default mesh of `barrier --method saddle|mesh` at gamma >= GRADED_FROM (docs/notes/shapes/, "Graded meshes"):
+# The default mesh of `barrier --method saddle` at gamma >= GRADED_FROM (docs/notes/shapes/, "Graded meshes"):
 # graded towards N (grading.graded, a = DEFAULT_GRADING: the spacing at N is 0.3 of the uniform mesh's, at S 1.7),
 # the smallest frequency with DEFAULT_POLE_EDGES edges per elastic length at N, where the dimple sits
 # (saddle.axisym_start): 3.6 edges, where the uniform meshes' second-order error law (10 % at 1.54 edges at gamma
@@ -245,15 +245,16 @@ DEFAULT_POLE_EDGES = 3.6
 GRADED_FROM = 1e5
 
 
-def default_mesh(gamma: float, kind: str = "ico") -> tuple[int, float]:
-    """(frequency, grading) of the default mesh: graded (DEFAULT_GRADING, DEFAULT_POLE_EDGES at N) at gamma >=
-    GRADED_FROM, else the uniform default_vertices; InputError when its vertex count is outside the allowed range."""
+def default_mesh(gamma: float, kind: str = "ico", method: str = "saddle") -> tuple[int, float]:
+    """(frequency, grading) of the default mesh: for the saddle graded (DEFAULT_GRADING, DEFAULT_POLE_EDGES at N) at
+    gamma >= GRADED_FROM, else (and for the constrained method, where the graded mesh has not been measured) the
+    uniform default_vertices; InputError when its vertex count is outside the allowed range."""
     from shellbuckle import errors, params
 
     from . import ranges  # noqa: F401  (registers shape_vertices)
     from .mesh import frequency_for
 
-    if gamma < GRADED_FROM:
+    if gamma < GRADED_FROM or method != "saddle":
         return frequency_for(kind, default_vertices(gamma, kind)), 0.0
     c = 8 * ShellEnergy(MESHES[kind](8), 1.0).edge_length()
     n = math.ceil(DEFAULT_POLE_EDGES * c * gamma**0.25 * (1.0 - abs(DEFAULT_GRADING)))
@@ -344,7 +345,7 @@ def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: s
     nu = params.check("nu", nu)
     p_ratio = params.check("shape_p_ratio", p_ratio, "p_ratio")
     if n_vertices is None:
-        frequency, a = default_mesh(gamma, kind)
+        frequency, a = default_mesh(gamma, kind, method)
         grading = a if grading is None else grading
     else:
         frequency = frequency_for(kind, params.check("shape_vertices", n_vertices, "vertices"))
