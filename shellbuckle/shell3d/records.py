@@ -63,7 +63,7 @@ def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular", grading: float =
 def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
                    axisym=None, pole="regular", maxit: int = 60, grading: float = 0.0, start=None,
                    keep_state: bool = False, trust: bool = False, trace: list | None = None, model=None,
-                   model_params=None) -> dict:
+                   model_params=None, solver: str | None = None) -> dict:
     """Index-1 saddle from the axisymmetric start; record with the axisymmetric comparison.
     ``grading`` a > 0: the mesh graded towards the pole (shellbuckle.shell3d.grading).
     ``start``: vertex positions to start from instead of the axisymmetric shape (pressure continuation:
@@ -72,7 +72,8 @@ def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", f
     ``trust``: the trust-region search (saddle.newton_stationary(trust=True)); the record's ``trust`` says
     which search ran.  ``trace``: passed to newton_stationary (one dict per iteration).  ``model``,
     ``model_params``: the model's surface energy on the mesh and in the axisymmetric start, p_ratio = p/p_c(model);
-    the record names them (model, model_params, p_c_model_over_p_c, model_components)."""
+    the record names them (model, model_params, p_c_model_over_p_c, model_components).  ``solver``: of
+    newton_stationary (default "direct" where PARDISO loads)."""
     t0 = time.perf_counter()
     ax = axisym or axisym_barrier(gamma, nu, p_ratio, model=model, model_params=model_params)
     se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, grading, model, model_params)
@@ -82,7 +83,7 @@ def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", f
         x0 = np.array(start, float)
         if x0.shape != sph.x.shape:
             raise ValueError(f"start has {x0.size} coordinates; the {kind} n={frequency} mesh has {sph.x.size}")
-    r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust, trace=trace)
+    r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust, trace=trace, solver=solver)
     F = r.energy - sph.energy
     depth = sd.radial_depth(se, r.x)
     epl = edges_per_elastic_length(se)
