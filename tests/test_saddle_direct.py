@@ -149,3 +149,26 @@ def test_export_path_errors_name_the_input():
 
     with pytest.raises(InputError, match=r"--export = 'shape.xyz'.*allowed: .*\.vtk"):
         check_path("shape.xyz", "--export")
+
+
+def test_export_from_the_commands(tmp_path, capsys):
+    """`barrier --method saddle --export` writes the answer's saddle and `shapes --export` the forward state of largest
+    F (and the last one); the files hold the mesh's vertices; an unknown suffix is refused before any run (exit 2)."""
+    pytest.importorskip("meshio")
+    from shellbuckle.cli import main
+    from shellbuckle.shell3d.export import read_points
+
+    p = tmp_path / "saddle.vtk"
+    code = main(["barrier", "--gamma", "100", "--p-ratio", "0.6", "--method", "saddle", "--vertices", "362",
+                 "--export", str(p)])
+    assert code in (0, 5) and p.exists()
+    P, T = read_points(str(p))
+    assert P.shape == (362, 3) and T.shape == (720, 3)
+    q = tmp_path / "shape.ply"
+    assert main(["shapes", "--gamma", "100", "--p-ratio", "0.6", "--vertices", "162", "--steps", "3", "--no-reverse",
+                 "--export", str(q)]) == 0
+    assert q.exists() and (tmp_path / "shape_last.ply").exists()
+    assert read_points(str(q))[0].shape == (162, 3)
+    assert main(["barrier", "--gamma", "100", "--p-ratio", "0.6", "--method", "saddle", "--export", "x.xyz"]) == 2
+    assert main(["barrier", "--gamma", "100", "--p-ratio", "0.6", "--export", "x.vtk"]) == 2  # axisym: no shape
+    capsys.readouterr()
