@@ -19,7 +19,7 @@ OWNER = {
     "points": "rg", "processes": "rg", "no_startup": "rg", "no_progress": "rg",
     "tbar_num": "sweep", "gamma_num": "sweep", "criterion": "sweep", "default_accuracy": "sweep",
     "workers": "sweep", "compile_check": "sweep", "prange": "sweep",
-    "frequencies": "shell3d", "evolver": "shell3d", "dr2": "shell3d",
+    "frequencies": "shell3d", "evolver": "shell3d", "dr2": "shell3d", "saddle": "shell3d",
     "sampler_vertices": "sampler", "sampler_steps": "sampler",
 }
 
@@ -49,6 +49,7 @@ def add_cli(sub):
     g.add_argument("--frequencies", default="16,24,32", help="icosahedral frequencies n (V = 10 n^2 + 2)")
     g.add_argument("--evolver", default="", help="Evolver refinements R, comma separated (e.g. 4 -> 3074 V)")
     g.add_argument("--dr2", default="", help="ico frequencies for the Delta R^2-constrained case, e.g. 12,24")
+    g.add_argument("--saddle", default="", help="ico frequencies for the gamma = 1e5 saddle case, e.g. 33 (10892 V)")
     g = p.add_argument_group("sampler")
     g.add_argument("--sampler-vertices", type=options.bounded_int("--sampler-vertices", 200_000), default=1962,
                    help="vertices of the icosahedral mesh (default 1962: resolved at gamma = 1e5)")
@@ -168,8 +169,8 @@ def _shell3d(a) -> int:
     from shellbuckle.bench import shell3d as b3
 
     freqs, refinements = _ints(a.frequencies, "--frequencies"), _ints(a.evolver, "--evolver")
-    dr2 = _ints(a.dr2, "--dr2")
-    rows, se_rows, dr2_rows = [], [], []
+    dr2, saddle = _ints(a.dr2, "--dr2"), _ints(a.saddle, "--saddle")
+    rows, se_rows, dr2_rows, saddle_rows = [], [], [], []
     if freqs:
         print(f"one constrained minimisation, gamma = {b3.GAMMA:g}, nu = {b3.NU}, p/p_c = {b3.P_RATIO}, "
               f"zeta = {b3.ZETA} R0 (ico mesh, from the compressed sphere)")
@@ -204,8 +205,9 @@ def _shell3d(a) -> int:
               f"{r['max_state_difference']:9.1e} {r['max_relative_F_difference']:10.1e} "
               f"{r['pardiso']['factor_seconds']:10.3f}s {r['superlu']['factor_seconds']:6.3f}s "
               f"{r['factor_ratio']:6.2f} {r['pardiso']['n_negative_K']!s:>6}", flush=True)
+    saddle_rows = _saddle_rows(b3, saddle)
     if a.json:
-        print(json.dumps({"constrained": rows, "evolver": se_rows, "dr2": dr2_rows}))
+        print(json.dumps({"constrained": rows, "evolver": se_rows, "dr2": dr2_rows, "saddle": saddle_rows}))
     return 0
 
 
@@ -225,3 +227,25 @@ def _sampler_summary(out: dict) -> None:
         print(f"{name:<24s} {1e9 * sec:15.1f} {1e-6 / sec:12.2f} {sec / lim['scalar']['seconds']:13.2f}x "
               f"{sec / lim['simd']['seconds']:11.2f}x")
     print("(2 replicas: seconds per vertex-step per core; the ratios are per core)")
+
+
+def _saddle_rows(b3, freqs) -> list[dict]:
+    """The --saddle case: ours (the default graded mesh, direct solver) against old (uniform ico n, preconditioned CG),
+    and the direct solver on the uniform mesh, in one run; one block per n."""
+    rows = []
+    for n in freqs:
+        r = b3.saddle_case(n)
+        rows.append(r)
+        print(f"index-1 saddle, gamma = {r['gamma']:g}, p/p_c = {r['p_ratio']}, from the axisymmetric start "
+              f"(axisymmetric F_B = {r['F_B_axisym']:.6e})")
+        print(f"{'path':<34s} {'V':>6} {'edges/l':>7} {'its':>4} {'seconds':>8} {'F_B/axisym':>10} {'sphere s':>8}")
+        for key, name in (("ours", "ours: graded, direct LDL^T"), ("direct_uniform", "uniform, direct LDL^T"),
+                          ("old", "old: uniform, preconditioned CG")):
+            o = r[key]
+            mesh = f"n={o['frequency']}" + (f" a={o['grading']:g}" if o["grading"] else "")
+            print(f"{name + ' (' + mesh + ')':<34s} {o['n_vertices']:>6} {o['edges_per_elastic_length']:7.2f} "
+                  f"{o['iterations']:>4} {o['seconds']:8.2f} {o['ratio_to_axisym']:10.5f} {o['sphere_seconds']:8.2f}"
+                  + ("" if o["is_saddle"] else "  (not an index-1 saddle)"))
+        print(f"ratio old / ours = {r['ratio']:.2f}; solver alone (same uniform mesh) old / direct = "
+              f"{r['solver_ratio']:.2f}, |dF_B|/F_B = {r['F_B_relative_difference']:.1e}", flush=True)
+    return rows

@@ -63,7 +63,7 @@ def _setup(gamma, nu, p_ratio, kind, frequency, pole="regular", grading: float =
 def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
                    axisym=None, pole="regular", maxit: int = 60, grading: float = 0.0, start=None,
                    keep_state: bool = False, trust: bool = False, trace: list | None = None, model=None,
-                   model_params=None) -> dict:
+                   model_params=None, solver: str | None = None) -> dict:
     """Index-1 saddle from the axisymmetric start; record with the axisymmetric comparison.
     ``grading`` a > 0: the mesh graded towards the pole (shellbuckle.shell3d.grading).
     ``start``: vertex positions to start from instead of the axisymmetric shape (pressure continuation:
@@ -72,7 +72,8 @@ def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", f
     ``trust``: the trust-region search (saddle.newton_stationary(trust=True)); the record's ``trust`` says
     which search ran.  ``trace``: passed to newton_stationary (one dict per iteration).  ``model``,
     ``model_params``: the model's surface energy on the mesh and in the axisymmetric start, p_ratio = p/p_c(model);
-    the record names them (model, model_params, p_c_model_over_p_c, model_components)."""
+    the record names them (model, model_params, p_c_model_over_p_c, model_components).  ``solver``: of
+    newton_stationary (default "direct" where PARDISO loads)."""
     t0 = time.perf_counter()
     ax = axisym or axisym_barrier(gamma, nu, p_ratio, model=model, model_params=model_params)
     se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, grading, model, model_params)
@@ -82,7 +83,7 @@ def saddle_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", f
         x0 = np.array(start, float)
         if x0.shape != sph.x.shape:
             raise ValueError(f"start has {x0.size} coordinates; the {kind} n={frequency} mesh has {sph.x.size}")
-    r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust, trace=trace)
+    r = sd.newton_stationary(se, x0, ga, maxit=maxit, trust=trust, trace=trace, solver=solver)
     F = r.energy - sph.energy
     depth = sd.radial_depth(se, r.x)
     epl = edges_per_elastic_length(se)
@@ -118,24 +119,29 @@ def min_resolved_vertices(gamma: float, kind: str = "ico") -> int:
 
 
 def edges_per_elastic_length(se: ShellEnergy) -> float:
-    """gamma^(-1/4) / mean rest edge length; for a graded mesh the mean edge times the spacing factor at the
-    fine pole (1 - a; the area average of the spacing factor 1 + a cos(theta) is 1)."""
+    """gamma^(-1/4) / mean rest edge length; for a graded mesh the spacing at the fine pole: the mean edge of the
+    ungraded mesh times the spacing factor there (1 - |a|).  (Before issue 23 the graded mesh's own mean edge was
+    used, which is 0.96 / 0.92 of the ungraded one at |a| = 0.5 / 0.7: it overstated the pole resolution.)"""
     from .grading import pole_spacing_factor
 
-    return se.gamma ** -0.25 / (se.edge_length() * pole_spacing_factor(getattr(se.mesh, "grading", 0.0)))
+    a = getattr(se.mesh, "grading", 0.0)
+    h = getattr(se.mesh, "uniform_edge", None) if a else None
+    return se.gamma ** -0.25 / ((h or se.edge_length()) * pole_spacing_factor(a))
 
 
 def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ico", frequency: int = 12,
-                        pole="regular", steps: int = 60, model=None, model_params=None) -> dict:
+                        pole="regular", steps: int = 60, model=None, model_params=None, grading: float = 0.0,
+                        keep_state: bool = False) -> dict:
     """The pole-distance-constrained barrier (Sec. III.E), with the branch's stability recorded (F_B None when
     not even the first step has a stable constrained minimum; converged says whether one had).  ``model``: as
-    saddle_barrier (with a substrate the pole's height is measured from the fixed centre, not from S)."""
+    saddle_barrier (with a substrate the pole's height is measured from the fixed centre, not from S).
+    ``grading``, ``keep_state`` (the state of the largest F under ``x``): as saddle_barrier."""
     t0 = time.perf_counter()
-    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, model=model, model_params=model_params)
+    se, ga, sph = _setup(gamma, nu, p_ratio, kind, frequency, pole, grading, model=model, model_params=model_params)
     zest = min(mn.pogorelov_zeta(gamma, p_ratio), 1.0)
     zN0 = sph.x[3 * ga.north + 2]
     fz = 3 * ga.north + 2
-    x, best, points, complete = sph.x, (0.0, 0.0), [], False
+    x, best, points, complete, x_best = sph.x, (0.0, 0.0), [], False, sph.x
     prev_force = None
     for k in range(1, steps + 1):
         zeta = k * 3.0 * zest / steps
@@ -147,7 +153,7 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
         force = -float(se.gradient(x)[fz])
         points.append((zeta, F, force))
         if F > best[1]:
-            best = (zeta, F)
+            best, x_best = (zeta, F), x
         if prev_force is not None and force < 0 < prev_force:
             complete = True
             break
@@ -158,7 +164,8 @@ def constrained_barrier(gamma: float, nu: float, p_ratio: float, kind: str = "ic
         "n_vertices": se.n_vertices, "F_B_over_YR2": best[1] if points else None, "zeta_B_over_R0": best[0],
         "branch_complete": complete, "zeta_last_stable": points[-1][0] if points else 0.0,
         "converged": bool(points), "edges_per_elastic_length": epl, "resolved": epl >= MIN_EDGES_PER_ELASTIC_LENGTH,
-        "curve": points, "seconds": time.perf_counter() - t0, **_model_keys(se, model),
+        "curve": points, "seconds": time.perf_counter() - t0, "grading": grading,
+        **({"x": x_best} if keep_state else {}), **_model_keys(se, model),
     }
 
 
@@ -226,6 +233,41 @@ def mesh_sequence(kind: str, frequency: int) -> list[int]:
     return out
 
 
+# The default mesh of `barrier --method saddle` at gamma >= GRADED_FROM (docs/notes/shapes/, "Graded meshes"):
+# graded towards N (grading.graded, a = DEFAULT_GRADING: the spacing at N is 0.3 of the uniform mesh's, at S 1.7),
+# the smallest frequency with DEFAULT_POLE_EDGES edges per elastic length at N, where the dimple sits
+# (saddle.axisym_start): 3.6 edges, where the uniform meshes' second-order error law (10 % at 1.54 edges at gamma
+# 1e5, p/p_c 0.6) gives 1.8 %.  At gamma 1e5, p/p_c 0.6: ico n = 24, 5762 V, 3.74 edges, F_B 1.8 % below the
+# axisymmetric barrier, against 10 % on the earlier default (uniform 10892 V, 1.54 edges).  Validated at gamma 1e5
+# only: at gamma 1e3 (ico n = 10, a = -0.5) the dimple slides 44 degrees off N to the coarser mesh (the bias of
+# docs/notes/shapes/, "Graded meshes"), so below GRADED_FROM the default stays the uniform resolved mesh.
+DEFAULT_GRADING = -0.7
+DEFAULT_POLE_EDGES = 3.6
+GRADED_FROM = 1e5
+
+
+def default_mesh(gamma: float, kind: str = "ico", method: str = "saddle") -> tuple[int, float]:
+    """(frequency, grading) of the default mesh: for the saddle graded (DEFAULT_GRADING, DEFAULT_POLE_EDGES at N) at
+    gamma >= GRADED_FROM, else (and for the constrained method, where the graded mesh has not been measured) the
+    uniform default_vertices; InputError when its vertex count is outside the allowed range."""
+    from shellbuckle import errors, params
+
+    from . import ranges  # noqa: F401  (registers shape_vertices)
+    from .mesh import frequency_for
+
+    if gamma < GRADED_FROM or method != "saddle":
+        return frequency_for(kind, default_vertices(gamma, kind)), 0.0
+    c = 8 * ShellEnergy(MESHES[kind](8), 1.0).edge_length()
+    n = math.ceil(DEFAULT_POLE_EDGES * c * gamma**0.25 * (1.0 - abs(DEFAULT_GRADING)))
+    need = (10 if kind in ("ico", "icosahedral") else 12) * n * n + 2
+    r = params.RANGES["shape_vertices"]
+    if not r.contains(need):
+        raise errors.InputError(
+            f"gamma = {gamma:g}: the default graded {kind} mesh ({DEFAULT_POLE_EDGES} edges per elastic length at the "
+            f"dimple) needs {need} vertices, outside the allowed range {r.text()}; give --vertices")
+    return n, DEFAULT_GRADING
+
+
 def default_vertices(gamma: float, kind: str = "ico") -> int:
     """The resolved default mesh: min_resolved_vertices, or InputError when it exceeds the allowed range."""
     from shellbuckle import errors, params
@@ -242,10 +284,12 @@ def default_vertices(gamma: float, kind: str = "ico") -> int:
     return need
 
 
-def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model=None, model_params=None):
+def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model=None, model_params=None,
+                   grading: float = 0.0, keep_first: bool = False):
     runs = []
     mk = {} if model is None else {"model": model, "model_params": model_params}
     for f in freqs:
+        mk = {**mk, "grading": grading, "keep_state": keep_first and not runs}
         if method == "saddle":
             # the plain search first (every landed record), the trust region where it does not end at an index-1
             # saddle: either answer passes the same index check (gamma 1e5, 0.85 on 11.6k V: the plain search
@@ -268,13 +312,15 @@ def _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, mo
 
 def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: str = "ico",
                    n_vertices: int | None = None, trust: bool = True, maxit: int = 80, model=None,
-                   model_params=None) -> dict:
+                   model_params=None, grading: float | None = None, states: dict | None = None) -> dict:
     """The record of `barrier --method mesh|saddle` (also for scenes and the API), through validity.barrier.
     ``trust``: where the plain saddle search does not end at an index-1 saddle, the trust-region search is run
     from the same start (the record's ``trust`` says which search gave it).
 
-    The answer is F_B on the mesh of about ``n_vertices`` vertices (default: the smallest resolved one,
-    default_vertices; InputError if that is outside the allowed range).  Keys: those of the axisymmetric
+    The answer is F_B on the mesh of about ``n_vertices`` vertices, uniform unless ``grading`` is given (default:
+    default_mesh, graded at gamma >= GRADED_FROM; InputError if that is outside the allowed range); the sequence's
+    coarser meshes have the same grading.  ``states``: a dict that receives the answer's state (``x``, flat 3V) and
+    its mesh (``mesh``), for export (shellbuckle.shell3d.export).  Keys: those of the axisymmetric
     record (F_B_over_YR2, zeta_B_over_R0, error_estimate, F_B_richardson) plus method, mesh, n_vertices,
     edges_per_elastic_length, resolved, n_dimples, n_negative, the sequence (``sequence``: frequency,
     n_vertices, edges, F_B, accepted for each mesh), observed_order, order_confirmed, F_B_richardson_error,
@@ -299,15 +345,23 @@ def barrier_record(method: str, gamma: float, nu: float, p_ratio: float, kind: s
     gamma = params.check("barrier_gamma", gamma, "gamma")
     nu = params.check("nu", nu)
     p_ratio = params.check("shape_p_ratio", p_ratio, "p_ratio")
-    n_vertices = default_vertices(gamma, kind) if n_vertices is None else params.check(
-        "shape_vertices", n_vertices, "vertices")
+    if n_vertices is None:
+        frequency, a = default_mesh(gamma, kind, method)
+        grading = a if grading is None else grading
+    else:
+        frequency = frequency_for(kind, params.check("shape_vertices", n_vertices, "vertices"))
+    grading = 0.0 if grading is None else float(grading)
     t0 = time.perf_counter()
     ax = axisym_barrier(gamma, nu, p_ratio, model=model, model_params=model_params)
-    freqs = mesh_sequence(kind, frequency_for(kind, n_vertices))
-    runs = _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model, model_params)
+    freqs = mesh_sequence(kind, frequency)
+    runs = _sequence_runs(method, gamma, nu, p_ratio, kind, freqs, ax, trust, maxit, model, model_params, grading,
+                          keep_first=states is not None)
     rec = dict(runs[0])
     rec.pop("accepted")
-    rec.pop("x", None)  # a state kept by a caller (keep_state) is no part of the record
+    x = rec.pop("x", None)  # a state kept for the caller is no part of the record
+    if states is not None:
+        m = mn.oriented(MESHES[kind](frequency))
+        states.update(x=x, mesh=graded(m, grading) if grading else m)
     flags = set()
     if method == "mesh":
         rec.update(n_dimples=1, n_negative=0)
