@@ -12,7 +12,6 @@ constraint's Lagrangian Hessian K = H + lambda D is indefinite on the rising bra
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import os
 
@@ -313,10 +312,13 @@ class PardisoLDL:
         return out.reshape(x.shape)
 
     def __del__(self):
-        # at interpreter shutdown the modules may be gone: MKL's memory goes with the process then
-        with contextlib.suppress(AttributeError, TypeError, ImportError, OSError):
+        # at interpreter shutdown the modules (contextlib, scipy, numpy) may already be gone (None): MKL's memory
+        # goes with the process then, so any failure here is ignored
+        try:
             self._s.set_phase(-1)
             self._s._call_pardiso(sps.csr_matrix((0, 0)), np.zeros(0))
+        except Exception:  # noqa: BLE001 - a destructor at shutdown
+            pass
 
 
 def arpack_start(n: int) -> np.ndarray:
