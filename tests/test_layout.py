@@ -24,7 +24,8 @@ REASON = "Long because"
 LAYERS = [
     ("command line", ["shellbuckle.cli", "shellbuckle.__main__", "shellbuckle.scenes.__main__",
                       "shellbuckle.sweep.__main__", "shellbuckle.bench"]),
-    ("studies", ["shellbuckle.scenes", "shellbuckle.sweep", "shellbuckle.figures", "shellbuckle.plots"]),
+    ("studies", ["shellbuckle.scenes", "shellbuckle.sweep", "shellbuckle.figures", "shellbuckle.plots",
+                 "shellbuckle.infer"]),
     ("records", ["shellbuckle.api", "shellbuckle"]),
     ("solvers", ["shellbuckle.barrier", "shellbuckle.shell3d", "shellbuckle.simulate"]),
     ("renormalization", ["shellbuckle.rg", "shellbuckle.models"]),
