@@ -92,9 +92,10 @@ _FLAGS = (
     Flag("jump_ambiguous", None, "the barrier fit jumps at a breakpoint; the smallest root is returned",
          set_by="barrier.activation (num fit)"),
     Flag("in_jump", None, "F_B/kT steps across ln(t_exp/tau) at a downward jump of the literal num fit, or where a "
-                          "model's Pogorelov barrier first appears (its dimple onset) below ln(t_exp/tau) kT: p_c is "
-                          "the breakpoint",
-         set_by="barrier.activation (num fit); barrier.model_pogorelov"),
+                          "model's barrier first appears (its dimple onset: Pogorelov's, or the axisymmetric shell's) below "
+                          "ln(t_exp/tau) kT: p_c is the breakpoint",
+         set_by="barrier.activation (num fit); barrier.model_pogorelov; scenes (the simulated activation p_c at a "
+                "substrate's dimple onset)"),
     Flag("q_star_bracket_dependent", None, "q* of the D_R blow-up depends on how close the root's bracket came to "
                                            "p_c (x ~ dp^0.02, docs/notes/numerics/roots.md): a combined-dr p_c "
                                            "carries the change over two decades of p_tol as pc_error_estimate",

@@ -159,3 +159,51 @@ def test_thermal_simulation_of_another_model_runs_its_shell(monkeypatch):
     assert "paper_component" not in paper["flags"] and "paper_component" not in tension["flags"]
     assert tension["trusted"] and "pc_over_pc_model" in tension
     assert tension["model"] == "tension" and math.isclose(tension["classical_pc_ratio"], 1.0 + TAU)
+
+
+def test_substrate_scene_activation_passes_the_dimple_onset(monkeypatch):
+    """Below a substrate's dimple onset the axisymmetric shell has no barrier (axisym.NoDimpleState): the simulated
+    activation root brackets from the onset (axisym.dimple_onset) instead of failing.  At Tbar = 3 the root lies above
+    the onset, where F_B/kT - ln(t_exp/tau) changes sign; at Tbar = 10 F_B/kT is already below ln(t_exp/tau) just above
+    the onset (the barrier is born finite in a fold there), so the root is the onset itself, flagged in_jump."""
+    from shellbuckle.scenes import records
+
+    calls = []
+    real = records._simulated_barrier_over_YR0sq
+
+    def spy(scene, y, cost):
+        try:
+            return real(scene, y, cost)
+        except axisym.NoDimpleState:
+            calls.append(y)
+            raise
+
+    monkeypatch.setattr(records, "_simulated_barrier_over_YR0sq", spy)
+    K = {"K": 1.0}
+    scale = load("substrate").classical_pc_ratio(K)
+    onset = axisym.dimple_onset(1e3, 0.3, model="substrate", model_params=K)["p_on_over_p_c_model"]
+
+    def scene(tbar):
+        return Scene.from_dict({"shell": {"gamma": 1e3, "nu": 0.3}, "conditions": {"tbar": tbar},
+                                "effects": {"activation": ["simulate"]}, "outputs": ["pc"], "model": "substrate",
+                                "model_params": K}, bare_numbers="si")
+
+    def h(s, v):
+        b = axisym.barrier(s.gamma, s.shell.nu, v, model="substrate", model_params=K)
+        return b.F_B_over_YR2 * s.gamma**1.5 / s.tbar - s.conditions.ln_time_ratio
+
+    s = scene(3.0)
+    act = _row(run_scene(s), "activation-simulate")
+    assert calls, "the bracket search did not pass below the onset: the test does not test the path"
+    assert act.trusted and not act.flags, act.flags
+    y = act.pc_ratio / scale
+    assert y > onset + records.ONSET_STEP
+    assert h(s, y - 2e-4) > 0.0 > h(s, y + 2e-4)
+
+    s = scene(10.0)
+    act = _row(run_scene(s), "activation-simulate")
+    assert "in_jump" in act.flags and act.converged and "dimple onset" in act.note
+    assert act.pc_ratio / scale == pytest.approx(onset, abs=2e-6)  # dimple_onset: Brent, xtol 1e-6
+    assert h(s, onset + records.ONSET_STEP) <= 0.0  # just above the onset the barrier is already low enough
+    with pytest.raises(axisym.NoDimpleState):
+        h(s, onset - records.ONSET_STEP)

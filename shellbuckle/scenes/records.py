@@ -118,15 +118,21 @@ def _simulated_activation_pc(scene, cost: Cost, saddle: bool = False) -> tuple[f
     from scipy.optimize import brentq
 
     from shellbuckle.barrier.activation import activation_pc
+    from shellbuckle.barrier.axisym import NoDimpleState
 
     g, T, L = scene.gamma, scene.tbar, scene.conditions.ln_time_ratio
     to_kT = g**1.5 / T
     scale, unit = pc_scale(scene), _unit(scene)
+    no_dimple = []  # pressures below the shell's dimple onset (a substrate): no barrier there, F_B infinite
 
     def h(x):
         if saddle:
             return _saddle_barrier_over_YR0sq(scene, x, cost)["F_B_over_YR2"] * to_kT - L
-        return _simulated_barrier_over_YR0sq(scene, x, cost).F_B_over_YR2 * to_kT - L
+        try:
+            return _simulated_barrier_over_YR0sq(scene, x, cost).F_B_over_YR2 * to_kT - L
+        except NoDimpleState:
+            no_dimple.append(x)
+            return _NO_DIMPLE  # finite for Brent: the sign says "more pressure"
 
     x = activation_pc(T, min(scene.shell.nu, 0.5), L, "num", gamma=g).pc_ratio  # a start only
     x = min(max(x, 0.02), 0.97)
@@ -148,8 +154,33 @@ def _simulated_activation_pc(scene, cost: Cost, saddle: bool = False) -> tuple[f
         return float(root) * scale if of else float(root), [], (
             f"3D saddle barrier{of} ({scene.effects.saddle_mesh}, ~{scene.saddle_vertices} vertices, mesh error of "
             f"F_B several % on coarse meshes: docs/notes/shapes/), p/p_c{unit} to 1e-3")
+    note = f"simulated barrier (axisym){of}, p/p_c{unit} to 1e-4"
+    if no_dimple:  # lo lies below the dimple onset: bracket from the onset, where the barrier is born in a fold
+        lo, at_onset, on = _above_onset(scene, h, lo, hi)
+        if at_onset:
+            return on * scale if of else on, ["in_jump"], (
+                f"simulated barrier (axisym){of}: the root is the shell's dimple onset p/p_c{unit} = {on:.5g} (to "
+                f"{ONSET_STEP:g}): no dimple state below it, F_B/kT already below ln(t_exp/tau) just above it")
     root = brentq(h, lo, hi, xtol=1e-4, rtol=1e-6, maxiter=40)
-    return float(root) * scale if of else float(root), [], f"simulated barrier (axisym){of}, p/p_c{unit} to 1e-4"
+    return float(root) * scale if of else float(root), [], note
+
+
+ONSET_STEP = 2e-3  # above the dimple onset the force-free states are born in a fold: Newton is resolved from here
+
+
+def _above_onset(scene, h, lo: float, hi: float):
+    """(new lo, root at the onset?, onset) for a bracket whose lo lies below the shell's dimple onset
+    (axisym.dimple_onset, Brent on the force minimum): h at onset + ONSET_STEP decides."""
+    from shellbuckle.barrier.axisym import dimple_onset
+
+    on = dimple_onset(scene.gamma, scene.shell.nu, bracket=(lo, hi), **model_kw(scene))["p_on_over_p_c_model"]
+    y = min(on + ONSET_STEP, 0.5 * (on + hi))
+    if h(y) <= 0.0:
+        return lo, True, float(on)
+    return y, False, float(on)
+
+
+_NO_DIMPLE = 1e300  # h(x) below the dimple onset (F_B infinite; a finite stand-in keeps Brent's arithmetic)
 
 
 PAPER_COMPONENT_NOTE = ("the paper's {what} (model-independent) used for the model {model!r}: flagged "
