@@ -19,7 +19,8 @@ import shellbuckle as sb
 from shellbuckle import api, errors, models
 from shellbuckle.barrier import axisym, model_pogorelov
 
-MODELS = (("paper", {}), ("tension", {"tension": 0.5}), ("substrate", {"K": 1.0}), ("kappa6", {"kappa6": 0.1}))
+MODELS = (("paper", {}), ("tension", {"tension": 0.5}), ("substrate", {"K": 1.0}), ("kappa6", {"kappa6": 0.1}),
+          ("running-kappa6", {}))
 TBAR, GAMMA, NU = 1.0, 1e5, 1.0 / 3.0
 P_RATIOS = (0.5, 0.7, 0.9)  # p/p_c(model)
 AXI_GAMMA, AXI_NU = 1e4, 0.3
