@@ -47,7 +47,19 @@ def write_state(path: str, mesh: Mesh, x: np.ndarray, point_data: dict | None = 
                 file_format: str | None = None) -> str:
     """Write the state x on ``mesh`` to ``path`` (format from the suffix unless ``file_format``); returns path.
     PLY keeps scalar point data only (the displacement is written as three scalars there)."""
-    m = state_mesh(mesh, x, point_data)
+    return write_mesh(path, state_mesh(mesh, x, point_data), file_format)
+
+
+def write_surface(path, points: np.ndarray, triangles: np.ndarray, point_data: dict, file_format=None) -> str:
+    """Any triangulated surface (points V x 3, triangles T x 3) with point data to ``path`` (the writer of
+    write_state and of the simulation's frames, shellbuckle.simulate.export)."""
+    m = _meshio().Mesh(np.asarray(points, float).reshape(-1, 3), [("triangle", np.asarray(triangles, np.int64))],
+                       point_data=dict(point_data))
+    return write_mesh(path, m, file_format)
+
+
+def write_mesh(path, m, file_format=None) -> str:
+    """meshio's write of ``m``; PLY keeps scalar point data only (a V x k array becomes k scalars)."""
     fmt = file_format
     if fmt is None and str(path).lower().endswith(".ply") or fmt == "ply":
         m.point_data = _scalars(m.point_data)

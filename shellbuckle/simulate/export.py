@@ -13,40 +13,36 @@ import numpy as np
 
 from shellbuckle import errors
 
-FORMATS = {".vtk": "vtk", ".vtu": "vtu", ".ply": "ply"}
+FORMATS = {".vtk": "vtk", ".vtu": "vtu", ".ply": "ply"}  # the frames' formats (a subset of shell3d.export's)
 
 
 def check_pattern(pattern: str, flag: str = "--export") -> str:
-    """The pattern if its suffix is a supported format and meshio imports, else an InputError."""
+    """The pattern if its suffix is a supported format and meshio imports (shell3d.export.check_path), else an
+    InputError."""
+    from shellbuckle.shell3d.export import check_path
+
     suffix = Path(pattern.replace("{step}", "0")).suffix.lower()
     if suffix not in FORMATS:
         raise errors.InputError(f"{flag} {pattern!r}: the file must end in one of {', '.join(FORMATS)} "
                                 "(VTK legacy, VTK XML, PLY)")
-    try:
-        import meshio  # noqa: F401
-    except ImportError:
-        raise errors.InputError(f"{flag} needs meshio: `pip install shellbuckle[export]` (or `pip install meshio`)") \
-            from None
+    check_path(pattern.replace("{step}", "0"), flag)
     return pattern
 
 
 def write_frame(path, x, tris, point_data: dict | None = None) -> Path:
     """Write one configuration x (flat 3N or N x 3, units R0) with triangles tris to path (format by suffix)."""
-    import meshio
-
     from generated import shell3d as _k
+    from shellbuckle.shell3d.export import write_surface
 
     path = Path(path)
-    fmt = FORMATS.get(path.suffix.lower())
-    if fmt is None:
+    if path.suffix.lower() not in FORMATS:
         raise errors.InputError(f"{path}: the file must end in one of {', '.join(FORMATS)}")
     p = np.asarray(x, dtype=np.float64).reshape(-1, 3)
     t = np.asarray(tris, dtype=np.int64)
     data = {"radius": np.linalg.norm(p - p.mean(axis=0), axis=1),
             "mean_curvature": _k.mean_curvature(np.ascontiguousarray(p.ravel()), t)}
     data.update(point_data or {})
-    kw = {"binary": False} if fmt == "ply" else {}
-    meshio.write(path, meshio.Mesh(p, [("triangle", t)], point_data=data), file_format=fmt, **kw)
+    write_surface(path, p, t, data)
     return path
 
 
