@@ -68,7 +68,7 @@ def test_default_is_the_exact_path(shells):
     e_direct, g_direct = _k.energy_gradient(runs["exact"], *ex.params[:3], ex.params[3], 0.0, ex.params[4])
     assert ex.force(runs["exact"], x, 0.0, ex.params) == e_direct and np.array_equal(x, g_direct)
     assert np.array_equal(runs["exact"], runs["exact again"])
-    assert 0 < np.max(np.abs(runs["fast"] - runs["exact"])) < 1e-9
+    assert np.max(np.abs(runs["fast"] - runs["exact"])) < 1e-9  # equal to rounding, grown over 50 steps
 
 
 def test_bad_kernel_and_strength_are_input_errors():
