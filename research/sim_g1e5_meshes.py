@@ -98,6 +98,10 @@ def main():
             hs.append(h), ys.append(m), ss.append(se)
             print(f"  V = {V:6d}  h = {h:.4f} R0  onset (rates combined, {n:2d} ramps) {m:.4f} +- {se:.4f}")
         if len(hs) >= 2:
+            m, se = weighted(list(zip(ys, ss)))
+            d, sd = ys[-1] - ys[0], math.hypot(ss[-1], ss[0])
+            print(f"  finest - coarsest: {d:+.4f} +- {sd:.4f} ({d / sd:+.1f} sigma); meshes pooled: {m:.4f} +- {se:.4f};"
+                  " theory - pooled: " + "; ".join(f"{k} {(th[k] - m) / se:+.1f} sigma" for k in KEYS))
             h, y, s = map(np.asarray, (hs, ys, ss))
             for order in (1, 2):
                 o, so, chi2 = fit(h, y, s, order)
