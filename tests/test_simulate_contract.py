@@ -236,3 +236,20 @@ def test_docs_and_the_mesh_pc0_store_name_the_generated_kernel():
     m = re.search(r"p_c,mesh\(0\)/p_c\(0\) = (\d\.\d{4}) at\s+γ = 1e3, V = 642 \(current kernel", doc)
     assert m, "docs/notes/simulation/ does not state the current kernel's p_c,mesh(0)"
     assert float(m.group(1)) == round(store[key]["ratio"], 4)
+
+
+def test_the_compression_slope_cache_returns_the_computed_value_per_system_and_pressure():
+    from shellbuckle.simulate import collapse
+    from shellbuckle.simulate.model import shell_system
+
+    collapse._SLOPES.clear()
+    sy = shell_system(1e3, n_vertices=42)
+    p = 0.2 * sy.pc0
+    first = collapse.compression_slope(sy, p)
+    assert len(collapse._SLOPES) == 1 and collapse.compression_slope(sy, p) == first
+    collapse._SLOPES.clear()
+    assert collapse.compression_slope(sy, p) == first  # recomputed: the same number (a deterministic minimiser)
+    other = collapse.compression_slope(sy, 0.4 * sy.pc0)
+    stiffer = collapse.compression_slope(shell_system(1e4, n_vertices=42), p)
+    assert len(collapse._SLOPES) == 3 and other != first and stiffer != first
+    assert first > 0.0

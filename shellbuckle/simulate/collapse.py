@@ -179,12 +179,29 @@ class RampResult:
         return asdict(self)
 
 
+_SLOPES: dict = {}  # (system key, p) -> compression_slope: a deterministic T = 0 computation, once per process
+
+
+def _slope_key(system: ShellSystem, p: float):
+    info = system.info or {}
+    keep = tuple(sorted((k, repr(v)) for k, v in info.items()))
+    return (system.name, hash(system.x_ref.tobytes()), float(system.kappa), float(system.Y), float(system.nu),
+            float(system.R0), keep, float(p))
+
+
 def compression_slope(system: ShellSystem, p: float) -> float:
-    """-dV/dp of the T = 0 unbuckled state at p (finite difference of two minima)."""
-    dp = 0.01 * system.pc0
-    xa = minimize_enthalpy(system.force, system.params, system.x_ref, p)
-    xb = minimize_enthalpy(system.force, system.params, xa, p + dp)
-    return (system.volume(xa) - system.volume(xb)) / dp
+    """-dV/dp of the T = 0 unbuckled state at p (finite difference of two minima).
+
+    Cached per process by the system's name, rest shape, moduli and info (which name the kernels, their input hash, the
+    model and its parameters) and p: the seeds of a sweep share it (two minimisations, 7 s at 4002 vertices, 38 s
+    at 10242), and the cached value is the value computed (the minimiser is deterministic)."""
+    key = _slope_key(system, p)
+    if key not in _SLOPES:
+        dp = 0.01 * system.pc0
+        xa = minimize_enthalpy(system.force, system.params, system.x_ref, p)
+        xb = minimize_enthalpy(system.force, system.params, xa, p + dp)
+        _SLOPES[key] = (system.volume(xa) - system.volume(xb)) / dp
+    return _SLOPES[key]
 
 
 def _integrity(system, integrity):
