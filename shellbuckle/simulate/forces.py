@@ -7,6 +7,9 @@
   trajectory agrees with the exact one until chaos amplifies the rounding, and the distributions agree.
 * ``parallel``: the fast force in numba prange loops, bit for bit equal to ``fast`` with any number of threads
   (each vertex gathers its triangles in ascending order, the serial order).
+* ``simd``: the fast force vectorised across triangles (force_into_simd: the kernels as loops over blocks of
+  triangles in a structure of arrays, which LLVM packs into SIMD registers), bit for bit equal to ``fast``
+  (no fastmath: packed IEEE arithmetic is the scalar one, lane by lane; the scatter keeps fast's order).
 
 Self-avoidance (``self_avoid`` = eps > 0, in units of kappa), two terms, both zero on the rest shape:
 
@@ -32,7 +35,7 @@ import numpy as np
 from generated import shell3d as _k
 from generated import shell3d_sampler as _s
 
-KERNELS = ("exact", "fast", "parallel")
+KERNELS = ("exact", "fast", "parallel", "simd")
 RC_FACTOR = 0.8
 FOLD_START_DEG = 120.0  # valid thermal runs fold up to 119 degrees (checks.py); crumpled: past 150
 AREA_START = 0.3  # valid thermal runs keep every triangle above 0.38 of its rest area (checks.py); crumpled: 0.1
@@ -62,6 +65,12 @@ def parallel_force(x, grad, pressure, params):
 
 
 @numba.njit(cache=False)
+def simd_force(x, grad, pressure, params):
+    tris, tpar, c0, nu, inv_gamma, q, wv, W = params[:8]
+    return _s.force_into_simd(x, grad, tris, tpar, c0, nu, pressure, inv_gamma, q, wv, W)
+
+
+@numba.njit(cache=False)
 def exact_force_avoiding(x, grad, pressure, params):
     ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-7:]
     e = exact_force(x, grad, pressure, params)
@@ -88,9 +97,18 @@ def parallel_force_avoiding(x, grad, pressure, params):
     return e + _s.excluded_volume(x, grad, ex_ptr, ex_idx, rc, eps)[0]
 
 
+@numba.njit(cache=False)
+def simd_force_avoiding(x, grad, pressure, params):
+    ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-7:]
+    e = simd_force(x, grad, pressure, params)
+    e += _s.area_barrier(x, grad, params[0], params[1], amin, eps)[0]
+    e += _s.fold_barrier(x, grad, hinges, cmin, eps)[0]
+    return e + _s.excluded_volume(x, grad, ex_ptr, ex_idx, rc, eps)[0]
+
+
 FORCES = {("exact", False): exact_force, ("fast", False): fast_force, ("parallel", False): parallel_force,
-          ("exact", True): exact_force_avoiding, ("fast", True): fast_force_avoiding,
-          ("parallel", True): parallel_force_avoiding}
+          ("simd", False): simd_force, ("exact", True): exact_force_avoiding, ("fast", True): fast_force_avoiding,
+          ("parallel", True): parallel_force_avoiding, ("simd", True): simd_force_avoiding}
 
 
 def incidence(tris: np.ndarray, n_vertices: int):
@@ -154,6 +172,8 @@ def force_params(kernel: str, base: tuple, x_ref: np.ndarray, tris: np.ndarray, 
         info["sampler_input_hash"] = _s.INPUT_HASH
     if kernel == "parallel":
         params += incidence(tris, nv) + (np.zeros((tris.shape[0], 25)), np.zeros(nv))
+    if kernel == "simd":
+        params += (np.zeros(_s.SIMD_ROWS * _s.SIMD_BLOCK),)
     if self_avoid > 0.0:
         ptr, idx = neighbours(tris, nv)
         rc = RC_FACTOR * min_free_distance(x_ref, ptr, idx)
