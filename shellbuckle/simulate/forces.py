@@ -66,8 +66,8 @@ def parallel_force(x, grad, pressure, params):
 
 @numba.njit(cache=False)
 def simd_force(x, grad, pressure, params):
-    tris, tpar, c0, nu, inv_gamma, q, wv, W = params[:8]
-    return _s.force_into_simd(x, grad, tris, tpar, c0, nu, pressure, inv_gamma, q, wv, W)
+    tris, tpar, c0, nu, inv_gamma, W, Wv, vt_ptr, vt_corner, vt_off = params[:10]
+    return _s.force_into_simd(x, grad, tris, nu, pressure, inv_gamma, W, Wv, vt_ptr, vt_corner, vt_off)
 
 
 @numba.njit(cache=False)
@@ -167,13 +167,16 @@ def force_params(kernel: str, base: tuple, x_ref: np.ndarray, tris: np.ndarray, 
     params = tuple(base)
     info = {"kernel": kernel}
     if kernel != "exact":
-        params += (np.zeros((nv, 7)), np.zeros((nv, 7)))
         info["kernel_module"] = "generated/shell3d_sampler.py"
         info["sampler_input_hash"] = _s.INPUT_HASH
+    if kernel in ("fast", "parallel"):
+        params += (np.zeros((nv, 7)), np.zeros((nv, 7)))
     if kernel == "parallel":
         params += incidence(tris, nv) + (np.zeros((tris.shape[0], 25)), np.zeros(nv))
     if kernel == "simd":
-        params += (np.zeros(_s.SIMD_ROWS * _s.SIMD_BLOCK),)
+        vt_ptr, vt_tri, vt_corner = incidence(tris, nv)
+        W, Wv, vt_off = _s.simd_scratch(np.asarray(base[1], float), np.asarray(base[2], float), vt_tri)
+        params += (W, Wv, vt_ptr, vt_corner, vt_off)
     if self_avoid > 0.0:
         ptr, idx = neighbours(tris, nv)
         rc = RC_FACTOR * min_free_distance(x_ref, ptr, idx)
