@@ -57,9 +57,10 @@ def add_cli(subparsers) -> None:
     p.add_argument("--checkpoint", help="checkpoint file (.npz), written every 10 samples and at the end")
     p.add_argument("--resume", action="store_true", help="continue the run in --checkpoint")
     p.add_argument("--no-progress", action="store_true")
-    p.add_argument("--kernel", default="exact", choices=["exact", "fast", "parallel"],
+    p.add_argument("--kernel", default="exact", choices=["exact", "fast", "parallel", "simd"],
                    help="the force kernel (shellbuckle/simulate/forces.py): exact (default, the landed trajectories), "
-                        "fast (the same enthalpy, ~2x faster, equal to rounding), parallel (fast on numba threads)")
+                        "fast (the same enthalpy, ~2x faster, equal to rounding), parallel (fast on numba threads), "
+                        "simd (fast vectorised across triangles, bit for bit fast, ~3x faster than fast)")
     p.add_argument("--self-avoid", action="store_true",
                    help="self-avoidance: excluded volume between non-neighbouring vertices, fold and area barriers "
                         "(strength 10 max(kappa, kT); the paper's shell only; at Tbar >= 1000 use --dt 0.05)")

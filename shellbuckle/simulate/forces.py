@@ -66,8 +66,8 @@ def parallel_force(x, grad, pressure, params):
 
 @numba.njit(cache=False)
 def simd_force(x, grad, pressure, params):
-    tris, tpar, c0, nu, inv_gamma, W, Wv, vt_ptr, vt_corner, vt_off = params[:10]
-    return _s.force_into_simd(x, grad, tris, nu, pressure, inv_gamma, W, Wv, vt_ptr, vt_corner, vt_off)
+    tris, nu, inv_gamma, W, Wv, q, wv = params[0], params[3], params[4], params[5], params[6], params[7], params[8]
+    return _s.force_into_simd(x, grad, tris, nu, pressure, inv_gamma, W, Wv, q, wv)
 
 
 @numba.njit(cache=False)
@@ -174,9 +174,7 @@ def force_params(kernel: str, base: tuple, x_ref: np.ndarray, tris: np.ndarray, 
     if kernel == "parallel":
         params += incidence(tris, nv) + (np.zeros((tris.shape[0], 25)), np.zeros(nv))
     if kernel == "simd":
-        vt_ptr, vt_tri, vt_corner = incidence(tris, nv)
-        W, Wv, vt_off = _s.simd_scratch(np.asarray(base[1], float), np.asarray(base[2], float), vt_tri)
-        params += (W, Wv, vt_ptr, vt_corner, vt_off)
+        params += _s.simd_scratch(np.asarray(base[1], float), np.asarray(base[2], float))
     if self_avoid > 0.0:
         ptr, idx = neighbours(tris, nv)
         rc = RC_FACTOR * min_free_distance(x_ref, ptr, idx)

@@ -1,0 +1,139 @@
+"""The simd force kernel (generated/shell3d_sampler.py force_into_simd, issue 23): bit for bit the fast kernel,
+to rounding the exact one, and vectorised by LLVM."""
+
+from __future__ import annotations
+
+import platform
+import re
+
+import numpy as np
+import pytest
+
+from generated import shell3d_sampler as _s
+from shellbuckle.simulate import forces
+from shellbuckle.simulate.langevin import Integrator, Langevin
+from shellbuckle.simulate.model import shell_system
+
+B = _s.SIMD_BLOCK
+
+
+def _perturbed(sy, scale, seed=0):
+    rng = np.random.default_rng(seed)
+    return sy.x_ref + scale * rng.standard_normal(sy.x_ref.size)
+
+
+@pytest.fixture(scope="module")
+def shells():
+    # 42, 162, 642 vertices: 80, 320, 1280 triangles (less than a block, a partial last block, whole blocks)
+    return {(k, n): shell_system(1e4, n_vertices=n, kernel=k) for k in ("exact", "fast", "simd")
+            for n in (42, 162, 642)}
+
+
+def _force(sy, x, p):
+    g = np.zeros_like(x)
+    return sy.force(x, g, p, sy.params), g
+
+
+@pytest.mark.parametrize("n", [42, 162, 642])
+@pytest.mark.parametrize("scale,p", [(1e-3, 0.0), (3e-2, 0.02)])
+def test_simd_equals_fast_bit_for_bit(shells, n, scale, p):
+    """Packed IEEE arithmetic is the scalar one lane by lane and every sum keeps fast's order: equal bits, on
+    every block layout, at a thermal and at a strongly deformed configuration under pressure; a second call on
+    the same scratch gives the same (no state kept between calls); and the exact force to rounding."""
+    fa, si, ex = shells[("fast", n)], shells[("simd", n)], shells[("exact", n)]
+    assert si.tris.shape[0] % B != 0 or n == 642
+    x = _perturbed(fa, scale, seed=n)
+    ef, gf = _force(fa, x, p)
+    es, gs = _force(si, x, p)
+    assert es == ef and np.array_equal(gs, gf)
+    es2, gs2 = _force(si, x, p)
+    assert es2 == es and np.array_equal(gs2, gs)
+    ee, ge = _force(ex, x, p)
+    assert abs(es - ee) <= 1e-13 * abs(ee)
+    assert np.max(np.abs(gs - ge)) <= 1e-12 * np.max(np.abs(ge))
+
+
+def test_soa_loops_equal_the_scalar_kernels():
+    """Each _soa_* loop is the printed kernel on its rows (the template's row layout): a block of real triangles
+    (and of random vertex sums) through the loop equals the scalar kernel element by element."""
+    sy = shell_system(1e4, n_vertices=162)
+    tris, tpar = sy.params[0], sy.params[1]
+    x = _perturbed(sy, 2e-2, seed=5)
+    rng = np.random.default_rng(2)
+    W = np.zeros(_s.SIMD_ROWS * B)
+    for t in range(B):
+        for c in range(3):
+            for d in range(3):
+                W[(_s.TRI_X + 3 * c + d) * B + t] = x[3 * tris[t, c] + d]
+        for j in range(5):
+            W[(_s.TRI_PAR + j) * B + t] = tpar[t, j]
+    w = rng.standard_normal((B, 15))
+    W[_s.CURV_OUT * B:(_s.CURV_OUT + 15) * B] = w.T.ravel()  # the vjp's weights, read before tri_curv writes q
+    _s._soa_tri_curv_vjp(W, B)
+    vjp = W[(_s.EG_OUT + 1) * B:(_s.EG_OUT + 10) * B].reshape(9, B).copy()
+    _s._soa_tri_eg(W, B, 0.3, 0.01)
+    _s._soa_tri_curv(W, B)
+    rows = W.reshape(_s.SIMD_ROWS, B)
+    for t in range(B):
+        xs = rows[:9, t]
+        assert np.array_equal(rows[_s.EG_OUT:_s.EG_OUT + 10, t], _s.tri_eg(*xs, *tpar[t], 0.3, 0.01))
+        assert np.array_equal(rows[_s.CURV_OUT:_s.CURV_OUT + 15, t], _s.tri_curv(*xs))
+        assert np.array_equal(vjp[:, t], _s.tri_curv_vjp(*xs, *w[t]))
+    Wv = np.zeros(_s.VERT_ROWS * B)
+    qv = np.column_stack([rng.standard_normal((B, 6)), rng.uniform(0.5, 1.5, (B, 2))])  # K, N, A, c0
+    Wv[:8 * B] = qv.T.ravel()
+    _s._soa_vertex_eg(Wv, B, 1e-4)
+    out = Wv.reshape(_s.VERT_ROWS, B)[_s.VERT_OUT:]
+    for t in range(B):
+        assert np.array_equal(out[:, t], _s.vertex_eg(*qv[t], 1e-4))
+
+
+def test_simd_with_self_avoidance_equals_fast():
+    """The self-avoidance terms (scalar) on top of the simd force: the fast kernel's bits, with the terms acting
+    (two non-neighbouring vertices pushed inside r_c)."""
+    fa = shell_system(1e4, n_vertices=162, kernel="fast", self_avoid=1.0)
+    si = shell_system(1e4, n_vertices=162, kernel="simd", self_avoid=1.0)
+    plain = shell_system(1e4, n_vertices=162, kernel="simd")
+    x = _perturbed(fa, 1e-3, seed=1).reshape(-1, 3)
+    ptr, idx = forces.neighbours(fa.tris, x.shape[0])
+    far = next(j for j in range(1, x.shape[0]) if j not in set(idx[ptr[0]:ptr[1]]) and
+               np.linalg.norm(x[j] - x[0]) < 2.5 * np.linalg.norm(x[idx[ptr[0]]] - x[0]))
+    x[0] += 0.8 * (x[far] - x[0])  # inside r_c of a vertex it shares no edge with
+    x = x.ravel()
+    ef, gf = _force(fa, x, 0.0)
+    es, gs = _force(si, x, 0.0)
+    assert es == ef and np.array_equal(gs, gf)
+    assert es > _force(plain, x, 0.0)[0]  # the excluded volume acts
+
+
+def test_simd_trajectory_is_the_fast_one():
+    """Same force bits, same integrator: a simd run is the fast run, step for step."""
+    runs = {}
+    for k in ("fast", "simd"):
+        sy = shell_system(1e4, n_vertices=162, kernel=k)
+        lg = Langevin(sy.force, sy.params, Integrator(dt=0.2, kT=sy.kT_of_tbar(10.0), friction=0.2))
+        st = lg.start(sy.x_ref, 11)
+        lg.advance(st, 40)
+        runs[k] = st.x.copy()
+    assert np.array_equal(runs["simd"], runs["fast"]) and not np.array_equal(runs["fast"], sy.x_ref)
+
+
+@pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="x86 assembly")
+def test_soa_loops_are_vectorised():
+    """LLVM packed the loops: packed divisions and square roots (divpd, sqrtpd on xmm/ymm/zmm) in each."""
+    for name in ("_soa_tri_eg", "_soa_tri_curv", "_soa_tri_curv_vjp", "_soa_vertex_eg"):
+        f = getattr(_s, name)
+        if not f.signatures:
+            f(np.zeros(_s.SIMD_ROWS * B), 1, *([0.3, 0.0] if name == "_soa_tri_eg" else []),
+              *([1e-4] if name == "_soa_vertex_eg" else []))
+        asm = f.inspect_asm(f.signatures[0])
+        assert re.search(r"\bv?divpd\b", asm) and re.search(r"\bv?sqrtpd\b", asm), name
+
+
+def test_simd_is_a_kernel_of_the_cli():
+    from shellbuckle.cli import build_parser
+
+    assert "simd" in forces.KERNELS
+    sim = build_parser("simulate")._subparsers._group_actions[0].choices["simulate"]
+    kernel = next(a for a in sim._actions if a.dest == "kernel")
+    assert tuple(kernel.choices) == forces.KERNELS and kernel.default == "exact"
