@@ -120,12 +120,17 @@ def test_simd_trajectory_is_the_fast_one():
 
 @pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="x86 assembly")
 def test_soa_loops_are_vectorised():
-    """LLVM packed the loops: packed divisions and square roots (divpd, sqrtpd on xmm/ymm/zmm) in each."""
-    for name in ("_soa_tri_eg", "_soa_tri_curv", "_soa_tri_curv_vjp", "_soa_vertex_eg"):
-        f = getattr(_s, name)
-        if not f.signatures:
-            f(np.zeros(_s.SIMD_ROWS * B), 1, *([0.3, 0.0] if name == "_soa_tri_eg" else []),
-              *([1e-4] if name == "_soa_vertex_eg" else []))
+    """LLVM packed the loops: packed divisions and square roots (divpd, sqrtpd on xmm/ymm/zmm) in each (compiled
+    afresh with the generated options: numba does not inspect cached code)."""
+    import numba
+
+    for name, extra in (("_soa_tri_eg", (0.3, 0.0)), ("_soa_tri_curv", ()), ("_soa_tri_curv_vjp", ()),
+                        ("_soa_vertex_eg", (1e-4,))):
+        gen = getattr(_s, name)
+        opts = {k: v for k, v in gen.targetoptions.items() if k != "cache"}
+        assert opts.get("error_model") == "numpy" and not opts.get("fastmath")
+        f = numba.njit(**opts)(gen.py_func)
+        f(np.ones(_s.SIMD_ROWS * B), 1, *extra)
         asm = f.inspect_asm(f.signatures[0])
         assert re.search(r"\bv?divpd\b", asm) and re.search(r"\bv?sqrtpd\b", asm), name
 

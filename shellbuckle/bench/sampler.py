@@ -10,15 +10,18 @@ BAOAB with dt = 0.2, friction 0.2 (the `simulate` defaults).
 times the triangles and vertices of the mesh, plus the scatter-adds and the BAOAB update; the bytes are those
 of the arrays one step must read and write (the force's inputs, outputs and scratch, x, v, noise).  The
 machine's peaks are measured in the same run, best of 5 (numba): a vectorised FMA loop (the hardware's
-arithmetic peak), 16 independent scalar multiply-add chains (the ceiling of scalar code, which the kernels are:
-LLVM does not vectorise them), independent divisions and square roots, and a STREAM-like triad (bandwidth).
+arithmetic peak), 16 independent scalar multiply-add chains (the ceiling of scalar code, which the exact, fast
+and parallel kernels are: LLVM does not vectorise them), independent divisions and square roots, and a
+STREAM-like triad (bandwidth).
 The limit of a step is max(flops / peak, (div + sqrt) / their rate, bytes / bandwidth) (a roofline: the
 multiply-add pipes, the divide unit and memory work at the same time); it is printed for both peaks, with
 ours over each.
 
-*Ours*: microseconds per vertex and step of the BAOAB loop with the exact (previous), fast and parallel
-kernels (shellbuckle.simulate.forces), best of 3 blocks, and the throughput of two independent replicas
-(one process per core, fast kernel) against the parallel kernel on two threads.
+*Ours*: microseconds per vertex and step of the BAOAB loop with the exact (previous), fast, parallel and simd
+kernels (shellbuckle.simulate.forces; simd: the same kernels vectorised across triangles, bit for bit fast, so
+the same operation count), best of 3 blocks; the force alone (fast, simd), to show what the rest of a step
+costs; and the throughput of two independent replicas (one process per
+core, fast and simd kernels) against the parallel kernel on two threads.
 
 *The peer*: the same mesh with harmonic bonds (k = 2 Y/sqrt 3, the rest edge lengths) and dihedral bending
 (k = 2 kappa/sqrt 3 about the rest dihedral) in OpenMM's CPU platform, LangevinMiddleIntegrator at the same
@@ -216,6 +219,23 @@ def sampler_seconds(kernel: str, n_vertices: int, steps: int, self_avoid: float 
     return best / steps / sy.n_vertices
 
 
+def force_seconds(kernel: str, n_vertices: int, calls: int = 20, blocks: int = 10) -> float:
+    """Seconds per vertex of one force call alone (a perturbed rest shape, p = 0; best of ``blocks``)."""
+    from shellbuckle.simulate.model import shell_system
+
+    sy = shell_system(GAMMA, n_vertices=n_vertices, kernel=kernel)
+    x = sy.x_ref + 1e-3 * np.random.default_rng(0).standard_normal(sy.x_ref.size)
+    g = np.zeros_like(x)
+    sy.force(x, g, 0.0, sy.params)
+    best = math.inf
+    for _ in range(blocks):
+        t = time.perf_counter()
+        for _ in range(calls):
+            sy.force(x, g, 0.0, sy.params)
+        best = min(best, time.perf_counter() - t)
+    return best / calls / sy.n_vertices
+
+
 def _replica(args):
     kernel, n_vertices, steps, barrier = args
     from shellbuckle.simulate.langevin import Integrator, Langevin
@@ -231,15 +251,15 @@ def _replica(args):
     return steps * sy.n_vertices / (time.perf_counter() - t)
 
 
-def replicas_throughput(n_proc: int, n_vertices: int, steps: int) -> float:
-    """Vertex-steps per second of n_proc independent replicas (one process each, fast kernel), summed."""
+def replicas_throughput(n_proc: int, n_vertices: int, steps: int, kernel: str = "fast") -> float:
+    """Vertex-steps per second of n_proc independent replicas (one process each), summed."""
     import multiprocessing as mp
 
     ctx = mp.get_context("spawn")
     with ctx.Manager() as man:
         barrier = man.Barrier(n_proc)
         with ctx.Pool(n_proc) as pool:
-            rates = pool.map(_replica, [("fast", n_vertices, steps, barrier)] * n_proc)
+            rates = pool.map(_replica, [(kernel, n_vertices, steps, barrier)] * n_proc)
     return float(sum(rates))
 
 
@@ -265,14 +285,26 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
          f"{peaks['bandwidth_gbs']:.1f} GB/s triad")
     lim = limits(cost, peaks)
     ours = {}
-    for kernel, threads in (("exact", 1), ("fast", 1), ("parallel", 1), ("parallel", 2)):
-        ours[f"{kernel}/{threads}"] = sampler_seconds(kernel, n_vertices, steps, threads=threads)
-        note(f"  {kernel:<8s} {threads} thread(s): {1e6 * ours[f'{kernel}/{threads}']:.3f} us per vertex-step")
+    for kernel, threads in (("exact", 1), ("fast", 1), ("simd", 1), ("parallel", 1), ("parallel", 2)):
+        sec = ours[f"{kernel}/{threads}"] = sampler_seconds(kernel, n_vertices, steps, threads=threads)
+        note(f"  {kernel:<8s} {threads} thread(s): {1e6 * sec:.3f} us per vertex-step "
+             f"({sec / lim['scalar']['seconds']:.2f}x the scalar limit, {sec / lim['simd']['seconds']:.2f}x the SIMD "
+             "limit)")
+    note(f"  simd / fast: {ours['fast/1'] / ours['simd/1']:.2f}x faster (the same force, bit for bit)")
+    force = {k: force_seconds(k, n_vertices) for k in ("fast", "simd")}
+    note(f"  the force alone: fast {1e9 * force['fast']:.1f}, simd {1e9 * force['simd']:.1f} ns per vertex "
+         f"(simd {force['simd'] / lim['simd']['seconds']:.2f}x the SIMD limit of a step); the rest of a simd step "
+         f"(BAOAB, noise) {1e9 * (ours['simd/1'] - force['simd']):.1f} ns")
     avoid = sampler_seconds("fast", n_vertices, steps, self_avoid=1.0, threads=1)
     note(f"  fast + self-avoidance: {1e6 * avoid:.3f} us per vertex-step "
          f"(excluded volume {100 * (avoid - ours['fast/1']) / avoid:.0f} % of a step)")
+    avoid_simd = sampler_seconds("simd", n_vertices, steps, self_avoid=1.0, threads=1)
+    note(f"  simd + self-avoidance: {1e6 * avoid_simd:.3f} us per vertex-step "
+         f"(self-avoidance, scalar, {100 * (avoid_simd - ours['simd/1']) / avoid_simd:.0f} % of a step)")
     rep = replicas_throughput(2, n_vertices, steps)
     note(f"  2 replicas (processes, fast): {rep / 1e6:.2f} M vertex-steps/s summed")
+    rep_simd = replicas_throughput(2, n_vertices, steps, kernel="simd")
+    note(f"  2 replicas (processes, simd): {rep_simd / 1e6:.2f} M vertex-steps/s summed")
     why = peer.available()
     peer_rows = []
     if why:
@@ -285,5 +317,6 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
             note(f"  OpenMM CPU, {th} thread(s): {r['vertex_steps_per_s'] / 1e6:.2f} M vertex-steps/s "
                  f"({r['bonds']} bonds, {r['hinges']} dihedrals; {r['precision']})")
     return {"n_vertices": sy.n_vertices, "gamma": GAMMA, "tbar": TBAR, "cost": cost, "peaks": peaks, "limits": lim,
-            "ours_seconds": ours, "self_avoid_seconds": avoid, "replicas_vertex_steps_per_s": rep,
+            "ours_seconds": ours, "force_seconds": force, "self_avoid_seconds": avoid, "self_avoid_simd_seconds": avoid_simd,
+            "replicas_vertex_steps_per_s": rep, "replicas_simd_vertex_steps_per_s": rep_simd,
             "peer": peer_rows, "peer_skipped": why}

@@ -219,8 +219,10 @@ def _sampler_summary(out: dict) -> None:
         print(f"limit per vertex-step, {k:>6s}: {1e9 * r['seconds']:6.1f} ns = max(flops {1e9 * r['flops_s']:.1f}, "
               f"div/sqrt {1e9 * r['divsqrt_s']:.1f}, memory {1e9 * r['memory_s']:.1f} ns)")
     print(f"{'case':<24s} {'ns/vertex-step':>15s} {'M v-steps/s':>12s} {'/scalar limit':>14s} {'/SIMD limit':>12s}")
-    rows = [(k, v) for k, v in out["ours_seconds"].items()] + [("fast+self-avoid/1", out["self_avoid_seconds"])]
+    rows = [(k, v) for k, v in out["ours_seconds"].items()] + [("fast+self-avoid/1", out["self_avoid_seconds"]),
+                                                               ("simd+self-avoid/1", out["self_avoid_simd_seconds"])]
     rows.append(("2 replicas (fast)", 2.0 / out["replicas_vertex_steps_per_s"]))
+    rows.append(("2 replicas (simd)", 2.0 / out["replicas_simd_vertex_steps_per_s"]))
     for p in out["peer"]:
         rows.append((f"OpenMM CPU/{p['threads']}", 1.0 / p["vertex_steps_per_s"]))
     for name, sec in rows:
