@@ -37,7 +37,7 @@ print(f"{'loop':<20s} {'zmm':>5s} {'ymm':>5s} {'arith pd':>9s} {'arith sd':>9s} 
 for name, extra in (("_soa_tri_eg", (0.3, 0.0)), ("_soa_tri_curv", ()), ("_soa_tri_curv_vjp", ()),
                     ("_soa_vertex_eg", (1e-4,))):
     gen = getattr(s, name)
-    f = numba.njit(**{k: v for k, v in gen.targetoptions.items() if k != "cache"})(gen.py_func)
+    f = numba.njit(**{k: v for k, v in gen.targetoptions.items() if k not in ("cache", "nopython")})(gen.py_func)
     f(np.ones(R * B), 1, *extra)
     asm = f.inspect_asm(f.signatures[0])
     c = {k: len(re.findall(p, asm)) for k, p in (

@@ -127,7 +127,7 @@ def test_soa_loops_are_vectorised():
     for name, extra in (("_soa_tri_eg", (0.3, 0.0)), ("_soa_tri_curv", ()), ("_soa_tri_curv_vjp", ()),
                         ("_soa_vertex_eg", (1e-4,))):
         gen = getattr(_s, name)
-        opts = {k: v for k, v in gen.targetoptions.items() if k != "cache"}
+        opts = {k: v for k, v in gen.targetoptions.items() if k not in ("cache", "nopython")}
         assert opts.get("error_model") == "numpy" and not opts.get("fastmath")
         f = numba.njit(**opts)(gen.py_func)
         f(np.ones(_s.SIMD_ROWS * B), 1, *extra)

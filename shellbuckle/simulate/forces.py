@@ -1,4 +1,4 @@
-"""The sampler's force kernels on the paper's shell: exact (generated/shell3d.py, as it was), fast and parallel
+"""The sampler's force kernels on the paper's shell: exact (generated/shell3d.py, as it was), fast, parallel and simd
 (generated/shell3d_sampler.py), each optionally with the excluded volume between non-neighbouring vertices.
 
 * ``exact``: generated/shell3d.energy_gradient, bit for bit the trajectories the studies landed (the default).
