@@ -60,7 +60,7 @@ def add_cli(subparsers) -> None:
     p.add_argument("--kernel", default="exact", choices=["exact", "fast", "parallel", "simd"],
                    help="the force kernel (shellbuckle/simulate/forces.py): exact (default, the landed trajectories), "
                         "fast (the same enthalpy, ~2x faster, equal to rounding), parallel (fast on numba threads), "
-                        "simd (fast vectorised across triangles, bit for bit fast, ~3x faster than fast)")
+                        "simd (fast vectorised across triangles: bit for bit fast, ~2.6x faster a step)")
     p.add_argument("--self-avoid", action="store_true",
                    help="self-avoidance: excluded volume between non-neighbouring vertices, fold and area barriers "
                         "(strength 10 max(kappa, kT); the paper's shell only; at Tbar >= 1000 use --dt 0.05)")
