@@ -58,7 +58,7 @@ def shell_system(gamma: float, nu: float = 1.0 / 3.0, mesh: str = "ico", n_verti
     """The triangulated shell of about n_vertices vertices (mesh 'ico' or 'cube') at Foeppl-von Karman gamma; with
     ``model``: its surface energy in the force and the Hessian, its classical p_c ratio (pc_ratio) and, for a model
     that fixes the centre (a substrate), 3 rigid zero modes instead of 6; info names the model and its parameters.
-    kernel (exact, fast, parallel) and self_avoid (the excluded volume's strength in units of kappa, 0: off):
+    kernel (exact, fast, parallel, simd) and self_avoid (the excluded volume's strength in units of kappa, 0: off):
     shellbuckle.simulate.forces; both serve the paper's shell (a model with a surface energy runs exact, without
     self-avoidance)."""
     from shellbuckle.shell3d.energy import ShellEnergy
