@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from generated import classical as _cl
@@ -80,11 +81,45 @@ def resolved_vertices(gamma: float, kind: str = "ico") -> int:
 # ----------------------------------------------------------------------------- integrity of the shell
 
 
+@numba.njit(cache=True)
+def integrity_measure(x, tris, rest, pairs):
+    """(smallest area / rest area, smallest cosine between adjacent triangles' normals) of flat positions x.
+
+    The one definition of the measure (Integrity.measure and the GHMC guard both call it): area = |n|/2 with
+    n = (b - a) x (c - a); a zero-area triangle has a zero normal (cosine 0 with every neighbour)."""
+    nt = tris.shape[0]
+    nrm = np.empty((nt, 3))
+    ratio = np.inf
+    for t in range(nt):
+        a, b, c = 3 * tris[t, 0], 3 * tris[t, 1], 3 * tris[t, 2]
+        ux, uy, uz = x[b] - x[a], x[b + 1] - x[a + 1], x[b + 2] - x[a + 2]
+        wx, wy, wz = x[c] - x[a], x[c + 1] - x[a + 1], x[c + 2] - x[a + 2]
+        nx, ny, nz = uy * wz - uz * wy, uz * wx - ux * wz, ux * wy - uy * wx
+        ln = math.sqrt(nx * nx + ny * ny + nz * nz)
+        if not math.isfinite(ln):
+            return math.nan, math.nan
+        ratio = min(ratio, 0.5 * ln / rest[t])
+        s = 1.0 / ln if ln > 0.0 else 1.0
+        nrm[t, 0], nrm[t, 1], nrm[t, 2] = nx * s, ny * s, nz * s
+    cos = 1.0 if pairs.shape[0] == 0 else np.inf
+    for k in range(pairs.shape[0]):
+        i, j = pairs[k, 0], pairs[k, 1]
+        cos = min(cos, nrm[i, 0] * nrm[j, 0] + nrm[i, 1] * nrm[j, 1] + nrm[i, 2] * nrm[j, 2])
+    return ratio, cos
+
+
+@numba.njit(cache=True)
+def integrity_valid(ratio, cos):
+    """Whether Integrity.reason(ratio, cos) is '' (the mesh is valid): finite, ratio >= MIN_AREA_RATIO and cos >=
+    MAX_FOLD_COS (numba, for the GHMC guard; the thresholds are this module's constants)."""
+    return math.isfinite(ratio) and math.isfinite(cos) and ratio >= MIN_AREA_RATIO and cos >= MAX_FOLD_COS
+
+
 class Integrity:
     """Detects a crumpled mesh (module docstring) from positions; one per system (rest areas, adjacency)."""
 
     def __init__(self, system):
-        self.tris = np.asarray(system.tris)
+        self.tris = np.ascontiguousarray(system.tris, dtype=np.int64)
         self.rest = self._areas(system.x_ref)[0]
         edges = {}
         pairs = []
@@ -103,11 +138,14 @@ class Integrity:
         a = np.linalg.norm(n, axis=1)
         return 0.5 * a, n / np.where(a > 0, a, 1.0)[:, None]
 
+    def guard(self) -> tuple:
+        """(tris, rest areas, adjacent pairs): the arrays integrity_measure takes (the GHMC guard's)."""
+        return self.tris, self.rest, self.pairs
+
     def measure(self, x) -> tuple[float, float]:
         """(smallest area / rest area, smallest cosine between the normals of adjacent triangles)."""
-        area, n = self._areas(x)
-        cos = np.einsum("ij,ij->i", n[self.pairs[:, 0]], n[self.pairs[:, 1]]) if self.pairs.size else np.ones(1)
-        return float(np.min(area / self.rest)), float(np.min(cos))
+        ratio, cos = integrity_measure(np.ascontiguousarray(x, dtype=np.float64).ravel(), *self.guard())
+        return float(ratio), float(cos)
 
     def crumpled(self, x) -> str:
         """A reason if the mesh at x is crumpled, else ''."""

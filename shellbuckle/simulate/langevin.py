@@ -19,6 +19,10 @@ function):
 Random numbers come from :mod:`shellbuckle.simulate.rng` (state: four uint64 words),
 so a run is reproducible bit for bit from its seed, and a checkpoint (x, v, grad,
 H, rng state, step) resumes it exactly.
+
+``Integrator(scheme="ghmc")`` replaces BAOAB by its Metropolis-adjusted relative
+(:mod:`shellbuckle.simulate.ghmc`: exact at any dt, and a guard that rejects every
+proposal into a crumpled mesh); the state then also carries its acceptance counters.
 """
 
 from __future__ import annotations
@@ -77,22 +81,36 @@ class LangevinState:
     rng_state: np.ndarray
     step: int = 0
     pressure: float = 0.0
+    counters: np.ndarray = field(default_factory=lambda: np.zeros(3, np.int64))  # GHMC: proposed, accepted, guarded
 
     def copy(self) -> LangevinState:
         return LangevinState(self.x.copy(), self.v.copy(), self.grad.copy(), self.enthalpy, self.rng_state.copy(),
-                             self.step, self.pressure)
+                             self.step, self.pressure, self.counters.copy())
+
+    def acceptance(self) -> dict:
+        """The GHMC counters as a dict, with the acceptance rate (nan before the first proposal)."""
+        p, a, g = (int(c) for c in self.counters)
+        return {"proposed": p, "accepted": a, "rejected_invalid": g, "acceptance": a / p if p else math.nan}
+
+
+SCHEMES = ("baoab", "ghmc")
 
 
 @dataclass(frozen=True)
 class Integrator:
-    """BAOAB settings: dt, friction rate, kT, mass per coordinate."""
+    """Integrator settings: dt, friction rate, kT, mass per coordinate, scheme (baoab, or ghmc: needs kT > 0)."""
 
     dt: float
     kT: float
     friction: float = 1.0
     mass: float = 1.0
+    scheme: str = "baoab"
 
     def __post_init__(self):
+        if self.scheme not in SCHEMES:
+            raise ValueError(f"scheme = {self.scheme!r}: the integrators are {', '.join(SCHEMES)}")
+        if self.scheme == "ghmc" and not self.kT > 0.0:
+            raise ValueError(f"kT = {self.kT!r}: the ghmc scheme's Metropolis test needs kT > 0")
         for name, lo in (("dt", 0.0), ("mass", 0.0)):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > lo):
@@ -103,14 +121,21 @@ class Integrator:
                 raise ValueError(f"{name} = {v!r} outside the allowed range [0, inf)")
 
 
+_NO_GUARD = (np.zeros((0, 3), np.int64), np.zeros(0), np.zeros((0, 2), np.int64))
+
+
 @dataclass
 class Langevin:
-    """A BAOAB sampler of exp(-H/kT) for one model (force, params) and integrator settings."""
+    """A BAOAB (or GHMC) sampler of exp(-H/kT) for one model (force, params) and integrator settings.
+
+    guard: checks.Integrity(system).guard() -- the GHMC scheme rejects proposals Integrity calls crumpled
+    (None: only a non-finite enthalpy is rejected; BAOAB ignores it)."""
 
     force: object
     params: tuple
     integrator: Integrator
     meta: dict = field(default_factory=dict)
+    guard: tuple | None = None
 
     def start(self, x0: np.ndarray, seed: int, pressure: float = 0.0, thermal_velocities: bool = True):
         """A fresh state at x0 with Maxwell velocities at kT (drawn from the seeded stream)."""
@@ -125,9 +150,20 @@ class Langevin:
         return LangevinState(x, v, grad, H, state, 0, float(pressure))
 
     def advance(self, st: LangevinState, n_steps: int) -> LangevinState:
-        """n_steps BAOAB steps, in place (st is returned)."""
+        """n_steps steps of the integrator's scheme, in place (st is returned)."""
         it = self.integrator
         noise = np.empty_like(st.x)
+        if it.scheme == "ghmc":
+            from shellbuckle.simulate.ghmc import ghmc_steps
+
+            g = self.guard or _NO_GUARD
+            st.enthalpy = float(ghmc_steps(
+                self.force, self.params, st.x, st.v, st.grad, float(st.enthalpy), float(st.pressure), 1.0 / it.mass,
+                it.dt, it.friction, it.kT, int(n_steps), st.rng_state, noise, np.empty((3, st.x.size)), g[0], g[1],
+                g[2], self.guard is not None, st.counters,
+            ))
+            st.step += int(n_steps)
+            return st
         st.enthalpy = float(baoab_steps(
             self.force, self.params, st.x, st.v, st.grad, float(st.pressure), 1.0 / it.mass, it.dt, it.friction,
             it.kT, int(n_steps), st.rng_state, noise,
@@ -149,7 +185,7 @@ def save_checkpoint(path, st: LangevinState, meta: dict | None = None) -> None:
     tmp = f"{path}.tmp"
     with open(tmp, "wb") as fh:
         np.savez(fh, x=st.x, v=st.v, grad=st.grad, enthalpy=np.float64(st.enthalpy), rng_state=st.rng_state,
-                 step=np.int64(st.step), pressure=np.float64(st.pressure),
+                 step=np.int64(st.step), pressure=np.float64(st.pressure), counters=st.counters,
                  meta=np.frombuffer(json.dumps(meta or {}, sort_keys=True).encode(), dtype=np.uint8))
         fh.flush()
         os.fsync(fh.fileno())
@@ -159,6 +195,7 @@ def save_checkpoint(path, st: LangevinState, meta: dict | None = None) -> None:
 def load_checkpoint(path) -> tuple[LangevinState, dict]:
     with np.load(path) as d:
         st = LangevinState(d["x"].copy(), d["v"].copy(), d["grad"].copy(), float(d["enthalpy"]),
-                           d["rng_state"].astype(np.uint64), int(d["step"]), float(d["pressure"]))
+                           d["rng_state"].astype(np.uint64), int(d["step"]), float(d["pressure"]),
+                           d["counters"].astype(np.int64) if "counters" in d else np.zeros(3, np.int64))
         meta = json.loads(bytes(d["meta"]).decode() or "{}")
     return st, meta

@@ -149,7 +149,7 @@ def sample(
     meta: dict | None = None,
     on_sample=None,
 ) -> Trajectory:
-    """Run n_steps BAOAB steps, recording every sample_every steps.
+    """Run n_steps steps of the integrator's scheme (BAOAB, or GHMC), recording every sample_every steps.
 
     pressure, pressure_rate: p(t) = pressure + pressure_rate * t (t = step dt), held
     constant within each block of sample_every steps.  state: continue this state (a
@@ -159,11 +159,19 @@ def sample(
     integrity: a checks.Integrity: a crumpled mesh ends the run ("crumpled: ..."); the smallest triangle
     area ratio and fold cosine seen are kept in the trajectory's meta.  meta: extra keys of the
     trajectory's (and the checkpoint's) metadata.  on_sample(state): called after every sample (e.g.
-    export.FrameWriter).
+    export.FrameWriter).  GHMC: proposals into a mesh Integrity calls crumpled are rejected (the integrity given,
+    else the system's), and meta["acceptance"] holds the state's counters (ghmc.py) after every sample.
     """
     if n_steps < 0 or sample_every < 1:
         raise ValueError(f"n_steps = {n_steps}, sample_every = {sample_every}: need n_steps >= 0, sample_every >= 1")
-    lg = Langevin(system.force, system.params, integrator)
+    ghmc = integrator.scheme == "ghmc"
+    if ghmc and integrity is None:
+        from shellbuckle.simulate.checks import Integrity
+
+        guard = Integrity(system).guard()
+    else:
+        guard = integrity.guard() if ghmc else None
+    lg = Langevin(system.force, system.params, integrator, guard=guard)
     p0 = float(pressure or 0.0)
     if state is None:
         state = lg.start(system.x_ref if x0 is None else x0, seed, p0)
@@ -176,6 +184,9 @@ def sample(
     meta = {"seed": seed, "dt": integrator.dt, "kT": integrator.kT, "friction": integrator.friction,
             "mass": integrator.mass, "pressure": p0, "pressure_rate": pressure_rate, "system": system.name,
             "n_vertices": system.n_vertices, "start_step": start_step, **(meta or {})}
+    if ghmc:
+        meta["integrator"] = "ghmc"
+        meta["acceptance"] = state.acceptance()
     if integrity is not None:
         meta["min_area_ratio"], meta["min_fold_cos"] = integrity.measure(state.x)
     while state.step < end:
@@ -184,6 +195,8 @@ def sample(
         if reason:
             break
         crumpled = _measure(integrity, state, meta)
+        if ghmc:
+            meta["acceptance"] = state.acceptance()
         row = {"step": state.step, "time": state.step * integrator.dt, "pressure": state.pressure,
                "enthalpy": state.enthalpy, "kinetic": lg.kinetic(state), "volume": system.volume(state.x)}
         rows.append(row)
