@@ -3,6 +3,7 @@
     shellbuckle simulate --gamma 1e3 --tbar 10 --p-ratio 0.2 --n-vertices 642 --steps 40000 --out run.h5
     shellbuckle simulate ... --p-rate 2e-4 --stop-on-collapse      (a pressure ramp, p in p_c(0) per time unit)
     shellbuckle simulate ... --checkpoint run.npz [--resume]       (continue bit for bit)
+    shellbuckle simulate ... --self-avoid --integrator ghmc --dt 0.05  (exact at any dt; the mesh stays valid)
 
 --stop-on-collapse first equilibrates at the starting pressure (--equilibration-steps, default 2000 as the
 study) and takes the thermal mean volume there as the reference (collapse.CollapseCriterion, the test of
@@ -61,6 +62,10 @@ def add_cli(subparsers) -> None:
                    help="the force kernel (shellbuckle/simulate/forces.py): exact (default, the landed trajectories), "
                         "fast (the same enthalpy, ~2x faster, equal to rounding), parallel (fast on numba threads), "
                         "simd (fast vectorised across triangles: bit for bit fast, ~2.6x faster a step)")
+    p.add_argument("--integrator", default="baoab", choices=["baoab", "ghmc"],
+                   help="baoab (default: Langevin, the landed runs) or ghmc (BAOAB's Metropolis-adjusted relative, "
+                        "shellbuckle/simulate/ghmc.py: no dt bias, proposals into a crumpled mesh rejected; pick "
+                        "--dt for an acceptance of 0.6-0.9, reported in the record)")
     p.add_argument("--self-avoid", action="store_true",
                    help="self-avoidance: excluded volume between non-neighbouring vertices, fold and area barriers "
                         "(strength 10 max(kappa, kT); the paper's shell only; at Tbar >= 1000 use --dt 0.05)")
@@ -131,13 +136,16 @@ def cmd_simulate(a) -> int:
         from shellbuckle.simulate.export import FrameWriter
 
         frames = FrameWriter(a.export, sy.tris, a.export_every)
-    it = Integrator(dt=a.dt, kT=sy.kT_of_tbar(a.tbar), friction=a.friction)
+    if a.integrator == "ghmc" and not a.tbar > 0:
+        raise errors.InputError(f"--tbar = {a.tbar:g}: --integrator ghmc needs Tbar > 0 (its Metropolis test)")
+    it = Integrator(dt=a.dt, kT=sy.kT_of_tbar(a.tbar), friction=a.friction, scheme=a.integrator)
     p0 = a.p_ratio * sy.pc_model
     proj = Projector(sy.x_ref, sy.tris, a.l_max, l_min=2)
     integrity = checks.Integrity(sy)
     identity = checks.run_identity(sy, it, tbar=a.tbar, p_ratio=a.p_ratio, p_rate=a.p_rate, seed=a.seed,
                                    sample_every=a.sample_every, stop_on_collapse=bool(a.stop_on_collapse),
                                    equilibration_steps=a.equilibration_steps if a.stop_on_collapse else 0,
+                                   **({"scheme": "ghmc"} if a.integrator == "ghmc" else {}),
                                    **({"model": sy.info["model"], "model_params": sy.info["model_params"]}
                                       if "model" in sy.info else {}))
     state, crit, x0, stopped_early = _start(a, sy, it, p0, integrity, identity)
@@ -218,6 +226,8 @@ def _record(a, sy, it, tr, stopped: str, crit) -> dict:
                    else rec["p_end_over_pc0"] / sy.info["pc_model_over_pc0"])
     if sy.info.get("kernel", "exact") != "exact" or "self_avoid" in sy.info:
         rec.update(kernel=sy.info["kernel"], self_avoid=sy.info.get("self_avoid"))
+    if it.scheme == "ghmc":  # the acceptance counters of the whole run (a resumed one: since its start)
+        rec.update(integrator="ghmc", dt=it.dt, **tr.final_state.acceptance())
     rec["converged"] = not rec["flags"]
     return checks.record(rec)
 

@@ -165,13 +165,7 @@ def sample(
     if n_steps < 0 or sample_every < 1:
         raise ValueError(f"n_steps = {n_steps}, sample_every = {sample_every}: need n_steps >= 0, sample_every >= 1")
     ghmc = integrator.scheme == "ghmc"
-    if ghmc and integrity is None:
-        from shellbuckle.simulate.checks import Integrity
-
-        guard = Integrity(system).guard()
-    else:
-        guard = integrity.guard() if ghmc else None
-    lg = Langevin(system.force, system.params, integrator, guard=guard)
+    lg = _sampler(system, integrator, integrity)
     p0 = float(pressure or 0.0)
     if state is None:
         state = lg.start(system.x_ref if x0 is None else x0, seed, p0)
@@ -224,6 +218,17 @@ def sample(
         flm=np.array(flm) if projector is not None else None, meta=meta, final_state=state, stopped=reason,
         seconds=time.perf_counter() - t0,
     )
+
+
+def _sampler(system: ShellSystem, integrator: Integrator, integrity) -> Langevin:
+    """The sampler; GHMC's guard is Integrity's (the integrity given, else the system's)."""
+    if integrator.scheme != "ghmc":
+        return Langevin(system.force, system.params, integrator)
+    if integrity is None:
+        from shellbuckle.simulate.checks import Integrity
+
+        integrity = Integrity(system)
+    return Langevin(system.force, system.params, integrator, guard=integrity.guard())
 
 
 def _advance(lg: Langevin, system: ShellSystem, integrator: Integrator, state: LangevinState, n: int, p0: float,

@@ -13,12 +13,18 @@
 * **intact** -- neither (a volume drop without a dimple is the thermal shrinking of a hot shell, not a buckle).
 
 The counts are returned with the verdict, so a caller can tell one dimple (a Pogorelov buckle) from several.
+Also returned, not part of the verdict: the smallest cotangent (Voronoi) vertex area A_v of the bending energy
+over its rest value, and how many are <= 0.  With obtuse triangles A_v can reach zero and turn negative, where
+the discrete bending energy (1/2 gamma) A_v (2H_v - c0)^2, 2H_v ~ 1/A_v, has a pole and is unbounded below: the
+triangulated model is then no discretisation of a smooth shell (research/self_avoid_runs.py, ghmc).
 """
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
+from generated import shell3d_sampler as _s
 from shellbuckle.simulate import checks
 
 DROP = 0.05
@@ -39,6 +45,20 @@ def rings(tris: np.ndarray, n_vertices: int, depth: int = 2):
     return new_ptr, np.concatenate(out)
 
 
+@numba.njit(cache=True)
+def vertex_areas(x, tris, n_vertices):
+    """The bending energy's vertex areas A_v: sums of generated tri_curv's corner contributions (the force's own)."""
+    out = np.zeros(n_vertices)
+    for t in range(tris.shape[0]):
+        i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
+        c = _s.tri_curv(x[3 * i0], x[3 * i0 + 1], x[3 * i0 + 2], x[3 * i1], x[3 * i1 + 1], x[3 * i1 + 2],
+                        x[3 * i2], x[3 * i2 + 1], x[3 * i2 + 2])
+        out[i0] += c[3]
+        out[i1] += c[7]
+        out[i2] += c[11]
+    return out
+
+
 class ShapeCheck:
     """classify() for one system (rest data, rings and contact distance computed once)."""
 
@@ -52,6 +72,13 @@ class ShapeCheck:
         self.ptr2, self.idx2 = rings(system.tris, nv, 2)
         self.r_contact = CONTACT_FACTOR * min_free_distance(system.x_ref, self.ptr2, self.idx2)
         self.v_rest = system.volume(system.x_ref)
+        self.tris = np.ascontiguousarray(system.tris, dtype=np.int64)
+        self.a_rest = vertex_areas(np.ascontiguousarray(system.x_ref, dtype=np.float64), self.tris, nv)
+
+    def vertex_area_ratios(self, x) -> np.ndarray:
+        """A_v / A_v(rest) of the bending energy's vertex areas (module docstring)."""
+        return vertex_areas(np.ascontiguousarray(x, dtype=np.float64).ravel(), self.tris,
+                            self.system.n_vertices) / self.a_rest
 
     def contacts(self, x) -> int:
         """Pairs of vertices outside each other's 2-ring closer than r_contact."""
@@ -86,7 +113,8 @@ class ShapeCheck:
 
     def classify(self, x, v_ref: float | None = None) -> dict:
         """{'verdict': intact|buckled|crumpled, 'reason', 'volume_ratio', 'dimples', 'self_contacts',
-        'min_area_ratio', 'min_fold_cos'} of configuration x (v_ref: the unbuckled volume, default the rest's)."""
+        'min_area_ratio', 'min_fold_cos', 'min_vertex_area_ratio', 'nonpositive_vertex_areas'} of configuration x
+        (v_ref: the unbuckled volume, default the rest's)."""
         ar, fc = self.integrity.measure(x)
         reason = self.integrity.reason(ar, fc)
         nc = self.contacts(x) if np.all(np.isfinite(x)) else 0
@@ -95,5 +123,7 @@ class ShapeCheck:
         vr = self.system.volume(x) / (self.v_rest if v_ref is None else v_ref)
         nd = self.dimples(x) if np.all(np.isfinite(x)) else 0
         verdict = "crumpled" if reason else ("buckled" if vr < 1.0 - DROP and nd >= 1 else "intact")
+        av = self.vertex_area_ratios(x)
         return {"verdict": verdict, "reason": reason, "volume_ratio": float(vr), "dimples": nd, "self_contacts": nc,
-                "min_area_ratio": ar, "min_fold_cos": fc}
+                "min_area_ratio": ar, "min_fold_cos": fc, "min_vertex_area_ratio": float(np.min(av)),
+                "nonpositive_vertex_areas": int(np.sum(~(av > 0.0)))}
