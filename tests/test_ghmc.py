@@ -168,3 +168,26 @@ def test_bad_settings():
         Integrator(dt=0.1, kT=1.0, scheme="hmc")
     with pytest.raises(ValueError, match="kT > 0"):
         Integrator(dt=0.1, kT=0.0, scheme="ghmc")
+
+
+def test_simulate_command_reports_the_acceptance(tmp_path, capsys):
+    """`simulate --integrator ghmc`: the record carries the integrator and its counters, a resumed run continues
+    them, and a BAOAB checkpoint is refused by a ghmc run (the scheme is part of the run's identity)."""
+    import json
+
+    from shellbuckle.cli import main
+
+    base = ["simulate", "--gamma", "1e3", "--tbar", "100", "--n-vertices", "42", "--l-max", "4", "--steps", "200",
+            "--dt", "0.2", "--kernel", "fast", "--self-avoid", "--no-progress", "--best-effort"]
+    ck = str(tmp_path / "c.npz")
+    main(base + ["--integrator", "ghmc", "--out", str(tmp_path / "a.h5"), "--checkpoint", ck])
+    rec = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rec["integrator"] == "ghmc" and rec["proposed"] == 200 and rec["acceptance"] == rec["accepted"] / 200
+    main(base + ["--integrator", "ghmc", "--out", str(tmp_path / "b.h5"), "--checkpoint", ck, "--resume"])
+    rec2 = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rec2["proposed"] == 400 and rec2["steps"] == 400
+    main(base + ["--out", str(tmp_path / "c.h5"), "--checkpoint", str(tmp_path / "d.npz")])
+    assert "acceptance" not in json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert main(base + ["--integrator", "ghmc", "--out", str(tmp_path / "e.h5"), "--checkpoint",
+                        str(tmp_path / "d.npz"), "--resume"]) == 2
+    assert "scheme" in capsys.readouterr().err
