@@ -119,7 +119,7 @@ def test_guard_measure_is_integritys():
     configs.append(flat.ravel())
     verdicts = set()
     for x in configs:
-        r, c = integrity_measure(x, *ig.guard())
+        r, c = integrity_measure(x, *ig.guard()[:3])
         rb, cb = brute(x)
         assert abs(r - rb) <= 1e-12 and abs(c - cb) <= 1e-12
         assert integrity_valid(r, c) == (ig.reason(r, c) == "")
@@ -191,3 +191,30 @@ def test_simulate_command_reports_the_acceptance(tmp_path, capsys):
     assert main(base + ["--integrator", "ghmc", "--out", str(tmp_path / "e.h5"), "--checkpoint",
                         str(tmp_path / "d.npz"), "--resume"]) == 2
     assert "scheme" in capsys.readouterr().err
+
+
+def test_vertex_area_guard_keeps_the_bending_energy_bounded():
+    """The cotangent vertex areas partition the surface (their sum is the mesh's area, any shape).  A hot coarse shell
+    (gamma 1e3, Tbar 1000, V 162) under the Integrity guard visits states with a vertex area A_v <= 0 (the bending
+    energy's pole); with Integrity(vertex_areas=True) the same run never does, and the guard says so."""
+    from shellbuckle.simulate.checks import vertex_areas
+
+    sy = shell_system(1e3, n_vertices=162, kernel="fast", self_avoid=10.0 * 1000.0 / 1e3**0.5)
+    ig = Integrity(sy)
+    rng = np.random.default_rng(6)
+    x = sy.x_ref + 0.05 * rng.standard_normal(sy.x_ref.size)
+    p, t = x.reshape(-1, 3), sy.tris
+    area = 0.5 * np.linalg.norm(np.cross(p[t[:, 1]] - p[t[:, 0]], p[t[:, 2]] - p[t[:, 0]]), axis=1).sum()
+    assert abs(vertex_areas(x, ig.tris, sy.n_vertices).sum() - area) <= 1e-12 * area
+    it = Integrator(dt=0.025, kT=sy.kT_of_tbar(1000.0), friction=0.2, scheme="ghmc")
+    seen = {}
+    for flag in (False, True):
+        guard = Integrity(sy, vertex_areas=flag)
+        xs = []
+        tr = sample(sy, it, 3000, 20, seed=0, integrity=guard, on_sample=lambda st, xs=xs: xs.append(st.x.copy()))
+        seen[flag] = [s for s in xs if vertex_areas(s, ig.tris, sy.n_vertices).min() <= 0.0]
+        assert tr.stopped == ""
+        if flag:
+            assert tr.meta["acceptance"]["rejected_invalid"] > 0
+    assert len(seen[False]) > 0 and seen[True] == []
+    assert "pole" in Integrity(sy, vertex_areas=True).crumpled(seen[False][0]) and ig.crumpled(seen[False][0]) == ""

@@ -34,6 +34,7 @@ import numba
 import numpy as np
 
 from generated import classical as _cl
+from generated import shell3d as _k
 from shellbuckle import errors, formats
 from shellbuckle import validity as _validity  # the one table of flags
 
@@ -109,6 +110,31 @@ def integrity_measure(x, tris, rest, pairs):
 
 
 @numba.njit(cache=True)
+def vertex_areas(x, tris, n_vertices):
+    """The bending energy's vertex areas A_v: sums of generated/shell3d.tri_curv's corner contributions (the
+    cotangent formula, the force's own); A_v <= 0 is possible with obtuse triangles (the energy's pole at 0)."""
+    out = np.zeros(n_vertices)
+    for t in range(tris.shape[0]):
+        i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
+        c = _k.tri_curv(x[3 * i0], x[3 * i0 + 1], x[3 * i0 + 2], x[3 * i1], x[3 * i1 + 1], x[3 * i1 + 2],
+                        x[3 * i2], x[3 * i2 + 1], x[3 * i2 + 2])
+        out[i0] += c[3]
+        out[i1] += c[7]
+        out[i2] += c[11]
+    return out
+
+
+@numba.njit(cache=True)
+def vertex_areas_positive(x, tris, n_vertices):
+    """Whether every vertex area A_v of the bending energy is > 0 (Integrity(vertex_areas=True))."""
+    a = vertex_areas(x, tris, n_vertices)
+    for v in range(n_vertices):
+        if not a[v] > 0.0:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
 def integrity_valid(ratio, cos):
     """Whether Integrity.reason(ratio, cos) is '' (the mesh is valid): finite, ratio >= MIN_AREA_RATIO and cos >=
     MAX_FOLD_COS (numba, for the GHMC guard; the thresholds are this module's constants)."""
@@ -116,9 +142,15 @@ def integrity_valid(ratio, cos):
 
 
 class Integrity:
-    """Detects a crumpled mesh (module docstring) from positions; one per system (rest areas, adjacency)."""
+    """Detects a crumpled mesh (module docstring) from positions; one per system (rest areas, adjacency).
 
-    def __init__(self, system):
+    vertex_areas=True adds a criterion (default off: the landed runs' criterion): a vertex area A_v <= 0 of the
+    bending energy (cotangent formula; its energy (1/2 gamma) A_v (2H_v - c0)^2 with 2H_v ~ 1/A_v has a pole at
+    A_v = 0 and is unbounded below past it) is crumpled too -- in :meth:`assess`, and in the GHMC guard."""
+
+    def __init__(self, system, vertex_areas: bool = False):
+        self.vertex_areas = bool(vertex_areas)
+        self.n_vertices = int(system.x_ref.size // 3)
         self.tris = np.ascontiguousarray(system.tris, dtype=np.int64)
         self.rest = self._areas(system.x_ref)[0]
         edges = {}
@@ -139,17 +171,26 @@ class Integrity:
         return 0.5 * a, n / np.where(a > 0, a, 1.0)[:, None]
 
     def guard(self) -> tuple:
-        """(tris, rest areas, adjacent pairs): the arrays integrity_measure takes (the GHMC guard's)."""
-        return self.tris, self.rest, self.pairs
+        """(tris, rest areas, adjacent pairs, vertex_areas, n_vertices): the GHMC guard's arguments (ghmc.py)."""
+        return self.tris, self.rest, self.pairs, self.vertex_areas, self.n_vertices
+
+    def assess(self, x) -> tuple[float, float, str]:
+        """(smallest area ratio, smallest fold cosine, crumpled reason or ''), with the vertex-area criterion if on."""
+        ratio, cos = self.measure(x)
+        why = self.reason(ratio, cos)
+        if not why and self.vertex_areas and not vertex_areas_positive(
+                np.ascontiguousarray(x, dtype=np.float64).ravel(), self.tris, self.n_vertices):
+            why = "crumpled: a vertex area of the bending energy <= 0 (its pole)"
+        return ratio, cos, why
 
     def measure(self, x) -> tuple[float, float]:
         """(smallest area / rest area, smallest cosine between the normals of adjacent triangles)."""
-        ratio, cos = integrity_measure(np.ascontiguousarray(x, dtype=np.float64).ravel(), *self.guard())
+        ratio, cos = integrity_measure(np.ascontiguousarray(x, dtype=np.float64).ravel(), *self.guard()[:3])
         return float(ratio), float(cos)
 
     def crumpled(self, x) -> str:
         """A reason if the mesh at x is crumpled, else ''."""
-        return self.reason(*self.measure(x))
+        return self.assess(x)[2]
 
     @staticmethod
     def reason(ratio: float, cos: float) -> str:

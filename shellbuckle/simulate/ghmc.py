@@ -17,7 +17,8 @@ lower acceptance costs more than its fraction of steps).
 crumpled (checks.integrity_measure and integrity_valid: the same function and thresholds), and when its
 enthalpy is not finite: such a state is treated as H = +inf.  So a chain that starts valid stays valid by
 construction, and the distribution sampled is exp(-H/kT) restricted to the Integrity-valid meshes (every
-triangle >= MIN_AREA_RATIO of its rest area, no two adjacent triangles folded past 150 degrees).
+triangle >= MIN_AREA_RATIO of its rest area, no two adjacent triangles folded past 150 degrees; with
+Integrity(vertex_areas=True) also every vertex area of the bending energy > 0, where that energy is bounded).
 
 The random stream is :mod:`shellbuckle.simulate.rng`: per step n normals, one uniform, n normals (drawn also
 for a guarded proposal), so a run is reproducible from its seed and a checkpoint (with the counters)
@@ -31,7 +32,7 @@ import math
 import numba
 
 from shellbuckle.simulate import rng as _rng
-from shellbuckle.simulate.checks import integrity_measure, integrity_valid
+from shellbuckle.simulate.checks import integrity_measure, integrity_valid, vertex_areas_positive
 
 PROPOSED, ACCEPTED, GUARDED = 0, 1, 2
 
@@ -59,12 +60,13 @@ def _kinetic(v, mass):
 # Not cached, as baoab_steps: compiled for the force function it receives.
 @numba.njit(cache=False)
 def ghmc_steps(force, params, x, v, grad, H, pressure, inv_mass, dt, friction, kT, n_steps, rng_state, noise,
-               scratch, guard_tris, guard_rest, guard_pairs, use_guard, counters):
+               scratch, guard_tris, guard_rest, guard_pairs, use_guard, guard_vertex_areas, n_vertices, counters):
     """Advance (x, v) by n_steps GHMC steps in place (module docstring); grad and H are grad H(x) and H(x) on
     entry, and grad holds grad H(x) on exit.  Returns H(x) at the end.
 
-    scratch: float64 (3, x.size) for the state before the proposal; guard_*: Integrity.guard() (checked when
-    use_guard); counters: int64[3], incremented (PROPOSED, ACCEPTED, GUARDED)."""
+    scratch: float64 (3, x.size) for the state before the proposal; guard_*, n_vertices: Integrity.guard() (checked
+    when use_guard; guard_vertex_areas: also every vertex area of the bending energy > 0); counters: int64[3],
+    incremented (PROPOSED, ACCEPTED, GUARDED)."""
     mass = 1.0 / inv_mass
     c1 = math.exp(-0.5 * friction * dt)
     c2 = math.sqrt(max(1.0 - c1 * c1, 0.0) * kT * inv_mass)
@@ -85,6 +87,8 @@ def ghmc_steps(force, params, x, v, grad, H, pressure, inv_mass, dt, friction, k
         if use_guard:
             ratio, cos = integrity_measure(x, guard_tris, guard_rest, guard_pairs)
             ok = integrity_valid(ratio, cos)
+            if ok and guard_vertex_areas:
+                ok = vertex_areas_positive(x, guard_tris, n_vertices)
         H_new = math.inf
         if ok:
             H_new = force(x, grad, pressure, params)

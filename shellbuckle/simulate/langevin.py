@@ -121,7 +121,7 @@ class Integrator:
                 raise ValueError(f"{name} = {v!r} outside the allowed range [0, inf)")
 
 
-_NO_GUARD = (np.zeros((0, 3), np.int64), np.zeros(0), np.zeros((0, 2), np.int64))
+_NO_GUARD = (np.zeros((0, 3), np.int64), np.zeros(0), np.zeros((0, 2), np.int64), False, 0)
 
 
 @dataclass
@@ -160,7 +160,7 @@ class Langevin:
             st.enthalpy = float(ghmc_steps(
                 self.force, self.params, st.x, st.v, st.grad, float(st.enthalpy), float(st.pressure), 1.0 / it.mass,
                 it.dt, it.friction, it.kT, int(n_steps), st.rng_state, noise, np.empty((3, st.x.size)), g[0], g[1],
-                g[2], self.guard is not None, st.counters,
+                g[2], self.guard is not None, bool(g[3]), int(g[4]), st.counters,
             ))
             st.step += int(n_steps)
             return st

@@ -252,10 +252,10 @@ def _measure(integrity, state: LangevinState, meta: dict) -> str:
     seen are kept in meta; returns the crumpled reason ("" while the mesh is fine)."""
     if integrity is None:
         return ""
-    ar, fc = integrity.measure(state.x)
+    ar, fc, why = integrity.assess(state.x)
     meta["min_area_ratio"] = min(meta["min_area_ratio"], ar)
     meta["min_fold_cos"] = min(meta["min_fold_cos"], fc)
-    return integrity.reason(ar, fc)
+    return why
 
 
 def resume(system: ShellSystem, integrator: Integrator, checkpoint, n_steps: int, sample_every: int, **kw):

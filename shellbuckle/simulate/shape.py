@@ -21,11 +21,10 @@ triangulated model is then no discretisation of a smooth shell (research/self_av
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
-from generated import shell3d_sampler as _s
 from shellbuckle.simulate import checks
+from shellbuckle.simulate.checks import vertex_areas
 
 DROP = 0.05
 CONTACT_FACTOR = 0.5
@@ -43,20 +42,6 @@ def rings(tris: np.ndarray, n_vertices: int, depth: int = 2):
     new_ptr = np.zeros(n_vertices + 1, np.int64)
     np.cumsum([o.size for o in out], out=new_ptr[1:])
     return new_ptr, np.concatenate(out)
-
-
-@numba.njit(cache=True)
-def vertex_areas(x, tris, n_vertices):
-    """The bending energy's vertex areas A_v: sums of generated tri_curv's corner contributions (the force's own)."""
-    out = np.zeros(n_vertices)
-    for t in range(tris.shape[0]):
-        i0, i1, i2 = tris[t, 0], tris[t, 1], tris[t, 2]
-        c = _s.tri_curv(x[3 * i0], x[3 * i0 + 1], x[3 * i0 + 2], x[3 * i1], x[3 * i1 + 1], x[3 * i1 + 2],
-                        x[3 * i2], x[3 * i2 + 1], x[3 * i2 + 2])
-        out[i0] += c[3]
-        out[i1] += c[7]
-        out[i2] += c[11]
-    return out
 
 
 class ShapeCheck:
