@@ -19,6 +19,8 @@ smallest vertex area A_v of the bending energy and how many samples have an A_v 
 (rms of edge-length and triangle-area strain over the second half) beside checks.mesh_strain's estimate, the
 enthalpy of the two halves (in kT).  Cost: seconds per step of GHMC and of BAOAB at the same dt and mesh, timed
 alternately in this process (2000 steps each from the rest shape, at Tbar = 1 where BAOAB survives): their ratio.
+Each case twice, ``guard``: "integrity" (checks.Integrity's criterion) and "integrity+vertex_areas" (also every
+vertex area of the bending energy > 0: Integrity(vertex_areas=True), where that energy is bounded below).
 Usage: PYTHONPATH=$PWD python research/self_avoid_runs.py [baoab|ghmc] [steps]
 """
 
@@ -77,12 +79,12 @@ def _strains(sy, xs):
     return float(np.sqrt(np.mean(np.square(le)))), float(np.sqrt(np.mean(np.square(ae))))
 
 
-def _pick_dt(sy, kT, target=0.7):
+def _pick_dt(sy, kT, va, target=0.7):
     pilots = []
     for k in range(9):
         dt = 0.2 / 2**k
         it = Integrator(dt=dt, kT=kT, friction=0.2, scheme="ghmc")
-        tr = sample(sy, it, 2000, 100, seed=1, integrity=Integrity(sy))
+        tr = sample(sy, it, 2000, 100, seed=1, integrity=Integrity(sy, vertex_areas=va))
         acc = tr.meta["acceptance"]["acceptance"]
         pilots.append({"dt": dt, "acceptance": acc})
         if acc >= target:
@@ -104,7 +106,7 @@ def _cost(sy, kT, dt, n=2000, reps=2):
     return min(sec["ghmc"]), min(sec["baoab"]), stopped
 
 
-def _production(sy, kT, dt, steps, p_ratio, low=0.6, dt_min=1e-3):
+def _production(sy, kT, dt, steps, p_ratio, va, low=0.6, dt_min=1e-3):
     """(trajectory, its sampled positions, passes, dt) of the last of the runs described in the module docstring."""
     state, passes = None, []
     while True:
@@ -112,7 +114,8 @@ def _production(sy, kT, dt, steps, p_ratio, low=0.6, dt_min=1e-3):
         xs = []
         if state is not None:
             state.step, state.counters[:] = 0, 0
-        tr = sample(sy, it, steps, 20, seed=0, pressure=p_ratio * sy.pc0, integrity=Integrity(sy), state=state,
+        tr = sample(sy, it, steps, 20, seed=0, pressure=p_ratio * sy.pc0, integrity=Integrity(sy, vertex_areas=va),
+                    state=state,
                     on_sample=lambda st, xs=xs: xs.append(st.x.copy()))
         acc = tr.meta["acceptance"]["acceptance"]
         passes.append({"dt": dt, "acceptance": acc, "stopped": tr.stopped})
@@ -123,22 +126,24 @@ def _production(sy, kT, dt, steps, p_ratio, low=0.6, dt_min=1e-3):
 
 def ghmc_runs(steps):
     rows = []
-    for gamma, tbar, nv in ((1e3, 100.0, 642), (1e3, 100.0, 162), (1e3, 1000.0, 642), (1e3, 1000.0, 162),
-                            (1e4, 1000.0, 642)):
+    for gamma, tbar, nv, va in [(g, tb, n, va) for g, tb, n in ((1e3, 100.0, 642), (1e3, 100.0, 162),
+                                                                 (1e3, 1000.0, 642), (1e3, 1000.0, 162),
+                                                                 (1e4, 1000.0, 642)) for va in (False, True)]:
         eps = 10.0 * max(1.0, tbar / math.sqrt(gamma))
         sy = shell_system(gamma, n_vertices=nv, kernel="fast", self_avoid=eps)
         kT = sy.kT_of_tbar(tbar)
-        dt, pilots = _pick_dt(sy, kT)
+        dt, pilots = _pick_dt(sy, kT, va)
         g_sec, b_sec, b_stop = _cost(sy, sy.kT_of_tbar(1.0), dt)
         sc = ShapeCheck(sy)
         for p_ratio in (0.0, 0.3):
-            tr, xs, passes, dt_run = _production(sy, kT, dt, steps, p_ratio)
+            tr, xs, passes, dt_run = _production(sy, kT, dt, steps, p_ratio, va)
             half = xs[len(xs) // 2:]
             shapes = [sc.classify(x) for x in half]
             verdicts = {v: sum(s["verdict"] == v for s in shapes) for v in ("intact", "buckled", "crumpled")}
             le, ae = _strains(sy, half)
             H = tr.enthalpy / kT
             row = {"gamma": gamma, "tbar": tbar, "n_vertices": nv, "p_over_pc0": p_ratio, "dt": dt_run,
+                   "guard": "integrity+vertex_areas" if va else "integrity",
                    "time_units": steps * dt_run, "pilots": pilots, "passes": passes, "self_avoid_eps_over_kappa": eps,
                    "edges_per_l_el": resolution(sy)["edges_per_l_el"], "steps": int(tr.final_state.step),
                    "stopped": tr.stopped, "integrity_valid": not tr.stopped, **tr.meta["acceptance"],

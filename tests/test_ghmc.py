@@ -191,6 +191,9 @@ def test_simulate_command_reports_the_acceptance(tmp_path, capsys):
     assert main(base + ["--integrator", "ghmc", "--out", str(tmp_path / "e.h5"), "--checkpoint",
                         str(tmp_path / "d.npz"), "--resume"]) == 2
     assert "scheme" in capsys.readouterr().err
+    main(base + ["--integrator", "ghmc", "--vertex-area-guard", "--out", str(tmp_path / "f.h5")])
+    rec3 = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert rec3["vertex_area_guard"] is True and rec3["proposed"] == 200 and not rec3["crumpled"]
 
 
 def test_vertex_area_guard_keeps_the_bending_energy_bounded():

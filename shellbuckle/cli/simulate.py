@@ -66,6 +66,10 @@ def add_cli(subparsers) -> None:
                    help="baoab (default: Langevin, the landed runs) or ghmc (BAOAB's Metropolis-adjusted relative, "
                         "shellbuckle/simulate/ghmc.py: no dt bias, proposals into a crumpled mesh rejected; pick "
                         "--dt for an acceptance of 0.6-0.9, reported in the record)")
+    p.add_argument("--vertex-area-guard", action="store_true",
+                   help="also count a vertex area <= 0 of the bending energy (cotangent formula: its pole, past which "
+                        "the energy is unbounded below) as a crumpled mesh: ghmc rejects such proposals, baoab stops "
+                        "(checks.Integrity(vertex_areas=True); off: the landed criterion)")
     p.add_argument("--self-avoid", action="store_true",
                    help="self-avoidance: excluded volume between non-neighbouring vertices, fold and area barriers "
                         "(strength 10 max(kappa, kT); the paper's shell only; at Tbar >= 1000 use --dt 0.05)")
@@ -141,11 +145,12 @@ def cmd_simulate(a) -> int:
     it = Integrator(dt=a.dt, kT=sy.kT_of_tbar(a.tbar), friction=a.friction, scheme=a.integrator)
     p0 = a.p_ratio * sy.pc_model
     proj = Projector(sy.x_ref, sy.tris, a.l_max, l_min=2)
-    integrity = checks.Integrity(sy)
+    integrity = checks.Integrity(sy, vertex_areas=a.vertex_area_guard)
     identity = checks.run_identity(sy, it, tbar=a.tbar, p_ratio=a.p_ratio, p_rate=a.p_rate, seed=a.seed,
                                    sample_every=a.sample_every, stop_on_collapse=bool(a.stop_on_collapse),
                                    equilibration_steps=a.equilibration_steps if a.stop_on_collapse else 0,
                                    **({"scheme": "ghmc"} if a.integrator == "ghmc" else {}),
+                                   **({"vertex_area_guard": True} if a.vertex_area_guard else {}),
                                    **({"model": sy.info["model"], "model_params": sy.info["model_params"]}
                                       if "model" in sy.info else {}))
     state, crit, x0, stopped_early = _start(a, sy, it, p0, integrity, identity)
@@ -228,6 +233,8 @@ def _record(a, sy, it, tr, stopped: str, crit) -> dict:
         rec.update(kernel=sy.info["kernel"], self_avoid=sy.info.get("self_avoid"))
     if it.scheme == "ghmc":  # the acceptance counters of the whole run (a resumed one: since its start)
         rec.update(integrator="ghmc", dt=it.dt, **tr.final_state.acceptance())
+    if a.vertex_area_guard:
+        rec["vertex_area_guard"] = True
     rec["converged"] = not rec["flags"]
     return checks.record(rec)
 
