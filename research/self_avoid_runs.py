@@ -21,7 +21,13 @@ enthalpy of the two halves (in kT).  Cost: seconds per step of GHMC and of BAOAB
 alternately in this process (2000 steps each from the rest shape, at Tbar = 1 where BAOAB survives): their ratio.
 Each case twice, ``guard``: "integrity" (checks.Integrity's criterion) and "integrity+vertex_areas" (also every
 vertex area of the bending energy > 0: Integrity(vertex_areas=True), where that energy is bounded below).
-Usage: PYTHONPATH=$PWD python research/self_avoid_runs.py [baoab|ghmc] [steps]
+Mode ``cost`` (its output: research/self_avoid_ghmc_cost.json): seconds per step of BAOAB, GHMC and GHMC with
+the vertex-area guard on the same mesh and dt (gamma 1e3, Tbar 1, self-avoidance on, V = 162, 642, 2562),
+alternated, best of 3 runs of 2000 steps each; the ratios to BAOAB.
+Mode ``crosscheck`` (research/self_avoid_ghmc_crosscheck.json): where BAOAB stays valid (gamma 1e4, Tbar 1000,
+V 642, p = 0, self-avoidance on, dt 0.05), its mean volume, enthalpy and edge strain against GHMC's at dt 0.05 and
+0.1, ``steps`` steps each (default 48 000), block errors (16 blocks) over the second half.
+Usage: PYTHONPATH=$PWD python research/self_avoid_runs.py [baoab|ghmc|cost|crosscheck] [steps]
 """
 
 import json
@@ -163,10 +169,58 @@ def ghmc_runs(steps):
     json.dump(rows, open("research/self_avoid_ghmc.json", "w"), indent=1)
 
 
+def cost_table(n=2000, reps=3):
+    rows = []
+    for nv in (162, 642, 2562):
+        sy = shell_system(1e3, n_vertices=nv, kernel="fast", self_avoid=10.0)
+        kT = sy.kT_of_tbar(1.0)
+        sec = {"baoab": [], "ghmc": [], "ghmc+vertex_areas": []}
+        for _ in range(reps):
+            for name in sec:
+                it = Integrator(dt=0.05, kT=kT, friction=0.2, scheme="baoab" if name == "baoab" else "ghmc")
+                ig = Integrity(sy, vertex_areas=name.endswith("areas"))
+                tr = sample(sy, it, n, n, seed=2, integrity=ig if name != "baoab" else None)
+                sec[name].append(tr.seconds / tr.final_state.step)
+        best = {k: min(v) for k, v in sec.items()}
+        row = {"n_vertices": nv, "seconds_per_step": best,
+               "over_baoab": {k: v / best["baoab"] for k, v in best.items()}}
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    json.dump(rows, open("research/self_avoid_ghmc_cost.json", "w"), indent=1)
+
+
+def crosscheck(steps):
+    from shellbuckle.simulate.run import block_error
+
+    sy = shell_system(1e4, n_vertices=642, kernel="fast", self_avoid=100.0)
+    kT = sy.kT_of_tbar(1000.0)
+    v0 = sy.volume(sy.x_ref)
+    rows = []
+    for scheme, dt in (("baoab", 0.05), ("ghmc", 0.05), ("ghmc", 0.1)):
+        it = Integrator(dt=dt, kT=kT, friction=0.2, scheme=scheme)
+        xs = []
+        tr = sample(sy, it, steps, 20, seed=0, integrity=Integrity(sy),
+                    on_sample=lambda st, xs=xs: xs.append(st.x.copy()))
+        h = tr.volume.size // 2
+        vol, vol_e = block_error(tr.volume[h:] / v0)
+        H, H_e = block_error(tr.enthalpy[h:] / kT)
+        row = {"scheme": scheme, "dt": dt, "steps": int(tr.final_state.step), "stopped": tr.stopped,
+               "volume_ratio": [float(vol), float(vol_e)], "enthalpy_over_kT": [float(H), float(H_e)],
+               "edge_strain_rms": _strains(sy, xs[len(xs) // 2::10])[0], "seconds": tr.seconds,
+               **({"acceptance": tr.meta["acceptance"]["acceptance"]} if scheme == "ghmc" else {})}
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    json.dump(rows, open("research/self_avoid_ghmc_crosscheck.json", "w"), indent=1)
+
+
 if __name__ == "__main__":
     mode = sys.argv[1] if len(sys.argv) > 1 and not sys.argv[1].isdigit() else "baoab"
     rest = [a for a in sys.argv[1:] if a.isdigit()]
     if mode == "ghmc":
         ghmc_runs(int(rest[0]) if rest else 16000)
+    elif mode == "cost":
+        cost_table()
+    elif mode == "crosscheck":
+        crosscheck(int(rest[0]) if rest else 48000)
     else:
         baoab_grid(int(rest[0]) if rest else 4000)  # at dt 0.2
