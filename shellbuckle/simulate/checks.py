@@ -19,7 +19,11 @@ computes the facts they are set from, and :func:`record` sends a simulation reco
   V 1002, Tbar 100, 6000 steps; folds up to 119 degrees: kB T ~ kappa makes the mesh-scale normals rough);
   gamma 1e3, V 642, Tbar 30 folds past 150 degrees at step 130, drops below 0.1 of a rest area at step 200
   and then blows up (V ~ -4e9 at step 4000).  Not caught: a volume drop that precedes the degeneration (the
-  same run is 20 % below its rest volume at step 100, before the first flat fold).
+  same run is 20 % below its rest volume at step 100, before the first flat fold; a vertex pushed through the
+  centre, whose fan of triangles turns inside out without a flat fold or a small area).  The measure is one numba
+  function, :func:`integrity_measure`, shared with the GHMC guard (shellbuckle/simulate/ghmc.py), so "valid"
+  means the same there.  ``Integrity(vertex_areas=True)`` adds a criterion: a vertex area <= 0 of the bending
+  energy (:func:`vertex_areas`, the cotangent formula), past which that energy is unbounded below.
 * **Checkpoints.**  A checkpoint continues one run: its mesh, vertex count, kernel hash and the run's
   physical and integrator parameters must equal the run's, else :func:`check_checkpoint` raises an
   InputError naming the mismatch (a checkpoint of another mesh used to be read into the wrong arrays:
