@@ -1,17 +1,20 @@
 """The simd force kernel (generated/shell3d_sampler.py force_into_simd, issue 23): bit for bit the fast kernel,
-to rounding the exact one, and vectorised by LLVM."""
+to rounding the exact one, vectorised by LLVM (its arithmetic and its gathers); and the fused BAOAB loop, bit for
+bit the unfused one."""
 
 from __future__ import annotations
 
 import platform
 import re
 
+import math
+
 import numpy as np
 import pytest
 
 from generated import shell3d_sampler as _s
-from shellbuckle.simulate import forces
-from shellbuckle.simulate.langevin import Integrator, Langevin
+from shellbuckle.simulate import forces, rng
+from shellbuckle.simulate.langevin import Integrator, Langevin, baoab_steps
 from shellbuckle.simulate.model import shell_system
 
 B = _s.SIMD_BLOCK
@@ -142,3 +145,158 @@ def test_simd_is_a_kernel_of_the_cli():
     sim = build_parser("simulate")._subparsers._group_actions[0].choices["simulate"]
     kernel = next(a for a in sim._actions if a.dest == "kernel")
     assert tuple(kernel.choices) == forces.KERNELS and kernel.default == "exact"
+
+
+# ----------------------------------------------------------------------------- the gathers (session 9, part S2)
+
+
+def _valences(tris, nv):
+    return np.bincount(np.asarray(tris).ravel(), minlength=nv)
+
+
+def _gathered(sy):
+    """(force, scratch) of force_into_simd_gathered on a shell_system's paper params."""
+    tris, tpar, c0, nu, ig = sy.params[:5]
+    sc = _s.simd_gather_scratch(np.asarray(tris, np.int64), tpar, c0)
+
+    def force(x, g, p):
+        return _s.force_into_simd_gathered(x, g, tris, nu, p, ig, *sc)
+    return force, sc
+
+
+@pytest.mark.parametrize("mesh,n", [("ico", 42), ("ico", 162), ("ico", 642), ("ico", 2562), ("cube", 110),
+                                    ("cube", 434)])
+def test_gathered_simd_equals_fast(mesh, n):
+    """The gathered kernel on 42/162/642/2562 vertices (80 .. 5120 triangles: less than a block, partial last
+    blocks of triangles and of vertices, whole blocks) and the cube meshes (valence 4 and 6): fast's energy and
+    gradient bits (np.array_equal, and even the int64 views: no zero changes sign), at a strongly deformed
+    configuration under pressure; a second call on the same scratch gives the same."""
+    fa = shell_system(1e4, mesh=mesh, n_vertices=n, kernel="fast")
+    force, _ = _gathered(fa)
+    assert set(_valences(fa.tris, fa.n_vertices).tolist()) == ({5, 6} if mesh == "ico" else {4, 6})
+    x = _perturbed(fa, 3e-2, seed=n)
+    ef, gf = _force(fa, x, 0.02)
+    for _ in range(2):
+        gs = np.zeros_like(x)
+        es = force(x, gs, 0.02)
+        assert es == ef and np.array_equal(gs, gf) and np.array_equal(gs.view(np.int64), gf.view(np.int64))
+
+
+@pytest.mark.parametrize("mesh,n", [("ico", 162), ("ico", 642), ("cube", 434)])
+def test_padded_tables_round_trip(mesh, n):
+    """simd_scratch's tables: every (triangle, corner) in exactly one slot of its vertex, the slots of a vertex in
+    ascending triangle order, the padding after them and only there, pointing at the block of W that stays zero
+    (still zero after a force call); the corner tables give the triangles' corners."""
+    sy = shell_system(1e4, mesh=mesh, n_vertices=n, kernel="fast")
+    tris, nv, nt = np.asarray(sy.tris), sy.n_vertices, sy.tris.shape[0]
+    force, (W, Wv, tv, tw, vg, vc, vn) = _gathered(sy)
+    R, VR = _s.SIMD_ROWS, _s.GATHER_VROWS
+    ntb, nvb = -(-nt // B), -(-nv // B)
+    zero = ntb * R * B
+    val = _valences(tris, nv)
+    m = vg.size // (nvb * B)
+    assert m == val.max() and W.size == zero + R * B
+    seen = np.zeros((nt, 3), np.int64)
+    for v in range(nv):
+        slots = [((v // B) * m + j) * B + v % B for j in range(m)]
+        last = -1
+        for j, i in enumerate(slots):
+            if j >= val[v]:
+                assert vg[i] == vc[i] == vn[i] == zero
+                continue
+            tb, lane = divmod(int(vn[i]), R * B)
+            t = tb * B + lane
+            k, r = divmod(int(vg[i] - vn[i]), 3 * B)
+            assert r == 0 and lane < B and vc[i] - vn[i] == 4 * k * B and tris[t, k] == v and t > last
+            last = t
+            seen[t, k] += 1
+    assert np.all(seen == 1)
+    t = np.arange(nt)
+    for c in range(3):
+        i = (3 * (t // B) + c) * B + t % B
+        assert np.array_equal(tv[i], 3 * tris[:, c])
+        v = tris[:, c]
+        assert np.array_equal(tw[i], (v // B) * VR * B + v % B)
+    force(_perturbed(sy, 3e-2, seed=3), np.zeros(3 * nv), 0.02)
+    assert not np.any(W[zero:])
+
+
+def _avx512():
+    try:
+        import llvmlite.binding as llvm
+
+        return platform.machine() in ("x86_64", "AMD64") and llvm.get_host_cpu_features().get("avx512f", False)
+    except Exception:  # noqa: BLE001 - no feature list: not checkable here
+        return False
+
+
+@pytest.mark.skipif(not _avx512(), reason="x86 with AVX-512")
+def test_gathers_are_vectorised():
+    """LLVM vectorised every gather loop of force_into_simd_gathered: indexed loads packed as vgatherqpd/vgatherdpd on zmm (compiled afresh
+    with the generated options, noalias among them)."""
+    import numba
+
+    sy = shell_system(1e4, n_vertices=162, kernel="fast")
+    _, (W, Wv, tv, tw, vg, vc, vn) = _gathered(sy)
+    g = np.zeros_like(sy.x_ref)
+    Wt, Wvb = W[:_s.SIMD_ROWS * B], Wv[:_s.GATHER_VROWS * B]
+    for name, args in (("_gather_corners", (Wt, sy.x_ref, tv, 0, 5)),
+                       ("_gather_vertex_sums", (Wvb, W, vg, vc, vn, 0, 6, 5)),
+                       ("_gather_weights", (Wt, Wv, tw, 0, 5)), ("_gather_gradient", (g, Wvb, W, vg, 0, 0, 6, 5))):
+        gen = getattr(_s, name)
+        opts = {k: v for k, v in gen.targetoptions.items() if k not in ("cache", "nopython")}
+        assert opts.get("noalias") and opts.get("error_model") == "numpy" and not opts.get("fastmath")
+        f = numba.njit(**opts)(gen.py_func)
+        f(*args)
+        asm = f.inspect_asm(f.signatures[0])
+        assert re.search(r"\bvgather[dq]pd\b[^\n]*%zmm", asm), name
+
+
+
+def _baoab_unfused(force, params, x, v, grad, pressure, inv_mass, dt, friction, kT, n_steps, rng_state, noise):
+    """The reference: one pass per B, A, O (baoab_steps before its passes were fused), in numba below."""
+    c1 = math.exp(-friction * dt)
+    c2 = math.sqrt(max(1.0 - c1 * c1, 0.0) * kT * inv_mass)
+    h = 0.5 * dt
+    n = x.size
+    H = 0.0
+    for _ in range(n_steps):
+        for i in range(n):
+            v[i] -= h * inv_mass * grad[i]
+            x[i] += h * v[i]
+        if c2 > 0.0:
+            rng.fill_normal(rng_state, noise)
+            for i in range(n):
+                v[i] = c1 * v[i] + c2 * noise[i]
+        elif c1 != 1.0:
+            for i in range(n):
+                v[i] = c1 * v[i]
+        for i in range(n):
+            x[i] += h * v[i]
+        H = force(x, grad, pressure, params)
+        for i in range(n):
+            v[i] -= h * inv_mass * grad[i]
+    return H
+
+
+@pytest.mark.parametrize("friction,tbar", [(0.2, 10.0), (0.0, 10.0), (0.5, 0.0)])
+def test_fused_baoab_is_the_unfused_loop(friction, tbar):
+    """Thermal, friction 0 (velocity Verlet) and kT = 0 with friction (damping only): the fused loop's x, v, grad,
+    enthalpy and random state are the unfused loop's bits after 30 steps, in two calls (a checkpoint between)."""
+    import numba
+
+    ref = numba.njit(_baoab_unfused)
+    sy = shell_system(1e4, n_vertices=162, kernel="simd")
+    kT = sy.kT_of_tbar(tbar) if tbar else 0.0
+    out = []
+    for loop in (baoab_steps, ref):
+        x = _perturbed(sy, 1e-3, seed=4)
+        g = np.zeros_like(x)
+        sy.force(x, g, 0.01, sy.params)
+        st = rng.seed_state(9)
+        v = np.random.default_rng(5).standard_normal(x.size) * 1e-3
+        H = [loop(sy.force, sy.params, x, v, g, 0.01, 1.0, 0.2, friction, kT, k, st, np.empty_like(x)) for k in (10, 20)]
+        out.append((x, v, g, st, H))
+    (xa, va, ga, sa, ha), (xb, vb, gb, sb, hb) = out
+    assert np.array_equal(xa, xb) and np.array_equal(va, vb) and np.array_equal(ga, gb) and np.array_equal(sa, sb)
+    assert ha == hb and not np.array_equal(xa, _perturbed(sy, 1e-3, seed=4))

@@ -9,8 +9,7 @@
   (each vertex gathers its triangles in ascending order, the serial order).
 * ``simd``: the fast force vectorised across triangles (force_into_simd: the kernels as loops over blocks of
   triangles in a structure of arrays, which LLVM packs into SIMD registers), bit for bit equal to ``fast``
-  (no fastmath: packed IEEE arithmetic is the scalar one, lane by lane; every vertex gathers its triangles'
-  outputs in fast's order).
+  (no fastmath: packed IEEE arithmetic is the scalar one, lane by lane; the scatter keeps fast's order).
 
 Self-avoidance (``self_avoid`` = eps > 0, in units of kappa), two terms, both zero on the rest shape:
 
@@ -67,9 +66,8 @@ def parallel_force(x, grad, pressure, params):
 
 @numba.njit(cache=False)
 def simd_force(x, grad, pressure, params):
-    tris, nu, inv_gamma = params[0], params[3], params[4]
-    W, Wv, tv, tw, vg, vc, vn = params[5:12]
-    return _s.force_into_simd(x, grad, tris, nu, pressure, inv_gamma, W, Wv, tv, tw, vg, vc, vn)
+    tris, nu, inv_gamma, W, Wv, q, wv = params[0], params[3], params[4], params[5], params[6], params[7], params[8]
+    return _s.force_into_simd(x, grad, tris, nu, pressure, inv_gamma, W, Wv, q, wv)
 
 
 @numba.njit(cache=False)
@@ -176,7 +174,7 @@ def force_params(kernel: str, base: tuple, x_ref: np.ndarray, tris: np.ndarray, 
     if kernel == "parallel":
         params += incidence(tris, nv) + (np.zeros((tris.shape[0], 25)), np.zeros(nv))
     if kernel == "simd":
-        params += _s.simd_scratch(np.asarray(tris, np.int64), np.asarray(base[1], float), np.asarray(base[2], float))
+        params += _s.simd_scratch(np.asarray(base[1], float), np.asarray(base[2], float))
     if self_avoid > 0.0:
         ptr, idx = neighbours(tris, nv)
         rc = RC_FACTOR * min_free_distance(x_ref, ptr, idx)

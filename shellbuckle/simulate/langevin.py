@@ -44,27 +44,39 @@ from shellbuckle.simulate import rng as _rng
 def baoab_steps(force, params, x, v, grad, pressure, inv_mass, dt, friction, kT, n_steps, rng_state, noise):
     """Advance (x, v) by n_steps BAOAB steps in place; grad holds grad H(x) on entry and exit.
 
-    Returns H(x) at the end.  noise is a scratch array of x.size.
+    Returns H(x) at the end.  noise is a scratch array of x.size.  The passes are fused where that keeps every
+    element's operations and their order (a step's closing B with the next step's B A, its O with the second A):
+    the trajectory is that of the unfused loop, bit for bit (tests/test_sampler_simd.py).
     """
     c1 = math.exp(-friction * dt)
     c2 = math.sqrt(max(1.0 - c1 * c1, 0.0) * kT * inv_mass)
     h = 0.5 * dt
     n = x.size
     H = 0.0
-    for _ in range(n_steps):
-        for i in range(n):
-            v[i] -= h * inv_mass * grad[i]
-            x[i] += h * v[i]
+    for step in range(n_steps):
+        if step == 0:
+            for i in range(n):
+                v[i] -= h * inv_mass * grad[i]
+                x[i] += h * v[i]
+        else:  # the previous step's closing B, then this step's B A
+            for i in range(n):
+                v[i] -= h * inv_mass * grad[i]
+                v[i] -= h * inv_mass * grad[i]
+                x[i] += h * v[i]
         if c2 > 0.0:
             _rng.fill_normal(rng_state, noise)
             for i in range(n):
                 v[i] = c1 * v[i] + c2 * noise[i]
+                x[i] += h * v[i]
         elif c1 != 1.0:
             for i in range(n):
                 v[i] = c1 * v[i]
-        for i in range(n):
-            x[i] += h * v[i]
+                x[i] += h * v[i]
+        else:
+            for i in range(n):
+                x[i] += h * v[i]
         H = force(x, grad, pressure, params)
+    if n_steps > 0:
         for i in range(n):
             v[i] -= h * inv_mass * grad[i]
     return H
