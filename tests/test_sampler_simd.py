@@ -4,10 +4,9 @@ bit the unfused one."""
 
 from __future__ import annotations
 
+import math
 import platform
 import re
-
-import math
 
 import numpy as np
 import pytest
@@ -232,8 +231,8 @@ def _avx512():
 
 @pytest.mark.skipif(not _avx512(), reason="x86 with AVX-512")
 def test_gathers_are_vectorised():
-    """LLVM vectorised every gather loop of force_into_simd_gathered: indexed loads packed as vgatherqpd/vgatherdpd on zmm (compiled afresh
-    with the generated options, noalias among them)."""
+    """LLVM vectorised every gather loop of force_into_simd_gathered: indexed loads packed as vgatherqpd or
+    vgatherdpd on zmm (compiled afresh with the generated options, noalias among them)."""
     import numba
 
     sy = shell_system(1e4, n_vertices=162, kernel="fast")
@@ -295,8 +294,50 @@ def test_fused_baoab_is_the_unfused_loop(friction, tbar):
         sy.force(x, g, 0.01, sy.params)
         st = rng.seed_state(9)
         v = np.random.default_rng(5).standard_normal(x.size) * 1e-3
-        H = [loop(sy.force, sy.params, x, v, g, 0.01, 1.0, 0.2, friction, kT, k, st, np.empty_like(x)) for k in (10, 20)]
+        H = [loop(sy.force, sy.params, x, v, g, 0.01, 1.0, 0.2, friction, kT, k, st, np.empty_like(x))
+             for k in (10, 20)]
         out.append((x, v, g, st, H))
     (xa, va, ga, sa, ha), (xb, vb, gb, sb, hb) = out
     assert np.array_equal(xa, xb) and np.array_equal(va, vb) and np.array_equal(ga, gb) and np.array_equal(sa, sb)
     assert ha == hb and not np.array_equal(xa, _perturbed(sy, 1e-3, seed=4))
+
+
+class _Counting(np.ndarray):
+    """An array that counts its element reads and writes by its tag (the simd kernel's passes, run as Python)."""
+
+    counts: dict = {}
+
+    def __getitem__(self, i):
+        _Counting.counts[self.tag, "r"] = _Counting.counts.get((self.tag, "r"), 0) + 1
+        return np.asarray(self)[i]
+
+    def __setitem__(self, i, v):
+        _Counting.counts[self.tag, "w"] = _Counting.counts.get((self.tag, "w"), 0) + 1
+        np.asarray(self)[i] = v
+
+
+def _counting(a, tag):
+    c = np.array(a, dtype=float).view(_Counting)
+    c.tag = tag
+    return c
+
+
+def test_bench_counts_the_indexed_accesses():
+    """The bench's indexed accesses per triangle (counted in the source) are those the kernel makes: its
+    triangle and vjp passes run as Python on counting arrays (x, wv: loads; grad, q: every write a
+    read-modify-write)."""
+    from shellbuckle.bench.sampler import indexed_accesses
+
+    sy = shell_system(1e4, n_vertices=42, kernel="simd")
+    tris, nu = sy.params[0], sy.params[3]
+    W, Wv, q, wv = sy.params[5:9]
+    nt = tris.shape[0]
+    x, grad, qc, wvc = (_counting(a, t) for a, t in ((_perturbed(sy, 1e-3), "x"), (np.zeros(3 * sy.n_vertices), "grad"),
+                                                      (q, "q"), (wv, "wv")))
+    _Counting.counts = {}
+    _s._simd_triangles.py_func(x, grad, tris, nu, 0.0, qc, W)
+    _s._simd_vjp.py_func(grad, tris, wvc, W)
+    c = _Counting.counts
+    assert c["grad", "r"] == c["grad", "w"] and c["q", "r"] == c["q", "w"] and ("x", "w") not in c
+    assert indexed_accesses(_s.__file__) == {"loads": (c["x", "r"] + c["wv", "r"]) / nt,
+                                              "rmw": (c["grad", "w"] + c["q", "w"]) / nt}

@@ -88,6 +88,39 @@ def step_cost(n_vertices: int, n_triangles: int) -> dict:
             "bytes_per_vertex": nbytes / n_vertices}
 
 
+def indexed_accesses(path, functions=("_simd_triangles", "_simd_vjp")) -> dict:
+    """Indexed accesses of the simd kernel per triangle, counted in its source (generated/shell3d_sampler.py):
+    loads of x and wv (the corners, the vjp's weights: 'loads') and read-modify-writes of grad and q (the
+    scatters: 'rmw'), each weighted by the constant trip counts (range(3), range(9)) of its enclosing loops."""
+    tree = ast.parse(Path(path).read_text())
+    out = {"loads": 0, "rmw": 0}
+
+    def trips(loop):
+        it = loop.iter
+        if (isinstance(it, ast.Call) and ast.unparse(it.func) == "range" and len(it.args) == 1
+                and isinstance(it.args[0], ast.Constant)):
+            return it.args[0].value
+        return 1
+
+    def walk(node, w):
+        for child in ast.iter_child_nodes(node):
+            cw = w * trips(child) if isinstance(child, ast.For) else w
+            if isinstance(child, ast.AugAssign) and isinstance(child.target, ast.Subscript):
+                if ast.unparse(child.target.value) in ("grad", "q"):
+                    out["rmw"] += cw
+                walk(child.value, cw)
+                continue
+            if (isinstance(child, ast.Subscript) and isinstance(child.ctx, ast.Load)
+                    and ast.unparse(child.value) in ("x", "wv")):
+                out["loads"] += cw
+            walk(child, cw)
+
+    for fn in tree.body:
+        if isinstance(fn, ast.FunctionDef) and fn.name in functions:
+            walk(fn, 1)
+    return out
+
+
 # ----------------------------------------------------------------------------- the machine's peaks
 
 
@@ -156,6 +189,33 @@ def _divsqrt_simd(a, b, reps):
 def _triad(a, b, c, s):
     for i in range(a.size):
         a[i] = b[i] + s * c[i]
+
+
+@numba.njit(cache=True)
+def _indexed_loads(out, a, idx, reps):
+    """Indexed loads as the simd kernel does them (scalar: without noalias LLVM does not vectorise them)."""
+    for _ in range(reps):
+        for i in range(idx.size):
+            out[i] = a[idx[i]]
+
+
+@numba.njit(cache=True)
+def _scattered_rmw(a, b, idx, reps):
+    for _ in range(reps):
+        for i in range(idx.size):
+            a[idx[i]] += b[i]
+
+
+def indexed_peaks() -> dict:
+    """Indexed loads and scattered read-modify-writes per ns on one core (best of 5): random indices into an
+    array of 16384 doubles (128 kB: the size of the vertex sums q of ~2000 vertices, in L2)."""
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal(16384), rng.standard_normal(8192)
+    idx = rng.integers(0, a.size, b.size).astype(np.int64)
+    out = np.empty(b.size)
+    reps = 400
+    return {"indexed_loads_per_ns": reps * idx.size / _best(_indexed_loads, out, a, idx, reps) / 1e9,
+            "scattered_rmw_per_ns": reps * idx.size / _best(_scattered_rmw, a.copy(), b, idx, reps) / 1e9}
 
 
 def _best(f, *args, repeat=5):
@@ -305,6 +365,9 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
     note(f"  2 replicas (processes, fast): {rep / 1e6:.2f} M vertex-steps/s summed")
     rep_simd = replicas_throughput(2, n_vertices, steps, kernel="simd")
     note(f"  2 replicas (processes, simd): {rep_simd / 1e6:.2f} M vertex-steps/s summed")
+    floor = algorithmic_floor(sy, lim, note)
+    note(f"  simd/1 over the algorithmic floor: {ours['simd/1'] / floor['sum_s']:.2f}x (sum), "
+         f"{ours['simd/1'] / floor['max_s']:.2f}x (max)")
     why = peer.available()
     peer_rows = []
     if why:
@@ -319,4 +382,27 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
     return {"n_vertices": sy.n_vertices, "gamma": GAMMA, "tbar": TBAR, "cost": cost, "peaks": peaks, "limits": lim,
             "ours_seconds": ours, "force_seconds": force, "self_avoid_seconds": avoid, "self_avoid_simd_seconds": avoid_simd,
             "replicas_vertex_steps_per_s": rep, "replicas_simd_vertex_steps_per_s": rep_simd,
-            "peer": peer_rows, "peer_skipped": why}
+            "peer": peer_rows, "peer_skipped": why, "floor": floor}
+
+
+def algorithmic_floor(sy, lim: dict, note) -> dict:
+    """The second floor of a simd step: the SIMD limit's arithmetic and the indexed accesses the kernel needs
+    (indexed_accesses, at indexed_peaks).  Summed: the kernel runs its arithmetic loops and its scalar gathers
+    and scatters one after the other (their times add up to the force's, research/simd_vectorisation.txt), so
+    the sum is its floor; the max is that of a kernel overlapping them perfectly."""
+    from generated import shell3d_sampler as s
+
+    acc = indexed_accesses(s.__file__)
+    ip = indexed_peaks()
+    per_v = sy.tris.shape[0] / sy.n_vertices
+    t_irr = per_v * (acc["loads"] / ip["indexed_loads_per_ns"] + acc["rmw"] / ip["scattered_rmw_per_ns"]) * 1e-9
+    t_lim = lim["simd"]["seconds"]
+    out = {"accesses_per_triangle": acc, "peaks": ip, "irregular_s": t_irr, "sum_s": t_lim + t_irr,
+           "max_s": max(t_lim, t_irr)}
+    note(f"machine (one core, best of 5): {ip['indexed_loads_per_ns']:.2f} indexed loads/ns, "
+         f"{ip['scattered_rmw_per_ns']:.2f} scattered read-modify-writes/ns (random, 128 kB)")
+    note(f"floor per vertex-step, algorithmic (simd): {1e9 * out['sum_s']:.1f} ns = SIMD limit {1e9 * t_lim:.1f} + "
+         f"indexed accesses {1e9 * t_irr:.1f} ns ({acc['loads']} loads + {acc['rmw']} read-modify-writes per "
+         f"triangle, {per_v:.2f} triangles per vertex; sum: the kernel does them in separate passes); "
+         f"max {1e9 * out['max_s']:.1f} ns (perfect overlap)")
+    return out
