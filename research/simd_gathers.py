@@ -1,26 +1,27 @@
-"""The simd kernel's gathers against its previous scatters, the fused BAOAB passes, and the normal deviates (issue 23,
-session 9, part S2), in one run: every number below is a ratio of times taken in the same run.
+"""The simd kernel's scatters against vertex-centric gathers, the fused BAOAB passes, and the normal deviates (issue
+23, session 9, part S2), in one run: every comparison below is a ratio of times taken in the same run.
 
-1. The force alone (V = 1962, gamma = 1e5, a thermal configuration): fast, the previous simd kernel (scalar
-   scatters; generated/shell3d_sampler.py of commit f85a9e2, loaded from git into a temporary module) and the new
-   one (vertex-centric gathers), interleaved, best of 40 x 5 calls; and the new kernel's passes alone.
-2. A BAOAB step (Tbar = 10, dt 0.2, friction 0.2): previous simd force + previous (unfused) loop, new force +
-   previous loop, new force + new (fused) loop; best of 7 blocks of 200 steps, interleaved.
-3. The rest of a step: the integrator's passes with a force that does nothing (fused and unfused), and the normal
+1. Indexed accesses on this machine: vectorised gathers (vgatherqpd, jit option noalias) against scalar indexed
+   loads and scattered read-modify-writes (random indices, 32 kB and 1.2 MB tables), elements per ns.
+2. The force alone (V = 1962, gamma = 1e5, a thermal configuration): fast, force_into_simd (the sampler's simd:
+   scalar scatters), force_into_simd_gathered (vectorised gathers) and the same gathered code compiled without
+   noalias (scalar gathers), interleaved, best of 300 single calls; all four give the same bits; and the gathered
+   kernel's passes alone.
+3. A BAOAB step (Tbar = 10, dt 0.2, friction 0.2), simd force: the previous (unfused) loop of commit f85a9e2
+   against baoab_steps (fused); best of 400 blocks of 2 steps, interleaved (short blocks: under load a long block
+   is nearly always cut by the scheduler, which the bench's "rest of a step" then counts); their trajectories
+   compared bit for bit.
+4. The rest of a step: the integrator's passes with a force that does nothing (fused and unfused), and the normal
    deviates alone (rng.fill_normal: xoshiro256** + the polar method, the stream the landed runs use), against a
    projection of a vectorised generator: 8 independent xoshiro256** streams in lanes (a different stream: measured
    only, not used) and Box-Muller on those uniforms (scalar libm log/sqrt/sin/cos: no SVML in this numba, so the
-   transform is measured scalar; a vector math library would cut it further, not measured).
+   transform is measured scalar; a vector math library would cut it, not measured here).
 
 Usage: PYTHONPATH=$PWD python research/simd_gathers.py  (output: research/simd_gathers.txt)
 """
 
-import importlib.util
 import math
 import os
-import subprocess
-import sys
-import tempfile
 import time
 
 import numba
@@ -30,31 +31,54 @@ from generated import shell3d_sampler as s
 from shellbuckle.simulate import langevin, rng
 from shellbuckle.simulate.model import shell_system
 
-BEFORE = "f85a9e2"  # main before part S2: the scatter kernel
 V, GAMMA, TBAR, DT, FRICTION = 1962, 1e5, 10.0, 0.2, 0.2
 print(f"# {time.strftime('%Y-%m-%d %H:%M:%S')} load {' '.join(f'{x:.2f}' for x in os.getloadavg())} "
       f"numba {numba.__version__}")
 
-src = subprocess.run(["git", "show", f"{BEFORE}:generated/shell3d_sampler.py"], capture_output=True, text=True,
-                     check=True).stdout
-tmp = tempfile.mkdtemp()
-path = os.path.join(tmp, "simd_scatter.py")
-open(path, "w").write(src.replace("cache=True", "cache=False"))
-spec = importlib.util.spec_from_file_location("simd_scatter", path)
-old = importlib.util.module_from_spec(spec)
-sys.modules["simd_scatter"] = old
-spec.loader.exec_module(old)
-
 sy = shell_system(GAMMA, n_vertices=V, kernel="simd")
 fa = shell_system(GAMMA, n_vertices=V, kernel="fast")
 tris, tpar, c0, nu, ig = sy.params[:5]
-old_params = (tris, tpar, c0, nu, ig) + tuple(old.simd_scratch(tpar, c0))
+gparams = s.simd_gather_scratch(np.asarray(tris, np.int64), tpar, c0)
+# the same loops without noalias: LLVM does not vectorise them (scalar indexed loads)
+sc_gather_corners = numba.njit(error_model="numpy")(s._gather_corners.py_func)
+sc_gather_vertex_sums = numba.njit(error_model="numpy")(s._gather_vertex_sums.py_func)
+sc_gather_weights = numba.njit(error_model="numpy")(s._gather_weights.py_func)
+sc_gather_gradient = numba.njit(error_model="numpy")(s._gather_gradient.py_func)
+B, R, VR = s.SIMD_BLOCK, s.SIMD_ROWS, s.GATHER_VROWS
+nt = tris.shape[0]
+ntb, nvb = (nt + B - 1) // B, (V + B - 1) // B
 
 
 @numba.njit
-def old_force(x, grad, pressure, params):
-    tris, nu, inv_gamma, W, Wv, q, wv = params[0], params[3], params[4], params[5], params[6], params[7], params[8]
-    return old.force_into_simd(x, grad, tris, nu, pressure, inv_gamma, W, Wv, q, wv)
+def gathered_scalar(x, grad, tris, nu, p, inv_gamma, W, Wv, tv, tw, vg, vc, vn):
+    """force_into_simd_gathered with its gathers compiled without noalias (scalar indexed loads)."""
+    m = vg.size // (nvb * B)
+    e = 0.0
+    for b in range(ntb):
+        n = min(B, nt - b * B)
+        Wb = W[b * R * B:(b + 1) * R * B]
+        sc_gather_corners(Wb, x, tv, 3 * b * B, n)
+        s._soa_tri_eg(Wb, n, nu, p)
+        s._soa_tri_curv(Wb, n)
+        for t in range(n):
+            e += Wb[s.EG_OUT * B + t]
+    eb = 0.0
+    for b in range(nvb):
+        n = min(B, V - b * B)
+        Wb = Wv[b * VR * B:(b + 1) * VR * B]
+        sc_gather_vertex_sums(Wb, W, vg, vc, vn, b * m * B, m, n)
+        s._soa_vertex_eg(Wb, n, inv_gamma)
+        for t in range(n):
+            eb += Wb[s.VERT_OUT * B + t]
+    e += eb
+    for b in range(ntb):
+        n = min(B, nt - b * B)
+        Wb = W[b * R * B:(b + 1) * R * B]
+        sc_gather_weights(Wb, Wv, tw, 3 * b * B, n)
+        s._soa_tri_curv_vjp(Wb, n)
+    for b in range(nvb):
+        sc_gather_gradient(grad, Wv[b * VR * B:(b + 1) * VR * B], W, vg, b * m * B, b * B, m, min(B, V - b * B))
+    return e
 
 
 @numba.njit
@@ -89,6 +113,12 @@ def baoab_unfused(force, params, x, v, grad, pressure, inv_mass, dt, friction, k
     return H
 
 
+def _timed(f, args):
+    t = time.perf_counter()
+    f(*args)
+    return time.perf_counter() - t
+
+
 def best_of(cases, blocks, reps, per):
     for f in cases.values():
         f()
@@ -102,17 +132,46 @@ def best_of(cases, blocks, reps, per):
     return best
 
 
-# 1. the force alone
+# 1. indexed accesses on this machine
+
+
+def _gather_body(out, a, idx, reps):
+    for _ in range(reps):
+        for i in range(idx.size):
+            out[i] = a[idx[i]]
+
+
+def _rmw_body(a, b, idx, reps):
+    for _ in range(reps):
+        for i in range(idx.size):
+            a[idx[i]] += b[i]
+
+
+kinds = {"vectorised gather (noalias)": numba.njit(error_model="numpy", noalias=True)(_gather_body),
+         "scalar indexed loads": numba.njit(error_model="numpy")(_gather_body),
+         "scalar scattered read-modify-writes": numba.njit(error_model="numpy")(_rmw_body)}
+print("\n## 1. indexed accesses, one core (elements per ns, best of 5 x 200 passes over 4096 random indices)")
+g = np.random.default_rng(0)
+for size in (4096, 150_000):
+    a = g.standard_normal(size)
+    idx = g.integers(0, size, 4096).astype(np.int64)
+    vals = g.standard_normal(4096)
+    row = []
+    for k, f in kinds.items():
+        args = (a.copy(), vals, idx, 200) if "write" in k else (np.empty(4096), a, idx, 200)
+        f(*args)
+        row.append(f"{k} {4096 * 200 / min(_timed(f, args) for _ in range(5)) / 1e9:.2f}")
+    print(f"table {8 * size / 1024:.0f} kB: " + ", ".join(row))
+
+# 2. the force alone
 x = sy.x_ref + 1e-3 * np.random.default_rng(1).standard_normal(sy.x_ref.size)
-g0, g1, g2 = (np.zeros_like(x) for _ in range(3))
-e_old = old_force(x, g1, 0.0, old_params)
-e_new = sy.force(x, g2, 0.0, sy.params)
+g0, g1, g2, g3 = (np.zeros_like(x) for _ in range(4))
 e_fast = fa.force(x, g0, 0.0, fa.params)
-assert e_old == e_new == e_fast and np.array_equal(g1, g2) and np.array_equal(g0, g2)
-nt = tris.shape[0]
-B, R, VR = s.SIMD_BLOCK, s.SIMD_ROWS, s.VERT_ROWS
-W, Wv, tv, tw, vg, vc, vn = sy.params[5:12]
-ntb, nvb = (nt + B - 1) // B, (V + B - 1) // B
+e_simd = sy.force(x, g1, 0.0, sy.params)
+e_gat = s.force_into_simd_gathered(x, g2, tris, nu, 0.0, ig, *gparams)
+e_gsc = gathered_scalar(x, g3, tris, nu, 0.0, ig, *gparams)
+assert e_fast == e_simd == e_gat == e_gsc and all(np.array_equal(g0, h) for h in (g1, g2, g3))
+W, Wv, tv, tw, vg, vc, vn = gparams
 m = vg.size // (nvb * B)
 
 
@@ -161,8 +220,9 @@ def p_gradient(grad, Wv, W, vg):
 
 
 cases = {"fast force": lambda: fa.force(x, g0, 0.0, fa.params),
-         "simd force, scatters (before)": lambda: old_force(x, g1, 0.0, old_params),
-         "simd force, gathers (after)": lambda: sy.force(x, g2, 0.0, sy.params),
+         "simd force (scalar scatters)": lambda: sy.force(x, g1, 0.0, sy.params),
+         "gathered, vectorised (vgatherqpd)": lambda: s.force_into_simd_gathered(x, g2, tris, nu, 0.0, ig, *gparams),
+         "gathered, scalar (no noalias)": lambda: gathered_scalar(x, g3, tris, nu, 0.0, ig, *gparams),
          "  corners gathered (9 per triangle)": lambda: p_corners(x, W, tv),
          "  tri_eg + tri_curv (arithmetic)": lambda: p_tri_arith(W, nu),
          "  vertex sums gathered (10 per slot)": lambda: p_vertex_sums(Wv, W, vg, vc, vn),
@@ -170,44 +230,47 @@ cases = {"fast force": lambda: fa.force(x, g0, 0.0, fa.params),
          "  vjp weights gathered (21 per triangle)": lambda: p_weights(W, Wv, tw),
          "  tri_curv_vjp (arithmetic)": lambda: p_vjp_arith(W),
          "  gradient gathered (3 per slot)": lambda: p_gradient(g2, Wv, W, vg)}
-best = best_of(cases, 40, 5, V)
-ref = best["simd force, gathers (after)"]
-print(f"\n## 1. the force alone, V = {V}, T = {nt}, max valence {m} (ns per vertex, best of 40 x 5 calls, one run)")
+best = best_of(cases, 300, 1, V)
+ref = best["gathered, vectorised (vgatherqpd)"]
+print(f"\n## 2. the force alone, V = {V}, T = {nt}, max valence {m} (ns per vertex, best of 300 single calls, one run; "
+      "the passes: of the vectorised gathered kernel)")
 for k, v in best.items():
-    print(f"{k:<42s} {v:7.1f}  ({100 * v / ref:5.1f} % of the new simd force)")
+    print(f"{k:<42s} {v:7.1f}  ({100 * v / ref:5.1f} % of the gathered force)")
 ar = sum(v for k, v in best.items() if "arithmetic" in k)
-ga = sum(v for k, v in best.items() if "gathered" in k)
-print(f"before / after = {best['simd force, scatters (before)'] / ref:.2f}x; fast / after = {best['fast force'] / ref:.2f}x;"
+ga = sum(v for k, v in best.items() if k.startswith("  ") and "gathered" in k)
+sc = best["simd force (scalar scatters)"]
+print(f"simd (scatters) / gathered vectorised = {sc / ref:.2f}x, / gathered scalar = "
+      f"{sc / best['gathered, scalar (no noalias)']:.2f}x; fast / simd = {best['fast force'] / sc:.2f}x; gathered:"
       f" arithmetic {ar:.1f} ns ({100 * ar / ref:.0f} %), gathers {ga:.1f} ns ({100 * ga / ref:.0f} %), the rest "
       f"(energy sums in order, block slicing, calls) {ref - ar - ga:.1f} ns")
 
-# 2. a BAOAB step
+# 3. a BAOAB step
 kT = sy.kT_of_tbar(TBAR)
 states = {}
-for k in ("before", "new force, old loop", "after"):
+loops = {"simd, unfused loop (f85a9e2)": baoab_unfused, "simd, fused loop (baoab_steps)": langevin.baoab_steps}
+for k in loops:
     xs = sy.x_ref.copy()
     gs = np.zeros_like(xs)
-    force, params = (old_force, old_params) if k == "before" else (sy.force, sy.params)
-    force(xs, gs, 0.0, params)
+    sy.force(xs, gs, 0.0, sy.params)
     st = rng.seed_state(1)
     vs = np.zeros_like(xs)
     rng.fill_normal(st, vs)
     vs *= math.sqrt(kT)
-    states[k] = (force, params, xs, vs, gs, st, np.empty_like(xs))
-loops = {"before": baoab_unfused, "new force, old loop": baoab_unfused, "after": langevin.baoab_steps}
-NSTEP = 200
-step_cases = {k: (lambda k=k: loops[k](states[k][0], states[k][1], states[k][2], states[k][3], states[k][4], 0.0, 1.0,
-                                      DT, FRICTION, kT, NSTEP, states[k][5], states[k][6])) for k in loops}
-sb = best_of(step_cases, 7, 1, V * NSTEP)
-xa, xb, xc = (states[k][2] for k in loops)
-same = np.array_equal(xa, xb) and np.array_equal(xb, xc) and np.array_equal(states["before"][3], states["after"][3])
-print(f"\n## 2. a BAOAB step (Tbar {TBAR}, dt {DT}, friction {FRICTION}; ns per vertex-step, best of 7 x {NSTEP} steps)")
+    states[k] = (xs, vs, gs, st, np.empty_like(xs))
+NSTEP = 2  # short blocks: under load, a long block is nearly always cut by the scheduler, a short one often not
+step_cases = {k: (lambda k=k: loops[k](sy.force, sy.params, states[k][0], states[k][1], states[k][2], 0.0, 1.0, DT,
+                                      FRICTION, kT, NSTEP, states[k][3], states[k][4])) for k in loops}
+sb = best_of(step_cases, 400, 1, V * NSTEP)
+(xa, va, *_), (xb, vb, *_) = states.values()
+same = np.array_equal(xa, xb) and np.array_equal(va, vb)
+print(f"\n## 3. a BAOAB step (Tbar {TBAR}, dt {DT}, friction {FRICTION}; ns per vertex-step, best of 400 blocks of "
+      f"{NSTEP} steps)")
 for k, v in sb.items():
     print(f"{k:<42s} {v:7.1f}")
-print(f"before / after = {sb['before'] / sb['after']:.2f}x; the three trajectories equal bit for bit after "
-      f"{8 * NSTEP} steps each: {same}")
+print(f"unfused / fused = {sb['simd, unfused loop (f85a9e2)'] / sb['simd, fused loop (baoab_steps)']:.3f}x; the two "
+      f"trajectories equal bit for bit after {401 * NSTEP} steps: {same}")
 
-# 3. the rest of a step and the normal deviates
+# 4. the rest of a step and the normal deviates
 n = 3 * V
 xr, vr, gr = np.zeros(n), np.zeros(n), np.zeros(n)
 sr, noise = rng.seed_state(3), np.empty(n)
@@ -249,15 +312,16 @@ rest = {"BAOAB passes, no force (before, unfused)":
         "  normals: rng.fill_normal (polar, 3 per vertex)": lambda: [rng.fill_normal(sr, noise) for _ in range(50)],
         "  uniforms: 8 xoshiro256** streams in lanes": lambda: [xoshiro8(s8, u) for _ in range(50)],
         "  Box-Muller on them (scalar libm)": lambda: [box_muller(u, noise) for _ in range(50)]}
-rb = best_of(rest, 15, 1, V * 50)
-print("\n## 3. the rest of a step (ns per vertex-step, 3 deviates a vertex; best of 15 x 50 steps)")
+rb = best_of(rest, 60, 1, V * 50)
+print("\n## 4. the rest of a step (ns per vertex-step, 3 deviates a vertex; best of 60 x 50 steps)")
 for k, v in rb.items():
     print(f"{k:<50s} {v:7.2f}")
 vec = rb["  uniforms: 8 xoshiro256** streams in lanes"] + rb["  Box-Muller on them (scalar libm)"]
 passes = rb["BAOAB passes, no force (after, fused)"] - rb["  normals: rng.fill_normal (polar, 3 per vertex)"]
 print(f"the passes without their normals: {passes:.2f} ns; a vectorised-uniform generator with Box-Muller: "
       f"{vec:.2f} ns against the polar stream's {rb['  normals: rng.fill_normal (polar, 3 per vertex)']:.2f} ns")
-proj = ref + passes + vec
-print(f"projected step with it (new force alone + fused passes + that generator): {proj:.1f} ns per vertex-step "
-      f"(measured step now: {sb['after']:.1f})")
+polar = rb["  normals: rng.fill_normal (polar, 3 per vertex)"]
+print(f"projected simd step: force {sc:.1f} + passes {passes:.2f} + polar normals {polar:.2f} = "
+      f"{sc + passes + polar:.1f} ns (measured {sb['simd, fused loop (baoab_steps)']:.1f}); with uniforms from 8 lanes "
+      f"and a transform as fast as the uniforms (vector math, not measured): {sc + passes + 2 * rb['  uniforms: 8 xoshiro256** streams in lanes']:.1f} ns")
 print(f"# load after {' '.join(f'{x:.2f}' for x in os.getloadavg())}")

@@ -17,10 +17,17 @@ The limit of a step is max(flops / peak, (div + sqrt) / their rate, bytes / band
 multiply-add pipes, the divide unit and memory work at the same time); it is printed for both peaks, with
 ours over each.
 
+*The algorithmic floor* (a second floor, beside the limits): the simd kernel's indexed accesses, counted in
+its source (``indexed_accesses``: loads of x and wv, read-modify-writes of grad and q, per triangle), at this
+machine's measured rates of scalar indexed loads and scattered read-modify-writes (``indexed_peaks``), added
+to the SIMD limit: the kernel runs its arithmetic loops and its gathers and scatters one after the other, so
+their times add (the max, for a kernel overlapping them perfectly, is printed too).
+
 *Ours*: microseconds per vertex and step of the BAOAB loop with the exact (previous), fast, parallel and simd
 kernels (shellbuckle.simulate.forces; simd: the same kernels vectorised across triangles, bit for bit fast, so
 the same operation count), best of 3 blocks; the force alone (fast, simd), to show what the rest of a step
-costs; and the throughput of two independent replicas (one process per
+costs; fast and simd again in short blocks (best of 400 blocks of 2 steps: under load a long block is nearly
+always cut by the scheduler, a short one often not); and the throughput of two independent replicas (one process per
 core, fast and simd kernels) against the parallel kernel on two threads.
 
 *The peer*: the same mesh with harmonic bonds (k = 2 Y/sqrt 3, the rest edge lengths) and dihedral bending
@@ -351,6 +358,10 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
              f"({sec / lim['scalar']['seconds']:.2f}x the scalar limit, {sec / lim['simd']['seconds']:.2f}x the SIMD "
              "limit)")
     note(f"  simd / fast: {ours['fast/1'] / ours['simd/1']:.2f}x faster (the same force, bit for bit)")
+    short = {k: sampler_seconds(k, n_vertices, 2, blocks=400, threads=1) for k in ("fast", "simd")}
+    note(f"  short blocks (best of 400 x 2 steps: under load a long block is nearly always cut by the scheduler): "
+         f"fast {1e9 * short['fast']:.1f}, simd {1e9 * short['simd']:.1f} ns per vertex-step (simd "
+         f"{short['simd'] / lim['simd']['seconds']:.2f}x the SIMD limit)")
     force = {k: force_seconds(k, n_vertices) for k in ("fast", "simd")}
     note(f"  the force alone: fast {1e9 * force['fast']:.1f}, simd {1e9 * force['simd']:.1f} ns per vertex "
          f"(simd {force['simd'] / lim['simd']['seconds']:.2f}x the SIMD limit of a step); the rest of a simd step "
@@ -366,8 +377,9 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
     rep_simd = replicas_throughput(2, n_vertices, steps, kernel="simd")
     note(f"  2 replicas (processes, simd): {rep_simd / 1e6:.2f} M vertex-steps/s summed")
     floor = algorithmic_floor(sy, lim, note)
-    note(f"  simd/1 over the algorithmic floor: {ours['simd/1'] / floor['sum_s']:.2f}x (sum), "
-         f"{ours['simd/1'] / floor['max_s']:.2f}x (max)")
+    note(f"  simd over the algorithmic floor: {ours['simd/1'] / floor['sum_s']:.2f}x (sum), "
+         f"{ours['simd/1'] / floor['max_s']:.2f}x (max); short blocks {short['simd'] / floor['sum_s']:.2f}x (sum), "
+         f"{short['simd'] / floor['max_s']:.2f}x (max)")
     why = peer.available()
     peer_rows = []
     if why:
@@ -382,7 +394,8 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
     return {"n_vertices": sy.n_vertices, "gamma": GAMMA, "tbar": TBAR, "cost": cost, "peaks": peaks, "limits": lim,
             "ours_seconds": ours, "force_seconds": force, "self_avoid_seconds": avoid, "self_avoid_simd_seconds": avoid_simd,
             "replicas_vertex_steps_per_s": rep, "replicas_simd_vertex_steps_per_s": rep_simd,
-            "peer": peer_rows, "peer_skipped": why, "floor": floor}
+            "peer": peer_rows, "peer_skipped": why, "floor": floor,
+            "short_block_seconds": short}
 
 
 def algorithmic_floor(sy, lim: dict, note) -> dict:
