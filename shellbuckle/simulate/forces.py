@@ -15,7 +15,10 @@ Self-avoidance (``self_avoid`` = eps > 0, in units of kappa), two terms, both ze
 
 * excluded volume: U = eps (r_c^2/r^2 - 1)^2 between vertices closer than r_c that share no edge; r_c =
   ``RC_FACTOR`` times the smallest rest distance of such a pair (a vertex cannot reach a far triangle's interior
-  without coming within r_c of one of its corners, so the surface cannot pass through itself);
+  without coming within r_c of one of its corners, so the surface cannot pass through itself).  Its pairs come
+  from a Verlet list (``neighbour="verlet"``, the default: the pairs within r_c + skin, skin = ``SKIN_FACTOR``
+  r_c, rebuilt on the cell lists when a vertex has moved more than skin/2; the same terms as the cell list,
+  summed in another order) or from the cell lists at every call (``neighbour="cells"``, the path before);
 * fold barrier: U = eps ((c_min - c)/(1 + c))^2 on every pair of adjacent triangles whose normals' cosine c is
   below c_min = cos ``FOLD_START_DEG`` (a triangle folding flat onto its neighbour: an inverted triangle, the
   degeneration the hot shell showed; a vertex crossing its own 1-ring is not seen by the excluded volume);
@@ -23,8 +26,9 @@ Self-avoidance (``self_avoid`` = eps > 0, in units of kappa), two terms, both ze
   ``AREA_START`` (an inversion through a zero-area triangle, which the fold barrier cannot see coming).
 
 The two barriers act only where checks.Integrity's thresholds are near (folds past 120 degrees, areas below
-0.3 of the rest area), beyond every state the valid thermal runs visited.  The scratch arrays live in the params tuple: one sampler at
-a time per params (replicas in one process need their own shell_system).
+0.3 of the rest area), beyond every state the valid thermal runs visited.  The scratch arrays (the Verlet
+list's too) live in the params tuple: one sampler at a time per params (replicas in one process need their own
+shell_system).
 """
 
 from __future__ import annotations
@@ -36,7 +40,10 @@ from generated import shell3d as _k
 from generated import shell3d_sampler as _s
 
 KERNELS = ("exact", "fast", "parallel", "simd")
+NEIGHBOURS = ("verlet", "cells")  # how the excluded volume finds its pairs (the default first)
 RC_FACTOR = 0.8
+SKIN_FACTOR = 0.3  # the Verlet list's skin in units of r_c (measured: research/bench_verlet_s9.txt)
+VERLET_CAPACITY = 32  # list entries per vertex (pairs j > i); a longer list runs that call on the cell list
 FOLD_START_DEG = 120.0  # valid thermal runs fold up to 119 degrees (checks.py); crumpled: past 150
 AREA_START = 0.3  # valid thermal runs keep every triangle above 0.38 of its rest area (checks.py); crumpled: 0.1
 
@@ -72,38 +79,38 @@ def simd_force(x, grad, pressure, params):
 
 @numba.njit(cache=False)
 def exact_force_avoiding(x, grad, pressure, params):
-    ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-7:]
+    skin, vref, nb_ptr, nb_idx, counts, ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-12:]
     e = exact_force(x, grad, pressure, params)
     e += _s.area_barrier(x, grad, params[0], params[1], amin, eps)[0]
     e += _s.fold_barrier(x, grad, hinges, cmin, eps)[0]
-    return e + _s.excluded_volume(x, grad, ex_ptr, ex_idx, rc, eps)[0]
+    return e + _s.excluded_volume_verlet(x, grad, ex_ptr, ex_idx, rc, eps, skin, vref, nb_ptr, nb_idx, counts)[0]
 
 
 @numba.njit(cache=False)
 def fast_force_avoiding(x, grad, pressure, params):
-    ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-7:]
+    skin, vref, nb_ptr, nb_idx, counts, ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-12:]
     e = fast_force(x, grad, pressure, params)
     e += _s.area_barrier(x, grad, params[0], params[1], amin, eps)[0]
     e += _s.fold_barrier(x, grad, hinges, cmin, eps)[0]
-    return e + _s.excluded_volume(x, grad, ex_ptr, ex_idx, rc, eps)[0]
+    return e + _s.excluded_volume_verlet(x, grad, ex_ptr, ex_idx, rc, eps, skin, vref, nb_ptr, nb_idx, counts)[0]
 
 
 @numba.njit(cache=False)
 def parallel_force_avoiding(x, grad, pressure, params):
-    ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-7:]
+    skin, vref, nb_ptr, nb_idx, counts, ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-12:]
     e = parallel_force(x, grad, pressure, params)
     e += _s.area_barrier(x, grad, params[0], params[1], amin, eps)[0]
     e += _s.fold_barrier(x, grad, hinges, cmin, eps)[0]
-    return e + _s.excluded_volume(x, grad, ex_ptr, ex_idx, rc, eps)[0]
+    return e + _s.excluded_volume_verlet(x, grad, ex_ptr, ex_idx, rc, eps, skin, vref, nb_ptr, nb_idx, counts)[0]
 
 
 @numba.njit(cache=False)
 def simd_force_avoiding(x, grad, pressure, params):
-    ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-7:]
+    skin, vref, nb_ptr, nb_idx, counts, ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-12:]
     e = simd_force(x, grad, pressure, params)
     e += _s.area_barrier(x, grad, params[0], params[1], amin, eps)[0]
     e += _s.fold_barrier(x, grad, hinges, cmin, eps)[0]
-    return e + _s.excluded_volume(x, grad, ex_ptr, ex_idx, rc, eps)[0]
+    return e + _s.excluded_volume_verlet(x, grad, ex_ptr, ex_idx, rc, eps, skin, vref, nb_ptr, nb_idx, counts)[0]
 
 
 FORCES = {("exact", False): exact_force, ("fast", False): fast_force, ("parallel", False): parallel_force,
@@ -154,12 +161,55 @@ def min_free_distance(x_ref: np.ndarray, ptr: np.ndarray, idx: np.ndarray) -> fl
     return best
 
 
-def force_params(kernel: str, base: tuple, x_ref: np.ndarray, tris: np.ndarray, self_avoid: float, kappa: float):
-    """(force, params, info) of a kernel on the paper's params base = (tris, tpar, c0, nu, inv_gamma)."""
+def _neighbour_scratch(neighbour: str, rc: float, n_vertices: int) -> tuple:
+    """(skin, vref, nb_ptr, nb_idx, counts) of excluded_volume_verlet; skin 0 (the cell lists) for "cells"."""
+    n = n_vertices if neighbour == "verlet" else 0
+    return (SKIN_FACTOR * rc if neighbour == "verlet" else 0.0, np.full(3 * n_vertices, np.inf),
+            np.zeros(n + 1, np.int64), np.zeros(VERLET_CAPACITY * n, np.int64), np.zeros(3, np.int64))
+
+
+def with_neighbour(system, neighbour: str):
+    """The self-avoiding ``system`` (a ShellSystem) with its excluded volume on ``neighbour`` (NEIGHBOURS) and a
+    fresh list: the same force otherwise (the bench compares the two in one run)."""
+    import dataclasses
+
+    from shellbuckle import errors
+
+    sa = system.info.get("self_avoid")
+    if neighbour not in NEIGHBOURS:
+        raise errors.InputError(f"neighbour = {neighbour!r}: the excluded volume's pairs come from "
+                                f"{' or '.join(NEIGHBOURS)}")
+    if sa is None:
+        raise errors.InputError(f"neighbour = {neighbour!r}: system {system.name!r} has no self-avoidance")
+    scratch = _neighbour_scratch(neighbour, sa["rc"], system.x_ref.size // 3)
+    sa = {k: v for k, v in sa.items() if k not in ("neighbour", "skin_factor")}
+    info = {**system.info, "self_avoid": {**sa, **_neighbour_info(neighbour)}}
+    return dataclasses.replace(system, params=system.params[:-12] + scratch + system.params[-7:], info=info)
+
+
+def _neighbour_info(neighbour: str) -> dict:
+    return {"neighbour": neighbour, **({"skin_factor": SKIN_FACTOR} if neighbour == "verlet" else {})}
+
+
+def verlet_counts(params) -> dict:
+    """The Verlet list's counters of a self-avoiding params: force calls, rebuilds, calls on the cell list
+    because the list overflowed (all 0 with neighbour "cells")."""
+    c = params[-8]
+    return {"calls": int(c[_s.VERLET_CALLS]), "builds": int(c[_s.VERLET_BUILDS]),
+            "overflows": int(c[_s.VERLET_OVERFLOWS])}
+
+
+def force_params(kernel: str, base: tuple, x_ref: np.ndarray, tris: np.ndarray, self_avoid: float, kappa: float,
+                 neighbour: str = "verlet"):
+    """(force, params, info) of a kernel on the paper's params base = (tris, tpar, c0, nu, inv_gamma); with
+    self-avoidance its pairs from ``neighbour`` (NEIGHBOURS)."""
     from shellbuckle import errors
 
     if kernel not in KERNELS:
         raise errors.InputError(f"kernel = {kernel!r}: the sampler's force kernels are {', '.join(KERNELS)}")
+    if neighbour not in NEIGHBOURS:
+        raise errors.InputError(f"neighbour = {neighbour!r}: the excluded volume's pairs come from "
+                                f"{' or '.join(NEIGHBOURS)}")
     if not (np.isfinite(self_avoid) and self_avoid >= 0.0):
         raise errors.InputError(f"self_avoid = {self_avoid!r}: the excluded-volume strength in units of kappa "
                                 "must be >= 0 (0: off)")
@@ -179,7 +229,9 @@ def force_params(kernel: str, base: tuple, x_ref: np.ndarray, tris: np.ndarray, 
         ptr, idx = neighbours(tris, nv)
         rc = RC_FACTOR * min_free_distance(x_ref, ptr, idx)
         cmin = float(np.cos(np.radians(FOLD_START_DEG)))
+        params += _neighbour_scratch(neighbour, float(rc), nv)
         params += (ptr, idx, float(rc), float(self_avoid * kappa), hinges(tris), cmin, AREA_START)
         info["self_avoid"] = {"eps_over_kappa": float(self_avoid), "rc": float(rc), "rc_factor": RC_FACTOR,
-                              "fold_start_deg": FOLD_START_DEG, "area_start": AREA_START}
+                              "fold_start_deg": FOLD_START_DEG, "area_start": AREA_START,
+                              **_neighbour_info(neighbour)}
     return FORCES[(kernel, self_avoid > 0.0)], params, info
