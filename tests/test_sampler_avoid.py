@@ -213,6 +213,15 @@ def test_verlet_list_equals_cell_list_and_brute_force(sy):
     assert (min(i, j), max(i, j)) in _listed(nb_ptr, nb_idx) and n2 >= 1
     check(x0, 3)  # restored: every vertex 0.49 skin from the last build's reference, i and j further: rebuilt
     check(x0 + 1e-3 * skin, 3)
+    for x, y in ((x1, x0), (x2, 0.5 * (x1 + x2))):  # a function of x alone: a list built at y (valid at x) gives
+        fresh = (np.full(3 * nv, np.inf), np.zeros(nv + 1, np.int64), np.zeros(32 * nv, np.int64),  # a fresh one's
+                 np.zeros(3, np.int64))
+        g_old, g_new = np.zeros(x.size), np.zeros(x.size)
+        _s.verlet_build(y, ptr, idx, rc + skin, vref, nb_ptr, nb_idx)
+        assert not _s.verlet_stale(x, vref, skin)
+        out_old = _s.excluded_volume_verlet(x, g_old, ptr, idx, rc, eps, skin, vref, nb_ptr, nb_idx, counts)
+        out_new = _s.excluded_volume_verlet(x, g_new, ptr, idx, rc, eps, skin, *fresh)
+        assert out_old == out_new and np.array_equal(g_old, g_new) and fresh[3][_s.VERLET_BUILDS] == 1
 
 
 def test_verlet_kernels_equal_cells_and_overflow_falls_back(sy):

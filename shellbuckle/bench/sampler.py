@@ -20,7 +20,8 @@ ours over each.
 *Ours*: microseconds per vertex and step of the BAOAB loop with the exact (previous), fast, parallel and simd
 kernels (shellbuckle.simulate.forces; simd: the same kernels vectorised across triangles, bit for bit fast, so
 the same operation count), best of 3 blocks; the force alone (fast, simd), to show what the rest of a step
-costs; and the throughput of two independent replicas (one process per
+costs; with self-avoidance (fast, simd), its excluded volume on the cell lists at every call (the path before)
+and on the Verlet list (the default), side by side; and the throughput of two independent replicas (one process per
 core, fast and simd kernels) against the parallel kernel on two threads.
 
 *The peer*: the same mesh with harmonic bonds (k = 2 Y/sqrt 3, the rest edge lengths) and dihedral bending
@@ -199,14 +200,19 @@ def limits(cost: dict, peaks: dict) -> dict:
 
 
 def sampler_seconds(kernel: str, n_vertices: int, steps: int, self_avoid: float = 0.0, blocks: int = 3,
-                    threads: int | None = None) -> float:
-    """Seconds per vertex and step of the BAOAB loop (best of ``blocks`` blocks of ``steps``, after warm-up)."""
+                    threads: int | None = None, neighbour: str = "verlet", stats: dict | None = None) -> float:
+    """Seconds per vertex and step of the BAOAB loop (best of ``blocks`` blocks of ``steps``, after warm-up); with
+    self-avoidance its pairs from ``neighbour`` (forces.NEIGHBOURS), and ``stats`` (if given) gets the Verlet
+    list's counters over the whole run (forces.verlet_counts)."""
+    from shellbuckle.simulate import forces
     from shellbuckle.simulate.langevin import Integrator, Langevin
     from shellbuckle.simulate.model import shell_system
 
     if threads is not None:
         numba.set_num_threads(threads)
     sy = shell_system(GAMMA, n_vertices=n_vertices, kernel=kernel, self_avoid=self_avoid)
+    if self_avoid and neighbour != "verlet":
+        sy = forces.with_neighbour(sy, neighbour)
     it = Integrator(dt=DT, kT=sy.kT_of_tbar(TBAR), friction=FRICTION)
     lg = Langevin(sy.force, sy.params, it)
     st = lg.start(sy.x_ref, 1)
@@ -216,7 +222,28 @@ def sampler_seconds(kernel: str, n_vertices: int, steps: int, self_avoid: float 
         t = time.perf_counter()
         lg.advance(st, steps)
         best = min(best, time.perf_counter() - t)
+    if stats is not None and self_avoid:
+        stats.update(forces.verlet_counts(sy.params))
     return best / steps / sy.n_vertices
+
+
+def self_avoid_cases(ours: dict, n_vertices: int, steps: int, note) -> dict:
+    """fast and simd with self-avoidance, the excluded volume on the cell lists (the path before) and on the
+    Verlet list (the default), side by side in one run: seconds per vertex-step, their ratio, the list's
+    rebuilds per force call."""
+    out = {}
+    for kernel in ("fast", "simd"):
+        stats: dict = {}
+        cells = sampler_seconds(kernel, n_vertices, steps, self_avoid=1.0, threads=1, neighbour="cells")
+        verlet = sampler_seconds(kernel, n_vertices, steps, self_avoid=1.0, threads=1, stats=stats)
+        base = ours[f"{kernel}/1"]
+        out[kernel] = {"cells": cells, "verlet": verlet, "cells_over_verlet": cells / verlet,
+                       "builds_per_call": stats["builds"] / stats["calls"], **stats}
+        note(f"  {kernel} + self-avoidance: cell lists {1e6 * cells:.3f}, Verlet list {1e6 * verlet:.3f} us per "
+             f"vertex-step ({cells / verlet:.2f}x faster; a rebuild every {stats['calls'] / stats['builds']:.0f} "
+             f"force calls; self-avoidance {100 * (cells - base) / cells:.0f} -> {100 * (verlet - base) / verlet:.0f} "
+             "% of a step)")
+    return out
 
 
 def force_seconds(kernel: str, n_vertices: int, calls: int = 20, blocks: int = 10) -> float:
@@ -295,12 +322,8 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
     note(f"  the force alone: fast {1e9 * force['fast']:.1f}, simd {1e9 * force['simd']:.1f} ns per vertex "
          f"(simd {force['simd'] / lim['simd']['seconds']:.2f}x the SIMD limit of a step); the rest of a simd step "
          f"(BAOAB, noise) {1e9 * (ours['simd/1'] - force['simd']):.1f} ns")
-    avoid = sampler_seconds("fast", n_vertices, steps, self_avoid=1.0, threads=1)
-    note(f"  fast + self-avoidance: {1e6 * avoid:.3f} us per vertex-step "
-         f"(excluded volume {100 * (avoid - ours['fast/1']) / avoid:.0f} % of a step)")
-    avoid_simd = sampler_seconds("simd", n_vertices, steps, self_avoid=1.0, threads=1)
-    note(f"  simd + self-avoidance: {1e6 * avoid_simd:.3f} us per vertex-step "
-         f"(self-avoidance, scalar, {100 * (avoid_simd - ours['simd/1']) / avoid_simd:.0f} % of a step)")
+    avoiding = self_avoid_cases(ours, n_vertices, steps, note)
+    avoid, avoid_simd = avoiding["fast"]["verlet"], avoiding["simd"]["verlet"]
     rep = replicas_throughput(2, n_vertices, steps)
     note(f"  2 replicas (processes, fast): {rep / 1e6:.2f} M vertex-steps/s summed")
     rep_simd = replicas_throughput(2, n_vertices, steps, kernel="simd")
@@ -318,5 +341,6 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
                  f"({r['bonds']} bonds, {r['hinges']} dihedrals; {r['precision']})")
     return {"n_vertices": sy.n_vertices, "gamma": GAMMA, "tbar": TBAR, "cost": cost, "peaks": peaks, "limits": lim,
             "ours_seconds": ours, "force_seconds": force, "self_avoid_seconds": avoid, "self_avoid_simd_seconds": avoid_simd,
+            "self_avoid": avoiding,
             "replicas_vertex_steps_per_s": rep, "replicas_simd_vertex_steps_per_s": rep_simd,
             "peer": peer_rows, "peer_skipped": why}
