@@ -42,7 +42,7 @@ from generated import shell3d_sampler as _s
 KERNELS = ("exact", "fast", "parallel", "simd")
 NEIGHBOURS = ("verlet", "cells")  # how the excluded volume finds its pairs (the default first)
 RC_FACTOR = 0.8
-SKIN_FACTOR = 0.75  # the Verlet list's skin in units of r_c (measured: research/bench_verlet_s9.txt)
+SKIN_FACTOR = 0.75  # the Verlet list's skin in units of r_c (chosen by measurement: research/verlet_skin_s9.txt)
 VERLET_CAPACITY = 32  # list entries per vertex (pairs j > i); a longer list runs that call on the cell list
 FOLD_START_DEG = 120.0  # valid thermal runs fold up to 119 degrees (checks.py); crumpled: past 150
 AREA_START = 0.3  # valid thermal runs keep every triangle above 0.38 of its rest area (checks.py); crumpled: 0.1
