@@ -1,12 +1,12 @@
 """The simd force kernel (generated/shell3d_sampler.py force_into_simd, issue 23): bit for bit the fast kernel,
-to rounding the exact one, vectorised by LLVM (its arithmetic and its gathers); and the fused BAOAB loop, bit for
-bit the unfused one."""
+to rounding the exact one; and the fused BAOAB loop, bit for bit the unfused one.
+
+Whether LLVM vectorised the loops depends on the CPU it targets (NUMBA_CPU_NAME=generic packs no square root), so
+it is not asserted here: `shellbuckle bench sampler` reports it (shellbuckle/bench/sampler_asm.py)."""
 
 from __future__ import annotations
 
 import math
-import platform
-import re
 
 import numpy as np
 import pytest
@@ -120,23 +120,6 @@ def test_simd_trajectory_is_the_fast_one():
     assert np.array_equal(runs["simd"], runs["fast"]) and not np.array_equal(runs["fast"], sy.x_ref)
 
 
-@pytest.mark.skipif(platform.machine() not in ("x86_64", "AMD64"), reason="x86 assembly")
-def test_soa_loops_are_vectorised():
-    """LLVM packed the loops: packed divisions and square roots (divpd, sqrtpd on xmm/ymm/zmm) in each (compiled
-    afresh with the generated options: numba does not inspect cached code)."""
-    import numba
-
-    for name, extra in (("_soa_tri_eg", (0.3, 0.0)), ("_soa_tri_curv", ()), ("_soa_tri_curv_vjp", ()),
-                        ("_soa_vertex_eg", (1e-4,))):
-        gen = getattr(_s, name)
-        opts = {k: v for k, v in gen.targetoptions.items() if k not in ("cache", "nopython")}
-        assert opts.get("error_model") == "numpy" and not opts.get("fastmath")
-        f = numba.njit(**opts)(gen.py_func)
-        f(np.ones(_s.SIMD_ROWS * B), 1, *extra)
-        asm = f.inspect_asm(f.signatures[0])
-        assert re.search(r"\bv?divpd\b", asm) and re.search(r"\bv?sqrtpd\b", asm), name
-
-
 def test_simd_is_a_kernel_of_the_cli():
     from shellbuckle.cli import build_parser
 
@@ -218,38 +201,6 @@ def test_padded_tables_round_trip(mesh, n):
         assert np.array_equal(tw[i], (v // B) * VR * B + v % B)
     force(_perturbed(sy, 3e-2, seed=3), np.zeros(3 * nv), 0.02)
     assert not np.any(W[zero:])
-
-
-def _avx512():
-    try:
-        import llvmlite.binding as llvm
-
-        return platform.machine() in ("x86_64", "AMD64") and llvm.get_host_cpu_features().get("avx512f", False)
-    except Exception:  # noqa: BLE001 - no feature list: not checkable here
-        return False
-
-
-@pytest.mark.skipif(not _avx512(), reason="x86 with AVX-512")
-def test_gathers_are_vectorised():
-    """LLVM vectorised every gather loop of force_into_simd_gathered: indexed loads packed as vgatherqpd or
-    vgatherdpd on zmm (compiled afresh with the generated options, noalias among them)."""
-    import numba
-
-    sy = shell_system(1e4, n_vertices=162, kernel="fast")
-    _, (W, Wv, tv, tw, vg, vc, vn) = _gathered(sy)
-    g = np.zeros_like(sy.x_ref)
-    Wt, Wvb = W[:_s.SIMD_ROWS * B], Wv[:_s.GATHER_VROWS * B]
-    for name, args in (("_gather_corners", (Wt, sy.x_ref, tv, 0, 5)),
-                       ("_gather_vertex_sums", (Wvb, W, vg, vc, vn, 0, 6, 5)),
-                       ("_gather_weights", (Wt, Wv, tw, 0, 5)), ("_gather_gradient", (g, Wvb, W, vg, 0, 0, 6, 5))):
-        gen = getattr(_s, name)
-        opts = {k: v for k, v in gen.targetoptions.items() if k not in ("cache", "nopython")}
-        assert opts.get("noalias") and opts.get("error_model") == "numpy" and not opts.get("fastmath")
-        f = numba.njit(**opts)(gen.py_func)
-        f(*args)
-        asm = f.inspect_asm(f.signatures[0])
-        assert re.search(r"\bvgather[dq]pd\b[^\n]*%zmm", asm), name
-
 
 
 def _baoab_unfused(force, params, x, v, grad, pressure, inv_mass, dt, friction, kT, n_steps, rng_state, noise):

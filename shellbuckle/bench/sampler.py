@@ -374,6 +374,9 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
          f"{cost['divsqrt_per_vertex']:.1f} div/sqrt, {cost['bytes_per_vertex']:.0f} bytes per vertex "
          f"(flops + div/sqrt per call: {kern})")
     peaks = machine_peaks()
+    from shellbuckle.bench.sampler_asm import report as _asm_report
+
+    note(_asm_report(sy))
     note(f"machine (one core, best of 5): {peaks['simd_gflops']:.1f} GFlop/s SIMD FMA, {peaks['scalar_gflops']:.1f} "
          f"GFlop/s scalar multiply-add, {peaks['scalar_divsqrt_per_ns']:.2f} (scalar) and "
          f"{peaks['simd_divsqrt_per_ns']:.2f} (SIMD) div-or-sqrt/ns, "
