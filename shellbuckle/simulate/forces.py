@@ -78,39 +78,32 @@ def simd_force(x, grad, pressure, params):
 
 
 @numba.njit(cache=False)
-def exact_force_avoiding(x, grad, pressure, params):
+def _plus_avoidance(e, x, grad, params):
+    """e + the area barrier + the fold barrier + the excluded volume (in that order), their gradients added to grad."""
     skin, vref, nb_ptr, nb_idx, counts, ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-12:]
-    e = exact_force(x, grad, pressure, params)
     e += _s.area_barrier(x, grad, params[0], params[1], amin, eps)[0]
     e += _s.fold_barrier(x, grad, hinges, cmin, eps)[0]
     return e + _s.excluded_volume_verlet(x, grad, ex_ptr, ex_idx, rc, eps, skin, vref, nb_ptr, nb_idx, counts)[0]
+
+
+@numba.njit(cache=False)
+def exact_force_avoiding(x, grad, pressure, params):
+    return _plus_avoidance(exact_force(x, grad, pressure, params), x, grad, params)
 
 
 @numba.njit(cache=False)
 def fast_force_avoiding(x, grad, pressure, params):
-    skin, vref, nb_ptr, nb_idx, counts, ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-12:]
-    e = fast_force(x, grad, pressure, params)
-    e += _s.area_barrier(x, grad, params[0], params[1], amin, eps)[0]
-    e += _s.fold_barrier(x, grad, hinges, cmin, eps)[0]
-    return e + _s.excluded_volume_verlet(x, grad, ex_ptr, ex_idx, rc, eps, skin, vref, nb_ptr, nb_idx, counts)[0]
+    return _plus_avoidance(fast_force(x, grad, pressure, params), x, grad, params)
 
 
 @numba.njit(cache=False)
 def parallel_force_avoiding(x, grad, pressure, params):
-    skin, vref, nb_ptr, nb_idx, counts, ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-12:]
-    e = parallel_force(x, grad, pressure, params)
-    e += _s.area_barrier(x, grad, params[0], params[1], amin, eps)[0]
-    e += _s.fold_barrier(x, grad, hinges, cmin, eps)[0]
-    return e + _s.excluded_volume_verlet(x, grad, ex_ptr, ex_idx, rc, eps, skin, vref, nb_ptr, nb_idx, counts)[0]
+    return _plus_avoidance(parallel_force(x, grad, pressure, params), x, grad, params)
 
 
 @numba.njit(cache=False)
 def simd_force_avoiding(x, grad, pressure, params):
-    skin, vref, nb_ptr, nb_idx, counts, ex_ptr, ex_idx, rc, eps, hinges, cmin, amin = params[-12:]
-    e = simd_force(x, grad, pressure, params)
-    e += _s.area_barrier(x, grad, params[0], params[1], amin, eps)[0]
-    e += _s.fold_barrier(x, grad, hinges, cmin, eps)[0]
-    return e + _s.excluded_volume_verlet(x, grad, ex_ptr, ex_idx, rc, eps, skin, vref, nb_ptr, nb_idx, counts)[0]
+    return _plus_avoidance(simd_force(x, grad, pressure, params), x, grad, params)
 
 
 FORCES = {("exact", False): exact_force, ("fast", False): fast_force, ("parallel", False): parallel_force,
