@@ -31,6 +31,12 @@ def rows():
     return out
 
 
+def _chi2_sf(chi2, dof):
+    from scipy.stats import chi2 as _c
+
+    return float(_c.sf(chi2, dof))
+
+
 def mean_se(v):
     v = np.asarray(v, float)
     return float(v.mean()), float(v.std(ddof=1) / math.sqrt(v.size)), int(v.size)
@@ -103,11 +109,18 @@ def main():
             print(f"  finest - coarsest: {d:+.4f} +- {sd:.4f} ({d / sd:+.1f} sigma); meshes pooled: {m:.4f} +- {se:.4f};"
                   " theory - pooled: " + "; ".join(f"{k} {(th[k] - m) / se:+.1f} sigma" for k in KEYS))
             h, y, s = map(np.asarray, (hs, ys, ss))
+            if len(hs) >= 4:  # a plateau: the finest meshes alone, a constant (no trend left)
+                m3, se3 = weighted(list(zip(ys[1:], ss[1:])))
+                chi3 = float(sum(((yy - m3) / sv) ** 2 for yy, sv in zip(ys[1:], ss[1:])))
+                print(f"  plateau (constant over the {len(hs) - 1} finest meshes): {m3:.4f} +- {se3:.4f} (chi2 {chi3:.2f}, "
+                      f"{len(hs) - 2} dof, p = {_chi2_sf(chi3, len(hs) - 2):.2f}); theory - plateau: "
+                      + "; ".join(f"{k} {(th[k] - m3) / se3:+.1f} sigma" for k in KEYS))
             for order in (1, 2):
                 o, so, chi2 = fit(h, y, s, order)
                 dof = len(hs) - 2
                 sig = "; ".join(f"{k} {(th[k] - o) / so:+.1f} sigma" for k in KEYS)
-                print(f"  order {order}: onset limit {o:.4f} +- {so:.4f} (chi2 {chi2:.2f}, {dof} dof); theory - limit: {sig}")
+                pv = f", p = {_chi2_sf(chi2, dof):.2f}" if dof else ""
+                print(f"  order {order}: onset limit {o:.4f} +- {so:.4f} (chi2 {chi2:.2f}, {dof} dof{pv}); theory - limit: {sig}")
 
 
 if __name__ == "__main__":
