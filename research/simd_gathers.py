@@ -22,7 +22,9 @@ Usage: PYTHONPATH=$PWD python research/simd_gathers.py  (output: research/simd_g
 
 import math
 import os
+import sys
 import time
+from pathlib import Path
 
 import numba
 import numpy as np
@@ -86,31 +88,10 @@ def no_force(x, grad, pressure, params):
     return 0.0
 
 
-@numba.njit
-def baoab_unfused(force, params, x, v, grad, pressure, inv_mass, dt, friction, kT, n_steps, rng_state, noise):
-    """baoab_steps of commit f85a9e2 (one pass per B, A, O)."""
-    c1 = math.exp(-friction * dt)
-    c2 = math.sqrt(max(1.0 - c1 * c1, 0.0) * kT * inv_mass)
-    h = 0.5 * dt
-    n = x.size
-    H = 0.0
-    for _ in range(n_steps):
-        for i in range(n):
-            v[i] -= h * inv_mass * grad[i]
-            x[i] += h * v[i]
-        if c2 > 0.0:
-            rng.fill_normal(rng_state, noise)
-            for i in range(n):
-                v[i] = c1 * v[i] + c2 * noise[i]
-        elif c1 != 1.0:
-            for i in range(n):
-                v[i] = c1 * v[i]
-        for i in range(n):
-            x[i] += h * v[i]
-        H = force(x, grad, pressure, params)
-        for i in range(n):
-            v[i] -= h * inv_mass * grad[i]
-    return H
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_sampler_simd import _baoab_unfused  # noqa: E402  (the tests' reference: baoab_steps of commit f85a9e2)
+
+baoab_unfused = numba.njit(_baoab_unfused)
 
 
 def _timed(f, args):
