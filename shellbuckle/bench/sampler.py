@@ -396,7 +396,8 @@ def run_bench(n_vertices: int = N_VERTICES, steps: int = 400, note=None) -> dict
     force = {k: force_seconds(k, n_vertices) for k in ("fast", "simd")}
     note(f"  the force alone: fast {1e9 * force['fast']:.1f}, simd {1e9 * force['simd']:.1f} ns per vertex "
          f"(simd {force['simd'] / lim['simd']['seconds']:.2f}x the SIMD limit of a step); the rest of a simd step "
-         f"(BAOAB, noise) {1e9 * (ours['simd/1'] - force['simd']):.1f} ns")
+         f"(BAOAB, noise) {1e9 * (ours['simd/1'] - force['simd']):.1f} ns (a difference of two separate timings: "
+         "under load it can come out <= 0; the short blocks above are the better measure)")
     avoiding = self_avoid_cases(ours, n_vertices, steps, note)
     avoid, avoid_simd = avoiding["fast"]["verlet"], avoiding["simd"]["verlet"]
     rep = replicas_throughput(2, n_vertices, steps)

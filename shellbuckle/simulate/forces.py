@@ -169,15 +169,21 @@ def with_neighbour(system, neighbour: str):
     from shellbuckle import errors
 
     sa = system.info.get("self_avoid")
-    if neighbour not in NEIGHBOURS:
-        raise errors.InputError(f"neighbour = {neighbour!r}: the excluded volume's pairs come from "
-                                f"{' or '.join(NEIGHBOURS)}")
+    _check_neighbour(neighbour)
     if sa is None:
         raise errors.InputError(f"neighbour = {neighbour!r}: system {system.name!r} has no self-avoidance")
     scratch = _neighbour_scratch(neighbour, sa["rc"], system.x_ref.size // 3)
     sa = {k: v for k, v in sa.items() if k not in ("neighbour", "skin_factor")}
     info = {**system.info, "self_avoid": {**sa, **_neighbour_info(neighbour)}}
     return dataclasses.replace(system, params=system.params[:-12] + scratch + system.params[-7:], info=info)
+
+
+def _check_neighbour(neighbour: str) -> None:
+    from shellbuckle import errors
+
+    if neighbour not in NEIGHBOURS:
+        raise errors.InputError(f"neighbour = {neighbour!r}: the excluded volume's pairs come from "
+                                f"{' or '.join(NEIGHBOURS)}")
 
 
 def _neighbour_info(neighbour: str) -> dict:
@@ -200,9 +206,7 @@ def force_params(kernel: str, base: tuple, x_ref: np.ndarray, tris: np.ndarray, 
 
     if kernel not in KERNELS:
         raise errors.InputError(f"kernel = {kernel!r}: the sampler's force kernels are {', '.join(KERNELS)}")
-    if neighbour not in NEIGHBOURS:
-        raise errors.InputError(f"neighbour = {neighbour!r}: the excluded volume's pairs come from "
-                                f"{' or '.join(NEIGHBOURS)}")
+    _check_neighbour(neighbour)
     if not (np.isfinite(self_avoid) and self_avoid >= 0.0):
         raise errors.InputError(f"self_avoid = {self_avoid!r}: the excluded-volume strength in units of kappa "
                                 "must be >= 0 (0: off)")
